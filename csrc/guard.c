@@ -1,0 +1,178 @@
+/*
+ * The C guard: runs MuJoCo calls that can raise a MuJoCo error under setjmp,
+ * with a thread-local error handler that longjmps back here. MuJoCo's default
+ * handler prints "Press Enter to exit" and calls exit(1); with the guard the
+ * call returns 1 and the message is copied into the caller's buffer.
+ *
+ * Rules that keep this sound:
+ * - Only C runs between setjmp and longjmp (MuJoCo's own C code, and the
+ *   trampolines below); no Rust frame is ever jumped over.
+ * - The handler is installed for the duration of one guarded call and the
+ *   previous handlers are restored afterwards, so a MuJoCo error raised
+ *   outside a guarded call can never jump into a dead frame.
+ * - MuJoCo's model compiler installs its own (C++ exception) handlers while it
+ *   runs and restores ours when done; this nests.
+ * - After a longjmp out of a simulation call the mjData is left inconsistent
+ *   (its stack pointer, partial results): the Rust side marks it poisoned
+ *   until mj_resetData.
+ */
+#include <setjmp.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <mujoco/mujoco.h>
+
+/* Exported by libmujoco 2.2.2, not declared in its public headers. */
+typedef void (*mjcg_handler)(const char*);
+void _mjPRIVATE__set_tls_error_fn(mjcg_handler h);
+mjcg_handler _mjPRIVATE__get_tls_error_fn(void);
+void _mjPRIVATE__set_tls_warning_fn(mjcg_handler h);
+mjcg_handler _mjPRIVATE__get_tls_warning_fn(void);
+
+#define MJCG_MSG_LEN 1024
+
+static _Thread_local jmp_buf* guard_jmp = NULL;
+static _Thread_local char guard_error[MJCG_MSG_LEN];
+/* Warnings MuJoCo prints (mju_warning) during a guarded call. Physics
+ * warnings are also counted in mjData.warning, which the Rust side reads;
+ * this keeps the text of the last one and stops MuJoCo writing MUJOCO_LOG.TXT
+ * and the console. */
+static _Thread_local char guard_warning[MJCG_MSG_LEN];
+static _Thread_local int guard_nwarning = 0;
+
+static void on_error(const char* msg) {
+  snprintf(guard_error, sizeof guard_error, "%s", msg ? msg : "(no message)");
+  /* Installed only while guard_jmp points at a live frame (see guarded). */
+  longjmp(*guard_jmp, 1);
+}
+
+static void on_warning(const char* msg) {
+  snprintf(guard_warning, sizeof guard_warning, "%s", msg ? msg : "(no message)");
+  guard_nwarning++;
+}
+
+/* Runs fn(ctx) with the guard's handlers; returns 0, or 1 with MuJoCo's
+ * message in err (NUL-terminated, truncated to err_len). */
+static int guarded(void (*fn)(void*), void* ctx, char* err, int err_len) {
+  jmp_buf here;
+  jmp_buf* saved_jmp = guard_jmp;
+  mjcg_handler saved_error = _mjPRIVATE__get_tls_error_fn();
+  mjcg_handler saved_warning = _mjPRIVATE__get_tls_warning_fn();
+  volatile int failed = 0;
+
+  guard_jmp = &here;
+  _mjPRIVATE__set_tls_error_fn(on_error);
+  _mjPRIVATE__set_tls_warning_fn(on_warning);
+  if (setjmp(here) == 0) {
+    fn(ctx);
+  } else {
+    failed = 1;
+  }
+  _mjPRIVATE__set_tls_error_fn(saved_error);
+  _mjPRIVATE__set_tls_warning_fn(saved_warning);
+  guard_jmp = saved_jmp;
+
+  if (failed && err && err_len > 0) {
+    snprintf(err, (size_t)err_len, "%s", guard_error);
+  }
+  return failed;
+}
+
+/* ---- trampolines: one per guarded MuJoCo call ---- */
+
+typedef struct {
+  const mjModel* m;
+  mjData* d;
+  int key;
+} sim_call;
+
+static void do_step(void* p) { sim_call* c = p; mj_step(c->m, c->d); }
+static void do_step1(void* p) { sim_call* c = p; mj_step1(c->m, c->d); }
+static void do_step2(void* p) { sim_call* c = p; mj_step2(c->m, c->d); }
+static void do_forward(void* p) { sim_call* c = p; mj_forward(c->m, c->d); }
+static void do_reset(void* p) { sim_call* c = p; mj_resetData(c->m, c->d); }
+static void do_reset_key(void* p) { sim_call* c = p; mj_resetDataKeyframe(c->m, c->d, c->key); }
+
+#define SIM_GUARD(name, fn, keyval)                                         \
+  int name(const mjModel* m, mjData* d, char* err, int err_len) {           \
+    sim_call c = {m, d, keyval};                                            \
+    return guarded(fn, &c, err, err_len);                                   \
+  }
+
+SIM_GUARD(mjcg_step, do_step, 0)
+SIM_GUARD(mjcg_step1, do_step1, 0)
+SIM_GUARD(mjcg_step2, do_step2, 0)
+SIM_GUARD(mjcg_forward, do_forward, 0)
+SIM_GUARD(mjcg_reset_data, do_reset, 0)
+
+int mjcg_reset_data_keyframe(const mjModel* m, mjData* d, int key, char* err, int err_len) {
+  sim_call c = {m, d, key};
+  return guarded(do_reset_key, &c, err, err_len);
+}
+
+typedef struct {
+  const mjModel* m;
+  mjData* out;
+} make_data_call;
+
+static void do_make_data(void* p) {
+  make_data_call* c = p;
+  c->out = mj_makeData(c->m);
+}
+
+int mjcg_make_data(const mjModel* m, mjData** out, char* err, int err_len) {
+  make_data_call c = {m, NULL};
+  int failed = guarded(do_make_data, &c, err, err_len);
+  *out = failed ? NULL : c.out;
+  return failed;
+}
+
+typedef struct {
+  const char* filename;
+  const mjVFS* vfs;
+  char* error;
+  int error_sz;
+  mjModel* out;
+} load_call;
+
+static void do_load(void* p) {
+  load_call* c = p;
+  c->out = mj_loadXML(c->filename, c->vfs, c->error, c->error_sz);
+}
+
+/* mj_loadXML reports parse and compile errors in `error` and returns NULL;
+ * the guard catches what it raises through mju_error instead. */
+int mjcg_load_xml(const char* filename, const mjVFS* vfs, char* error, int error_sz,
+                  mjModel** out, char* err, int err_len) {
+  load_call c = {filename, vfs, error, error_sz, NULL};
+  int failed = guarded(do_load, &c, err, err_len);
+  *out = failed ? NULL : c.out;
+  return failed;
+}
+
+typedef struct {
+  const mjModel* m;
+  mjtNum* dst;
+  const mjtNum* M;
+} full_m_call;
+
+static void do_full_m(void* p) {
+  full_m_call* c = p;
+  mj_fullM(c->m, c->dst, c->M);
+}
+
+int mjcg_full_m(const mjModel* m, mjtNum* dst, const mjtNum* M, char* err, int err_len) {
+  full_m_call c = {m, dst, M};
+  return guarded(do_full_m, &c, err, err_len);
+}
+
+/* The number of MuJoCo warnings printed through mju_warning on this thread
+ * since the last call, and the text of the last one. */
+int mjcg_take_warnings(char* last, int last_len) {
+  int n = guard_nwarning;
+  if (n > 0 && last && last_len > 0) {
+    snprintf(last, (size_t)last_len, "%s", guard_warning);
+  }
+  guard_nwarning = 0;
+  return n;
+}

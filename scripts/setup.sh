@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the build needs: MuJoCo 2.2.2 (library and
+# headers), libclang for bindgen, a C compiler for the guard.
+# Idempotent: prints nothing and changes nothing when all are present.
+set -euo pipefail
+
+packages=(libmujoco-dev libclang-dev gcc)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then
+    sudo="sudo"
+  else
+    echo "scripts/setup.sh: need root (or sudo) to install: ${missing[*]}" >&2
+    exit 1
+  fi
+fi
+
+echo "scripts/setup.sh: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+if ! $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/tmp/mjcontrol-setup.log 2>&1; then
+  # The package lists may be stale or absent on a fresh machine.
+  if ! { $sudo apt-get update -qq && $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"; } >>/tmp/mjcontrol-setup.log 2>&1; then
+    echo "scripts/setup.sh: apt-get could not install ${missing[*]}; see /tmp/mjcontrol-setup.log" >&2
+    tail -n 5 /tmp/mjcontrol-setup.log >&2
+    exit 1
+  fi
+fi
+echo "scripts/setup.sh: done"

@@ -1,0 +1,160 @@
+//! The crate's error type.
+
+use std::fmt;
+
+/// Everything that can go wrong in `mjcontrol`.
+///
+/// Where robosuite would crash (an `AttributeError`, a division by zero) or
+/// MuJoCo would call `exit(1)`, this crate returns one of these instead.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The MuJoCo library on this machine is not the version the bindings
+    /// were generated for.
+    #[error(
+        "MuJoCo version mismatch: headers are {header}, the loaded library is {library}; \
+         rebuild against the installed libmujoco-dev"
+    )]
+    VersionMismatch {
+        /// `mjVERSION_HEADER` of the headers the crate was built with.
+        header: i32,
+        /// `mj_version()` of the library loaded at run time.
+        library: i32,
+    },
+
+    /// MuJoCo could not load or compile a model.
+    #[error("could not load MJCF model {origin}: {message}")]
+    Load {
+        /// The file path, or `<string>` for a model given as text.
+        origin: String,
+        /// MuJoCo's message (with its line and element information).
+        message: String,
+    },
+
+    /// MuJoCo raised an error (`mju_error`) inside a call; without the guard
+    /// it would have exited the process.
+    #[error("MuJoCo error in {call}: {message}")]
+    Mujoco {
+        /// The MuJoCo function that raised it, e.g. `mj_step`.
+        call: &'static str,
+        /// MuJoCo's message.
+        message: String,
+    },
+
+    /// An earlier MuJoCo error left the simulation data inconsistent.
+    #[error(
+        "the simulation is poisoned by an earlier MuJoCo error ({message}); \
+         call reset() to make it usable again"
+    )]
+    Poisoned {
+        /// The message of the error that poisoned it.
+        message: String,
+    },
+
+    /// The physics diverged: MuJoCo found a bad number in the state, warned
+    /// and reset the state itself.
+    #[error("the simulation became unstable in the step from time {time}: {warning}")]
+    Unstable {
+        /// What MuJoCo found and did, e.g. "NaN, Inf or huge value in qacc
+        /// at dof 0; MuJoCo reset the state".
+        warning: String,
+        /// Simulation time at the start of the step that diverged.
+        time: f64,
+    },
+
+    /// A name that the model does not have.
+    #[error("the model has no {kind} named {name:?}; its {kind}s are: {}", NameList(.available))]
+    NotFound {
+        /// What was looked up.
+        kind: ElementKind,
+        /// The name asked for.
+        name: String,
+        /// The names the model does have.
+        available: Vec<String>,
+    },
+
+    /// An index beyond the model's element count.
+    #[error("{kind} index {index} is out of range: the model has {count} {kind}s")]
+    IndexOutOfRange {
+        /// What was indexed.
+        kind: ElementKind,
+        /// The index asked for.
+        index: usize,
+        /// How many there are.
+        count: usize,
+    },
+
+    /// A value passed in (an action, a ctrl vector) has the wrong length.
+    #[error("{what}: expected {expected} values, got {got}")]
+    WrongLength {
+        /// What was passed.
+        what: String,
+        /// The length required.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+
+    /// A value passed in is NaN or infinite.
+    #[error("{what}: entry {index} is {value}, not a finite number")]
+    NonFinite {
+        /// What was passed.
+        what: String,
+        /// The position of the first bad entry.
+        index: usize,
+        /// The bad value.
+        value: f64,
+    },
+
+    /// The model or the request is not something this crate can handle.
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Kinds of MJCF elements that are looked up by name or index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ElementKind {
+    /// `<joint>`
+    Joint,
+    /// `<actuator>` children
+    Actuator,
+    /// `<site>`
+    Site,
+    /// `<body>`
+    Body,
+    /// `<key>` (keyframe)
+    Keyframe,
+}
+
+impl fmt::Display for ElementKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ElementKind::Joint => "joint",
+            ElementKind::Actuator => "actuator",
+            ElementKind::Site => "site",
+            ElementKind::Body => "body",
+            ElementKind::Keyframe => "keyframe",
+        })
+    }
+}
+
+/// Formats a list of names as `"a", "b", "c"`, or `(none)`.
+struct NameList<'a>(&'a [String]);
+
+impl fmt::Display for NameList<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0.is_empty() {
+            return f.write_str("(none)");
+        }
+        for (i, name) in self.0.iter().enumerate() {
+            if i > 0 {
+                f.write_str(", ")?;
+            }
+            write!(f, "{name:?}")?;
+        }
+        Ok(())
+    }
+}

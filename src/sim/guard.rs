@@ -1,0 +1,122 @@
+//! The Rust side of the C guard (`csrc/guard.c`): declarations of its
+//! functions and the helper that turns a failed guarded call into an error.
+
+use std::ffi::{c_char, c_int, CStr};
+use std::mem::MaybeUninit;
+
+use mujoco_sys::{mjData, mjModel, mjVFS, mjtNum};
+
+use crate::error::{Error, Result};
+
+/// Size of the buffers the guard writes MuJoCo's messages into.
+pub(crate) const MSG_LEN: usize = 1024;
+
+extern "C" {
+    pub(crate) fn mjcg_step(
+        m: *const mjModel,
+        d: *mut mjData,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_step1(
+        m: *const mjModel,
+        d: *mut mjData,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_step2(
+        m: *const mjModel,
+        d: *mut mjData,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_forward(
+        m: *const mjModel,
+        d: *mut mjData,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_reset_data(
+        m: *const mjModel,
+        d: *mut mjData,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_reset_data_keyframe(
+        m: *const mjModel,
+        d: *mut mjData,
+        key: c_int,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_make_data(
+        m: *const mjModel,
+        out: *mut *mut mjData,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_load_xml(
+        filename: *const c_char,
+        vfs: *const mjVFS,
+        error: *mut c_char,
+        error_sz: c_int,
+        out: *mut *mut mjModel,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_full_m(
+        m: *const mjModel,
+        dst: *mut mjtNum,
+        src: *const mjtNum,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_take_warnings(last: *mut c_char, len: c_int) -> c_int;
+}
+
+/// Runs one guarded call. `call` receives the message buffer and its length
+/// and returns the guard's status (0 = fine, 1 = MuJoCo raised an error).
+///
+/// The buffer is left uninitialised: the guard writes it only on failure,
+/// so the per-step path pays nothing for it.
+pub(crate) fn run(
+    name: &'static str,
+    call: impl FnOnce(*mut c_char, c_int) -> c_int,
+) -> Result<()> {
+    let mut buf = MaybeUninit::<[c_char; MSG_LEN]>::uninit();
+    if call(buf.as_mut_ptr().cast(), MSG_LEN as c_int) == 0 {
+        return Ok(());
+    }
+    // SAFETY: a guarded call that returns non-zero has written a
+    // NUL-terminated message of at most MSG_LEN bytes into `buf`.
+    let message = unsafe { CStr::from_ptr(buf.as_ptr().cast()) };
+    Err(Error::Mujoco {
+        call: name,
+        message: message.to_string_lossy().trim().to_owned(),
+    })
+}
+
+/// The MuJoCo warnings printed (through `mju_warning`) on this thread since
+/// the last call: how many, and the text of the last one.
+pub(crate) fn take_printed_warnings() -> Option<(usize, String)> {
+    let mut buf = MaybeUninit::<[c_char; MSG_LEN]>::uninit();
+    // SAFETY: the guard writes at most MSG_LEN bytes, NUL-terminated, and
+    // only when it returns a positive count.
+    let n = unsafe { mjcg_take_warnings(buf.as_mut_ptr().cast(), MSG_LEN as c_int) };
+    if n <= 0 {
+        return None;
+    }
+    // SAFETY: n > 0, so the buffer holds a NUL-terminated string (above).
+    let text = unsafe { CStr::from_ptr(buf.as_ptr().cast()) };
+    Some((n as usize, text.to_string_lossy().trim().to_owned()))
+}
+
+/// Turns a C string buffer (NUL-terminated or full) into a trimmed String.
+pub(crate) fn buffer_text(buf: &[c_char]) -> String {
+    let bytes: Vec<u8> = buf
+        .iter()
+        .take_while(|&&c| c != 0)
+        .map(|&c| c as u8)
+        .collect();
+    String::from_utf8_lossy(&bytes).trim().to_owned()
+}

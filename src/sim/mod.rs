@@ -1,0 +1,453 @@
+//! The simulator: a compiled model ([`MjModel`]) and its state ([`MjSim`]).
+//!
+//! This module holds all of the crate's `unsafe` code (with the C guard).
+//! Every MuJoCo call that can raise a MuJoCo error runs through the guard,
+//! so MuJoCo never exits the process: the error comes back as
+//! [`Error::Mujoco`] and the simulation is marked poisoned until
+//! [`MjSim::reset`].
+
+mod guard;
+mod model;
+mod warnings;
+
+use std::ops::Deref;
+use std::ptr::{self, NonNull};
+use std::sync::Arc;
+
+use mujoco_sys as sys;
+
+pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel};
+pub use warnings::{Warning, WarningKind};
+
+use crate::error::{ElementKind, Error, Result};
+use model::raw_slice;
+use warnings::WarningLog;
+
+/// A keyframe, by name or by index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Keyframe<'a> {
+    /// The `name` attribute of a `<key>`.
+    Name(&'a str),
+    /// The keyframe's index in the model.
+    Index(usize),
+}
+
+impl<'a> From<&'a str> for Keyframe<'a> {
+    fn from(name: &'a str) -> Self {
+        Keyframe::Name(name)
+    }
+}
+
+impl From<usize> for Keyframe<'_> {
+    fn from(index: usize) -> Self {
+        Keyframe::Index(index)
+    }
+}
+
+/// A MuJoCo simulation: a shared compiled model and the data (`mjData`) it
+/// owns; robosuite's `MjSim` (`sim.model`, `sim.data`).
+///
+/// `MjSim` dereferences to its [`MjModel`], so model queries
+/// (`sim.joint_id("joint1")`, `sim.nq()`, ...) read as in robosuite.
+///
+/// It is `Send` (it can move to another thread) but not `Sync`.
+///
+/// ```
+/// use mjcontrol::sim::MjSim;
+/// let xml = r#"<mujoco><worldbody><body><joint name="hinge" type="hinge"/>
+///              <geom size="0.1" mass="1"/></body></worldbody></mujoco>"#;
+/// let mut sim = MjSim::from_xml_str(xml)?;
+/// sim.qvel_mut()[0] = 1.0;
+/// sim.step()?;
+/// assert_eq!(sim.joint_id("hinge")?, 0);
+/// assert!(sim.qpos()[0] > 0.0);
+/// # Ok::<(), mjcontrol::Error>(())
+/// ```
+pub struct MjSim {
+    model: Arc<MjModel>,
+    data: NonNull<sys::mjData>,
+    poisoned: Option<String>,
+    warnings: WarningLog,
+}
+
+// SAFETY: the mjData is owned by this struct alone and only touched through
+// `&self`/`&mut self`; MuJoCo keeps no thread-affine state in it, and the
+// guard's error handler is thread-local and installed per call, so the sim
+// may move to another thread. It is not Sync (the raw pointer prevents it).
+unsafe impl Send for MjSim {}
+
+impl Drop for MjSim {
+    fn drop(&mut self) {
+        // SAFETY: `data` came from mj_makeData, is owned by this struct only
+        // and is freed exactly once, here; the model it was made for is kept
+        // alive by `self.model` until after this.
+        unsafe { sys::mj_deleteData(self.data.as_ptr()) }
+    }
+}
+
+impl std::fmt::Debug for MjSim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MjSim")
+            .field("model", &self.model)
+            .field("time", &self.time())
+            .field("poisoned", &self.poisoned)
+            .finish()
+    }
+}
+
+impl Deref for MjSim {
+    type Target = MjModel;
+    fn deref(&self) -> &MjModel {
+        &self.model
+    }
+}
+
+/// A data array as a slice, e.g. `data_array!(self, qpos, nq)`.
+macro_rules! data_array {
+    ($self:ident, $field:ident, $count:ident $(* $per:literal)?) => {{
+        let len = $self.model.$count() $(* $per)?;
+        // SAFETY: mj_makeData allocates `$field` with this many elements for
+        // the model the data was made from (`self.model`), and the data lives
+        // as long as `self`.
+        unsafe { raw_slice($self.data.as_ref().$field, len) }
+    }};
+}
+
+/// The mutable version of `data_array!`.
+macro_rules! data_array_mut {
+    ($self:ident, $field:ident, $count:ident) => {{
+        let len = $self.model.$count();
+        let ptr = unsafe_field_ptr!($self, $field);
+        if len == 0 || ptr.is_null() {
+            &mut []
+        } else {
+            // SAFETY: as in `data_array!`; `&mut self` makes the borrow
+            // exclusive.
+            unsafe { std::slice::from_raw_parts_mut(ptr, len) }
+        }
+    }};
+}
+
+macro_rules! unsafe_field_ptr {
+    ($self:ident, $field:ident) => {{
+        // SAFETY: `data` is a valid mjData for the lifetime of `self`.
+        unsafe { $self.data.as_ref().$field }
+    }};
+}
+
+impl MjSim {
+    /// Loads an MJCF file and makes fresh data for it.
+    pub fn from_xml_path(path: impl AsRef<std::path::Path>) -> Result<MjSim> {
+        MjSim::new(Arc::new(MjModel::from_xml_path(path)?))
+    }
+
+    /// Compiles an MJCF model given as text and makes fresh data for it.
+    pub fn from_xml_str(xml: &str) -> Result<MjSim> {
+        MjSim::new(Arc::new(MjModel::from_xml_str(xml)?))
+    }
+
+    /// Makes fresh data (`mj_makeData`) for a model that may be shared with
+    /// other sims.
+    pub fn new(model: Arc<MjModel>) -> Result<MjSim> {
+        model::check_version()?;
+        let mut out: *mut sys::mjData = ptr::null_mut();
+        guard::run("mj_makeData", |err, len| {
+            // SAFETY: a valid model, an out-pointer and the guard's buffer.
+            unsafe { guard::mjcg_make_data(model.as_ptr(), &mut out, err, len) }
+        })?;
+        let data = NonNull::new(out).ok_or_else(|| Error::Mujoco {
+            call: "mj_makeData",
+            message: "could not allocate the simulation data".to_owned(),
+        })?;
+        Ok(MjSim {
+            model,
+            data,
+            poisoned: None,
+            warnings: WarningLog::default(),
+        })
+    }
+
+    /// The model, shareable with other sims.
+    pub fn model(&self) -> &Arc<MjModel> {
+        &self.model
+    }
+
+    /// The message of the MuJoCo error that poisoned this sim, if any.
+    pub fn poisoned(&self) -> Option<&str> {
+        self.poisoned.as_deref()
+    }
+
+    fn check_usable(&self) -> Result<()> {
+        match &self.poisoned {
+            None => Ok(()),
+            Some(message) => Err(Error::Poisoned {
+                message: message.clone(),
+            }),
+        }
+    }
+
+    /// Runs one guarded simulation call; a MuJoCo error poisons the sim.
+    fn guarded_sim_call(
+        &mut self,
+        name: &'static str,
+        call: unsafe extern "C" fn(
+            *const sys::mjModel,
+            *mut sys::mjData,
+            *mut std::ffi::c_char,
+            std::ffi::c_int,
+        ) -> std::ffi::c_int,
+    ) -> Result<()> {
+        self.check_usable()?;
+        let start_time = self.time();
+        let (m, d) = (self.model.as_ptr(), self.data.as_ptr());
+        // SAFETY: `call` is one of the guard's simulation wrappers; model and
+        // data are valid and belong together.
+        let result = guard::run(name, |err, len| unsafe { call(m, d, err, len) });
+        if let Err(Error::Mujoco { message, .. }) = &result {
+            self.poisoned = Some(message.clone());
+        }
+        result?;
+        self.collect_warnings(start_time)
+    }
+
+    /// Tallies the warnings of the call that started at `time`.
+    fn collect_warnings(&mut self, time: f64) -> Result<()> {
+        let printed = guard::take_printed_warnings();
+        // SAFETY: `data` is valid and exclusively borrowed through &mut self.
+        let d = unsafe { self.data.as_mut() };
+        match self.warnings.collect(&mut d.warning, printed, time) {
+            None => Ok(()),
+            Some((kind, info)) => Err(Error::Unstable {
+                warning: WarningLog::describe(kind, info),
+                time,
+            }),
+        }
+    }
+
+    /// One physics step (`mj_step`).
+    ///
+    /// Errors: [`Error::Mujoco`] when MuJoCo raised an error (the sim is then
+    /// poisoned), [`Error::Unstable`] when the state diverged (MuJoCo has
+    /// reset it), [`Error::Poisoned`] after an earlier MuJoCo error.
+    pub fn step(&mut self) -> Result<()> {
+        self.guarded_sim_call("mj_step", guard::mjcg_step)
+    }
+
+    /// The first half of a step (`mj_step1`): positions and velocities are
+    /// processed, controls may be set before [`step2`](Self::step2). Not
+    /// valid for RK4 (MuJoCo's own rule).
+    pub fn step1(&mut self) -> Result<()> {
+        self.guarded_sim_call("mj_step1", guard::mjcg_step1)
+    }
+
+    /// The second half of a step (`mj_step2`): actuation, acceleration,
+    /// integration.
+    pub fn step2(&mut self) -> Result<()> {
+        self.guarded_sim_call("mj_step2", guard::mjcg_step2)
+    }
+
+    /// Recomputes everything derived from the state without integrating
+    /// (`mj_forward`).
+    pub fn forward(&mut self) -> Result<()> {
+        self.guarded_sim_call("mj_forward", guard::mjcg_forward)
+    }
+
+    /// Resets the data to the model's defaults (`mj_resetData`) and clears
+    /// the poisoned state. The warning log is kept
+    /// ([`clear_warnings`](Self::clear_warnings) clears it).
+    pub fn reset(&mut self) -> Result<()> {
+        let (m, d) = (self.model.as_ptr(), self.data.as_ptr());
+        // SAFETY: valid model and data that belong together.
+        guard::run("mj_resetData", |err, len| unsafe {
+            guard::mjcg_reset_data(m, d, err, len)
+        })?;
+        self.poisoned = None;
+        Ok(())
+    }
+
+    /// Resets the data to a keyframe (`mj_resetDataKeyframe`), by name or
+    /// index. Like [`reset`](Self::reset), it clears the poisoned state.
+    pub fn reset_to_keyframe<'a>(&mut self, key: impl Into<Keyframe<'a>>) -> Result<()> {
+        let key = match key.into() {
+            Keyframe::Name(name) => self.model.keyframe_id(name)?,
+            Keyframe::Index(i) => {
+                let count = self.model.nkey();
+                if i >= count {
+                    return Err(Error::IndexOutOfRange {
+                        kind: ElementKind::Keyframe,
+                        index: i,
+                        count,
+                    });
+                }
+                i
+            }
+        };
+        let (m, d) = (self.model.as_ptr(), self.data.as_ptr());
+        // SAFETY: valid model and data; `key` < nkey (checked above).
+        guard::run("mj_resetDataKeyframe", |err, len| unsafe {
+            guard::mjcg_reset_data_keyframe(m, d, key as std::ffi::c_int, err, len)
+        })?;
+        self.poisoned = None;
+        Ok(())
+    }
+
+    /// The dense joint-space inertia matrix `M` (`mj_fullM` over `qM`),
+    /// `nv * nv` row-major. Valid after [`forward`](Self::forward) or a step.
+    pub fn full_mass_matrix(&self, out: &mut [f64]) -> Result<()> {
+        self.check_usable()?;
+        let nv = self.model.nv();
+        if out.len() != nv * nv {
+            return Err(Error::WrongLength {
+                what: "mass matrix buffer".to_owned(),
+                expected: nv * nv,
+                got: out.len(),
+            });
+        }
+        let m = self.model.as_ptr();
+        let q_m = unsafe_field_ptr!(self, qM);
+        let dst = out.as_mut_ptr();
+        // SAFETY: `dst` holds nv*nv values (checked); qM is data's nM array.
+        guard::run("mj_fullM", |err, len| unsafe {
+            guard::mjcg_full_m(m, dst, q_m, err, len)
+        })
+    }
+
+    /// Simulation time in seconds (`data.time`).
+    pub fn time(&self) -> f64 {
+        // SAFETY: `data` is valid for the lifetime of `self`.
+        unsafe { self.data.as_ref().time }
+    }
+
+    /// Joint positions (`data.qpos`, length `nq`).
+    pub fn qpos(&self) -> &[f64] {
+        data_array!(self, qpos, nq)
+    }
+    /// Joint positions, writable. Writing NaN or Inf makes the next step
+    /// report [`Error::Unstable`].
+    pub fn qpos_mut(&mut self) -> &mut [f64] {
+        data_array_mut!(self, qpos, nq)
+    }
+    /// Joint velocities (`data.qvel`, length `nv`).
+    pub fn qvel(&self) -> &[f64] {
+        data_array!(self, qvel, nv)
+    }
+    /// Joint velocities, writable. Writing NaN or Inf makes the next step
+    /// report [`Error::Unstable`].
+    pub fn qvel_mut(&mut self) -> &mut [f64] {
+        data_array_mut!(self, qvel, nv)
+    }
+    /// Actuator controls (`data.ctrl`, length `nu`).
+    pub fn ctrl(&self) -> &[f64] {
+        data_array!(self, ctrl, nu)
+    }
+    /// Actuator controls, raw and unchecked: what is written here is the
+    /// caller's responsibility (a NaN or a value beyond 1e10 makes MuJoCo
+    /// apply no actuator force and the next step report [`Error::Unstable`]). [`set_ctrl`](Self::set_ctrl)
+    /// and [`write_ctrl`](Self::write_ctrl) check their input.
+    pub fn ctrl_mut(&mut self) -> &mut [f64] {
+        data_array_mut!(self, ctrl, nu)
+    }
+    /// Actuator activations (`data.act`, length `na`).
+    pub fn act(&self) -> &[f64] {
+        data_array!(self, act, na)
+    }
+    /// Bias forces: Coriolis, centrifugal, gravity (`data.qfrc_bias`,
+    /// length `nv`); robosuite's torque compensation.
+    pub fn qfrc_bias(&self) -> &[f64] {
+        data_array!(self, qfrc_bias, nv)
+    }
+    /// Actuator forces (`data.actuator_force`, length `nu`).
+    pub fn actuator_force(&self) -> &[f64] {
+        data_array!(self, actuator_force, nu)
+    }
+
+    /// World position of site `id` (`data.site_xpos`).
+    pub fn site_xpos(&self, id: usize) -> Result<[f64; 3]> {
+        let id = self.site_index(id)?;
+        let p = &data_array!(self, site_xpos, nsite * 3)[3 * id..3 * id + 3];
+        Ok([p[0], p[1], p[2]])
+    }
+
+    /// World orientation of site `id` as a row-major 3x3 rotation matrix
+    /// (`data.site_xmat`).
+    pub fn site_xmat(&self, id: usize) -> Result<[f64; 9]> {
+        let id = self.site_index(id)?;
+        let r = &data_array!(self, site_xmat, nsite * 9)[9 * id..9 * id + 9];
+        let mut out = [0.0; 9];
+        out.copy_from_slice(r);
+        Ok(out)
+    }
+
+    fn site_index(&self, id: usize) -> Result<usize> {
+        let count = self.model.nsite();
+        if id < count {
+            Ok(id)
+        } else {
+            Err(Error::IndexOutOfRange {
+                kind: ElementKind::Site,
+                index: id,
+                count,
+            })
+        }
+    }
+
+    /// Sets every control (`data.ctrl = values`). Checked: the length must
+    /// be `nu` and every value finite, else nothing is written.
+    pub fn set_ctrl(&mut self, values: &[f64]) -> Result<()> {
+        self.check_usable()?;
+        check_finite("ctrl", values, self.model.nu())?;
+        self.ctrl_mut().copy_from_slice(values);
+        Ok(())
+    }
+
+    /// Writes `values[i]` into the control of actuator `actuators[i]`.
+    /// Checked: equal lengths, valid ids, finite values; on any error nothing
+    /// is written.
+    pub fn write_ctrl(&mut self, actuators: &[usize], values: &[f64]) -> Result<()> {
+        self.check_usable()?;
+        check_finite("ctrl", values, actuators.len())?;
+        let nu = self.model.nu();
+        if let Some(&bad) = actuators.iter().find(|&&a| a >= nu) {
+            return Err(Error::IndexOutOfRange {
+                kind: ElementKind::Actuator,
+                index: bad,
+                count: nu,
+            });
+        }
+        let ctrl = self.ctrl_mut();
+        for (&a, &v) in actuators.iter().zip(values) {
+            ctrl[a] = v;
+        }
+        Ok(())
+    }
+
+    /// The warnings MuJoCo raised since the log was last cleared, one entry
+    /// per kind with its count and times.
+    pub fn warnings(&self) -> Vec<Warning> {
+        self.warnings.list()
+    }
+
+    /// Forgets the collected warnings.
+    pub fn clear_warnings(&mut self) {
+        self.warnings.clear();
+    }
+}
+
+/// Checks that `values` has `expected` entries, all finite.
+pub(crate) fn check_finite(what: &str, values: &[f64], expected: usize) -> Result<()> {
+    if values.len() != expected {
+        return Err(Error::WrongLength {
+            what: what.to_owned(),
+            expected,
+            got: values.len(),
+        });
+    }
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(Error::NonFinite {
+            what: what.to_owned(),
+            index,
+            value: values[index],
+        }),
+    }
+}

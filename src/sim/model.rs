@@ -1,0 +1,561 @@
+//! `MjModel`: a compiled MuJoCo model, immutable and shareable.
+
+use std::ffi::{c_char, c_int, CStr, CString};
+use std::os::unix::ffi::OsStrExt;
+use std::path::Path;
+use std::ptr::{self, NonNull};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use mujoco_sys as sys;
+
+use super::guard;
+use crate::error::{ElementKind, Error, Result};
+
+/// The size of `mj_loadXML`'s error buffer (MuJoCo's messages are shorter).
+const LOAD_ERROR_LEN: usize = 1000;
+
+/// A compiled MuJoCo model (`mjModel`), the counterpart of robosuite's
+/// `sim.model` / MuJoCo Python's `MjModel`.
+///
+/// Immutable once loaded, so it is `Send + Sync` and several [`MjSim`]s can
+/// share one through an `Arc`.
+///
+/// [`MjSim`]: super::MjSim
+pub struct MjModel {
+    ptr: NonNull<sys::mjModel>,
+    id: u64,
+    load_warning: Option<String>,
+}
+
+// SAFETY: the model is owned by this struct alone and never written after
+// mj_loadXML returns; MuJoCo only reads it through `const mjModel*`, which
+// is safe from several threads at once.
+unsafe impl Send for MjModel {}
+// SAFETY: as above: shared access is read-only.
+unsafe impl Sync for MjModel {}
+
+impl Drop for MjModel {
+    fn drop(&mut self) {
+        // SAFETY: `ptr` came from mj_loadXML, is owned by this struct only and
+        // is freed exactly once, here.
+        unsafe { sys::mj_deleteModel(self.ptr.as_ptr()) }
+    }
+}
+
+impl std::fmt::Debug for MjModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MjModel")
+            .field("id", &self.id)
+            .field("nq", &self.nq())
+            .field("nv", &self.nv())
+            .field("nu", &self.nu())
+            .finish()
+    }
+}
+
+/// The joint types of MuJoCo (`mjtJoint`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointType {
+    /// 7 qpos, 6 dofs.
+    Free,
+    /// 4 qpos (a quaternion), 3 dofs.
+    Ball,
+    /// 1 qpos, 1 dof, translation along the axis.
+    Slide,
+    /// 1 qpos, 1 dof, rotation about the axis.
+    Hinge,
+}
+
+impl JointType {
+    /// Number of position coordinates.
+    pub fn nq(self) -> usize {
+        match self {
+            JointType::Free => 7,
+            JointType::Ball => 4,
+            JointType::Slide | JointType::Hinge => 1,
+        }
+    }
+
+    /// Number of degrees of freedom.
+    pub fn nv(self) -> usize {
+        match self {
+            JointType::Free => 6,
+            JointType::Ball => 3,
+            JointType::Slide | JointType::Hinge => 1,
+        }
+    }
+
+    /// MJCF spelling: `free`, `ball`, `slide`, `hinge`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JointType::Free => "free",
+            JointType::Ball => "ball",
+            JointType::Slide => "slide",
+            JointType::Hinge => "hinge",
+        }
+    }
+}
+
+/// MuJoCo's numerical integrators (`mjtIntegrator`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrator {
+    /// Semi-implicit Euler (the default).
+    Euler,
+    /// 4th-order Runge-Kutta.
+    Rk4,
+    /// Implicit in velocity.
+    Implicit,
+}
+
+/// Indexes of a list of joints into the model and state arrays: robosuite's
+/// `joint_indexes` dict (`"joints"`, `"qpos"`, `"qvel"`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct JointIndexes {
+    /// Joint ids, in the order asked for.
+    pub joints: Vec<usize>,
+    /// Addresses in `qpos` of those joints (all coordinates of each joint).
+    pub qpos: Vec<usize>,
+    /// Addresses in `qvel` (dofs) of those joints.
+    pub qvel: Vec<usize>,
+}
+
+/// Slice over a model array of `len` elements.
+///
+/// # Safety
+/// `ptr` must point to at least `len` initialised elements that live as long
+/// as `'a` (or `len` must be 0).
+pub(crate) unsafe fn raw_slice<'a, T>(ptr: *const T, len: usize) -> &'a [T] {
+    if len == 0 || ptr.is_null() {
+        &[]
+    } else {
+        // SAFETY: the caller guarantees `len` valid elements at `ptr`.
+        unsafe { std::slice::from_raw_parts(ptr, len) }
+    }
+}
+
+/// A model array as a slice, with the element count MuJoCo allocated it
+/// with, e.g. `model_array!(self, jnt_type, njnt)`.
+macro_rules! model_array {
+    ($self:ident, $field:ident, $count:ident) => {
+        model_array!($self, $field, $count, 1)
+    };
+    ($self:ident, $field:ident, $count:ident, $per:expr) => {{
+        let m = $self.raw();
+        let len = usize::try_from(m.$count).unwrap_or(0) * $per;
+        // SAFETY: MuJoCo allocates `$field` with `$count * $per` elements
+        // when it compiles the model; the model is immutable and outlives
+        // the borrow of `self`.
+        unsafe { raw_slice(m.$field, len) }
+    }};
+}
+
+fn next_model_id() -> u64 {
+    static NEXT: AtomicU64 = AtomicU64::new(1);
+    NEXT.fetch_add(1, Ordering::Relaxed)
+}
+
+/// The version of the MuJoCo library loaded at run time (`mj_version()`,
+/// e.g. 222 for 2.2.2).
+pub fn mujoco_version() -> i32 {
+    // SAFETY: mj_version takes no arguments and only returns a constant.
+    unsafe { sys::mj_version() }
+}
+
+/// Fails when the run-time library is not the one the headers describe.
+pub(crate) fn check_version() -> Result<()> {
+    let header = sys::mjVERSION_HEADER as i32;
+    let library = mujoco_version();
+    if header == library {
+        Ok(())
+    } else {
+        Err(Error::VersionMismatch { header, library })
+    }
+}
+
+/// A virtual file system holding one in-memory file (how MuJoCo 2.2 loads a
+/// model from a string). `mjVFS` is about 2 MB, so it lives on the heap.
+struct Vfs(Box<sys::mjVFS>);
+
+impl Vfs {
+    fn with_file(name: &CStr, contents: &[u8]) -> Result<Vfs> {
+        let origin = || "<string>".to_owned();
+        let size = c_int::try_from(contents.len()).map_err(|_| Error::Load {
+            origin: origin(),
+            message: format!("the model text is too large ({} bytes)", contents.len()),
+        })?;
+        let mut vfs = Box::<sys::mjVFS>::new_uninit();
+        // SAFETY: mj_defaultVFS initialises every field of the struct it is
+        // given; the allocation is valid and large enough.
+        let mut vfs = unsafe {
+            sys::mj_defaultVFS(vfs.as_mut_ptr());
+            Vfs(vfs.assume_init())
+        };
+        // SAFETY: `vfs` is initialised and `name` is NUL-terminated.
+        let status = unsafe { sys::mj_makeEmptyFileVFS(&mut *vfs.0, name.as_ptr(), size) };
+        // SAFETY: as above.
+        let index = unsafe { sys::mj_findFileVFS(&*vfs.0, name.as_ptr()) };
+        let slot = usize::try_from(index).ok().filter(|_| status == 0);
+        let Some(slot) = slot else {
+            return Err(Error::Load {
+                origin: origin(),
+                message: format!("could not create the in-memory file (status {status})"),
+            });
+        };
+        if !contents.is_empty() {
+            // SAFETY: mj_makeEmptyFileVFS allocated `size` bytes at
+            // filedata[slot]; the source is `size` bytes long; they do not
+            // overlap.
+            unsafe {
+                ptr::copy_nonoverlapping(
+                    contents.as_ptr(),
+                    vfs.0.filedata[slot].cast::<u8>(),
+                    contents.len(),
+                );
+            }
+        }
+        Ok(vfs)
+    }
+}
+
+impl Drop for Vfs {
+    fn drop(&mut self) {
+        // SAFETY: the VFS was initialised by mj_defaultVFS; mj_deleteVFS
+        // frees the file buffers it allocated, once.
+        unsafe { sys::mj_deleteVFS(&mut *self.0) }
+    }
+}
+
+impl MjModel {
+    /// Loads and compiles an MJCF file (`mj_loadXML`). Relative mesh and
+    /// include paths resolve against the file's directory.
+    pub fn from_xml_path(path: impl AsRef<Path>) -> Result<MjModel> {
+        let path = path.as_ref();
+        let origin = path.display().to_string();
+        let c_path = CString::new(path.as_os_str().as_bytes()).map_err(|_| Error::Load {
+            origin: origin.clone(),
+            message: "the path contains a NUL byte".to_owned(),
+        })?;
+        Self::load(&c_path, None, origin)
+    }
+
+    /// Compiles an MJCF model given as text, through MuJoCo's virtual file
+    /// system. Relative file references resolve against the current
+    /// directory.
+    pub fn from_xml_str(xml: &str) -> Result<MjModel> {
+        let name = c"mjcontrol-model.xml";
+        let vfs = Vfs::with_file(name, xml.as_bytes())?;
+        Self::load(name, Some(&vfs), "<string>".to_owned())
+    }
+
+    fn load(filename: &CStr, vfs: Option<&Vfs>, origin: String) -> Result<MjModel> {
+        check_version()?;
+        let mut error = [0 as c_char; LOAD_ERROR_LEN];
+        let mut out: *mut sys::mjModel = ptr::null_mut();
+        let vfs_ptr = vfs.map_or(ptr::null(), |v| &*v.0 as *const sys::mjVFS);
+        let guarded = guard::run("mj_loadXML", |err, len| {
+            // SAFETY: all pointers are valid for the call: a NUL-terminated
+            // file name, a null or initialised VFS, an error buffer of the
+            // size passed, an out-pointer and the guard's message buffer.
+            unsafe {
+                guard::mjcg_load_xml(
+                    filename.as_ptr(),
+                    vfs_ptr,
+                    error.as_mut_ptr(),
+                    LOAD_ERROR_LEN as c_int,
+                    &mut out,
+                    err,
+                    len,
+                )
+            }
+        });
+        if let Err(e) = guarded {
+            return Err(Error::Load {
+                origin,
+                message: e.to_string(),
+            });
+        }
+        let text = guard::buffer_text(&error);
+        match NonNull::new(out) {
+            None => Err(Error::Load {
+                origin,
+                message: if text.is_empty() {
+                    "MuJoCo returned no model".to_owned()
+                } else {
+                    text
+                },
+            }),
+            Some(ptr) => Ok(MjModel {
+                ptr,
+                id: next_model_id(),
+                load_warning: (!text.is_empty()).then_some(text),
+            }),
+        }
+    }
+
+    pub(crate) fn raw(&self) -> &sys::mjModel {
+        // SAFETY: `ptr` is a valid model for the lifetime of `self`.
+        unsafe { self.ptr.as_ref() }
+    }
+
+    pub(crate) fn as_ptr(&self) -> *const sys::mjModel {
+        self.ptr.as_ptr()
+    }
+
+    /// A number unique to this loaded model in the process, so that a
+    /// controller built for one model can refuse another.
+    pub fn id(&self) -> u64 {
+        self.id
+    }
+
+    /// The warning MuJoCo's compiler reported while loading, if any.
+    pub fn load_warning(&self) -> Option<&str> {
+        self.load_warning.as_deref()
+    }
+
+    /// Number of position coordinates (`nq`).
+    pub fn nq(&self) -> usize {
+        count(self.raw().nq)
+    }
+    /// Number of degrees of freedom (`nv`).
+    pub fn nv(&self) -> usize {
+        count(self.raw().nv)
+    }
+    /// Number of actuators (`nu`).
+    pub fn nu(&self) -> usize {
+        count(self.raw().nu)
+    }
+    /// Number of actuator activations (`na`).
+    pub fn na(&self) -> usize {
+        count(self.raw().na)
+    }
+    /// Number of joints (`njnt`).
+    pub fn njnt(&self) -> usize {
+        count(self.raw().njnt)
+    }
+    /// Number of bodies, the world body included (`nbody`).
+    pub fn nbody(&self) -> usize {
+        count(self.raw().nbody)
+    }
+    /// Number of sites (`nsite`).
+    pub fn nsite(&self) -> usize {
+        count(self.raw().nsite)
+    }
+    /// Number of keyframes (`nkey`).
+    pub fn nkey(&self) -> usize {
+        count(self.raw().nkey)
+    }
+    /// The physics timestep in seconds (`opt.timestep`).
+    pub fn timestep(&self) -> f64 {
+        self.raw().opt.timestep
+    }
+    /// The numerical integrator (`opt.integrator`).
+    pub fn integrator(&self) -> Integrator {
+        match self.raw().opt.integrator as u32 {
+            sys::mjINT_RK4 => Integrator::Rk4,
+            sys::mjINT_IMPLICIT => Integrator::Implicit,
+            _ => Integrator::Euler,
+        }
+    }
+
+    fn element_count(&self, kind: ElementKind) -> usize {
+        match kind {
+            ElementKind::Joint => self.njnt(),
+            ElementKind::Actuator => self.nu(),
+            ElementKind::Site => self.nsite(),
+            ElementKind::Body => self.nbody(),
+            ElementKind::Keyframe => self.nkey(),
+        }
+    }
+
+    fn check_index(&self, kind: ElementKind, index: usize) -> Result<usize> {
+        let count = self.element_count(kind);
+        if index < count {
+            Ok(index)
+        } else {
+            Err(Error::IndexOutOfRange { kind, index, count })
+        }
+    }
+
+    /// The name of element `id` of `kind` (empty when it has none).
+    pub fn name(&self, kind: ElementKind, id: usize) -> Result<String> {
+        let id = self.check_index(kind, id)?;
+        // SAFETY: the id is in range and the object type matches the kind;
+        // mj_id2name returns null or a NUL-terminated name inside the
+        // model's `names` buffer, which outlives this call.
+        let name = unsafe { sys::mj_id2name(self.as_ptr(), obj_type(kind), id as c_int) };
+        if name.is_null() {
+            return Ok(String::new());
+        }
+        // SAFETY: non-null names from mj_id2name are NUL-terminated.
+        Ok(unsafe { CStr::from_ptr(name) }
+            .to_string_lossy()
+            .into_owned())
+    }
+
+    /// The names of all elements of `kind` that have one, in id order.
+    pub fn names(&self, kind: ElementKind) -> Vec<String> {
+        (0..self.element_count(kind))
+            .filter_map(|id| self.name(kind, id).ok())
+            .filter(|n| !n.is_empty())
+            .collect()
+    }
+
+    /// The id of the element of `kind` called `name` (`mj_name2id`); the
+    /// error lists the names that do exist.
+    pub fn id_of(&self, kind: ElementKind, name: &str) -> Result<usize> {
+        let not_found = || Error::NotFound {
+            kind,
+            name: name.to_owned(),
+            available: self.names(kind),
+        };
+        let c_name = CString::new(name).map_err(|_| not_found())?;
+        // SAFETY: valid model and NUL-terminated name; mj_name2id only reads.
+        let id = unsafe { sys::mj_name2id(self.as_ptr(), obj_type(kind), c_name.as_ptr()) };
+        usize::try_from(id).map_err(|_| not_found())
+    }
+
+    /// Joint id by name (robosuite: `sim.model.joint_name2id`).
+    pub fn joint_id(&self, name: &str) -> Result<usize> {
+        self.id_of(ElementKind::Joint, name)
+    }
+    /// Actuator id by name (robosuite: `sim.model.actuator_name2id`).
+    pub fn actuator_id(&self, name: &str) -> Result<usize> {
+        self.id_of(ElementKind::Actuator, name)
+    }
+    /// Site id by name (robosuite: `sim.model.site_name2id`).
+    pub fn site_id(&self, name: &str) -> Result<usize> {
+        self.id_of(ElementKind::Site, name)
+    }
+    /// Body id by name (robosuite: `sim.model.body_name2id`).
+    pub fn body_id(&self, name: &str) -> Result<usize> {
+        self.id_of(ElementKind::Body, name)
+    }
+    /// Keyframe id by name.
+    pub fn keyframe_id(&self, name: &str) -> Result<usize> {
+        self.id_of(ElementKind::Keyframe, name)
+    }
+
+    /// Joint name by id (robosuite: `sim.model.joint_id2name`).
+    pub fn joint_name(&self, id: usize) -> Result<String> {
+        self.name(ElementKind::Joint, id)
+    }
+    /// Actuator name by id (robosuite: `sim.model.actuator_id2name`).
+    pub fn actuator_name(&self, id: usize) -> Result<String> {
+        self.name(ElementKind::Actuator, id)
+    }
+
+    /// The type of joint `id` (`jnt_type`).
+    pub fn joint_type(&self, id: usize) -> Result<JointType> {
+        let id = self.check_index(ElementKind::Joint, id)?;
+        Ok(match model_array!(self, jnt_type, njnt)[id] as u32 {
+            sys::mjJNT_FREE => JointType::Free,
+            sys::mjJNT_BALL => JointType::Ball,
+            sys::mjJNT_SLIDE => JointType::Slide,
+            _ => JointType::Hinge,
+        })
+    }
+
+    /// The first `qpos` address of joint `id` (`jnt_qposadr`).
+    pub fn joint_qpos_addr(&self, id: usize) -> Result<usize> {
+        let id = self.check_index(ElementKind::Joint, id)?;
+        Ok(count(model_array!(self, jnt_qposadr, njnt)[id]))
+    }
+
+    /// The first dof (`qvel`) address of joint `id` (`jnt_dofadr`).
+    pub fn joint_dof_addr(&self, id: usize) -> Result<usize> {
+        let id = self.check_index(ElementKind::Joint, id)?;
+        Ok(count(model_array!(self, jnt_dofadr, njnt)[id]))
+    }
+
+    /// The axis of joint `id` in its body frame (`jnt_axis`).
+    pub fn joint_axis(&self, id: usize) -> Result<[f64; 3]> {
+        let id = self.check_index(ElementKind::Joint, id)?;
+        let a = &model_array!(self, jnt_axis, njnt, 3)[3 * id..3 * id + 3];
+        Ok([a[0], a[1], a[2]])
+    }
+
+    /// The position range of joint `id`, or `None` when it is not limited.
+    pub fn joint_range(&self, id: usize) -> Result<Option<(f64, f64)>> {
+        let id = self.check_index(ElementKind::Joint, id)?;
+        if model_array!(self, jnt_limited, njnt)[id] == 0 {
+            return Ok(None);
+        }
+        let r = &model_array!(self, jnt_range, njnt, 2)[2 * id..2 * id + 2];
+        Ok(Some((r[0], r[1])))
+    }
+
+    /// The control range of actuator `id`, or `None` when it is not
+    /// ctrl-limited (robosuite reads `actuator_ctrlrange` regardless and gets
+    /// `(0, 0)`).
+    pub fn actuator_ctrlrange(&self, id: usize) -> Result<Option<(f64, f64)>> {
+        let id = self.check_index(ElementKind::Actuator, id)?;
+        if model_array!(self, actuator_ctrllimited, nu)[id] == 0 {
+            return Ok(None);
+        }
+        let r = &model_array!(self, actuator_ctrlrange, nu, 2)[2 * id..2 * id + 2];
+        Ok(Some((r[0], r[1])))
+    }
+
+    /// The joint that actuator `id` drives, when its transmission is a joint
+    /// (`actuator_trntype` joint or joint-in-parent; `actuator_trnid[0]`).
+    pub fn actuator_joint(&self, id: usize) -> Result<Option<usize>> {
+        let id = self.check_index(ElementKind::Actuator, id)?;
+        let trn = model_array!(self, actuator_trntype, nu)[id] as u32;
+        if trn != sys::mjTRN_JOINT && trn != sys::mjTRN_JOINTINPARENT {
+            return Ok(None);
+        }
+        Ok(usize::try_from(model_array!(self, actuator_trnid, nu, 2)[2 * id]).ok())
+    }
+
+    /// The first gear ratio of actuator `id` (`actuator_gear[0]`).
+    pub fn actuator_gear(&self, id: usize) -> Result<f64> {
+        let id = self.check_index(ElementKind::Actuator, id)?;
+        Ok(model_array!(self, actuator_gear, nu, 6)[6 * id])
+    }
+
+    /// The actuators whose transmission drives joint `joint`, in id order.
+    pub fn actuators_of_joint(&self, joint: usize) -> Result<Vec<usize>> {
+        let joint = self.check_index(ElementKind::Joint, joint)?;
+        let mut found = Vec::new();
+        for a in 0..self.nu() {
+            if self.actuator_joint(a)? == Some(joint) {
+                found.push(a);
+            }
+        }
+        Ok(found)
+    }
+
+    /// robosuite's `joint_indexes` for the named joints: ids, qpos addresses
+    /// and dof addresses (every coordinate of multi-dof joints).
+    pub fn joint_indexes<S: AsRef<str>>(&self, names: &[S]) -> Result<JointIndexes> {
+        let mut out = JointIndexes {
+            joints: Vec::with_capacity(names.len()),
+            qpos: Vec::with_capacity(names.len()),
+            qvel: Vec::with_capacity(names.len()),
+        };
+        for name in names {
+            let id = self.joint_id(name.as_ref())?;
+            let ty = self.joint_type(id)?;
+            let qpos = self.joint_qpos_addr(id)?;
+            let dof = self.joint_dof_addr(id)?;
+            out.joints.push(id);
+            out.qpos.extend(qpos..qpos + ty.nq());
+            out.qvel.extend(dof..dof + ty.nv());
+        }
+        Ok(out)
+    }
+}
+
+fn count(n: c_int) -> usize {
+    usize::try_from(n).unwrap_or(0)
+}
+
+fn obj_type(kind: ElementKind) -> c_int {
+    (match kind {
+        ElementKind::Joint => sys::mjOBJ_JOINT,
+        ElementKind::Actuator => sys::mjOBJ_ACTUATOR,
+        ElementKind::Site => sys::mjOBJ_SITE,
+        ElementKind::Body => sys::mjOBJ_BODY,
+        ElementKind::Keyframe => sys::mjOBJ_KEY,
+    }) as c_int
+}

@@ -1,0 +1,398 @@
+//! MjSim against real MuJoCo physics: loading, the guard, warnings, names.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use mjcontrol::sim::{mujoco_version, JointType, MjModel, MjSim, WarningKind};
+use mjcontrol::{ElementKind, Error};
+
+const PENDULUM_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/pendulum.xml");
+
+/// MuJoCo's stack is 200 mjtNums here: two free boxes in contact overflow it.
+const TINY_STACK: &str = r#"<mujoco><size nstack="200"/>
+  <worldbody><geom type="plane" size="5 5 0.1"/>
+    <body pos="0 0 1"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+    <body pos="0.05 0 1.5"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+  </worldbody></mujoco>"#;
+
+/// A hinge driven by a motor without a ctrl range.
+const UNLIMITED_MOTOR: &str = r#"<mujoco><worldbody><body>
+    <joint name="j" type="hinge"/><geom size="0.1" mass="1"/></body></worldbody>
+  <actuator><motor name="m" joint="j"/></actuator></mujoco>"#;
+
+fn pendulum() -> MjSim {
+    MjSim::from_xml_path(PENDULUM_PATH).expect("the shipped pendulum loads")
+}
+
+#[test]
+fn library_matches_headers() {
+    assert_eq!(mujoco_version(), 222, "Debian's libmujoco-dev is 2.2.2");
+}
+
+#[test]
+fn loads_from_path_and_from_string_identically() {
+    let from_path = pendulum();
+    let text = std::fs::read_to_string(PENDULUM_PATH).unwrap();
+    let from_str = MjSim::from_xml_str(&text).unwrap();
+    for sim in [&from_path, &from_str] {
+        assert_eq!((sim.nq(), sim.nv(), sim.nu()), (1, 1, 1));
+        assert_eq!(sim.timestep(), 0.001);
+        assert_eq!(sim.joint_type(0).unwrap(), JointType::Hinge);
+        assert_eq!(sim.actuator_ctrlrange(0).unwrap(), Some((-20.0, 20.0)));
+        assert_eq!(sim.actuator_joint(0).unwrap(), Some(0));
+        assert_eq!(sim.joint_axis(0).unwrap(), [0.0, 1.0, 0.0]);
+    }
+}
+
+fn load_error(result: Result<MjSim, Error>) -> (String, String) {
+    match result {
+        Err(Error::Load { origin, message }) => (origin, message),
+        other => panic!("expected a load error, got {other:?}"),
+    }
+}
+
+#[test]
+fn missing_file_names_the_path_and_mujocos_reason() {
+    let (origin, message) = load_error(MjSim::from_xml_path("/no/such/model.xml"));
+    assert_eq!(origin, "/no/such/model.xml");
+    assert!(message.contains("XML_ERROR_FILE_NOT_FOUND"), "{message}");
+}
+
+#[test]
+fn malformed_xml_gives_mujocos_parse_error() {
+    let (origin, message) = load_error(MjSim::from_xml_str("<mujoco><worldbody></mujoco>"));
+    assert_eq!(origin, "<string>");
+    assert!(
+        message.contains("XML_ERROR_MISMATCHED_ELEMENT"),
+        "{message}"
+    );
+}
+
+#[test]
+fn compile_errors_carry_element_and_line() {
+    let xml = "<mujoco>\n<worldbody><body>\n<joint type=\"bogus\"/></body></worldbody></mujoco>";
+    let (_, message) = load_error(MjSim::from_xml_str(xml));
+    assert!(message.contains("invalid keyword: 'bogus'"), "{message}");
+    assert!(message.contains("Element 'joint', line 3"), "{message}");
+
+    let xml = r#"<mujoco><actuator><motor joint="nope"/></actuator></mujoco>"#;
+    let (_, message) = load_error(MjSim::from_xml_str(xml));
+    assert!(
+        message.contains("unknown transmission target 'nope'"),
+        "{message}"
+    );
+}
+
+#[test]
+fn stack_overflow_is_an_error_and_poisons_until_reset() {
+    let mut sim = MjSim::from_xml_str(TINY_STACK).unwrap();
+    let failure = (0..2000).find_map(|_| sim.step().err());
+    match failure {
+        Some(Error::Mujoco { call, message }) => {
+            assert_eq!(call, "mj_step");
+            assert!(message.contains("Stack overflow"), "{message}");
+        }
+        other => panic!("expected MuJoCo's stack overflow, got {other:?}"),
+    }
+    assert_eq!(sim.poisoned(), Some("Stack overflow"));
+    for result in [
+        sim.step(),
+        sim.step1(),
+        sim.step2(),
+        sim.forward(),
+        sim.set_ctrl(&[]),
+    ] {
+        match result {
+            Err(Error::Poisoned { message }) => assert_eq!(message, "Stack overflow"),
+            other => panic!("expected the poisoned error, got {other:?}"),
+        }
+    }
+    let text = sim.step().unwrap_err().to_string();
+    assert!(
+        text.contains("reset()"),
+        "the message says how to recover: {text}"
+    );
+
+    sim.reset().unwrap();
+    assert_eq!(sim.poisoned(), None);
+    assert_eq!(sim.time(), 0.0);
+    // Usable again: it runs until the boxes touch and overflow once more.
+    let steps_ok = (0..2000).take_while(|_| sim.step().is_ok()).count();
+    assert!(
+        steps_ok > 100,
+        "the boxes fall freely for a while: {steps_ok} steps"
+    );
+}
+
+#[test]
+fn a_mujoco_error_on_one_thread_leaves_another_alone() {
+    let failing = std::thread::spawn(|| {
+        let mut sim = MjSim::from_xml_str(TINY_STACK).unwrap();
+        (0..2000)
+            .find_map(|_| sim.step().err())
+            .map(|e| e.to_string())
+    });
+    let healthy = std::thread::spawn(|| {
+        let mut sim = pendulum();
+        sim.reset_to_keyframe("tilted").unwrap();
+        for _ in 0..5000 {
+            sim.step().unwrap();
+        }
+        (sim.time(), sim.qpos()[0])
+    });
+    let message = failing.join().unwrap().expect("the tiny stack overflows");
+    assert!(message.contains("Stack overflow"), "{message}");
+    let (time, angle) = healthy.join().unwrap();
+    assert!((time - 5.0).abs() < 1e-9);
+    assert!(angle.abs() <= 0.0501, "still a small oscillation: {angle}");
+}
+
+/// Half-periods from the times of successive downward zero crossings.
+#[test]
+fn pendulum_small_oscillation_period_matches_theory() {
+    let mut sim = pendulum();
+    sim.reset_to_keyframe("tilted").unwrap();
+    let dt = sim.timestep();
+    let mut crossings = Vec::new();
+    let mut prev = sim.qpos()[0];
+    while crossings.len() < 6 {
+        sim.step().unwrap();
+        let now = sim.qpos()[0];
+        if prev > 0.0 && now <= 0.0 {
+            // linear interpolation of the crossing inside the step
+            crossings.push(sim.time() - dt * now / (now - prev));
+        }
+        prev = now;
+        assert!(sim.time() < 20.0, "the pendulum does not swing");
+    }
+    let period = (crossings[5] - crossings[0]) / 5.0;
+    let expected = 2.0 * PI * (1.0_f64 / 9.81).sqrt();
+    assert!(
+        (period - expected).abs() / expected < 0.01,
+        "period {period} s, expected {expected} s"
+    );
+}
+
+#[test]
+fn unknown_names_list_what_exists() {
+    let sim = pendulum();
+    let err = sim.joint_id("elbow").unwrap_err();
+    assert_eq!(
+        err,
+        Error::NotFound {
+            kind: ElementKind::Joint,
+            name: "elbow".into(),
+            available: vec!["hinge".into()],
+        }
+    );
+    assert!(err.to_string().contains("\"hinge\""), "{err}");
+    let err = sim.actuator_id("motor").unwrap_err().to_string();
+    assert!(
+        err.contains("actuator") && err.contains("\"torque\""),
+        "{err}"
+    );
+    let err = sim.site_id("center").unwrap_err().to_string();
+    assert!(err.contains("\"tip\""), "{err}");
+    let err = sim.body_id("base").unwrap_err().to_string();
+    assert!(err.contains("\"pole\""), "{err}");
+    assert!(matches!(
+        sim.joint_type(3),
+        Err(Error::IndexOutOfRange {
+            index: 3,
+            count: 1,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn names_indexes_and_keyframes() {
+    let mut sim = pendulum();
+    assert_eq!(sim.joint_name(0).unwrap(), "hinge");
+    assert_eq!(sim.actuator_name(0).unwrap(), "torque");
+    assert_eq!(sim.actuator_id("torque").unwrap(), 0);
+    assert_eq!(sim.body_id("pole").unwrap(), 1);
+    let idx = sim.joint_indexes(&["hinge"]).unwrap();
+    assert_eq!(
+        (idx.joints, idx.qpos, idx.qvel),
+        (vec![0], vec![0], vec![0])
+    );
+
+    sim.reset_to_keyframe("tilted").unwrap();
+    assert_eq!(sim.qpos()[0], 0.05);
+    sim.reset().unwrap();
+    assert_eq!(sim.qpos()[0], 0.0);
+    sim.reset_to_keyframe(0).unwrap();
+    assert_eq!(sim.qpos()[0], 0.05);
+    let err = sim.reset_to_keyframe("home").unwrap_err().to_string();
+    assert!(err.contains("\"tilted\""), "{err}");
+    assert!(sim.reset_to_keyframe(1).is_err());
+
+    // The bob hangs 1 m below the hinge at 1.5 m: tip at z = 0.5 at rest.
+    sim.reset().unwrap();
+    sim.forward().unwrap();
+    let tip = sim.site_xpos(sim.site_id("tip").unwrap()).unwrap();
+    assert!((tip[2] - 0.5).abs() < 1e-12, "{tip:?}");
+    assert_eq!(
+        sim.site_xmat(0).unwrap(),
+        [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    );
+    assert!(sim.site_xpos(1).is_err());
+}
+
+#[test]
+fn multi_dof_joint_indexes_cover_every_coordinate() {
+    let xml = r#"<mujoco><worldbody>
+      <body><joint name="slide" type="slide"/><geom size="0.1" mass="1"/>
+        <body><joint name="ball" type="ball"/><geom size="0.1" mass="1"/></body></body>
+      <body><freejoint name="free"/><geom size="0.1" mass="1"/></body>
+    </worldbody></mujoco>"#;
+    let sim = MjSim::from_xml_str(xml).unwrap();
+    let idx = sim.joint_indexes(&["free", "slide", "ball"]).unwrap();
+    assert_eq!(idx.joints, vec![2, 0, 1]);
+    assert_eq!(idx.qpos, vec![5, 6, 7, 8, 9, 10, 11, 0, 1, 2, 3, 4]);
+    assert_eq!(idx.qvel, vec![4, 5, 6, 7, 8, 9, 0, 1, 2, 3]);
+    assert_eq!(sim.joint_type(1).unwrap(), JointType::Ball);
+    assert_eq!(sim.joint_type(2).unwrap(), JointType::Free);
+}
+
+#[test]
+fn unlimited_actuator_has_no_ctrlrange() {
+    let sim = MjSim::from_xml_str(UNLIMITED_MOTOR).unwrap();
+    assert_eq!(sim.actuator_ctrlrange(0).unwrap(), None);
+}
+
+#[test]
+fn nan_velocity_is_reported_as_unstable() {
+    let mut sim = pendulum();
+    sim.reset_to_keyframe("tilted").unwrap();
+    sim.step().unwrap();
+    let t = sim.time();
+    sim.qvel_mut()[0] = f64::NAN;
+    match sim.step() {
+        Err(Error::Unstable { warning, time }) => {
+            assert!(warning.contains("qvel"), "{warning}");
+            assert_eq!(time, t);
+        }
+        other => panic!("expected Unstable, got {other:?}"),
+    }
+    // MuJoCo reset the state itself: the pendulum hangs at rest again.
+    assert_eq!(sim.qpos()[0], 0.0);
+    let warnings = sim.warnings();
+    assert_eq!(warnings.len(), 1);
+    assert_eq!(warnings[0].kind, WarningKind::BadQvel);
+    // Not poisoned: MuJoCo recovered, stepping goes on.
+    sim.step().unwrap();
+    sim.clear_warnings();
+    assert!(sim.warnings().is_empty());
+}
+
+#[test]
+fn huge_ctrl_on_an_unlimited_motor_is_reported_as_unstable() {
+    let mut sim = MjSim::from_xml_str(UNLIMITED_MOTOR).unwrap();
+    sim.qvel_mut()[0] = 0.5;
+    sim.ctrl_mut()[0] = 1e12;
+    let err = sim.step().err();
+    assert!(
+        matches!(&err, Some(Error::Unstable { warning, time: 0.0 }) if warning.contains("ctrl")),
+        "{err:?}"
+    );
+    // MuJoCo applied no force: the free hinge kept its velocity.
+    assert_eq!(sim.actuator_force()[0], 0.0);
+    assert_eq!(sim.qvel()[0], 0.5);
+    // A second divergence is seen again, not hidden by the first one's count.
+    sim.ctrl_mut()[0] = 1e12;
+    assert!(matches!(sim.step(), Err(Error::Unstable { .. })));
+    assert_eq!(sim.warnings()[0].count, 2);
+}
+
+#[test]
+fn checked_ctrl_writes_refuse_bad_input_and_write_nothing() {
+    let mut sim = pendulum();
+    sim.write_ctrl(&[0], &[1.5]).unwrap();
+    assert_eq!(sim.ctrl(), &[1.5]);
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        assert!(matches!(
+            sim.write_ctrl(&[0], &[bad]),
+            Err(Error::NonFinite { index: 0, .. })
+        ));
+        assert!(matches!(sim.set_ctrl(&[bad]), Err(Error::NonFinite { .. })));
+    }
+    assert!(matches!(
+        sim.set_ctrl(&[1.0, 2.0]),
+        Err(Error::WrongLength {
+            expected: 1,
+            got: 2,
+            ..
+        })
+    ));
+    assert!(matches!(
+        sim.write_ctrl(&[1], &[0.0]),
+        Err(Error::IndexOutOfRange { index: 1, .. })
+    ));
+    assert_eq!(sim.ctrl(), &[1.5], "nothing was written");
+}
+
+#[test]
+fn one_model_shared_by_sims_on_several_threads() {
+    let model = Arc::new(MjModel::from_xml_path(PENDULUM_PATH).unwrap());
+    let handles: Vec<_> = (0..2)
+        .map(|_| {
+            let model = Arc::clone(&model);
+            std::thread::spawn(move || {
+                let mut sim = MjSim::new(model).unwrap();
+                sim.reset_to_keyframe("tilted").unwrap();
+                for _ in 0..1000 {
+                    sim.step().unwrap();
+                }
+                sim.qpos()[0]
+            })
+        })
+        .collect();
+    let angles: Vec<f64> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    assert_eq!(angles[0], angles[1], "same model, same physics");
+    assert_eq!(Arc::strong_count(&model), 1);
+}
+
+#[test]
+fn sims_move_between_threads() {
+    let mut sim = pendulum();
+    sim.reset_to_keyframe("tilted").unwrap();
+    let sim = std::thread::spawn(move || {
+        sim.step().unwrap();
+        sim
+    })
+    .join()
+    .unwrap();
+    assert_eq!(sim.time(), 0.001);
+}
+
+#[test]
+fn many_sims_created_and_dropped() {
+    let model = Arc::new(MjModel::from_xml_path(PENDULUM_PATH).unwrap());
+    for i in 0..300 {
+        let mut sim = if i % 3 == 0 {
+            pendulum()
+        } else {
+            MjSim::new(Arc::clone(&model)).unwrap()
+        };
+        sim.step().unwrap();
+        drop(sim);
+        if i % 50 == 0 {
+            let mut broken = MjSim::from_xml_str(TINY_STACK).unwrap();
+            assert!((0..2000).any(|_| broken.step().is_err()));
+        }
+    }
+}
+
+#[test]
+fn mass_matrix_of_the_pendulum_is_m_l_squared() {
+    let mut sim = pendulum();
+    sim.forward().unwrap();
+    let mut m = [0.0];
+    sim.full_mass_matrix(&mut m).unwrap();
+    // Point-like bob: m l^2 = 1, plus the sphere's own 2/5 m r^2.
+    let expected = 1.0 + 0.4 * 0.005_f64.powi(2);
+    assert!((m[0] - expected).abs() < 1e-9, "{}", m[0]);
+    assert!(sim.full_mass_matrix(&mut [0.0; 2]).is_err());
+}
