@@ -106,9 +106,36 @@ pub enum Error {
         value: f64,
     },
 
-    /// The model or the request is not something this crate can handle.
-    #[error("{0}")]
-    Unsupported(String),
+    /// A controller or loop configuration value is invalid.
+    #[error("invalid controller config: {field}: {reason}")]
+    Config {
+        /// The configuration field, e.g. `kp` or `ramp_ratio`.
+        field: String,
+        /// What is wrong and what would be valid.
+        reason: String,
+    },
+
+    /// An element of the model cannot be used the way it was asked to.
+    #[error("{element}: {reason}")]
+    Incompatible {
+        /// The element, e.g. `joint "joint1"`.
+        element: String,
+        /// Why it cannot be used.
+        reason: String,
+    },
+
+    /// A controller was called with a sim of another model than the one it
+    /// was built for.
+    #[error(
+        "this controller was built for model #{built_for} but was given a sim of model #{got}; \
+         build a controller for each model"
+    )]
+    ModelMismatch {
+        /// The id of the model the controller was built for.
+        built_for: u64,
+        /// The id of the model of the sim passed in.
+        got: u64,
+    },
 }
 
 /// The crate's result type.

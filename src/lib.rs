@@ -5,8 +5,15 @@
 //!
 //! - [`sim`]: [`MjSim`], a safe simulator that never lets MuJoCo exit the
 //!   process: MuJoCo's fatal errors come back as [`Error::Mujoco`].
+//! - [`controllers`]: robosuite's `JointVelocityController` and the
+//!   [`Controller`](controllers::Controller) trait.
+//! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
+//!   policy rate, controls written into `data.ctrl` every physics substep.
+pub mod control_loop;
+pub mod controllers;
 pub mod error;
 pub mod sim;
 
+pub use control_loop::ControlLoop;
 pub use error::{ElementKind, Error, Result};
 pub use sim::{MjModel, MjSim};

@@ -1,0 +1,502 @@
+//! robosuite's `JointVelocityController` (SPEC section 2).
+
+use super::{
+    check_action, check_finite, ActionScaler, ControlledJoints, Controller, LinearInterpolator,
+    RingBuffer, ScalarOrList,
+};
+use crate::error::{Error, Result};
+use crate::sim::MjSim;
+
+/// Length of the derivative term's ring buffer (robosuite: `RingBuffer(length=5)`).
+const DERIVATIVE_BUFFER: usize = 5;
+
+/// Bounds the scaled velocity goal is clipped to: robosuite's
+/// `velocity_limits = [min, max]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VelocityLimits {
+    /// Lower bound, one number or one per joint.
+    pub min: ScalarOrList,
+    /// Upper bound, one number or one per joint.
+    pub max: ScalarOrList,
+}
+
+/// Goal interpolation: robosuite's `interpolation` setting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// robosuite's `"linear"`: a [`LinearInterpolator`].
+    Linear,
+}
+
+/// Configuration of a [`JointVelocityController`]: the keyword arguments of
+/// robosuite's `JointVelocityController`, with its defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointVelocityConfig {
+    /// `input_max` (default 1).
+    pub input_max: ScalarOrList,
+    /// `input_min` (default -1).
+    pub input_min: ScalarOrList,
+    /// `output_max` (default 1), in joint velocity units.
+    pub output_max: ScalarOrList,
+    /// `output_min` (default -1).
+    pub output_min: ScalarOrList,
+    /// `kp` (default 0.25). A scalar is multiplied by each actuator's
+    /// control range width; a list is used as given (robosuite's quirk:
+    /// `3` and `[3; n]` differ).
+    pub kp: ScalarOrList,
+    /// `policy_freq` in Hz (default 20).
+    pub policy_freq: f64,
+    /// `velocity_limits` (default none).
+    pub velocity_limits: Option<VelocityLimits>,
+    /// `interpolation` (default none).
+    pub interpolation: Option<Interpolation>,
+    /// `ramp_ratio` of the interpolator (default 0.2).
+    pub ramp_ratio: f64,
+    /// `use_torque_compensation` (default true): add `qfrc_bias`.
+    pub use_torque_compensation: bool,
+}
+
+impl Default for JointVelocityConfig {
+    fn default() -> Self {
+        JointVelocityConfig {
+            input_max: 1.0.into(),
+            input_min: (-1.0).into(),
+            output_max: 1.0.into(),
+            output_min: (-1.0).into(),
+            kp: 0.25.into(),
+            policy_freq: 20.0,
+            velocity_limits: None,
+            interpolation: None,
+            ramp_ratio: 0.2,
+            use_torque_compensation: true,
+        }
+    }
+}
+
+impl JointVelocityConfig {
+    /// The values of robosuite's shipped `joint_velocity.json`: `kp = 3`,
+    /// outputs ±0.5, `velocity_limits = [-1, 1]`, no interpolation.
+    pub fn robosuite_default_json() -> Self {
+        JointVelocityConfig {
+            output_max: 0.5.into(),
+            output_min: (-0.5).into(),
+            kp: 3.0.into(),
+            velocity_limits: Some(VelocityLimits {
+                min: (-1.0).into(),
+                max: 1.0.into(),
+            }),
+            ..Self::default()
+        }
+    }
+}
+
+/// robosuite's `JointVelocityController`: a PID on joint velocity errors,
+/// plus gravity/Coriolis compensation, whose torques are clipped to the
+/// actuators' control ranges.
+///
+/// Per substep ([`run_controller`](Self::run_controller)):
+/// `err = target - qvel`, `tau = kp*err + ki*summed_err + kd*mean(derr over
+/// the last 5 substeps) + qfrc_bias`, `out = clip(tau, ctrlrange)`; the
+/// integrator holds while the previous output was saturated.
+///
+/// Differences from robosuite (the FIXes of SPEC):
+/// - an actuator without a control range is an error (robosuite reads
+///   `0 0` and silently gets `kp = 0`);
+/// - `use_torque_compensation` works (robosuite 1.5.2 crashes at
+///   construction on the attribute's name; master's semantics are used);
+/// - a wrong-length, NaN or infinite action is an error that changes no
+///   state (robosuite asserts on the length and propagates NaN);
+/// - list-valued settings of the wrong length, `input_max == input_min` and
+///   `ramp_ratio <= 0` are configuration errors;
+/// - [`reset`](Self::reset) clears the PID state (robosuite needs a new
+///   controller for that).
+///
+/// ```
+/// use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
+/// use mjcontrol::sim::MjSim;
+///
+/// let mut sim = MjSim::from_xml_path(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml"))?;
+/// sim.reset_to_keyframe("home")?;
+/// let joints = ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"];
+/// let mut arm = JointVelocityController::new(&sim, &joints, JointVelocityConfig::robosuite_default_json())?;
+/// assert_eq!(arm.kp()[0], 3.0 * 174.0); // kp * ctrlrange width (87 - -87)
+/// sim.forward()?;
+/// arm.set_goal(&sim, &[0.2; 7])?;
+/// let torques = arm.run_controller(&sim)?;
+/// assert_eq!(torques.len(), 7);
+/// # Ok::<(), mjcontrol::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct JointVelocityController {
+    joints: ControlledJoints,
+    scaler: ActionScaler,
+    kp: Vec<f64>,
+    ki: Vec<f64>,
+    kd: Vec<f64>,
+    velocity_limits: Option<(Vec<f64>, Vec<f64>)>,
+    interpolator: Option<LinearInterpolator>,
+    use_torque_compensation: bool,
+    policy_freq: f64,
+    // state
+    goal: Vec<f64>,
+    has_goal: bool,
+    target: Vec<f64>,
+    last_err: Vec<f64>,
+    summed_err: Vec<f64>,
+    derr_buf: RingBuffer,
+    saturated: bool,
+    torques: Vec<f64>,
+    derr: Vec<f64>,
+}
+
+impl JointVelocityController {
+    /// Builds the controller for the named joints of `sim`'s model; each must
+    /// be a hinge or slide joint driven by exactly one ctrl-limited actuator.
+    pub fn new<S: AsRef<str>>(
+        sim: &MjSim,
+        joints: &[S],
+        config: JointVelocityConfig,
+    ) -> Result<Self> {
+        Self::with_joints(
+            sim,
+            ControlledJoints::from_joint_names(sim, joints)?,
+            config,
+        )
+    }
+
+    /// Builds the controller for the named actuators of `sim`'s model; the
+    /// joints are those their transmissions drive.
+    pub fn from_actuators<S: AsRef<str>>(
+        sim: &MjSim,
+        actuators: &[S],
+        config: JointVelocityConfig,
+    ) -> Result<Self> {
+        Self::with_joints(
+            sim,
+            ControlledJoints::from_actuator_names(sim, actuators)?,
+            config,
+        )
+    }
+
+    /// Builds the controller for joints already resolved against `sim`.
+    pub fn with_joints(
+        sim: &MjSim,
+        joints: ControlledJoints,
+        config: JointVelocityConfig,
+    ) -> Result<Self> {
+        joints.check_model(sim)?;
+        let n = joints.len();
+        if n == 0 {
+            return Err(Error::Config {
+                field: "joints".to_owned(),
+                reason: "no joints to control".to_owned(),
+            });
+        }
+        let scaler = ActionScaler::new(
+            n,
+            &config.input_min,
+            &config.input_max,
+            &config.output_min,
+            &config.output_max,
+        )?;
+        let kp = match &config.kp {
+            ScalarOrList::Scalar(k) => {
+                check_finite("kp", &[*k])?;
+                (0..n)
+                    .map(|i| k * (joints.ctrl_max[i] - joints.ctrl_min[i]))
+                    .collect()
+            }
+            list => list.to_vec(n, "kp")?,
+        };
+        let ki: Vec<f64> = kp.iter().map(|k| k * 0.005).collect();
+        let kd: Vec<f64> = kp.iter().map(|k| k * 0.001).collect();
+        let velocity_limits = match &config.velocity_limits {
+            None => None,
+            Some(limits) => {
+                let lo = limits.min.to_vec(n, "velocity_limits[0]")?;
+                let hi = limits.max.to_vec(n, "velocity_limits[1]")?;
+                if let Some(i) = (0..n).find(|&i| lo[i] > hi[i]) {
+                    return Err(Error::Config {
+                        field: "velocity_limits".to_owned(),
+                        reason: format!(
+                            "minimum {} exceeds maximum {} for joint {i}",
+                            lo[i], hi[i]
+                        ),
+                    });
+                }
+                Some((lo, hi))
+            }
+        };
+        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
+            return Err(Error::Config {
+                field: "policy_freq".to_owned(),
+                reason: format!("{} is not a positive number", config.policy_freq),
+            });
+        }
+        let interpolator = match config.interpolation {
+            None => None,
+            Some(Interpolation::Linear) => Some(LinearInterpolator::new(
+                n,
+                1.0 / sim.timestep(),
+                config.policy_freq,
+                config.ramp_ratio,
+            )?),
+        };
+        Ok(JointVelocityController {
+            joints,
+            scaler,
+            kp,
+            ki,
+            kd,
+            velocity_limits,
+            interpolator,
+            use_torque_compensation: config.use_torque_compensation,
+            policy_freq: config.policy_freq,
+            goal: vec![0.0; n],
+            has_goal: false,
+            target: vec![0.0; n],
+            last_err: vec![0.0; n],
+            summed_err: vec![0.0; n],
+            derr_buf: RingBuffer::new(n, DERIVATIVE_BUFFER),
+            saturated: false,
+            torques: vec![0.0; n],
+            derr: vec![0.0; n],
+        })
+    }
+
+    /// Takes a new action (robosuite's `set_goal`): the goal velocity is the
+    /// scaled action, clipped to `velocity_limits`; the interpolator, if any,
+    /// starts a new ramp towards it.
+    ///
+    /// A wrong length, NaN or infinite entry is an error and changes nothing.
+    pub fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
+        self.joints.check_model(sim)?;
+        check_action("JOINT_VELOCITY action", action, self.joints.len())?;
+        self.apply_goal(Some(action))
+    }
+
+    /// Sets the goal from `action` (`None` = zeros), already validated.
+    fn apply_goal(&mut self, action: Option<&[f64]>) -> Result<()> {
+        for i in 0..self.goal.len() {
+            let a = action.map_or(0.0, |a| a[i]);
+            let mut g = self.scaler.scale_one(i, a);
+            if let Some((lo, hi)) = &self.velocity_limits {
+                g = g.max(lo[i]).min(hi[i]);
+            }
+            self.goal[i] = g;
+        }
+        self.has_goal = true;
+        if let Some(interp) = &mut self.interpolator {
+            interp.set_goal(&self.goal)?;
+        }
+        Ok(())
+    }
+
+    /// Computes the joint torques for one substep (robosuite's
+    /// `run_controller`), from the state of `sim` (velocities and bias
+    /// forces as left by `mj_step1` or `mj_forward`).
+    ///
+    /// Without a goal yet, the goal of a zero action is set first (the
+    /// centre of the output range, faithfully).
+    pub fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
+        self.joints.check_model(sim)?;
+        let qvel = sim.qvel();
+        let bias = sim.qfrc_bias();
+        // Refuse a diverged state before it reaches the integrator.
+        for (i, &d) in self.joints.dofs.iter().enumerate() {
+            if !qvel[d].is_finite() || !bias[d].is_finite() {
+                return Err(Error::NonFinite {
+                    what: format!("qvel / qfrc_bias of joint {:?}", self.joints.names[i]),
+                    index: i,
+                    value: if qvel[d].is_finite() {
+                        bias[d]
+                    } else {
+                        qvel[d]
+                    },
+                });
+            }
+        }
+        if !self.has_goal {
+            self.apply_goal(None)?;
+        }
+        match &mut self.interpolator {
+            Some(interp) => interp.next_into(&mut self.target),
+            None => self.target.copy_from_slice(&self.goal),
+        }
+        for (i, &d) in self.joints.dofs.iter().enumerate() {
+            let err = self.target[i] - qvel[d];
+            self.derr[i] = err - self.last_err[i];
+            self.last_err[i] = err;
+        }
+        self.derr_buf.push(&self.derr);
+        if !self.saturated {
+            for (s, e) in self.summed_err.iter_mut().zip(&self.last_err) {
+                *s += e;
+            }
+        }
+        let mut saturated = false;
+        for (i, &d) in self.joints.dofs.iter().enumerate() {
+            let compensation = if self.use_torque_compensation {
+                bias[d]
+            } else {
+                0.0
+            };
+            let tau = self.kp[i] * self.last_err[i]
+                + self.ki[i] * self.summed_err[i]
+                + self.kd[i] * self.derr_buf.average_at(i)
+                + compensation;
+            let out = tau
+                .max(self.joints.ctrl_min[i])
+                .min(self.joints.ctrl_max[i]);
+            saturated |= out != tau;
+            self.torques[i] = out;
+        }
+        self.saturated = saturated;
+        Ok(&self.torques)
+    }
+
+    /// robosuite's `reset_goal`: the goal becomes exactly zero (not the
+    /// output centre) and the interpolator ramps towards it; the PID state is
+    /// kept, faithfully.
+    pub fn reset_goal(&mut self) {
+        self.goal.fill(0.0);
+        self.has_goal = true;
+        if let Some(interp) = &mut self.interpolator {
+            // Same dimension by construction: cannot fail.
+            let _ = interp.set_goal(&self.goal);
+        }
+    }
+
+    /// Clears goal, PID state and interpolator, as if just built (FIX:
+    /// robosuite only gets this by building a new controller).
+    pub fn reset(&mut self) {
+        self.goal.fill(0.0);
+        self.has_goal = false;
+        self.target.fill(0.0);
+        self.last_err.fill(0.0);
+        self.summed_err.fill(0.0);
+        self.derr_buf.clear();
+        self.saturated = false;
+        self.torques.fill(0.0);
+        if let Some(interp) = &mut self.interpolator {
+            interp.reset();
+        }
+    }
+
+    /// The controlled joints and their actuators.
+    pub fn joints(&self) -> &ControlledJoints {
+        &self.joints
+    }
+    /// The goal velocity (robosuite's `goal_vel`), `None` before the first
+    /// goal.
+    pub fn goal(&self) -> Option<&[f64]> {
+        self.has_goal.then_some(&self.goal[..])
+    }
+    /// The velocity target of the last substep (robosuite's `current_vel`).
+    pub fn target(&self) -> &[f64] {
+        &self.target
+    }
+    /// The velocity error of the last substep (`last_err`).
+    pub fn last_err(&self) -> &[f64] {
+        &self.last_err
+    }
+    /// The integrated error (`summed_err`).
+    pub fn summed_err(&self) -> &[f64] {
+        &self.summed_err
+    }
+    /// Whether the last output was clipped (`saturated`); the integrator
+    /// holds on the next substep when it was.
+    pub fn saturated(&self) -> bool {
+        self.saturated
+    }
+    /// The derivative ring buffer (`derr_buf`).
+    pub fn derivative_buffer(&self) -> &RingBuffer {
+        &self.derr_buf
+    }
+    /// Proportional gains (`kp`).
+    pub fn kp(&self) -> &[f64] {
+        &self.kp
+    }
+    /// Integral gains (`ki = 0.005 kp`).
+    pub fn ki(&self) -> &[f64] {
+        &self.ki
+    }
+    /// Derivative gains (`kd = 0.001 kp`).
+    pub fn kd(&self) -> &[f64] {
+        &self.kd
+    }
+    /// The torques of the last substep (`torques`).
+    pub fn torques(&self) -> &[f64] {
+        &self.torques
+    }
+    /// The velocity limits, per joint, if configured.
+    pub fn velocity_limits(&self) -> Option<(&[f64], &[f64])> {
+        self.velocity_limits
+            .as_ref()
+            .map(|(lo, hi)| (&lo[..], &hi[..]))
+    }
+    /// The goal interpolator, if configured.
+    pub fn interpolator(&self) -> Option<&LinearInterpolator> {
+        self.interpolator.as_ref()
+    }
+    /// The action scaling.
+    pub fn scaler(&self) -> &ActionScaler {
+        &self.scaler
+    }
+    /// Whether `qfrc_bias` is added to the torques.
+    pub fn uses_torque_compensation(&self) -> bool {
+        self.use_torque_compensation
+    }
+    /// `"JOINT_VELOCITY"` (robosuite's `name`).
+    pub fn name(&self) -> &'static str {
+        "JOINT_VELOCITY"
+    }
+    /// The action length: one per joint (`control_dim`).
+    pub fn control_dim(&self) -> usize {
+        self.joints.len()
+    }
+    /// `(input_min, input_max)` (robosuite's `control_limits`).
+    pub fn control_limits(&self) -> (&[f64], &[f64]) {
+        self.scaler.input_limits()
+    }
+    /// The actuators driven, in joint order.
+    pub fn actuator_ids(&self) -> &[usize] {
+        &self.joints.actuators
+    }
+}
+
+impl Controller for JointVelocityController {
+    fn name(&self) -> &'static str {
+        JointVelocityController::name(self)
+    }
+    fn control_dim(&self) -> usize {
+        JointVelocityController::control_dim(self)
+    }
+    fn control_limits(&self) -> (&[f64], &[f64]) {
+        JointVelocityController::control_limits(self)
+    }
+    fn actuator_ids(&self) -> &[usize] {
+        JointVelocityController::actuator_ids(self)
+    }
+    fn actuator_limits(&self) -> (&[f64], &[f64]) {
+        (&self.joints.ctrl_min, &self.joints.ctrl_max)
+    }
+    fn policy_freq(&self) -> f64 {
+        self.policy_freq
+    }
+    fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
+        JointVelocityController::set_goal(self, sim, action)
+    }
+    fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
+        JointVelocityController::run_controller(self, sim)
+    }
+    fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
+        self.joints.check_model(sim)?;
+        JointVelocityController::reset_goal(self);
+        Ok(())
+    }
+    fn reset(&mut self, sim: &MjSim) -> Result<()> {
+        self.joints.check_model(sim)?;
+        JointVelocityController::reset(self);
+        Ok(())
+    }
+}
