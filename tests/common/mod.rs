@@ -1,0 +1,30 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use mjcontrol::controllers::Controller;
+use mjcontrol::sim::MjSim;
+
+pub const ARM7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml");
+pub const ARM_JOINTS: [&str; 7] = [
+    "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
+];
+
+/// arm7 at its `home` keyframe, with positions processed.
+pub fn arm_at_home() -> MjSim {
+    let mut sim = MjSim::from_xml_path(ARM7).expect("arm7 loads");
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    sim
+}
+
+/// One physics substep driven by `controller`, as SPEC section 6 without
+/// the goal: step1, run_controller, its output into ctrl, step2. Returns
+/// the controller's output.
+pub fn substep(sim: &mut MjSim, controller: &mut dyn Controller) -> Vec<f64> {
+    sim.step1().unwrap();
+    let out = controller.run_controller(sim).unwrap().to_vec();
+    let ids = controller.actuator_ids().to_vec();
+    sim.write_ctrl(&ids, &out).unwrap();
+    sim.step2().unwrap();
+    out
+}
