@@ -1,4 +1,5 @@
 //! JointVelocityController (SPEC sections 1-3, 6) against real physics.
+#![allow(clippy::needless_range_loop)] // index-by-joint reads best in numeric checks
 
 mod common;
 

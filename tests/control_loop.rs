@@ -1,0 +1,252 @@
+//! The policy-step loop of SPEC section 6.
+
+mod common;
+
+use common::{arm_at_home, ARM_JOINTS};
+use mjcontrol::controllers::{Controller, JointVelocityConfig, JointVelocityController};
+use mjcontrol::sim::MjSim;
+use mjcontrol::{ControlLoop, Error, Result};
+
+const PENDULUM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/pendulum.xml");
+
+/// A controller that records its calls and returns a fixed output.
+struct Recorder {
+    output: Vec<f64>,
+    actuators: Vec<usize>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    goals: Vec<(f64, Vec<f64>)>,
+    runs: Vec<f64>,
+}
+
+impl Recorder {
+    fn pendulum(output: f64) -> Self {
+        Recorder {
+            output: vec![output],
+            actuators: vec![0],
+            lo: vec![-20.0],
+            hi: vec![20.0],
+            goals: Vec::new(),
+            runs: Vec::new(),
+        }
+    }
+}
+
+impl Controller for Recorder {
+    fn name(&self) -> &'static str {
+        "RECORDER"
+    }
+    fn control_dim(&self) -> usize {
+        2
+    }
+    fn control_limits(&self) -> (&[f64], &[f64]) {
+        (&self.lo, &self.hi)
+    }
+    fn actuator_ids(&self) -> &[usize] {
+        &self.actuators
+    }
+    fn actuator_limits(&self) -> (&[f64], &[f64]) {
+        (&self.lo, &self.hi)
+    }
+    fn policy_freq(&self) -> f64 {
+        20.0
+    }
+    fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
+        self.goals.push((sim.time(), action.to_vec()));
+        Ok(())
+    }
+    fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
+        self.runs.push(sim.time());
+        Ok(&self.output)
+    }
+    fn reset_goal(&mut self, _: &MjSim) -> Result<()> {
+        Ok(())
+    }
+    fn reset(&mut self, _: &MjSim) -> Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn goals_once_per_policy_step_controls_every_substep_clipped() {
+    let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
+    let parts: Vec<(String, Box<dyn Controller>)> =
+        vec![("p".into(), Box::new(Recorder::pendulum(100.0)))];
+    let mut control = ControlLoop::new(&sim, parts).unwrap();
+    // floor((1 / 20) / 0.001) = 50
+    assert_eq!(control.substeps(), 50);
+    assert_eq!(control.action_dim(), 2);
+    let mut seen = Vec::new();
+    control
+        .policy_step_observed(&mut sim, &[0.25, -0.5], |at, sim| {
+            seen.push((at.substep, sim.ctrl()[0], sim.time()))
+        })
+        .unwrap();
+    control.policy_step(&mut sim, &[1.0, 2.0]).unwrap();
+    assert_eq!(control.policy_steps(), 2);
+    // Observed after ctrl was written (clipped from 100 to the range's 20)
+    // and before mj_step2 (time not yet advanced).
+    assert_eq!(seen.len(), 50);
+    for (i, &(substep, ctrl, time)) in seen.iter().enumerate() {
+        assert_eq!(substep, i);
+        assert_eq!(ctrl, 20.0);
+        assert!((time - i as f64 * 0.001).abs() < 1e-12);
+    }
+    assert!((sim.time() - 0.1).abs() < 1e-12);
+    let part = control.part("p").unwrap();
+    assert_eq!(part.controller().name(), "RECORDER");
+    assert!(control
+        .part("arm")
+        .unwrap_err()
+        .to_string()
+        .contains("\"arm\"; the parts are: p"));
+}
+
+#[test]
+fn the_substep_count_is_floored_in_f64() {
+    let sim = arm_at_home();
+    let arm =
+        JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
+    let control = ControlLoop::with_control_freq(
+        &sim,
+        vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
+        30.0,
+    )
+    .unwrap();
+    // (1/30) / 0.002 = 16.67 -> 16
+    assert_eq!(control.substeps(), 16);
+}
+
+#[test]
+fn bad_actions_run_nothing() {
+    let mut sim = arm_at_home();
+    let arm =
+        JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
+    let mut control = ControlLoop::new(
+        &sim,
+        vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
+    )
+    .unwrap();
+    let qpos = sim.qpos().to_vec();
+    assert!(matches!(
+        control.policy_step(&mut sim, &[0.0; 6]),
+        Err(Error::WrongLength {
+            expected: 7,
+            got: 6,
+            ..
+        })
+    ));
+    let mut action = [0.0; 7];
+    action[6] = f64::NAN;
+    assert!(matches!(
+        control.policy_step(&mut sim, &action),
+        Err(Error::NonFinite { index: 6, .. })
+    ));
+    assert_eq!(sim.time(), 0.0);
+    assert_eq!(sim.qpos(), &qpos[..]);
+    assert_eq!(control.policy_steps(), 0);
+}
+
+#[test]
+fn actuators_of_no_part_keep_their_ctrl() {
+    let mut sim = arm_at_home();
+    let arm = JointVelocityController::new(&sim, &ARM_JOINTS[..6], JointVelocityConfig::default())
+        .unwrap();
+    let mut control = ControlLoop::new(
+        &sim,
+        vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
+    )
+    .unwrap();
+    sim.ctrl_mut()[6] = 1.25;
+    for _ in 0..3 {
+        control.policy_step(&mut sim, &[0.1; 6]).unwrap();
+    }
+    assert_eq!(sim.ctrl()[6], 1.25);
+    assert!(sim.ctrl()[..6].iter().all(|c| *c != 0.0));
+}
+
+#[test]
+fn rk4_models_are_rejected() {
+    let xml = std::fs::read_to_string(common::ARM7)
+        .unwrap()
+        .replace("integrator=\"Euler\"", "integrator=\"RK4\"");
+    let sim = MjSim::from_xml_str(&xml).unwrap();
+    let arm =
+        JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
+    let err = ControlLoop::new(
+        &sim,
+        vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
+    )
+    .unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("RK4") && msg.contains("mj_step1"), "{msg}");
+}
+
+#[test]
+fn invalid_loops_are_errors() {
+    let sim = arm_at_home();
+    let arm = || {
+        Box::new(
+            JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default())
+                .unwrap(),
+        ) as Box<dyn Controller>
+    };
+    let msg = ControlLoop::new(&sim, vec![("a".into(), arm()), ("b".into(), arm())])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("both drive actuator \"torq_j1\""), "{msg}");
+    let msg = ControlLoop::with_control_freq(&sim, vec![("a".into(), arm())], 1000.0)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("faster than the physics"), "{msg}");
+    assert!(ControlLoop::new(&sim, vec![]).is_err());
+    let slow = JointVelocityController::new(
+        &sim,
+        &ARM_JOINTS[..3],
+        JointVelocityConfig {
+            policy_freq: 10.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let fast = JointVelocityController::new(&sim, &ARM_JOINTS[3..], JointVelocityConfig::default())
+        .unwrap();
+    let msg = ControlLoop::new(
+        &sim,
+        vec![
+            ("a".into(), Box::new(slow) as Box<dyn Controller>),
+            ("b".into(), Box::new(fast)),
+        ],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(msg.contains("policy_freq"), "{msg}");
+}
+
+#[test]
+fn a_mujoco_error_mid_step_comes_back_as_an_error() {
+    // Too small a stack: MuJoCo fails inside mj_step1/mj_step2 once the
+    // contact between the boxes is found; the loop returns it.
+    let xml = r#"<mujoco><size nstack="200"/><option timestep="0.002"/>
+      <worldbody><geom type="plane" size="5 5 0.1"/>
+        <body pos="0 0 0.5"><joint name="drop" type="slide" axis="0 0 1"/><geom type="box" size="0.1 0.1 0.1"/></body>
+        <body pos="0.05 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+      </worldbody>
+      <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#;
+    let mut sim = MjSim::from_xml_str(xml).unwrap();
+    let c = JointVelocityController::new(&sim, &["drop"], JointVelocityConfig::default()).unwrap();
+    let mut control = ControlLoop::new(
+        &sim,
+        vec![("lift".into(), Box::new(c) as Box<dyn Controller>)],
+    )
+    .unwrap();
+    let err = (0..100).find_map(|_| control.policy_step(&mut sim, &[0.0]).err());
+    assert!(
+        matches!(&err, Some(Error::Mujoco { message, .. }) if message.contains("Stack overflow")),
+        "{err:?}"
+    );
+    assert!(matches!(
+        control.policy_step(&mut sim, &[0.0]),
+        Err(Error::Poisoned { .. })
+    ));
+}
