@@ -2,6 +2,9 @@
 //!
 //! - [`JointVelocityController`]: robosuite's `JointVelocityController`, for
 //!   arm, torso and head parts (SPEC sections 1-3).
+//! - [`MobileBaseJointVelocityController`] and
+//!   [`LegacyMobileBaseJointVelocityController`]: robosuite's holonomic base
+//!   controllers (SPEC sections 4-5).
 //! - [`Controller`]: the interface the control loop drives.
 //! - [`ActionScaler`], [`RingBuffer`], [`LinearInterpolator`]: robosuite's
 //!   `scale_action`, `RingBuffer` and `LinearInterpolator`.
@@ -12,12 +15,17 @@
 
 mod interpolator;
 mod joint_velocity;
+mod mobile_base;
 mod ring_buffer;
 mod scaling;
 
 pub use interpolator::LinearInterpolator;
 pub use joint_velocity::{
     Interpolation, JointVelocityConfig, JointVelocityController, VelocityLimits,
+};
+pub use mobile_base::{
+    yaw_of, ImpedanceMode, LegacyMobileBaseJointVelocityController, MobileBaseConfig,
+    MobileBaseJointVelocityController,
 };
 pub use ring_buffer::RingBuffer;
 pub use scaling::{ActionScaler, ScalarOrList};

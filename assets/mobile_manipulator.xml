@@ -1,0 +1,99 @@
+<!--
+  mobile_manipulator: the arm7 arm (names prefixed robot0_) mounted on the
+  holonomic base of mobile_base.xml (names prefixed mobilebase0_, so its frame
+  site is mobilebase0_center, robosuite's "{naming_prefix}center"). The arm's
+  link0 sits on the front half of the chassis top. Kinematics, inertias,
+  limits and actuators of both parts are those of arm7.xml and
+  mobile_base.xml; see the comments there for their sources.
+-->
+<mujoco model="mobile_manipulator">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.002" gravity="0 0 -9.81" integrator="Euler"/>
+
+  <default>
+    <default class="robot0_arm">
+      <joint type="hinge" axis="0 0 1" damping="0.1" armature="0.5"/>
+      <geom type="capsule" contype="0" conaffinity="0" rgba="0.92 0.92 0.95 1"/>
+      <default class="robot0_wrist">
+        <joint armature="0.1"/>
+      </default>
+    </default>
+  </default>
+
+  <worldbody>
+    <light pos="0 0 4" dir="0 0 -1"/>
+    <geom name="floor" type="plane" size="10 10 0.05" rgba="0.3 0.3 0.3 1"/>
+    <body name="mobilebase0_base" pos="0 0 0.175">
+      <joint name="mobilebase0_joint_mobile_forward" type="slide" axis="1 0 0" frictionloss="10" damping="1"/>
+      <joint name="mobilebase0_joint_mobile_side" type="slide" axis="0 1 0" frictionloss="10" damping="1"/>
+      <joint name="mobilebase0_joint_mobile_yaw" type="hinge" axis="0 0 1" frictionloss="5" damping="1"/>
+      <inertial pos="0 0 0" mass="40" diaginertia="1.408 1.408 2.4"/>
+      <geom name="mobilebase0_chassis" type="box" size="0.3 0.3 0.125" contype="0" conaffinity="0" rgba="0.2 0.2 0.25 1"/>
+      <site name="mobilebase0_center" pos="0 0 0" size="0.02"/>
+    <body name="robot0_link0" childclass="robot0_arm" pos="0.15 0 0.125">
+          <geom name="robot0_link0_geom" fromto="0 0 0.03 0 0 0.2" size="0.07"/>
+          <body name="robot0_link1" pos="0 0 0.333">
+            <inertial pos="3.875e-3 2.081e-3 -4.762e-2" mass="4.970684"
+                      fullinertia="0.70337 0.70661 0.009117 -1.39e-4 6.772e-3 1.9169e-2"/>
+            <joint name="robot0_joint1" range="-2.8973 2.8973"/>
+            <geom name="robot0_link1_geom" fromto="0 0 -0.13 0 0 0" size="0.06"/>
+            <body name="robot0_link2" quat="0.70710678 -0.70710678 0 0">
+              <inertial pos="-3.141e-3 -2.872e-2 3.495e-3" mass="0.646926"
+                        fullinertia="7.962e-3 2.811e-2 2.5995e-2 -3.925e-3 1.0254e-2 7.04e-4"/>
+              <joint name="robot0_joint2" range="-1.7628 1.7628"/>
+              <geom name="robot0_link2_geom" fromto="0 0 0 0 -0.2 0" size="0.06"/>
+              <body name="robot0_link3" pos="0 -0.316 0" quat="0.70710678 0.70710678 0 0">
+                <inertial pos="2.7518e-2 3.9252e-2 -6.6502e-2" mass="3.228604"
+                          fullinertia="3.7242e-2 3.6155e-2 1.083e-2 -4.761e-3 -1.1396e-2 -1.2805e-2"/>
+                <joint name="robot0_joint3" range="-2.8973 2.8973"/>
+                <geom name="robot0_link3_geom" fromto="0 0 -0.12 0.0825 0 0" size="0.055"/>
+                <body name="robot0_link4" pos="0.0825 0 0" quat="0.70710678 0.70710678 0 0">
+                  <inertial pos="-5.317e-2 1.04419e-1 2.7454e-2" mass="3.587895"
+                            fullinertia="2.5853e-2 1.9552e-2 2.8323e-2 7.796e-3 -1.332e-3 8.641e-3"/>
+                  <joint name="robot0_joint4" range="-3.0718 -0.0698"/>
+                  <geom name="robot0_link4_geom" fromto="0 0 0 -0.0825 0.25 0" size="0.055"/>
+                  <body name="robot0_link5" pos="-0.0825 0.384 0" quat="0.70710678 -0.70710678 0 0">
+                    <inertial pos="-1.1953e-2 4.1065e-2 -3.8437e-2" mass="1.225946"
+                              fullinertia="3.5549e-2 2.9474e-2 8.627e-3 -2.117e-3 -4.037e-3 2.29e-4"/>
+                    <joint name="robot0_joint5" class="robot0_wrist" range="-2.8973 2.8973"/>
+                    <geom name="robot0_link5_geom" fromto="0 0 -0.25 0 0 0" size="0.05"/>
+                    <body name="robot0_link6" quat="0.70710678 0.70710678 0 0">
+                      <inertial pos="6.0149e-2 -1.4117e-2 -1.0517e-2" mass="1.666555"
+                                fullinertia="1.964e-3 4.354e-3 5.433e-3 1.09e-4 -1.158e-3 3.41e-4"/>
+                      <joint name="robot0_joint6" class="robot0_wrist" range="-0.0175 3.7525"/>
+                      <geom name="robot0_link6_geom" fromto="0 0 0 0.088 0 0" size="0.045"/>
+                      <body name="robot0_link7" pos="0.088 0 0" quat="0.70710678 0.70710678 0 0">
+                        <inertial pos="1.0517e-2 -4.252e-3 6.1597e-2" mass="0.735522"
+                                  fullinertia="1.2516e-2 1.0027e-2 4.815e-3 -4.28e-4 -1.196e-3 -7.41e-4"/>
+                        <joint name="robot0_joint7" class="robot0_wrist" range="-2.8973 2.8973"/>
+                        <geom name="robot0_link7_geom" type="cylinder" fromto="0 0 0 0 0 0.107" size="0.04"/>
+                        <site name="robot0_flange" pos="0 0 0.107" size="0.01"/>
+                      </body>
+                    </body>
+                  </body>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <velocity name="mobilebase0_actuator_mobile_forward" joint="mobilebase0_joint_mobile_forward" kv="1500" ctrlrange="-1 1" forcerange="-600 600"/>
+    <velocity name="mobilebase0_actuator_mobile_side" joint="mobilebase0_joint_mobile_side" kv="1500" ctrlrange="-1 1" forcerange="-600 600"/>
+    <velocity name="mobilebase0_actuator_mobile_yaw" joint="mobilebase0_joint_mobile_yaw" kv="1000" ctrlrange="-1.5 1.5" forcerange="-600 600"/>
+    <motor name="robot0_torq_j1" joint="robot0_joint1" ctrlrange="-87 87"/>
+    <motor name="robot0_torq_j2" joint="robot0_joint2" ctrlrange="-87 87"/>
+    <motor name="robot0_torq_j3" joint="robot0_joint3" ctrlrange="-87 87"/>
+    <motor name="robot0_torq_j4" joint="robot0_joint4" ctrlrange="-87 87"/>
+    <motor name="robot0_torq_j5" joint="robot0_joint5" ctrlrange="-12 12"/>
+    <motor name="robot0_torq_j6" joint="robot0_joint6" ctrlrange="-12 12"/>
+    <motor name="robot0_torq_j7" joint="robot0_joint7" ctrlrange="-12 12"/>
+  </actuator>
+
+  <keyframe>
+    <!-- base at the origin, arm in its "ready" pose -->
+    <key name="home" qpos="0 0 0 0 -0.785398 0 -2.356194 0 1.570796 0.785398"/>
+  </keyframe>
+</mujoco>
