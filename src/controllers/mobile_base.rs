@@ -366,20 +366,13 @@ impl MobileBaseJointVelocityController {
             ImpedanceMode::Fixed => action,
             ImpedanceMode::VariableKp => {
                 let (kp, vel) = action.split_at(n);
-                for i in 0..n {
-                    self.kp[i] = kp[i].max(self.kp_min[i]).min(self.kp_max[i]);
-                    self.kd[i] = 2.0 * self.kp[i].sqrt();
-                }
+                self.update_gains(kp, None);
                 vel
             }
             ImpedanceMode::Variable => {
                 let (damping, rest) = action.split_at(n);
                 let (kp, vel) = rest.split_at(n);
-                for i in 0..n {
-                    self.kp[i] = kp[i].max(self.kp_min[i]).min(self.kp_max[i]);
-                    let ratio = damping[i].max(self.damping_min[i]).min(self.damping_max[i]);
-                    self.kd[i] = 2.0 * self.kp[i].sqrt() * ratio;
-                }
+                self.update_gains(kp, Some(damping));
                 vel
             }
         };
@@ -400,6 +393,19 @@ impl MobileBaseJointVelocityController {
             }
         }
         self.has_goal = true;
+    }
+
+    /// `kp = clip(kp, kp_limits)`, `kd = 2 sqrt(kp) clip(damping,
+    /// damping_ratio_limits)` (`variable_kp`: `kd = 2 sqrt(kp)`).
+    fn update_gains(&mut self, kp: &[f64], damping: Option<&[f64]>) {
+        for (i, &k) in kp.iter().enumerate() {
+            self.kp[i] = k.max(self.kp_min[i]).min(self.kp_max[i]);
+            let root = 2.0 * self.kp[i].sqrt();
+            self.kd[i] = match damping {
+                Some(d) => root * d[i].max(self.damping_min[i]).min(self.damping_max[i]),
+                None => root,
+            };
+        }
     }
 
     /// The actuator controls for one substep (robosuite's `run_controller`):
