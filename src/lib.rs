@@ -17,3 +17,8 @@ pub mod sim;
 pub use control_loop::ControlLoop;
 pub use error::{ElementKind, Error, Result};
 pub use sim::{MjModel, MjSim};
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
