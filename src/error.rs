@@ -124,6 +124,28 @@ pub enum Error {
         reason: String,
     },
 
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+
+    /// An input file (e.g. an actions CSV) has a bad entry.
+    #[error("{path}: line {line}, column {column}: {reason}")]
+    BadInput {
+        /// The file.
+        path: String,
+        /// 1-based line number.
+        line: usize,
+        /// 1-based column number.
+        column: usize,
+        /// What is wrong.
+        reason: String,
+    },
+
     /// A controller was called with a sim of another model than the one it
     /// was built for.
     #[error(

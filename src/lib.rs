@@ -7,12 +7,18 @@
 //!   process: MuJoCo's fatal errors come back as [`Error::Mujoco`].
 //! - [`controllers`]: robosuite's `JointVelocityController` and the
 //!   [`Controller`](controllers::Controller) trait.
+//! - [`config`]: robosuite-format JSON configs and the controller factory.
+//! - [`trace`]: the actions CSV reader and the trace writer.
+//! - [`plot`]: SVG plots of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.
+pub mod config;
 pub mod control_loop;
 pub mod controllers;
 pub mod error;
+pub mod plot;
 pub mod sim;
+pub mod trace;
 
 pub use control_loop::ControlLoop;
 pub use error::{ElementKind, Error, Result};

@@ -3,7 +3,9 @@
 mod common;
 
 use common::{arm_at_home, ARM_JOINTS};
-use mjcontrol::controllers::{Controller, JointVelocityConfig, JointVelocityController};
+use mjcontrol::controllers::{
+    ControlledJoints, Controller, JointVelocityConfig, JointVelocityController,
+};
 use mjcontrol::sim::MjSim;
 use mjcontrol::{ControlLoop, Error, Result};
 
@@ -11,6 +13,7 @@ const PENDULUM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/pendulum.xml
 
 /// A controller that records its calls and returns a fixed output.
 struct Recorder {
+    joints: ControlledJoints,
     output: Vec<f64>,
     actuators: Vec<usize>,
     lo: Vec<f64>,
@@ -20,8 +23,9 @@ struct Recorder {
 }
 
 impl Recorder {
-    fn pendulum(output: f64) -> Self {
+    fn pendulum(sim: &MjSim, output: f64) -> Self {
         Recorder {
+            joints: ControlledJoints::from_joint_names(sim, &["hinge"]).unwrap(),
             output: vec![output],
             actuators: vec![0],
             lo: vec![-20.0],
@@ -51,6 +55,12 @@ impl Controller for Recorder {
     fn policy_freq(&self) -> f64 {
         20.0
     }
+    fn joints(&self) -> &ControlledJoints {
+        &self.joints
+    }
+    fn commanded_velocity(&self) -> &[f64] {
+        &self.output
+    }
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         self.goals.push((sim.time(), action.to_vec()));
         Ok(())
@@ -71,7 +81,7 @@ impl Controller for Recorder {
 fn goals_once_per_policy_step_controls_every_substep_clipped() {
     let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
     let parts: Vec<(String, Box<dyn Controller>)> =
-        vec![("p".into(), Box::new(Recorder::pendulum(100.0)))];
+        vec![("p".into(), Box::new(Recorder::pendulum(&sim, 100.0)))];
     let mut control = ControlLoop::new(&sim, parts).unwrap();
     // floor((1 / 20) / 0.001) = 50
     assert_eq!(control.substeps(), 50);

@@ -483,6 +483,12 @@ impl Controller for JointVelocityController {
     fn policy_freq(&self) -> f64 {
         self.policy_freq
     }
+    fn joints(&self) -> &ControlledJoints {
+        &self.joints
+    }
+    fn commanded_velocity(&self) -> &[f64] {
+        &self.target
+    }
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         JointVelocityController::set_goal(self, sim, action)
     }

@@ -664,6 +664,12 @@ impl Controller for MobileBaseJointVelocityController {
     fn policy_freq(&self) -> f64 {
         self.policy_freq
     }
+    fn joints(&self) -> &ControlledJoints {
+        &self.joints
+    }
+    fn commanded_velocity(&self) -> &[f64] {
+        &self.ctrl
+    }
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         MobileBaseJointVelocityController::set_goal(self, sim, action)
     }
@@ -696,6 +702,12 @@ impl Controller for LegacyMobileBaseJointVelocityController {
     }
     fn policy_freq(&self) -> f64 {
         self.inner.policy_freq()
+    }
+    fn joints(&self) -> &ControlledJoints {
+        &self.inner.joints
+    }
+    fn commanded_velocity(&self) -> &[f64] {
+        &self.inner.ctrl
     }
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         self.inner.set_goal(sim, action)

@@ -59,6 +59,15 @@ pub trait Controller: Send {
     /// The policy frequency in Hz the controller was configured for.
     fn policy_freq(&self) -> f64;
 
+    /// The joints the controller drives, with their actuators.
+    fn joints(&self) -> &ControlledJoints;
+
+    /// The joint velocities the controller asked for in its last
+    /// [`run_controller`](Self::run_controller), one per joint: the
+    /// velocity target of the joint velocity PID, the ctrl of a base's
+    /// velocity actuators.
+    fn commanded_velocity(&self) -> &[f64];
+
     /// Takes a new action (once per policy step).
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()>;
 

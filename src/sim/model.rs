@@ -507,6 +507,32 @@ impl MjModel {
         Ok(usize::try_from(model_array!(self, actuator_trnid, nu, 2)[2 * id]).ok())
     }
 
+    /// What kind of MJCF actuator `id` is, from its gain and bias:
+    /// `"motor"`, `"position"`, `"velocity"` or `"general"`.
+    pub fn actuator_kind(&self, id: usize) -> Result<&'static str> {
+        let id = self.check_index(ElementKind::Actuator, id)?;
+        let dyn_type = model_array!(self, actuator_dyntype, nu)[id] as u32;
+        let gain_type = model_array!(self, actuator_gaintype, nu)[id] as u32;
+        let bias_type = model_array!(self, actuator_biastype, nu)[id] as u32;
+        let gain =
+            &model_array!(self, actuator_gainprm, nu, sys::mjNGAIN as usize)[10 * id..10 * id + 10];
+        let bias =
+            &model_array!(self, actuator_biasprm, nu, sys::mjNGAIN as usize)[10 * id..10 * id + 10];
+        if dyn_type != sys::mjDYN_NONE || gain_type != sys::mjGAIN_FIXED {
+            return Ok("general");
+        }
+        Ok(match bias_type {
+            sys::mjBIAS_NONE if gain[0] == 1.0 => "motor",
+            sys::mjBIAS_AFFINE if bias[0] == 0.0 && bias[1] == -gain[0] && bias[2] == 0.0 => {
+                "position"
+            }
+            sys::mjBIAS_AFFINE if bias[0] == 0.0 && bias[1] == 0.0 && bias[2] == -gain[0] => {
+                "velocity"
+            }
+            _ => "general",
+        })
+    }
+
     /// The first gear ratio of actuator `id` (`actuator_gear[0]`).
     pub fn actuator_gear(&self, id: usize) -> Result<f64> {
         let id = self.check_index(ElementKind::Actuator, id)?;

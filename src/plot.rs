@@ -1,0 +1,301 @@
+//! SVG plots of a trace: per joint, measured and commanded velocity; per
+//! part, the controls; for a base, its path in the x-y plane. SVG text
+//! needs no system fonts.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use plotters::prelude::*;
+
+use crate::config::{ControllerConfig, ControllerKind};
+use crate::error::{Error, Result};
+use crate::sim::{MjModel, MjSim};
+use crate::trace::Trace;
+
+/// Points per series at most; longer series are thinned evenly.
+const MAX_POINTS: usize = 1500;
+
+/// A named line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// Chart title.
+    pub title: String,
+    /// x axis label.
+    pub x_label: String,
+    /// y axis label.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+}
+
+/// What lets a plot name and interpret the trace's columns: the model, the
+/// controller config, and optionally the actions that were replayed (to
+/// show the commanded velocities of torque-driven joints).
+pub struct PlotContext<'a> {
+    /// The model the trace was recorded on.
+    pub model: Arc<MjModel>,
+    /// The controller config of the run.
+    pub config: &'a ControllerConfig,
+    /// One action row per policy step, as replayed.
+    pub actions: Option<&'a [Vec<f64>]>,
+}
+
+fn panel(title: String, y_label: &str, series: Vec<Series>) -> Panel {
+    Panel {
+        title,
+        x_label: "time [s]".to_owned(),
+        y_label: y_label.to_owned(),
+        series,
+    }
+}
+
+/// The charts for `trace`. Without a context: all joint velocities in one
+/// chart and all controls in another. With one: a chart per controlled
+/// joint (measured velocity, and the commanded one where known: from the
+/// replayed controllers when actions are given, else the ctrl of a base's
+/// velocity actuators), a controls chart per part, and the base's path.
+pub fn trace_panels(trace: &Trace, context: Option<PlotContext>) -> Result<Vec<Panel>> {
+    let time: Vec<f64> = trace.rows.iter().map(|r| r.time).collect();
+    let column = |f: &dyn Fn(&crate::trace::TraceRow) -> f64| -> Vec<(f64, f64)> {
+        trace
+            .rows
+            .iter()
+            .zip(&time)
+            .map(|(r, &t)| (t, f(r)))
+            .collect()
+    };
+    let Some(context) = context else {
+        let qvel = (0..trace.nv)
+            .map(|i| Series {
+                label: format!("qvel_{i}"),
+                points: column(&|r| r.qvel[i]),
+            })
+            .collect();
+        let ctrl = (0..trace.nu)
+            .map(|i| Series {
+                label: format!("ctrl_{i}"),
+                points: column(&|r| r.ctrl[i]),
+            })
+            .collect();
+        return Ok(vec![
+            panel("joint velocities".into(), "qvel", qvel),
+            panel("controls".into(), "ctrl", ctrl),
+        ]);
+    };
+
+    let mut sim = MjSim::new(context.model)?;
+    if (sim.nq(), sim.nv(), sim.nu()) != (trace.nq, trace.nv, trace.nu) {
+        return Err(Error::Config {
+            field: "trace".to_owned(),
+            reason: format!(
+                "the trace has nq, nv, nu = {}, {}, {} but the model {}, {}, {}",
+                trace.nq,
+                trace.nv,
+                trace.nu,
+                sim.nq(),
+                sim.nv(),
+                sim.nu()
+            ),
+        });
+    }
+    let mut parts = context.config.build(&sim)?;
+    let base_site = context
+        .config
+        .parts
+        .iter()
+        .find_map(|p| match &p.controller {
+            ControllerKind::MobileBase(c) | ControllerKind::LegacyMobileBase(c) => {
+                Some(c.center_site_name())
+            }
+            ControllerKind::JointVelocity(_) => None,
+        });
+    let base_site = base_site.map(|name| sim.site_id(&name)).transpose()?;
+    let mut commanded: Vec<Vec<Vec<(f64, f64)>>> = parts
+        .iter()
+        .map(|(_, c)| vec![Vec::new(); c.joints().len()])
+        .collect();
+    let mut path = Vec::new();
+    let action_dim: usize = parts.iter().map(|(_, c)| c.control_dim()).sum();
+    for row in &trace.rows {
+        sim.qpos_mut().copy_from_slice(&row.qpos);
+        sim.qvel_mut().copy_from_slice(&row.qvel);
+        sim.forward()?;
+        if let Some(site) = base_site {
+            let p = sim.site_xpos(site)?;
+            path.push((p[0], p[1]));
+        }
+        let Some(actions) = context.actions else {
+            continue;
+        };
+        let action = actions.get(row.policy_step).ok_or_else(|| Error::Config {
+            field: "actions".to_owned(),
+            reason: format!(
+                "the trace has policy step {} but there are only {} action rows",
+                row.policy_step,
+                actions.len()
+            ),
+        })?;
+        if action.len() != action_dim {
+            return Err(Error::WrongLength {
+                what: "action row".into(),
+                expected: action_dim,
+                got: action.len(),
+            });
+        }
+        let mut offset = 0;
+        for (k, (_, controller)) in parts.iter_mut().enumerate() {
+            let dim = controller.control_dim();
+            if row.substep == 0 {
+                controller.set_goal(&sim, &action[offset..offset + dim])?;
+            }
+            controller.run_controller(&sim)?;
+            for (i, v) in controller.commanded_velocity().iter().enumerate() {
+                commanded[k][i].push((row.time, *v));
+            }
+            offset += dim;
+        }
+    }
+
+    let mut panels = Vec::new();
+    for (k, (name, controller)) in parts.iter().enumerate() {
+        let joints = controller.joints();
+        let is_base = base_site.is_some() && context.config.parts[k].name == "base";
+        for i in 0..joints.len() {
+            let (dof, act) = (joints.dofs[i], joints.actuators[i]);
+            let mut series = vec![Series {
+                label: "measured".into(),
+                points: column(&|r| r.qvel[dof]),
+            }];
+            if context.actions.is_some() {
+                series.push(Series {
+                    label: "commanded".into(),
+                    points: std::mem::take(&mut commanded[k][i]),
+                });
+            } else if is_base {
+                series.push(Series {
+                    label: "commanded (ctrl)".into(),
+                    points: column(&|r| r.ctrl[act]),
+                });
+            }
+            panels.push(panel(
+                format!("{name}: {} velocity", joints.names[i]),
+                "qvel",
+                series,
+            ));
+        }
+        let ctrl = (0..joints.len())
+            .map(|i| {
+                let act = joints.actuators[i];
+                Series {
+                    label: sim
+                        .actuator_name(act)
+                        .unwrap_or_else(|_| format!("ctrl_{act}")),
+                    points: column(&|r| r.ctrl[act]),
+                }
+            })
+            .collect();
+        panels.push(panel(format!("{name}: controls"), "ctrl", ctrl));
+    }
+    if !path.is_empty() {
+        panels.push(Panel {
+            title: "base path".into(),
+            x_label: "x [m]".into(),
+            y_label: "y [m]".into(),
+            series: vec![Series {
+                label: "centre site".into(),
+                points: path,
+            }],
+        });
+    }
+    Ok(panels)
+}
+
+fn thin(points: &[(f64, f64)]) -> impl Iterator<Item = (f64, f64)> + '_ {
+    let step = points.len().div_ceil(MAX_POINTS).max(1);
+    points.iter().copied().step_by(step)
+}
+
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-6);
+    (lo - pad, hi + pad)
+}
+
+const COLOURS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+/// Draws `panels` in a two-column grid into an SVG file.
+pub fn render_svg(path: &Path, title: &str, panels: &[Panel]) -> Result<()> {
+    let plot_error = |e: &dyn std::fmt::Display| Error::Io {
+        path: path.display().to_string(),
+        message: format!("cannot draw the plot: {e}"),
+    };
+    let rows = panels.len().div_ceil(2).max(1) as u32;
+    let root = SVGBackend::new(path, (1400, 60 + 320 * rows)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_error(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 24))
+        .map_err(|e| plot_error(&e))?;
+    let cells = root.split_evenly((rows as usize, 2));
+    for (panel, area) in panels.iter().zip(cells.iter()) {
+        let all = || panel.series.iter().flat_map(|s| s.points.iter());
+        let (x0, x1) = bounds(all().map(|p| p.0));
+        let (y0, y1) = bounds(all().map(|p| p.1));
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(32)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| plot_error(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc(panel.x_label.as_str())
+            .y_desc(panel.y_label.as_str())
+            .draw()
+            .map_err(|e| plot_error(&e))?;
+        for (i, series) in panel.series.iter().enumerate() {
+            let colour = COLOURS[i % COLOURS.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    thin(&series.points),
+                    colour.stroke_width(2),
+                ))
+                .map_err(|e| plot_error(&e))?
+                .label(series.label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| plot_error(&e))?;
+    }
+    root.present().map_err(|e| plot_error(&e))?;
+    Ok(())
+}
