@@ -166,10 +166,10 @@ pub fn trace_panels(trace: &Trace, context: Option<PlotContext>) -> Result<Vec<P
     }
 
     let mut panels = Vec::new();
-    for (k, (name, controller)) in parts.iter().enumerate() {
+    for ((name, controller), commanded) in parts.iter().zip(&mut commanded) {
         let joints = controller.joints();
-        let is_base = base_site.is_some() && context.config.parts[k].name == "base";
-        for i in 0..joints.len() {
+        let is_base = base_site.is_some() && name == "base";
+        for (i, commanded) in commanded.iter_mut().enumerate() {
             let (dof, act) = (joints.dofs[i], joints.actuators[i]);
             let mut series = vec![Series {
                 label: "measured".into(),
@@ -178,7 +178,7 @@ pub fn trace_panels(trace: &Trace, context: Option<PlotContext>) -> Result<Vec<P
             if context.actions.is_some() {
                 series.push(Series {
                     label: "commanded".into(),
-                    points: std::mem::take(&mut commanded[k][i]),
+                    points: std::mem::take(commanded),
                 });
             } else if is_base {
                 series.push(Series {
