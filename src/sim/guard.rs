@@ -92,7 +92,7 @@ pub(crate) fn run(
     let message = unsafe { CStr::from_ptr(buf.as_ptr().cast()) };
     Err(Error::Mujoco {
         call: name,
-        message: message.to_string_lossy().trim().to_owned(),
+        message: one_line(&message.to_string_lossy()),
     })
 }
 
@@ -108,15 +108,28 @@ pub(crate) fn take_printed_warnings() -> Option<(usize, String)> {
     }
     // SAFETY: n > 0, so the buffer holds a NUL-terminated string (above).
     let text = unsafe { CStr::from_ptr(buf.as_ptr().cast()) };
-    Some((n as usize, text.to_string_lossy().trim().to_owned()))
+    Some((n as usize, one_line(&text.to_string_lossy())))
 }
 
-/// Turns a C string buffer (NUL-terminated or full) into a trimmed String.
+/// Turns a C string buffer (NUL-terminated or full) into a one-line String.
 pub(crate) fn buffer_text(buf: &[c_char]) -> String {
     let bytes: Vec<u8> = buf
         .iter()
         .take_while(|&&c| c != 0)
         .map(|&c| c as u8)
         .collect();
-    String::from_utf8_lossy(&bytes).trim().to_owned()
+    one_line(&String::from_utf8_lossy(&bytes))
+}
+
+/// MuJoCo's messages span lines ("XML Error: ..." then "Element 'joint',
+/// line 3"); this crate's errors are one line: the lines joined with "; ".
+fn one_line(text: &str) -> String {
+    let mut out = String::new();
+    for line in text.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        if !out.is_empty() {
+            out.push_str(if out.ends_with(':') { " " } else { "; " });
+        }
+        out.push_str(line);
+    }
+    out
 }
