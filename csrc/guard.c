@@ -7,9 +7,9 @@
  * Rules that keep this sound:
  * - Only C runs between setjmp and longjmp (MuJoCo's own C code, and the
  *   trampolines below); no Rust frame is ever jumped over.
- * - The handler is installed for the duration of one guarded call and the
- *   previous handlers are restored afterwards, so a MuJoCo error raised
- *   outside a guarded call can never jump into a dead frame.
+ * - guard_jmp points at a live frame only during a guarded call; a MuJoCo
+ *   error raised outside one (none of mjcontrol's unguarded calls raise any)
+ *   aborts with MuJoCo's message instead of jumping into a dead frame.
  * - MuJoCo's model compiler installs its own (C++ exception) handlers while it
  *   runs and restores ours when done; this nests.
  * - After a longjmp out of a simulation call the mjData is left inconsistent
@@ -18,6 +18,7 @@
  */
 #include <setjmp.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <mujoco/mujoco.h>
@@ -42,8 +43,13 @@ static _Thread_local int guard_nwarning = 0;
 
 static void on_error(const char* msg) {
   snprintf(guard_error, sizeof guard_error, "%s", msg ? msg : "(no message)");
-  /* Installed only while guard_jmp points at a live frame (see guarded). */
-  longjmp(*guard_jmp, 1);
+  if (guard_jmp) {
+    longjmp(*guard_jmp, 1);
+  }
+  /* Outside a guarded call (no MuJoCo call of mjcontrol's raises errors
+   * there): do what MuJoCo would have done, without waiting for Enter. */
+  fprintf(stderr, "MuJoCo error outside a guarded call: %s\n", guard_error);
+  abort();
 }
 
 static void on_warning(const char* msg) {
@@ -52,24 +58,29 @@ static void on_warning(const char* msg) {
 }
 
 /* Runs fn(ctx) with the guard's handlers; returns 0, or 1 with MuJoCo's
- * message in err (NUL-terminated, truncated to err_len). */
+ * message in err (NUL-terminated, truncated to err_len).
+ *
+ * The handlers are installed on first use on a thread (and again whenever
+ * something else replaced them) and then stay: reading MuJoCo's thread-local
+ * handler costs one call, setting and restoring both on every call cost
+ * four, measurable at the ~1 us physics steps of small models. Between
+ * guarded calls guard_jmp is NULL, so a stray MuJoCo error aborts with its
+ * message instead of jumping into a dead frame. */
 static int guarded(void (*fn)(void*), void* ctx, char* err, int err_len) {
   jmp_buf here;
   jmp_buf* saved_jmp = guard_jmp;
-  mjcg_handler saved_error = _mjPRIVATE__get_tls_error_fn();
-  mjcg_handler saved_warning = _mjPRIVATE__get_tls_warning_fn();
   volatile int failed = 0;
 
+  if (_mjPRIVATE__get_tls_error_fn() != on_error) {
+    _mjPRIVATE__set_tls_error_fn(on_error);
+    _mjPRIVATE__set_tls_warning_fn(on_warning);
+  }
   guard_jmp = &here;
-  _mjPRIVATE__set_tls_error_fn(on_error);
-  _mjPRIVATE__set_tls_warning_fn(on_warning);
   if (setjmp(here) == 0) {
     fn(ctx);
   } else {
     failed = 1;
   }
-  _mjPRIVATE__set_tls_error_fn(saved_error);
-  _mjPRIVATE__set_tls_warning_fn(saved_warning);
   guard_jmp = saved_jmp;
 
   if (failed && err && err_len > 0) {
@@ -164,6 +175,31 @@ static void do_full_m(void* p) {
 int mjcg_full_m(const mjModel* m, mjtNum* dst, const mjtNum* M, char* err, int err_len) {
   full_m_call c = {m, dst, M};
   return guarded(do_full_m, &c, err, err_len);
+}
+
+typedef struct {
+  const mjModel* m;
+  mjData* d;
+  const mjtNum* ctrl;
+  int steps;
+} open_loop_call;
+
+static void do_open_loop(void* p) {
+  open_loop_call* c = p;
+  int nu = c->m->nu;
+  for (int i = 0; i < c->steps; i++) {
+    mj_step1(c->m, c->d);
+    memcpy(c->d->ctrl, c->ctrl + (size_t)i * (size_t)nu, (size_t)nu * sizeof(mjtNum));
+    mj_step2(c->m, c->d);
+  }
+}
+
+/* `steps` physics steps, each mj_step1, ctrl = the next nu values of
+ * `ctrl`, mj_step2: the physics alone, under one guard for all steps. */
+int mjcg_open_loop(const mjModel* m, mjData* d, const mjtNum* ctrl, int steps, char* err,
+                   int err_len) {
+  open_loop_call c = {m, d, ctrl, steps};
+  return guarded(do_open_loop, &c, err, err_len);
 }
 
 /* The number of MuJoCo warnings printed through mju_warning on this thread

@@ -54,8 +54,11 @@ fn count_policy_steps(model: &str, config: &str, action: &[f64]) -> u64 {
     for k in 0..100 {
         // A different action each step, so every code path of set_goal runs.
         let scale = (k as f64 * 0.1).sin();
-        let action: [f64; 10] = std::array::from_fn(|i| action.get(i).copied().unwrap_or(0.0) * scale);
-        control.policy_step(&mut sim, &action[..control.action_dim()]).unwrap();
+        let action: [f64; 10] =
+            std::array::from_fn(|i| action.get(i).copied().unwrap_or(0.0) * scale);
+        control
+            .policy_step(&mut sim, &action[..control.action_dim()])
+            .unwrap();
     }
     let counted = allocations() - before;
     assert!((sim.time() - 101.0 * 0.05).abs() < 1e-9);
@@ -70,12 +73,19 @@ fn policy_steps_do_not_allocate() {
     assert_eq!(allocations() - before, 1);
     drop(v);
 
-    let arm = count_policy_steps("arm7.xml", "arm.json", &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1]);
+    let arm = count_policy_steps(
+        "arm7.xml",
+        "arm.json",
+        &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1],
+    );
     assert_eq!(arm, 0, "allocations in 100 arm policy steps");
     let manipulator = count_policy_steps(
         "mobile_manipulator.xml",
         "mobile_manipulator.json",
         &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1, 0.5, -0.2, 0.3],
     );
-    assert_eq!(manipulator, 0, "allocations in 100 mobile manipulator policy steps");
+    assert_eq!(
+        manipulator, 0,
+        "allocations in 100 mobile manipulator policy steps"
+    );
 }

@@ -396,3 +396,35 @@ fn mass_matrix_of_the_pendulum_is_m_l_squared() {
     assert!((m[0] - expected).abs() < 1e-9, "{}", m[0]);
     assert!(sim.full_mass_matrix(&mut [0.0; 2]).is_err());
 }
+
+#[test]
+fn open_loop_stepping_equals_stepping_by_hand() {
+    let ctrl: Vec<f64> = (0..50).map(|i| (i as f64 * 0.3).sin() * 5.0).collect();
+    let mut by_hand = pendulum();
+    by_hand.reset_to_keyframe("tilted").unwrap();
+    for &c in &ctrl {
+        by_hand.step1().unwrap();
+        by_hand.set_ctrl(&[c]).unwrap();
+        by_hand.step2().unwrap();
+    }
+    let mut open_loop = pendulum();
+    open_loop.reset_to_keyframe("tilted").unwrap();
+    open_loop.step_open_loop(&ctrl).unwrap();
+    assert_eq!(open_loop.qpos(), by_hand.qpos());
+    assert_eq!(open_loop.qvel(), by_hand.qvel());
+    assert_eq!(open_loop.time(), by_hand.time());
+
+    let arm = MjSim::from_xml_path(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml"));
+    let mut arm = arm.unwrap();
+    assert!(matches!(
+        arm.step_open_loop(&[0.0; 10]),
+        Err(Error::WrongLength { .. })
+    ));
+    let mut bad = [0.0; 14];
+    bad[9] = f64::NAN;
+    assert!(matches!(
+        arm.step_open_loop(&bad),
+        Err(Error::NonFinite { index: 9, .. })
+    ));
+    assert_eq!(arm.time(), 0.0, "nothing ran");
+}

@@ -71,6 +71,14 @@ extern "C" {
         err: *mut c_char,
         len: c_int,
     ) -> c_int;
+    pub(crate) fn mjcg_open_loop(
+        m: *const mjModel,
+        d: *mut mjData,
+        ctrl: *const mjtNum,
+        steps: c_int,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
     pub(crate) fn mjcg_take_warnings(last: *mut c_char, len: c_int) -> c_int;
 }
 

@@ -291,6 +291,44 @@ impl MjSim {
         Ok(())
     }
 
+    /// Steps open loop through a recorded control sequence: for each
+    /// consecutive `nu` values of `ctrl`, `mj_step1`, `data.ctrl = values`,
+    /// `mj_step2`; the physics alone, in one guarded call (so it also serves
+    /// as the bare-physics baseline of the benchmarks). Checked like
+    /// [`set_ctrl`](Self::set_ctrl): a length that is not a multiple of
+    /// `nu`, or a non-finite value, is an error and nothing runs. Warnings
+    /// are examined once, after the last step.
+    pub fn step_open_loop(&mut self, ctrl: &[f64]) -> Result<()> {
+        self.check_usable()?;
+        let nu = self.model.nu();
+        if nu == 0 || ctrl.len() % nu != 0 {
+            return Err(Error::WrongLength {
+                what: format!("open-loop ctrl sequence (a multiple of nu = {nu})"),
+                expected: nu * (ctrl.len() / nu.max(1)).max(1),
+                got: ctrl.len(),
+            });
+        }
+        check_finite("open-loop ctrl sequence", ctrl, ctrl.len())?;
+        let steps = std::ffi::c_int::try_from(ctrl.len() / nu).map_err(|_| Error::WrongLength {
+            what: "open-loop ctrl sequence (too long)".to_owned(),
+            expected: std::ffi::c_int::MAX as usize * nu,
+            got: ctrl.len(),
+        })?;
+        let start_time = self.time();
+        let (m, d, c) = (self.model.as_ptr(), self.data.as_ptr(), ctrl.as_ptr());
+        // SAFETY: valid model and data that belong together; `c` holds
+        // steps * nu values (checked above), which the guard reads nu at a
+        // time into data.ctrl (nu values long).
+        let result = guard::run("mj_step1/mj_step2", |err, len| unsafe {
+            guard::mjcg_open_loop(m, d, c, steps, err, len)
+        });
+        if let Err(Error::Mujoco { message, .. }) = &result {
+            self.poisoned = Some(message.clone());
+        }
+        result?;
+        self.collect_warnings(start_time)
+    }
+
     /// The dense joint-space inertia matrix `M` (`mj_fullM` over `qM`),
     /// `nv * nv` row-major. Valid after [`forward`](Self::forward) or a step.
     pub fn full_mass_matrix(&self, out: &mut [f64]) -> Result<()> {
