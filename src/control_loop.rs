@@ -1,8 +1,8 @@
 //! The policy-step loop (SPEC section 6): robosuite's `Robot.control` inside
 //! `MujocoEnv.step`, with `lite_physics=True`.
 
-use crate::controllers::{check_action, Controller};
-use crate::error::{Error, Result};
+use crate::controllers::Controller;
+use crate::error::{check_values, Error, Result};
 use crate::sim::{Integrator, MjSim};
 
 /// One body part of the robot: a named controller and where its slice of the
@@ -256,7 +256,7 @@ impl ControlLoop {
                 got: sim.id(),
             });
         }
-        check_action("action", action, self.action_dim)?;
+        check_values("action", action, self.action_dim)?;
         for substep in 0..self.substeps {
             sim.step1()?;
             if substep == 0 {

@@ -163,6 +163,26 @@ pub enum Error {
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// Fails unless `values` has `expected` entries, all finite: the check of
+/// every action and ctrl vector that enters the crate.
+pub(crate) fn check_values(what: &str, values: &[f64], expected: usize) -> Result<()> {
+    if values.len() != expected {
+        return Err(Error::WrongLength {
+            what: what.to_owned(),
+            expected,
+            got: values.len(),
+        });
+    }
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(Error::NonFinite {
+            what: what.to_owned(),
+            index,
+            value: values[index],
+        }),
+    }
+}
+
 /// Kinds of MJCF elements that are looked up by name or index.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ElementKind {

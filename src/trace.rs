@@ -19,17 +19,7 @@ use crate::sim::MjSim;
 /// and skipped; blank lines are skipped. A row of another width, a
 /// non-number or a NaN/infinity is an error naming line and column.
 pub fn read_actions(path: &Path, width: usize) -> Result<Vec<Vec<f64>>> {
-    let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: shown.clone(),
-        message: format!("cannot read the actions: {e}"),
-    })?;
-    let bad = |line: usize, column: usize, reason: String| Error::BadInput {
-        path: shown.clone(),
-        line,
-        column,
-        reason,
-    };
+    let (text, bad) = read_input(path, "actions")?;
     let mut rows = Vec::new();
     let mut first = true;
     for (i, line) in text.lines().enumerate() {
@@ -70,6 +60,23 @@ pub fn read_actions(path: &Path, width: usize) -> Result<Vec<Vec<f64>>> {
         rows.push(row);
     }
     Ok(rows)
+}
+
+/// Reads an input CSV whole; returns its text and a maker of errors that
+/// point into it (line, column, reason).
+fn read_input(path: &Path, what: &str) -> Result<(String, impl Fn(usize, usize, String) -> Error)> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: shown.clone(),
+        message: format!("cannot read the {what}: {e}"),
+    })?;
+    let bad = move |line, column, reason| Error::BadInput {
+        path: shown.clone(),
+        line,
+        column,
+        reason,
+    };
+    Ok((text, bad))
 }
 
 /// The trace header for a model with these sizes.
@@ -203,17 +210,7 @@ impl Trace {
     /// Reads a trace written by [`TraceWriter`]; the header must be exactly
     /// the trace format's.
     pub fn read(path: &Path) -> Result<Trace> {
-        let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: shown.clone(),
-            message: format!("cannot read the trace: {e}"),
-        })?;
-        let bad = |line: usize, column: usize, reason: String| Error::BadInput {
-            path: shown.clone(),
-            line,
-            column,
-            reason,
-        };
+        let (text, bad) = read_input(path, "trace")?;
         let mut lines = text.lines();
         let header = lines
             .next()

@@ -1,10 +1,9 @@
 //! robosuite's `JointVelocityController` (SPEC section 2).
 
 use super::{
-    check_action, check_finite, ActionScaler, ControlledJoints, Controller, LinearInterpolator,
-    RingBuffer, ScalarOrList,
+    ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer, ScalarOrList,
 };
-use crate::error::{Error, Result};
+use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
 
 /// Length of the derivative term's ring buffer (robosuite: `RingBuffer(length=5)`).
@@ -198,15 +197,12 @@ impl JointVelocityController {
             &config.output_min,
             &config.output_max,
         )?;
-        let kp = match &config.kp {
-            ScalarOrList::Scalar(k) => {
-                check_finite("kp", &[*k])?;
-                (0..n)
-                    .map(|i| k * (joints.ctrl_max[i] - joints.ctrl_min[i]))
-                    .collect()
+        let mut kp = config.kp.to_vec(n, "kp")?;
+        if let ScalarOrList::Scalar(_) = config.kp {
+            for (i, k) in kp.iter_mut().enumerate() {
+                *k *= joints.ctrl_max[i] - joints.ctrl_min[i];
             }
-            list => list.to_vec(n, "kp")?,
-        };
+        }
         let ki: Vec<f64> = kp.iter().map(|k| k * 0.005).collect();
         let kd: Vec<f64> = kp.iter().map(|k| k * 0.001).collect();
         let velocity_limits = match &config.velocity_limits {
@@ -270,7 +266,7 @@ impl JointVelocityController {
     /// A wrong length, NaN or infinite entry is an error and changes nothing.
     pub fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         self.joints.check_model(sim)?;
-        check_action("JOINT_VELOCITY action", action, self.joints.len())?;
+        check_values("JOINT_VELOCITY action", action, self.joints.len())?;
         self.apply_goal(Some(action))
     }
 

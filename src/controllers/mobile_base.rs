@@ -4,8 +4,8 @@
 use std::fmt;
 use std::str::FromStr;
 
-use super::{check_action, ActionScaler, ControlledJoints, Controller, ScalarOrList};
-use crate::error::{Error, Result};
+use super::{ActionScaler, ControlledJoints, Controller, ScalarOrList};
+use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
 
 /// robosuite's `impedance_mode` of the mobile base controller: which gains
@@ -354,7 +354,7 @@ impl MobileBaseJointVelocityController {
     /// A wrong length, NaN or infinite entry is an error and changes nothing.
     pub fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         self.joints.check_model(sim)?;
-        check_action("mobile base action", action, self.control_dim())?;
+        check_values("mobile base action", action, self.control_dim())?;
         let xmat = sim.site_xmat(self.site)?;
         self.apply_goal(action, yaw_of(&xmat));
         Ok(())

@@ -229,27 +229,3 @@ impl ControlledJoints {
         }
     }
 }
-
-/// Fails on the first NaN or infinite value among `values`.
-pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(Error::NonFinite {
-            what: what.to_owned(),
-            index,
-            value: values[index],
-        }),
-    }
-}
-
-/// Fails unless `action` has `expected` entries, all finite.
-pub(crate) fn check_action(what: &str, action: &[f64], expected: usize) -> Result<()> {
-    if action.len() != expected {
-        return Err(Error::WrongLength {
-            what: what.to_owned(),
-            expected,
-            got: action.len(),
-        });
-    }
-    check_finite(what, action)
-}

@@ -19,7 +19,7 @@ use mujoco_sys as sys;
 pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel};
 pub use warnings::{Warning, WarningKind};
 
-use crate::error::{ElementKind, Error, Result};
+use crate::error::{check_values, ElementKind, Error, Result};
 use model::raw_slice;
 use warnings::WarningLog;
 
@@ -308,7 +308,7 @@ impl MjSim {
                 got: ctrl.len(),
             });
         }
-        check_finite("open-loop ctrl sequence", ctrl, ctrl.len())?;
+        check_values("open-loop ctrl sequence", ctrl, ctrl.len())?;
         let steps = std::ffi::c_int::try_from(ctrl.len() / nu).map_err(|_| Error::WrongLength {
             what: "open-loop ctrl sequence (too long)".to_owned(),
             expected: std::ffi::c_int::MAX as usize * nu,
@@ -433,7 +433,7 @@ impl MjSim {
     /// be `nu` and every value finite, else nothing is written.
     pub fn set_ctrl(&mut self, values: &[f64]) -> Result<()> {
         self.check_usable()?;
-        check_finite("ctrl", values, self.model.nu())?;
+        check_values("ctrl", values, self.model.nu())?;
         self.ctrl_mut().copy_from_slice(values);
         Ok(())
     }
@@ -443,7 +443,7 @@ impl MjSim {
     /// is written.
     pub fn write_ctrl(&mut self, actuators: &[usize], values: &[f64]) -> Result<()> {
         self.check_usable()?;
-        check_finite("ctrl", values, actuators.len())?;
+        check_values("ctrl", values, actuators.len())?;
         let nu = self.model.nu();
         if let Some(&bad) = actuators.iter().find(|&&a| a >= nu) {
             return Err(Error::IndexOutOfRange {
@@ -468,24 +468,5 @@ impl MjSim {
     /// Forgets the collected warnings.
     pub fn clear_warnings(&mut self) {
         self.warnings.clear();
-    }
-}
-
-/// Checks that `values` has `expected` entries, all finite.
-pub(crate) fn check_finite(what: &str, values: &[f64], expected: usize) -> Result<()> {
-    if values.len() != expected {
-        return Err(Error::WrongLength {
-            what: what.to_owned(),
-            expected,
-            got: values.len(),
-        });
-    }
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(Error::NonFinite {
-            what: what.to_owned(),
-            index,
-            value: values[index],
-        }),
     }
 }
