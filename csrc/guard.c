@@ -100,19 +100,37 @@ typedef struct {
 static void do_step(void* p) { sim_call* c = p; mj_step(c->m, c->d); }
 static void do_step1(void* p) { sim_call* c = p; mj_step1(c->m, c->d); }
 static void do_step2(void* p) { sim_call* c = p; mj_step2(c->m, c->d); }
+static void do_step2_step1(void* p) {
+  sim_call* c = p;
+  mj_step2(c->m, c->d);
+  mj_step1(c->m, c->d);
+}
 static void do_forward(void* p) { sim_call* c = p; mj_forward(c->m, c->d); }
 static void do_reset(void* p) { sim_call* c = p; mj_resetData(c->m, c->d); }
 static void do_reset_key(void* p) { sim_call* c = p; mj_resetDataKeyframe(c->m, c->d, c->key); }
 
+/* After a simulation call: 2 when it left warnings to collect (counts in
+ * mjData.warning, or printed ones), else 0; so the caller looks at them
+ * only when there is something to see. */
+static int warnings_pending(const mjData* d) {
+  int any = guard_nwarning;
+  for (int i = 0; i < mjNWARNING; i++) {
+    any |= d->warning[i].number;
+  }
+  return any ? 2 : 0;
+}
+
 #define SIM_GUARD(name, fn, keyval)                                         \
   int name(const mjModel* m, mjData* d, char* err, int err_len) {           \
     sim_call c = {m, d, keyval};                                            \
-    return guarded(fn, &c, err, err_len);                                   \
+    int failed = guarded(fn, &c, err, err_len);                             \
+    return failed ? failed : warnings_pending(d);                           \
   }
 
 SIM_GUARD(mjcg_step, do_step, 0)
 SIM_GUARD(mjcg_step1, do_step1, 0)
 SIM_GUARD(mjcg_step2, do_step2, 0)
+SIM_GUARD(mjcg_step2_step1, do_step2_step1, 0)
 SIM_GUARD(mjcg_forward, do_forward, 0)
 SIM_GUARD(mjcg_reset_data, do_reset, 0)
 
@@ -199,7 +217,8 @@ static void do_open_loop(void* p) {
 int mjcg_open_loop(const mjModel* m, mjData* d, const mjtNum* ctrl, int steps, char* err,
                    int err_len) {
   open_loop_call c = {m, d, ctrl, steps};
-  return guarded(do_open_loop, &c, err, err_len);
+  int failed = guarded(do_open_loop, &c, err, err_len);
+  return failed ? failed : warnings_pending(d);
 }
 
 /* The number of MuJoCo warnings printed through mju_warning on this thread

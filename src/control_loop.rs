@@ -1,7 +1,7 @@
 //! The policy-step loop (SPEC section 6): robosuite's `Robot.control` inside
 //! `MujocoEnv.step`, with `lite_physics=True`.
 
-use crate::controllers::Controller;
+use crate::controllers::{clip, Controller};
 use crate::error::{check_values, Error, Result};
 use crate::sim::{Integrator, MjSim};
 
@@ -257,8 +257,8 @@ impl ControlLoop {
             });
         }
         check_values("action", action, self.action_dim)?;
+        sim.step1()?;
         for substep in 0..self.substeps {
-            sim.step1()?;
             if substep == 0 {
                 for part in &mut self.parts {
                     let dim = part.controller.control_dim();
@@ -288,8 +288,8 @@ impl ControlLoop {
                     })?;
                 clipped.copy_from_slice(out);
                 let (lo, hi) = part.controller.actuator_limits();
-                for (i, c) in clipped.iter_mut().enumerate() {
-                    *c = c.max(lo[i]).min(hi[i]);
+                for ((c, &lo), &hi) in clipped.iter_mut().zip(lo).zip(hi) {
+                    *c = clip(*c, lo, hi);
                 }
                 sim.write_ctrl(part.controller.actuator_ids(), clipped)?;
             }
@@ -300,7 +300,13 @@ impl ControlLoop {
                 },
                 sim,
             );
-            sim.step2()?;
+            // mj_step2 of this substep, and mj_step1 of the next in the
+            // same guarded call: the same MuJoCo calls in the same order.
+            if substep + 1 < self.substeps {
+                sim.step2_then_step1()?;
+            } else {
+                sim.step2()?;
+            }
         }
         self.policy_steps += 1;
         Ok(())

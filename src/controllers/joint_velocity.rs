@@ -1,7 +1,7 @@
 //! robosuite's `JointVelocityController` (SPEC section 2).
 
 use super::{
-    ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer, ScalarOrList,
+    clip, ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer, ScalarOrList,
 };
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
@@ -144,7 +144,11 @@ pub struct JointVelocityController {
     derr_buf: RingBuffer,
     saturated: bool,
     torques: Vec<f64>,
+    // per-substep scratch
     derr: Vec<f64>,
+    derr_mean: Vec<f64>,
+    vel: Vec<f64>,
+    bias: Vec<f64>,
 }
 
 impl JointVelocityController {
@@ -256,6 +260,9 @@ impl JointVelocityController {
             saturated: false,
             torques: vec![0.0; n],
             derr: vec![0.0; n],
+            derr_mean: vec![0.0; n],
+            vel: vec![0.0; n],
+            bias: vec![0.0; n],
         })
     }
 
@@ -276,7 +283,7 @@ impl JointVelocityController {
             let a = action.map_or(0.0, |a| a[i]);
             let mut g = self.scaler.scale_one(i, a);
             if let Some((lo, hi)) = &self.velocity_limits {
-                g = g.max(lo[i]).min(hi[i]);
+                g = clip(g, lo[i], hi[i]);
             }
             self.goal[i] = g;
         }
@@ -295,22 +302,7 @@ impl JointVelocityController {
     /// centre of the output range, faithfully).
     pub fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
         self.joints.check_model(sim)?;
-        let qvel = sim.qvel();
-        let bias = sim.qfrc_bias();
-        // Refuse a diverged state before it reaches the integrator.
-        for (i, &d) in self.joints.dofs.iter().enumerate() {
-            if !qvel[d].is_finite() || !bias[d].is_finite() {
-                return Err(Error::NonFinite {
-                    what: format!("qvel / qfrc_bias of joint {:?}", self.joints.names[i]),
-                    index: i,
-                    value: if qvel[d].is_finite() {
-                        bias[d]
-                    } else {
-                        qvel[d]
-                    },
-                });
-            }
-        }
+        self.read_state(sim)?;
         if !self.has_goal {
             self.apply_goal(None)?;
         }
@@ -318,36 +310,76 @@ impl JointVelocityController {
             Some(interp) => interp.next_into(&mut self.target),
             None => self.target.copy_from_slice(&self.goal),
         }
-        for (i, &d) in self.joints.dofs.iter().enumerate() {
-            let err = self.target[i] - qvel[d];
-            self.derr[i] = err - self.last_err[i];
-            self.last_err[i] = err;
+        // Every per-joint slice has n entries: indexing below is checked
+        // once here, not per element.
+        let n = self.torques.len();
+        let (target, vel, bias) = (&self.target[..n], &self.vel[..n], &self.bias[..n]);
+        let (last_err, derr) = (&mut self.last_err[..n], &mut self.derr[..n]);
+        for i in 0..n {
+            let err = target[i] - vel[i];
+            derr[i] = err - last_err[i];
+            last_err[i] = err;
         }
-        self.derr_buf.push(&self.derr);
+        self.derr_buf.push(derr);
+        let summed_err = &mut self.summed_err[..n];
         if !self.saturated {
-            for (s, e) in self.summed_err.iter_mut().zip(&self.last_err) {
-                *s += e;
+            for i in 0..n {
+                summed_err[i] += last_err[i];
             }
         }
+        let derr_mean = &mut self.derr_mean[..n];
+        self.derr_buf.average_into(derr_mean);
+        let (kp, ki, kd) = (&self.kp[..n], &self.ki[..n], &self.kd[..n]);
+        let (lo, hi) = (&self.joints.ctrl_min[..n], &self.joints.ctrl_max[..n]);
+        let torques = &mut self.torques[..n];
         let mut saturated = false;
-        for (i, &d) in self.joints.dofs.iter().enumerate() {
-            let compensation = if self.use_torque_compensation {
-                bias[d]
-            } else {
-                0.0
-            };
-            let tau = self.kp[i] * self.last_err[i]
-                + self.ki[i] * self.summed_err[i]
-                + self.kd[i] * self.derr_buf.average_at(i)
-                + compensation;
-            let out = tau
-                .max(self.joints.ctrl_min[i])
-                .min(self.joints.ctrl_max[i]);
+        for i in 0..n {
+            // robosuite's order: ((kp e + ki sum) + kd mean) + compensation
+            let tau = kp[i] * last_err[i] + ki[i] * summed_err[i] + kd[i] * derr_mean[i] + bias[i];
+            let out = clip(tau, lo[i], hi[i]);
             saturated |= out != tau;
-            self.torques[i] = out;
+            torques[i] = out;
         }
         self.saturated = saturated;
         Ok(&self.torques)
+    }
+
+    /// Gathers the controlled joints' velocities and (with torque
+    /// compensation) bias forces; a NaN or infinity among them is an error
+    /// before any state changes.
+    fn read_state(&mut self, sim: &MjSim) -> Result<()> {
+        let (qvel, qfrc_bias) = (sim.qvel(), sim.qfrc_bias());
+        let mut finite = true;
+        for ((v, b), &d) in self
+            .vel
+            .iter_mut()
+            .zip(self.bias.iter_mut())
+            .zip(&self.joints.dofs)
+        {
+            *v = qvel[d];
+            *b = if self.use_torque_compensation {
+                qfrc_bias[d]
+            } else {
+                0.0
+            };
+            finite &= v.is_finite() & qfrc_bias[d].is_finite();
+        }
+        if finite {
+            return Ok(());
+        }
+        let i = (0..self.vel.len())
+            .find(|&i| !(self.vel[i].is_finite() && qfrc_bias[self.joints.dofs[i]].is_finite()))
+            .unwrap_or(0);
+        let value = if self.vel[i].is_finite() {
+            qfrc_bias[self.joints.dofs[i]]
+        } else {
+            self.vel[i]
+        };
+        Err(Error::NonFinite {
+            what: format!("qvel / qfrc_bias of joint {:?}", self.joints.names[i]),
+            index: i,
+            value,
+        })
     }
 
     /// robosuite's `reset_goal`: the goal becomes exactly zero (not the

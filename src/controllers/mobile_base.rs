@@ -399,10 +399,10 @@ impl MobileBaseJointVelocityController {
     /// damping_ratio_limits)` (`variable_kp`: `kd = 2 sqrt(kp)`).
     fn update_gains(&mut self, kp: &[f64], damping: Option<&[f64]>) {
         for (i, &k) in kp.iter().enumerate() {
-            self.kp[i] = k.max(self.kp_min[i]).min(self.kp_max[i]);
+            self.kp[i] = super::clip(k, self.kp_min[i], self.kp_max[i]);
             let root = 2.0 * self.kp[i].sqrt();
             self.kd[i] = match damping {
-                Some(d) => root * d[i].max(self.damping_min[i]).min(self.damping_max[i]),
+                Some(d) => root * super::clip(d[i], self.damping_min[i], self.damping_max[i]),
                 None => root,
             };
         }

@@ -229,3 +229,16 @@ impl ControlledJoints {
         }
     }
 }
+
+/// numpy's `clip(x, lo, hi)` = `minimum(maximum(x, lo), hi)` for the finite
+/// values it is used on here, in two comparisons (`f64::max`/`min` also
+/// sort out NaNs, which the callers have already refused).
+#[inline]
+pub fn clip(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = if x < lo { lo } else { x };
+    if x > hi {
+        hi
+    } else {
+        x
+    }
+}

@@ -64,6 +64,28 @@ impl RingBuffer {
         sum / self.size as f64
     }
 
+    /// The average of the held entries, all elements at once, into `out`
+    /// (`dim` entries; NaN when empty). Same order of operations as
+    /// [`average_at`](Self::average_at), so the same bits.
+    pub fn average_into(&self, out: &mut [f64]) {
+        let dim = self.dim.min(out.len());
+        let out = &mut out[..dim];
+        if self.size == 0 {
+            out.fill(f64::NAN);
+            return;
+        }
+        out.copy_from_slice(&self.buf[..dim]);
+        for slot in self.buf[self.dim..self.size * self.dim].chunks_exact(self.dim) {
+            for (o, v) in out.iter_mut().zip(slot) {
+                *o += v;
+            }
+        }
+        let count = self.size as f64;
+        for o in out.iter_mut() {
+            *o /= count;
+        }
+    }
+
     /// Empties the buffer.
     pub fn clear(&mut self) {
         self.buf.fill(0.0);

@@ -128,7 +128,7 @@ impl ActionScaler {
     /// # Panics
     /// When `i >= dim()`; callers index with their own validated dimension.
     pub fn scale_one(&self, i: usize, a: f64) -> f64 {
-        let clipped = a.max(self.input_min[i]).min(self.input_max[i]);
+        let clipped = super::clip(a, self.input_min[i], self.input_max[i]);
         (clipped - self.input_centre[i]) * self.scale[i] + self.output_centre[i]
     }
 

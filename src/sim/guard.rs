@@ -30,6 +30,12 @@ extern "C" {
         err: *mut c_char,
         len: c_int,
     ) -> c_int;
+    pub(crate) fn mjcg_step2_step1(
+        m: *const mjModel,
+        d: *mut mjData,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
     pub(crate) fn mjcg_forward(
         m: *const mjModel,
         d: *mut mjData,
@@ -83,17 +89,21 @@ extern "C" {
 }
 
 /// Runs one guarded call. `call` receives the message buffer and its length
-/// and returns the guard's status (0 = fine, 1 = MuJoCo raised an error).
+/// and returns the guard's status: 0 = fine, 1 = MuJoCo raised an error,
+/// 2 = fine, with warnings to collect (simulation calls only). Returns
+/// whether there are warnings to collect.
 ///
 /// The buffer is left uninitialised: the guard writes it only on failure,
 /// so the per-step path pays nothing for it.
 pub(crate) fn run(
     name: &'static str,
     call: impl FnOnce(*mut c_char, c_int) -> c_int,
-) -> Result<()> {
+) -> Result<bool> {
     let mut buf = MaybeUninit::<[c_char; MSG_LEN]>::uninit();
-    if call(buf.as_mut_ptr().cast(), MSG_LEN as c_int) == 0 {
-        return Ok(());
+    match call(buf.as_mut_ptr().cast(), MSG_LEN as c_int) {
+        0 => return Ok(false),
+        2 => return Ok(true),
+        _ => {}
     }
     // SAFETY: a guarded call that returns non-zero has written a
     // NUL-terminated message of at most MSG_LEN bytes into `buf`.

@@ -50,7 +50,13 @@ impl From<usize> for Keyframe<'_> {
 /// `MjSim` dereferences to its [`MjModel`], so model queries
 /// (`sim.joint_id("joint1")`, `sim.nq()`, ...) read as in robosuite.
 ///
-/// It is `Send` (it can move to another thread) but not `Sync`.
+/// It is `Send` (it can move to another thread) but not `Sync`: one thread
+/// at a time steps it.
+///
+/// ```compile_fail
+/// fn shared_between_threads<T: Sync>() {}
+/// shared_between_threads::<mjcontrol::MjSim>();
+/// ```
 ///
 /// ```
 /// use mjcontrol::sim::MjSim;
@@ -203,11 +209,21 @@ impl MjSim {
         // SAFETY: `call` is one of the guard's simulation wrappers; model and
         // data are valid and belong together.
         let result = guard::run(name, |err, len| unsafe { call(m, d, err, len) });
-        if let Err(Error::Mujoco { message, .. }) = &result {
-            self.poisoned = Some(message.clone());
+        self.after_sim_call(result, start_time)
+    }
+
+    /// Poisons on a MuJoCo error; collects warnings when the guard saw some.
+    fn after_sim_call(&mut self, result: Result<bool>, start_time: f64) -> Result<()> {
+        match result {
+            Ok(false) => Ok(()),
+            Ok(true) => self.collect_warnings(start_time),
+            Err(e) => {
+                if let Error::Mujoco { message, .. } = &e {
+                    self.poisoned = Some(message.clone());
+                }
+                Err(e)
+            }
         }
-        result?;
-        self.collect_warnings(start_time)
     }
 
     /// Tallies the warnings of the call that started at `time`.
@@ -244,6 +260,13 @@ impl MjSim {
     /// integration.
     pub fn step2(&mut self) -> Result<()> {
         self.guarded_sim_call("mj_step2", guard::mjcg_step2)
+    }
+
+    /// `mj_step2` of one step and `mj_step1` of the next in one guarded call:
+    /// the control loop's join between substeps (nothing runs between the
+    /// two, so one guard serves both).
+    pub(crate) fn step2_then_step1(&mut self) -> Result<()> {
+        self.guarded_sim_call("mj_step2/mj_step1", guard::mjcg_step2_step1)
     }
 
     /// Recomputes everything derived from the state without integrating
@@ -322,11 +345,7 @@ impl MjSim {
         let result = guard::run("mj_step1/mj_step2", |err, len| unsafe {
             guard::mjcg_open_loop(m, d, c, steps, err, len)
         });
-        if let Err(Error::Mujoco { message, .. }) = &result {
-            self.poisoned = Some(message.clone());
-        }
-        result?;
-        self.collect_warnings(start_time)
+        self.after_sim_call(result, start_time)
     }
 
     /// The dense joint-space inertia matrix `M` (`mj_fullM` over `qM`),
@@ -348,6 +367,7 @@ impl MjSim {
         guard::run("mj_fullM", |err, len| unsafe {
             guard::mjcg_full_m(m, dst, q_m, err, len)
         })
+        .map(drop)
     }
 
     /// Simulation time in seconds (`data.time`).
