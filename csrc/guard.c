@@ -33,6 +33,7 @@ mjcg_handler _mjPRIVATE__get_tls_warning_fn(void);
 #define MJCG_MSG_LEN 1024
 
 static _Thread_local jmp_buf* guard_jmp = NULL;
+static _Thread_local int guard_installed = 0;
 static _Thread_local char guard_error[MJCG_MSG_LEN];
 /* Warnings MuJoCo prints (mju_warning) during a guarded call. Physics
  * warnings are also counted in mjData.warning, which the Rust side reads;
@@ -60,20 +61,21 @@ static void on_warning(const char* msg) {
 /* Runs fn(ctx) with the guard's handlers; returns 0, or 1 with MuJoCo's
  * message in err (NUL-terminated, truncated to err_len).
  *
- * The handlers are installed on first use on a thread (and again whenever
- * something else replaced them) and then stay: reading MuJoCo's thread-local
- * handler costs one call, setting and restoring both on every call cost
- * four, measurable at the ~1 us physics steps of small models. Between
- * guarded calls guard_jmp is NULL, so a stray MuJoCo error aborts with its
- * message instead of jumping into a dead frame. */
+ * The handlers are installed on a thread's first guarded call and then stay
+ * (setting and restoring MuJoCo's thread-local handlers on every call cost
+ * ~20 ns of a ~1 us physics step; the flag costs nothing). MuJoCo's model
+ * compiler swaps in its own handlers while it runs and puts ours back.
+ * Between guarded calls guard_jmp is NULL, so a stray MuJoCo error aborts
+ * with its message instead of jumping into a dead frame. */
 static int guarded(void (*fn)(void*), void* ctx, char* err, int err_len) {
   jmp_buf here;
   jmp_buf* saved_jmp = guard_jmp;
   volatile int failed = 0;
 
-  if (_mjPRIVATE__get_tls_error_fn() != on_error) {
+  if (!guard_installed) {
     _mjPRIVATE__set_tls_error_fn(on_error);
     _mjPRIVATE__set_tls_warning_fn(on_warning);
+    guard_installed = 1;
   }
   guard_jmp = &here;
   if (setjmp(here) == 0) {
