@@ -15,7 +15,6 @@ const PENDULUM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/pendulum.xml
 struct Recorder {
     joints: ControlledJoints,
     output: Vec<f64>,
-    actuators: Vec<usize>,
     lo: Vec<f64>,
     hi: Vec<f64>,
     goals: Vec<(f64, Vec<f64>)>,
@@ -27,7 +26,6 @@ impl Recorder {
         Recorder {
             joints: ControlledJoints::from_joint_names(sim, &["hinge"]).unwrap(),
             output: vec![output],
-            actuators: vec![0],
             lo: vec![-20.0],
             hi: vec![20.0],
             goals: Vec::new(),
@@ -44,12 +42,6 @@ impl Controller for Recorder {
         2
     }
     fn control_limits(&self) -> (&[f64], &[f64]) {
-        (&self.lo, &self.hi)
-    }
-    fn actuator_ids(&self) -> &[usize] {
-        &self.actuators
-    }
-    fn actuator_limits(&self) -> (&[f64], &[f64]) {
         (&self.lo, &self.hi)
     }
     fn policy_freq(&self) -> f64 {

@@ -502,12 +502,6 @@ impl Controller for JointVelocityController {
     fn control_limits(&self) -> (&[f64], &[f64]) {
         JointVelocityController::control_limits(self)
     }
-    fn actuator_ids(&self) -> &[usize] {
-        JointVelocityController::actuator_ids(self)
-    }
-    fn actuator_limits(&self) -> (&[f64], &[f64]) {
-        (&self.joints.ctrl_min, &self.joints.ctrl_max)
-    }
     fn policy_freq(&self) -> f64 {
         self.policy_freq
     }

@@ -655,12 +655,6 @@ impl Controller for MobileBaseJointVelocityController {
     fn control_limits(&self) -> (&[f64], &[f64]) {
         MobileBaseJointVelocityController::control_limits(self)
     }
-    fn actuator_ids(&self) -> &[usize] {
-        MobileBaseJointVelocityController::actuator_ids(self)
-    }
-    fn actuator_limits(&self) -> (&[f64], &[f64]) {
-        (&self.joints.ctrl_min, &self.joints.ctrl_max)
-    }
     fn policy_freq(&self) -> f64 {
         self.policy_freq
     }
@@ -693,12 +687,6 @@ impl Controller for LegacyMobileBaseJointVelocityController {
     }
     fn control_limits(&self) -> (&[f64], &[f64]) {
         self.inner.control_limits()
-    }
-    fn actuator_ids(&self) -> &[usize] {
-        self.inner.actuator_ids()
-    }
-    fn actuator_limits(&self) -> (&[f64], &[f64]) {
-        Controller::actuator_limits(&self.inner)
     }
     fn policy_freq(&self) -> f64 {
         self.inner.policy_freq()

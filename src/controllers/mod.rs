@@ -48,19 +48,24 @@ pub trait Controller: Send {
     /// `control_limits`).
     fn control_limits(&self) -> (&[f64], &[f64]);
 
-    /// The actuators whose `data.ctrl` entries
-    /// [`run_controller`](Self::run_controller)'s output is for, in order.
-    fn actuator_ids(&self) -> &[usize];
-
-    /// The actuators' control ranges `(low, high)`, in the order of
-    /// [`actuator_ids`](Self::actuator_ids) (robosuite's `actuator_limits`).
-    fn actuator_limits(&self) -> (&[f64], &[f64]);
-
     /// The policy frequency in Hz the controller was configured for.
     fn policy_freq(&self) -> f64;
 
     /// The joints the controller drives, with their actuators.
     fn joints(&self) -> &ControlledJoints;
+
+    /// The actuators whose `data.ctrl` entries
+    /// [`run_controller`](Self::run_controller)'s output is for, in order.
+    fn actuator_ids(&self) -> &[usize] {
+        &self.joints().actuators
+    }
+
+    /// The actuators' control ranges `(low, high)`, in the order of
+    /// [`actuator_ids`](Self::actuator_ids) (robosuite's `actuator_limits`).
+    fn actuator_limits(&self) -> (&[f64], &[f64]) {
+        let joints = self.joints();
+        (&joints.ctrl_min, &joints.ctrl_max)
+    }
 
     /// The joint velocities the controller asked for in its last
     /// [`run_controller`](Self::run_controller), one per joint: the
