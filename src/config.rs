@@ -424,7 +424,10 @@ fn parse_part(at: &At, name: &str, value: &Value) -> Result<PartConfig> {
                 .child("impedance_mode")
                 .string(v)?
                 .parse::<ImpedanceMode>()
-                .map_err(|e| at.child("impedance_mode").error(e.to_string()))?,
+                .map_err(|e| match e {
+                    Error::Config { reason, .. } => at.child("impedance_mode").error(reason),
+                    other => other,
+                })?,
         };
         let pair_or = |key: &str,
                        default: (ScalarOrList, ScalarOrList)|
@@ -597,9 +600,15 @@ impl ControllerConfig {
 }
 
 fn build_part(sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
-    let in_part = |e: Error| Error::Config {
-        field: format!("part {:?}", part.name),
-        reason: e.to_string(),
+    let in_part = |e: Error| match e {
+        Error::Config { field, reason } => Error::Config {
+            field: format!("part {:?}: {field}", part.name),
+            reason,
+        },
+        other => Error::Config {
+            field: format!("part {:?}", part.name),
+            reason: other.to_string(),
+        },
     };
     let joints =
         match &part.drives {

@@ -12,6 +12,8 @@
 //! - [`plot`]: SVG plots of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.
+#![warn(missing_docs)]
+
 pub mod config;
 pub mod control_loop;
 pub mod controllers;

@@ -145,7 +145,10 @@ fn misspelt_keys_and_wrong_types_name_the_key_and_file() {
     let (field, reason) =
         config_error(r#"{"type": "JOINT_VELOCITY_LEGACY", "impedance_mode": "stiff"}"#);
     assert_eq!(field, "test.json: impedance_mode");
-    assert!(reason.contains("fixed, variable, variable_kp"), "{reason}");
+    assert!(
+        reason.contains("fixed, variable, variable_kp") && !reason.contains("invalid"),
+        "{reason}"
+    );
     let (_, reason) = config_error("{ not json");
     assert!(reason.contains("not valid JSON"), "{reason}");
 }

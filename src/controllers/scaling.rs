@@ -41,8 +41,9 @@ impl ScalarOrList {
                 return Err(Error::Config {
                     field: field.to_owned(),
                     reason: format!(
-                        "a list of {} values was given for {n} joints; give one number or {n}",
-                        list.len()
+                        "a list of {} values was given for {n} joint{}; give one number or {n}",
+                        list.len(),
+                        if n == 1 { "" } else { "s" }
                     ),
                 })
             }
