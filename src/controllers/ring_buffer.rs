@@ -51,22 +51,10 @@ impl RingBuffer {
         self.size == 0
     }
 
-    /// Element `i` of the average of the held entries (NaN when empty, as
-    /// numpy's mean of nothing).
-    pub fn average_at(&self, i: usize) -> f64 {
-        if self.size == 0 {
-            return f64::NAN;
-        }
-        let mut sum = self.buf[i];
-        for slot in 1..self.size {
-            sum += self.buf[slot * self.dim + i];
-        }
-        sum / self.size as f64
-    }
-
-    /// The average of the held entries, all elements at once, into `out`
-    /// (`dim` entries; NaN when empty). Same order of operations as
-    /// [`average_at`](Self::average_at), so the same bits.
+    /// The average of the held entries, per element, into `out` (`dim`
+    /// entries; NaN when empty): robosuite's `average`. The slots are summed
+    /// in storage order and then divided, as numpy's `mean(axis=0)` does, so
+    /// the numbers agree to the last bit.
     pub fn average_into(&self, out: &mut [f64]) {
         let dim = self.dim.min(out.len());
         let out = &mut out[..dim];

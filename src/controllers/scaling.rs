@@ -133,14 +133,6 @@ impl ActionScaler {
         (clipped - self.input_centre[i]) * self.scale[i] + self.output_centre[i]
     }
 
-    /// Scales a whole action into `out`; both have [`dim`](Self::dim)
-    /// entries (extra entries of either are ignored).
-    pub fn scale_into(&self, action: &[f64], out: &mut [f64]) {
-        for (i, (o, &a)) in out.iter_mut().zip(action).enumerate().take(self.dim()) {
-            *o = self.scale_one(i, a);
-        }
-    }
-
     /// The input bounds (robosuite's `control_limits`).
     pub fn input_limits(&self) -> (&[f64], &[f64]) {
         (&self.input_min, &self.input_max)
