@@ -102,11 +102,6 @@ typedef struct {
 static void do_step(void* p) { sim_call* c = p; mj_step(c->m, c->d); }
 static void do_step1(void* p) { sim_call* c = p; mj_step1(c->m, c->d); }
 static void do_step2(void* p) { sim_call* c = p; mj_step2(c->m, c->d); }
-static void do_step2_step1(void* p) {
-  sim_call* c = p;
-  mj_step2(c->m, c->d);
-  mj_step1(c->m, c->d);
-}
 static void do_forward(void* p) { sim_call* c = p; mj_forward(c->m, c->d); }
 static void do_reset(void* p) { sim_call* c = p; mj_resetData(c->m, c->d); }
 static void do_reset_key(void* p) { sim_call* c = p; mj_resetDataKeyframe(c->m, c->d, c->key); }
@@ -132,7 +127,6 @@ static int warnings_pending(const mjData* d) {
 SIM_GUARD(mjcg_step, do_step, 0)
 SIM_GUARD(mjcg_step1, do_step1, 0)
 SIM_GUARD(mjcg_step2, do_step2, 0)
-SIM_GUARD(mjcg_step2_step1, do_step2_step1, 0)
 SIM_GUARD(mjcg_forward, do_forward, 0)
 SIM_GUARD(mjcg_reset_data, do_reset, 0)
 
@@ -221,6 +215,61 @@ int mjcg_open_loop(const mjModel* m, mjData* d, const mjtNum* ctrl, int steps, c
   open_loop_call c = {m, d, ctrl, steps};
   int failed = guarded(do_open_loop, &c, err, err_len);
   return failed ? failed : warnings_pending(d);
+}
+
+/* ---- the control loop's substeps ---- */
+
+/* Called between mj_step1 and mj_step2 of each substep: the controllers
+ * (Rust). Returns 0 to go on; anything else stops the loop, without
+ * mj_step2. It never raises a MuJoCo error itself, and never unwinds. */
+typedef int (*mjcg_substep_fn)(void* ctx, int substep);
+
+typedef struct {
+  const mjModel* m;
+  mjData* d;
+  int first;
+  int count;
+  mjcg_substep_fn each;
+  void* ctx;
+  int done;
+  int status;
+} substeps_call;
+
+static void do_substeps(void* p) {
+  substeps_call* c = p;
+  if (c->first == 0) {
+    mj_step1(c->m, c->d);
+  }
+  for (int i = c->first; i < c->count; i++) {
+    if (c->each(c->ctx, i) != 0) {
+      c->status = 3;
+      return;
+    }
+    mj_step2(c->m, c->d);
+    if (i + 1 < c->count) {
+      mj_step1(c->m, c->d);
+    }
+    c->done = i + 1;
+    if (warnings_pending(c->d)) {
+      c->status = 2;
+      return;
+    }
+  }
+}
+
+/* Substeps first..count-1 of a policy step under one guard: on substep 0
+ * mj_step1 first; then per substep each(ctx, i), mj_step2 and (but for the
+ * last) the next substep's mj_step1, as the control loop orders them.
+ * Returns 0 when all ran; 1 on a MuJoCo error (message in err); 2 when the
+ * substep just finished left warnings to collect; 3 when `each` stopped
+ * the loop. *done is the number of substeps completed (step2 run). To go
+ * on after a 2, call again with first = *done. */
+int mjcg_substeps(const mjModel* m, mjData* d, int first, int count, mjcg_substep_fn each,
+                  void* ctx, int* done, char* err, int err_len) {
+  substeps_call c = {m, d, first, count, each, ctx, first, 0};
+  int failed = guarded(do_substeps, &c, err, err_len);
+  *done = c.done;
+  return failed ? failed : c.status;
 }
 
 /* The number of MuJoCo warnings printed through mju_warning on this thread

@@ -2,7 +2,7 @@
 //! `MujocoEnv.step`, with `lite_physics=True`.
 
 use crate::controllers::{clip, Controller};
-use crate::error::{check_values, Error, Result};
+use crate::error::{check_values, ElementKind, Error, Result};
 use crate::sim::{Integrator, MjSim};
 
 /// One body part of the robot: a named controller and where its slice of the
@@ -11,6 +11,16 @@ pub struct Part {
     name: String,
     controller: Box<dyn Controller>,
     offset: usize,
+    outputs: Outputs,
+}
+
+/// Where a part's controller output goes: its actuators and their
+/// ctrlrange, read once when the loop is built (and checked against the
+/// model then).
+struct Outputs {
+    actuators: Vec<usize>,
+    ctrl_min: Vec<f64>,
+    ctrl_max: Vec<f64>,
 }
 
 impl Part {
@@ -30,6 +40,33 @@ impl Part {
     pub fn action_offset(&self) -> usize {
         self.offset
     }
+}
+
+/// `ctrl[actuator] = clip(value, ctrlrange)` for each of the part's
+/// actuators; a wrong length or a non-finite value is an error and nothing
+/// is written.
+fn write_clipped(ctrl: &mut [f64], part: &str, to: &Outputs, values: &[f64]) -> Result<()> {
+    check_values("controller output", values, to.actuators.len()).map_err(|e| match e {
+        Error::WrongLength { expected, got, .. } => Error::WrongLength {
+            what: format!("output of part {part:?}'s controller"),
+            expected,
+            got,
+        },
+        Error::NonFinite { index, value, .. } => Error::NonFinite {
+            what: format!("output of part {part:?}'s controller"),
+            index,
+            value,
+        },
+        other => other,
+    })?;
+    let limits = to.ctrl_min.iter().zip(&to.ctrl_max);
+    for ((&a, &v), (&lo, &hi)) in to.actuators.iter().zip(values).zip(limits) {
+        // In range: checked against the model when the loop was built.
+        if let Some(c) = ctrl.get_mut(a) {
+            *c = clip(v, lo, hi);
+        }
+    }
+    Ok(())
 }
 
 impl std::fmt::Debug for Part {
@@ -68,7 +105,6 @@ pub struct ControlLoop {
     substeps: usize,
     action_dim: usize,
     policy_steps: usize,
-    clipped: Vec<f64>,
 }
 
 impl std::fmt::Debug for ControlLoop {
@@ -141,7 +177,6 @@ impl ControlLoop {
         }
         let mut built = Vec::with_capacity(parts.len());
         let mut offset = 0;
-        let mut widest = 0;
         let mut used: Vec<(usize, String)> = Vec::new();
         for (name, controller) in parts {
             if built.iter().any(|p: &Part| p.name == name) {
@@ -162,12 +197,33 @@ impl ControlLoop {
                 }
                 used.push((a, name.clone()));
             }
-            widest = widest.max(controller.actuator_ids().len());
+            let actuators = controller.actuator_ids().to_vec();
+            let (lo, hi) = controller.actuator_limits();
+            if let Some(&bad) = actuators.iter().find(|&&a| a >= sim.nu()) {
+                return Err(Error::IndexOutOfRange {
+                    kind: ElementKind::Actuator,
+                    index: bad,
+                    count: sim.nu(),
+                });
+            }
+            if lo.len() != actuators.len() || hi.len() != actuators.len() {
+                return Err(Error::WrongLength {
+                    what: format!("actuator limits of part {name:?}"),
+                    expected: actuators.len(),
+                    got: lo.len().min(hi.len()),
+                });
+            }
+            let (ctrl_min, ctrl_max) = (lo.to_vec(), hi.to_vec());
             let dim = controller.control_dim();
             built.push(Part {
                 name,
                 controller,
                 offset,
+                outputs: Outputs {
+                    actuators,
+                    ctrl_min,
+                    ctrl_max,
+                },
             });
             offset += dim;
         }
@@ -178,7 +234,6 @@ impl ControlLoop {
             substeps: substeps as usize,
             action_dim: offset,
             policy_steps: 0,
-            clipped: vec![0.0; widest],
         })
     }
 
@@ -257,57 +312,28 @@ impl ControlLoop {
             });
         }
         check_values("action", action, self.action_dim)?;
-        sim.step1()?;
-        for substep in 0..self.substeps {
+        let (parts, policy_step) = (&mut self.parts, self.policy_steps);
+        sim.run_substeps(self.substeps, |sim, substep| {
             if substep == 0 {
-                for part in &mut self.parts {
+                for part in parts.iter_mut() {
                     let dim = part.controller.control_dim();
                     part.controller
                         .set_goal(sim, &action[part.offset..part.offset + dim])?;
                 }
             }
-            for part in &mut self.parts {
-                let n = part.controller.actuator_ids().len();
+            for part in parts.iter_mut() {
                 let out = part.controller.run_controller(sim)?;
-                if out.len() != n {
-                    return Err(Error::WrongLength {
-                        what: format!("output of part {:?}'s controller", part.name),
-                        expected: n,
-                        got: out.len(),
-                    });
-                }
-                // Sized for the widest part at construction.
-                let widest = self.clipped.len();
-                let clipped = self
-                    .clipped
-                    .get_mut(..n)
-                    .ok_or_else(|| Error::WrongLength {
-                        what: format!("actuators of part {:?}", part.name),
-                        expected: widest,
-                        got: n,
-                    })?;
-                clipped.copy_from_slice(out);
-                let (lo, hi) = part.controller.actuator_limits();
-                for ((c, &lo), &hi) in clipped.iter_mut().zip(lo).zip(hi) {
-                    *c = clip(*c, lo, hi);
-                }
-                sim.write_ctrl(part.controller.actuator_ids(), clipped)?;
+                write_clipped(sim.ctrl_mut(), &part.name, &part.outputs, out)?;
             }
             observe(
                 Substep {
-                    policy_step: self.policy_steps,
+                    policy_step,
                     substep,
                 },
                 sim,
             );
-            // mj_step2 of this substep, and mj_step1 of the next in the
-            // same guarded call: the same MuJoCo calls in the same order.
-            if substep + 1 < self.substeps {
-                sim.step2_then_step1()?;
-            } else {
-                sim.step2()?;
-            }
-        }
+            Ok(())
+        })?;
         self.policy_steps += 1;
         Ok(())
     }

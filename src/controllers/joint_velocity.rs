@@ -1,10 +1,20 @@
 //! robosuite's `JointVelocityController` (SPEC section 2).
 
+use super::lanes::{zip_with, Lanes, LANES};
 use super::{
     clip, ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer, ScalarOrList,
 };
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
+
+/// `out[i] = source[index[i]]`; an index out of range (impossible for a
+/// checked model) reads NaN, which the caller reports.
+#[inline]
+fn gather(out: &mut [f64], source: &[f64], index: &[usize]) {
+    for (o, &i) in out.iter_mut().zip(index) {
+        *o = source.get(i).copied().unwrap_or(f64::NAN);
+    }
+}
 
 /// Length of the derivative term's ring buffer (robosuite: `RingBuffer(length=5)`).
 const DERIVATIVE_BUFFER: usize = 5;
@@ -128,27 +138,30 @@ impl JointVelocityConfig {
 pub struct JointVelocityController {
     joints: ControlledJoints,
     scaler: ActionScaler,
-    kp: Vec<f64>,
-    ki: Vec<f64>,
-    kd: Vec<f64>,
     velocity_limits: Option<(Vec<f64>, Vec<f64>)>,
     interpolator: Option<LinearInterpolator>,
     use_torque_compensation: bool,
     policy_freq: f64,
-    // state
-    goal: Vec<f64>,
+    // Per joint, in lanes (see `lanes`): gains and torque limits,
+    kp: Lanes,
+    ki: Lanes,
+    kd: Lanes,
+    torque_min: Lanes,
+    torque_max: Lanes,
+    // state,
+    goal: Lanes,
     has_goal: bool,
-    target: Vec<f64>,
-    last_err: Vec<f64>,
-    summed_err: Vec<f64>,
+    target: Lanes,
+    last_err: Lanes,
+    summed_err: Lanes,
     derr_buf: RingBuffer,
     saturated: bool,
-    torques: Vec<f64>,
-    // per-substep scratch
-    derr: Vec<f64>,
-    derr_mean: Vec<f64>,
-    vel: Vec<f64>,
-    bias: Vec<f64>,
+    torques: Lanes,
+    // per-substep scratch.
+    derr: Lanes,
+    derr_mean: Lanes,
+    vel: Lanes,
+    bias: Lanes,
 }
 
 impl JointVelocityController {
@@ -242,27 +255,29 @@ impl JointVelocityController {
             )?),
         };
         Ok(JointVelocityController {
+            kp: Lanes::from_slice(&kp),
+            ki: Lanes::from_slice(&ki),
+            kd: Lanes::from_slice(&kd),
+            torque_min: Lanes::from_slice(&joints.ctrl_min),
+            torque_max: Lanes::from_slice(&joints.ctrl_max),
             joints,
             scaler,
-            kp,
-            ki,
-            kd,
             velocity_limits,
             interpolator,
             use_torque_compensation: config.use_torque_compensation,
             policy_freq: config.policy_freq,
-            goal: vec![0.0; n],
+            goal: Lanes::zeros(n),
             has_goal: false,
-            target: vec![0.0; n],
-            last_err: vec![0.0; n],
-            summed_err: vec![0.0; n],
+            target: Lanes::zeros(n),
+            last_err: Lanes::zeros(n),
+            summed_err: Lanes::zeros(n),
             derr_buf: RingBuffer::new(n, DERIVATIVE_BUFFER),
             saturated: false,
-            torques: vec![0.0; n],
-            derr: vec![0.0; n],
-            derr_mean: vec![0.0; n],
-            vel: vec![0.0; n],
-            bias: vec![0.0; n],
+            torques: Lanes::zeros(n),
+            derr: Lanes::zeros(n),
+            derr_mean: Lanes::zeros(n),
+            vel: Lanes::zeros(n),
+            bias: Lanes::zeros(n),
         })
     }
 
@@ -279,17 +294,17 @@ impl JointVelocityController {
 
     /// Sets the goal from `action` (`None` = zeros), already validated.
     fn apply_goal(&mut self, action: Option<&[f64]>) -> Result<()> {
-        for i in 0..self.goal.len() {
+        let goal = self.goal.as_mut_slice();
+        for (i, g) in goal.iter_mut().enumerate() {
             let a = action.map_or(0.0, |a| a[i]);
-            let mut g = self.scaler.scale_one(i, a);
+            *g = self.scaler.scale_one(i, a);
             if let Some((lo, hi)) = &self.velocity_limits {
-                g = clip(g, lo[i], hi[i]);
+                *g = clip(*g, lo[i], hi[i]);
             }
-            self.goal[i] = g;
         }
         self.has_goal = true;
         if let Some(interp) = &mut self.interpolator {
-            interp.set_goal(&self.goal)?;
+            interp.set_goal(self.goal.as_slice())?;
         }
         Ok(())
     }
@@ -307,77 +322,86 @@ impl JointVelocityController {
             self.apply_goal(None)?;
         }
         match &mut self.interpolator {
-            Some(interp) => interp.next_into(&mut self.target),
-            None => self.target.copy_from_slice(&self.goal),
+            Some(interp) => interp.next_into(self.target.as_mut_slice()),
+            None => self.target.copy_from(&self.goal),
         }
-        // Every per-joint slice has n entries: indexing below is checked
-        // once here, not per element.
-        let n = self.torques.len();
-        let (target, vel, bias) = (&self.target[..n], &self.vel[..n], &self.bias[..n]);
-        let (last_err, derr) = (&mut self.last_err[..n], &mut self.derr[..n]);
-        for i in 0..n {
-            let err = target[i] - vel[i];
-            derr[i] = err - last_err[i];
-            last_err[i] = err;
+        // Whole lanes, all of one length: the loops below have no bounds
+        // checks and vectorise (see `lanes`).
+        let n = self.torques.lanes().len();
+        let (target, vel) = (&self.target.lanes()[..n], &self.vel.lanes()[..n]);
+        let last_err = &mut self.last_err.lanes_mut()[..n];
+        let derr = &mut self.derr.lanes_mut()[..n];
+        for j in 0..n {
+            let err = zip_with(&target[j], &vel[j], |t, v| t - v);
+            derr[j] = zip_with(&err, &last_err[j], |e, last| e - last);
+            last_err[j] = err;
         }
-        self.derr_buf.push(derr);
-        let summed_err = &mut self.summed_err[..n];
+        self.derr_buf.push_lanes(derr);
+        let summed_err = &mut self.summed_err.lanes_mut()[..n];
         if !self.saturated {
-            for i in 0..n {
-                summed_err[i] += last_err[i];
+            for j in 0..n {
+                summed_err[j] = zip_with(&summed_err[j], &last_err[j], |s, e| s + e);
             }
         }
-        let derr_mean = &mut self.derr_mean[..n];
-        self.derr_buf.average_into(derr_mean);
-        let (kp, ki, kd) = (&self.kp[..n], &self.ki[..n], &self.kd[..n]);
-        let (lo, hi) = (&self.joints.ctrl_min[..n], &self.joints.ctrl_max[..n]);
-        let torques = &mut self.torques[..n];
+        let derr_mean = &mut self.derr_mean.lanes_mut()[..n];
+        self.derr_buf.average_lanes_into(derr_mean);
+        let (kp, ki, kd) = (
+            &self.kp.lanes()[..n],
+            &self.ki.lanes()[..n],
+            &self.kd.lanes()[..n],
+        );
+        let (lo, hi) = (&self.torque_min.lanes()[..n], &self.torque_max.lanes()[..n]);
+        let bias = &self.bias.lanes()[..n];
+        let torques = &mut self.torques.lanes_mut()[..n];
         let mut saturated = false;
-        for i in 0..n {
+        for j in 0..n {
             // robosuite's order: ((kp e + ki sum) + kd mean) + compensation
-            let tau = kp[i] * last_err[i] + ki[i] * summed_err[i] + kd[i] * derr_mean[i] + bias[i];
-            let out = clip(tau, lo[i], hi[i]);
-            saturated |= out != tau;
-            torques[i] = out;
+            let p = zip_with(&kp[j], &last_err[j], |k, e| k * e);
+            let i = zip_with(&ki[j], &summed_err[j], |k, s| k * s);
+            let d = zip_with(&kd[j], &derr_mean[j], |k, m| k * m);
+            let pi = zip_with(&p, &i, |p, i| p + i);
+            let pid = zip_with(&pi, &d, |pi, d| pi + d);
+            let tau = zip_with(&pid, &bias[j], |pid, b| pid + b);
+            let low = zip_with(&tau, &lo[j], |t, lo| if t < lo { lo } else { t });
+            let out = zip_with(&low, &hi[j], |t, hi| if t > hi { hi } else { t });
+            // `|`, not `||`: no branch per lane.
+            saturated |= (0..LANES).fold(false, |any, l| any | (out[l] != tau[l]));
+            torques[j] = out;
         }
         self.saturated = saturated;
-        Ok(&self.torques)
+        Ok(self.torques.as_slice())
     }
 
     /// Gathers the controlled joints' velocities and (with torque
     /// compensation) bias forces; a NaN or infinity among them is an error
     /// before any state changes.
     fn read_state(&mut self, sim: &MjSim) -> Result<()> {
-        let (qvel, qfrc_bias) = (sim.qvel(), sim.qfrc_bias());
-        let mut finite = true;
-        for ((v, b), &d) in self
-            .vel
-            .iter_mut()
-            .zip(self.bias.iter_mut())
-            .zip(&self.joints.dofs)
-        {
-            *v = qvel[d];
-            *b = if self.use_torque_compensation {
-                qfrc_bias[d]
-            } else {
-                0.0
-            };
-            finite &= v.is_finite() & qfrc_bias[d].is_finite();
+        let dofs = &self.joints.dofs;
+        gather(self.vel.as_mut_slice(), sim.qvel(), dofs);
+        if self.use_torque_compensation {
+            gather(self.bias.as_mut_slice(), sim.qfrc_bias(), dofs);
         }
-        if finite {
+        // x * 0 is NaN exactly when x is NaN or infinite; the padding is 0.
+        let mut probe = [0.0; LANES];
+        for (v, b) in self.vel.lanes().iter().zip(self.bias.lanes()) {
+            probe = zip_with(&probe, v, |p, v| p + v * 0.0);
+            probe = zip_with(&probe, b, |p, b| p + b * 0.0);
+        }
+        if !probe.iter().any(|p| p.is_nan()) {
             return Ok(());
         }
-        let i = (0..self.vel.len())
-            .find(|&i| !(self.vel[i].is_finite() && qfrc_bias[self.joints.dofs[i]].is_finite()))
+        let (vel, bias) = (self.vel.as_slice(), self.bias.as_slice());
+        let index = (0..vel.len())
+            .find(|&i| !(vel[i].is_finite() && bias[i].is_finite()))
             .unwrap_or(0);
-        let value = if self.vel[i].is_finite() {
-            qfrc_bias[self.joints.dofs[i]]
+        let value = if vel[index].is_finite() {
+            bias[index]
         } else {
-            self.vel[i]
+            vel[index]
         };
         Err(Error::NonFinite {
-            what: format!("qvel / qfrc_bias of joint {:?}", self.joints.names[i]),
-            index: i,
+            what: format!("qvel / qfrc_bias of joint {:?}", self.joints.names[index]),
+            index,
             value,
         })
     }
@@ -390,7 +414,7 @@ impl JointVelocityController {
         self.has_goal = true;
         if let Some(interp) = &mut self.interpolator {
             // Same dimension by construction: cannot fail.
-            let _ = interp.set_goal(&self.goal);
+            let _ = interp.set_goal(self.goal.as_slice());
         }
     }
 
@@ -417,19 +441,19 @@ impl JointVelocityController {
     /// The goal velocity (robosuite's `goal_vel`), `None` before the first
     /// goal.
     pub fn goal(&self) -> Option<&[f64]> {
-        self.has_goal.then_some(&self.goal[..])
+        self.has_goal.then_some(self.goal.as_slice())
     }
     /// The velocity target of the last substep (robosuite's `current_vel`).
     pub fn target(&self) -> &[f64] {
-        &self.target
+        self.target.as_slice()
     }
     /// The velocity error of the last substep (`last_err`).
     pub fn last_err(&self) -> &[f64] {
-        &self.last_err
+        self.last_err.as_slice()
     }
     /// The integrated error (`summed_err`).
     pub fn summed_err(&self) -> &[f64] {
-        &self.summed_err
+        self.summed_err.as_slice()
     }
     /// Whether the last output was clipped (`saturated`); the integrator
     /// holds on the next substep when it was.
@@ -442,19 +466,19 @@ impl JointVelocityController {
     }
     /// Proportional gains (`kp`).
     pub fn kp(&self) -> &[f64] {
-        &self.kp
+        self.kp.as_slice()
     }
     /// Integral gains (`ki = 0.005 kp`).
     pub fn ki(&self) -> &[f64] {
-        &self.ki
+        self.ki.as_slice()
     }
     /// Derivative gains (`kd = 0.001 kp`).
     pub fn kd(&self) -> &[f64] {
-        &self.kd
+        self.kd.as_slice()
     }
     /// The torques of the last substep (`torques`).
     pub fn torques(&self) -> &[f64] {
-        &self.torques
+        self.torques.as_slice()
     }
     /// The velocity limits, per joint, if configured.
     pub fn velocity_limits(&self) -> Option<(&[f64], &[f64])> {
@@ -509,7 +533,7 @@ impl Controller for JointVelocityController {
         &self.joints
     }
     fn commanded_velocity(&self) -> &[f64] {
-        &self.target
+        self.target.as_slice()
     }
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         JointVelocityController::set_goal(self, sim, action)

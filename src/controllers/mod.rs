@@ -15,6 +15,7 @@
 
 mod interpolator;
 mod joint_velocity;
+mod lanes;
 mod mobile_base;
 mod ring_buffer;
 mod scaling;

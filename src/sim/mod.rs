@@ -10,6 +10,7 @@ mod guard;
 mod model;
 mod warnings;
 
+use std::ffi::c_int;
 use std::ops::Deref;
 use std::ptr::{self, NonNull};
 use std::sync::Arc;
@@ -262,11 +263,111 @@ impl MjSim {
         self.guarded_sim_call("mj_step2", guard::mjcg_step2)
     }
 
-    /// `mj_step2` of one step and `mj_step1` of the next in one guarded call:
-    /// the control loop's join between substeps (nothing runs between the
-    /// two, so one guard serves both).
-    pub(crate) fn step2_then_step1(&mut self) -> Result<()> {
-        self.guarded_sim_call("mj_step2/mj_step1", guard::mjcg_step2_step1)
+    /// The control loop's physics: `count` substeps under one guard, each
+    /// `mj_step1`, `each(sim, substep)`, `mj_step2`, with the `mj_step1`
+    /// of one substep run right after the `mj_step2` of the one before (as
+    /// the loop always orders them).
+    ///
+    /// `each` runs between the two halves, with the state `mj_step1` left;
+    /// it reads the sim and writes ctrl, and must not step it. Its error
+    /// stops the loop before that substep's `mj_step2` and is returned; a
+    /// panic in it is carried across the C frames and resumed here. Warnings
+    /// are examined after every substep, as [`step`](Self::step) does.
+    pub(crate) fn run_substeps<F>(&mut self, count: usize, each: F) -> Result<()>
+    where
+        F: FnMut(&mut MjSim, usize) -> Result<()>,
+    {
+        struct Context<F> {
+            sim: *mut MjSim,
+            each: F,
+            /// Simulated time at the start of the last substep begun.
+            time: f64,
+            error: Option<Error>,
+            panic: Option<Box<dyn std::any::Any + Send>>,
+        }
+
+        /// Called by the C loop between `mj_step1` and `mj_step2`.
+        unsafe extern "C" fn each_substep<F>(ctx: *mut std::ffi::c_void, substep: c_int) -> c_int
+        where
+            F: FnMut(&mut MjSim, usize) -> Result<()>,
+        {
+            // SAFETY: `ctx` is the `Context<F>` that `run_substeps` passed
+            // to `mjcg_substeps`, alive and otherwise untouched for the whole
+            // call; `ctx.sim` was taken from its `&mut self` just before, and
+            // the C side leaves the sim's data alone while this runs.
+            let ctx = unsafe { &mut *ctx.cast::<Context<F>>() };
+            // SAFETY: as above.
+            let sim = unsafe { &mut *ctx.sim };
+            ctx.time = sim.time();
+            let each = &mut ctx.each;
+            let substep = usize::try_from(substep).unwrap_or(0);
+            match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| each(sim, substep))) {
+                Ok(Ok(())) => 0,
+                Ok(Err(e)) => {
+                    ctx.error = Some(e);
+                    1
+                }
+                Err(payload) => {
+                    ctx.panic = Some(payload);
+                    1
+                }
+            }
+        }
+
+        self.check_usable()?;
+        let count = c_int::try_from(count).map_err(|_| Error::Config {
+            field: "substeps".to_owned(),
+            reason: format!("{count} substeps per policy step is more than MuJoCo can count"),
+        })?;
+        let mut ctx = Context {
+            sim: ptr::null_mut(),
+            each,
+            time: self.time(),
+            error: None,
+            panic: None,
+        };
+        let (m, d) = (self.model.as_ptr(), self.data.as_ptr());
+        let mut first: c_int = 0;
+        while first < count {
+            // Taken afresh for each call, after the last use of `self`.
+            ctx.sim = self;
+            let mut done = first;
+            let context = ptr::addr_of_mut!(ctx).cast();
+            // SAFETY: valid model and data that belong together; the
+            // callback and its context match (`each_substep::<F>` reads a
+            // `Context<F>`), and the context outlives the call.
+            let status = guard::run_status("mj_step1/mj_step2", |err, len| unsafe {
+                guard::mjcg_substeps(
+                    m,
+                    d,
+                    first,
+                    count,
+                    each_substep::<F>,
+                    context,
+                    &mut done,
+                    err,
+                    len,
+                )
+            });
+            match status {
+                Ok(0) => return Ok(()),
+                Ok(2) => {
+                    self.collect_warnings(ctx.time)?;
+                    first = done;
+                }
+                Ok(_) => {
+                    if let Some(payload) = ctx.panic.take() {
+                        std::panic::resume_unwind(payload);
+                    }
+                    return Err(ctx.error.take().unwrap_or_else(|| Error::Mujoco {
+                        call: "mj_step1/mj_step2",
+                        message: "the substep loop stopped without saying why".to_owned(),
+                    }));
+                }
+                Err(e) => return self.after_sim_call(Err(e), ctx.time),
+            }
+        }
+        Ok(())
     }
 
     /// Recomputes everything derived from the state without integrating
