@@ -120,6 +120,12 @@ impl Pair {
 }
 
 fn measure(name: &str, model: &str, config: &str, action: &[f64], null_test: bool) {
+    // `cargo bench --bench loop_overhead -- arm7` runs the names containing
+    // "arm7"; cargo's own options (--bench) are not filters.
+    let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    if filter.is_some_and(|f| !name.contains(&f)) {
+        return;
+    }
     let mut pair = Pair::new(model, config, action, null_test);
     let substeps = pair.rigs[0].control.substeps() as f64;
     // Warm up both paths for a few episodes.
@@ -164,7 +170,6 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    // `cargo bench` passes harness options (e.g. --bench); none apply here.
     measure(
         "arm7",
         "arm7.xml",

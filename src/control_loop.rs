@@ -11,16 +11,16 @@ pub struct Part {
     name: String,
     controller: Box<dyn Controller>,
     offset: usize,
-    outputs: Outputs,
+    outputs: Vec<Output>,
 }
 
-/// Where a part's controller output goes: its actuators and their
-/// ctrlrange, read once when the loop is built (and checked against the
-/// model then).
-struct Outputs {
-    actuators: Vec<usize>,
-    ctrl_min: Vec<f64>,
-    ctrl_max: Vec<f64>,
+/// Where one entry of a part's controller output goes: its actuator and
+/// that actuator's ctrlrange, read once when the loop is built (and checked
+/// against the model then).
+struct Output {
+    actuator: usize,
+    lo: f64,
+    hi: f64,
 }
 
 impl Part {
@@ -45,8 +45,8 @@ impl Part {
 /// `ctrl[actuator] = clip(value, ctrlrange)` for each of the part's
 /// actuators; a wrong length or a non-finite value is an error and nothing
 /// is written.
-fn write_clipped(ctrl: &mut [f64], part: &str, to: &Outputs, values: &[f64]) -> Result<()> {
-    check_values("controller output", values, to.actuators.len()).map_err(|e| match e {
+fn write_clipped(ctrl: &mut [f64], part: &str, to: &[Output], values: &[f64]) -> Result<()> {
+    check_values("controller output", values, to.len()).map_err(|e| match e {
         Error::WrongLength { expected, got, .. } => Error::WrongLength {
             what: format!("output of part {part:?}'s controller"),
             expected,
@@ -59,11 +59,10 @@ fn write_clipped(ctrl: &mut [f64], part: &str, to: &Outputs, values: &[f64]) -> 
         },
         other => other,
     })?;
-    let limits = to.ctrl_min.iter().zip(&to.ctrl_max);
-    for ((&a, &v), (&lo, &hi)) in to.actuators.iter().zip(values).zip(limits) {
+    for (to, &v) in to.iter().zip(values) {
         // In range: checked against the model when the loop was built.
-        if let Some(c) = ctrl.get_mut(a) {
-            *c = clip(v, lo, hi);
+        if let Some(c) = ctrl.get_mut(to.actuator) {
+            *c = clip(v, to.lo, to.hi);
         }
     }
     Ok(())
@@ -213,17 +212,15 @@ impl ControlLoop {
                     got: lo.len().min(hi.len()),
                 });
             }
-            let (ctrl_min, ctrl_max) = (lo.to_vec(), hi.to_vec());
+            let outputs = (actuators.iter().zip(lo).zip(hi))
+                .map(|((&actuator, &lo), &hi)| Output { actuator, lo, hi })
+                .collect();
             let dim = controller.control_dim();
             built.push(Part {
                 name,
                 controller,
                 offset,
-                outputs: Outputs {
-                    actuators,
-                    ctrl_min,
-                    ctrl_max,
-                },
+                outputs,
             });
             offset += dim;
         }

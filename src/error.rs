@@ -173,14 +173,17 @@ pub(crate) fn check_values(what: &str, values: &[f64], expected: usize) -> Resul
             got: values.len(),
         });
     }
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(Error::NonFinite {
-            what: what.to_owned(),
-            index,
-            value: values[index],
-        }),
+    // `&`, not `&&`: one pass without a branch per value (it vectorises);
+    // the index is looked for only when something is wrong.
+    if values.iter().fold(true, |ok, v| ok & v.is_finite()) {
+        return Ok(());
     }
+    let index = values.iter().position(|v| !v.is_finite()).unwrap_or(0);
+    Err(Error::NonFinite {
+        what: what.to_owned(),
+        index,
+        value: values.get(index).copied().unwrap_or(f64::NAN),
+    })
 }
 
 /// Kinds of MJCF elements that are looked up by name or index.

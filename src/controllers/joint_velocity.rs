@@ -1,20 +1,11 @@
 //! robosuite's `JointVelocityController` (SPEC section 2).
 
-use super::lanes::{zip_with, Lanes, LANES};
+use super::lanes::{all_finite, gather, index_lanes, mask, zip_with, IndexLane, Lanes, LANES};
 use super::{
     clip, ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer, ScalarOrList,
 };
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
-
-/// `out[i] = source[index[i]]`; an index out of range (impossible for a
-/// checked model) reads NaN, which the caller reports.
-#[inline]
-fn gather(out: &mut [f64], source: &[f64], index: &[usize]) {
-    for (o, &i) in out.iter_mut().zip(index) {
-        *o = source.get(i).copied().unwrap_or(f64::NAN);
-    }
-}
 
 /// Length of the derivative term's ring buffer (robosuite: `RingBuffer(length=5)`).
 const DERIVATIVE_BUFFER: usize = 5;
@@ -142,7 +133,10 @@ pub struct JointVelocityController {
     interpolator: Option<LinearInterpolator>,
     use_torque_compensation: bool,
     policy_freq: f64,
-    // Per joint, in lanes (see `lanes`): gains and torque limits,
+    // Per joint, in lanes (see `lanes`): where the state is read, gains and
+    // torque limits,
+    dofs: Vec<IndexLane>,
+    mask: Lanes,
     kp: Lanes,
     ki: Lanes,
     kd: Lanes,
@@ -154,12 +148,10 @@ pub struct JointVelocityController {
     target: Lanes,
     last_err: Lanes,
     summed_err: Lanes,
-    derr_buf: RingBuffer,
+    derr_buf: RingBuffer<DERIVATIVE_BUFFER>,
     saturated: bool,
     torques: Lanes,
     // per-substep scratch.
-    derr: Lanes,
-    derr_mean: Lanes,
     vel: Lanes,
     bias: Lanes,
 }
@@ -255,6 +247,8 @@ impl JointVelocityController {
             )?),
         };
         Ok(JointVelocityController {
+            dofs: index_lanes(&joints.dofs),
+            mask: mask(n),
             kp: Lanes::from_slice(&kp),
             ki: Lanes::from_slice(&ki),
             kd: Lanes::from_slice(&kd),
@@ -271,11 +265,9 @@ impl JointVelocityController {
             target: Lanes::zeros(n),
             last_err: Lanes::zeros(n),
             summed_err: Lanes::zeros(n),
-            derr_buf: RingBuffer::new(n, DERIVATIVE_BUFFER),
+            derr_buf: RingBuffer::new(n),
             saturated: false,
             torques: Lanes::zeros(n),
-            derr: Lanes::zeros(n),
-            derr_mean: Lanes::zeros(n),
             vel: Lanes::zeros(n),
             bias: Lanes::zeros(n),
         })
@@ -325,50 +317,55 @@ impl JointVelocityController {
             Some(interp) => interp.next_into(self.target.as_mut_slice()),
             None => self.target.copy_from(&self.goal),
         }
-        // Whole lanes, all of one length: the loops below have no bounds
-        // checks and vectorise (see `lanes`).
+        // Whole lanes, all cut to one length so that indexing needs no
+        // checks: the loop body is straight-line vector code for 4 joints
+        // (see `lanes`).
         let n = self.torques.lanes().len();
-        let (target, vel) = (&self.target.lanes()[..n], &self.vel.lanes()[..n]);
-        let last_err = &mut self.last_err.lanes_mut()[..n];
-        let derr = &mut self.derr.lanes_mut()[..n];
-        for j in 0..n {
-            let err = zip_with(&target[j], &vel[j], |t, v| t - v);
-            derr[j] = zip_with(&err, &last_err[j], |e, last| e - last);
-            last_err[j] = err;
-        }
-        self.derr_buf.push_lanes(derr);
-        let summed_err = &mut self.summed_err.lanes_mut()[..n];
-        if !self.saturated {
-            for j in 0..n {
-                summed_err[j] = zip_with(&summed_err[j], &last_err[j], |s, e| s + e);
-            }
-        }
-        let derr_mean = &mut self.derr_mean.lanes_mut()[..n];
-        self.derr_buf.average_lanes_into(derr_mean);
+        let (target, vel, bias) = (
+            &self.target.lanes()[..n],
+            &self.vel.lanes()[..n],
+            &self.bias.lanes()[..n],
+        );
         let (kp, ki, kd) = (
             &self.kp.lanes()[..n],
             &self.ki.lanes()[..n],
             &self.kd.lanes()[..n],
         );
         let (lo, hi) = (&self.torque_min.lanes()[..n], &self.torque_max.lanes()[..n]);
-        let bias = &self.bias.lanes()[..n];
+        let last_err = &mut self.last_err.lanes_mut()[..n];
+        let summed_err = &mut self.summed_err.lanes_mut()[..n];
         let torques = &mut self.torques.lanes_mut()[..n];
-        let mut saturated = false;
+        let integrate = !self.saturated;
+        let held = self.derr_buf.len_after_commit();
+        // Sum of |out - tau|: non-zero (or NaN) exactly when a torque was
+        // clipped (or is NaN), as `out != tau` for some joint.
+        let mut clipped = [0.0; LANES];
         for j in 0..n {
+            let err = zip_with(&target[j], &vel[j], |t, v| t - v);
+            let derr = zip_with(&err, &last_err[j], |e, last| e - last);
+            self.derr_buf.write_next(j, derr);
+            last_err[j] = err;
+            if integrate {
+                summed_err[j] = zip_with(&summed_err[j], &err, |s, e| s + e);
+            }
+            let derr_mean = self.derr_buf.average_lane(j, held);
             // robosuite's order: ((kp e + ki sum) + kd mean) + compensation
-            let p = zip_with(&kp[j], &last_err[j], |k, e| k * e);
+            let p = zip_with(&kp[j], &err, |k, e| k * e);
             let i = zip_with(&ki[j], &summed_err[j], |k, s| k * s);
-            let d = zip_with(&kd[j], &derr_mean[j], |k, m| k * m);
+            let d = zip_with(&kd[j], &derr_mean, |k, m| k * m);
             let pi = zip_with(&p, &i, |p, i| p + i);
             let pid = zip_with(&pi, &d, |pi, d| pi + d);
             let tau = zip_with(&pid, &bias[j], |pid, b| pid + b);
-            let low = zip_with(&tau, &lo[j], |t, lo| if t < lo { lo } else { t });
-            let out = zip_with(&low, &hi[j], |t, hi| if t > hi { hi } else { t });
-            // `|`, not `||`: no branch per lane.
-            saturated |= (0..LANES).fold(false, |any, l| any | (out[l] != tau[l]));
+            let out = zip_with(&tau, &lo[j], |t, lo| if t < lo { lo } else { t });
+            let out = zip_with(&out, &hi[j], |t, hi| if t > hi { hi } else { t });
+            let off = zip_with(&out, &tau, |o, t| (o - t).abs());
+            clipped = zip_with(&clipped, &off, |c, o| c + o);
             torques[j] = out;
         }
-        self.saturated = saturated;
+        self.derr_buf.commit_next();
+        let c = &clipped;
+        let total = c[0] + c[1];
+        self.saturated = total != 0.0;
         Ok(self.torques.as_slice())
     }
 
@@ -376,18 +373,27 @@ impl JointVelocityController {
     /// compensation) bias forces; a NaN or infinity among them is an error
     /// before any state changes.
     fn read_state(&mut self, sim: &MjSim) -> Result<()> {
-        let dofs = &self.joints.dofs;
-        gather(self.vel.as_mut_slice(), sim.qvel(), dofs);
-        if self.use_torque_compensation {
-            gather(self.bias.as_mut_slice(), sim.qfrc_bias(), dofs);
-        }
-        // x * 0 is NaN exactly when x is NaN or infinite; the padding is 0.
+        let (qvel, qfrc_bias) = (sim.qvel(), sim.qfrc_bias());
+        let n = self.vel.lanes().len();
+        let (dofs, mask) = (&self.dofs[..n], &self.mask.lanes()[..n]);
+        let (vel, bias) = (
+            &mut self.vel.lanes_mut()[..n],
+            &mut self.bias.lanes_mut()[..n],
+        );
+        // x * 0 is 0, or NaN exactly when x is NaN or infinite: summed over
+        // all lanes and tested once.
         let mut probe = [0.0; LANES];
-        for (v, b) in self.vel.lanes().iter().zip(self.bias.lanes()) {
-            probe = zip_with(&probe, v, |p, v| p + v * 0.0);
-            probe = zip_with(&probe, b, |p, b| p + b * 0.0);
+        for j in 0..n {
+            // The padding gathers the lane's first joint again; the mask
+            // zeroes it (and leaves a NaN or infinity a NaN).
+            vel[j] = zip_with(&gather(qvel, &dofs[j]), &mask[j], |v, m| v * m);
+            probe = zip_with(&probe, &vel[j], |p, v| p + v * 0.0);
+            if self.use_torque_compensation {
+                bias[j] = zip_with(&gather(qfrc_bias, &dofs[j]), &mask[j], |b, m| b * m);
+                probe = zip_with(&probe, &bias[j], |p, b| p + b * 0.0);
+            }
         }
-        if !probe.iter().any(|p| p.is_nan()) {
+        if all_finite(&probe) {
             return Ok(());
         }
         let (vel, bias) = (self.vel.as_slice(), self.bias.as_slice());
@@ -461,7 +467,7 @@ impl JointVelocityController {
         self.saturated
     }
     /// The derivative ring buffer (`derr_buf`).
-    pub fn derivative_buffer(&self) -> &RingBuffer {
+    pub fn derivative_buffer(&self) -> &RingBuffer<DERIVATIVE_BUFFER> {
         &self.derr_buf
     }
     /// Proportional gains (`kp`).

@@ -1,15 +1,17 @@
-//! Per-joint vectors stored in fixed-size lanes, for the per-substep
-//! arithmetic.
+//! Per-joint vectors in fixed-size lanes, for the per-substep arithmetic.
 //!
-//! A controller's joint count is only known at run time, so loops over
-//! `&[f64]` compile to scalar code with a bounds check per element. Stored as
-//! `[f64; 4]` lanes, zero-padded past the last joint, every loop body works
-//! on whole lanes of known size, which the compiler turns into SIMD with no
-//! remainder loop. The padding entries stay zero through every computation
-//! (gains and limits are zero there too), so they never show.
+//! The per-substep path runs between two halves of a MuJoCo step, which
+//! evict its code and branch history every time. What it costs there is
+//! mostly branches, loop back-edges above all, not arithmetic. So the
+//! per-joint values are stored as `[f64; 4]` lanes, zero-padded past the
+//! last joint, and every operation works on whole lanes: straight-line code
+//! for 4 joints at a time (two passes for a 7-joint arm), vectorised by the
+//! compiler. Padding entries stay zero through
+//! every computation (their gains and limits are zero too), so they never
+//! show.
 
 /// Entries per lane.
-pub(crate) const LANES: usize = 4;
+pub(crate) const LANES: usize = 2;
 
 /// One lane of per-joint values.
 pub(crate) type Lane = [f64; LANES];
@@ -70,11 +72,53 @@ impl Lanes {
     }
 }
 
+/// Indices into a MuJoCo array, one lane's worth: the padding repeats the
+/// lane's first index, so that a padded gather or scatter touches only
+/// elements that are really used.
+pub(crate) type IndexLane = [usize; LANES];
+
+/// `indices` in lanes, the padding of each lane repeating its first index.
+pub(crate) fn index_lanes(indices: &[usize]) -> Vec<IndexLane> {
+    indices
+        .chunks(LANES)
+        .map(|chunk| {
+            let mut lane = [chunk[0]; LANES];
+            lane[..chunk.len()].copy_from_slice(chunk);
+            lane
+        })
+        .collect()
+}
+
+/// 1.0 for the `n` real entries, 0.0 for the padding.
+pub(crate) fn mask(n: usize) -> Lanes {
+    let mut mask = Lanes::zeros(n);
+    mask.fill(1.0);
+    mask
+}
+
 /// `f` applied lane by lane: `[f(a[0], b[0]), ..]`, written out so that it
-/// compiles to vector instructions.
+/// is straight-line code.
 #[inline(always)]
 pub(crate) fn zip_with(a: &Lane, b: &Lane, f: impl Fn(f64, f64) -> f64) -> Lane {
-    [f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])]
+    [f(a[0], b[0]), f(a[1], b[1])]
+}
+
+/// `source[index[l]]` for each entry; an index out of range (impossible for
+/// indices checked against the model) reads NaN, which callers report as a
+/// non-finite value.
+#[inline(always)]
+pub(crate) fn gather(source: &[f64], index: &IndexLane) -> Lane {
+    let at = |i: usize| source.get(i).copied().unwrap_or(f64::NAN);
+    [at(index[0]), at(index[1])]
+}
+
+/// Whether every entry is finite, with one branch: `x * 0` is NaN exactly
+/// when `x` is NaN or infinite, and a sum with a NaN is NaN.
+#[inline(always)]
+pub(crate) fn all_finite(lane: &Lane) -> bool {
+    let z = zip_with(lane, &[0.0; LANES], |x, zero| x * zero);
+    let sum = z[0] + z[1];
+    !sum.is_nan()
 }
 
 #[cfg(test)]
@@ -83,11 +127,40 @@ mod tests {
 
     #[test]
     fn padding_stays_zero_and_out_of_view() {
-        let mut l = Lanes::from_slice(&[1.0, 2.0, 3.0, 4.0, 5.0]);
+        let values: Vec<f64> = (1..=LANES + 1).map(|i| i as f64).collect();
+        let mut l = Lanes::from_slice(&values);
         assert_eq!(l.lanes().len(), 2);
-        assert_eq!(l.as_slice(), &[1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(l.as_slice(), &values[..]);
         l.fill(7.0);
-        assert_eq!(l.lanes()[1], [7.0, 0.0, 0.0, 0.0]);
+        let mut second = [0.0; LANES];
+        second[0] = 7.0;
+        assert_eq!(l.lanes()[1], second);
+        second[0] = 1.0;
+        assert_eq!(mask(LANES + 1).lanes()[1], second);
         assert_eq!(Lanes::zeros(0).lanes().len(), 0);
+    }
+
+    #[test]
+    fn index_lanes_pad_with_the_first_index_and_gather_reads_them() {
+        // Indices 0, 2, 4, ...: the second lane holds only the last one.
+        let idx: Vec<usize> = (0..=LANES).map(|i| 2 * i).collect();
+        let lanes = index_lanes(&idx);
+        assert_eq!(lanes[1], [2 * LANES; LANES]);
+        assert_eq!(lanes[0][LANES - 1], 2 * (LANES - 1));
+        let source: Vec<f64> = (0..=2 * LANES).map(|i| i as f64).collect();
+        assert_eq!(gather(&source, &lanes[1]), [(2 * LANES) as f64; LANES]);
+        // Out of range reads NaN.
+        assert!(gather(&source[..2 * LANES], &lanes[1])[0].is_nan());
+    }
+
+    #[test]
+    fn all_finite_sees_any_nan_or_infinity() {
+        let mut lane = [1.0; LANES];
+        assert!(all_finite(&lane));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            lane[LANES - 1] = bad;
+            assert!(!all_finite(&lane));
+        }
+        assert!(all_finite(&[f64::MAX; LANES]));
     }
 }

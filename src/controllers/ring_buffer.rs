@@ -2,33 +2,32 @@
 
 use super::lanes::{zip_with, Lane, LANES};
 
-/// A fixed-length ring buffer of `dim`-vectors whose average is taken over
-/// the entries pushed so far (all `length` once full): robosuite's
-/// `RingBuffer`, used for the derivative term of the velocity PID.
+/// A ring buffer of `LENGTH` slots of `dim`-vectors whose average is taken
+/// over the entries pushed so far (all `LENGTH` once full): robosuite's
+/// `RingBuffer(dim, length)`, used with length 5 for the derivative term of
+/// the velocity PID.
 ///
 /// The average sums the slots in storage order and then divides, as numpy's
-/// `mean(axis=0)` does, so the numbers agree to the last bit.
+/// `mean(axis=0)` does, so the numbers agree to the last bit. The length is
+/// a constant so that the controller's per-substep sum over the slots is
+/// straight-line code (see the `lanes` module).
 #[derive(Debug, Clone, PartialEq)]
-pub struct RingBuffer {
+pub struct RingBuffer<const LENGTH: usize = 5> {
     dim: usize,
-    length: usize,
-    /// Lanes per slot: a slot is `dim` values zero-padded to whole lanes.
-    lanes: usize,
-    /// `length` slots, one after the other.
-    buf: Vec<Lane>,
+    /// Per lane of elements (see `lanes`), its `LENGTH` slots: the history
+    /// of 4 elements sits together, so that the controller reads it with
+    /// no index computation.
+    buf: Vec<[Lane; LENGTH]>,
     ptr: usize,
     size: usize,
 }
 
-impl RingBuffer {
-    /// An empty buffer of `length` slots of `dim` values each.
-    pub fn new(dim: usize, length: usize) -> Self {
-        let lanes = dim.div_ceil(LANES);
+impl<const LENGTH: usize> RingBuffer<LENGTH> {
+    /// An empty buffer of `LENGTH` slots of `dim` values each.
+    pub fn new(dim: usize) -> Self {
         RingBuffer {
             dim,
-            length,
-            lanes,
-            buf: vec![[0.0; LANES]; lanes * length],
+            buf: vec![[[0.0; LANES]; LENGTH]; dim.div_ceil(LANES)],
             ptr: 0,
             size: 0,
         }
@@ -37,36 +36,18 @@ impl RingBuffer {
     /// Stores `value` (of `dim` entries) in the next slot, overwriting the
     /// oldest once full. Extra entries are ignored, missing ones not written.
     pub fn push(&mut self, value: &[f64]) {
-        if self.length == 0 {
+        if LENGTH == 0 {
             return;
         }
-        let start = self.ptr * self.lanes * LANES;
-        let slot = &mut self.buf.as_flattened_mut()[start..start + self.dim];
-        for (s, v) in slot.iter_mut().zip(value) {
-            *s = *v;
+        for (i, &v) in value.iter().enumerate().take(self.dim) {
+            if let Some(slot) = self.buf[i / LANES].get_mut(self.ptr) {
+                slot[i % LANES] = v;
+            }
         }
-        self.advance();
+        self.commit_next();
     }
 
-    /// [`push`](Self::push) of a whole slot of lanes (padding zero).
-    pub(crate) fn push_lanes(&mut self, value: &[Lane]) {
-        if self.length == 0 {
-            return;
-        }
-        let start = self.ptr * self.lanes;
-        let slot = &mut self.buf[start..start + self.lanes];
-        for (s, v) in slot.iter_mut().zip(value) {
-            *s = *v;
-        }
-        self.advance();
-    }
-
-    fn advance(&mut self) {
-        self.ptr = (self.ptr + 1) % self.length;
-        self.size = (self.size + 1).min(self.length);
-    }
-
-    /// Number of entries held (at most `length`).
+    /// Number of entries held (at most `LENGTH`).
     pub fn len(&self) -> usize {
         self.size
     }
@@ -81,48 +62,66 @@ impl RingBuffer {
     /// in storage order and then divided, as numpy's `mean(axis=0)` does, so
     /// the numbers agree to the last bit.
     pub fn average_into(&self, out: &mut [f64]) {
-        let dim = self.dim.min(out.len());
-        let out = &mut out[..dim];
-        if self.size == 0 {
-            out.fill(f64::NAN);
-            return;
-        }
-        let stride = self.lanes * LANES;
-        let values = self.buf.as_flattened();
-        for (i, o) in out.iter_mut().enumerate() {
-            let mut sum = values[i];
-            for slot in 1..self.size {
-                sum += values[slot * stride + i];
-            }
-            *o = sum / self.size as f64;
+        for (i, o) in out.iter_mut().enumerate().take(self.dim) {
+            let slots = &self.buf[i / LANES][..self.size];
+            let sum = slots
+                .iter()
+                .map(|slot| slot[i % LANES])
+                .reduce(|s, v| s + v);
+            *o = sum.map_or(f64::NAN, |sum| sum / self.size as f64);
         }
     }
 
-    /// [`average_into`](Self::average_into) for whole lanes: `out` holds a
-    /// slot's lanes; the padding comes out zero (NaN when empty).
-    pub(crate) fn average_lanes_into(&self, out: &mut [Lane]) {
-        let n = self.lanes.min(out.len());
-        let out = &mut out[..n];
-        if self.size == 0 {
-            out.fill([f64::NAN; LANES]);
-            return;
+    /// Lane `j` of the next slot (that of [`push`](Self::push)), written a
+    /// lane at a time; [`commit_next`](Self::commit_next) then makes the
+    /// slot the newest entry.
+    #[inline(always)]
+    pub(crate) fn write_next(&mut self, j: usize, value: Lane) {
+        let ptr = self.ptr;
+        if let Some(slot) = self.buf.get_mut(j).and_then(|slots| slots.get_mut(ptr)) {
+            *slot = value;
         }
-        out.copy_from_slice(&self.buf[..n]);
-        for slot in 1..self.size {
-            let start = slot * self.lanes;
-            for (o, v) in out.iter_mut().zip(&self.buf[start..start + n]) {
-                *o = zip_with(o, v, |o, v| o + v);
+    }
+
+    /// How many entries there are once the next slot is committed.
+    #[inline(always)]
+    pub(crate) fn len_after_commit(&self) -> usize {
+        (self.size + 1).min(LENGTH)
+    }
+
+    /// Makes the slot of [`write_next`](Self::write_next) the newest entry.
+    #[inline(always)]
+    pub(crate) fn commit_next(&mut self) {
+        if LENGTH > 0 {
+            self.ptr = (self.ptr + 1) % LENGTH;
+            self.size = (self.size + 1).min(LENGTH);
+        }
+    }
+
+    /// Lane `j` of the average over `held` entries (NaN when 0).
+    ///
+    /// All `LENGTH` slots are summed, in storage order: the slots not yet
+    /// pushed are still zero and `x + 0.0 == x`, so this is the sum of the
+    /// held ones (but for the sign of a zero sum), in code without a branch.
+    #[inline(always)]
+    pub(crate) fn average_lane(&self, j: usize, held: usize) -> Lane {
+        let mut sum = [0.0; LANES];
+        if let Some(slots) = self.buf.get(j) {
+            for (k, slot) in slots.iter().enumerate() {
+                sum = if k == 0 {
+                    *slot
+                } else {
+                    zip_with(&sum, slot, |s, v| s + v)
+                };
             }
         }
-        let count = [self.size as f64; LANES];
-        for o in out.iter_mut() {
-            *o = zip_with(o, &count, |o, c| o / c);
-        }
+        let count = [held as f64; LANES];
+        zip_with(&sum, &count, |s, c| s / c)
     }
 
     /// Empties the buffer.
     pub fn clear(&mut self) {
-        self.buf.fill([0.0; LANES]);
+        self.buf.fill([[0.0; LANES]; LENGTH]);
         self.ptr = 0;
         self.size = 0;
     }
@@ -133,24 +132,45 @@ mod tests {
     use super::*;
 
     #[test]
-    fn average_is_the_mean_of_the_held_slots_in_both_layouts() {
-        let mut rb = RingBuffer::new(5, 3);
-        let mut out = [0.0; 5];
+    fn average_is_the_mean_of_the_held_slots_whole_or_by_lane() {
+        // Two lanes: entries 0 and LANES are the first of each.
+        let dim = LANES + 1;
+        let entry = |first: f64, last: f64| {
+            let mut v = vec![0.0; dim];
+            (v[0], v[LANES]) = (first, last);
+            v
+        };
+        let lane = |x: f64| {
+            let mut l = [0.0; LANES];
+            l[0] = x;
+            l
+        };
+        let mut rb = RingBuffer::<3>::new(dim);
+        let mut out = vec![0.0; dim];
         rb.average_into(&mut out);
         assert!(out.iter().all(|x| x.is_nan()));
-        for k in 1..=4 {
-            rb.push(&[k as f64, 0.0, 0.0, 0.0, -(k as f64)]);
-        }
+        rb.push(&entry(1.0, -1.0));
+        rb.push(&entry(2.0, -2.0));
+        // Two held of three: the mean of those two, by both paths.
+        rb.average_into(&mut out);
+        assert_eq!(out, entry(1.5, -1.5));
+        let held = rb.len();
+        assert_eq!(rb.average_lane(0, held), lane(1.5));
+        assert_eq!(rb.average_lane(1, held), lane(-1.5));
+        rb.push(&entry(3.0, -3.0));
+        rb.push(&entry(4.0, -4.0));
         // Slots hold 4, 2, 3 (the 1 was overwritten): mean 3.
         rb.average_into(&mut out);
-        assert_eq!(out, [3.0, 0.0, 0.0, 0.0, -3.0]);
-        let mut lanes = [[9.0; LANES]; 2];
-        rb.average_lanes_into(&mut lanes);
-        assert_eq!(lanes, [[3.0, 0.0, 0.0, 0.0], [-3.0, 0.0, 0.0, 0.0]]);
-        rb.push_lanes(&[[6.0, 0.0, 0.0, 0.0], [0.0; LANES]]);
+        assert_eq!(out, entry(3.0, -3.0));
+        // A lane at a time, as the controller does.
+        rb.write_next(0, lane(6.0));
+        rb.write_next(1, lane(0.0));
+        assert_eq!(rb.len_after_commit(), 3);
+        rb.commit_next();
         // Slots hold 4, 6, 3.
         rb.average_into(&mut out);
-        assert_eq!(out[0], 13.0 / 3.0);
-        assert_eq!(out[4], -7.0 / 3.0);
+        assert_eq!((out[0], out[LANES]), (13.0 / 3.0, -7.0 / 3.0));
+        assert_eq!(rb.average_lane(0, 3), lane(13.0 / 3.0));
+        assert_eq!(rb.average_lane(1, 3), lane(-7.0 / 3.0));
     }
 }
