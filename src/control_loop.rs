@@ -45,20 +45,9 @@ impl Part {
 /// `ctrl[actuator] = clip(value, ctrlrange)` for each of the part's
 /// actuators; a wrong length or a non-finite value is an error and nothing
 /// is written.
+#[inline]
 fn write_clipped(ctrl: &mut [f64], part: &str, to: &[Output], values: &[f64]) -> Result<()> {
-    check_values("controller output", values, to.len()).map_err(|e| match e {
-        Error::WrongLength { expected, got, .. } => Error::WrongLength {
-            what: format!("output of part {part:?}'s controller"),
-            expected,
-            got,
-        },
-        Error::NonFinite { index, value, .. } => Error::NonFinite {
-            what: format!("output of part {part:?}'s controller"),
-            index,
-            value,
-        },
-        other => other,
-    })?;
+    check_values("controller output", values, to.len()).map_err(|e| output_error(part, e))?;
     for (to, &v) in to.iter().zip(values) {
         // In range: checked against the model when the loop was built.
         if let Some(c) = ctrl.get_mut(to.actuator) {
@@ -66,6 +55,21 @@ fn write_clipped(ctrl: &mut [f64], part: &str, to: &[Output], values: &[f64]) ->
         }
     }
     Ok(())
+}
+
+/// `e` (of [`check_values`]) about the output of part `part`.
+#[cold]
+fn output_error(part: &str, e: Error) -> Error {
+    let what = format!("output of part {part:?}'s controller");
+    match e {
+        Error::WrongLength { expected, got, .. } => Error::WrongLength {
+            what,
+            expected,
+            got,
+        },
+        Error::NonFinite { index, value, .. } => Error::NonFinite { what, index, value },
+        other => other,
+    }
 }
 
 impl std::fmt::Debug for Part {
