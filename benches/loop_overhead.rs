@@ -1,6 +1,6 @@
 //! What the control loop costs beside the physics, measured side by side.
 //!
-//!     cargo bench --bench loop_overhead
+//!     cargo bench --bench loop_overhead [-- NAME]
 //!
 //! Per model (arm7, mobile base, mobile manipulator): one `ControlLoop`
 //! policy step, then the same substeps as bare `mj_step1` + ctrl copy +
@@ -12,9 +12,12 @@
 //! criterion bench `controllers`) the difference drowns in about 1% of noise;
 //! two fixed sims replaying the same ctrl already differ by up to 0.5%.
 //!
-//! Overhead = the median over rounds of loop time / bare time - 1; the
-//! spread shown is that median within each of 20 consecutive blocks of
-//! rounds, lowest to highest.
+//! Overhead = the median over rounds of loop time / bare time - 1, in each
+//! of 7 fresh processes (the layout of code in memory, which address-space
+//! randomisation changes from process to process, moves it by a few ns per
+//! substep); shown is the median over the processes, and the lowest and
+//! highest. The last line times the bare stepping against itself: what the
+//! method reads when there is no difference.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -26,9 +29,8 @@ use mjcontrol::ControlLoop;
 const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
 /// Policy steps per episode; both sims restart every 2 s of simulated time.
 const EPISODE: usize = 40;
-/// Timed rounds (one policy step each way) per model.
-const ROUNDS: usize = 24_000;
-const BLOCKS: usize = 20;
+/// Timed rounds (one policy step each way) per process.
+const ROUNDS: usize = 6_000;
 
 fn restart(sim: &mut MjSim) {
     if sim.nkey() > 0 {
@@ -119,14 +121,61 @@ impl Pair {
     }
 }
 
-fn measure(name: &str, model: &str, config: &str, action: &[f64], null_test: bool) {
-    // `cargo bench --bench loop_overhead -- arm7` runs the names containing
-    // "arm7"; cargo's own options (--bench) are not filters.
-    let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
-    if filter.is_some_and(|f| !name.contains(&f)) {
-        return;
-    }
-    let mut pair = Pair::new(model, config, action, null_test);
+/// One case of the bench: a model, its config and the action held.
+struct Case {
+    name: &'static str,
+    model: &'static str,
+    config: &'static str,
+    action: &'static [f64],
+    /// Both parts bare: what the method reads when there is no difference.
+    null_test: bool,
+}
+
+const ARM: &[f64] = &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1];
+const BASE: &[f64] = &[0.5, -0.2, 0.3];
+const MANIPULATOR: &[f64] = &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1, 0.5, -0.2, 0.3];
+
+const CASES: [Case; 4] = [
+    Case {
+        name: "arm7",
+        model: "arm7.xml",
+        config: "arm.json",
+        action: ARM,
+        null_test: false,
+    },
+    Case {
+        name: "mobile_base",
+        model: "mobile_base.xml",
+        config: "base.json",
+        action: BASE,
+        null_test: false,
+    },
+    Case {
+        name: "mobile_manipulator",
+        model: "mobile_manipulator.xml",
+        config: "mobile_manipulator.json",
+        action: MANIPULATOR,
+        null_test: false,
+    },
+    Case {
+        name: "arm7_bare_vs_bare",
+        model: "arm7.xml",
+        config: "arm.json",
+        action: ARM,
+        null_test: true,
+    },
+];
+
+/// Processes per case: where the code and libmujoco land in memory differs
+/// from process to process (address-space randomisation), and that moves
+/// the overhead by several ns per substep, so one process is not enough.
+const PROCESSES: usize = 7;
+/// Set in the child processes, to the case they measure.
+const CHILD: &str = "MJCONTROL_LOOP_OVERHEAD_CASE";
+
+/// Measures one case in this process; prints `physics_ns overhead`.
+fn measure(case: &Case) {
+    let mut pair = Pair::new(case.model, case.config, case.action, case.null_test);
     let substeps = pair.rigs[0].control.substeps() as f64;
     // Warm up both paths for a few episodes.
     for r in 0..4 * EPISODE {
@@ -147,21 +196,8 @@ fn measure(name: &str, model: &str, config: &str, action: &[f64], null_test: boo
     }
     // Per round, loop / bare - 1; the median shrugs off the rounds that an
     // interrupt or a neighbour hit.
-    let mut ratios: Vec<f64> = looped.iter().zip(&bare).map(|(l, b)| l / b - 1.0).collect();
-    let block = ROUNDS / BLOCKS;
-    let mut blocks: Vec<f64> = ratios.chunks(block).map(|c| median(c.to_vec())).collect();
-    blocks.sort_by(f64::total_cmp);
-    let overhead = median(std::mem::take(&mut ratios));
-    let physics = median(bare) / substeps;
-    println!(
-        "{name:<20} physics {:>6.3} us/substep   overhead {:>+6.2}% = {:>5.1} ns/substep   \
-         (medians of {BLOCKS} blocks: {:+.2}% .. {:+.2}%)",
-        physics / 1000.0,
-        100.0 * overhead,
-        overhead * physics,
-        100.0 * blocks[0],
-        100.0 * blocks[BLOCKS - 1],
-    );
+    let ratios: Vec<f64> = looped.iter().zip(&bare).map(|(l, b)| l / b - 1.0).collect();
+    println!("{} {}", median(bare) / substeps, median(ratios));
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -169,34 +205,59 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// Runs `case` in fresh processes and prints the median over them.
+fn report(case: &Case) {
+    let exe = std::env::current_exe().expect("the bench's own path");
+    let mut physics = Vec::new();
+    let mut overheads = Vec::new();
+    for _ in 0..PROCESSES {
+        let out = std::process::Command::new(&exe)
+            .env(CHILD, case.name)
+            .output()
+            .expect("a child process");
+        let text = String::from_utf8_lossy(&out.stdout);
+        let mut fields = text.split_whitespace().map(|f| f.parse::<f64>());
+        match (fields.next(), fields.next()) {
+            (Some(Ok(p)), Some(Ok(o))) => {
+                physics.push(p);
+                overheads.push(o);
+            }
+            _ => panic!(
+                "{}: child failed: {}",
+                case.name,
+                String::from_utf8_lossy(&out.stderr)
+            ),
+        }
+    }
+    let physics = median(physics);
+    overheads.sort_by(f64::total_cmp);
+    let overhead = overheads[PROCESSES / 2];
+    println!(
+        "{:<20} physics {:>6.3} us/substep   overhead {:>+6.2}% = {:>5.1} ns/substep   \
+         (median of {PROCESSES} processes; {:+.2}% .. {:+.2}%)",
+        case.name,
+        physics / 1000.0,
+        100.0 * overhead,
+        overhead * physics,
+        100.0 * overheads[0],
+        100.0 * overheads[PROCESSES - 1],
+    );
+}
+
 fn main() {
-    measure(
-        "arm7",
-        "arm7.xml",
-        "arm.json",
-        &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1],
-        false,
-    );
-    measure(
-        "mobile_base",
-        "mobile_base.xml",
-        "base.json",
-        &[0.5, -0.2, 0.3],
-        false,
-    );
-    measure(
-        "mobile_manipulator",
-        "mobile_manipulator.xml",
-        "mobile_manipulator.json",
-        &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1, 0.5, -0.2, 0.3],
-        false,
-    );
-    // The method's resolution: arm7 bare against arm7 bare.
-    measure(
-        "arm7 bare vs bare",
-        "arm7.xml",
-        "arm.json",
-        &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1],
-        true,
-    );
+    if let Ok(name) = std::env::var(CHILD) {
+        if let Some(case) = CASES.iter().find(|c| c.name == name) {
+            measure(case);
+        }
+        return;
+    }
+    // `cargo bench --bench loop_overhead -- arm7` runs the cases whose name
+    // contains "arm7"; cargo's own options (--bench) are not filters.
+    let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    for case in CASES
+        .iter()
+        .filter(|c| filter.as_ref().is_none_or(|f| c.name.contains(f)))
+    {
+        report(case);
+    }
 }

@@ -210,6 +210,9 @@ pub struct MobileBaseJointVelocityController {
     initial_yaw: f64,
     current_yaw: f64,
     zero_action: Vec<f64>,
+    /// The controls for the current goal, computed when it is set (they
+    /// depend on nothing else), so that a substep only copies them.
+    goal_ctrl: Vec<f64>,
     ctrl: Vec<f64>,
 }
 
@@ -343,6 +346,7 @@ impl MobileBaseJointVelocityController {
             initial_yaw,
             current_yaw: initial_yaw,
             zero_action: vec![0.0; control_dim],
+            goal_ctrl: vec![0.0; n],
             ctrl: vec![0.0; n],
         })
     }
@@ -393,6 +397,16 @@ impl MobileBaseJointVelocityController {
             }
         }
         self.has_goal = true;
+        self.update_goal_ctrl();
+    }
+
+    /// robosuite's `run_controller` formula for the current goal:
+    /// `(hi + lo)/2 + (hi - lo)/2 * goal`, unclipped.
+    fn update_goal_ctrl(&mut self) {
+        let limits = self.joints.ctrl_min.iter().zip(&self.joints.ctrl_max);
+        for ((c, &g), (&lo, &hi)) in self.goal_ctrl.iter_mut().zip(&self.goal).zip(limits) {
+            *c = 0.5 * (hi + lo) + 0.5 * (hi - lo) * g;
+        }
     }
 
     /// `kp = clip(kp, kp_limits)`, `kd = 2 sqrt(kp) clip(damping,
@@ -410,7 +424,8 @@ impl MobileBaseJointVelocityController {
 
     /// The actuator controls for one substep (robosuite's `run_controller`):
     /// `(hi + lo)/2 + (hi - lo)/2 * goal`, unclipped. Without a goal yet, the
-    /// goal of a zero action is set first.
+    /// goal of a zero action is set first. The formula depends on the goal
+    /// alone, so it is evaluated when the goal is set and copied here.
     pub fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
         self.joints.check_model(sim)?;
         if !self.has_goal {
@@ -419,9 +434,8 @@ impl MobileBaseJointVelocityController {
             self.apply_goal(&zeros, yaw_now);
             self.zero_action = zeros;
         }
-        for i in 0..self.ctrl.len() {
-            let (lo, hi) = (self.joints.ctrl_min[i], self.joints.ctrl_max[i]);
-            self.ctrl[i] = 0.5 * (hi + lo) + 0.5 * (hi - lo) * self.goal[i];
+        for (c, &g) in self.ctrl.iter_mut().zip(&self.goal_ctrl) {
+            *c = g;
         }
         Ok(&self.ctrl)
     }
@@ -437,6 +451,7 @@ impl MobileBaseJointVelocityController {
             *g = qvel[d];
         }
         self.has_goal = true;
+        self.update_goal_ctrl();
         self.initial_yaw = yaw_now;
         self.current_yaw = yaw_now;
         Ok(())
