@@ -1,6 +1,6 @@
 //! robosuite's `JointVelocityController` (SPEC section 2).
 
-use super::lanes::{all_finite, gather, index_lanes, mask, zip_with, IndexLane, Lanes, LANES};
+use super::lanes::{all_finite, gather, index_lanes, zip_with, IndexLane, Lane, Lanes, LANES};
 use super::{
     clip, ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer, ScalarOrList,
 };
@@ -133,27 +133,83 @@ pub struct JointVelocityController {
     interpolator: Option<LinearInterpolator>,
     use_torque_compensation: bool,
     policy_freq: f64,
-    // Per joint, in lanes (see `lanes`): where the state is read, gains and
-    // torque limits,
-    dofs: Vec<IndexLane>,
-    mask: Lanes,
-    kp: Lanes,
-    ki: Lanes,
-    kd: Lanes,
-    torque_min: Lanes,
-    torque_max: Lanes,
+    /// Gains as configured, for the accessors.
+    kp: Vec<f64>,
+    ki: Vec<f64>,
+    kd: Vec<f64>,
+    /// What a substep reads and writes, a lane of joints at a time.
+    lanes: Vec<JointLane>,
     // state,
     goal: Lanes,
     has_goal: bool,
     target: Lanes,
-    last_err: Lanes,
-    summed_err: Lanes,
     derr_buf: RingBuffer<DERIVATIVE_BUFFER>,
     saturated: bool,
     torques: Lanes,
+}
+
+/// One lane of joints (see `lanes`): everything a substep reads and writes
+/// for them, side by side, so that the per-substep pass follows one pointer.
+#[derive(Debug, Clone, PartialEq)]
+struct JointLane {
+    /// Where their velocities and bias forces are read.
+    dofs: IndexLane,
+    /// 1 for a joint, 0 for padding.
+    mask: Lane,
+    kp: Lane,
+    ki: Lane,
+    kd: Lane,
+    torque_min: Lane,
+    torque_max: Lane,
+    // state,
+    last_err: Lane,
+    summed_err: Lane,
     // per-substep scratch.
-    vel: Lanes,
-    bias: Lanes,
+    vel: Lane,
+    bias: Lane,
+}
+
+impl JointLane {
+    /// The lanes of `n` joints, from their per-joint values.
+    fn build(
+        dofs: &[usize],
+        kp: &[f64],
+        ki: &[f64],
+        kd: &[f64],
+        torque_min: &[f64],
+        torque_max: &[f64],
+    ) -> Vec<JointLane> {
+        let lane = |values: &[f64], j: usize| {
+            let mut lane = [0.0; LANES];
+            for (l, v) in lane.iter_mut().zip(values.iter().skip(j * LANES)) {
+                *l = *v;
+            }
+            lane
+        };
+        let ones = vec![1.0; dofs.len()];
+        index_lanes(dofs)
+            .into_iter()
+            .enumerate()
+            .map(|(j, dofs)| JointLane {
+                dofs,
+                mask: lane(&ones, j),
+                kp: lane(kp, j),
+                ki: lane(ki, j),
+                kd: lane(kd, j),
+                torque_min: lane(torque_min, j),
+                torque_max: lane(torque_max, j),
+                last_err: [0.0; LANES],
+                summed_err: [0.0; LANES],
+                vel: [0.0; LANES],
+                bias: [0.0; LANES],
+            })
+            .collect()
+    }
+
+    /// Field `field` of every lane, joint by joint (without the padding).
+    fn values(lanes: &[JointLane], n: usize, field: impl Fn(&JointLane) -> &Lane) -> Vec<f64> {
+        lanes.iter().flat_map(|l| *field(l)).take(n).collect()
+    }
 }
 
 impl JointVelocityController {
@@ -247,13 +303,17 @@ impl JointVelocityController {
             )?),
         };
         Ok(JointVelocityController {
-            dofs: index_lanes(&joints.dofs),
-            mask: mask(n),
-            kp: Lanes::from_slice(&kp),
-            ki: Lanes::from_slice(&ki),
-            kd: Lanes::from_slice(&kd),
-            torque_min: Lanes::from_slice(&joints.ctrl_min),
-            torque_max: Lanes::from_slice(&joints.ctrl_max),
+            lanes: JointLane::build(
+                &joints.dofs,
+                &kp,
+                &ki,
+                &kd,
+                &joints.ctrl_min,
+                &joints.ctrl_max,
+            ),
+            kp,
+            ki,
+            kd,
             joints,
             scaler,
             velocity_limits,
@@ -263,13 +323,9 @@ impl JointVelocityController {
             goal: Lanes::zeros(n),
             has_goal: false,
             target: Lanes::zeros(n),
-            last_err: Lanes::zeros(n),
-            summed_err: Lanes::zeros(n),
             derr_buf: RingBuffer::new(n),
             saturated: false,
             torques: Lanes::zeros(n),
-            vel: Lanes::zeros(n),
-            bias: Lanes::zeros(n),
         })
     }
 
@@ -313,27 +369,20 @@ impl JointVelocityController {
         if !self.has_goal {
             self.apply_goal(None)?;
         }
-        match &mut self.interpolator {
-            Some(interp) => interp.next_into(self.target.as_mut_slice()),
-            None => self.target.copy_from(&self.goal),
-        }
+        // Without an interpolator the target is the goal itself.
+        let target = match &mut self.interpolator {
+            Some(interp) => {
+                interp.next_into(self.target.as_mut_slice());
+                &self.target
+            }
+            None => &self.goal,
+        };
         // Whole lanes, all cut to one length so that indexing needs no
-        // checks: the loop body is straight-line vector code for 4 joints
-        // (see `lanes`).
-        let n = self.torques.lanes().len();
-        let (target, vel, bias) = (
-            &self.target.lanes()[..n],
-            &self.vel.lanes()[..n],
-            &self.bias.lanes()[..n],
-        );
-        let (kp, ki, kd) = (
-            &self.kp.lanes()[..n],
-            &self.ki.lanes()[..n],
-            &self.kd.lanes()[..n],
-        );
-        let (lo, hi) = (&self.torque_min.lanes()[..n], &self.torque_max.lanes()[..n]);
-        let last_err = &mut self.last_err.lanes_mut()[..n];
-        let summed_err = &mut self.summed_err.lanes_mut()[..n];
+        // checks: the loop body is straight-line vector code for a lane of
+        // joints (see `lanes`).
+        let n = self.lanes.len();
+        let lanes = &mut self.lanes[..n];
+        let target = &target.lanes()[..n];
         let torques = &mut self.torques.lanes_mut()[..n];
         let integrate = !self.saturated;
         let held = self.derr_buf.len_after_commit();
@@ -341,23 +390,24 @@ impl JointVelocityController {
         // clipped (or is NaN), as `out != tau` for some joint.
         let mut clipped = [0.0; LANES];
         for j in 0..n {
-            let err = zip_with(&target[j], &vel[j], |t, v| t - v);
-            let derr = zip_with(&err, &last_err[j], |e, last| e - last);
+            let lane = &mut lanes[j];
+            let err = zip_with(&target[j], &lane.vel, |t, v| t - v);
+            let derr = zip_with(&err, &lane.last_err, |e, last| e - last);
             self.derr_buf.write_next(j, derr);
-            last_err[j] = err;
+            lane.last_err = err;
             if integrate {
-                summed_err[j] = zip_with(&summed_err[j], &err, |s, e| s + e);
+                lane.summed_err = zip_with(&lane.summed_err, &err, |s, e| s + e);
             }
             let derr_mean = self.derr_buf.average_lane(j, held);
             // robosuite's order: ((kp e + ki sum) + kd mean) + compensation
-            let p = zip_with(&kp[j], &err, |k, e| k * e);
-            let i = zip_with(&ki[j], &summed_err[j], |k, s| k * s);
-            let d = zip_with(&kd[j], &derr_mean, |k, m| k * m);
+            let p = zip_with(&lane.kp, &err, |k, e| k * e);
+            let i = zip_with(&lane.ki, &lane.summed_err, |k, s| k * s);
+            let d = zip_with(&lane.kd, &derr_mean, |k, m| k * m);
             let pi = zip_with(&p, &i, |p, i| p + i);
             let pid = zip_with(&pi, &d, |pi, d| pi + d);
-            let tau = zip_with(&pid, &bias[j], |pid, b| pid + b);
-            let out = zip_with(&tau, &lo[j], |t, lo| if t < lo { lo } else { t });
-            let out = zip_with(&out, &hi[j], |t, hi| if t > hi { hi } else { t });
+            let tau = zip_with(&pid, &lane.bias, |pid, b| pid + b);
+            let out = zip_with(&tau, &lane.torque_min, |t, lo| if t < lo { lo } else { t });
+            let out = zip_with(&out, &lane.torque_max, |t, hi| if t > hi { hi } else { t });
             let off = zip_with(&out, &tau, |o, t| (o - t).abs());
             clipped = zip_with(&clipped, &off, |c, o| c + o);
             torques[j] = out;
@@ -374,30 +424,26 @@ impl JointVelocityController {
     /// before any state changes.
     fn read_state(&mut self, sim: &MjSim) -> Result<()> {
         let (qvel, qfrc_bias) = (sim.qvel(), sim.qfrc_bias());
-        let n = self.vel.lanes().len();
-        let (dofs, mask) = (&self.dofs[..n], &self.mask.lanes()[..n]);
-        let (vel, bias) = (
-            &mut self.vel.lanes_mut()[..n],
-            &mut self.bias.lanes_mut()[..n],
-        );
         // x * 0 is 0, or NaN exactly when x is NaN or infinite: summed over
         // all lanes and tested once.
         let mut probe = [0.0; LANES];
-        for j in 0..n {
+        for lane in &mut self.lanes {
             // The padding gathers the lane's first joint again; the mask
             // zeroes it (and leaves a NaN or infinity a NaN).
-            vel[j] = zip_with(&gather(qvel, &dofs[j]), &mask[j], |v, m| v * m);
-            probe = zip_with(&probe, &vel[j], |p, v| p + v * 0.0);
+            lane.vel = zip_with(&gather(qvel, &lane.dofs), &lane.mask, |v, m| v * m);
+            probe = zip_with(&probe, &lane.vel, |p, v| p + v * 0.0);
             if self.use_torque_compensation {
-                bias[j] = zip_with(&gather(qfrc_bias, &dofs[j]), &mask[j], |b, m| b * m);
-                probe = zip_with(&probe, &bias[j], |p, b| p + b * 0.0);
+                lane.bias = zip_with(&gather(qfrc_bias, &lane.dofs), &lane.mask, |b, m| b * m);
+                probe = zip_with(&probe, &lane.bias, |p, b| p + b * 0.0);
             }
         }
         if all_finite(&probe) {
             return Ok(());
         }
-        let (vel, bias) = (self.vel.as_slice(), self.bias.as_slice());
-        let index = (0..vel.len())
+        let n = self.joints.len();
+        let vel = JointLane::values(&self.lanes, n, |l| &l.vel);
+        let bias = JointLane::values(&self.lanes, n, |l| &l.bias);
+        let index = (0..n)
             .find(|&i| !(vel[i].is_finite() && bias[i].is_finite()))
             .unwrap_or(0);
         let value = if vel[index].is_finite() {
@@ -430,8 +476,10 @@ impl JointVelocityController {
         self.goal.fill(0.0);
         self.has_goal = false;
         self.target.fill(0.0);
-        self.last_err.fill(0.0);
-        self.summed_err.fill(0.0);
+        for lane in &mut self.lanes {
+            lane.last_err = [0.0; LANES];
+            lane.summed_err = [0.0; LANES];
+        }
         self.derr_buf.clear();
         self.saturated = false;
         self.torques.fill(0.0);
@@ -449,17 +497,21 @@ impl JointVelocityController {
     pub fn goal(&self) -> Option<&[f64]> {
         self.has_goal.then_some(self.goal.as_slice())
     }
-    /// The velocity target of the last substep (robosuite's `current_vel`).
+    /// The velocity target (robosuite's `current_vel`): the interpolator's
+    /// output of the last substep, or without an interpolator the goal.
     pub fn target(&self) -> &[f64] {
-        self.target.as_slice()
+        match self.interpolator {
+            Some(_) => self.target.as_slice(),
+            None => self.goal.as_slice(),
+        }
     }
     /// The velocity error of the last substep (`last_err`).
-    pub fn last_err(&self) -> &[f64] {
-        self.last_err.as_slice()
+    pub fn last_err(&self) -> Vec<f64> {
+        JointLane::values(&self.lanes, self.joints.len(), |l| &l.last_err)
     }
     /// The integrated error (`summed_err`).
-    pub fn summed_err(&self) -> &[f64] {
-        self.summed_err.as_slice()
+    pub fn summed_err(&self) -> Vec<f64> {
+        JointLane::values(&self.lanes, self.joints.len(), |l| &l.summed_err)
     }
     /// Whether the last output was clipped (`saturated`); the integrator
     /// holds on the next substep when it was.
@@ -472,15 +524,15 @@ impl JointVelocityController {
     }
     /// Proportional gains (`kp`).
     pub fn kp(&self) -> &[f64] {
-        self.kp.as_slice()
+        &self.kp
     }
     /// Integral gains (`ki = 0.005 kp`).
     pub fn ki(&self) -> &[f64] {
-        self.ki.as_slice()
+        &self.ki
     }
     /// Derivative gains (`kd = 0.001 kp`).
     pub fn kd(&self) -> &[f64] {
-        self.kd.as_slice()
+        &self.kd
     }
     /// The torques of the last substep (`torques`).
     pub fn torques(&self) -> &[f64] {
@@ -539,7 +591,7 @@ impl Controller for JointVelocityController {
         &self.joints
     }
     fn commanded_velocity(&self) -> &[f64] {
-        self.target.as_slice()
+        self.target()
     }
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         JointVelocityController::set_goal(self, sim, action)

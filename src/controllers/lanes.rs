@@ -32,13 +32,6 @@ impl Lanes {
         }
     }
 
-    /// A copy of `values`.
-    pub(crate) fn from_slice(values: &[f64]) -> Self {
-        let mut out = Lanes::zeros(values.len());
-        out.as_mut_slice().copy_from_slice(values);
-        out
-    }
-
     /// The `n` values (without the padding).
     pub(crate) fn as_slice(&self) -> &[f64] {
         &self.lanes.as_flattened()[..self.n]
@@ -57,13 +50,6 @@ impl Lanes {
     /// The lanes, mutable. Callers keep the padding at zero.
     pub(crate) fn lanes_mut(&mut self) -> &mut [Lane] {
         &mut self.lanes
-    }
-
-    /// Copies `other`'s values (of the same length, as built).
-    pub(crate) fn copy_from(&mut self, other: &Lanes) {
-        for (a, b) in self.lanes.iter_mut().zip(&other.lanes) {
-            *a = *b;
-        }
     }
 
     /// Sets every value to `v` (the padding stays zero).
@@ -87,13 +73,6 @@ pub(crate) fn index_lanes(indices: &[usize]) -> Vec<IndexLane> {
             lane
         })
         .collect()
-}
-
-/// 1.0 for the `n` real entries, 0.0 for the padding.
-pub(crate) fn mask(n: usize) -> Lanes {
-    let mut mask = Lanes::zeros(n);
-    mask.fill(1.0);
-    mask
 }
 
 /// `f` applied lane by lane: `[f(a[0], b[0]), ..]`, written out so that it
@@ -127,16 +106,15 @@ mod tests {
 
     #[test]
     fn padding_stays_zero_and_out_of_view() {
-        let values: Vec<f64> = (1..=LANES + 1).map(|i| i as f64).collect();
-        let mut l = Lanes::from_slice(&values);
+        let mut l = Lanes::zeros(LANES + 1);
         assert_eq!(l.lanes().len(), 2);
-        assert_eq!(l.as_slice(), &values[..]);
         l.fill(7.0);
+        assert_eq!(l.as_slice(), &[7.0; LANES + 1][..]);
         let mut second = [0.0; LANES];
         second[0] = 7.0;
         assert_eq!(l.lanes()[1], second);
-        second[0] = 1.0;
-        assert_eq!(mask(LANES + 1).lanes()[1], second);
+        l.as_mut_slice()[LANES] = 1.0;
+        assert_eq!(l.lanes()[1][0], 1.0);
         assert_eq!(Lanes::zeros(0).lanes().len(), 0);
     }
 
