@@ -5,6 +5,9 @@
 //! Per model (arm7, mobile base, mobile manipulator): `run_controller` and
 //! `set_goal` alone, then one policy step through `ControlLoop` against the
 //! same number of bare `mj_step1` + `mj_step2` calls on the same model.
+//! Measured apart, the two policy-step figures differ by less than their
+//! noise; `benches/loop_overhead.rs` times them side by side for the
+//! overhead itself.
 
 use std::hint::black_box;
 

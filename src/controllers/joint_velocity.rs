@@ -505,11 +505,13 @@ impl JointVelocityController {
             None => self.goal.as_slice(),
         }
     }
-    /// The velocity error of the last substep (`last_err`).
+    /// The velocity error of the last substep (`last_err`), copied out of
+    /// the per-lane state.
     pub fn last_err(&self) -> Vec<f64> {
         JointLane::values(&self.lanes, self.joints.len(), |l| &l.last_err)
     }
-    /// The integrated error (`summed_err`).
+    /// The integrated error (`summed_err`), copied out of the per-lane
+    /// state.
     pub fn summed_err(&self) -> Vec<f64> {
         JointLane::values(&self.lanes, self.joints.len(), |l| &l.summed_err)
     }

@@ -1,14 +1,15 @@
 //! Per-joint vectors in fixed-size lanes, for the per-substep arithmetic.
 //!
-//! The per-substep path runs between two halves of a MuJoCo step, which
-//! evict its code and branch history every time. What it costs there is
-//! mostly branches, loop back-edges above all, not arithmetic. So the
-//! per-joint values are stored as `[f64; 4]` lanes, zero-padded past the
-//! last joint, and every operation works on whole lanes: straight-line code
-//! for 4 joints at a time (two passes for a 7-joint arm), vectorised by the
-//! compiler. Padding entries stay zero through
-//! every computation (their gains and limits are zero too), so they never
-//! show.
+//! A controller's joint count is known only at run time, so loops over
+//! `&[f64]` compile to scalar code with a bounds check per element. Stored
+//! as `[f64; 2]` lanes (one SSE2 or NEON register), zero-padded past the
+//! last joint, every operation works on whole lanes: no per-element checks,
+//! no remainder loop, and vector instructions. Padding entries stay zero
+//! through every computation (their gains and limits are zero too), so they
+//! never show. Measured with callgrind on arm7, this took the joint
+//! velocity controller from about 950 to about 520 instructions a substep;
+//! wider lanes (4 or 8) came out slower on SSE2 (the compiler shuffles
+//! them between registers).
 
 /// Entries per lane.
 pub(crate) const LANES: usize = 2;
@@ -16,7 +17,7 @@ pub(crate) const LANES: usize = 2;
 /// One lane of per-joint values.
 pub(crate) type Lane = [f64; LANES];
 
-/// `n` values in `ceil(n / 4)` lanes, zero-padded.
+/// `n` values in `ceil(n / LANES)` lanes, zero-padded.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Lanes {
     n: usize,

@@ -57,6 +57,7 @@ pub trait Controller: Send {
 
     /// The actuators whose `data.ctrl` entries
     /// [`run_controller`](Self::run_controller)'s output is for, in order.
+    /// The control loop reads them, and the limits, once when it is built.
     fn actuator_ids(&self) -> &[usize] {
         &self.joints().actuators
     }
