@@ -19,6 +19,9 @@ struct Recorder {
     hi: Vec<f64>,
     goals: Vec<(f64, Vec<f64>)>,
     runs: Vec<f64>,
+    /// Fail (with an error) or panic on this run, counting from 0.
+    fail_on_run: Option<usize>,
+    panic_on_run: Option<usize>,
 }
 
 impl Recorder {
@@ -30,6 +33,8 @@ impl Recorder {
             hi: vec![20.0],
             goals: Vec::new(),
             runs: Vec::new(),
+            fail_on_run: None,
+            panic_on_run: None,
         }
     }
 }
@@ -58,7 +63,17 @@ impl Controller for Recorder {
         Ok(())
     }
     fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
+        let run = self.runs.len();
         self.runs.push(sim.time());
+        if self.fail_on_run == Some(run) {
+            return Err(Error::Config {
+                field: "recorder".to_owned(),
+                reason: format!("told to fail on run {run}"),
+            });
+        }
+        if self.panic_on_run == Some(run) {
+            panic!("told to panic on run {run}");
+        }
         Ok(&self.output)
     }
     fn reset_goal(&mut self, _: &MjSim) -> Result<()> {
@@ -251,4 +266,81 @@ fn a_mujoco_error_mid_step_comes_back_as_an_error() {
         control.policy_step(&mut sim, &[0.0]),
         Err(Error::Poisoned { .. })
     ));
+}
+
+#[test]
+fn a_controller_error_stops_the_step_before_that_substeps_physics() {
+    let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
+    let mut recorder = Recorder::pendulum(&sim, 1.0);
+    recorder.fail_on_run = Some(7);
+    let mut control = ControlLoop::new(&sim, vec![("p".into(), Box::new(recorder) as _)]).unwrap();
+    let err = control.policy_step(&mut sim, &[0.0, 0.0]).unwrap_err();
+    assert!(err.to_string().contains("told to fail on run 7"), "{err}");
+    // Substeps 0..6 ran whole (mj_step2 advances time); substep 7 stopped
+    // between mj_step1 and mj_step2.
+    assert!((sim.time() - 7.0 * 0.001).abs() < 1e-12, "{}", sim.time());
+    assert_eq!(sim.poisoned(), None, "a controller's error does not poison");
+    control.policy_step(&mut sim, &[0.0, 0.0]).unwrap();
+}
+
+#[test]
+fn a_panicking_controller_panics_the_caller_and_leaves_the_sim_usable() {
+    let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
+    let mut recorder = Recorder::pendulum(&sim, 1.0);
+    recorder.panic_on_run = Some(3);
+    let mut control = ControlLoop::new(&sim, vec![("p".into(), Box::new(recorder) as _)]).unwrap();
+    // The panic crosses the C substep loop as a panic, not an abort.
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        control.policy_step(&mut sim, &[0.0, 0.0])
+    }));
+    let payload = caught.unwrap_err();
+    let message = payload
+        .downcast_ref::<String>()
+        .cloned()
+        .unwrap_or_default();
+    assert_eq!(message, "told to panic on run 3");
+    assert!((sim.time() - 3.0 * 0.001).abs() < 1e-12, "{}", sim.time());
+    sim.step().unwrap();
+}
+
+#[test]
+fn warnings_mid_step_are_tallied_and_the_step_goes_on() {
+    // A box sunk 1 cm into the floor touches it at 4 points, with room for
+    // 1 contact: every mj_step1 warns (contact buffer full) and goes on.
+    let xml = r#"<mujoco><size nconmax="1"/><option timestep="0.002"/>
+      <worldbody><geom type="plane" size="5 5 0.1"/>
+        <body pos="0 0 0.09"><joint name="slide" type="slide" axis="1 0 0"/>
+          <geom type="box" size="0.1 0.1 0.1"/></body>
+      </worldbody>
+      <actuator><motor name="push" joint="slide" ctrllimited="true" ctrlrange="-1 1"/></actuator>
+    </mujoco>"#;
+    let mut sim = MjSim::from_xml_str(xml).unwrap();
+    let recorder = Recorder {
+        joints: ControlledJoints::from_joint_names(&sim, &["slide"]).unwrap(),
+        output: vec![0.5],
+        lo: vec![-1.0],
+        hi: vec![1.0],
+        goals: Vec::new(),
+        runs: Vec::new(),
+        fail_on_run: None,
+        panic_on_run: None,
+    };
+    let mut control =
+        ControlLoop::new(&sim, vec![("box".into(), Box::new(recorder) as _)]).unwrap();
+    assert_eq!(control.substeps(), 25);
+    let mut runs = 0;
+    for _ in 0..2 {
+        control
+            .policy_step_observed(&mut sim, &[0.0, 0.0], |_, _| runs += 1)
+            .unwrap();
+    }
+    assert_eq!(runs, 50, "every substep ran");
+    assert!((sim.time() - 0.1).abs() < 1e-12, "{}", sim.time());
+    let warnings = sim.warnings();
+    let full = warnings
+        .iter()
+        .find(|w| w.kind == mjcontrol::sim::WarningKind::ContactFull)
+        .unwrap_or_else(|| panic!("no contact-full warning in {warnings:?}"));
+    assert_eq!(full.count, 50, "one per mj_step1");
+    assert_eq!(full.first_time, 0.0);
 }
