@@ -5,8 +5,12 @@
  * call returns 1 and the message is copied into the caller's buffer.
  *
  * Rules that keep this sound:
- * - Only C runs between setjmp and longjmp (MuJoCo's own C code, and the
- *   trampolines below); no Rust frame is ever jumped over.
+ * - No Rust frame is ever jumped over. Only C runs under a guard (MuJoCo's
+ *   own C code, and the trampolines below), but for the callback of the
+ *   control loop's substeps (mjcg_substeps): while it runs, guard_jmp is
+ *   cleared, so a MuJoCo error raised in it cannot jump out of it (a
+ *   guarded call inside it nests as usual; none of mjcontrol's unguarded
+ *   calls raise errors).
  * - guard_jmp points at a live frame only during a guarded call; a MuJoCo
  *   error raised outside one (none of mjcontrol's unguarded calls raise any)
  *   aborts with MuJoCo's message instead of jumping into a dead frame.
@@ -241,7 +245,12 @@ static void do_substeps(void* p) {
     mj_step1(c->m, c->d);
   }
   for (int i = c->first; i < c->count; i++) {
-    if (c->each(c->ctx, i) != 0) {
+    /* Rust runs here: no jump target while it does (see the rules). */
+    jmp_buf* target = guard_jmp;
+    guard_jmp = NULL;
+    int stop = c->each(c->ctx, i);
+    guard_jmp = target;
+    if (stop != 0) {
       c->status = 3;
       return;
     }

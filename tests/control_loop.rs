@@ -22,6 +22,8 @@ struct Recorder {
     /// Fail (with an error) or panic on this run, counting from 0.
     fail_on_run: Option<usize>,
     panic_on_run: Option<usize>,
+    /// The mass matrix (a guarded MuJoCo call) read on every run.
+    mass: Option<Vec<f64>>,
 }
 
 impl Recorder {
@@ -35,6 +37,7 @@ impl Recorder {
             runs: Vec::new(),
             fail_on_run: None,
             panic_on_run: None,
+            mass: None,
         }
     }
 }
@@ -73,6 +76,9 @@ impl Controller for Recorder {
         }
         if self.panic_on_run == Some(run) {
             panic!("told to panic on run {run}");
+        }
+        if let Some(mass) = &mut self.mass {
+            sim.full_mass_matrix(mass)?;
         }
         Ok(&self.output)
     }
@@ -324,6 +330,7 @@ fn warnings_mid_step_are_tallied_and_the_step_goes_on() {
         runs: Vec::new(),
         fail_on_run: None,
         panic_on_run: None,
+        mass: None,
     };
     let mut control =
         ControlLoop::new(&sim, vec![("box".into(), Box::new(recorder) as _)]).unwrap();
@@ -343,4 +350,15 @@ fn warnings_mid_step_are_tallied_and_the_step_goes_on() {
         .unwrap_or_else(|| panic!("no contact-full warning in {warnings:?}"));
     assert_eq!(full.count, 50, "one per mj_step1");
     assert_eq!(full.first_time, 0.0);
+}
+
+#[test]
+fn a_guarded_mujoco_call_inside_a_controller_nests_in_the_substep_loop() {
+    let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
+    let mut recorder = Recorder::pendulum(&sim, 1.0);
+    recorder.mass = Some(vec![0.0; 1]);
+    let mut control = ControlLoop::new(&sim, vec![("p".into(), Box::new(recorder) as _)]).unwrap();
+    control.policy_step(&mut sim, &[0.0, 0.0]).unwrap();
+    control.policy_step(&mut sim, &[0.0, 0.0]).unwrap();
+    assert!((sim.time() - 0.1).abs() < 1e-12);
 }
