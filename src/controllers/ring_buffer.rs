@@ -14,9 +14,9 @@ use super::lanes::{zip_with, Lane, LANES};
 #[derive(Debug, Clone, PartialEq)]
 pub struct RingBuffer<const LENGTH: usize = 5> {
     dim: usize,
-    /// Per lane of elements (see `lanes`), its `LENGTH` slots: the history
-    /// of 4 elements sits together, so that the controller reads it with
-    /// no index computation.
+    /// Per lane of elements (see `lanes`), its `LENGTH` slots side by side,
+    /// so that the controller reads a lane's history with no index
+    /// computation.
     buf: Vec<[Lane; LENGTH]>,
     ptr: usize,
     size: usize,
