@@ -12,6 +12,8 @@ pub struct Part {
     controller: Box<dyn Controller>,
     offset: usize,
     outputs: Vec<Output>,
+    /// The controller's [`output_within_limits`](Controller::output_within_limits).
+    within_limits: bool,
 }
 
 /// Where one entry of a part's controller output goes: its actuator and
@@ -52,6 +54,31 @@ fn write_clipped(ctrl: &mut [f64], part: &str, to: &[Output], values: &[f64]) ->
         // In range: checked against the model when the loop was built.
         if let Some(c) = ctrl.get_mut(to.actuator) {
             *c = clip(v, to.lo, to.hi);
+        }
+    }
+    Ok(())
+}
+
+/// `ctrl[actuator] = value` for each of the part's actuators, for a
+/// controller whose output is finite and within the ctrlranges already
+/// ([`Controller::output_within_limits`]); a wrong length is an error and
+/// nothing is written.
+#[inline]
+fn write_as_is(ctrl: &mut [f64], part: &str, to: &[Output], values: &[f64]) -> Result<()> {
+    if values.len() != to.len() {
+        return Err(output_error(
+            part,
+            Error::WrongLength {
+                what: String::new(),
+                expected: to.len(),
+                got: values.len(),
+            },
+        ));
+    }
+    for (to, &v) in to.iter().zip(values) {
+        // In range: checked against the model when the loop was built.
+        if let Some(c) = ctrl.get_mut(to.actuator) {
+            *c = v;
         }
     }
     Ok(())
@@ -99,8 +126,9 @@ pub struct Substep {
 /// Per policy step with action `A`, `substeps = floor((1/control_freq) /
 /// timestep)` times: `mj_step1`; on the first substep each part's
 /// `set_goal(its slice of A)`; each part's `run_controller`, clipped to the
-/// actuators' ctrlrange, into `data.ctrl`; `mj_step2`. Actuators of no part
-/// keep their ctrl.
+/// actuators' ctrlrange, into `data.ctrl` (a controller whose output is
+/// already clipped, see [`Controller::output_within_limits`], is written as
+/// it is); `mj_step2`. Actuators of no part keep their ctrl.
 pub struct ControlLoop {
     parts: Vec<Part>,
     model_id: u64,
@@ -220,11 +248,13 @@ impl ControlLoop {
                 .map(|((&actuator, &lo), &hi)| Output { actuator, lo, hi })
                 .collect();
             let dim = controller.control_dim();
+            let within_limits = controller.output_within_limits();
             built.push(Part {
                 name,
                 controller,
                 offset,
                 outputs,
+                within_limits,
             });
             offset += dim;
         }
@@ -324,7 +354,11 @@ impl ControlLoop {
             }
             for part in parts.iter_mut() {
                 let out = part.controller.run_controller(sim)?;
-                write_clipped(sim.ctrl_mut(), &part.name, &part.outputs, out)?;
+                if part.within_limits {
+                    write_as_is(sim.ctrl_mut(), &part.name, &part.outputs, out)?;
+                } else {
+                    write_clipped(sim.ctrl_mut(), &part.name, &part.outputs, out)?;
+                }
             }
             observe(
                 Substep {

@@ -529,6 +529,14 @@ fn invalid_configs_are_errors_naming_the_field() {
         })),
         "kp"
     );
+    // A scalar kp is scaled by the control range (174 Nm for joint 1):
+    // 1e307 x 174 overflows to infinity.
+    let overflow = build(JointVelocityConfig {
+        kp: 1e307.into(),
+        ..Default::default()
+    });
+    assert!(overflow.to_string().contains("\"joint1\""), "{overflow}");
+    assert_eq!(field(overflow), "kp");
     assert_eq!(
         field(build(JointVelocityConfig {
             input_min: 1.0.into(),

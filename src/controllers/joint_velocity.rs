@@ -108,7 +108,10 @@ impl JointVelocityConfig {
 /// - list-valued settings of the wrong length, `input_max == input_min` and
 ///   `ramp_ratio <= 0` are configuration errors;
 /// - [`reset`](Self::reset) clears the PID state (robosuite needs a new
-///   controller for that).
+///   controller for that);
+/// - NaN or infinite velocities or bias forces, and a NaN torque (gains or
+///   integrated error beyond the range of f64), are errors (robosuite
+///   sends them on to MuJoCo).
 ///
 /// ```
 /// use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
@@ -268,6 +271,15 @@ impl JointVelocityController {
                 *k *= joints.ctrl_max[i] - joints.ctrl_min[i];
             }
         }
+        if let Some(i) = kp.iter().position(|k| !k.is_finite()) {
+            return Err(Error::Config {
+                field: "kp".to_owned(),
+                reason: format!(
+                    "kp times the control range of joint {:?} is beyond the range of f64",
+                    joints.names[i]
+                ),
+            });
+        }
         let ki: Vec<f64> = kp.iter().map(|k| k * 0.005).collect();
         let kd: Vec<f64> = kp.iter().map(|k| k * 0.001).collect();
         let velocity_limits = match &config.velocity_limits {
@@ -363,6 +375,11 @@ impl JointVelocityController {
     ///
     /// Without a goal yet, the goal of a zero action is set first (the
     /// centre of the output range, faithfully).
+    ///
+    /// The torques are finite and within the actuators' control ranges, or
+    /// this is an error: a NaN or infinite velocity or bias force (before
+    /// any state changes), or a NaN torque (gains or integrated error
+    /// beyond the range of f64).
     pub fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
         self.joints.check_model(sim)?;
         self.read_state(sim)?;
@@ -416,7 +433,25 @@ impl JointVelocityController {
         let c = &clipped;
         let total = c[0] + c[1];
         self.saturated = total != 0.0;
+        if total.is_nan() {
+            return Err(self.nan_torque());
+        }
         Ok(self.torques.as_slice())
+    }
+
+    /// The error for a NaN among the torques just computed.
+    #[cold]
+    fn nan_torque(&self) -> Error {
+        let torques = self.torques.as_slice();
+        let index = torques.iter().position(|t| t.is_nan()).unwrap_or(0);
+        Error::NonFinite {
+            what: format!(
+                "torque of joint {:?} (gains or integrated error beyond f64)",
+                self.joints.names.get(index).map_or("?", String::as_str)
+            ),
+            index,
+            value: f64::NAN,
+        }
     }
 
     /// Gathers the controlled joints' velocities and (with torque
@@ -594,6 +629,10 @@ impl Controller for JointVelocityController {
     }
     fn commanded_velocity(&self) -> &[f64] {
         self.target()
+    }
+    /// The torques are clipped to the control ranges and checked finite.
+    fn output_within_limits(&self) -> bool {
+        true
     }
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         JointVelocityController::set_goal(self, sim, action)

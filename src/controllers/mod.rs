@@ -69,6 +69,16 @@ pub trait Controller: Send {
         (&joints.ctrl_min, &joints.ctrl_max)
     }
 
+    /// Whether [`run_controller`](Self::run_controller)'s output is always
+    /// finite and within [`actuator_limits`](Self::actuator_limits), so
+    /// that the control loop can write it as it is. robosuite clips it
+    /// again on the way into `data.ctrl`; for such a controller that
+    /// changes nothing. The loop asks once, when it is built. Default:
+    /// false (the loop checks and clips).
+    fn output_within_limits(&self) -> bool {
+        false
+    }
+
     /// The joint velocities the controller asked for in its last
     /// [`run_controller`](Self::run_controller), one per joint: the
     /// velocity target of the joint velocity PID, the ctrl of a base's
