@@ -17,26 +17,10 @@ use mjcontrol::controllers::{
     JointVelocityConfig, JointVelocityController, MobileBaseConfig,
     MobileBaseJointVelocityController,
 };
-use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
-
-fn sim(model: &str) -> MjSim {
-    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/{model}")).unwrap();
-    restart(&mut sim);
-    sim
-}
-
-/// Back to the first keyframe (or the model's defaults), positions processed.
-fn restart(sim: &mut MjSim) {
-    if sim.nkey() > 0 {
-        sim.reset_to_keyframe(0).unwrap();
-    } else {
-        sim.reset().unwrap();
-    }
-    sim.forward().unwrap();
-}
+mod common;
+use common::{restart, sim, ASSETS};
 
 fn controller_calls(c: &mut Criterion) {
     let arm_sim = sim("arm7.xml");

@@ -26,20 +26,13 @@ use mjcontrol::config::ControllerConfig;
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+mod common;
+use common::{restart, sim, ASSETS};
+
 /// Policy steps per episode; both sims restart every 2 s of simulated time.
 const EPISODE: usize = 40;
 /// Timed rounds (one policy step each way) per process.
 const ROUNDS: usize = 6_000;
-
-fn restart(sim: &mut MjSim) {
-    if sim.nkey() > 0 {
-        sim.reset_to_keyframe(0).unwrap();
-    } else {
-        sim.reset().unwrap();
-    }
-    sim.forward().unwrap();
-}
 
 /// A sim with its own control loop: each episode it plays either part.
 struct Rig {
@@ -49,8 +42,7 @@ struct Rig {
 
 impl Rig {
     fn new(model: &str, config: &ControllerConfig) -> Rig {
-        let mut sim = MjSim::from_xml_path(format!("{ASSETS}/{model}")).unwrap();
-        restart(&mut sim);
+        let sim = sim(model);
         let control = config.build_loop(&sim, None).unwrap();
         Rig { sim, control }
     }
@@ -98,10 +90,10 @@ impl Pair {
             control.reset(sim).unwrap();
         }
         if self.null_test {
-            let ctrl = &self.recorded[k * self.per_step..(k + 1) * self.per_step];
-            let t = Instant::now();
-            sim.step_open_loop(black_box(ctrl)).unwrap();
-            return t.elapsed().as_nanos() as f64;
+            return time_open_loop(
+                sim,
+                &self.recorded[k * self.per_step..(k + 1) * self.per_step],
+            );
         }
         let t = Instant::now();
         control.policy_step(sim, black_box(&self.action)).unwrap();
@@ -114,11 +106,18 @@ impl Pair {
         if k == 0 {
             restart(sim);
         }
-        let ctrl = &self.recorded[k * self.per_step..(k + 1) * self.per_step];
-        let t = Instant::now();
-        sim.step_open_loop(black_box(ctrl)).unwrap();
-        t.elapsed().as_nanos() as f64
+        time_open_loop(
+            sim,
+            &self.recorded[k * self.per_step..(k + 1) * self.per_step],
+        )
     }
+}
+
+/// Nanoseconds of stepping `sim` bare through `ctrl`.
+fn time_open_loop(sim: &mut MjSim, ctrl: &[f64]) -> f64 {
+    let t = Instant::now();
+    sim.step_open_loop(black_box(ctrl)).unwrap();
+    t.elapsed().as_nanos() as f64
 }
 
 /// One case of the bench: a model, its config and the action held.

@@ -46,39 +46,30 @@ impl Part {
 
 /// `ctrl[actuator] = clip(value, ctrlrange)` for each of the part's
 /// actuators; a wrong length or a non-finite value is an error and nothing
-/// is written.
+/// is written. For a controller whose output is finite and within the
+/// ctrlranges already ([`Controller::output_within_limits`]) only the
+/// length is checked and the values are written as they are.
 #[inline]
-fn write_clipped(ctrl: &mut [f64], part: &str, to: &[Output], values: &[f64]) -> Result<()> {
-    check_values("controller output", values, to.len()).map_err(|e| output_error(part, e))?;
-    for (to, &v) in to.iter().zip(values) {
-        // In range: checked against the model when the loop was built.
-        if let Some(c) = ctrl.get_mut(to.actuator) {
-            *c = clip(v, to.lo, to.hi);
-        }
-    }
-    Ok(())
-}
-
-/// `ctrl[actuator] = value` for each of the part's actuators, for a
-/// controller whose output is finite and within the ctrlranges already
-/// ([`Controller::output_within_limits`]); a wrong length is an error and
-/// nothing is written.
-#[inline]
-fn write_as_is(ctrl: &mut [f64], part: &str, to: &[Output], values: &[f64]) -> Result<()> {
-    if values.len() != to.len() {
-        return Err(output_error(
-            part,
-            Error::WrongLength {
-                what: String::new(),
-                expected: to.len(),
-                got: values.len(),
-            },
-        ));
+fn write_output(
+    ctrl: &mut [f64],
+    part: &str,
+    to: &[Output],
+    values: &[f64],
+    within_limits: bool,
+) -> Result<()> {
+    if within_limits && values.len() == to.len() {
+        // Checked by the controller.
+    } else {
+        check_values("controller output", values, to.len()).map_err(|e| output_error(part, e))?;
     }
     for (to, &v) in to.iter().zip(values) {
         // In range: checked against the model when the loop was built.
         if let Some(c) = ctrl.get_mut(to.actuator) {
-            *c = v;
+            *c = if within_limits {
+                v
+            } else {
+                clip(v, to.lo, to.hi)
+            };
         }
     }
     Ok(())
@@ -354,11 +345,8 @@ impl ControlLoop {
             }
             for part in parts.iter_mut() {
                 let out = part.controller.run_controller(sim)?;
-                if part.within_limits {
-                    write_as_is(sim.ctrl_mut(), &part.name, &part.outputs, out)?;
-                } else {
-                    write_clipped(sim.ctrl_mut(), &part.name, &part.outputs, out)?;
-                }
+                let (name, outputs) = (&part.name, &part.outputs);
+                write_output(sim.ctrl_mut(), name, outputs, out, part.within_limits)?;
             }
             observe(
                 Substep {

@@ -1,0 +1,23 @@
+//! What the benches share: the shipped models and a fresh start on them.
+
+use mjcontrol::sim::MjSim;
+
+/// The crate's models and configs.
+pub const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+
+/// A sim of `assets/<model>`, restarted.
+pub fn sim(model: &str) -> MjSim {
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/{model}")).unwrap();
+    restart(&mut sim);
+    sim
+}
+
+/// Back to the first keyframe (or the model's defaults), positions processed.
+pub fn restart(sim: &mut MjSim) {
+    if sim.nkey() > 0 {
+        sim.reset_to_keyframe(0).unwrap();
+    } else {
+        sim.reset().unwrap();
+    }
+    sim.forward().unwrap();
+}
