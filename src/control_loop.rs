@@ -11,9 +11,19 @@ pub struct Part {
     name: String,
     controller: Box<dyn Controller>,
     offset: usize,
-    outputs: Vec<Output>,
+    outputs: Outputs,
+}
+
+/// Where a part's controller output goes, read once when the loop is built
+/// (and checked against the model then).
+struct Outputs {
+    /// One per output entry, in order.
+    to: Vec<Output>,
     /// The controller's [`output_within_limits`](Controller::output_within_limits).
     within_limits: bool,
+    /// The first actuator when the actuators are consecutive (as in most
+    /// robots): an output within limits is then copied as a block.
+    first_actuator: Option<usize>,
 }
 
 /// Where one entry of a part's controller output goes: its actuator and
@@ -50,15 +60,15 @@ impl Part {
 /// ctrlranges already ([`Controller::output_within_limits`]) only the
 /// length is checked and the values are written as they are.
 #[inline]
-fn write_output(
-    ctrl: &mut [f64],
-    part: &str,
-    to: &[Output],
-    values: &[f64],
-    within_limits: bool,
-) -> Result<()> {
+fn write_output(ctrl: &mut [f64], part: &str, outputs: &Outputs, values: &[f64]) -> Result<()> {
+    let (to, within_limits) = (&outputs.to[..], outputs.within_limits);
     if within_limits && values.len() == to.len() {
         // Checked by the controller.
+        let block = (outputs.first_actuator).and_then(|a| ctrl.get_mut(a..a + values.len()));
+        if let Some(block) = block {
+            block.copy_from_slice(values);
+            return Ok(());
+        }
     } else {
         check_values("controller output", values, to.len()).map_err(|e| output_error(part, e))?;
     }
@@ -235,17 +245,23 @@ impl ControlLoop {
                     got: lo.len().min(hi.len()),
                 });
             }
-            let outputs = (actuators.iter().zip(lo).zip(hi))
+            let to = (actuators.iter().zip(lo).zip(hi))
                 .map(|((&actuator, &lo), &hi)| Output { actuator, lo, hi })
                 .collect();
             let dim = controller.control_dim();
             let within_limits = controller.output_within_limits();
+            let first_actuator = (actuators.windows(2).all(|w| w[1] == w[0] + 1))
+                .then(|| actuators.first().copied())
+                .flatten();
             built.push(Part {
                 name,
                 controller,
                 offset,
-                outputs,
-                within_limits,
+                outputs: Outputs {
+                    to,
+                    within_limits,
+                    first_actuator,
+                },
             });
             offset += dim;
         }
@@ -345,8 +361,7 @@ impl ControlLoop {
             }
             for part in parts.iter_mut() {
                 let out = part.controller.run_controller(sim)?;
-                let (name, outputs) = (&part.name, &part.outputs);
-                write_output(sim.ctrl_mut(), name, outputs, out, part.within_limits)?;
+                write_output(sim.ctrl_mut(), &part.name, &part.outputs, out)?;
             }
             observe(
                 Substep {

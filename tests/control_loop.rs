@@ -362,3 +362,49 @@ fn a_guarded_mujoco_call_inside_a_controller_nests_in_the_substep_loop() {
     control.policy_step(&mut sim, &[0.0, 0.0]).unwrap();
     assert!((sim.time() - 0.1).abs() < 1e-12);
 }
+
+/// An arm loop over `joints`, robosuite's shipped settings.
+fn arm_loop(sim: &MjSim, joints: &[&str]) -> ControlLoop {
+    let config = JointVelocityConfig::robosuite_default_json();
+    let arm = JointVelocityController::new(sim, joints, config).unwrap();
+    let parts: Vec<(String, Box<dyn Controller>)> = vec![("right".into(), Box::new(arm))];
+    ControlLoop::new(sim, parts).unwrap()
+}
+
+#[test]
+fn joint_order_changes_only_the_order() {
+    // In model order the arm's state is read and its ctrl written a block
+    // at a time; reversed, one joint at a time. The physics must not tell.
+    let mut reversed_joints = ARM_JOINTS;
+    reversed_joints.reverse();
+    let (mut in_order, mut reversed) = (arm_at_home(), arm_at_home());
+    let mut a = arm_loop(&in_order, &ARM_JOINTS);
+    let mut b = arm_loop(&reversed, &reversed_joints);
+    // Substeps with a clipped torque (the integrators hold) and without.
+    let (mut clipped, mut unclipped) = (0, 0);
+    for step in 0..20 {
+        let action = if step % 10 < 2 {
+            [1.0, -1.0, 1.0, 1.0, -1.0, 1.0, -1.0]
+        } else {
+            [0.1, -0.1, 0.05, 0.1, -0.1, 0.1, 0.05]
+        };
+        let mut action_reversed = action;
+        action_reversed.reverse();
+        a.policy_step_observed(&mut in_order, &action, |_, sim| {
+            let at_limit = (sim.ctrl().iter()).any(|c| c.abs() == 87.0 || c.abs() == 12.0);
+            *(if at_limit {
+                &mut clipped
+            } else {
+                &mut unclipped
+            }) += 1;
+        })
+        .unwrap();
+        b.policy_step(&mut reversed, &action_reversed).unwrap();
+        assert_eq!(in_order.qpos(), reversed.qpos());
+        assert_eq!(in_order.ctrl(), reversed.ctrl());
+    }
+    assert!(
+        clipped > 0 && unclipped > 0,
+        "{clipped} clipped, {unclipped} not"
+    );
+}

@@ -455,13 +455,21 @@ fn bad_actions_are_errors_and_change_nothing() {
 
 #[test]
 fn a_diverged_state_is_refused_before_it_reaches_the_integrator() {
-    let mut sim = arm_at_home();
-    let mut arm =
-        JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
-    sim.qvel_mut()[2] = f64::NAN;
-    let err = arm.run_controller(&sim).unwrap_err().to_string();
-    assert!(err.contains("joint3"), "{err}");
-    assert_eq!(arm.summed_err(), &[0.0; 7]);
+    // In model order the state is read a block at a time; reversed, a joint
+    // at a time.
+    let mut reversed = ARM_JOINTS;
+    reversed.reverse();
+    for joints in [ARM_JOINTS, reversed] {
+        let mut sim = arm_at_home();
+        let mut arm =
+            JointVelocityController::new(&sim, &joints, JointVelocityConfig::default()).unwrap();
+        for bad in [f64::NAN, f64::INFINITY] {
+            sim.qvel_mut()[2] = bad;
+            let err = arm.run_controller(&sim).unwrap_err().to_string();
+            assert!(err.contains("joint3"), "{err}");
+            assert_eq!(arm.summed_err(), &[0.0; 7]);
+        }
+    }
 }
 
 const BAD_JOINTS: &str = r#"<mujoco><worldbody>

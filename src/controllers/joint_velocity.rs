@@ -1,6 +1,7 @@
 //! robosuite's `JointVelocityController` (SPEC section 2).
 
 use super::lanes::{all_finite, gather, index_lanes, zip_with, IndexLane, Lane, Lanes, LANES};
+use super::ring_buffer::average_lane;
 use super::{
     clip, ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer, ScalarOrList,
 };
@@ -142,6 +143,9 @@ pub struct JointVelocityController {
     kd: Vec<f64>,
     /// What a substep reads and writes, a lane of joints at a time.
     lanes: Vec<JointLane>,
+    /// The first dof when the joints' dofs are consecutive (as in most
+    /// arms): their state is then read a whole lane at a time.
+    first_dof: Option<usize>,
     // state,
     goal: Lanes,
     has_goal: bool,
@@ -153,7 +157,10 @@ pub struct JointVelocityController {
 
 /// One lane of joints (see `lanes`): everything a substep reads and writes
 /// for them, side by side, so that the per-substep pass follows one pointer.
-#[derive(Debug, Clone, PartialEq)]
+/// Every field is 16 bytes and the struct 16-byte aligned, so each lane is
+/// aligned as a vector register and the arithmetic reads it in place.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(16))]
 struct JointLane {
     /// Where their velocities and bias forces are read.
     dofs: IndexLane,
@@ -170,6 +177,35 @@ struct JointLane {
     // per-substep scratch.
     vel: Lane,
     bias: Lane,
+}
+
+/// Copies `values` (one per joint, in lane order) into field `field` of the
+/// lanes, the last lane zero-padded; returns the sum of `value * 0` per lane
+/// entry, NaN exactly when a value is NaN or infinite.
+#[inline(always)]
+fn read_run(
+    lanes: &mut [JointLane],
+    values: &[f64],
+    field: impl Fn(&mut JointLane) -> &mut Lane,
+) -> Lane {
+    let mut probe = [0.0; LANES];
+    let whole = values.chunks_exact(LANES);
+    let rest = whole.remainder();
+    let mut lanes = lanes.iter_mut();
+    // The chunks first: zip stops on them without taking a lane.
+    for (chunk, lane) in whole.zip(lanes.by_ref()) {
+        let mut v = [0.0; LANES];
+        v.copy_from_slice(chunk);
+        *field(lane) = v;
+        probe = zip_with(&probe, &v, |p, v| p + v * 0.0);
+    }
+    if let (Some(lane), false) = (lanes.next(), rest.is_empty()) {
+        let mut v = [0.0; LANES];
+        v[..rest.len()].copy_from_slice(rest);
+        *field(lane) = v;
+        probe = zip_with(&probe, &v, |p, v| p + v * 0.0);
+    }
+    probe
 }
 
 impl JointLane {
@@ -323,6 +359,11 @@ impl JointVelocityController {
                 &joints.ctrl_min,
                 &joints.ctrl_max,
             ),
+            first_dof: joints
+                .dofs
+                .windows(2)
+                .all(|w| w[1] == w[0] + 1)
+                .then_some(joints.dofs[0]),
             kp,
             ki,
             kd,
@@ -394,40 +435,54 @@ impl JointVelocityController {
             }
             None => &self.goal,
         };
-        // Whole lanes, all cut to one length so that indexing needs no
-        // checks: the loop body is straight-line vector code for a lane of
-        // joints (see `lanes`).
-        let n = self.lanes.len();
-        let lanes = &mut self.lanes[..n];
-        let target = &target.lanes()[..n];
-        let torques = &mut self.torques.lanes_mut()[..n];
+        // Lane by lane, the slices zipped so that nothing is indexed: the
+        // loop body is straight-line vector code for a lane of joints (see
+        // `lanes`).
         let integrate = !self.saturated;
         let held = self.derr_buf.len_after_commit();
+        let (history, next) = self.derr_buf.lanes_and_next_slot();
         // Sum of |out - tau|: non-zero (or NaN) exactly when a torque was
         // clipped (or is NaN), as `out != tau` for some joint.
         let mut clipped = [0.0; LANES];
-        for j in 0..n {
-            let lane = &mut lanes[j];
-            let err = zip_with(&target[j], &lane.vel, |t, v| t - v);
-            let derr = zip_with(&err, &lane.last_err, |e, last| e - last);
-            self.derr_buf.write_next(j, derr);
+        let per_lane = self.lanes.iter_mut().zip(history);
+        let outputs = target.lanes().iter().zip(self.torques.lanes_mut());
+        for ((lane, history), (target, torque)) in per_lane.zip(outputs) {
+            // Read by value: the loads keep the lane's 16-byte alignment,
+            // so they fold into the arithmetic.
+            let JointLane {
+                kp,
+                ki,
+                kd,
+                torque_min,
+                torque_max,
+                last_err,
+                summed_err,
+                vel,
+                bias,
+                ..
+            } = *lane;
+            let err = zip_with(target, &vel, |t, v| t - v);
+            history[next] = zip_with(&err, &last_err, |e, last| e - last);
             lane.last_err = err;
-            if integrate {
-                lane.summed_err = zip_with(&lane.summed_err, &err, |s, e| s + e);
-            }
-            let derr_mean = self.derr_buf.average_lane(j, held);
+            let summed_err = if integrate {
+                zip_with(&summed_err, &err, |s, e| s + e)
+            } else {
+                summed_err
+            };
+            lane.summed_err = summed_err;
+            let derr_mean = average_lane(history, held);
             // robosuite's order: ((kp e + ki sum) + kd mean) + compensation
-            let p = zip_with(&lane.kp, &err, |k, e| k * e);
-            let i = zip_with(&lane.ki, &lane.summed_err, |k, s| k * s);
-            let d = zip_with(&lane.kd, &derr_mean, |k, m| k * m);
+            let p = zip_with(&kp, &err, |k, e| k * e);
+            let i = zip_with(&ki, &summed_err, |k, s| k * s);
+            let d = zip_with(&kd, &derr_mean, |k, m| k * m);
             let pi = zip_with(&p, &i, |p, i| p + i);
             let pid = zip_with(&pi, &d, |pi, d| pi + d);
-            let tau = zip_with(&pid, &lane.bias, |pid, b| pid + b);
-            let out = zip_with(&tau, &lane.torque_min, |t, lo| if t < lo { lo } else { t });
-            let out = zip_with(&out, &lane.torque_max, |t, hi| if t > hi { hi } else { t });
+            let tau = zip_with(&pid, &bias, |pid, b| pid + b);
+            let out = zip_with(&tau, &torque_min, |t, lo| if t < lo { lo } else { t });
+            let out = zip_with(&out, &torque_max, |t, hi| if t > hi { hi } else { t });
             let off = zip_with(&out, &tau, |o, t| (o - t).abs());
             clipped = zip_with(&clipped, &off, |c, o| c + o);
-            torques[j] = out;
+            *torque = out;
         }
         self.derr_buf.commit_next();
         let c = &clipped;
@@ -459,17 +514,31 @@ impl JointVelocityController {
     /// before any state changes.
     fn read_state(&mut self, sim: &MjSim) -> Result<()> {
         let (qvel, qfrc_bias) = (sim.qvel(), sim.qfrc_bias());
+        let compensate = self.use_torque_compensation;
         // x * 0 is 0, or NaN exactly when x is NaN or infinite: summed over
         // all lanes and tested once.
         let mut probe = [0.0; LANES];
-        for lane in &mut self.lanes {
-            // The padding gathers the lane's first joint again; the mask
-            // zeroes it (and leaves a NaN or infinity a NaN).
-            lane.vel = zip_with(&gather(qvel, &lane.dofs), &lane.mask, |v, m| v * m);
-            probe = zip_with(&probe, &lane.vel, |p, v| p + v * 0.0);
-            if self.use_torque_compensation {
-                lane.bias = zip_with(&gather(qfrc_bias, &lane.dofs), &lane.mask, |b, m| b * m);
-                probe = zip_with(&probe, &lane.bias, |p, b| p + b * 0.0);
+        let n = self.joints.len();
+        let run = self
+            .first_dof
+            .map(|d| (qvel.get(d..d + n), qfrc_bias.get(d..d + n)));
+        if let Some((Some(vel), Some(bias))) = run {
+            // Consecutive dofs: whole lanes straight out of the arrays.
+            probe = read_run(&mut self.lanes, vel, |l| &mut l.vel);
+            if compensate {
+                let b = read_run(&mut self.lanes, bias, |l| &mut l.bias);
+                probe = zip_with(&probe, &b, |p, b| p + b);
+            }
+        } else {
+            for lane in &mut self.lanes {
+                // The padding gathers the lane's first joint again; the mask
+                // zeroes it (and leaves a NaN or infinity a NaN).
+                lane.vel = zip_with(&gather(qvel, &lane.dofs), &lane.mask, |v, m| v * m);
+                probe = zip_with(&probe, &lane.vel, |p, v| p + v * 0.0);
+                if compensate {
+                    lane.bias = zip_with(&gather(qfrc_bias, &lane.dofs), &lane.mask, |b, m| b * m);
+                    probe = zip_with(&probe, &lane.bias, |p, b| p + b * 0.0);
+                }
             }
         }
         if all_finite(&probe) {

@@ -72,15 +72,16 @@ impl<const LENGTH: usize> RingBuffer<LENGTH> {
         }
     }
 
-    /// Lane `j` of the next slot (that of [`push`](Self::push)), written a
-    /// lane at a time; [`commit_next`](Self::commit_next) then makes the
-    /// slot the newest entry.
+    /// Every lane's slots, and the index among them of the next slot (that
+    /// of [`push`](Self::push), always `< LENGTH`), for writing a lane at a
+    /// time; [`commit_next`](Self::commit_next) then makes it the newest
+    /// entry.
     #[inline(always)]
-    pub(crate) fn write_next(&mut self, j: usize, value: Lane) {
-        let ptr = self.ptr;
-        if let Some(slot) = self.buf.get_mut(j).and_then(|slots| slots.get_mut(ptr)) {
-            *slot = value;
-        }
+    pub(crate) fn lanes_and_next_slot(&mut self) -> (&mut [[Lane; LENGTH]], usize) {
+        // `% LENGTH` (ptr is below it anyway) lets the compiler drop the
+        // bounds checks of indexing a lane's slots with it.
+        let next = if LENGTH > 0 { self.ptr % LENGTH } else { 0 };
+        (&mut self.buf, next)
     }
 
     /// How many entries there are once the next slot is committed.
@@ -89,7 +90,8 @@ impl<const LENGTH: usize> RingBuffer<LENGTH> {
         (self.size + 1).min(LENGTH)
     }
 
-    /// Makes the slot of [`write_next`](Self::write_next) the newest entry.
+    /// Makes the slot of [`lanes_and_next_slot`](Self::lanes_and_next_slot)
+    /// the newest entry.
     #[inline(always)]
     pub(crate) fn commit_next(&mut self) {
         if LENGTH > 0 {
@@ -98,33 +100,31 @@ impl<const LENGTH: usize> RingBuffer<LENGTH> {
         }
     }
 
-    /// Lane `j` of the average over `held` entries (NaN when 0).
-    ///
-    /// All `LENGTH` slots are summed, in storage order: the slots not yet
-    /// pushed are still zero and `x + 0.0 == x`, so this is the sum of the
-    /// held ones (but for the sign of a zero sum), in code without a branch.
-    #[inline(always)]
-    pub(crate) fn average_lane(&self, j: usize, held: usize) -> Lane {
-        let mut sum = [0.0; LANES];
-        if let Some(slots) = self.buf.get(j) {
-            for (k, slot) in slots.iter().enumerate() {
-                sum = if k == 0 {
-                    *slot
-                } else {
-                    zip_with(&sum, slot, |s, v| s + v)
-                };
-            }
-        }
-        let count = [held as f64; LANES];
-        zip_with(&sum, &count, |s, c| s / c)
-    }
-
     /// Empties the buffer.
     pub fn clear(&mut self) {
         self.buf.fill([[0.0; LANES]; LENGTH]);
         self.ptr = 0;
         self.size = 0;
     }
+}
+
+/// The average over `held` entries of one lane's slots (NaN when 0).
+///
+/// All `LENGTH` slots are summed, in storage order: the slots not yet
+/// pushed are still zero and `x + 0.0 == x`, so this is the sum of the held
+/// ones (but for the sign of a zero sum), in code without a branch.
+#[inline(always)]
+pub(crate) fn average_lane<const LENGTH: usize>(slots: &[Lane; LENGTH], held: usize) -> Lane {
+    let mut sum = [0.0; LANES];
+    for (k, slot) in slots.iter().enumerate() {
+        sum = if k == 0 {
+            *slot
+        } else {
+            zip_with(&sum, slot, |s, v| s + v)
+        };
+    }
+    let count = [held as f64; LANES];
+    zip_with(&sum, &count, |s, c| s / c)
 }
 
 #[cfg(test)]
@@ -155,22 +155,25 @@ mod tests {
         rb.average_into(&mut out);
         assert_eq!(out, entry(1.5, -1.5));
         let held = rb.len();
-        assert_eq!(rb.average_lane(0, held), lane(1.5));
-        assert_eq!(rb.average_lane(1, held), lane(-1.5));
+        let (slots, _) = rb.lanes_and_next_slot();
+        assert_eq!(average_lane(&slots[0], held), lane(1.5));
+        assert_eq!(average_lane(&slots[1], held), lane(-1.5));
         rb.push(&entry(3.0, -3.0));
         rb.push(&entry(4.0, -4.0));
         // Slots hold 4, 2, 3 (the 1 was overwritten): mean 3.
         rb.average_into(&mut out);
         assert_eq!(out, entry(3.0, -3.0));
         // A lane at a time, as the controller does.
-        rb.write_next(0, lane(6.0));
-        rb.write_next(1, lane(0.0));
+        let (slots, next) = rb.lanes_and_next_slot();
+        assert_eq!(next, 1);
+        (slots[0][next], slots[1][next]) = (lane(6.0), lane(0.0));
         assert_eq!(rb.len_after_commit(), 3);
         rb.commit_next();
         // Slots hold 4, 6, 3.
         rb.average_into(&mut out);
         assert_eq!((out[0], out[LANES]), (13.0 / 3.0, -7.0 / 3.0));
-        assert_eq!(rb.average_lane(0, 3), lane(13.0 / 3.0));
-        assert_eq!(rb.average_lane(1, 3), lane(-7.0 / 3.0));
+        let (slots, _) = rb.lanes_and_next_slot();
+        assert_eq!(average_lane(&slots[0], 3), lane(13.0 / 3.0));
+        assert_eq!(average_lane(&slots[1], 3), lane(-7.0 / 3.0));
     }
 }
