@@ -59,7 +59,7 @@ impl Part {
 /// is written. For a controller whose output is finite and within the
 /// ctrlranges already ([`Controller::output_within_limits`]) only the
 /// length is checked and the values are written as they are.
-#[inline]
+#[inline(always)]
 fn write_output(ctrl: &mut [f64], part: &str, outputs: &Outputs, values: &[f64]) -> Result<()> {
     let (to, within_limits) = (&outputs.to[..], outputs.within_limits);
     if within_limits && values.len() == to.len() {

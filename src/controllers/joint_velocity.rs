@@ -179,31 +179,47 @@ struct JointLane {
     bias: Lane,
 }
 
-/// Copies `values` (one per joint, in lane order) into field `field` of the
-/// lanes, the last lane zero-padded; returns the sum of `value * 0` per lane
-/// entry, NaN exactly when a value is NaN or infinite.
+/// Copies `vel` and `bias` (one per joint, in lane order; no `bias`: the
+/// lanes' stay zero) into the lanes, the last lane zero-padded; returns the
+/// sum of `value * 0` per lane entry, NaN exactly when a value is NaN or
+/// infinite.
 #[inline(always)]
-fn read_run(
-    lanes: &mut [JointLane],
-    values: &[f64],
-    field: impl Fn(&mut JointLane) -> &mut Lane,
-) -> Lane {
+fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: Option<&[f64]>) -> Lane {
+    /// `values`, zero-padded to a lane.
+    fn lane(values: &[f64]) -> Lane {
+        let mut lane = [0.0; LANES];
+        lane[..values.len()].copy_from_slice(values);
+        lane
+    }
     let mut probe = [0.0; LANES];
-    let whole = values.chunks_exact(LANES);
+    let mut read = |lane: &mut JointLane, v: Lane, b: Lane| {
+        (lane.vel, lane.bias) = (v, b);
+        probe = zip_with(&probe, &v, |p, v| p + v * 0.0);
+        probe = zip_with(&probe, &b, |p, b| p + b * 0.0);
+    };
+    let whole = vel.chunks_exact(LANES);
     let rest = whole.remainder();
     let mut lanes = lanes.iter_mut();
     // The chunks first: zip stops on them without taking a lane.
-    for (chunk, lane) in whole.zip(lanes.by_ref()) {
-        let mut v = [0.0; LANES];
-        v.copy_from_slice(chunk);
-        *field(lane) = v;
-        probe = zip_with(&probe, &v, |p, v| p + v * 0.0);
-    }
-    if let (Some(lane), false) = (lanes.next(), rest.is_empty()) {
-        let mut v = [0.0; LANES];
-        v[..rest.len()].copy_from_slice(rest);
-        *field(lane) = v;
-        probe = zip_with(&probe, &v, |p, v| p + v * 0.0);
+    match bias {
+        Some(bias) => {
+            let bias_whole = bias.chunks_exact(LANES);
+            let bias_rest = bias_whole.remainder();
+            for ((v, b), l) in whole.zip(bias_whole).zip(lanes.by_ref()) {
+                read(l, lane(v), lane(b));
+            }
+            if let (Some(l), false) = (lanes.next(), rest.is_empty()) {
+                read(l, lane(rest), lane(bias_rest));
+            }
+        }
+        None => {
+            for (v, l) in whole.zip(lanes.by_ref()) {
+                read(l, lane(v), [0.0; LANES]);
+            }
+            if let (Some(l), false) = (lanes.next(), rest.is_empty()) {
+                read(l, lane(rest), [0.0; LANES]);
+            }
+        }
     }
     probe
 }
@@ -524,11 +540,7 @@ impl JointVelocityController {
             .map(|d| (qvel.get(d..d + n), qfrc_bias.get(d..d + n)));
         if let Some((Some(vel), Some(bias))) = run {
             // Consecutive dofs: whole lanes straight out of the arrays.
-            probe = read_run(&mut self.lanes, vel, |l| &mut l.vel);
-            if compensate {
-                let b = read_run(&mut self.lanes, bias, |l| &mut l.bias);
-                probe = zip_with(&probe, &b, |p, b| p + b);
-            }
+            probe = read_run(&mut self.lanes, vel, compensate.then_some(bias));
         } else {
             for lane in &mut self.lanes {
                 // The padding gathers the lane's first joint again; the mask

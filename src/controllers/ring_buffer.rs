@@ -78,9 +78,9 @@ impl<const LENGTH: usize> RingBuffer<LENGTH> {
     /// entry.
     #[inline(always)]
     pub(crate) fn lanes_and_next_slot(&mut self) -> (&mut [[Lane; LENGTH]], usize) {
-        // `% LENGTH` (ptr is below it anyway) lets the compiler drop the
+        // The `min` (ptr is below LENGTH anyway) lets the compiler drop the
         // bounds checks of indexing a lane's slots with it.
-        let next = if LENGTH > 0 { self.ptr % LENGTH } else { 0 };
+        let next = self.ptr.min(LENGTH.saturating_sub(1));
         (&mut self.buf, next)
     }
 
@@ -95,7 +95,12 @@ impl<const LENGTH: usize> RingBuffer<LENGTH> {
     #[inline(always)]
     pub(crate) fn commit_next(&mut self) {
         if LENGTH > 0 {
-            self.ptr = (self.ptr + 1) % LENGTH;
+            // (ptr + 1) % LENGTH, without a division.
+            self.ptr = if self.ptr + 1 >= LENGTH {
+                0
+            } else {
+                self.ptr + 1
+            };
             self.size = (self.size + 1).min(LENGTH);
         }
     }
