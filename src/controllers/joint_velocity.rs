@@ -411,19 +411,28 @@ impl JointVelocityController {
 
     /// Sets the goal from `action` (`None` = zeros), already validated.
     fn apply_goal(&mut self, action: Option<&[f64]>) -> Result<()> {
-        let goal = self.goal.as_mut_slice();
-        for (i, g) in goal.iter_mut().enumerate() {
-            let a = action.map_or(0.0, |a| a[i]);
-            *g = self.scaler.scale_one(i, a);
-            if let Some((lo, hi)) = &self.velocity_limits {
-                *g = clip(*g, lo[i], hi[i]);
-            }
+        match action {
+            Some(action) => self.scale_goal(action.iter().copied()),
+            None => self.scale_goal(std::iter::repeat(0.0)),
         }
         self.has_goal = true;
         if let Some(interp) = &mut self.interpolator {
             interp.set_goal(self.goal.as_slice())?;
         }
         Ok(())
+    }
+
+    /// goal = clip(scaled action, velocity limits).
+    fn scale_goal(&mut self, action: impl Iterator<Item = f64>) {
+        let goal = self.goal.as_mut_slice();
+        for ((g, a), scaling) in goal.iter_mut().zip(action).zip(self.scaler.dimensions()) {
+            *g = scaling.scale(a);
+        }
+        if let Some((lo, hi)) = &self.velocity_limits {
+            for ((g, &lo), &hi) in goal.iter_mut().zip(lo).zip(hi) {
+                *g = clip(*g, lo, hi);
+            }
+        }
     }
 
     /// Computes the joint torques for one substep (robosuite's

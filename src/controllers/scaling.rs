@@ -129,8 +129,30 @@ impl ActionScaler {
     /// # Panics
     /// When `i >= dim()`; callers index with their own validated dimension.
     pub fn scale_one(&self, i: usize, a: f64) -> f64 {
-        let clipped = super::clip(a, self.input_min[i], self.input_max[i]);
-        (clipped - self.input_centre[i]) * self.scale[i] + self.output_centre[i]
+        Dimension {
+            input_min: self.input_min[i],
+            input_max: self.input_max[i],
+            input_centre: self.input_centre[i],
+            scale: self.scale[i],
+            output_centre: self.output_centre[i],
+        }
+        .scale(a)
+    }
+
+    /// Every dimension's scaling, in order (what a loop over all of them
+    /// reads, without indexing).
+    pub(crate) fn dimensions(&self) -> impl Iterator<Item = Dimension> + '_ {
+        let input = self.input_min.iter().zip(&self.input_max);
+        let centres = self.input_centre.iter().zip(&self.output_centre);
+        (input.zip(centres).zip(&self.scale)).map(
+            |(((&input_min, &input_max), (&input_centre, &output_centre)), &scale)| Dimension {
+                input_min,
+                input_max,
+                input_centre,
+                scale,
+                output_centre,
+            },
+        )
     }
 
     /// The input bounds (robosuite's `control_limits`).
@@ -141,5 +163,24 @@ impl ActionScaler {
     /// The output bounds.
     pub fn output_limits(&self) -> (&[f64], &[f64]) {
         (&self.output_min, &self.output_max)
+    }
+}
+
+/// The scaling of one dimension of an [`ActionScaler`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Dimension {
+    input_min: f64,
+    input_max: f64,
+    input_centre: f64,
+    scale: f64,
+    output_centre: f64,
+}
+
+impl Dimension {
+    /// `(clip(a, in_min, in_max) - in_centre) * scale + out_centre`.
+    #[inline]
+    pub(crate) fn scale(&self, a: f64) -> f64 {
+        let clipped = super::clip(a, self.input_min, self.input_max);
+        (clipped - self.input_centre) * self.scale + self.output_centre
     }
 }
