@@ -165,10 +165,13 @@ const CASES: [Case; 4] = [
     },
 ];
 
-/// Processes per case: where the code and libmujoco land in memory differs
-/// from process to process (address-space randomisation), and that moves
-/// the overhead by several ns per substep, so one process is not enough.
-const PROCESSES: usize = 7;
+/// Processes per case: where the code, the data and libmujoco land in
+/// memory differs from process to process (address-space randomisation and
+/// physical pages), and that moves the overhead of one process anywhere
+/// between about 0 and 2 % on arm7 (with randomisation off, less), so one
+/// process is not enough; the median of 15 moves by about 0.1 % from run
+/// to run.
+const PROCESSES: usize = 15;
 /// Set in the child processes, to the case they measure.
 const CHILD: &str = "MJCONTROL_LOOP_OVERHEAD_CASE";
 
@@ -233,11 +236,13 @@ fn report(case: &Case) {
     let overhead = overheads[PROCESSES / 2];
     println!(
         "{:<20} physics {:>6.3} us/substep   overhead {:>+6.2}% = {:>5.1} ns/substep   \
-         (median of {PROCESSES} processes; {:+.2}% .. {:+.2}%)",
+         (median of {PROCESSES} processes; middle half {:+.2}% .. {:+.2}%, all {:+.2}% .. {:+.2}%)",
         case.name,
         physics / 1000.0,
         100.0 * overhead,
         overhead * physics,
+        100.0 * overheads[PROCESSES / 4],
+        100.0 * overheads[PROCESSES - 1 - PROCESSES / 4],
         100.0 * overheads[0],
         100.0 * overheads[PROCESSES - 1],
     );

@@ -211,9 +211,12 @@ pub struct MobileBaseJointVelocityController {
     current_yaw: f64,
     zero_action: Vec<f64>,
     /// The controls for the current goal, computed when it is set (they
-    /// depend on nothing else), so that a substep only copies them.
+    /// depend on nothing else), so that a substep only copies them, and
+    /// only on the first substep of a goal.
     goal_ctrl: Vec<f64>,
     ctrl: Vec<f64>,
+    /// Whether `ctrl` holds `goal_ctrl` already.
+    ctrl_is_goal_ctrl: bool,
 }
 
 impl MobileBaseJointVelocityController {
@@ -348,6 +351,7 @@ impl MobileBaseJointVelocityController {
             zero_action: vec![0.0; control_dim],
             goal_ctrl: vec![0.0; n],
             ctrl: vec![0.0; n],
+            ctrl_is_goal_ctrl: false,
         })
     }
 
@@ -407,6 +411,7 @@ impl MobileBaseJointVelocityController {
         for ((c, &g), (&lo, &hi)) in self.goal_ctrl.iter_mut().zip(&self.goal).zip(limits) {
             *c = 0.5 * (hi + lo) + 0.5 * (hi - lo) * g;
         }
+        self.ctrl_is_goal_ctrl = false;
     }
 
     /// `kp = clip(kp, kp_limits)`, `kd = 2 sqrt(kp) clip(damping,
@@ -434,8 +439,9 @@ impl MobileBaseJointVelocityController {
             self.apply_goal(&zeros, yaw_now);
             self.zero_action = zeros;
         }
-        for (c, &g) in self.ctrl.iter_mut().zip(&self.goal_ctrl) {
-            *c = g;
+        if !self.ctrl_is_goal_ctrl {
+            self.ctrl.copy_from_slice(&self.goal_ctrl);
+            self.ctrl_is_goal_ctrl = true;
         }
         Ok(&self.ctrl)
     }
@@ -469,6 +475,7 @@ impl MobileBaseJointVelocityController {
         self.initial_yaw = yaw_now;
         self.current_yaw = yaw_now;
         self.ctrl.fill(0.0);
+        self.ctrl_is_goal_ctrl = false;
         Ok(())
     }
 
