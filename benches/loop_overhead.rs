@@ -134,10 +134,17 @@ const ARM: &[f64] = &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1];
 const BASE: &[f64] = &[0.5, -0.2, 0.3];
 const MANIPULATOR: &[f64] = &[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1, 0.5, -0.2, 0.3];
 
-const CASES: [Case; 4] = [
+const CASES: [Case; 5] = [
     Case {
         name: "arm7",
         model: "arm7.xml",
+        config: "arm.json",
+        action: ARM,
+        null_test: false,
+    },
+    Case {
+        name: "arm7_tabletop",
+        model: "arm7_tabletop.xml",
         config: "arm.json",
         action: ARM,
         null_test: false,

@@ -408,3 +408,39 @@ fn joint_order_changes_only_the_order() {
         "{clipped} clipped, {unclipped} not"
     );
 }
+
+#[test]
+fn the_tabletop_scene_has_the_arm_of_arm7_and_blocks_at_rest_on_the_table() {
+    // The benchmark scene: arm7's arm (it collides with nothing) beside
+    // four free blocks resting on a table. The arm moves as on arm7.xml;
+    // the blocks stay where the keyframe put them, held by their contacts.
+    let load = |model: &str| {
+        let mut sim =
+            MjSim::from_xml_path(format!("{}/assets/{model}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        sim.reset_to_keyframe("home").unwrap();
+        sim.forward().unwrap();
+        sim
+    };
+    let (mut arm, mut scene) = (load("arm7.xml"), load("arm7_tabletop.xml"));
+    let blocks_at_start = scene.qpos()[7..].to_vec();
+    let (mut a, mut b) = (arm_loop(&arm, &ARM_JOINTS), arm_loop(&scene, &ARM_JOINTS));
+    let action = [0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1];
+    for _ in 0..40 {
+        a.policy_step(&mut arm, &action).unwrap();
+        b.policy_step(&mut scene, &action).unwrap();
+    }
+    for (x, y) in arm.qpos().iter().zip(&scene.qpos()[..7]) {
+        assert!(
+            (x - y).abs() < 1e-9,
+            "arm {:?} vs {:?}",
+            arm.qpos(),
+            &scene.qpos()[..7]
+        );
+    }
+    assert!((arm.qpos()[0] - 0.0).abs() > 0.1, "the arm moved");
+    // 4 blocks x (position, quaternion): within 1 mm and 1e-3 of the start.
+    for (x, y) in scene.qpos()[7..].iter().zip(&blocks_at_start) {
+        assert!((x - y).abs() < 1e-3, "blocks {:?}", &scene.qpos()[7..]);
+    }
+    assert_eq!(scene.qpos().len(), 7 + 4 * 7);
+}
