@@ -27,8 +27,7 @@ import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(REPO, "scripts", "golden"))
-from robosuite_joint_velocity import MODEL_XML, SCENARIOS, build_controller  # noqa: E402
-from robosuite.utils.binding_utils import MjSim  # noqa: E402
+from robosuite_joint_velocity import SCENARIOS, build_controller, load_sim  # noqa: E402
 
 POLICY_STEPS = 2000
 SUBSTEPS = 25
@@ -36,7 +35,7 @@ EPISODE = 40
 
 
 def time_robosuite():
-    sim = MjSim.from_xml_file(MODEL_XML)
+    sim = load_sim()
     model, data = sim.model._model, sim.data._data
     home = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
     config = SCENARIOS["shipped"]["config"]

@@ -2,10 +2,10 @@
 //!
 //!     cargo bench --bench loop_overhead [-- NAME]
 //!
-//! Per model (arm7, mobile base, mobile manipulator): one `ControlLoop`
-//! policy step, then the same substeps as bare `mj_step1` + ctrl copy +
-//! `mj_step2` on a second sim, following the identical trajectory (the bare
-//! sim replays the ctrl the loop wrote). The two are timed alternately, in
+//! Per model (arm7, arm7 in the tabletop scene, mobile base, mobile
+//! manipulator): one `ControlLoop` policy step, then the same substeps as
+//! bare `mj_step1` + ctrl copy + `mj_step2` on a second sim, following the
+//! identical trajectory (the bare sim replays the ctrl the loop wrote). The two are timed alternately, in
 //! ABBA order, many thousands of times, so that clock drift and neighbours
 //! on the machine hit both alike, and the two sims swap parts every episode,
 //! so that where each sits in memory cancels out too. Run apart (as in the
@@ -13,11 +13,11 @@
 //! two fixed sims replaying the same ctrl already differ by up to 0.5%.
 //!
 //! Overhead = the median over rounds of loop time / bare time - 1, in each
-//! of 7 fresh processes (the layout of code in memory, which address-space
-//! randomisation changes from process to process, moves it by a few ns per
-//! substep); shown is the median over the processes, and the lowest and
-//! highest. The last line times the bare stepping against itself: what the
-//! method reads when there is no difference.
+//! of 15 fresh processes (where code, data and libmujoco land in memory,
+//! which changes from process to process, moves it by tens of ns per
+//! substep); shown is the median over the processes, the middle half of
+//! them and all of them. The last line times the bare stepping against
+//! itself: what the method reads when there is no difference.
 
 use std::hint::black_box;
 use std::time::Instant;

@@ -39,6 +39,13 @@ from robosuite.utils.traj_utils import LinearInterpolator
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MODEL_XML = os.path.join(REPO, "assets", "arm7.xml")
 
+
+def load_sim():
+    """robosuite's MjSim on arm7, loaded by path: arm7.xml includes
+    arm7_robot.xml, which MjSim.from_xml_file (it reads the file into a
+    string) would look for in the working directory."""
+    return MjSim(mujoco.MjModel.from_xml_path(MODEL_XML))
+
 NDOF = 7
 SUBSTEPS = 25  # int(control_timestep / model_timestep) = 0.05 / 0.002
 POLICY_STEPS = 12
@@ -192,7 +199,7 @@ def fmt(x):
 
 
 def run_scenario(name, spec):
-    sim = MjSim.from_xml_file(MODEL_XML)
+    sim = load_sim()
     m, d = sim.model._model, sim.data._data
     assert (m.nq, m.nv, m.nu) == (NDOF, NDOF, NDOF)
     assert m.opt.timestep == 0.002
