@@ -190,9 +190,13 @@ fn actuators_of_no_part_keep_their_ctrl() {
 
 #[test]
 fn rk4_models_are_rejected() {
-    let xml = std::fs::read_to_string(common::ARM7)
+    // The robot file itself (arm7.xml includes it, which a model read from
+    // a string cannot).
+    let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7_robot.xml");
+    let xml = std::fs::read_to_string(robot)
         .unwrap()
         .replace("integrator=\"Euler\"", "integrator=\"RK4\"");
+    assert!(xml.contains("RK4"));
     let sim = MjSim::from_xml_str(&xml).unwrap();
     let arm =
         JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();

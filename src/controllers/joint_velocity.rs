@@ -224,6 +224,70 @@ fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: Option<&[f64]>) -> Lane 
     probe
 }
 
+/// What one substep's PID pass over the lanes reads and writes.
+struct PidPass<'a> {
+    lanes: &'a mut [JointLane],
+    /// Each lane's derivative ring buffer slots, and the one to write.
+    history: &'a mut [[Lane; DERIVATIVE_BUFFER]],
+    next: usize,
+    /// Entries in the ring buffer once this one is in.
+    held: usize,
+    target: &'a [Lane],
+    torques: &'a mut [Lane],
+}
+
+impl PidPass<'_> {
+    /// The torques into `torques`, lane by lane, the slices zipped so that
+    /// nothing is indexed: the body is straight-line vector code for a lane
+    /// of joints (see `lanes`). `INTEGRATE`: add the error to `summed_err`
+    /// (robosuite: unless the last output was saturated). Returns, per lane
+    /// entry, the sum of `|out - tau|`: non-zero (or NaN) exactly when a
+    /// torque was clipped (or is NaN), as `out != tau` for some joint.
+    #[inline(always)]
+    fn run<const INTEGRATE: bool>(self) -> Lane {
+        let next = self.next;
+        let mut clipped = [0.0; LANES];
+        let per_lane = self.lanes.iter_mut().zip(self.history);
+        let outputs = self.target.iter().zip(self.torques);
+        for ((lane, history), (target, torque)) in per_lane.zip(outputs) {
+            // Read by value: the loads keep the lane's 16-byte alignment,
+            // so they fold into the arithmetic.
+            let JointLane {
+                kp,
+                ki,
+                kd,
+                torque_min,
+                torque_max,
+                last_err,
+                summed_err,
+                vel,
+                bias,
+                ..
+            } = *lane;
+            let err = zip_with(target, &vel, |t, v| t - v);
+            history[next] = zip_with(&err, &last_err, |e, last| e - last);
+            lane.last_err = err;
+            if INTEGRATE {
+                lane.summed_err = zip_with(&summed_err, &err, |s, e| s + e);
+            }
+            let derr_mean = average_lane(history, self.held);
+            // robosuite's order: ((kp e + ki sum) + kd mean) + compensation
+            let p = zip_with(&kp, &err, |k, e| k * e);
+            let i = zip_with(&ki, &lane.summed_err, |k, s| k * s);
+            let d = zip_with(&kd, &derr_mean, |k, m| k * m);
+            let pi = zip_with(&p, &i, |p, i| p + i);
+            let pid = zip_with(&pi, &d, |pi, d| pi + d);
+            let tau = zip_with(&pid, &bias, |pid, b| pid + b);
+            let out = zip_with(&tau, &torque_min, |t, lo| if t < lo { lo } else { t });
+            let out = zip_with(&out, &torque_max, |t, hi| if t > hi { hi } else { t });
+            let off = zip_with(&out, &tau, |o, t| (o - t).abs());
+            clipped = zip_with(&clipped, &off, |c, o| c + o);
+            *torque = out;
+        }
+        clipped
+    }
+}
+
 impl JointLane {
     /// The lanes of `n` joints, from their per-joint values.
     fn build(
@@ -460,55 +524,24 @@ impl JointVelocityController {
             }
             None => &self.goal,
         };
-        // Lane by lane, the slices zipped so that nothing is indexed: the
-        // loop body is straight-line vector code for a lane of joints (see
-        // `lanes`).
-        let integrate = !self.saturated;
         let held = self.derr_buf.len_after_commit();
         let (history, next) = self.derr_buf.lanes_and_next_slot();
-        // Sum of |out - tau|: non-zero (or NaN) exactly when a torque was
-        // clipped (or is NaN), as `out != tau` for some joint.
-        let mut clipped = [0.0; LANES];
-        let per_lane = self.lanes.iter_mut().zip(history);
-        let outputs = target.lanes().iter().zip(self.torques.lanes_mut());
-        for ((lane, history), (target, torque)) in per_lane.zip(outputs) {
-            // Read by value: the loads keep the lane's 16-byte alignment,
-            // so they fold into the arithmetic.
-            let JointLane {
-                kp,
-                ki,
-                kd,
-                torque_min,
-                torque_max,
-                last_err,
-                summed_err,
-                vel,
-                bias,
-                ..
-            } = *lane;
-            let err = zip_with(target, &vel, |t, v| t - v);
-            history[next] = zip_with(&err, &last_err, |e, last| e - last);
-            lane.last_err = err;
-            let summed_err = if integrate {
-                zip_with(&summed_err, &err, |s, e| s + e)
-            } else {
-                summed_err
-            };
-            lane.summed_err = summed_err;
-            let derr_mean = average_lane(history, held);
-            // robosuite's order: ((kp e + ki sum) + kd mean) + compensation
-            let p = zip_with(&kp, &err, |k, e| k * e);
-            let i = zip_with(&ki, &summed_err, |k, s| k * s);
-            let d = zip_with(&kd, &derr_mean, |k, m| k * m);
-            let pi = zip_with(&p, &i, |p, i| p + i);
-            let pid = zip_with(&pi, &d, |pi, d| pi + d);
-            let tau = zip_with(&pid, &bias, |pid, b| pid + b);
-            let out = zip_with(&tau, &torque_min, |t, lo| if t < lo { lo } else { t });
-            let out = zip_with(&out, &torque_max, |t, hi| if t > hi { hi } else { t });
-            let off = zip_with(&out, &tau, |o, t| (o - t).abs());
-            clipped = zip_with(&clipped, &off, |c, o| c + o);
-            *torque = out;
-        }
+        let pass = PidPass {
+            lanes: &mut self.lanes,
+            history,
+            next,
+            held,
+            target: target.lanes(),
+            torques: self.torques.lanes_mut(),
+        };
+        // Two copies of the pass, so that the integrator's hold is a branch
+        // taken once, not a select in every lane: the next substep's torques
+        // then need not wait for this one's saturation test.
+        let clipped = if self.saturated {
+            pass.run::<false>()
+        } else {
+            pass.run::<true>()
+        };
         self.derr_buf.commit_next();
         let c = &clipped;
         let total = c[0] + c[1];
