@@ -1,6 +1,8 @@
 //! robosuite's `JointVelocityController` (SPEC section 2).
 
-use super::lanes::{all_finite, gather, index_lanes, zip_with, IndexLane, Lane, Lanes, LANES};
+use super::lanes::{
+    all_finite, gather, index_lanes, padded, zip_with, IndexLane, Lane, Lanes, LANES,
+};
 use super::ring_buffer::average_lane;
 use super::{
     clip, ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer, ScalarOrList,
@@ -180,17 +182,11 @@ struct JointLane {
 }
 
 /// Copies `vel` and `bias` (one per joint, in lane order; no `bias`: the
-/// lanes' stay zero) into the lanes, the last lane zero-padded; returns the
+/// lanes' stay zero) into the lanes, the last lane padded by its mask; returns the
 /// sum of `value * 0` per lane entry, NaN exactly when a value is NaN or
 /// infinite.
 #[inline(always)]
 fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: Option<&[f64]>) -> Lane {
-    /// `values`, zero-padded to a lane.
-    fn lane(values: &[f64]) -> Lane {
-        let mut lane = [0.0; LANES];
-        lane[..values.len()].copy_from_slice(values);
-        lane
-    }
     let mut probe = [0.0; LANES];
     let mut read = |lane: &mut JointLane, v: Lane, b: Lane| {
         (lane.vel, lane.bias) = (v, b);
@@ -206,18 +202,20 @@ fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: Option<&[f64]>) -> Lane 
             let bias_whole = bias.chunks_exact(LANES);
             let bias_rest = bias_whole.remainder();
             for ((v, b), l) in whole.zip(bias_whole).zip(lanes.by_ref()) {
-                read(l, lane(v), lane(b));
+                read(l, [v[0], v[1]], [b[0], b[1]]);
             }
             if let (Some(l), false) = (lanes.next(), rest.is_empty()) {
-                read(l, lane(rest), lane(bias_rest));
+                let mask = l.mask;
+                read(l, padded(rest, &mask), padded(bias_rest, &mask));
             }
         }
         None => {
             for (v, l) in whole.zip(lanes.by_ref()) {
-                read(l, lane(v), [0.0; LANES]);
+                read(l, [v[0], v[1]], [0.0; LANES]);
             }
             if let (Some(l), false) = (lanes.next(), rest.is_empty()) {
-                read(l, lane(rest), [0.0; LANES]);
+                let mask = l.mask;
+                read(l, padded(rest, &mask), [0.0; LANES]);
             }
         }
     }

@@ -83,6 +83,17 @@ pub(crate) fn zip_with(a: &Lane, b: &Lane, f: impl Fn(f64, f64) -> f64) -> Lane 
     [f(a[0], b[0]), f(a[1], b[1])]
 }
 
+/// The first `LANES` of `values` (at least one), the missing ones repeating
+/// the first, times `mask`: a partial lane zero-padded by its mask, built in
+/// registers (a constant zero would be stored apart, and two half-lane
+/// stores read back as one lane stall the load).
+#[inline(always)]
+pub(crate) fn padded(values: &[f64], mask: &Lane) -> Lane {
+    let first = values.first().copied().unwrap_or(0.0);
+    let at = |i: usize| values.get(i).copied().unwrap_or(first);
+    zip_with(&[at(0), at(1)], mask, |v, m| v * m)
+}
+
 /// `source[index[l]]` for each entry; an index out of range (impossible for
 /// indices checked against the model) reads NaN, which callers report as a
 /// non-finite value.
