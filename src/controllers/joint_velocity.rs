@@ -182,11 +182,13 @@ struct JointLane {
 }
 
 /// Copies `vel` and `bias` (one per joint, in lane order; no `bias`: the
-/// lanes' stay zero) into the lanes, the last lane padded by its mask; returns the
-/// sum of `value * 0` per lane entry, NaN exactly when a value is NaN or
-/// infinite.
+/// lanes' stay zero) into the lanes, the last lane padded by its mask;
+/// returns the sum of `value * 0` per lane entry, NaN exactly when a value
+/// is NaN or infinite.
 #[inline(always)]
 fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: Option<&[f64]>) -> Lane {
+    /// The mask of a whole lane.
+    const WHOLE: Lane = [1.0; LANES];
     let mut probe = [0.0; LANES];
     let mut read = |lane: &mut JointLane, v: Lane, b: Lane| {
         (lane.vel, lane.bias) = (v, b);
@@ -202,7 +204,7 @@ fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: Option<&[f64]>) -> Lane 
             let bias_whole = bias.chunks_exact(LANES);
             let bias_rest = bias_whole.remainder();
             for ((v, b), l) in whole.zip(bias_whole).zip(lanes.by_ref()) {
-                read(l, [v[0], v[1]], [b[0], b[1]]);
+                read(l, padded(v, &WHOLE), padded(b, &WHOLE));
             }
             if let (Some(l), false) = (lanes.next(), rest.is_empty()) {
                 let mask = l.mask;
@@ -211,7 +213,7 @@ fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: Option<&[f64]>) -> Lane 
         }
         None => {
             for (v, l) in whole.zip(lanes.by_ref()) {
-                read(l, [v[0], v[1]], [0.0; LANES]);
+                read(l, padded(v, &WHOLE), [0.0; LANES]);
             }
             if let (Some(l), false) = (lanes.next(), rest.is_empty()) {
                 let mask = l.mask;
