@@ -1,7 +1,7 @@
 //! The policy-step loop (SPEC section 6): robosuite's `Robot.control` inside
 //! `MujocoEnv.step`, with `lite_physics=True`.
 
-use crate::controllers::{clip, Controller};
+use crate::controllers::{clip, first_of_run, Controller};
 use crate::error::{check_values, ElementKind, Error, Result};
 use crate::sim::{Integrator, MjSim};
 
@@ -250,9 +250,7 @@ impl ControlLoop {
                 .collect();
             let dim = controller.control_dim();
             let within_limits = controller.output_within_limits();
-            let first_actuator = (actuators.windows(2).all(|w| w[1] == w[0] + 1))
-                .then(|| actuators.first().copied())
-                .flatten();
+            let first_actuator = first_of_run(&actuators);
             built.push(Part {
                 name,
                 controller,

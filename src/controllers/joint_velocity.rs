@@ -5,7 +5,8 @@ use super::lanes::{
 };
 use super::ring_buffer::average_lane;
 use super::{
-    clip, ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer, ScalarOrList,
+    clip, first_of_run, ActionScaler, ControlledJoints, Controller, LinearInterpolator, RingBuffer,
+    ScalarOrList,
 };
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
@@ -148,6 +149,9 @@ pub struct JointVelocityController {
     /// The first dof when the joints' dofs are consecutive (as in most
     /// arms): their state is then read a whole lane at a time.
     first_dof: Option<usize>,
+    /// Zero bias forces, one per joint: what is added without torque
+    /// compensation.
+    no_bias: Vec<f64>,
     // state,
     goal: Lanes,
     has_goal: bool,
@@ -181,12 +185,12 @@ struct JointLane {
     bias: Lane,
 }
 
-/// Copies `vel` and `bias` (one per joint, in lane order; no `bias`: the
-/// lanes' stay zero) into the lanes, the last lane padded by its mask;
+/// Copies `vel` and `bias` (one per joint, in lane order) into the lanes,
+/// the last lane padded by its mask;
 /// returns the sum of `value * 0` per lane entry, NaN exactly when a value
 /// is NaN or infinite.
 #[inline(always)]
-fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: Option<&[f64]>) -> Lane {
+fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: &[f64]) -> Lane {
     /// The mask of a whole lane.
     const WHOLE: Lane = [1.0; LANES];
     let mut probe = [0.0; LANES];
@@ -195,31 +199,16 @@ fn read_run(lanes: &mut [JointLane], vel: &[f64], bias: Option<&[f64]>) -> Lane 
         probe = zip_with(&probe, &v, |p, v| p + v * 0.0);
         probe = zip_with(&probe, &b, |p, b| p + b * 0.0);
     };
-    let whole = vel.chunks_exact(LANES);
-    let rest = whole.remainder();
-    let mut lanes = lanes.iter_mut();
     // The chunks first: zip stops on them without taking a lane.
-    match bias {
-        Some(bias) => {
-            let bias_whole = bias.chunks_exact(LANES);
-            let bias_rest = bias_whole.remainder();
-            for ((v, b), l) in whole.zip(bias_whole).zip(lanes.by_ref()) {
-                read(l, padded(v, &WHOLE), padded(b, &WHOLE));
-            }
-            if let (Some(l), false) = (lanes.next(), rest.is_empty()) {
-                let mask = l.mask;
-                read(l, padded(rest, &mask), padded(bias_rest, &mask));
-            }
-        }
-        None => {
-            for (v, l) in whole.zip(lanes.by_ref()) {
-                read(l, padded(v, &WHOLE), [0.0; LANES]);
-            }
-            if let (Some(l), false) = (lanes.next(), rest.is_empty()) {
-                let mask = l.mask;
-                read(l, padded(rest, &mask), [0.0; LANES]);
-            }
-        }
+    let (whole, bias_whole) = (vel.chunks_exact(LANES), bias.chunks_exact(LANES));
+    let (rest, bias_rest) = (whole.remainder(), bias_whole.remainder());
+    let mut lanes = lanes.iter_mut();
+    for ((v, b), l) in whole.zip(bias_whole).zip(lanes.by_ref()) {
+        read(l, padded(v, &WHOLE), padded(b, &WHOLE));
+    }
+    if let (Some(l), false) = (lanes.next(), rest.is_empty()) {
+        let mask = l.mask;
+        read(l, padded(rest, &mask), padded(bias_rest, &mask));
     }
     probe
 }
@@ -439,11 +428,8 @@ impl JointVelocityController {
                 &joints.ctrl_min,
                 &joints.ctrl_max,
             ),
-            first_dof: joints
-                .dofs
-                .windows(2)
-                .all(|w| w[1] == w[0] + 1)
-                .then_some(joints.dofs[0]),
+            first_dof: first_of_run(&joints.dofs),
+            no_bias: vec![0.0; n],
             kp,
             ki,
             kd,
@@ -582,7 +568,8 @@ impl JointVelocityController {
             .map(|d| (qvel.get(d..d + n), qfrc_bias.get(d..d + n)));
         if let Some((Some(vel), Some(bias))) = run {
             // Consecutive dofs: whole lanes straight out of the arrays.
-            probe = read_run(&mut self.lanes, vel, compensate.then_some(bias));
+            let bias = if compensate { bias } else { &self.no_bias };
+            probe = read_run(&mut self.lanes, vel, bias);
         } else {
             for lane in &mut self.lanes {
                 // The padding gathers the lane's first joint again; the mask

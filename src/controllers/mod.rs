@@ -259,3 +259,11 @@ pub fn clip(x: f64, lo: f64, hi: f64) -> f64 {
         x
     }
 }
+
+/// `indices[0]` when the indices run consecutively (`i, i + 1, ...`), as a
+/// robot's dofs and actuators mostly do: they can then be read or written
+/// as one block. `None` for an empty list.
+pub(crate) fn first_of_run(indices: &[usize]) -> Option<usize> {
+    let consecutive = indices.windows(2).all(|w| w[1] == w[0] + 1);
+    indices.first().copied().filter(|_| consecutive)
+}
