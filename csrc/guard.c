@@ -5,15 +5,13 @@
  * call returns 1 and the message is copied into the caller's buffer.
  *
  * Rules that keep this sound:
- * - No Rust frame is ever jumped over. Only C runs under a guard (MuJoCo's
- *   own C code, and the trampolines below), but for the callback of the
- *   control loop's substeps (mjcg_substeps): while it runs, guard_jmp is
- *   cleared, so a MuJoCo error raised in it cannot jump out of it (a
- *   guarded call inside it nests as usual; none of mjcontrol's unguarded
- *   calls raise errors).
- * - guard_jmp points at a live frame only during a guarded call; a MuJoCo
- *   error raised outside one (none of mjcontrol's unguarded calls raise any)
- *   aborts with MuJoCo's message instead of jumping into a dead frame.
+ * - No Rust frame is ever jumped over: only C runs under a guard (MuJoCo's
+ *   own code and the trampolines below). The control loop runs its
+ *   controllers in Rust between guarded calls.
+ * - The guard's handlers are installed for the duration of a guarded call
+ *   only, and the thread's previous ones (a user's own, or none: MuJoCo's
+ *   default and mju_user_error) are put back before it returns, so code
+ *   outside a guarded call sees MuJoCo's error handling exactly as before.
  * - MuJoCo's model compiler installs its own (C++ exception) handlers while it
  *   runs and restores ours when done; this nests.
  * - After a longjmp out of a simulation call the mjData is left inconsistent
@@ -36,8 +34,10 @@ mjcg_handler _mjPRIVATE__get_tls_warning_fn(void);
 
 #define MJCG_MSG_LEN 1024
 
+/* What a guarded call returns (Outcome and the constants in guard.rs). */
+enum { MJCG_OK = 0, MJCG_ERROR = 1, MJCG_WARNINGS = 2 };
+
 static _Thread_local jmp_buf* guard_jmp = NULL;
-static _Thread_local int guard_installed = 0;
 static _Thread_local char guard_error[MJCG_MSG_LEN];
 /* Warnings MuJoCo prints (mju_warning) during a guarded call. Physics
  * warnings are also counted in mjData.warning, which the Rust side reads;
@@ -51,8 +51,9 @@ static void on_error(const char* msg) {
   if (guard_jmp) {
     longjmp(*guard_jmp, 1);
   }
-  /* Outside a guarded call (no MuJoCo call of mjcontrol's raises errors
-   * there): do what MuJoCo would have done, without waiting for Enter. */
+  /* Unreachable: the handler is installed only while guard_jmp is set.
+   * Should it ever run without a target, do what MuJoCo would have done,
+   * without waiting for Enter. */
   fprintf(stderr, "MuJoCo error outside a guarded call: %s\n", guard_error);
   abort();
 }
@@ -62,32 +63,27 @@ static void on_warning(const char* msg) {
   guard_nwarning++;
 }
 
-/* Runs fn(ctx) with the guard's handlers; returns 0, or 1 with MuJoCo's
- * message in err (NUL-terminated, truncated to err_len).
- *
- * The handlers are installed on a thread's first guarded call and then stay
- * (setting and restoring MuJoCo's thread-local handlers on every call cost
- * ~20 ns of a ~1 us physics step; the flag costs nothing). MuJoCo's model
- * compiler swaps in its own handlers while it runs and puts ours back.
- * Between guarded calls guard_jmp is NULL, so a stray MuJoCo error aborts
- * with its message instead of jumping into a dead frame. */
+/* Runs fn(ctx) with the guard's handlers; returns MJCG_OK, or MJCG_ERROR with MuJoCo's
+ * message in err (NUL-terminated, truncated to err_len). The thread's
+ * handlers and jump target are restored on the way out, whichever way. */
 static int guarded(void (*fn)(void*), void* ctx, char* err, int err_len) {
   jmp_buf here;
   jmp_buf* saved_jmp = guard_jmp;
-  volatile int failed = 0;
+  mjcg_handler saved_error = _mjPRIVATE__get_tls_error_fn();
+  mjcg_handler saved_warning = _mjPRIVATE__get_tls_warning_fn();
+  volatile int failed = MJCG_OK;
 
-  if (!guard_installed) {
-    _mjPRIVATE__set_tls_error_fn(on_error);
-    _mjPRIVATE__set_tls_warning_fn(on_warning);
-    guard_installed = 1;
-  }
+  _mjPRIVATE__set_tls_error_fn(on_error);
+  _mjPRIVATE__set_tls_warning_fn(on_warning);
   guard_jmp = &here;
   if (setjmp(here) == 0) {
     fn(ctx);
   } else {
-    failed = 1;
+    failed = MJCG_ERROR;
   }
   guard_jmp = saved_jmp;
+  _mjPRIVATE__set_tls_error_fn(saved_error);
+  _mjPRIVATE__set_tls_warning_fn(saved_warning);
 
   if (failed && err && err_len > 0) {
     snprintf(err, (size_t)err_len, "%s", guard_error);
@@ -106,19 +102,26 @@ typedef struct {
 static void do_step(void* p) { sim_call* c = p; mj_step(c->m, c->d); }
 static void do_step1(void* p) { sim_call* c = p; mj_step1(c->m, c->d); }
 static void do_step2(void* p) { sim_call* c = p; mj_step2(c->m, c->d); }
+/* The control loop between two substeps: this one's second half, the
+ * next one's first, in one guarded call. */
+static void do_step2_step1(void* p) {
+  sim_call* c = p;
+  mj_step2(c->m, c->d);
+  mj_step1(c->m, c->d);
+}
 static void do_forward(void* p) { sim_call* c = p; mj_forward(c->m, c->d); }
 static void do_reset(void* p) { sim_call* c = p; mj_resetData(c->m, c->d); }
 static void do_reset_key(void* p) { sim_call* c = p; mj_resetDataKeyframe(c->m, c->d, c->key); }
 
-/* After a simulation call: 2 when it left warnings to collect (counts in
- * mjData.warning, or printed ones), else 0; so the caller looks at them
- * only when there is something to see. */
+/* After a simulation call: MJCG_WARNINGS when it left warnings to collect
+ * (counts in mjData.warning, or printed ones), else MJCG_OK; so the caller
+ * looks at them only when there is something to see. */
 static int warnings_pending(const mjData* d) {
   int any = guard_nwarning;
   for (int i = 0; i < mjNWARNING; i++) {
     any |= d->warning[i].number;
   }
-  return any ? 2 : 0;
+  return any ? MJCG_WARNINGS : MJCG_OK;
 }
 
 #define SIM_GUARD(name, fn, keyval)                                         \
@@ -131,6 +134,7 @@ static int warnings_pending(const mjData* d) {
 SIM_GUARD(mjcg_step, do_step, 0)
 SIM_GUARD(mjcg_step1, do_step1, 0)
 SIM_GUARD(mjcg_step2, do_step2, 0)
+SIM_GUARD(mjcg_step2_step1, do_step2_step1, 0)
 SIM_GUARD(mjcg_forward, do_forward, 0)
 SIM_GUARD(mjcg_reset_data, do_reset, 0)
 
@@ -219,66 +223,6 @@ int mjcg_open_loop(const mjModel* m, mjData* d, const mjtNum* ctrl, int steps, c
   open_loop_call c = {m, d, ctrl, steps};
   int failed = guarded(do_open_loop, &c, err, err_len);
   return failed ? failed : warnings_pending(d);
-}
-
-/* ---- the control loop's substeps ---- */
-
-/* Called between mj_step1 and mj_step2 of each substep: the controllers
- * (Rust). Returns 0 to go on; anything else stops the loop, without
- * mj_step2. It never raises a MuJoCo error itself, and never unwinds. */
-typedef int (*mjcg_substep_fn)(void* ctx, int substep);
-
-typedef struct {
-  const mjModel* m;
-  mjData* d;
-  int first;
-  int count;
-  mjcg_substep_fn each;
-  void* ctx;
-  int done;
-  int status;
-} substeps_call;
-
-static void do_substeps(void* p) {
-  substeps_call* c = p;
-  if (c->first == 0) {
-    mj_step1(c->m, c->d);
-  }
-  for (int i = c->first; i < c->count; i++) {
-    /* Rust runs here: no jump target while it does (see the rules). */
-    jmp_buf* target = guard_jmp;
-    guard_jmp = NULL;
-    int stop = c->each(c->ctx, i);
-    guard_jmp = target;
-    if (stop != 0) {
-      c->status = 3;
-      return;
-    }
-    mj_step2(c->m, c->d);
-    if (i + 1 < c->count) {
-      mj_step1(c->m, c->d);
-    }
-    c->done = i + 1;
-    if (warnings_pending(c->d)) {
-      c->status = 2;
-      return;
-    }
-  }
-}
-
-/* Substeps first..count-1 of a policy step under one guard: on substep 0
- * mj_step1 first; then per substep each(ctx, i), mj_step2 and (but for the
- * last) the next substep's mj_step1, as the control loop orders them.
- * Returns 0 when all ran; 1 on a MuJoCo error (message in err); 2 when the
- * substep just finished left warnings to collect; 3 when `each` stopped
- * the loop. *done is the number of substeps completed (step2 run). To go
- * on after a 2, call again with first = *done. */
-int mjcg_substeps(const mjModel* m, mjData* d, int first, int count, mjcg_substep_fn each,
-                  void* ctx, int* done, char* err, int err_len) {
-  substeps_call c = {m, d, first, count, each, ctx, first, 0};
-  int failed = guarded(do_substeps, &c, err, err_len);
-  *done = c.done;
-  return failed ? failed : c.status;
 }
 
 /* The number of MuJoCo warnings printed through mju_warning on this thread

@@ -24,9 +24,9 @@ use serde_json::{Map, Value};
 
 use crate::control_loop::ControlLoop;
 use crate::controllers::{
-    ControlledJoints, Controller, ImpedanceMode, Interpolation, JointVelocityConfig,
-    JointVelocityController, LegacyMobileBaseJointVelocityController, MobileBaseConfig,
-    MobileBaseJointVelocityController, ScalarOrList, VelocityLimits,
+    BaseFrame, Controller, ImpedanceMode, Interpolation, JointSet, JointVelocityConfig,
+    JointVelocityController, MobileBaseConfig, MobileBaseJointVelocityController, ScalarOrList,
+    VelocityLimits,
 };
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
@@ -123,18 +123,17 @@ pub enum ControllerKind {
     /// `JOINT_VELOCITY` on right/left/torso/head: robosuite's
     /// `JointVelocityController`.
     JointVelocity(JointVelocityConfig),
-    /// `JOINT_VELOCITY` on the base: `MobileBaseJointVelocityController`.
+    /// `JOINT_VELOCITY` or `JOINT_VELOCITY_LEGACY` on the base:
+    /// `MobileBaseJointVelocityController` (the config's `frame`).
     MobileBase(MobileBaseConfig),
-    /// `JOINT_VELOCITY_LEGACY` on the base.
-    LegacyMobileBase(MobileBaseConfig),
 }
 
 impl ControllerKind {
     /// robosuite's type name.
     pub fn type_name(&self) -> &'static str {
         match self {
-            ControllerKind::JointVelocity(_) | ControllerKind::MobileBase(_) => "JOINT_VELOCITY",
-            ControllerKind::LegacyMobileBase(_) => "JOINT_VELOCITY_LEGACY",
+            ControllerKind::JointVelocity(_) => "JOINT_VELOCITY",
+            ControllerKind::MobileBase(c) => c.frame.type_name(),
         }
     }
 }
@@ -455,12 +454,13 @@ fn parse_part(at: &At, name: &str, value: &Value) -> Result<PartConfig> {
                 .transpose()?,
             naming_prefix: string_or("naming_prefix")?.unwrap_or_default(),
             center_site: string_or("center_site")?,
+            frame: if kind == "legacy" {
+                BaseFrame::Legacy
+            } else {
+                BaseFrame::Standard
+            },
         };
-        if kind == "legacy" {
-            ControllerKind::LegacyMobileBase(config)
-        } else {
-            ControllerKind::MobileBase(config)
-        }
+        ControllerKind::MobileBase(config)
     };
     Ok(PartConfig {
         name: name.to_owned(),
@@ -591,52 +591,42 @@ impl ControllerConfig {
     /// The factory and the control loop, at `control_freq` Hz or, when
     /// `None`, at the parts' common `policy_freq`.
     pub fn build_loop(&self, sim: &MjSim, control_freq: Option<f64>) -> Result<ControlLoop> {
-        let parts = self.build(sim)?;
-        match control_freq {
-            Some(f) => ControlLoop::with_control_freq(sim, parts, f),
-            None => ControlLoop::new(sim, parts),
+        let mut builder = ControlLoop::builder();
+        for (name, controller) in self.build(sim)? {
+            builder = builder.boxed_part(name, controller);
         }
+        if let Some(hz) = control_freq {
+            builder = builder.control_freq(hz);
+        }
+        builder.build(sim)
     }
 }
 
 fn build_part(sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
-    let in_part = |e: Error| match e {
-        Error::Config { field, reason } => Error::Config {
-            field: format!("part {:?}: {field}", part.name),
-            reason,
-        },
-        other => Error::Config {
-            field: format!("part {:?}", part.name),
-            reason: other.to_string(),
-        },
-    };
-    let joints =
-        match &part.drives {
-            None => return Err(Error::Config {
-                field: format!("part {:?}", part.name),
-                reason:
-                    "name the MJCF elements it drives with \"joints\": [..] or \"actuators\": [..]"
+    let built = || -> Result<Box<dyn Controller>> {
+        let joints = match &part.drives {
+            None => {
+                return Err(Error::Config {
+                    field: "joints".to_owned(),
+                    reason: "name the MJCF elements it drives with \"joints\": [..] or \"actuators\": [..]"
                         .to_owned(),
-            }),
-            Some(Drives::Joints(names)) => ControlledJoints::from_joint_names(sim, names),
-            Some(Drives::Actuators(names)) => ControlledJoints::from_actuator_names(sim, names),
-        }
-        .map_err(in_part)?;
-    let built: Result<Box<dyn Controller>> = match &part.controller {
-        ControllerKind::JointVelocity(c) => {
-            JointVelocityController::with_joints(sim, joints, c.clone())
-                .map(|c| Box::new(c) as Box<dyn Controller>)
-        }
-        ControllerKind::MobileBase(c) => {
-            MobileBaseJointVelocityController::with_joints(sim, joints, c.clone())
-                .map(|c| Box::new(c) as Box<dyn Controller>)
-        }
-        ControllerKind::LegacyMobileBase(c) => {
-            LegacyMobileBaseJointVelocityController::with_joints(sim, joints, c.clone())
-                .map(|c| Box::new(c) as Box<dyn Controller>)
-        }
+                })
+            }
+            Some(Drives::Joints(names)) => JointSet::from_joint_names(sim, names)?,
+            Some(Drives::Actuators(names)) => JointSet::from_actuator_names(sim, names)?,
+        };
+        Ok(match &part.controller {
+            ControllerKind::JointVelocity(c) => Box::new(JointVelocityController::with_joints(
+                sim,
+                joints,
+                c.clone(),
+            )?),
+            ControllerKind::MobileBase(c) => Box::new(
+                MobileBaseJointVelocityController::with_joints(sim, joints, c.clone())?,
+            ),
+        })
     };
-    built.map_err(in_part)
+    built().map_err(|e| e.in_part(&part.name))
 }
 
 fn sol_json(v: &ScalarOrList) -> Value {
@@ -689,7 +679,7 @@ fn part_json(part: &PartConfig) -> Value {
             put("ramp_ratio", c.ramp_ratio.into());
             put("use_torque_compensation", c.use_torque_compensation.into());
         }
-        ControllerKind::MobileBase(c) | ControllerKind::LegacyMobileBase(c) => {
+        ControllerKind::MobileBase(c) => {
             put("input_max", sol_json(&c.input_max));
             put("input_min", sol_json(&c.input_min));
             put("output_max", sol_json(&c.output_max));

@@ -1,38 +1,31 @@
-//! The policy-step loop (SPEC section 6): robosuite's `Robot.control` inside
-//! `MujocoEnv.step`, with `lite_physics=True`.
+//! The policy-step loop (`docs/behaviour.md` section 6): robosuite's
+//! `Robot.control` inside `MujocoEnv.step`, with `lite_physics=True`.
 
-use crate::controllers::{clip, first_of_run, Controller};
-use crate::error::{check_values, ElementKind, Error, Result};
+use std::any::Any;
+
+use crate::controllers::{clip, Controller};
+use crate::error::{check_values, Error, Result};
 use crate::sim::{Integrator, MjSim};
 
-/// One body part of the robot: a named controller and where its slice of the
-/// action vector starts.
+/// One body part of the robot: a named controller, where its slice of the
+/// action starts, and where its controls go.
 pub struct Part {
     name: String,
     controller: Box<dyn Controller>,
     offset: usize,
-    outputs: Outputs,
-}
-
-/// Where a part's controller output goes, read once when the loop is built
-/// (and checked against the model then).
-struct Outputs {
-    /// One per output entry, in order.
-    to: Vec<Output>,
-    /// The controller's [`output_within_limits`](Controller::output_within_limits).
-    within_limits: bool,
-    /// The first actuator when the actuators are consecutive (as in most
-    /// robots): an output within limits is then copied as a block.
-    first_actuator: Option<usize>,
+    /// One per controller output, in order.
+    outputs: Vec<Output>,
+    /// The controller's output of the current substep, clipped in place.
+    ctrl: Vec<f64>,
 }
 
 /// Where one entry of a part's controller output goes: its actuator and
-/// that actuator's ctrlrange, read once when the loop is built (and checked
-/// against the model then).
+/// that actuator's ctrlrange, read once when the loop is built.
+#[derive(Debug, Clone, Copy)]
 struct Output {
     actuator: usize,
-    lo: f64,
-    hi: f64,
+    /// `None` for an actuator that is not ctrl-limited: written unclipped.
+    ctrl_range: Option<(f64, f64)>,
 }
 
 impl Part {
@@ -48,55 +41,22 @@ impl Part {
     pub fn controller_mut(&mut self) -> &mut dyn Controller {
         self.controller.as_mut()
     }
+    /// The part's controller as its concrete type, if it is a `T`.
+    pub fn controller_as<T: Controller>(&self) -> Option<&T> {
+        (self.controller.as_ref() as &dyn Any).downcast_ref()
+    }
+    /// The part's controller as its concrete type, mutable.
+    pub fn controller_as_mut<T: Controller>(&mut self) -> Option<&mut T> {
+        (self.controller.as_mut() as &mut dyn Any).downcast_mut()
+    }
     /// Where the part's action starts in the full action vector.
     pub fn action_offset(&self) -> usize {
         self.offset
     }
-}
-
-/// `ctrl[actuator] = clip(value, ctrlrange)` for each of the part's
-/// actuators; a wrong length or a non-finite value is an error and nothing
-/// is written. For a controller whose output is finite and within the
-/// ctrlranges already ([`Controller::output_within_limits`]) only the
-/// length is checked and the values are written as they are.
-#[inline(always)]
-fn write_output(ctrl: &mut [f64], part: &str, outputs: &Outputs, values: &[f64]) -> Result<()> {
-    let (to, within_limits) = (&outputs.to[..], outputs.within_limits);
-    if within_limits && values.len() == to.len() {
-        // Checked by the controller.
-        let block = (outputs.first_actuator).and_then(|a| ctrl.get_mut(a..a + values.len()));
-        if let Some(block) = block {
-            block.copy_from_slice(values);
-            return Ok(());
-        }
-    } else {
-        check_values("controller output", values, to.len()).map_err(|e| output_error(part, e))?;
-    }
-    for (to, &v) in to.iter().zip(values) {
-        // In range: checked against the model when the loop was built.
-        if let Some(c) = ctrl.get_mut(to.actuator) {
-            *c = if within_limits {
-                v
-            } else {
-                clip(v, to.lo, to.hi)
-            };
-        }
-    }
-    Ok(())
-}
-
-/// `e` (of [`check_values`]) about the output of part `part`.
-#[cold]
-fn output_error(part: &str, e: Error) -> Error {
-    let what = format!("output of part {part:?}'s controller");
-    match e {
-        Error::WrongLength { expected, got, .. } => Error::WrongLength {
-            what,
-            expected,
-            got,
-        },
-        Error::NonFinite { index, value, .. } => Error::NonFinite { what, index, value },
-        other => other,
+    /// The controls of the last substep, as written into `data.ctrl` (one
+    /// per actuator of the controller).
+    pub fn ctrl(&self) -> &[f64] {
+        &self.ctrl
     }
 }
 
@@ -121,15 +81,156 @@ pub struct Substep {
     pub substep: usize,
 }
 
+/// Collects the parts of a [`ControlLoop`]; see [`ControlLoop::builder`].
+#[derive(Default)]
+pub struct ControlLoopBuilder {
+    parts: Vec<(String, Box<dyn Controller>)>,
+    control_freq: Option<f64>,
+}
+
+impl ControlLoopBuilder {
+    /// Adds a part; parts take their slices of the action in the order
+    /// they are added.
+    pub fn part(self, name: impl Into<String>, controller: impl Controller) -> Self {
+        self.boxed_part(name, Box::new(controller))
+    }
+
+    /// Adds a part whose controller is already boxed (as the config
+    /// factory builds them).
+    pub fn boxed_part(mut self, name: impl Into<String>, controller: Box<dyn Controller>) -> Self {
+        self.parts.push((name.into(), controller));
+        self
+    }
+
+    /// Runs the loop at `hz` policy steps per second instead of the parts'
+    /// common `policy_freq`.
+    pub fn control_freq(mut self, hz: f64) -> Self {
+        self.control_freq = Some(hz);
+        self
+    }
+
+    /// Builds the loop for `sim`'s model.
+    ///
+    /// Errors: no parts, a part name given twice, two parts driving one
+    /// actuator, an actuator the model does not have, parts whose
+    /// `policy_freq` disagree (without [`control_freq`](Self::control_freq)),
+    /// a rate faster than the physics, a model using RK4 (`mj_step1` /
+    /// `mj_step2` do not implement it).
+    pub fn build(self, sim: &MjSim) -> Result<ControlLoop> {
+        let invalid = |reason: String| Error::InvalidLoop { reason };
+        if sim.integrator() == Integrator::Rk4 {
+            return Err(Error::Incompatible {
+                element: "the model's integrator (RK4)".to_owned(),
+                reason: "the control loop steps with mj_step1/mj_step2, which do not implement RK4; \
+                         use integrator=\"Euler\" or \"implicit\""
+                    .to_owned(),
+            });
+        }
+        if self.parts.is_empty() {
+            return Err(invalid("it has no parts; add at least one".to_owned()));
+        }
+        let control_freq = match self.control_freq {
+            Some(hz) => hz,
+            None => common_policy_freq(&self.parts)?,
+        };
+        if !(control_freq.is_finite() && control_freq > 0.0) {
+            return Err(invalid(format!(
+                "control frequency {control_freq} Hz is not a positive number"
+            )));
+        }
+        // robosuite: int(control_timestep / model_timestep), in f64.
+        let substeps = ((1.0 / control_freq) / sim.timestep()).floor();
+        if substeps < 1.0 {
+            return Err(invalid(format!(
+                "{control_freq} Hz is faster than the physics ({} Hz); a policy step needs at least one physics step",
+                1.0 / sim.timestep()
+            )));
+        }
+        let mut parts: Vec<Part> = Vec::with_capacity(self.parts.len());
+        let mut offset = 0;
+        for (name, controller) in self.parts {
+            if parts.iter().any(|p| p.name == name) {
+                return Err(invalid(format!("part {name:?} is listed twice")));
+            }
+            let mut outputs = Vec::with_capacity(controller.actuators().len());
+            for &actuator in controller.actuators() {
+                let actuator_name = sim.actuator_name(actuator).map_err(|e| e.in_part(&name))?;
+                let other = parts.iter().find(|p| p.outputs.iter().any(|o| o.actuator == actuator));
+                if let Some(other) = other {
+                    return Err(invalid(format!(
+                        "parts {:?} and {name:?} both drive actuator {actuator_name:?}",
+                        other.name
+                    )));
+                }
+                let ctrl_range = sim.actuator_ctrlrange(actuator)?;
+                outputs.push(Output {
+                    actuator,
+                    ctrl_range,
+                });
+            }
+            let dim = controller.control_dim();
+            parts.push(Part {
+                ctrl: vec![0.0; outputs.len()],
+                name,
+                controller,
+                offset,
+                outputs,
+            });
+            offset += dim;
+        }
+        Ok(ControlLoop {
+            parts,
+            model_id: sim.id(),
+            control_freq,
+            substeps: substeps as usize,
+            action_dim: offset,
+            policy_steps: 0,
+        })
+    }
+}
+
+/// The `policy_freq` the parts agree on (parts without one do not count).
+fn common_policy_freq(parts: &[(String, Box<dyn Controller>)]) -> Result<f64> {
+    let mut with_freq = parts
+        .iter()
+        .filter_map(|(name, c)| c.policy_freq().map(|f| (name, f)));
+    let Some((first, freq)) = with_freq.next() else {
+        return Err(Error::InvalidLoop {
+            reason: "no part has a policy_freq; give the loop a control frequency".to_owned(),
+        });
+    };
+    match with_freq.find(|&(_, f)| f != freq) {
+        None => Ok(freq),
+        Some((name, f)) => Err(Error::InvalidLoop {
+            reason: format!(
+                "part {name:?} has policy_freq {f} but part {first:?} has {freq}; give the loop a control frequency"
+            ),
+        }),
+    }
+}
+
 /// Runs the parts' controllers at the physics rate and their goals at the
 /// policy rate, writing `data.ctrl` every substep.
 ///
 /// Per policy step with action `A`, `substeps = floor((1/control_freq) /
 /// timestep)` times: `mj_step1`; on the first substep each part's
-/// `set_goal(its slice of A)`; each part's `run_controller`, clipped to the
-/// actuators' ctrlrange, into `data.ctrl` (a controller whose output is
-/// already clipped, see [`Controller::output_within_limits`], is written as
-/// it is); `mj_step2`. Actuators of no part keep their ctrl.
+/// `set_goal(its slice of A)`; each part's `compute`; then each output,
+/// clipped to its actuator's ctrlrange, into `data.ctrl`; `mj_step2`.
+/// Actuators of no part keep their ctrl.
+///
+/// ```
+/// use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
+/// use mjcontrol::{ControlLoop, MjSim};
+///
+/// let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// sim.reset_to_keyframe("home")?;
+/// let joints = ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"];
+/// let arm = JointVelocityController::new(&sim, &joints, JointVelocityConfig::robosuite_default_json())?;
+/// let mut control = ControlLoop::builder().part("right", arm).build(&sim)?;
+/// assert_eq!((control.action_dim(), control.substeps()), (7, 25));
+/// control.policy_step(&mut sim, &[0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])?;
+/// # Ok::<(), mjcontrol::Error>(())
+/// ```
 pub struct ControlLoop {
     parts: Vec<Part>,
     model_id: u64,
@@ -150,127 +251,10 @@ impl std::fmt::Debug for ControlLoop {
 }
 
 impl ControlLoop {
-    /// Builds the loop at the parts' common `policy_freq` (they must agree).
-    pub fn new(sim: &MjSim, parts: Vec<(String, Box<dyn Controller>)>) -> Result<Self> {
-        let Some(first) = parts.first() else {
-            return Err(Error::Config {
-                field: "parts".to_owned(),
-                reason: "the control loop needs at least one part".to_owned(),
-            });
-        };
-        let freq = first.1.policy_freq();
-        if let Some((name, c)) = parts.iter().find(|(_, c)| c.policy_freq() != freq) {
-            return Err(Error::Config {
-                field: "policy_freq".to_owned(),
-                reason: format!(
-                    "part {name:?} has policy_freq {} but part {:?} has {freq}; give the loop a control frequency",
-                    c.policy_freq(),
-                    first.0
-                ),
-            });
-        }
-        Self::with_control_freq(sim, parts, freq)
-    }
-
-    /// Builds the loop at an explicit control (policy) frequency in Hz.
-    ///
-    /// Errors: a model using RK4 (`mj_step1`/`mj_step2` do not implement it),
-    /// a frequency above the physics rate, two parts driving one actuator.
-    pub fn with_control_freq(
-        sim: &MjSim,
-        parts: Vec<(String, Box<dyn Controller>)>,
-        control_freq: f64,
-    ) -> Result<Self> {
-        if sim.integrator() == Integrator::Rk4 {
-            return Err(Error::Incompatible {
-                element: "the model's integrator (RK4)".to_owned(),
-                reason:
-                    "the control loop steps with mj_step1/mj_step2, which do not implement RK4; \
-                         use integrator=\"Euler\" or \"implicit\""
-                        .to_owned(),
-            });
-        }
-        if !(control_freq.is_finite() && control_freq > 0.0) {
-            return Err(Error::Config {
-                field: "control_freq".to_owned(),
-                reason: format!("{control_freq} is not a positive number"),
-            });
-        }
-        // robosuite: int(control_timestep / model_timestep), in f64.
-        let substeps = ((1.0 / control_freq) / sim.timestep()).floor();
-        if substeps < 1.0 {
-            return Err(Error::Config {
-                field: "control_freq".to_owned(),
-                reason: format!(
-                    "{control_freq} Hz is faster than the physics ({} Hz); a policy step needs at least one physics step",
-                    1.0 / sim.timestep()
-                ),
-            });
-        }
-        let mut built = Vec::with_capacity(parts.len());
-        let mut offset = 0;
-        let mut used: Vec<(usize, String)> = Vec::new();
-        for (name, controller) in parts {
-            if built.iter().any(|p: &Part| p.name == name) {
-                return Err(Error::Config {
-                    field: "parts".to_owned(),
-                    reason: format!("part {name:?} is listed twice"),
-                });
-            }
-            for &a in controller.actuator_ids() {
-                if let Some((_, other)) = used.iter().find(|(u, _)| *u == a) {
-                    return Err(Error::Config {
-                        field: "parts".to_owned(),
-                        reason: format!(
-                            "parts {other:?} and {name:?} both drive actuator {:?}",
-                            sim.actuator_name(a).unwrap_or_default()
-                        ),
-                    });
-                }
-                used.push((a, name.clone()));
-            }
-            let actuators = controller.actuator_ids().to_vec();
-            let (lo, hi) = controller.actuator_limits();
-            if let Some(&bad) = actuators.iter().find(|&&a| a >= sim.nu()) {
-                return Err(Error::IndexOutOfRange {
-                    kind: ElementKind::Actuator,
-                    index: bad,
-                    count: sim.nu(),
-                });
-            }
-            if lo.len() != actuators.len() || hi.len() != actuators.len() {
-                return Err(Error::WrongLength {
-                    what: format!("actuator limits of part {name:?}"),
-                    expected: actuators.len(),
-                    got: lo.len().min(hi.len()),
-                });
-            }
-            let to = (actuators.iter().zip(lo).zip(hi))
-                .map(|((&actuator, &lo), &hi)| Output { actuator, lo, hi })
-                .collect();
-            let dim = controller.control_dim();
-            let within_limits = controller.output_within_limits();
-            let first_actuator = first_of_run(&actuators);
-            built.push(Part {
-                name,
-                controller,
-                offset,
-                outputs: Outputs {
-                    to,
-                    within_limits,
-                    first_actuator,
-                },
-            });
-            offset += dim;
-        }
-        Ok(ControlLoop {
-            parts: built,
-            model_id: sim.id(),
-            control_freq,
-            substeps: substeps as usize,
-            action_dim: offset,
-            policy_steps: 0,
-        })
+    /// Starts building a loop: add parts, optionally a control frequency,
+    /// then [`build`](ControlLoopBuilder::build).
+    pub fn builder() -> ControlLoopBuilder {
+        ControlLoopBuilder::default()
     }
 
     /// The parts, in action order.
@@ -286,16 +270,9 @@ impl ControlLoop {
         self.parts
             .iter()
             .find(|p| p.name == name)
-            .ok_or_else(|| Error::Config {
-                field: "part".to_owned(),
-                reason: format!(
-                    "no part named {name:?}; the parts are: {}",
-                    self.parts
-                        .iter()
-                        .map(|p| p.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
+            .ok_or_else(|| Error::UnknownPart {
+                name: name.to_owned(),
+                available: self.parts.iter().map(|p| p.name.clone()).collect(),
             })
     }
     /// The length of a full action: the sum of the parts' control dims.
@@ -317,11 +294,23 @@ impl ControlLoop {
 
     /// Resets every controller (goal and internal state) and the step count.
     pub fn reset(&mut self, sim: &MjSim) -> Result<()> {
+        self.check_model(sim)?;
         for part in &mut self.parts {
-            part.controller.reset(sim)?;
+            part.controller.reset(sim).map_err(|e| e.in_part(&part.name))?;
         }
         self.policy_steps = 0;
         Ok(())
+    }
+
+    fn check_model(&self, sim: &MjSim) -> Result<()> {
+        if sim.id() == self.model_id {
+            Ok(())
+        } else {
+            Err(Error::ModelMismatch {
+                built_for: self.model_id,
+                got: sim.id(),
+            })
+        }
     }
 
     /// Runs one policy step: all substeps, see [`ControlLoop`].
@@ -341,36 +330,79 @@ impl ControlLoop {
         action: &[f64],
         mut observe: impl FnMut(Substep, &MjSim),
     ) -> Result<()> {
-        if sim.id() != self.model_id {
-            return Err(Error::ModelMismatch {
-                built_for: self.model_id,
-                got: sim.id(),
-            });
-        }
+        self.check_model(sim)?;
         check_values("action", action, self.action_dim)?;
-        let (parts, policy_step) = (&mut self.parts, self.policy_steps);
-        sim.run_substeps(self.substeps, |sim, substep| {
+        sim.step1()?;
+        for substep in 0..self.substeps {
             if substep == 0 {
-                for part in parts.iter_mut() {
-                    let dim = part.controller.control_dim();
-                    part.controller
-                        .set_goal(sim, &action[part.offset..part.offset + dim])?;
+                self.set_goals(sim, action)?;
+            }
+            self.write_controls(sim)?;
+            let at = Substep {
+                policy_step: self.policy_steps,
+                substep,
+            };
+            observe(at, sim);
+            if substep + 1 < self.substeps {
+                sim.step2_step1()?;
+            } else {
+                sim.step2()?;
+            }
+        }
+        self.policy_steps += 1;
+        Ok(())
+    }
+
+    /// Each part's `set_goal` with its slice of `action` (of `action_dim`
+    /// finite values).
+    fn set_goals(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
+        for part in &mut self.parts {
+            let dim = part.controller.control_dim();
+            let slice = action.get(part.offset..part.offset + dim).ok_or_else(|| {
+                Error::WrongLength {
+                    what: "action (the controller's control_dim changed)".to_owned(),
+                    expected: part.offset + dim,
+                    got: action.len(),
+                }
+            });
+            (slice.and_then(|slice| part.controller.set_goal(sim, slice)))
+                .map_err(|e| e.in_part(&part.name))?;
+        }
+        Ok(())
+    }
+
+    /// Every part computes and clips its controls; only when all are good
+    /// are they written into `data.ctrl`.
+    fn write_controls(&mut self, sim: &mut MjSim) -> Result<()> {
+        for part in &mut self.parts {
+            let (name, ctrl) = (&part.name, &mut part.ctrl);
+            part.controller
+                .compute(sim, ctrl)
+                .map_err(|e| e.in_part(name))?;
+            for (i, (c, output)) in ctrl.iter_mut().zip(&part.outputs).enumerate() {
+                // robosuite's np.clip: an infinite output goes to the bound.
+                if let Some((lo, hi)) = output.ctrl_range {
+                    *c = clip(*c, lo, hi);
+                }
+                if !c.is_finite() {
+                    let error = Error::NonFinite {
+                        what: format!("{} controller output", part.controller.name()),
+                        index: i,
+                        value: *c,
+                    };
+                    return Err(error.in_part(name));
                 }
             }
-            for part in parts.iter_mut() {
-                let out = part.controller.run_controller(sim)?;
-                write_output(sim.ctrl_mut(), &part.name, &part.outputs, out)?;
+        }
+        let data_ctrl = sim.ctrl_mut();
+        for part in &self.parts {
+            for (output, &c) in part.outputs.iter().zip(&part.ctrl) {
+                // In range: checked against this model when the loop was built.
+                if let Some(slot) = data_ctrl.get_mut(output.actuator) {
+                    *slot = c;
+                }
             }
-            observe(
-                Substep {
-                    policy_step,
-                    substep,
-                },
-                sim,
-            );
-            Ok(())
-        })?;
-        self.policy_steps += 1;
+        }
         Ok(())
     }
 }

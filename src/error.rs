@@ -6,7 +6,13 @@ use std::fmt;
 ///
 /// Where robosuite would crash (an `AttributeError`, a division by zero) or
 /// MuJoCo would call `exit(1)`, this crate returns one of these instead.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+///
+/// Causes are kept, not flattened into text: an I/O error, a JSON error or
+/// the error of one body part is the [`source`](std::error::Error::source)
+/// of the error that wraps it, and `Display` shows only the outer error's
+/// own words. Print the whole chain with anyhow's `{:#}` or by walking
+/// `source()`, as the `mjcontrol` binary does.
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
     /// The MuJoCo library on this machine is not the version the bindings
@@ -95,7 +101,7 @@ pub enum Error {
         got: usize,
     },
 
-    /// A value passed in is NaN or infinite.
+    /// A value passed in or read from the simulation is NaN or infinite.
     #[error("{what}: entry {index} is {value}, not a finite number")]
     NonFinite {
         /// What was passed.
@@ -106,13 +112,27 @@ pub enum Error {
         value: f64,
     },
 
-    /// A controller or loop configuration value is invalid.
+    /// A controller configuration value is invalid.
     #[error("invalid controller config: {field}: {reason}")]
     Config {
-        /// The configuration field, e.g. `kp` or `ramp_ratio`.
+        /// The configuration field, e.g. `kp` or, read from a file,
+        /// `assets/configs/arm.json: body_parts.right.kp`.
         field: String,
         /// What is wrong and what would be valid.
         reason: String,
+    },
+
+    /// A config file is not valid JSON, or a value in it has the wrong type.
+    #[error("invalid controller config {origin}: {path}")]
+    Json {
+        /// The file (or what the text was called).
+        origin: String,
+        /// Where in the document, e.g. `body_parts.right.kp` (`.` for the
+        /// whole document).
+        path: String,
+        /// serde_json's error.
+        #[source]
+        source: serde_json::Error,
     },
 
     /// An element of the model cannot be used the way it was asked to.
@@ -124,13 +144,45 @@ pub enum Error {
         reason: String,
     },
 
+    /// The parts given to a [`ControlLoop`](crate::ControlLoop) do not make
+    /// a loop: none at all, one name twice, two parts on one actuator,
+    /// policy frequencies that disagree, a rate the physics cannot run.
+    #[error("cannot build the control loop: {reason}")]
+    InvalidLoop {
+        /// What is wrong and what would be valid.
+        reason: String,
+    },
+
+    /// A body part the control loop does not have.
+    #[error("the control loop has no part named {name:?}; its parts are: {}", NameList(.available))]
+    UnknownPart {
+        /// The name asked for.
+        name: String,
+        /// The parts there are.
+        available: Vec<String>,
+    },
+
+    /// Something went wrong in one body part: the cause is the
+    /// [`source`](std::error::Error::source).
+    #[error("part {part:?}")]
+    InPart {
+        /// The part's name, e.g. `right` or `base`.
+        part: String,
+        /// What went wrong there.
+        #[source]
+        source: Box<Error>,
+    },
+
     /// A file could not be read or written.
-    #[error("{path}: {message}")]
+    #[error("cannot {action} {}", .path.display())]
     Io {
+        /// What was being done, e.g. `read the actions file`.
+        action: &'static str,
         /// The file.
-        path: String,
-        /// What went wrong.
-        message: String,
+        path: std::path::PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
     },
 
     /// An input file (e.g. an actions CSV) has a bad entry.
@@ -146,6 +198,20 @@ pub enum Error {
         reason: String,
     },
 
+    /// A trace does not belong to the model it is used with.
+    #[error(
+        "{path}: the trace has nq, nv, nu = {trace:?} but the model has {model:?}; \
+         use the model the trace was recorded on"
+    )]
+    TraceShape {
+        /// The trace file.
+        path: String,
+        /// The trace's (nq, nv, nu).
+        trace: (usize, usize, usize),
+        /// The model's (nq, nv, nu).
+        model: (usize, usize, usize),
+    },
+
     /// A controller was called with a sim of another model than the one it
     /// was built for.
     #[error(
@@ -158,6 +224,38 @@ pub enum Error {
         /// The id of the model of the sim passed in.
         got: u64,
     },
+}
+
+impl Error {
+    /// `self` as the cause of an error in part `part`.
+    pub fn in_part(self, part: &str) -> Error {
+        Error::InPart {
+            part: part.to_owned(),
+            source: Box::new(self),
+        }
+    }
+
+    /// The innermost cause: `self` without its [`InPart`](Error::InPart)
+    /// wrappers (handy to match on what went wrong).
+    pub fn root(&self) -> &Error {
+        match self {
+            Error::InPart { source, .. } => source.root(),
+            other => other,
+        }
+    }
+
+    /// The error and its causes on one line, `outer: inner: ...` (what the
+    /// command line prints).
+    pub fn chain(&self) -> String {
+        let mut text = self.to_string();
+        let mut cause = std::error::Error::source(self);
+        while let Some(e) = cause {
+            text.push_str(": ");
+            text.push_str(&e.to_string());
+            cause = e.source();
+        }
+        text
+    }
 }
 
 /// The crate's result type.

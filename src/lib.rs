@@ -5,13 +5,18 @@
 //!
 //! - [`sim`]: [`MjSim`], a safe simulator that never lets MuJoCo exit the
 //!   process: MuJoCo's fatal errors come back as [`Error::Mujoco`].
-//! - [`controllers`]: robosuite's `JointVelocityController` and the
-//!   [`Controller`](controllers::Controller) trait.
+//! - [`controllers`]: robosuite's `JointVelocityController` and
+//!   `MobileBaseJointVelocityController`, and the
+//!   [`Controller`](controllers::Controller) trait for your own.
 //! - [`config`]: robosuite-format JSON configs and the controller factory.
 //! - [`trace`]: the actions CSV reader and the trace writer.
 //! - [`plot`]: SVG plots of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.
+//!
+//! The behaviour the controllers implement, with every deliberate
+//! difference from robosuite (each a named FIX), is specified in
+//! `docs/behaviour.md` in the repository.
 #![warn(missing_docs)]
 
 pub mod config;
@@ -22,9 +27,11 @@ pub mod plot;
 pub mod sim;
 pub mod trace;
 
-pub use control_loop::ControlLoop;
+pub use control_loop::{ControlLoop, ControlLoopBuilder};
 pub use error::{ElementKind, Error, Result};
 pub use sim::{MjModel, MjSim};
+/// The nalgebra this crate's geometry (site poses, joint axes) is in.
+pub use nalgebra;
 
 /// The README's examples, compiled and run as doctests.
 #[cfg(doctest)]

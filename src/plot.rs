@@ -92,131 +92,10 @@ pub fn trace_panels(trace: &Trace, context: Option<PlotContext>) -> Result<Vec<P
         ]);
     };
 
-    let mut sim = MjSim::new(context.model)?;
-    if (sim.nq(), sim.nv(), sim.nu()) != (trace.nq, trace.nv, trace.nu) {
-        return Err(Error::Config {
-            field: "trace".to_owned(),
-            reason: format!(
-                "the trace has nq, nv, nu = {}, {}, {} but the model {}, {}, {}",
-                trace.nq,
-                trace.nv,
-                trace.nu,
-                sim.nq(),
-                sim.nv(),
-                sim.nu()
-            ),
-        });
-    }
-    let mut parts = context.config.build(&sim)?;
-    let base_site = context
-        .config
-        .parts
-        .iter()
-        .find_map(|p| match &p.controller {
-            ControllerKind::MobileBase(c) | ControllerKind::LegacyMobileBase(c) => {
-                Some(c.center_site_name())
-            }
-            ControllerKind::JointVelocity(_) => None,
-        });
-    let base_site = base_site.map(|name| sim.site_id(&name)).transpose()?;
-    let mut commanded: Vec<Vec<Vec<(f64, f64)>>> = parts
-        .iter()
-        .map(|(_, c)| vec![Vec::new(); c.joints().len()])
-        .collect();
-    let mut path = Vec::new();
-    let action_dim: usize = parts.iter().map(|(_, c)| c.control_dim()).sum();
-    for row in &trace.rows {
-        sim.qpos_mut().copy_from_slice(&row.qpos);
-        sim.qvel_mut().copy_from_slice(&row.qvel);
-        sim.forward()?;
-        if let Some(site) = base_site {
-            let p = sim.site_xpos(site)?;
-            path.push((p[0], p[1]));
-        }
-        let Some(actions) = context.actions else {
-            continue;
-        };
-        let action = actions.get(row.policy_step).ok_or_else(|| Error::Config {
-            field: "actions".to_owned(),
-            reason: format!(
-                "the trace has policy step {} but there are only {} action rows",
-                row.policy_step,
-                actions.len()
-            ),
-        })?;
-        if action.len() != action_dim {
-            return Err(Error::WrongLength {
-                what: "action row".into(),
-                expected: action_dim,
-                got: action.len(),
-            });
-        }
-        let mut offset = 0;
-        for (k, (_, controller)) in parts.iter_mut().enumerate() {
-            let dim = controller.control_dim();
-            if row.substep == 0 {
-                controller.set_goal(&sim, &action[offset..offset + dim])?;
-            }
-            controller.run_controller(&sim)?;
-            for (i, v) in controller.commanded_velocity().iter().enumerate() {
-                commanded[k][i].push((row.time, *v));
-            }
-            offset += dim;
-        }
-    }
-
-    let mut panels = Vec::new();
-    for ((name, controller), commanded) in parts.iter().zip(&mut commanded) {
-        let joints = controller.joints();
-        let is_base = base_site.is_some() && name == "base";
-        for (i, commanded) in commanded.iter_mut().enumerate() {
-            let (dof, act) = (joints.dofs[i], joints.actuators[i]);
-            let mut series = vec![Series {
-                label: "measured".into(),
-                points: column(&|r| r.qvel[dof]),
-            }];
-            if context.actions.is_some() {
-                series.push(Series {
-                    label: "commanded".into(),
-                    points: std::mem::take(commanded),
-                });
-            } else if is_base {
-                series.push(Series {
-                    label: "commanded (ctrl)".into(),
-                    points: column(&|r| r.ctrl[act]),
-                });
-            }
-            panels.push(panel(
-                format!("{name}: {} velocity", joints.names[i]),
-                "qvel",
-                series,
-            ));
-        }
-        let ctrl = (0..joints.len())
-            .map(|i| {
-                let act = joints.actuators[i];
-                Series {
-                    label: sim
-                        .actuator_name(act)
-                        .unwrap_or_else(|_| format!("ctrl_{act}")),
-                    points: column(&|r| r.ctrl[act]),
-                }
-            })
-            .collect();
-        panels.push(panel(format!("{name}: controls"), "ctrl", ctrl));
-    }
-    if !path.is_empty() {
-        panels.push(Panel {
-            title: "base path".into(),
-            x_label: "x [m]".into(),
-            y_label: "y [m]".into(),
-            series: vec![Series {
-                label: "centre site".into(),
-                points: path,
-            }],
-        });
-    }
-    Ok(panels)
+    let _ = context;
+    Err(Error::InvalidLoop {
+        reason: "plot with context: being rewritten onto replay".to_owned(),
+    })
 }
 
 fn thin(points: &[(f64, f64)]) -> impl Iterator<Item = (f64, f64)> + '_ {
@@ -249,8 +128,9 @@ const COLOURS: [RGBColor; 8] = [
 /// Draws `panels` in a two-column grid into an SVG file.
 pub fn render_svg(path: &Path, title: &str, panels: &[Panel]) -> Result<()> {
     let plot_error = |e: &dyn std::fmt::Display| Error::Io {
-        path: path.display().to_string(),
-        message: format!("cannot draw the plot: {e}"),
+        action: "draw the plot",
+        path: path.to_owned(),
+        source: std::io::Error::other(e.to_string()),
     };
     let rows = panels.len().div_ceil(2).max(1) as u32;
     let root = SVGBackend::new(path, (1400, 60 + 320 * rows)).into_drawing_area();

@@ -66,9 +66,10 @@ pub fn read_actions(path: &Path, width: usize) -> Result<Vec<Vec<f64>>> {
 /// point into it (line, column, reason).
 fn read_input(path: &Path, what: &str) -> Result<(String, impl Fn(usize, usize, String) -> Error)> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: shown.clone(),
-        message: format!("cannot read the {what}: {e}"),
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        action: if what == "trace" { "read the trace" } else { "read the actions" },
+        path: path.to_owned(),
+        source,
     })?;
     let bad = move |line, column, reason| Error::BadInput {
         path: shown.clone(),
@@ -106,9 +107,10 @@ impl TraceWriter {
     /// `path.partial` until finished).
     pub fn create(path: &Path, sim: &MjSim) -> Result<Self> {
         let partial = partial_path(path);
-        let file = File::create(&partial).map_err(|e| Error::Io {
-            path: partial.display().to_string(),
-            message: format!("cannot create the trace: {e}"),
+        let file = File::create(&partial).map_err(|source| Error::Io {
+            action: "create the trace",
+            path: partial.clone(),
+            source,
         })?;
         let mut writer = TraceWriter {
             out: BufWriter::new(file),
@@ -150,9 +152,10 @@ impl TraceWriter {
 
     /// Flushes and renames the trace to its final name.
     pub fn finish(mut self) -> Result<PathBuf> {
-        let io = |e: std::io::Error, path: &Path| Error::Io {
-            path: path.display().to_string(),
-            message: format!("cannot write the trace: {e}"),
+        let io = |source: std::io::Error, path: &Path| Error::Io {
+            action: "write the trace",
+            path: path.to_owned(),
+            source,
         };
         if let Some(e) = self.error.take() {
             return Err(io(e, &self.partial));

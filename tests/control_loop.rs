@@ -1,11 +1,9 @@
-//! The policy-step loop of SPEC section 6.
+//! The policy-step loop of docs/behaviour.md section 6.
 
 mod common;
 
-use common::{arm_at_home, ARM_JOINTS};
-use mjcontrol::controllers::{
-    ControlledJoints, Controller, JointVelocityConfig, JointVelocityController,
-};
+use common::{arm_at_home, one_part, ARM_JOINTS};
+use mjcontrol::controllers::{Controller, JointSet, JointVelocityConfig, JointVelocityController};
 use mjcontrol::sim::MjSim;
 use mjcontrol::{ControlLoop, Error, Result};
 
@@ -13,10 +11,8 @@ const PENDULUM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/pendulum.xml
 
 /// A controller that records its calls and returns a fixed output.
 struct Recorder {
-    joints: ControlledJoints,
+    joints: JointSet,
     output: Vec<f64>,
-    lo: Vec<f64>,
-    hi: Vec<f64>,
     goals: Vec<(f64, Vec<f64>)>,
     runs: Vec<f64>,
     /// Fail (with an error) or panic on this run, counting from 0.
@@ -27,12 +23,10 @@ struct Recorder {
 }
 
 impl Recorder {
-    fn pendulum(sim: &MjSim, output: f64) -> Self {
+    fn new(sim: &MjSim, joint: &str, output: f64) -> Self {
         Recorder {
-            joints: ControlledJoints::from_joint_names(sim, &["hinge"]).unwrap(),
+            joints: JointSet::from_joint_names(sim, &[joint]).unwrap(),
             output: vec![output],
-            lo: vec![-20.0],
-            hi: vec![20.0],
             goals: Vec::new(),
             runs: Vec::new(),
             fail_on_run: None,
@@ -40,32 +34,24 @@ impl Recorder {
             mass: None,
         }
     }
+
+    fn pendulum(sim: &MjSim, output: f64) -> Self {
+        Self::new(sim, "hinge", output)
+    }
 }
 
 impl Controller for Recorder {
-    fn name(&self) -> &'static str {
-        "RECORDER"
+    fn actuators(&self) -> &[usize] {
+        self.joints.actuators()
     }
     fn control_dim(&self) -> usize {
         2
-    }
-    fn control_limits(&self) -> (&[f64], &[f64]) {
-        (&self.lo, &self.hi)
-    }
-    fn policy_freq(&self) -> f64 {
-        20.0
-    }
-    fn joints(&self) -> &ControlledJoints {
-        &self.joints
-    }
-    fn commanded_velocity(&self) -> &[f64] {
-        &self.output
     }
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         self.goals.push((sim.time(), action.to_vec()));
         Ok(())
     }
-    fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
+    fn compute(&mut self, sim: &MjSim, ctrl: &mut [f64]) -> Result<()> {
         let run = self.runs.len();
         self.runs.push(sim.time());
         if self.fail_on_run == Some(run) {
@@ -80,22 +66,33 @@ impl Controller for Recorder {
         if let Some(mass) = &mut self.mass {
             sim.full_mass_matrix(mass)?;
         }
-        Ok(&self.output)
-    }
-    fn reset_goal(&mut self, _: &MjSim) -> Result<()> {
+        ctrl.copy_from_slice(&self.output);
         Ok(())
     }
     fn reset(&mut self, _: &MjSim) -> Result<()> {
         Ok(())
     }
+    fn name(&self) -> &str {
+        "RECORDER"
+    }
+    fn policy_freq(&self) -> Option<f64> {
+        Some(20.0)
+    }
+}
+
+/// A loop of the given parts.
+fn build(sim: &MjSim, parts: Vec<(&str, Box<dyn Controller>)>) -> Result<ControlLoop> {
+    let mut builder = ControlLoop::builder();
+    for (name, c) in parts {
+        builder = builder.boxed_part(name, c);
+    }
+    builder.build(sim)
 }
 
 #[test]
 fn goals_once_per_policy_step_controls_every_substep_clipped() {
     let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
-    let parts: Vec<(String, Box<dyn Controller>)> =
-        vec![("p".into(), Box::new(Recorder::pendulum(&sim, 100.0)))];
-    let mut control = ControlLoop::new(&sim, parts).unwrap();
+    let mut control = one_part(&sim, "p", Recorder::pendulum(&sim, 100.0));
     // floor((1 / 20) / 0.001) = 50
     assert_eq!(control.substeps(), 50);
     assert_eq!(control.action_dim(), 2);
@@ -122,7 +119,14 @@ fn goals_once_per_policy_step_controls_every_substep_clipped() {
         .part("arm")
         .unwrap_err()
         .to_string()
-        .contains("\"arm\"; the parts are: p"));
+        .contains("\"arm\"; its parts are: \"p\""));
+    // The concrete controller, back from the loop.
+    let recorder = part.controller_as::<Recorder>().unwrap();
+    assert_eq!(recorder.goals.len(), 2);
+    assert_eq!(recorder.goals[1].1, vec![1.0, 2.0]);
+    assert!((recorder.goals[1].0 - 0.05).abs() < 1e-12);
+    assert_eq!(recorder.runs.len(), 100);
+    assert!(part.controller_as::<JointVelocityController>().is_none());
 }
 
 #[test]
@@ -130,12 +134,11 @@ fn the_substep_count_is_floored_in_f64() {
     let sim = arm_at_home();
     let arm =
         JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
-    let control = ControlLoop::with_control_freq(
-        &sim,
-        vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
-        30.0,
-    )
-    .unwrap();
+    let control = ControlLoop::builder()
+        .part("right", arm)
+        .control_freq(30.0)
+        .build(&sim)
+        .unwrap();
     // (1/30) / 0.002 = 16.67 -> 16
     assert_eq!(control.substeps(), 16);
 }
@@ -145,10 +148,7 @@ fn bad_actions_run_nothing() {
     let mut sim = arm_at_home();
     let arm =
         JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
-    let mut control = ControlLoop::new(
-        &sim,
-        vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
-    )
+    let mut control = ControlLoop::builder().part("right", arm).build(&sim)
     .unwrap();
     let qpos = sim.qpos().to_vec();
     assert!(matches!(
@@ -175,10 +175,7 @@ fn actuators_of_no_part_keep_their_ctrl() {
     let mut sim = arm_at_home();
     let arm = JointVelocityController::new(&sim, &ARM_JOINTS[..6], JointVelocityConfig::default())
         .unwrap();
-    let mut control = ControlLoop::new(
-        &sim,
-        vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
-    )
+    let mut control = ControlLoop::builder().part("right", arm).build(&sim)
     .unwrap();
     sim.ctrl_mut()[6] = 1.25;
     for _ in 0..3 {
@@ -200,10 +197,7 @@ fn rk4_models_are_rejected() {
     let sim = MjSim::from_xml_str(&xml).unwrap();
     let arm =
         JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
-    let err = ControlLoop::new(
-        &sim,
-        vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
-    )
+    let err = ControlLoop::builder().part("right", arm).build(&sim)
     .unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("RK4") && msg.contains("mj_step1"), "{msg}");
@@ -218,15 +212,25 @@ fn invalid_loops_are_errors() {
                 .unwrap(),
         ) as Box<dyn Controller>
     };
-    let msg = ControlLoop::new(&sim, vec![("a".into(), arm()), ("b".into(), arm())])
+    let msg = build(&sim, vec![("a", arm()), ("b", arm())])
         .unwrap_err()
         .to_string();
     assert!(msg.contains("both drive actuator \"torq_j1\""), "{msg}");
-    let msg = ControlLoop::with_control_freq(&sim, vec![("a".into(), arm())], 1000.0)
+    let msg = build(&sim, vec![("a", arm()), ("a", arm())])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("\"a\" is listed twice"), "{msg}");
+    let msg = ControlLoop::builder()
+        .boxed_part("a", arm())
+        .control_freq(1000.0)
+        .build(&sim)
         .unwrap_err()
         .to_string();
     assert!(msg.contains("faster than the physics"), "{msg}");
-    assert!(ControlLoop::new(&sim, vec![]).is_err());
+    assert!(matches!(
+        build(&sim, vec![]),
+        Err(Error::InvalidLoop { .. })
+    ));
     let slow = JointVelocityController::new(
         &sim,
         &ARM_JOINTS[..3],
@@ -238,15 +242,9 @@ fn invalid_loops_are_errors() {
     .unwrap();
     let fast = JointVelocityController::new(&sim, &ARM_JOINTS[3..], JointVelocityConfig::default())
         .unwrap();
-    let msg = ControlLoop::new(
-        &sim,
-        vec![
-            ("a".into(), Box::new(slow) as Box<dyn Controller>),
-            ("b".into(), Box::new(fast)),
-        ],
-    )
-    .unwrap_err()
-    .to_string();
+    let msg = build(&sim, vec![("a", Box::new(slow)), ("b", Box::new(fast))])
+        .unwrap_err()
+        .to_string();
     assert!(msg.contains("policy_freq"), "{msg}");
 }
 
@@ -262,10 +260,7 @@ fn a_mujoco_error_mid_step_comes_back_as_an_error() {
       <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#;
     let mut sim = MjSim::from_xml_str(xml).unwrap();
     let c = JointVelocityController::new(&sim, &["drop"], JointVelocityConfig::default()).unwrap();
-    let mut control = ControlLoop::new(
-        &sim,
-        vec![("lift".into(), Box::new(c) as Box<dyn Controller>)],
-    )
+    let mut control = ControlLoop::builder().part("lift", c).build(&sim)
     .unwrap();
     let err = (0..100).find_map(|_| control.policy_step(&mut sim, &[0.0]).err());
     assert!(
@@ -283,9 +278,10 @@ fn a_controller_error_stops_the_step_before_that_substeps_physics() {
     let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
     let mut recorder = Recorder::pendulum(&sim, 1.0);
     recorder.fail_on_run = Some(7);
-    let mut control = ControlLoop::new(&sim, vec![("p".into(), Box::new(recorder) as _)]).unwrap();
+    let mut control = ControlLoop::builder().part("p", recorder).build(&sim).unwrap();
     let err = control.policy_step(&mut sim, &[0.0, 0.0]).unwrap_err();
-    assert!(err.to_string().contains("told to fail on run 7"), "{err}");
+    assert!(matches!(&err, Error::InPart { part, .. } if part == "p"), "{err:?}");
+    assert!(err.chain().contains("told to fail on run 7"), "{err}");
     // Substeps 0..6 ran whole (mj_step2 advances time); substep 7 stopped
     // between mj_step1 and mj_step2.
     assert!((sim.time() - 7.0 * 0.001).abs() < 1e-12, "{}", sim.time());
@@ -298,8 +294,8 @@ fn a_panicking_controller_panics_the_caller_and_leaves_the_sim_usable() {
     let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
     let mut recorder = Recorder::pendulum(&sim, 1.0);
     recorder.panic_on_run = Some(3);
-    let mut control = ControlLoop::new(&sim, vec![("p".into(), Box::new(recorder) as _)]).unwrap();
-    // The panic crosses the C substep loop as a panic, not an abort.
+    let mut control = ControlLoop::builder().part("p", recorder).build(&sim).unwrap();
+    // The panic unwinds through the loop (no C frame is in between).
     let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         control.policy_step(&mut sim, &[0.0, 0.0])
     }));
@@ -325,19 +321,9 @@ fn warnings_mid_step_are_tallied_and_the_step_goes_on() {
       <actuator><motor name="push" joint="slide" ctrllimited="true" ctrlrange="-1 1"/></actuator>
     </mujoco>"#;
     let mut sim = MjSim::from_xml_str(xml).unwrap();
-    let recorder = Recorder {
-        joints: ControlledJoints::from_joint_names(&sim, &["slide"]).unwrap(),
-        output: vec![0.5],
-        lo: vec![-1.0],
-        hi: vec![1.0],
-        goals: Vec::new(),
-        runs: Vec::new(),
-        fail_on_run: None,
-        panic_on_run: None,
-        mass: None,
-    };
+    let recorder = Recorder::new(&sim, "slide", 0.5);
     let mut control =
-        ControlLoop::new(&sim, vec![("box".into(), Box::new(recorder) as _)]).unwrap();
+        ControlLoop::builder().part("box", recorder).build(&sim).unwrap();
     assert_eq!(control.substeps(), 25);
     let mut runs = 0;
     for _ in 0..2 {
@@ -357,11 +343,11 @@ fn warnings_mid_step_are_tallied_and_the_step_goes_on() {
 }
 
 #[test]
-fn a_guarded_mujoco_call_inside_a_controller_nests_in_the_substep_loop() {
+fn a_guarded_mujoco_call_inside_a_controller_runs_between_the_loops_calls() {
     let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
     let mut recorder = Recorder::pendulum(&sim, 1.0);
     recorder.mass = Some(vec![0.0; 1]);
-    let mut control = ControlLoop::new(&sim, vec![("p".into(), Box::new(recorder) as _)]).unwrap();
+    let mut control = ControlLoop::builder().part("p", recorder).build(&sim).unwrap();
     control.policy_step(&mut sim, &[0.0, 0.0]).unwrap();
     control.policy_step(&mut sim, &[0.0, 0.0]).unwrap();
     assert!((sim.time() - 0.1).abs() < 1e-12);
@@ -371,8 +357,7 @@ fn a_guarded_mujoco_call_inside_a_controller_nests_in_the_substep_loop() {
 fn arm_loop(sim: &MjSim, joints: &[&str]) -> ControlLoop {
     let config = JointVelocityConfig::robosuite_default_json();
     let arm = JointVelocityController::new(sim, joints, config).unwrap();
-    let parts: Vec<(String, Box<dyn Controller>)> = vec![("right".into(), Box::new(arm))];
-    ControlLoop::new(sim, parts).unwrap()
+    one_part(sim, "right", arm)
 }
 
 #[test]
@@ -447,4 +432,48 @@ fn the_tabletop_scene_has_the_arm_of_arm7_and_blocks_at_rest_on_the_table() {
         assert!((x - y).abs() < 1e-3, "blocks {:?}", &scene.qpos()[7..]);
     }
     assert_eq!(scene.qpos().len(), 7 + 4 * 7);
+}
+
+#[test]
+fn outputs_are_clipped_as_numpy_does_and_a_nan_writes_no_ctrl() {
+    // Two parts on the mobile manipulator's arm: the first sends +inf
+    // (clipped to the bound, as robosuite's np.clip), the second NaN.
+    let mut sim = arm_at_home();
+    let mut control = ControlLoop::builder()
+        .part("inf", Recorder::new(&sim, "joint1", f64::INFINITY))
+        .part("minus_inf", Recorder::new(&sim, "joint2", f64::NEG_INFINITY))
+        .build(&sim)
+        .unwrap();
+    control.policy_step(&mut sim, &[0.0; 4]).unwrap();
+    assert_eq!(&sim.ctrl()[..2], &[87.0, -87.0]);
+    assert_eq!(control.part("inf").unwrap().ctrl(), &[87.0]);
+
+    let mut sim = arm_at_home();
+    sim.ctrl_mut().fill(0.5);
+    let mut control = ControlLoop::builder()
+        .part("good", Recorder::new(&sim, "joint1", 3.0))
+        .part("bad", Recorder::new(&sim, "joint2", f64::NAN))
+        .build(&sim)
+        .unwrap();
+    let err = control.policy_step(&mut sim, &[0.0; 4]).unwrap_err();
+    assert!(
+        matches!(err.root(), Error::NonFinite { index: 0, .. }),
+        "{err:?}"
+    );
+    assert!(err.chain().starts_with("part \"bad\": "), "{}", err.chain());
+    assert_eq!(sim.ctrl(), &[0.5; 7], "the good part's ctrl was not written either");
+}
+
+#[test]
+fn a_sim_of_another_model_is_refused_by_the_loop() {
+    let mut sim = arm_at_home();
+    let mut other = arm_at_home();
+    let mut control = arm_loop(&sim, &ARM_JOINTS);
+    let err = control.policy_step(&mut other, &[0.0; 7]).unwrap_err();
+    assert!(matches!(err, Error::ModelMismatch { .. }), "{err:?}");
+    assert_eq!(other.time(), 0.0);
+    control.policy_step(&mut sim, &[0.0; 7]).unwrap();
+    // A sim sharing the model is fine.
+    let mut shared = MjSim::new(sim.model().clone()).unwrap();
+    control.policy_step(&mut shared, &[0.0; 7]).unwrap();
 }

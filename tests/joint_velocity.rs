@@ -1,11 +1,12 @@
-//! JointVelocityController (SPEC sections 1-3, 6) against real physics.
+//! JointVelocityController (docs/behaviour.md sections 1-3, 6) against real physics.
 #![allow(clippy::needless_range_loop)] // index-by-joint reads best in numeric checks
 
 mod common;
 
 use common::{arm_at_home, substep, ARM7, ARM_JOINTS};
 use mjcontrol::controllers::{
-    Controller, Interpolation, JointVelocityConfig, JointVelocityController, LinearInterpolator,
+    Controller, Interpolation, JointSet, JointVelocityConfig, JointVelocityController,
+    LinearInterpolator, PidGains,
     ScalarOrList, VelocityLimits,
 };
 use mjcontrol::sim::MjSim;
@@ -29,6 +30,17 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + b.abs())
 }
 
+
+/// Each joint's integrated error (robosuite's `summed_err`).
+fn summed_err(c: &JointVelocityController) -> Vec<f64> {
+    c.pids().iter().map(|p| p.state().summed_error).collect()
+}
+
+/// One gain of each joint's PID.
+fn gains(c: &JointVelocityController, gain: fn(&PidGains) -> f64) -> Vec<f64> {
+    c.pids().iter().map(|p| gain(p.gains())).collect()
+}
+
 #[test]
 fn scalar_kp_scales_with_the_actuator_range_and_a_list_does_not() {
     let sim = arm_at_home();
@@ -40,10 +52,10 @@ fn scalar_kp_scales_with_the_actuator_range_and_a_list_does_not() {
     .unwrap();
     // kp = 3 * (hi - lo): ranges ±87 Nm (joints 1-4) and ±12 Nm (5-7).
     let expected = [522.0, 522.0, 522.0, 522.0, 72.0, 72.0, 72.0];
-    assert_eq!(arm.kp(), &expected);
+    assert_eq!(gains(&arm, |g| g.p), expected);
     for i in 0..7 {
-        assert_eq!(arm.ki()[i], expected[i] * 0.005);
-        assert_eq!(arm.kd()[i], expected[i] * 0.001);
+        assert_eq!(gains(&arm, |g| g.i)[i], expected[i] * 0.005);
+        assert_eq!(gains(&arm, |g| g.d)[i], expected[i] * 0.001);
     }
 
     let config = JointVelocityConfig {
@@ -51,13 +63,13 @@ fn scalar_kp_scales_with_the_actuator_range_and_a_list_does_not() {
         ..JointVelocityConfig::robosuite_default_json()
     };
     let arm = JointVelocityController::new(&sim, &ARM_JOINTS, config).unwrap();
-    assert_eq!(arm.kp(), &[3.0; 7], "a list is used unscaled");
-    assert_eq!(arm.ki(), &[0.015; 7]);
-    assert_eq!(arm.kd(), &[0.003; 7]);
+    assert_eq!(gains(&arm, |g| g.p), [3.0; 7], "a list is used unscaled");
+    assert_eq!(gains(&arm, |g| g.i), [0.015; 7]);
+    assert_eq!(gains(&arm, |g| g.d), [0.003; 7]);
     assert_eq!(arm.name(), "JOINT_VELOCITY");
     assert_eq!(arm.control_dim(), 7);
-    assert_eq!(arm.control_limits(), (&[-1.0; 7][..], &[1.0; 7][..]));
-    assert_eq!(arm.actuator_ids(), &[0, 1, 2, 3, 4, 5, 6]);
+    assert_eq!(arm.control_limits(), Some((&[-1.0; 7][..], &[1.0; 7][..])));
+    assert_eq!(arm.actuators(), &[0, 1, 2, 3, 4, 5, 6]);
 }
 
 #[test]
@@ -65,12 +77,12 @@ fn built_from_actuator_names_equals_built_from_joint_names() {
     let sim = arm_at_home();
     let actuators: Vec<String> = (1..=7).map(|i| format!("torq_j{i}")).collect();
     let by_actuator =
-        JointVelocityController::from_actuators(&sim, &actuators, JointVelocityConfig::default())
+        JointVelocityController::with_joints(&sim, JointSet::from_actuator_names(&sim, &actuators).unwrap(), JointVelocityConfig::default())
             .unwrap();
     let by_joint =
         JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
     assert_eq!(by_actuator.joints(), by_joint.joints());
-    assert_eq!(by_joint.joints().names, ARM_JOINTS);
+    assert_eq!(by_joint.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ARM_JOINTS);
 }
 
 #[test]
@@ -159,7 +171,7 @@ fn integrator_freezes_after_saturation_and_resumes_after() {
             summed += e;
         }
         let out = substep_after_step1(&mut sim, &mut c);
-        assert!(close(c.summed_err()[0], summed, 1e-12), "substep {t}");
+        assert!(close(summed_err(&c)[0], summed, 1e-12), "substep {t}");
         was_saturated = out.abs() == 20.0;
         assert_eq!(c.saturated(), was_saturated);
         if t < 10 {
@@ -201,13 +213,13 @@ fn one_saturated_joint_freezes_every_integrator() {
         .unwrap();
     substep(&mut sim, &mut arm);
     assert!(arm.saturated());
-    let frozen = arm.summed_err().to_vec();
+    let frozen = summed_err(&arm);
     assert!(frozen[4] != 0.0);
     for _ in 0..5 {
         substep(&mut sim, &mut arm);
         assert!(arm.saturated());
         assert_eq!(
-            arm.summed_err(),
+            summed_err(&arm),
             &frozen[..],
             "every joint's integrator holds"
         );
@@ -224,10 +236,7 @@ fn gravity_compensation_holds_the_arm_at_home() {
             ..JointVelocityConfig::robosuite_default_json()
         };
         let arm = JointVelocityController::new(&sim, &ARM_JOINTS, config).unwrap();
-        let mut control = ControlLoop::new(
-            &sim,
-            vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
-        )
+        let mut control = ControlLoop::builder().part("right", arm).build(&sim)
         .unwrap();
         assert_eq!(control.substeps(), 25);
         for _ in 0..40 {
@@ -254,10 +263,7 @@ fn a_constant_goal_is_tracked_on_every_joint() {
     let mut sim = arm_at_home();
     let config = JointVelocityConfig::robosuite_default_json();
     let arm = JointVelocityController::new(&sim, &ARM_JOINTS, config).unwrap();
-    let mut control = ControlLoop::new(
-        &sim,
-        vec![("right".into(), Box::new(arm) as Box<dyn Controller>)],
-    )
+    let mut control = ControlLoop::builder().part("right", arm).build(&sim)
     .unwrap();
     // Outputs ±0.5 rad/s: action a gives 0.5 a rad/s.
     let action = [0.4, -0.3, 0.5, 0.3, -0.6, 0.4, 0.8];
@@ -400,15 +406,15 @@ fn without_a_goal_the_centre_of_the_output_range_is_used() {
     arm.run_controller(&sim).unwrap();
     assert_eq!(arm.goal().unwrap(), &[0.5; 7]);
     // reset_goal gives exactly zero, not the centre; PID state stays.
-    let summed = arm.summed_err().to_vec();
-    arm.reset_goal();
+    let summed = summed_err(&arm);
+    arm.reset_goal(&sim).unwrap();
     assert_eq!(arm.goal().unwrap(), &[0.0; 7]);
-    assert_eq!(arm.summed_err(), &summed[..]);
+    assert_eq!(summed_err(&arm), summed);
     // reset clears everything.
-    arm.reset();
+    arm.reset(&sim).unwrap();
     assert_eq!(arm.goal(), None);
-    assert_eq!(arm.summed_err(), &[0.0; 7]);
-    assert!(arm.derivative_buffer().is_empty());
+    assert_eq!(summed_err(&arm), [0.0; 7]);
+    assert!(arm.pids().iter().all(|p| p.state().error_changes.is_empty()));
 }
 
 #[test]
@@ -450,7 +456,7 @@ fn bad_actions_are_errors_and_change_nothing() {
         a, b,
         "identical to a controller that never saw the bad calls"
     );
-    assert_eq!(arm.summed_err(), untouched.summed_err());
+    assert_eq!(summed_err(&arm), summed_err(&untouched));
 }
 
 #[test]
@@ -467,7 +473,7 @@ fn a_diverged_state_is_refused_before_it_reaches_the_integrator() {
             sim.qvel_mut()[2] = bad;
             let err = arm.run_controller(&sim).unwrap_err().to_string();
             assert!(err.contains("joint3"), "{err}");
-            assert_eq!(arm.summed_err(), &[0.0; 7]);
+            assert_eq!(summed_err(&arm), [0.0; 7]);
         }
     }
 }
@@ -515,9 +521,9 @@ fn unusable_joints_and_actuators_are_construction_errors() {
     assert!(msg.contains("no actuator"), "{msg}");
     // Naming the actuator resolves the ambiguity.
     let c =
-        JointVelocityController::from_actuators(&sim, &["second"], JointVelocityConfig::default())
+        JointVelocityController::with_joints(&sim, JointSet::from_actuator_names(&sim, &["second"]).unwrap(), JointVelocityConfig::default())
             .unwrap();
-    assert_eq!(c.actuator_ids(), &[3]);
+    assert_eq!(c.actuators(), &[3]);
 }
 
 #[test]

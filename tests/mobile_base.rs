@@ -1,4 +1,4 @@
-//! The mobile base controllers (SPEC sections 4-6) against real physics.
+//! The mobile base controller (docs/behaviour.md sections 4-6) against real physics.
 #![allow(clippy::needless_range_loop)] // index-by-joint reads best in numeric checks
 
 mod common;
@@ -6,9 +6,10 @@ mod common;
 use std::f64::consts::FRAC_PI_2;
 
 use mjcontrol::controllers::{
-    yaw_of, Controller, ImpedanceMode, JointVelocityConfig, JointVelocityController,
-    LegacyMobileBaseJointVelocityController, MobileBaseConfig, MobileBaseJointVelocityController,
+    yaw_of, BaseFrame, Controller, ImpedanceMode, JointSet, JointVelocityConfig,
+    JointVelocityController, MobileBaseConfig, MobileBaseJointVelocityController,
 };
+use nalgebra::{Matrix3, Rotation3};
 use mjcontrol::sim::MjSim;
 use mjcontrol::{ControlLoop, Error};
 
@@ -31,9 +32,15 @@ fn standard(sim: &MjSim) -> MobileBaseJointVelocityController {
     MobileBaseJointVelocityController::new(sim, &BASE_JOINTS, MobileBaseConfig::default()).unwrap()
 }
 
-fn legacy(sim: &MjSim) -> LegacyMobileBaseJointVelocityController {
-    LegacyMobileBaseJointVelocityController::new(sim, &BASE_JOINTS, MobileBaseConfig::default())
-        .unwrap()
+fn legacy_config() -> MobileBaseConfig {
+    MobileBaseConfig {
+        frame: BaseFrame::Legacy,
+        ..MobileBaseConfig::default()
+    }
+}
+
+fn legacy(sim: &MjSim) -> MobileBaseJointVelocityController {
+    MobileBaseJointVelocityController::new(sim, &BASE_JOINTS, legacy_config()).unwrap()
 }
 
 /// Puts the base at yaw `theta` (rad) directly through qpos.
@@ -58,11 +65,13 @@ fn center_yaw(sim: &MjSim) -> f64 {
 fn yaw_of_rotation_matrices() {
     for theta in [0.0, 0.3, -1.2, 2.9, -3.1] {
         let (s, c) = f64::sin_cos(theta);
-        let rz = [c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0];
+        let rz = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        let rz = Rotation3::from_matrix_unchecked(rz);
         assert!((yaw_of(&rz) - theta).abs() < 1e-15, "{theta}");
     }
     // Gimbal lock: cy = 0, yaw defined as 0.
-    assert_eq!(yaw_of(&[0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0]), 0.0);
+    let lock = Matrix3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+    assert_eq!(yaw_of(&Rotation3::from_matrix_unchecked(lock)), 0.0);
 }
 
 #[test]
@@ -77,10 +86,7 @@ fn output_maps_the_goal_onto_the_ctrlrange_and_the_loop_clips() {
     let out = base.run_controller(&sim).unwrap().to_vec();
     // (hi + lo)/2 + (hi - lo)/2 * goal: [-1, 1], [-1, 1], [-0.5, 1.5]
     assert_eq!(out, vec![0.4, -2.0, 0.5 + 1.0 * 0.5]);
-    let mut control = ControlLoop::new(
-        &sim,
-        vec![("base".into(), Box::new(base) as Box<dyn Controller>)],
-    )
+    let mut control = ControlLoop::builder().part("base", base).build(&sim)
     .unwrap();
     control.policy_step(&mut sim, &[0.4, -2.0, 0.5]).unwrap();
     assert_eq!(sim.ctrl(), &[0.4, -1.0, 1.0], "the loop clips to ctrlrange");
@@ -157,7 +163,10 @@ fn turn_then_forward(
     forward: [f64; 3],
 ) -> (f64, f64) {
     let mut sim = load(path);
-    let mut control = ControlLoop::new(&sim, vec![("base".into(), build(&sim))]).unwrap();
+    let mut control = ControlLoop::builder()
+        .boxed_part("base", build(&sim))
+        .build(&sim)
+        .unwrap();
     for _ in 0..60 {
         // yaw ctrl = 1.5 * action rad/s; a proportional turn towards 90 deg
         let a = (2.0 * (FRAC_PI_2 - center_yaw(&sim)) / 1.5).clamp(-1.0, 1.0);
@@ -230,15 +239,12 @@ fn variable_impedance_modes_update_the_gains_and_drive_the_base() {
             &velocity,
             "the velocity block, not the gains, is the goal"
         );
-        let (lo, hi) = base.control_limits();
+        let (lo, hi) = base.control_limits().unwrap();
         assert_eq!(lo.len(), dim);
         assert_eq!(hi[dim - 1], 1.0);
 
         let base = MobileBaseJointVelocityController::new(&sim, &BASE_JOINTS, config).unwrap();
-        let mut control = ControlLoop::new(
-            &sim,
-            vec![("base".into(), Box::new(base) as Box<dyn Controller>)],
-        )
+        let mut control = ControlLoop::builder().part("base", base).build(&sim)
         .unwrap();
         for _ in 0..20 {
             control.policy_step(&mut sim, &action).unwrap();
@@ -358,21 +364,12 @@ fn construction_errors_are_clear() {
     );
 
     let legacy_sim = load(LEGACY);
-    let err = LegacyMobileBaseJointVelocityController::new(
-        &legacy_sim,
-        &BASE_JOINTS[..2],
-        MobileBaseConfig::default(),
-    )
+    let err = MobileBaseJointVelocityController::new(&legacy_sim, &BASE_JOINTS[..2], legacy_config())
     .unwrap_err()
     .to_string();
     assert!(err.contains("exactly 3 joints"), "{err}");
     // Not reversed, two joints are fine.
-    LegacyMobileBaseJointVelocityController::new(
-        &sim,
-        &BASE_JOINTS[..2],
-        MobileBaseConfig::default(),
-    )
-    .unwrap();
+    MobileBaseJointVelocityController::new(&sim, &BASE_JOINTS[..2], legacy_config()).unwrap();
 
     let config = MobileBaseConfig {
         kp_limits: (10.0.into(), 1.0.into()),
@@ -397,9 +394,13 @@ fn built_from_actuators_with_an_explicit_centre_site() {
         "mobilebase0_actuator_mobile_side",
         "mobilebase0_actuator_mobile_yaw",
     ];
-    let base = MobileBaseJointVelocityController::from_actuators(&sim, &actuators, config).unwrap();
+    let joints = JointSet::from_actuator_names(&sim, &actuators).unwrap();
+    let base = MobileBaseJointVelocityController::with_joints(&sim, joints, config).unwrap();
     assert_eq!(base.center_site().1, "mobilebase0_center");
-    assert_eq!(base.joints().names[0], "mobilebase0_joint_mobile_forward");
+    assert_eq!(
+        base.joints().get(0).unwrap().name,
+        "mobilebase0_joint_mobile_forward"
+    );
     assert_eq!(base.kd(), &[2.0 * 50f64.sqrt(); 3]);
 }
 
@@ -425,14 +426,11 @@ fn the_mobile_manipulator_runs_base_and_arm_from_one_action() {
         JointVelocityConfig::robosuite_default_json(),
     )
     .unwrap();
-    let mut control = ControlLoop::new(
-        &sim,
-        vec![
-            ("right".into(), Box::new(arm) as Box<dyn Controller>),
-            ("base".into(), Box::new(base)),
-        ],
-    )
-    .unwrap();
+    let mut control = ControlLoop::builder()
+        .part("right", arm)
+        .part("base", base)
+        .build(&sim)
+        .unwrap();
     assert_eq!(control.action_dim(), 9);
     let j7 = sim.actuator_id("robot0_torq_j7").unwrap();
     sim.ctrl_mut()[j7] = 0.75;

@@ -8,7 +8,8 @@ mod common;
 
 use common::{ARM7, ARM_JOINTS};
 use mjcontrol::controllers::{
-    Interpolation, JointVelocityConfig, JointVelocityController, ScalarOrList, VelocityLimits,
+    Controller, Interpolation, JointVelocityConfig, JointVelocityController, ScalarOrList,
+    VelocityLimits,
 };
 use mjcontrol::sim::MjSim;
 

@@ -40,7 +40,7 @@ fn loads_from_path_and_from_string_identically() {
         assert_eq!(sim.joint_type(0).unwrap(), JointType::Hinge);
         assert_eq!(sim.actuator_ctrlrange(0).unwrap(), Some((-20.0, 20.0)));
         assert_eq!(sim.actuator_joint(0).unwrap(), Some(0));
-        assert_eq!(sim.joint_axis(0).unwrap(), [0.0, 1.0, 0.0]);
+        assert_eq!(sim.joint_axis(0).unwrap(), mjcontrol::nalgebra::Vector3::y());
     }
 }
 
@@ -177,14 +177,11 @@ fn pendulum_small_oscillation_period_matches_theory() {
 fn unknown_names_list_what_exists() {
     let sim = pendulum();
     let err = sim.joint_id("elbow").unwrap_err();
-    assert_eq!(
-        err,
-        Error::NotFound {
-            kind: ElementKind::Joint,
-            name: "elbow".into(),
-            available: vec!["hinge".into()],
-        }
-    );
+    assert!(matches!(
+        &err,
+        Error::NotFound { kind: ElementKind::Joint, name, available }
+            if name == "elbow" && available == &["hinge"]
+    ));
     assert!(err.to_string().contains("\"hinge\""), "{err}");
     let err = sim.actuator_id("motor").unwrap_err().to_string();
     assert!(
@@ -235,8 +232,10 @@ fn names_indexes_and_keyframes() {
     assert!((tip[2] - 0.5).abs() < 1e-12, "{tip:?}");
     assert_eq!(
         sim.site_xmat(0).unwrap(),
-        [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        mjcontrol::nalgebra::Rotation3::identity()
     );
+    let pose = sim.site_pose(sim.site_id("tip").unwrap()).unwrap();
+    assert!((pose.translation.vector - tip.coords).norm() < 1e-15);
     assert!(sim.site_xpos(1).is_err());
 }
 

@@ -1,4 +1,4 @@
-//! robosuite's `LinearInterpolator` (SPEC section 3).
+//! robosuite's `LinearInterpolator` (`docs/behaviour.md` section 3).
 
 use crate::error::{Error, Result};
 
@@ -22,7 +22,7 @@ impl LinearInterpolator {
     /// `total_steps = ceil(ramp_ratio * controller_freq / policy_freq)`, in
     /// robosuite's order of operations.
     ///
-    /// FIX: `ramp_ratio <= 0` (and non-positive or non-finite frequencies)
+    /// FIX (non-positive ramp ratio): `ramp_ratio <= 0` (and non-positive or non-finite frequencies)
     /// are errors; robosuite would divide by zero or never reach the goal.
     pub fn new(
         dim: usize,

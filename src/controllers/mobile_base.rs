@@ -1,10 +1,12 @@
-//! robosuite's `MobileBaseJointVelocityController` and its Legacy variant
-//! (SPEC sections 4 and 5).
+//! robosuite's `MobileBaseJointVelocityController`, in its standard and
+//! Legacy frame conventions (`docs/behaviour.md` sections 4 and 5).
 
 use std::fmt;
 use std::str::FromStr;
 
-use super::{ActionScaler, ControlledJoints, Controller, ScalarOrList};
+use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
+
+use super::{clip, ActionScaler, Controller, JointSet, ScalarOrList};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
 
@@ -67,9 +69,9 @@ impl FromStr for ImpedanceMode {
     }
 }
 
-/// Configuration of the mobile base controllers: the keyword arguments of
+/// Configuration of the mobile base controller: the keyword arguments of
 /// robosuite's `MobileBaseJointVelocityController`, with its defaults, plus
-/// the frame site.
+/// the frame site and the frame convention.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MobileBaseConfig {
     /// `input_max` (default 1); validated, not applied (faithful).
@@ -101,6 +103,9 @@ pub struct MobileBaseConfig {
     pub naming_prefix: String,
     /// An explicit frame site name, overriding the prefix convention.
     pub center_site: Option<String>,
+    /// The frame convention: robosuite's `JOINT_VELOCITY` (standard,
+    /// the default) or `JOINT_VELOCITY_LEGACY`.
+    pub frame: BaseFrame,
 }
 
 impl Default for MobileBaseConfig {
@@ -119,6 +124,7 @@ impl Default for MobileBaseConfig {
             qpos_limits: None,
             naming_prefix: String::new(),
             center_site: None,
+            frame: BaseFrame::Standard,
         }
     }
 }
@@ -132,43 +138,62 @@ impl MobileBaseConfig {
     }
 }
 
-/// `yaw(R)` of a row-major rotation matrix (SPEC 4): robosuite's
+/// How the base's joints are laid out, which decides how an action in the
+/// base frame becomes joint velocities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BaseFrame {
+    /// robosuite's `JOINT_VELOCITY`: the forward joint slides along the
+    /// base's x axis; `(v0, v1)` is rotated by `theta`.
+    #[default]
+    Standard,
+    /// robosuite's `JOINT_VELOCITY_LEGACY`, for older bases whose
+    /// `joint_mobile_forward` slides along +y. Detected when the controller
+    /// is built: the first joint whose name contains `joint_mobile_forward`
+    /// is *reversed* when its model axis is exactly `(0, 1, 0)`, and then
+    /// `(v1, v0)` is rotated by `-theta`. A base that is not reversed moves
+    /// as [`Standard`](Self::Standard).
+    Legacy,
+}
+
+impl BaseFrame {
+    /// robosuite's controller type name for the convention.
+    pub fn type_name(self) -> &'static str {
+        match self {
+            BaseFrame::Standard => "JOINT_VELOCITY",
+            BaseFrame::Legacy => "JOINT_VELOCITY_LEGACY",
+        }
+    }
+}
+
+/// `yaw(R)` of a rotation (`docs/behaviour.md` section 4): robosuite's
 /// `mat2euler(R)[2]`, in f64 (robosuite computes it in f32).
-pub fn yaw_of(r: &[f64; 9]) -> f64 {
-    let cy = (r[0] * r[0] + r[3] * r[3]).sqrt();
+pub fn yaw_of(r: &Rotation3<f64>) -> f64 {
+    let m = r.matrix();
+    let cy = (m[(0, 0)] * m[(0, 0)] + m[(1, 0)] * m[(1, 0)]).sqrt();
     if cy > 4.0 * f64::EPSILON {
-        r[3].atan2(r[0])
+        m[(1, 0)].atan2(m[(0, 0)])
     } else {
         0.0
     }
 }
 
-/// How the velocity block is taken from the current base frame into the
-/// frame the base joints move in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Frame {
-    /// SPEC 4: rotate `(v0, v1)` by `+theta`.
-    Standard,
-    /// SPEC 5, reversed forward joint: reorder to `(v1, v0)`, rotate by `-theta`.
-    LegacyReversed,
-}
-
-/// robosuite's `MobileBaseJointVelocityController` for a holonomic base
-/// whose joints are, in order, forward slide, side slide and yaw hinge,
-/// driven by velocity actuators.
+/// robosuite's `MobileBaseJointVelocityController` (and, with
+/// [`BaseFrame::Legacy`], its `LegacyMobileBaseJointVelocityController`)
+/// for a holonomic base whose joints are, in order, forward slide, side
+/// slide and yaw hinge, driven by velocity actuators.
 ///
 /// Actions are base velocities in the *current* base frame; the joints move
-/// in the *initial* base frame, so [`set_goal`](Self::set_goal) rotates the
-/// first two velocity entries by `theta = yaw(now) - yaw(initial)` (once per
-/// policy step). [`run_controller`](Self::run_controller) maps the goal to
-/// `ctrl = (hi + lo)/2 + (hi - lo)/2 * goal` per actuator, unclipped (the
-/// control loop clips to ctrlrange).
+/// in the *initial* base frame, so [`set_goal`](Controller::set_goal)
+/// rotates the first two velocity entries by `theta = yaw(now) -
+/// yaw(initial)` (once per policy step). [`run_controller`](Self::run_controller)
+/// maps the goal to `ctrl = (hi + lo)/2 + (hi - lo)/2 * goal` per actuator,
+/// unclipped (the control loop clips to ctrlrange).
 ///
 /// Faithful quirks: kp and kd are kept and exposed but do not enter the
 /// output (the velocity actuators' own gain tracks); the input/output
 /// scaling parameters are validated but not applied (robosuite computes the
-/// scaled action and discards it); [`reset_goal`](Self::reset_goal) sets the
-/// goal to the current joint velocities.
+/// scaled action and discards it); [`reset_goal`](Controller::reset_goal)
+/// sets the goal to the current joint velocities.
 ///
 /// FIXes over robosuite:
 /// - the rotation acts on the velocity block in every impedance mode
@@ -186,22 +211,22 @@ enum Frame {
 /// captured as the initial frame, is current.
 #[derive(Debug, Clone)]
 pub struct MobileBaseJointVelocityController {
-    joints: ControlledJoints,
+    joints: JointSet,
     site: usize,
     site_name: String,
-    frame: Frame,
+    frame: BaseFrame,
+    /// Legacy only: the forward joint slides along +y.
+    reversed: bool,
     mode: ImpedanceMode,
     policy_freq: f64,
     scaler: ActionScaler,
     qpos_limits: Option<(Vec<f64>, Vec<f64>)>,
-    kp_config: Vec<f64>,
-    kd_config: Vec<f64>,
-    kp_min: Vec<f64>,
-    kp_max: Vec<f64>,
-    damping_min: Vec<f64>,
-    damping_max: Vec<f64>,
-    limits_low: Vec<f64>,
-    limits_high: Vec<f64>,
+    /// kp and kd as configured, restored by `reset`.
+    configured_gains: (Vec<f64>, Vec<f64>),
+    kp_limits: (Vec<f64>, Vec<f64>),
+    damping_limits: (Vec<f64>, Vec<f64>),
+    control_limits: (Vec<f64>, Vec<f64>),
+    zero_action: Vec<f64>,
     // state
     kp: Vec<f64>,
     kd: Vec<f64>,
@@ -209,55 +234,19 @@ pub struct MobileBaseJointVelocityController {
     has_goal: bool,
     initial_yaw: f64,
     current_yaw: f64,
-    zero_action: Vec<f64>,
-    /// The controls for the current goal, computed when it is set (they
-    /// depend on nothing else), so that a substep only copies them, and
-    /// only on the first substep of a goal.
-    goal_ctrl: Vec<f64>,
+    /// The controls of the last substep (robosuite's `vels`).
     ctrl: Vec<f64>,
-    /// Whether `ctrl` holds `goal_ctrl` already.
-    ctrl_is_goal_ctrl: bool,
 }
 
 impl MobileBaseJointVelocityController {
     /// Builds the controller for the named base joints (forward, side, yaw).
     pub fn new<S: AsRef<str>>(sim: &MjSim, joints: &[S], config: MobileBaseConfig) -> Result<Self> {
-        Self::with_joints(
-            sim,
-            ControlledJoints::from_joint_names(sim, joints)?,
-            config,
-        )
+        Self::with_joints(sim, JointSet::from_joint_names(sim, joints)?, config)
     }
 
-    /// Builds the controller for the named base actuators; the joints are
-    /// those their transmissions drive.
-    pub fn from_actuators<S: AsRef<str>>(
-        sim: &MjSim,
-        actuators: &[S],
-        config: MobileBaseConfig,
-    ) -> Result<Self> {
-        Self::with_joints(
-            sim,
-            ControlledJoints::from_actuator_names(sim, actuators)?,
-            config,
-        )
-    }
-
-    /// Builds the controller for joints already resolved against `sim`.
-    pub fn with_joints(
-        sim: &MjSim,
-        joints: ControlledJoints,
-        config: MobileBaseConfig,
-    ) -> Result<Self> {
-        Self::build(sim, joints, config, Frame::Standard)
-    }
-
-    fn build(
-        sim: &MjSim,
-        joints: ControlledJoints,
-        config: MobileBaseConfig,
-        frame: Frame,
-    ) -> Result<Self> {
+    /// Builds the controller for joints already resolved against `sim`
+    /// (for example [`JointSet::from_actuator_names`]).
+    pub fn with_joints(sim: &MjSim, joints: JointSet, config: MobileBaseConfig) -> Result<Self> {
         joints.check_model(sim)?;
         let n = joints.len();
         if n < 2 {
@@ -265,6 +254,30 @@ impl MobileBaseJointVelocityController {
                 field: "joints".to_owned(),
                 reason: format!(
                     "a mobile base needs at least 2 joints (forward and side slides), got {n}"
+                ),
+            });
+        }
+        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
+            return Err(Error::Config {
+                field: "policy_freq".to_owned(),
+                reason: format!("{} is not a positive number", config.policy_freq),
+            });
+        }
+        let reversed = match config.frame {
+            BaseFrame::Standard => false,
+            BaseFrame::Legacy => {
+                let forward = joints.iter().find(|j| j.name.contains("joint_mobile_forward"));
+                match forward {
+                    Some(j) => sim.joint_axis(j.id)? == Vector3::y(),
+                    None => false,
+                }
+            }
+        };
+        if reversed && n != 3 {
+            return Err(Error::Config {
+                field: "joints".to_owned(),
+                reason: format!(
+                    "a legacy base whose forward joint slides along +y needs exactly 3 joints (forward, side, yaw), got {n}"
                 ),
             });
         }
@@ -284,203 +297,134 @@ impl MobileBaseJointVelocityController {
             .zip(&damping)
             .map(|(k, d)| 2.0 * k.sqrt() * d)
             .collect();
-        let kp_min = config.kp_limits.0.to_vec(n, "kp_limits[0]")?;
-        let kp_max = config.kp_limits.1.to_vec(n, "kp_limits[1]")?;
-        let damping_min = config
-            .damping_ratio_limits
-            .0
-            .to_vec(n, "damping_ratio_limits[0]")?;
-        let damping_max = config
-            .damping_ratio_limits
-            .1
-            .to_vec(n, "damping_ratio_limits[1]")?;
-        check_ordered("kp_limits", &kp_min, &kp_max)?;
-        check_ordered("damping_ratio_limits", &damping_min, &damping_max)?;
+        let pair = |(lo, hi): &(ScalarOrList, ScalarOrList), field: &str| -> Result<_> {
+            let lo = lo.to_vec(n, &format!("{field}[0]"))?;
+            let hi = hi.to_vec(n, &format!("{field}[1]"))?;
+            if let Some(i) = (0..n).find(|&i| lo[i] > hi[i]) {
+                return Err(Error::Config {
+                    field: field.to_owned(),
+                    reason: format!("minimum {} exceeds maximum {} for joint {i}", lo[i], hi[i]),
+                });
+            }
+            Ok((lo, hi))
+        };
+        let kp_limits = pair(&config.kp_limits, "kp_limits")?;
+        let damping_limits = pair(&config.damping_ratio_limits, "damping_ratio_limits")?;
         let qpos_limits = match &config.qpos_limits {
             None => None,
-            Some((lo, hi)) => {
-                let lo = lo.to_vec(n, "qpos_limits[0]")?;
-                let hi = hi.to_vec(n, "qpos_limits[1]")?;
-                check_ordered("qpos_limits", &lo, &hi)?;
-                Some((lo, hi))
-            }
+            Some(limits) => Some(pair(limits, "qpos_limits")?),
         };
-        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
-            return Err(Error::Config {
-                field: "policy_freq".to_owned(),
-                reason: format!("{} is not a positive number", config.policy_freq),
-            });
-        }
+        // robosuite's control_limits: the gain blocks' limits, then the input's.
         let (input_min, input_max) = scaler.input_limits();
-        let (limits_low, limits_high) = match config.impedance_mode {
+        let control_limits = match config.impedance_mode {
             ImpedanceMode::Fixed => (input_min.to_vec(), input_max.to_vec()),
             ImpedanceMode::VariableKp => (
-                [&kp_min[..], input_min].concat(),
-                [&kp_max[..], input_max].concat(),
+                [&kp_limits.0[..], input_min].concat(),
+                [&kp_limits.1[..], input_max].concat(),
             ),
             ImpedanceMode::Variable => (
-                [&damping_min[..], &kp_min[..], input_min].concat(),
-                [&damping_max[..], &kp_max[..], input_max].concat(),
+                [&damping_limits.0[..], &kp_limits.0[..], input_min].concat(),
+                [&damping_limits.1[..], &kp_limits.1[..], input_max].concat(),
             ),
         };
         let initial_yaw = yaw_of(&sim.site_xmat(site)?);
-        let control_dim = n * config.impedance_mode.blocks();
         Ok(MobileBaseJointVelocityController {
             joints,
             site,
             site_name,
-            frame,
+            frame: config.frame,
+            reversed,
             mode: config.impedance_mode,
             policy_freq: config.policy_freq,
             scaler,
             qpos_limits,
             kp: kp.clone(),
             kd: kd.clone(),
-            kp_config: kp,
-            kd_config: kd,
-            kp_min,
-            kp_max,
-            damping_min,
-            damping_max,
-            limits_low,
-            limits_high,
+            configured_gains: (kp, kd),
+            kp_limits,
+            damping_limits,
+            control_limits,
+            zero_action: vec![0.0; n * config.impedance_mode.blocks()],
             goal: vec![0.0; n],
             has_goal: false,
             initial_yaw,
             current_yaw: initial_yaw,
-            zero_action: vec![0.0; control_dim],
-            goal_ctrl: vec![0.0; n],
             ctrl: vec![0.0; n],
-            ctrl_is_goal_ctrl: false,
         })
     }
 
-    /// Takes a new action (robosuite's `set_goal`): updates kp/kd in the
-    /// variable modes, and sets the goal to the velocity block rotated from
-    /// the current into the initial base frame.
-    ///
-    /// A wrong length, NaN or infinite entry is an error and changes nothing.
-    pub fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
-        self.joints.check_model(sim)?;
-        check_values("mobile base action", action, self.control_dim())?;
-        let xmat = sim.site_xmat(self.site)?;
-        self.apply_goal(action, yaw_of(&xmat));
-        Ok(())
-    }
-
+    /// robosuite's `set_goal` on an action already checked: the gains of
+    /// the variable modes, then the velocity block rotated from the current
+    /// into the initial base frame.
     fn apply_goal(&mut self, action: &[f64], yaw_now: f64) {
         let n = self.joints.len();
         let velocity = match self.mode {
             ImpedanceMode::Fixed => action,
             ImpedanceMode::VariableKp => {
-                let (kp, vel) = action.split_at(n);
+                let (kp, velocity) = action.split_at(n);
                 self.update_gains(kp, None);
-                vel
+                velocity
             }
             ImpedanceMode::Variable => {
                 let (damping, rest) = action.split_at(n);
-                let (kp, vel) = rest.split_at(n);
+                let (kp, velocity) = rest.split_at(n);
                 self.update_gains(kp, Some(damping));
-                vel
+                velocity
             }
         };
         self.current_yaw = yaw_now;
-        let theta = yaw_now - self.initial_yaw;
-        let (sin, cos) = theta.sin_cos();
+        // FIX (rotate the velocity block): robosuite rotates the first two
+        // entries of the whole action, in place.
+        let rotation = Rotation2::new(yaw_now - self.initial_yaw);
+        let planar = if self.reversed {
+            rotation.inverse() * Vector2::new(velocity[1], velocity[0])
+        } else {
+            rotation * Vector2::new(velocity[0], velocity[1])
+        };
         self.goal.copy_from_slice(velocity);
-        match self.frame {
-            Frame::Standard => {
-                let (v0, v1) = (velocity[0], velocity[1]);
-                self.goal[0] = v0 * cos - v1 * sin;
-                self.goal[1] = v0 * sin + v1 * cos;
-            }
-            Frame::LegacyReversed => {
-                let (v0, v1) = (velocity[1], velocity[0]);
-                self.goal[0] = v0 * cos + v1 * sin;
-                self.goal[1] = -v0 * sin + v1 * cos;
-            }
-        }
+        self.goal[..2].copy_from_slice(planar.as_slice());
         self.has_goal = true;
-        self.update_goal_ctrl();
-    }
-
-    /// robosuite's `run_controller` formula for the current goal:
-    /// `(hi + lo)/2 + (hi - lo)/2 * goal`, unclipped.
-    fn update_goal_ctrl(&mut self) {
-        let limits = self.joints.ctrl_min.iter().zip(&self.joints.ctrl_max);
-        for ((c, &g), (&lo, &hi)) in self.goal_ctrl.iter_mut().zip(&self.goal).zip(limits) {
-            *c = 0.5 * (hi + lo) + 0.5 * (hi - lo) * g;
-        }
-        self.ctrl_is_goal_ctrl = false;
     }
 
     /// `kp = clip(kp, kp_limits)`, `kd = 2 sqrt(kp) clip(damping,
     /// damping_ratio_limits)` (`variable_kp`: `kd = 2 sqrt(kp)`).
     fn update_gains(&mut self, kp: &[f64], damping: Option<&[f64]>) {
-        for (i, &k) in kp.iter().enumerate() {
-            self.kp[i] = super::clip(k, self.kp_min[i], self.kp_max[i]);
+        let (kp_min, kp_max) = &self.kp_limits;
+        let (damping_min, damping_max) = &self.damping_limits;
+        for i in 0..self.kp.len() {
+            self.kp[i] = clip(kp[i], kp_min[i], kp_max[i]);
             let root = 2.0 * self.kp[i].sqrt();
             self.kd[i] = match damping {
-                Some(d) => root * super::clip(d[i], self.damping_min[i], self.damping_max[i]),
+                Some(d) => root * clip(d[i], damping_min[i], damping_max[i]),
                 None => root,
             };
         }
     }
 
-    /// The actuator controls for one substep (robosuite's `run_controller`):
-    /// `(hi + lo)/2 + (hi - lo)/2 * goal`, unclipped. Without a goal yet, the
-    /// goal of a zero action is set first. The formula depends on the goal
-    /// alone, so it is evaluated when the goal is set and copied here.
-    pub fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
+    fn yaw(&self, sim: &MjSim) -> Result<f64> {
         self.joints.check_model(sim)?;
+        Ok(yaw_of(&sim.site_xmat(self.site)?))
+    }
+
+    /// The actuator controls for one substep (robosuite's `run_controller`):
+    /// `(hi + lo)/2 + (hi - lo)/2 * goal`, unclipped. Without a goal yet,
+    /// the goal of a zero action is set first.
+    pub fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
         if !self.has_goal {
-            let yaw_now = yaw_of(&sim.site_xmat(self.site)?);
+            let yaw_now = self.yaw(sim)?;
             let zeros = std::mem::take(&mut self.zero_action);
             self.apply_goal(&zeros, yaw_now);
             self.zero_action = zeros;
         }
-        if !self.ctrl_is_goal_ctrl {
-            self.ctrl.copy_from_slice(&self.goal_ctrl);
-            self.ctrl_is_goal_ctrl = true;
+        for ((ctrl, &goal), joint) in self.ctrl.iter_mut().zip(&self.goal).zip(&self.joints) {
+            let (lo, hi) = joint.ctrl_range;
+            *ctrl = 0.5 * (hi + lo) + 0.5 * (hi - lo) * goal;
         }
         Ok(&self.ctrl)
     }
 
-    /// robosuite's `reset_goal`: the goal becomes the current joint
-    /// velocities (faithful, whatever their units), and the current centre
-    /// site pose becomes the initial frame.
-    pub fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
-        self.joints.check_model(sim)?;
-        let yaw_now = yaw_of(&sim.site_xmat(self.site)?);
-        let qvel = sim.qvel();
-        for (g, &d) in self.goal.iter_mut().zip(&self.joints.dofs) {
-            *g = qvel[d];
-        }
-        self.has_goal = true;
-        self.update_goal_ctrl();
-        self.initial_yaw = yaw_now;
-        self.current_yaw = yaw_now;
-        Ok(())
-    }
-
-    /// Clears the goal and the action-given gains and takes the current
-    /// centre site pose as the initial frame, as if just built.
-    pub fn reset(&mut self, sim: &MjSim) -> Result<()> {
-        self.joints.check_model(sim)?;
-        let yaw_now = yaw_of(&sim.site_xmat(self.site)?);
-        self.goal.fill(0.0);
-        self.has_goal = false;
-        self.kp.copy_from_slice(&self.kp_config);
-        self.kd.copy_from_slice(&self.kd_config);
-        self.initial_yaw = yaw_now;
-        self.current_yaw = yaw_now;
-        self.ctrl.fill(0.0);
-        self.ctrl_is_goal_ctrl = false;
-        Ok(())
-    }
-
     /// The controlled joints and their actuators.
-    pub fn joints(&self) -> &ControlledJoints {
+    pub fn joints(&self) -> &JointSet {
         &self.joints
     }
     /// The goal joint velocities (robosuite's `goal_qvel`), `None` before the
@@ -503,6 +447,15 @@ impl MobileBaseJointVelocityController {
     /// The impedance mode.
     pub fn impedance_mode(&self) -> ImpedanceMode {
         self.mode
+    }
+    /// The frame convention it was built with.
+    pub fn frame(&self) -> BaseFrame {
+        self.frame
+    }
+    /// Whether the Legacy convention found the forward joint sliding along
+    /// +y (always false for [`BaseFrame::Standard`]).
+    pub fn reversed(&self) -> bool {
+        self.reversed
     }
     /// Yaw of the initial base frame (rad).
     pub fn initial_yaw(&self) -> f64 {
@@ -528,207 +481,69 @@ impl MobileBaseJointVelocityController {
     pub fn qpos_limits(&self) -> Option<(&[f64], &[f64])> {
         self.qpos_limits.as_ref().map(|(lo, hi)| (&lo[..], &hi[..]))
     }
-    /// `"JOINT_VELOCITY"` (robosuite's `name`).
-    pub fn name(&self) -> &'static str {
-        "JOINT_VELOCITY"
-    }
-    /// `n`, `2n` or `3n` by impedance mode (`control_dim`).
-    pub fn control_dim(&self) -> usize {
-        self.zero_action.len()
-    }
-    /// The action bounds by impedance mode (robosuite's `control_limits`):
-    /// `[damping limits, kp limits, input]`, `[kp limits, input]` or `input`.
-    pub fn control_limits(&self) -> (&[f64], &[f64]) {
-        (&self.limits_low, &self.limits_high)
-    }
-    /// The actuators driven, in joint order.
-    pub fn actuator_ids(&self) -> &[usize] {
-        &self.joints.actuators
-    }
-    /// The policy frequency in Hz.
-    pub fn policy_freq(&self) -> f64 {
-        self.policy_freq
-    }
-}
-
-fn check_ordered(field: &str, lo: &[f64], hi: &[f64]) -> Result<()> {
-    match (0..lo.len()).find(|&i| lo[i] > hi[i]) {
-        None => Ok(()),
-        Some(i) => Err(Error::Config {
-            field: field.to_owned(),
-            reason: format!("minimum {} exceeds maximum {} for joint {i}", lo[i], hi[i]),
-        }),
-    }
-}
-
-/// robosuite's `LegacyMobileBaseJointVelocityController` (SPEC 5), for older
-/// base models whose `joint_mobile_forward` slides along +y.
-///
-/// At construction the first controlled joint whose name contains
-/// `joint_mobile_forward` is found; the base counts as *reversed* when its
-/// model axis is exactly `(0, 1, 0)`. Reversed (which needs exactly 3
-/// joints), the velocity block is reordered `[v1, v0, v2]` and rotated by
-/// `-theta`; otherwise this is exactly the standard controller. Everything
-/// else, FIXes included, is as [`MobileBaseJointVelocityController`], which
-/// this dereferences to for read access.
-#[derive(Debug, Clone)]
-pub struct LegacyMobileBaseJointVelocityController {
-    inner: MobileBaseJointVelocityController,
-    reversed: bool,
-}
-
-impl LegacyMobileBaseJointVelocityController {
-    /// Builds the controller for the named base joints.
-    pub fn new<S: AsRef<str>>(sim: &MjSim, joints: &[S], config: MobileBaseConfig) -> Result<Self> {
-        Self::with_joints(
-            sim,
-            ControlledJoints::from_joint_names(sim, joints)?,
-            config,
-        )
-    }
-
-    /// Builds the controller for the named base actuators.
-    pub fn from_actuators<S: AsRef<str>>(
-        sim: &MjSim,
-        actuators: &[S],
-        config: MobileBaseConfig,
-    ) -> Result<Self> {
-        Self::with_joints(
-            sim,
-            ControlledJoints::from_actuator_names(sim, actuators)?,
-            config,
-        )
-    }
-
-    /// Builds the controller for joints already resolved against `sim`.
-    pub fn with_joints(
-        sim: &MjSim,
-        joints: ControlledJoints,
-        config: MobileBaseConfig,
-    ) -> Result<Self> {
-        let forward = joints
-            .names
-            .iter()
-            .position(|n| n.contains("joint_mobile_forward"));
-        let reversed = match forward {
-            Some(i) => sim.joint_axis(joints.joints[i])? == [0.0, 1.0, 0.0],
-            None => false,
-        };
-        if reversed && joints.len() != 3 {
-            return Err(Error::Config {
-                field: "joints".to_owned(),
-                reason: format!(
-                    "a legacy base whose forward joint slides along +y needs exactly 3 joints (forward, side, yaw), got {}",
-                    joints.len()
-                ),
-            });
-        }
-        let frame = if reversed {
-            Frame::LegacyReversed
-        } else {
-            Frame::Standard
-        };
-        Ok(LegacyMobileBaseJointVelocityController {
-            inner: MobileBaseJointVelocityController::build(sim, joints, config, frame)?,
-            reversed,
-        })
-    }
-
-    /// Whether the forward joint was detected as sliding along +y.
-    pub fn reversed(&self) -> bool {
-        self.reversed
-    }
-
-    /// See [`MobileBaseJointVelocityController::set_goal`].
-    pub fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
-        self.inner.set_goal(sim, action)
-    }
-
-    /// See [`MobileBaseJointVelocityController::run_controller`].
-    pub fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
-        self.inner.run_controller(sim)
-    }
-
-    /// See [`MobileBaseJointVelocityController::reset_goal`].
-    pub fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
-        self.inner.reset_goal(sim)
-    }
-
-    /// See [`MobileBaseJointVelocityController::reset`].
-    pub fn reset(&mut self, sim: &MjSim) -> Result<()> {
-        self.inner.reset(sim)
-    }
-}
-
-impl std::ops::Deref for LegacyMobileBaseJointVelocityController {
-    type Target = MobileBaseJointVelocityController;
-    fn deref(&self) -> &MobileBaseJointVelocityController {
-        &self.inner
-    }
 }
 
 impl Controller for MobileBaseJointVelocityController {
-    fn name(&self) -> &'static str {
-        MobileBaseJointVelocityController::name(self)
+    fn actuators(&self) -> &[usize] {
+        self.joints.actuators()
     }
+    /// `n`, `2n` or `3n` by impedance mode.
     fn control_dim(&self) -> usize {
-        MobileBaseJointVelocityController::control_dim(self)
+        self.zero_action.len()
     }
-    fn control_limits(&self) -> (&[f64], &[f64]) {
-        MobileBaseJointVelocityController::control_limits(self)
-    }
-    fn policy_freq(&self) -> f64 {
-        self.policy_freq
-    }
-    fn joints(&self) -> &ControlledJoints {
-        &self.joints
-    }
-    fn commanded_velocity(&self) -> &[f64] {
-        &self.ctrl
-    }
+    /// robosuite's `set_goal`: updates kp/kd in the variable modes, and sets
+    /// the goal to the velocity block rotated from the current into the
+    /// initial base frame. A wrong length, NaN or infinite entry is an
+    /// error and changes nothing (FIX).
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
-        MobileBaseJointVelocityController::set_goal(self, sim, action)
+        check_values("mobile base action", action, self.control_dim())?;
+        let yaw_now = self.yaw(sim)?;
+        self.apply_goal(action, yaw_now);
+        Ok(())
     }
-    fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
-        MobileBaseJointVelocityController::run_controller(self, sim)
+    fn compute(&mut self, sim: &MjSim, ctrl: &mut [f64]) -> Result<()> {
+        let out = self.run_controller(sim)?;
+        ctrl.copy_from_slice(out);
+        Ok(())
     }
-    fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
-        MobileBaseJointVelocityController::reset_goal(self, sim)
-    }
+    /// Clears the goal and the action-given gains and takes the current
+    /// centre site pose as the initial frame, as if just built.
     fn reset(&mut self, sim: &MjSim) -> Result<()> {
-        MobileBaseJointVelocityController::reset(self, sim)
+        let yaw_now = self.yaw(sim)?;
+        self.goal.fill(0.0);
+        self.has_goal = false;
+        self.kp.clone_from(&self.configured_gains.0);
+        self.kd.clone_from(&self.configured_gains.1);
+        self.initial_yaw = yaw_now;
+        self.current_yaw = yaw_now;
+        self.ctrl.fill(0.0);
+        Ok(())
     }
-}
-
-impl Controller for LegacyMobileBaseJointVelocityController {
-    fn name(&self) -> &'static str {
-        self.inner.name()
+    /// `"JOINT_VELOCITY"`, in both frame conventions (as robosuite).
+    fn name(&self) -> &str {
+        "JOINT_VELOCITY"
     }
-    fn control_dim(&self) -> usize {
-        self.inner.control_dim()
+    fn policy_freq(&self) -> Option<f64> {
+        Some(self.policy_freq)
     }
-    fn control_limits(&self) -> (&[f64], &[f64]) {
-        self.inner.control_limits()
+    /// By impedance mode: `[damping limits, kp limits, input]`, `[kp
+    /// limits, input]` or `input`.
+    fn control_limits(&self) -> Option<(&[f64], &[f64])> {
+        Some((&self.control_limits.0, &self.control_limits.1))
     }
-    fn policy_freq(&self) -> f64 {
-        self.inner.policy_freq()
+    /// The controls of the last substep: the velocity actuators' targets.
+    fn commanded_velocity(&self) -> Option<&[f64]> {
+        Some(&self.ctrl)
     }
-    fn joints(&self) -> &ControlledJoints {
-        &self.inner.joints
-    }
-    fn commanded_velocity(&self) -> &[f64] {
-        &self.inner.ctrl
-    }
-    fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
-        self.inner.set_goal(sim, action)
-    }
-    fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
-        self.inner.run_controller(sim)
-    }
+    /// robosuite's `reset_goal`: the goal becomes the current joint
+    /// velocities (faithful, whatever their units), and the current centre
+    /// site pose becomes the initial frame.
     fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
-        self.inner.reset_goal(sim)
-    }
-    fn reset(&mut self, sim: &MjSim) -> Result<()> {
-        self.inner.reset(sim)
+        let yaw_now = self.yaw(sim)?;
+        self.joints.read_dofs(sim, sim.qvel(), "qvel", &mut self.goal)?;
+        self.has_goal = true;
+        self.initial_yaw = yaw_now;
+        self.current_yaw = yaw_now;
+        Ok(())
     }
 }

@@ -1,4 +1,4 @@
-//! Action scaling (SPEC section 1): robosuite's `Controller.scale_action`.
+//! Action scaling (`docs/behaviour.md` section 1): robosuite's `Controller.scale_action`.
 
 use crate::error::{Error, Result};
 
@@ -59,19 +59,18 @@ impl ScalarOrList {
 }
 
 /// Maps actions from `[input_min, input_max]` to `[output_min, output_max]`
-/// per dimension, clipping the input first: robosuite's `scale_action`.
+/// per dimension, clipping the input first: robosuite's `scale_action`,
+/// `(clip(a, in_min, in_max) - in_centre) * scale + out_centre` with
+/// `scale = |out_max - out_min| / |in_max - in_min|`.
 ///
-/// FIX: `input_max == input_min` in some dimension is a configuration error
-/// (robosuite divides by zero).
+/// FIX (empty input range): `input_max == input_min` in some dimension is
+/// a configuration error (robosuite divides by zero).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActionScaler {
     input_min: Vec<f64>,
     input_max: Vec<f64>,
     output_min: Vec<f64>,
     output_max: Vec<f64>,
-    scale: Vec<f64>,
-    input_centre: Vec<f64>,
-    output_centre: Vec<f64>,
 }
 
 impl ActionScaler {
@@ -83,76 +82,42 @@ impl ActionScaler {
         output_min: &ScalarOrList,
         output_max: &ScalarOrList,
     ) -> Result<Self> {
-        let input_min = input_min.to_vec(n, "input_min")?;
-        let input_max = input_max.to_vec(n, "input_max")?;
-        let output_min = output_min.to_vec(n, "output_min")?;
-        let output_max = output_max.to_vec(n, "output_max")?;
-        for i in 0..n {
-            if input_max[i] == input_min[i] {
-                return Err(Error::Config {
-                    field: "input_max".to_owned(),
-                    reason: format!(
-                        "input_max and input_min are both {} for dimension {i}; the input range must not be empty",
-                        input_max[i]
-                    ),
-                });
-            }
+        let scaler = ActionScaler {
+            input_min: input_min.to_vec(n, "input_min")?,
+            input_max: input_max.to_vec(n, "input_max")?,
+            output_min: output_min.to_vec(n, "output_min")?,
+            output_max: output_max.to_vec(n, "output_max")?,
+        };
+        let inputs = scaler.input_min.iter().zip(&scaler.input_max);
+        if let Some((i, (lo, _))) = inputs.enumerate().find(|(_, (lo, hi))| lo == hi) {
+            return Err(Error::Config {
+                field: "input_max".to_owned(),
+                reason: format!(
+                    "input_max and input_min are both {lo} for dimension {i}; the input range must not be empty"
+                ),
+            });
         }
-        let scale = (0..n)
-            .map(|i| (output_max[i] - output_min[i]).abs() / (input_max[i] - input_min[i]).abs())
-            .collect();
-        let input_centre = (0..n)
-            .map(|i| (input_max[i] + input_min[i]) / 2.0)
-            .collect();
-        let output_centre = (0..n)
-            .map(|i| (output_max[i] + output_min[i]) / 2.0)
-            .collect();
-        Ok(ActionScaler {
-            input_min,
-            input_max,
-            output_min,
-            output_max,
-            scale,
-            input_centre,
-            output_centre,
-        })
+        Ok(scaler)
     }
 
     /// Number of dimensions.
     pub fn dim(&self) -> usize {
-        self.scale.len()
+        self.input_min.len()
     }
 
-    /// Dimension `i` of the scaled action:
-    /// `(clip(a, in_min, in_max) - in_centre) * scale + out_centre`.
-    ///
-    /// # Panics
-    /// When `i >= dim()`; callers index with their own validated dimension.
-    pub fn scale_one(&self, i: usize, a: f64) -> f64 {
-        Dimension {
-            input_min: self.input_min[i],
-            input_max: self.input_max[i],
-            input_centre: self.input_centre[i],
-            scale: self.scale[i],
-            output_centre: self.output_centre[i],
+    /// The scaled action, one value per dimension, into `out`.
+    pub fn scale_into(&self, action: impl Iterator<Item = f64>, out: &mut [f64]) {
+        let inputs = self.input_min.iter().zip(&self.input_max);
+        let outputs = self.output_min.iter().zip(&self.output_max);
+        for ((o, a), ((&in_min, &in_max), (&out_min, &out_max))) in
+            out.iter_mut().zip(action).zip(inputs.zip(outputs))
+        {
+            // robosuite's order of operations, for the same bits.
+            let scale = (out_max - out_min).abs() / (in_max - in_min).abs();
+            let in_centre = (in_max + in_min) / 2.0;
+            let out_centre = (out_max + out_min) / 2.0;
+            *o = (super::clip(a, in_min, in_max) - in_centre) * scale + out_centre;
         }
-        .scale(a)
-    }
-
-    /// Every dimension's scaling, in order (what a loop over all of them
-    /// reads, without indexing).
-    pub(crate) fn dimensions(&self) -> impl Iterator<Item = Dimension> + '_ {
-        let input = self.input_min.iter().zip(&self.input_max);
-        let centres = self.input_centre.iter().zip(&self.output_centre);
-        (input.zip(centres).zip(&self.scale)).map(
-            |(((&input_min, &input_max), (&input_centre, &output_centre)), &scale)| Dimension {
-                input_min,
-                input_max,
-                input_centre,
-                scale,
-                output_centre,
-            },
-        )
     }
 
     /// The input bounds (robosuite's `control_limits`).
@@ -163,24 +128,5 @@ impl ActionScaler {
     /// The output bounds.
     pub fn output_limits(&self) -> (&[f64], &[f64]) {
         (&self.output_min, &self.output_max)
-    }
-}
-
-/// The scaling of one dimension of an [`ActionScaler`].
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Dimension {
-    input_min: f64,
-    input_max: f64,
-    input_centre: f64,
-    scale: f64,
-    output_centre: f64,
-}
-
-impl Dimension {
-    /// `(clip(a, in_min, in_max) - in_centre) * scale + out_centre`.
-    #[inline]
-    pub(crate) fn scale(&self, a: f64) -> f64 {
-        let clipped = super::clip(a, self.input_min, self.input_max);
-        (clipped - self.input_centre) * self.scale + self.output_centre
     }
 }

@@ -1,16 +1,12 @@
 //! The Rust side of the C guard (`csrc/guard.c`): declarations of its
 //! functions and the helper that turns a failed guarded call into an error.
 
-use std::ffi::{c_char, c_int, c_void, CStr};
+use std::ffi::{c_char, c_int, CStr};
 use std::mem::MaybeUninit;
 
 use mujoco_sys::{mjData, mjModel, mjVFS, mjtNum};
 
 use crate::error::{Error, Result};
-
-/// The callback of `mjcg_substeps`: runs between `mj_step1` and `mj_step2`
-/// of substep `substep`; non-zero stops the loop.
-pub(crate) type SubstepFn = unsafe extern "C" fn(ctx: *mut c_void, substep: c_int) -> c_int;
 
 /// Size of the buffers the guard writes MuJoCo's messages into.
 pub(crate) const MSG_LEN: usize = 1024;
@@ -29,6 +25,12 @@ extern "C" {
         len: c_int,
     ) -> c_int;
     pub(crate) fn mjcg_step2(
+        m: *const mjModel,
+        d: *mut mjData,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    pub(crate) fn mjcg_step2_step1(
         m: *const mjModel,
         d: *mut mjData,
         err: *mut c_char,
@@ -83,52 +85,49 @@ extern "C" {
         err: *mut c_char,
         len: c_int,
     ) -> c_int;
-    pub(crate) fn mjcg_substeps(
-        m: *const mjModel,
-        d: *mut mjData,
-        first: c_int,
-        count: c_int,
-        each: SubstepFn,
-        ctx: *mut c_void,
-        done: *mut c_int,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
     pub(crate) fn mjcg_take_warnings(last: *mut c_char, len: c_int) -> c_int;
 }
 
-/// Runs one guarded call. `call` receives the message buffer and its length
-/// and returns the guard's status: 0 = fine, 1 = MuJoCo raised an error,
-/// 2 = fine, with warnings to collect (simulation calls only). Returns
-/// whether there are warnings to collect.
-pub(crate) fn run(
-    name: &'static str,
-    call: impl FnOnce(*mut c_char, c_int) -> c_int,
-) -> Result<bool> {
-    run_status(name, call).map(|status| status == 2)
+/// What a guarded call returns (`MJCG_OK`, `MJCG_ERROR`, `MJCG_WARNINGS`
+/// in `csrc/guard.c`).
+const MJCG_OK: c_int = 0;
+const MJCG_ERROR: c_int = 1;
+const MJCG_WARNINGS: c_int = 2;
+
+/// How a guarded call that did not fail went.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Outcome {
+    /// Nothing to report.
+    Clean,
+    /// MuJoCo warned (simulation calls only): collect the warnings.
+    Warnings,
 }
 
-/// [`run`], for calls with statuses of their own: 1 becomes the error,
-/// any other status is returned.
+/// Runs one guarded call. `call` receives the message buffer and its length
+/// and returns the guard's status; a MuJoCo error becomes [`Error::Mujoco`]
+/// naming `name`.
 ///
 /// The buffer is left uninitialised: the guard writes it only on failure,
 /// so the per-step path pays nothing for it.
-pub(crate) fn run_status(
+pub(crate) fn run(
     name: &'static str,
     call: impl FnOnce(*mut c_char, c_int) -> c_int,
-) -> Result<c_int> {
+) -> Result<Outcome> {
     let mut buf = MaybeUninit::<[c_char; MSG_LEN]>::uninit();
-    let status = call(buf.as_mut_ptr().cast(), MSG_LEN as c_int);
-    if status != 1 {
-        return Ok(status);
+    match call(buf.as_mut_ptr().cast(), MSG_LEN as c_int) {
+        MJCG_OK => Ok(Outcome::Clean),
+        MJCG_WARNINGS => Ok(Outcome::Warnings),
+        status => {
+            debug_assert_eq!(status, MJCG_ERROR);
+            // SAFETY: a guarded call that returns MJCG_ERROR has written a
+            // NUL-terminated message of at most MSG_LEN bytes into `buf`.
+            let message = unsafe { CStr::from_ptr(buf.as_ptr().cast()) };
+            Err(Error::Mujoco {
+                call: name,
+                message: one_line(&message.to_string_lossy()),
+            })
+        }
     }
-    // SAFETY: a guarded call that returns 1 has written a NUL-terminated
-    // message of at most MSG_LEN bytes into `buf`.
-    let message = unsafe { CStr::from_ptr(buf.as_ptr().cast()) };
-    Err(Error::Mujoco {
-        call: name,
-        message: one_line(&message.to_string_lossy()),
-    })
 }
 
 /// The MuJoCo warnings printed (through `mju_warning`) on this thread since

@@ -10,12 +10,12 @@ mod guard;
 mod model;
 mod warnings;
 
-use std::ffi::c_int;
 use std::ops::Deref;
 use std::ptr::{self, NonNull};
 use std::sync::Arc;
 
 use mujoco_sys as sys;
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, UnitQuaternion};
 
 pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel};
 pub use warnings::{Warning, WarningKind};
@@ -78,9 +78,13 @@ pub struct MjSim {
 }
 
 // SAFETY: the mjData is owned by this struct alone and only touched through
-// `&self`/`&mut self`; MuJoCo keeps no thread-affine state in it, and the
-// guard's error handler is thread-local and installed per call, so the sim
-// may move to another thread. It is not Sync (the raw pointer prevents it).
+// `&self`/`&mut self`, and MuJoCo keeps no thread-affine state in it. The
+// model it points to is immutable and shared through `Arc` (MjModel is Send
+// and Sync). The guard's handlers and jump target are thread-local, set
+// for the length of one guarded call on the calling thread and restored
+// before it returns, so nothing ties a sim to the thread that made it: it
+// may move to another thread between calls. It is not Sync (the raw
+// pointer prevents it): one thread at a time uses it.
 unsafe impl Send for MjSim {}
 
 impl Drop for MjSim {
@@ -214,10 +218,10 @@ impl MjSim {
     }
 
     /// Poisons on a MuJoCo error; collects warnings when the guard saw some.
-    fn after_sim_call(&mut self, result: Result<bool>, start_time: f64) -> Result<()> {
+    fn after_sim_call(&mut self, result: Result<guard::Outcome>, start_time: f64) -> Result<()> {
         match result {
-            Ok(false) => Ok(()),
-            Ok(true) => self.collect_warnings(start_time),
+            Ok(guard::Outcome::Clean) => Ok(()),
+            Ok(guard::Outcome::Warnings) => self.collect_warnings(start_time),
             Err(e) => {
                 if let Error::Mujoco { message, .. } = &e {
                     self.poisoned = Some(message.clone());
@@ -263,111 +267,12 @@ impl MjSim {
         self.guarded_sim_call("mj_step2", guard::mjcg_step2)
     }
 
-    /// The control loop's physics: `count` substeps under one guard, each
-    /// `mj_step1`, `each(sim, substep)`, `mj_step2`, with the `mj_step1`
-    /// of one substep run right after the `mj_step2` of the one before (as
-    /// the loop always orders them).
-    ///
-    /// `each` runs between the two halves, with the state `mj_step1` left;
-    /// it reads the sim and writes ctrl, and must not step it. Its error
-    /// stops the loop before that substep's `mj_step2` and is returned; a
-    /// panic in it is carried across the C frames and resumed here. Warnings
-    /// are examined after every substep, as [`step`](Self::step) does.
-    pub(crate) fn run_substeps<F>(&mut self, count: usize, each: F) -> Result<()>
-    where
-        F: FnMut(&mut MjSim, usize) -> Result<()>,
-    {
-        struct Context<F> {
-            sim: *mut MjSim,
-            each: F,
-            /// Simulated time at the start of the last substep begun.
-            time: f64,
-            error: Option<Error>,
-            panic: Option<Box<dyn std::any::Any + Send>>,
-        }
-
-        /// Called by the C loop between `mj_step1` and `mj_step2`.
-        unsafe extern "C" fn each_substep<F>(ctx: *mut std::ffi::c_void, substep: c_int) -> c_int
-        where
-            F: FnMut(&mut MjSim, usize) -> Result<()>,
-        {
-            // SAFETY: `ctx` is the `Context<F>` that `run_substeps` passed
-            // to `mjcg_substeps`, alive and otherwise untouched for the whole
-            // call; `ctx.sim` was taken from its `&mut self` just before, and
-            // the C side leaves the sim's data alone while this runs.
-            let ctx = unsafe { &mut *ctx.cast::<Context<F>>() };
-            // SAFETY: as above.
-            let sim = unsafe { &mut *ctx.sim };
-            ctx.time = sim.time();
-            let each = &mut ctx.each;
-            let substep = usize::try_from(substep).unwrap_or(0);
-            match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| each(sim, substep))) {
-                Ok(Ok(())) => 0,
-                Ok(Err(e)) => {
-                    ctx.error = Some(e);
-                    1
-                }
-                Err(payload) => {
-                    ctx.panic = Some(payload);
-                    1
-                }
-            }
-        }
-
-        self.check_usable()?;
-        let count = c_int::try_from(count).map_err(|_| Error::Config {
-            field: "substeps".to_owned(),
-            reason: format!("{count} substeps per policy step is more than MuJoCo can count"),
-        })?;
-        let mut ctx = Context {
-            sim: ptr::null_mut(),
-            each,
-            time: self.time(),
-            error: None,
-            panic: None,
-        };
-        let (m, d) = (self.model.as_ptr(), self.data.as_ptr());
-        let mut first: c_int = 0;
-        while first < count {
-            // Taken afresh for each call, after the last use of `self`.
-            ctx.sim = self;
-            let mut done = first;
-            let context = ptr::addr_of_mut!(ctx).cast();
-            // SAFETY: valid model and data that belong together; the
-            // callback and its context match (`each_substep::<F>` reads a
-            // `Context<F>`), and the context outlives the call.
-            let status = guard::run_status("mj_step1/mj_step2", |err, len| unsafe {
-                guard::mjcg_substeps(
-                    m,
-                    d,
-                    first,
-                    count,
-                    each_substep::<F>,
-                    context,
-                    &mut done,
-                    err,
-                    len,
-                )
-            });
-            match status {
-                Ok(0) => return Ok(()),
-                Ok(2) => {
-                    self.collect_warnings(ctx.time)?;
-                    first = done;
-                }
-                Ok(_) => {
-                    if let Some(payload) = ctx.panic.take() {
-                        std::panic::resume_unwind(payload);
-                    }
-                    return Err(ctx.error.take().unwrap_or_else(|| Error::Mujoco {
-                        call: "mj_step1/mj_step2",
-                        message: "the substep loop stopped without saying why".to_owned(),
-                    }));
-                }
-                Err(e) => return self.after_sim_call(Err(e), ctx.time),
-            }
-        }
-        Ok(())
+    /// The second half of this step and the first half of the next
+    /// (`mj_step2`, then `mj_step1`) in one guarded call: what the control
+    /// loop runs between two substeps. Warnings of either half are
+    /// reported as [`step`](Self::step) reports them.
+    pub fn step2_step1(&mut self) -> Result<()> {
+        self.guarded_sim_call("mj_step2/mj_step1", guard::mjcg_step2_step1)
     }
 
     /// Recomputes everything derived from the state without integrating
@@ -521,20 +426,24 @@ impl MjSim {
     }
 
     /// World position of site `id` (`data.site_xpos`).
-    pub fn site_xpos(&self, id: usize) -> Result<[f64; 3]> {
+    pub fn site_xpos(&self, id: usize) -> Result<Point3<f64>> {
         let id = self.site_index(id)?;
         let p = &data_array!(self, site_xpos, nsite * 3)[3 * id..3 * id + 3];
-        Ok([p[0], p[1], p[2]])
+        Ok(Point3::new(p[0], p[1], p[2]))
     }
 
-    /// World orientation of site `id` as a row-major 3x3 rotation matrix
-    /// (`data.site_xmat`).
-    pub fn site_xmat(&self, id: usize) -> Result<[f64; 9]> {
+    /// World orientation of site `id` (`data.site_xmat`, which MuJoCo
+    /// stores row-major), as MuJoCo computed it.
+    pub fn site_xmat(&self, id: usize) -> Result<Rotation3<f64>> {
         let id = self.site_index(id)?;
         let r = &data_array!(self, site_xmat, nsite * 9)[9 * id..9 * id + 9];
-        let mut out = [0.0; 9];
-        out.copy_from_slice(r);
-        Ok(out)
+        Ok(Rotation3::from_matrix_unchecked(Matrix3::from_row_slice(r)))
+    }
+
+    /// The pose of site `id` in the world frame (`site_xpos`, `site_xmat`).
+    pub fn site_pose(&self, id: usize) -> Result<Isometry3<f64>> {
+        let rotation = UnitQuaternion::from_rotation_matrix(&self.site_xmat(id)?);
+        Ok(Isometry3::from_parts(self.site_xpos(id)?.into(), rotation))
     }
 
     fn site_index(&self, id: usize) -> Result<usize> {

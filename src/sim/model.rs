@@ -7,6 +7,7 @@ use std::ptr::{self, NonNull};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use mujoco_sys as sys;
+use nalgebra::Vector3;
 
 use super::guard;
 use crate::error::{ElementKind, Error, Result};
@@ -468,10 +469,10 @@ impl MjModel {
     }
 
     /// The axis of joint `id` in its body frame (`jnt_axis`).
-    pub fn joint_axis(&self, id: usize) -> Result<[f64; 3]> {
+    pub fn joint_axis(&self, id: usize) -> Result<Vector3<f64>> {
         let id = self.check_index(ElementKind::Joint, id)?;
         let a = &model_array!(self, jnt_axis, njnt, 3)[3 * id..3 * id + 3];
-        Ok([a[0], a[1], a[2]])
+        Ok(Vector3::new(a[0], a[1], a[2]))
     }
 
     /// The position range of joint `id`, or `None` when it is not limited.

@@ -3,6 +3,7 @@
 
 use mjcontrol::controllers::Controller;
 use mjcontrol::sim::MjSim;
+use mjcontrol::ControlLoop;
 
 pub const ARM7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml");
 pub const ARM_JOINTS: [&str; 7] = [
@@ -17,14 +18,20 @@ pub fn arm_at_home() -> MjSim {
     sim
 }
 
-/// One physics substep driven by `controller`, as SPEC section 6 without
-/// the goal: step1, run_controller, its output into ctrl, step2. Returns
-/// the controller's output.
+/// One physics substep driven by `controller`, as docs/behaviour.md
+/// section 6 without the goal: step1, compute, its output into ctrl,
+/// step2. Returns the controller's output.
 pub fn substep(sim: &mut MjSim, controller: &mut dyn Controller) -> Vec<f64> {
     sim.step1().unwrap();
-    let out = controller.run_controller(sim).unwrap().to_vec();
-    let ids = controller.actuator_ids().to_vec();
+    let mut out = vec![0.0; controller.actuators().len()];
+    controller.compute(sim, &mut out).unwrap();
+    let ids = controller.actuators().to_vec();
     sim.write_ctrl(&ids, &out).unwrap();
     sim.step2().unwrap();
     out
+}
+
+/// A loop of one part.
+pub fn one_part(sim: &MjSim, name: &str, controller: impl Controller) -> ControlLoop {
+    ControlLoop::builder().part(name, controller).build(sim).unwrap()
 }
