@@ -14,7 +14,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::{
-    JointVelocityConfig, JointVelocityController, MobileBaseConfig,
+    Controller, JointVelocityConfig, JointVelocityController, MobileBaseConfig,
     MobileBaseJointVelocityController,
 };
 use mjcontrol::ControlLoop;

@@ -7,7 +7,7 @@
 //! Exits non-zero when tracking is clearly broken.
 
 use anyhow::{bail, Result};
-use mjcontrol::controllers::{Controller, JointVelocityConfig, JointVelocityController};
+use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
@@ -26,11 +26,8 @@ fn main() -> Result<()> {
     sim.reset_to_keyframe("home")?;
     let config = JointVelocityConfig::robosuite_default_json();
     let arm = JointVelocityController::new(&sim, &JOINTS, config)?;
-    let limits: Vec<f64> = arm.joints().ctrl_max.clone();
-    let mut control = ControlLoop::new(
-        &sim,
-        vec![("right".to_owned(), Box::new(arm) as Box<dyn Controller>)],
-    )?;
+    let limits: Vec<f64> = arm.joints().iter().map(|j| j.ctrl_range.1).collect();
+    let mut control = ControlLoop::builder().part("right", arm).build(&sim)?;
 
     let policy_steps = (SECONDS * control.control_freq()).round() as usize;
     let dt_policy = 1.0 / control.control_freq();

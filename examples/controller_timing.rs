@@ -9,7 +9,7 @@
 use std::time::Instant;
 
 use anyhow::Result;
-use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
+use mjcontrol::controllers::{Controller, JointVelocityConfig, JointVelocityController};
 use mjcontrol::sim::MjSim;
 
 const ARM7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml");
@@ -30,7 +30,7 @@ fn main() -> Result<()> {
     let mut sim = MjSim::from_xml_path(ARM7)?;
     let mut arm =
         JointVelocityController::new(&sim, &JOINTS, JointVelocityConfig::robosuite_default_json())?;
-    let actuators = arm.actuator_ids().to_vec();
+    let actuators = arm.actuators().to_vec();
     // What an empty timed region costs, to subtract.
     let timer: Vec<f64> = (0..10_000)
         .map(|_| {
@@ -47,7 +47,7 @@ fn main() -> Result<()> {
         if k % EPISODE == 0 {
             sim.reset_to_keyframe("home")?;
             sim.forward()?;
-            arm.reset();
+            arm.reset(&sim)?;
         }
         let action: [f64; 7] = std::array::from_fn(|i| 0.9 * (0.7 * k as f64 + i as f64).sin());
         let (mut controller, mut physics) = (0.0, 0.0);

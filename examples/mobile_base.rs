@@ -8,9 +8,7 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use anyhow::{bail, Result};
-use mjcontrol::controllers::{
-    yaw_of, Controller, MobileBaseConfig, MobileBaseJointVelocityController,
-};
+use mjcontrol::controllers::{yaw_of, MobileBaseConfig, MobileBaseJointVelocityController};
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
@@ -31,10 +29,7 @@ fn main() -> Result<()> {
     let mut sim = MjSim::from_xml_path(MODEL)?;
     sim.forward()?;
     let base = MobileBaseJointVelocityController::new(&sim, &JOINTS, MobileBaseConfig::default())?;
-    let mut control = ControlLoop::new(
-        &sim,
-        vec![("base".to_owned(), Box::new(base) as Box<dyn Controller>)],
-    )?;
+    let mut control = ControlLoop::builder().part("base", base).build(&sim)?;
     let site = sim.site_id("center")?;
     let pose = |sim: &MjSim| -> Result<(f64, f64, f64)> {
         let p = sim.site_xpos(site)?;

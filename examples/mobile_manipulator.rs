@@ -8,7 +8,7 @@
 
 use anyhow::{bail, Result};
 use mjcontrol::controllers::{
-    yaw_of, Controller, JointVelocityConfig, JointVelocityController, MobileBaseConfig,
+    yaw_of, JointVelocityConfig, JointVelocityController, MobileBaseConfig,
     MobileBaseJointVelocityController,
 };
 use mjcontrol::sim::MjSim;
@@ -35,14 +35,11 @@ fn main() -> Result<()> {
             ..MobileBaseConfig::default()
         },
     )?;
-    let arm_dofs = arm.joints().dofs.clone();
-    let mut control = ControlLoop::new(
-        &sim,
-        vec![
-            ("right".to_owned(), Box::new(arm) as Box<dyn Controller>),
-            ("base".to_owned(), Box::new(base)),
-        ],
-    )?;
+    let arm_dofs: Vec<usize> = arm.joints().iter().map(|j| j.dof).collect();
+    let mut control = ControlLoop::builder()
+        .part("right", arm)
+        .part("base", base)
+        .build(&sim)?;
     let site = sim.site_id("mobilebase0_center")?;
     println!(
         "action layout: right 0..7, base 7..10 ({} values per policy step)",

@@ -121,9 +121,10 @@ impl ControlLoopBuilder {
         if sim.integrator() == Integrator::Rk4 {
             return Err(Error::Incompatible {
                 element: "the model's integrator (RK4)".to_owned(),
-                reason: "the control loop steps with mj_step1/mj_step2, which do not implement RK4; \
+                reason:
+                    "the control loop steps with mj_step1/mj_step2, which do not implement RK4; \
                          use integrator=\"Euler\" or \"implicit\""
-                    .to_owned(),
+                        .to_owned(),
             });
         }
         if self.parts.is_empty() {
@@ -155,7 +156,9 @@ impl ControlLoopBuilder {
             let mut outputs = Vec::with_capacity(controller.actuators().len());
             for &actuator in controller.actuators() {
                 let actuator_name = sim.actuator_name(actuator).map_err(|e| e.in_part(&name))?;
-                let other = parts.iter().find(|p| p.outputs.iter().any(|o| o.actuator == actuator));
+                let other = parts
+                    .iter()
+                    .find(|p| p.outputs.iter().any(|o| o.actuator == actuator));
                 if let Some(other) = other {
                     return Err(invalid(format!(
                         "parts {:?} and {name:?} both drive actuator {actuator_name:?}",
@@ -296,7 +299,9 @@ impl ControlLoop {
     pub fn reset(&mut self, sim: &MjSim) -> Result<()> {
         self.check_model(sim)?;
         for part in &mut self.parts {
-            part.controller.reset(sim).map_err(|e| e.in_part(&part.name))?;
+            part.controller
+                .reset(sim)
+                .map_err(|e| e.in_part(&part.name))?;
         }
         self.policy_steps = 0;
         Ok(())
@@ -358,13 +363,14 @@ impl ControlLoop {
     fn set_goals(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         for part in &mut self.parts {
             let dim = part.controller.control_dim();
-            let slice = action.get(part.offset..part.offset + dim).ok_or_else(|| {
-                Error::WrongLength {
-                    what: "action (the controller's control_dim changed)".to_owned(),
-                    expected: part.offset + dim,
-                    got: action.len(),
-                }
-            });
+            let slice =
+                action
+                    .get(part.offset..part.offset + dim)
+                    .ok_or_else(|| Error::WrongLength {
+                        what: "action (the controller's control_dim changed)".to_owned(),
+                        expected: part.offset + dim,
+                        got: action.len(),
+                    });
             (slice.and_then(|slice| part.controller.set_goal(sim, slice)))
                 .map_err(|e| e.in_part(&part.name))?;
         }

@@ -29,9 +29,9 @@ pub mod trace;
 
 pub use control_loop::{ControlLoop, ControlLoopBuilder};
 pub use error::{ElementKind, Error, Result};
-pub use sim::{MjModel, MjSim};
 /// The nalgebra this crate's geometry (site poses, joint axes) is in.
 pub use nalgebra;
+pub use sim::{MjModel, MjSim};
 
 /// The README's examples, compiled and run as doctests.
 #[cfg(doctest)]

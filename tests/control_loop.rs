@@ -148,8 +148,10 @@ fn bad_actions_run_nothing() {
     let mut sim = arm_at_home();
     let arm =
         JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
-    let mut control = ControlLoop::builder().part("right", arm).build(&sim)
-    .unwrap();
+    let mut control = ControlLoop::builder()
+        .part("right", arm)
+        .build(&sim)
+        .unwrap();
     let qpos = sim.qpos().to_vec();
     assert!(matches!(
         control.policy_step(&mut sim, &[0.0; 6]),
@@ -175,8 +177,10 @@ fn actuators_of_no_part_keep_their_ctrl() {
     let mut sim = arm_at_home();
     let arm = JointVelocityController::new(&sim, &ARM_JOINTS[..6], JointVelocityConfig::default())
         .unwrap();
-    let mut control = ControlLoop::builder().part("right", arm).build(&sim)
-    .unwrap();
+    let mut control = ControlLoop::builder()
+        .part("right", arm)
+        .build(&sim)
+        .unwrap();
     sim.ctrl_mut()[6] = 1.25;
     for _ in 0..3 {
         control.policy_step(&mut sim, &[0.1; 6]).unwrap();
@@ -197,8 +201,10 @@ fn rk4_models_are_rejected() {
     let sim = MjSim::from_xml_str(&xml).unwrap();
     let arm =
         JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
-    let err = ControlLoop::builder().part("right", arm).build(&sim)
-    .unwrap_err();
+    let err = ControlLoop::builder()
+        .part("right", arm)
+        .build(&sim)
+        .unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("RK4") && msg.contains("mj_step1"), "{msg}");
 }
@@ -260,8 +266,7 @@ fn a_mujoco_error_mid_step_comes_back_as_an_error() {
       <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#;
     let mut sim = MjSim::from_xml_str(xml).unwrap();
     let c = JointVelocityController::new(&sim, &["drop"], JointVelocityConfig::default()).unwrap();
-    let mut control = ControlLoop::builder().part("lift", c).build(&sim)
-    .unwrap();
+    let mut control = ControlLoop::builder().part("lift", c).build(&sim).unwrap();
     let err = (0..100).find_map(|_| control.policy_step(&mut sim, &[0.0]).err());
     assert!(
         matches!(&err, Some(Error::Mujoco { message, .. }) if message.contains("Stack overflow")),
@@ -278,9 +283,15 @@ fn a_controller_error_stops_the_step_before_that_substeps_physics() {
     let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
     let mut recorder = Recorder::pendulum(&sim, 1.0);
     recorder.fail_on_run = Some(7);
-    let mut control = ControlLoop::builder().part("p", recorder).build(&sim).unwrap();
+    let mut control = ControlLoop::builder()
+        .part("p", recorder)
+        .build(&sim)
+        .unwrap();
     let err = control.policy_step(&mut sim, &[0.0, 0.0]).unwrap_err();
-    assert!(matches!(&err, Error::InPart { part, .. } if part == "p"), "{err:?}");
+    assert!(
+        matches!(&err, Error::InPart { part, .. } if part == "p"),
+        "{err:?}"
+    );
     assert!(err.chain().contains("told to fail on run 7"), "{err}");
     // Substeps 0..6 ran whole (mj_step2 advances time); substep 7 stopped
     // between mj_step1 and mj_step2.
@@ -294,7 +305,10 @@ fn a_panicking_controller_panics_the_caller_and_leaves_the_sim_usable() {
     let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
     let mut recorder = Recorder::pendulum(&sim, 1.0);
     recorder.panic_on_run = Some(3);
-    let mut control = ControlLoop::builder().part("p", recorder).build(&sim).unwrap();
+    let mut control = ControlLoop::builder()
+        .part("p", recorder)
+        .build(&sim)
+        .unwrap();
     // The panic unwinds through the loop (no C frame is in between).
     let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         control.policy_step(&mut sim, &[0.0, 0.0])
@@ -322,8 +336,10 @@ fn warnings_mid_step_are_tallied_and_the_step_goes_on() {
     </mujoco>"#;
     let mut sim = MjSim::from_xml_str(xml).unwrap();
     let recorder = Recorder::new(&sim, "slide", 0.5);
-    let mut control =
-        ControlLoop::builder().part("box", recorder).build(&sim).unwrap();
+    let mut control = ControlLoop::builder()
+        .part("box", recorder)
+        .build(&sim)
+        .unwrap();
     assert_eq!(control.substeps(), 25);
     let mut runs = 0;
     for _ in 0..2 {
@@ -347,7 +363,10 @@ fn a_guarded_mujoco_call_inside_a_controller_runs_between_the_loops_calls() {
     let mut sim = MjSim::from_xml_path(PENDULUM).unwrap();
     let mut recorder = Recorder::pendulum(&sim, 1.0);
     recorder.mass = Some(vec![0.0; 1]);
-    let mut control = ControlLoop::builder().part("p", recorder).build(&sim).unwrap();
+    let mut control = ControlLoop::builder()
+        .part("p", recorder)
+        .build(&sim)
+        .unwrap();
     control.policy_step(&mut sim, &[0.0, 0.0]).unwrap();
     control.policy_step(&mut sim, &[0.0, 0.0]).unwrap();
     assert!((sim.time() - 0.1).abs() < 1e-12);
@@ -441,7 +460,10 @@ fn outputs_are_clipped_as_numpy_does_and_a_nan_writes_no_ctrl() {
     let mut sim = arm_at_home();
     let mut control = ControlLoop::builder()
         .part("inf", Recorder::new(&sim, "joint1", f64::INFINITY))
-        .part("minus_inf", Recorder::new(&sim, "joint2", f64::NEG_INFINITY))
+        .part(
+            "minus_inf",
+            Recorder::new(&sim, "joint2", f64::NEG_INFINITY),
+        )
         .build(&sim)
         .unwrap();
     control.policy_step(&mut sim, &[0.0; 4]).unwrap();
@@ -461,7 +483,11 @@ fn outputs_are_clipped_as_numpy_does_and_a_nan_writes_no_ctrl() {
         "{err:?}"
     );
     assert!(err.chain().starts_with("part \"bad\": "), "{}", err.chain());
-    assert_eq!(sim.ctrl(), &[0.5; 7], "the good part's ctrl was not written either");
+    assert_eq!(
+        sim.ctrl(),
+        &[0.5; 7],
+        "the good part's ctrl was not written either"
+    );
 }
 
 #[test]

@@ -6,8 +6,7 @@ mod common;
 use common::{arm_at_home, substep, ARM7, ARM_JOINTS};
 use mjcontrol::controllers::{
     Controller, Interpolation, JointSet, JointVelocityConfig, JointVelocityController,
-    LinearInterpolator, PidGains,
-    ScalarOrList, VelocityLimits,
+    LinearInterpolator, PidGains, ScalarOrList, VelocityLimits,
 };
 use mjcontrol::sim::MjSim;
 use mjcontrol::{ControlLoop, Error};
@@ -29,7 +28,6 @@ fn pendulum_controller(sim: &MjSim, config: JointVelocityConfig) -> JointVelocit
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + b.abs())
 }
-
 
 /// Each joint's integrated error (robosuite's `summed_err`).
 fn summed_err(c: &JointVelocityController) -> Vec<f64> {
@@ -76,13 +74,23 @@ fn scalar_kp_scales_with_the_actuator_range_and_a_list_does_not() {
 fn built_from_actuator_names_equals_built_from_joint_names() {
     let sim = arm_at_home();
     let actuators: Vec<String> = (1..=7).map(|i| format!("torq_j{i}")).collect();
-    let by_actuator =
-        JointVelocityController::with_joints(&sim, JointSet::from_actuator_names(&sim, &actuators).unwrap(), JointVelocityConfig::default())
-            .unwrap();
+    let by_actuator = JointVelocityController::with_joints(
+        &sim,
+        JointSet::from_actuator_names(&sim, &actuators).unwrap(),
+        JointVelocityConfig::default(),
+    )
+    .unwrap();
     let by_joint =
         JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
     assert_eq!(by_actuator.joints(), by_joint.joints());
-    assert_eq!(by_joint.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ARM_JOINTS);
+    assert_eq!(
+        by_joint
+            .joints()
+            .iter()
+            .map(|j| j.name.as_str())
+            .collect::<Vec<_>>(),
+        ARM_JOINTS
+    );
 }
 
 #[test]
@@ -236,8 +244,10 @@ fn gravity_compensation_holds_the_arm_at_home() {
             ..JointVelocityConfig::robosuite_default_json()
         };
         let arm = JointVelocityController::new(&sim, &ARM_JOINTS, config).unwrap();
-        let mut control = ControlLoop::builder().part("right", arm).build(&sim)
-        .unwrap();
+        let mut control = ControlLoop::builder()
+            .part("right", arm)
+            .build(&sim)
+            .unwrap();
         assert_eq!(control.substeps(), 25);
         for _ in 0..40 {
             control.policy_step(&mut sim, &[0.0; 7]).unwrap();
@@ -263,8 +273,10 @@ fn a_constant_goal_is_tracked_on_every_joint() {
     let mut sim = arm_at_home();
     let config = JointVelocityConfig::robosuite_default_json();
     let arm = JointVelocityController::new(&sim, &ARM_JOINTS, config).unwrap();
-    let mut control = ControlLoop::builder().part("right", arm).build(&sim)
-    .unwrap();
+    let mut control = ControlLoop::builder()
+        .part("right", arm)
+        .build(&sim)
+        .unwrap();
     // Outputs ±0.5 rad/s: action a gives 0.5 a rad/s.
     let action = [0.4, -0.3, 0.5, 0.3, -0.6, 0.4, 0.8];
     for _ in 0..20 {
@@ -414,7 +426,10 @@ fn without_a_goal_the_centre_of_the_output_range_is_used() {
     arm.reset(&sim).unwrap();
     assert_eq!(arm.goal(), None);
     assert_eq!(summed_err(&arm), [0.0; 7]);
-    assert!(arm.pids().iter().all(|p| p.state().error_changes.is_empty()));
+    assert!(arm
+        .pids()
+        .iter()
+        .all(|p| p.state().error_changes.is_empty()));
 }
 
 #[test]
@@ -520,9 +535,12 @@ fn unusable_joints_and_actuators_are_construction_errors() {
     let msg = build(&["idle"]);
     assert!(msg.contains("no actuator"), "{msg}");
     // Naming the actuator resolves the ambiguity.
-    let c =
-        JointVelocityController::with_joints(&sim, JointSet::from_actuator_names(&sim, &["second"]).unwrap(), JointVelocityConfig::default())
-            .unwrap();
+    let c = JointVelocityController::with_joints(
+        &sim,
+        JointSet::from_actuator_names(&sim, &["second"]).unwrap(),
+        JointVelocityConfig::default(),
+    )
+    .unwrap();
     assert_eq!(c.actuators(), &[3]);
 }
 

@@ -9,9 +9,9 @@ use mjcontrol::controllers::{
     yaw_of, BaseFrame, Controller, ImpedanceMode, JointSet, JointVelocityConfig,
     JointVelocityController, MobileBaseConfig, MobileBaseJointVelocityController,
 };
-use nalgebra::{Matrix3, Rotation3};
 use mjcontrol::sim::MjSim;
 use mjcontrol::{ControlLoop, Error};
+use nalgebra::{Matrix3, Rotation3};
 
 const BASE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/mobile_base.xml");
 const LEGACY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/mobile_base_legacy.xml");
@@ -86,8 +86,10 @@ fn output_maps_the_goal_onto_the_ctrlrange_and_the_loop_clips() {
     let out = base.run_controller(&sim).unwrap().to_vec();
     // (hi + lo)/2 + (hi - lo)/2 * goal: [-1, 1], [-1, 1], [-0.5, 1.5]
     assert_eq!(out, vec![0.4, -2.0, 0.5 + 1.0 * 0.5]);
-    let mut control = ControlLoop::builder().part("base", base).build(&sim)
-    .unwrap();
+    let mut control = ControlLoop::builder()
+        .part("base", base)
+        .build(&sim)
+        .unwrap();
     control.policy_step(&mut sim, &[0.4, -2.0, 0.5]).unwrap();
     assert_eq!(sim.ctrl(), &[0.4, -1.0, 1.0], "the loop clips to ctrlrange");
 }
@@ -244,8 +246,10 @@ fn variable_impedance_modes_update_the_gains_and_drive_the_base() {
         assert_eq!(hi[dim - 1], 1.0);
 
         let base = MobileBaseJointVelocityController::new(&sim, &BASE_JOINTS, config).unwrap();
-        let mut control = ControlLoop::builder().part("base", base).build(&sim)
-        .unwrap();
+        let mut control = ControlLoop::builder()
+            .part("base", base)
+            .build(&sim)
+            .unwrap();
         for _ in 0..20 {
             control.policy_step(&mut sim, &action).unwrap();
         }
@@ -364,9 +368,10 @@ fn construction_errors_are_clear() {
     );
 
     let legacy_sim = load(LEGACY);
-    let err = MobileBaseJointVelocityController::new(&legacy_sim, &BASE_JOINTS[..2], legacy_config())
-    .unwrap_err()
-    .to_string();
+    let err =
+        MobileBaseJointVelocityController::new(&legacy_sim, &BASE_JOINTS[..2], legacy_config())
+            .unwrap_err()
+            .to_string();
     assert!(err.contains("exactly 3 joints"), "{err}");
     // Not reversed, two joints are fine.
     MobileBaseJointVelocityController::new(&sim, &BASE_JOINTS[..2], legacy_config()).unwrap();

@@ -40,7 +40,10 @@ fn loads_from_path_and_from_string_identically() {
         assert_eq!(sim.joint_type(0).unwrap(), JointType::Hinge);
         assert_eq!(sim.actuator_ctrlrange(0).unwrap(), Some((-20.0, 20.0)));
         assert_eq!(sim.actuator_joint(0).unwrap(), Some(0));
-        assert_eq!(sim.joint_axis(0).unwrap(), mjcontrol::nalgebra::Vector3::y());
+        assert_eq!(
+            sim.joint_axis(0).unwrap(),
+            mjcontrol::nalgebra::Vector3::y()
+        );
     }
 }
 

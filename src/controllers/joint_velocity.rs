@@ -17,7 +17,8 @@ pub struct VelocityLimits {
 }
 
 /// Goal interpolation: robosuite's `interpolation` setting.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Interpolation {
     /// robosuite's `"linear"`: a [`LinearInterpolator`].
     Linear,
@@ -25,7 +26,8 @@ pub enum Interpolation {
 
 /// Configuration of a [`JointVelocityController`]: the keyword arguments of
 /// robosuite's `JointVelocityController`, with its defaults.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct JointVelocityConfig {
     /// `input_max` (default 1).
     pub input_max: ScalarOrList,
@@ -44,6 +46,7 @@ pub struct JointVelocityConfig {
     /// `velocity_limits` (default none).
     pub velocity_limits: Option<VelocityLimits>,
     /// `interpolation` (default none).
+    #[serde(deserialize_with = "deserialize_interpolation")]
     pub interpolation: Option<Interpolation>,
     /// `ramp_ratio` of the interpolator (default 0.2).
     pub ramp_ratio: f64,
@@ -234,7 +237,10 @@ impl JointVelocityController {
             interpolator,
             use_torque_compensation: config.use_torque_compensation,
             policy_freq: config.policy_freq,
-            pids: kp.iter().map(|&k| Pid::new(PidGains::robosuite(k))).collect(),
+            pids: kp
+                .iter()
+                .map(|&k| Pid::new(PidGains::robosuite(k)))
+                .collect(),
             goal: vec![0.0; n],
             has_goal: false,
             target: vec![0.0; n],
@@ -420,4 +426,51 @@ impl Controller for JointVelocityController {
             None => Ok(()),
         }
     }
+}
+
+// serde: how config files (`crate::config`) spell these values.
+
+impl serde::Serialize for VelocityLimits {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serde::Serialize::serialize(&(&self.min, &self.max), serializer)
+    }
+}
+
+/// Reads robosuite's `[min, max]`.
+impl<'de> serde::Deserialize<'de> for VelocityLimits {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let super::scaling::MinMax(min, max) = serde::Deserialize::deserialize(deserializer)?;
+        Ok(VelocityLimits { min, max })
+    }
+}
+
+/// robosuite's `interpolation`: `"linear"`, or `null` or `"null"` (robosuite
+/// writes both) for none.
+fn deserialize_interpolation<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<Option<Interpolation>, D::Error> {
+    struct Visitor;
+    impl<'de> serde::de::Visitor<'de> for Visitor {
+        type Value = Option<Interpolation>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("\"linear\", null or \"null\"")
+        }
+        fn visit_none<E>(self) -> Result<Self::Value, E> {
+            Ok(None)
+        }
+        fn visit_unit<E>(self) -> Result<Self::Value, E> {
+            Ok(None)
+        }
+        fn visit_some<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+            d.deserialize_any(self)
+        }
+        fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+            match v {
+                "linear" => Ok(Some(Interpolation::Linear)),
+                "null" => Ok(None),
+                other => Err(E::invalid_value(serde::de::Unexpected::Str(other), &self)),
+            }
+        }
+    }
+    deserializer.deserialize_option(Visitor)
 }

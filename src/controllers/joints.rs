@@ -191,7 +191,13 @@ impl JointSet {
     /// `out`, one per joint. A NaN or infinite value is an error naming the
     /// joint (`out` may then be partly written); so is a sim of another
     /// model.
-    pub fn read_dofs(&self, sim: &MjSim, values: &[f64], what: &str, out: &mut [f64]) -> Result<()> {
+    pub fn read_dofs(
+        &self,
+        sim: &MjSim,
+        values: &[f64],
+        what: &str,
+        out: &mut [f64],
+    ) -> Result<()> {
         self.check_model(sim)?;
         for (o, joint) in out.iter_mut().zip(&self.joints) {
             *o = values.get(joint.dof).copied().unwrap_or(f64::NAN);

@@ -12,7 +12,8 @@ use crate::sim::MjSim;
 
 /// robosuite's `impedance_mode` of the mobile base controller: which gains
 /// are part of the action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ImpedanceMode {
     /// `"fixed"`: the action is `[vel(n)]`.
     Fixed,
@@ -72,7 +73,8 @@ impl FromStr for ImpedanceMode {
 /// Configuration of the mobile base controller: the keyword arguments of
 /// robosuite's `MobileBaseJointVelocityController`, with its defaults, plus
 /// the frame site and the frame convention.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct MobileBaseConfig {
     /// `input_max` (default 1); validated, not applied (faithful).
     pub input_max: ScalarOrList,
@@ -89,13 +91,16 @@ pub struct MobileBaseConfig {
     /// `impedance_mode` (default fixed).
     pub impedance_mode: ImpedanceMode,
     /// `kp_limits` (default `[0, 300]`): the clip of action-given kp.
+    #[serde(deserialize_with = "super::scaling::deserialize_min_max")]
     pub kp_limits: (ScalarOrList, ScalarOrList),
     /// `damping_ratio_limits` (default `[0, 100]`).
+    #[serde(deserialize_with = "super::scaling::deserialize_min_max")]
     pub damping_ratio_limits: (ScalarOrList, ScalarOrList),
     /// `policy_freq` in Hz (default 20).
     pub policy_freq: f64,
     /// `qpos_limits` (default none): validated and kept; robosuite stores
     /// them and never applies them.
+    #[serde(deserialize_with = "super::scaling::deserialize_opt_min_max")]
     pub qpos_limits: Option<(ScalarOrList, ScalarOrList)>,
     /// robosuite's `naming_prefix` (default empty): the frame site is
     /// `"{naming_prefix}center"` unless [`center_site`](Self::center_site)
@@ -104,7 +109,9 @@ pub struct MobileBaseConfig {
     /// An explicit frame site name, overriding the prefix convention.
     pub center_site: Option<String>,
     /// The frame convention: robosuite's `JOINT_VELOCITY` (standard,
-    /// the default) or `JOINT_VELOCITY_LEGACY`.
+    /// the default) or `JOINT_VELOCITY_LEGACY`. Not a key of the part: the
+    /// part's `"type"` decides it.
+    #[serde(skip)]
     pub frame: BaseFrame,
 }
 
@@ -266,7 +273,9 @@ impl MobileBaseJointVelocityController {
         let reversed = match config.frame {
             BaseFrame::Standard => false,
             BaseFrame::Legacy => {
-                let forward = joints.iter().find(|j| j.name.contains("joint_mobile_forward"));
+                let forward = joints
+                    .iter()
+                    .find(|j| j.name.contains("joint_mobile_forward"));
                 match forward {
                     Some(j) => sim.joint_axis(j.id)? == Vector3::y(),
                     None => false,
@@ -540,7 +549,8 @@ impl Controller for MobileBaseJointVelocityController {
     /// site pose becomes the initial frame.
     fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
         let yaw_now = self.yaw(sim)?;
-        self.joints.read_dofs(sim, sim.qvel(), "qvel", &mut self.goal)?;
+        self.joints
+            .read_dofs(sim, sim.qvel(), "qvel", &mut self.goal)?;
         self.has_goal = true;
         self.initial_yaw = yaw_now;
         self.current_yaw = yaw_now;

@@ -105,7 +105,11 @@ mod tests {
 
     #[test]
     fn one_command_from_one_error() {
-        let mut pid = Pid::new(PidGains { p: 2.0, i: 0.5, d: 10.0 });
+        let mut pid = Pid::new(PidGains {
+            p: 2.0,
+            i: 0.5,
+            d: 10.0,
+        });
         // Error 1 from rest: Δe = 1, Σe = 1.
         assert_eq!(pid.compute(1.0, false), 2.0 + 0.5 + 10.0);
         // Error 3, integral held: Δe = 2 (window mean 1.5), Σe stays 1.

@@ -130,3 +130,122 @@ impl ActionScaler {
         (&self.output_min, &self.output_max)
     }
 }
+
+// serde: how config files (`crate::config`) spell these values.
+
+impl serde::Serialize for ScalarOrList {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            ScalarOrList::Scalar(v) => serializer.serialize_f64(*v),
+            ScalarOrList::List(list) => serde::Serialize::serialize(list, serializer),
+        }
+    }
+}
+
+/// Reads `3` or `[1, 2, 3]`; anything else is an error that says so.
+impl<'de> serde::Deserialize<'de> for ScalarOrList {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Number(f64);
+        impl<'de> serde::Deserialize<'de> for Number {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                d.deserialize_any(NumberVisitor).map(Number)
+            }
+        }
+        struct NumberVisitor;
+        impl serde::de::Visitor<'_> for NumberVisitor {
+            type Value = f64;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<f64, E> {
+                Ok(v)
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<f64, E> {
+                Ok(v as f64)
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<f64, E> {
+                Ok(v as f64)
+            }
+        }
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = ScalarOrList;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or a list of numbers")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<ScalarOrList, E> {
+                Ok(ScalarOrList::Scalar(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<ScalarOrList, E> {
+                Ok(ScalarOrList::Scalar(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<ScalarOrList, E> {
+                Ok(ScalarOrList::Scalar(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<ScalarOrList, A::Error> {
+                let mut list = Vec::with_capacity(seq.size_hint().unwrap_or(0));
+                while let Some(Number(v)) = seq.next_element()? {
+                    list.push(v);
+                }
+                Ok(ScalarOrList::List(list))
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
+}
+
+/// A `[min, max]` pair as config files spell it (robosuite's
+/// `velocity_limits`, `kp_limits`, ...), each bound a number or a list.
+pub(crate) struct MinMax(pub ScalarOrList, pub ScalarOrList);
+
+impl<'de> serde::Deserialize<'de> for MinMax {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = MinMax;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("[min, max]")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<MinMax, A::Error> {
+                use serde::de::Error as _;
+                let min = seq
+                    .next_element()?
+                    .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+                let max = seq
+                    .next_element()?
+                    .ok_or_else(|| A::Error::invalid_length(1, &self))?;
+                let mut len = 2;
+                while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    len += 1;
+                }
+                if len > 2 {
+                    return Err(A::Error::invalid_length(len, &self));
+                }
+                Ok(MinMax(min, max))
+            }
+        }
+        deserializer.deserialize_seq(Visitor)
+    }
+}
+
+/// serde `deserialize_with` for a `[min, max]` pair.
+pub(crate) fn deserialize_min_max<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<(ScalarOrList, ScalarOrList), D::Error> {
+    let MinMax(min, max) = serde::Deserialize::deserialize(deserializer)?;
+    Ok((min, max))
+}
+
+/// serde `deserialize_with` for an optional `[min, max]` pair (`null`: none).
+pub(crate) fn deserialize_opt_min_max<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<Option<(ScalarOrList, ScalarOrList)>, D::Error> {
+    let pair: Option<MinMax> = serde::Deserialize::deserialize(deserializer)?;
+    Ok(pair.map(|MinMax(min, max)| (min, max)))
+}

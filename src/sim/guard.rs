@@ -167,3 +167,86 @@ fn one_line(text: &str) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use std::ffi::c_char;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use mujoco_sys as sys;
+
+    use crate::{Error, MjSim};
+
+    /// Fails in mj_step once the two boxes touch: too small a stack.
+    const OVERFLOWS: &str = r#"<mujoco><size nstack="200"/>
+      <worldbody><geom type="plane" size="5 5 0.1"/>
+        <body pos="0 0 0.5"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+        <body pos="0.05 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+      </worldbody></mujoco>"#;
+
+    static USER_ERRORS: AtomicUsize = AtomicUsize::new(0);
+    static THREAD_ERRORS: AtomicUsize = AtomicUsize::new(0);
+
+    unsafe extern "C" fn user_error(_: *const c_char) {
+        USER_ERRORS.fetch_add(1, Ordering::SeqCst);
+    }
+
+    unsafe extern "C" fn thread_error(_: *const c_char) {
+        THREAD_ERRORS.fetch_add(1, Ordering::SeqCst);
+    }
+
+    fn thread_handler() -> Option<unsafe extern "C" fn(*const c_char)> {
+        // SAFETY: reads this thread's handler pointer; no other effect.
+        unsafe { sys::_mjPRIVATE__get_tls_error_fn() }
+    }
+
+    /// Raises a MuJoCo error outside any guarded call.
+    fn raise_outside_a_guard() {
+        // SAFETY: a NUL-terminated message without format directives; with
+        // a handler installed (this test's), mju_error returns.
+        unsafe { sys::mju_error(c"raised by the test".as_ptr()) }
+    }
+
+    /// Steps until the stack overflows inside a guarded call.
+    fn fail_inside_a_guard() {
+        let mut sim = MjSim::from_xml_str(OVERFLOWS).unwrap();
+        let err = (0..2000).find_map(|_| sim.step().err());
+        assert!(matches!(err, Some(Error::Mujoco { .. })), "{err:?}");
+    }
+
+    #[test]
+    fn outside_a_guarded_call_mujocos_error_handling_is_as_before() {
+        std::thread::spawn(|| {
+            // A fresh thread: MuJoCo's default (no thread handler), and so
+            // it stays through the crate's calls, failed ones included.
+            assert!(thread_handler().is_none());
+            fail_inside_a_guard();
+            assert!(thread_handler().is_none());
+
+            // A user's own thread handler: left in place, not called for
+            // errors inside guarded calls, called for errors outside.
+            // SAFETY: installs a handler that only counts and returns.
+            unsafe { sys::_mjPRIVATE__set_tls_error_fn(Some(thread_error)) };
+            fail_inside_a_guard();
+            assert!(thread_handler().is_some());
+            assert_eq!(THREAD_ERRORS.load(Ordering::SeqCst), 0);
+            raise_outside_a_guard();
+            assert_eq!(THREAD_ERRORS.load(Ordering::SeqCst), 1);
+            // SAFETY: back to MuJoCo's default for this thread.
+            unsafe { sys::_mjPRIVATE__set_tls_error_fn(None) };
+
+            // A user's global mju_user_error: the same.
+            // SAFETY: a handler that only counts and returns; no other test
+            // raises MuJoCo errors outside a guard, where it would be called.
+            unsafe { sys::mju_user_error = Some(user_error) };
+            fail_inside_a_guard();
+            assert_eq!(USER_ERRORS.load(Ordering::SeqCst), 0);
+            raise_outside_a_guard();
+            assert_eq!(USER_ERRORS.load(Ordering::SeqCst), 1);
+            // SAFETY: as above.
+            unsafe { sys::mju_user_error = None };
+        })
+        .join()
+        .unwrap();
+    }
+}

@@ -33,5 +33,8 @@ pub fn substep(sim: &mut MjSim, controller: &mut dyn Controller) -> Vec<f64> {
 
 /// A loop of one part.
 pub fn one_part(sim: &MjSim, name: &str, controller: impl Controller) -> ControlLoop {
-    ControlLoop::builder().part(name, controller).build(sim).unwrap()
+    ControlLoop::builder()
+        .part(name, controller)
+        .build(sim)
+        .unwrap()
 }
