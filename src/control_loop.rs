@@ -134,19 +134,7 @@ impl ControlLoopBuilder {
             Some(hz) => hz,
             None => common_policy_freq(&self.parts)?,
         };
-        if !(control_freq.is_finite() && control_freq > 0.0) {
-            return Err(invalid(format!(
-                "control frequency {control_freq} Hz is not a positive number"
-            )));
-        }
-        // robosuite: int(control_timestep / model_timestep), in f64.
-        let substeps = ((1.0 / control_freq) / sim.timestep()).floor();
-        if substeps < 1.0 {
-            return Err(invalid(format!(
-                "{control_freq} Hz is faster than the physics ({} Hz); a policy step needs at least one physics step",
-                1.0 / sim.timestep()
-            )));
-        }
+        let substeps = substeps_per_policy_step(control_freq, sim.timestep())?;
         let mut parts: Vec<Part> = Vec::with_capacity(self.parts.len());
         let mut offset = 0;
         for (name, controller) in self.parts {
@@ -185,11 +173,59 @@ impl ControlLoopBuilder {
             parts,
             model_id: sim.id(),
             control_freq,
-            substeps: substeps as usize,
+            substeps,
             action_dim: offset,
             policy_steps: 0,
         })
     }
+}
+
+/// Most physics substeps a policy step may take (a policy step of 1000 s at
+/// MuJoCo's default 2 ms timestep is 500,000).
+pub const MAX_SUBSTEPS: usize = 1_000_000;
+
+/// robosuite's `int(control_timestep / model_timestep)`, computed in f64 as
+/// robosuite does; a rate that is not a whole number of substeps (robosuite
+/// floors it silently), faster than the physics, or beyond
+/// [`MAX_SUBSTEPS`] is an error naming the valid rates nearby.
+fn substeps_per_policy_step(control_freq: f64, timestep: f64) -> Result<usize> {
+    let invalid = |reason: String| Err(Error::InvalidLoop { reason });
+    if !(timestep.is_finite() && timestep > 0.0) {
+        return invalid(format!(
+            "the model's timestep is {timestep}; set <option timestep=\"...\"> to a positive number of seconds"
+        ));
+    }
+    if !(control_freq.is_finite() && control_freq > 0.0) {
+        return invalid(format!(
+            "control frequency {control_freq} Hz is not a positive number"
+        ));
+    }
+    let physics = 1.0 / timestep;
+    let exact = (1.0 / control_freq) / timestep;
+    let substeps = exact.floor();
+    let rate = |n: f64| physics / n;
+    if substeps < 1.0 {
+        return invalid(format!(
+            "{control_freq} Hz is faster than the physics ({physics} Hz); a policy step needs at least one physics step"
+        ));
+    }
+    if substeps > MAX_SUBSTEPS as f64 {
+        return invalid(format!(
+            "{control_freq} Hz makes {substeps:e} physics steps per policy step, more than {MAX_SUBSTEPS}; the slowest rate is {} Hz",
+            rate(MAX_SUBSTEPS as f64)
+        ));
+    }
+    // Floored by robosuite; a whole number but for rounding is fine.
+    if (exact - exact.round()).abs() > 1e-9 * exact {
+        return invalid(format!(
+            "{control_freq} Hz is not a whole number of physics steps ({exact:.4} steps of {timestep} s); \
+             the nearest rates that are: {} Hz ({substeps} steps) and {} Hz ({} steps)",
+            rate(substeps),
+            rate(substeps + 1.0),
+            substeps + 1.0,
+        ));
+    }
+    Ok(substeps as usize)
 }
 
 /// The `policy_freq` the parts agree on (parts without one do not count).

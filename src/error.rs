@@ -263,35 +263,21 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Fails unless `values` has `expected` entries, all finite: the check of
 /// every action and ctrl vector that enters the crate.
-///
-/// Inlined, so that on the per-substep path the passing case is one loop
-/// without a branch per value (`&`, not `&&`) and no call; the error is
-/// built out of line.
-#[inline]
 pub(crate) fn check_values(what: &str, values: &[f64], expected: usize) -> Result<()> {
-    if values.len() == expected && values.iter().fold(true, |ok, v| ok & v.is_finite()) {
-        Ok(())
-    } else {
-        Err(values_error(what, values, expected))
-    }
-}
-
-/// What is wrong with `values` (see [`check_values`]).
-#[cold]
-#[inline(never)]
-fn values_error(what: &str, values: &[f64], expected: usize) -> Error {
     if values.len() != expected {
-        return Error::WrongLength {
+        return Err(Error::WrongLength {
             what: what.to_owned(),
             expected,
             got: values.len(),
-        };
+        });
     }
-    let index = values.iter().position(|v| !v.is_finite()).unwrap_or(0);
-    Error::NonFinite {
-        what: what.to_owned(),
-        index,
-        value: values.get(index).copied().unwrap_or(f64::NAN),
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(Error::NonFinite {
+            what: what.to_owned(),
+            index,
+            value: values[index],
+        }),
     }
 }
 

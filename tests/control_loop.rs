@@ -130,17 +130,45 @@ fn goals_once_per_policy_step_controls_every_substep_clipped() {
 }
 
 #[test]
-fn the_substep_count_is_floored_in_f64() {
+fn rates_that_are_not_a_whole_number_of_substeps_are_errors_naming_valid_ones() {
     let sim = arm_at_home();
-    let arm =
-        JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default()).unwrap();
-    let control = ControlLoop::builder()
-        .part("right", arm)
-        .control_freq(30.0)
+    let arm = || JointVelocityController::new(&sim, &ARM_JOINTS, JointVelocityConfig::default());
+    let at = |hz: f64| {
+        ControlLoop::builder()
+            .part("right", arm().unwrap())
+            .control_freq(hz)
+            .build(&sim)
+    };
+    // (1/30) / 0.002 = 16.67: robosuite floors it to 16 silently.
+    let msg = at(30.0).unwrap_err().to_string();
+    assert!(
+        msg.contains("31.25 Hz (16 steps)") && msg.contains("29.41176470588235 Hz (17 steps)"),
+        "{msg}"
+    );
+    // 25 and 50 substeps, exactly as robosuite computes them in f64.
+    assert_eq!(at(20.0).unwrap().substeps(), 25);
+    assert_eq!(at(10.0).unwrap().substeps(), 50);
+    // Too slow to count (an earlier version overflowed): an error, at once.
+    let msg = at(1e-9).unwrap_err().to_string();
+    assert!(msg.contains("more than 1000000"), "{msg}");
+    for bad in [0.0, -20.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(at(bad), Err(Error::InvalidLoop { .. })), "{bad}");
+    }
+}
+
+#[test]
+fn a_model_without_a_positive_timestep_is_refused_when_the_loop_is_built() {
+    let xml = std::fs::read_to_string(PENDULUM)
+        .unwrap()
+        .replace("timestep=\"0.001\"", "timestep=\"0\"");
+    assert!(xml.contains("timestep=\"0\""));
+    let sim = MjSim::from_xml_str(&xml).unwrap();
+    let msg = ControlLoop::builder()
+        .part("p", Recorder::pendulum(&sim, 0.0))
         .build(&sim)
-        .unwrap();
-    // (1/30) / 0.002 = 16.67 -> 16
-    assert_eq!(control.substeps(), 16);
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("timestep is 0"), "{msg}");
 }
 
 #[test]

@@ -117,7 +117,7 @@ fn first_substep_torque_is_the_derivative_kick() {
     assert!(!c.saturated());
 }
 
-/// Torques over many substeps against the closed form of SPEC 2, with the
+/// Torques over many substeps against the closed form of docs/behaviour.md section 2, with the
 /// errors read from the simulator before each substep.
 #[test]
 fn derivative_term_is_the_five_substep_ring_buffer_mean() {
@@ -630,4 +630,38 @@ fn a_controller_refuses_another_models_sim() {
     // A sim sharing the model is fine.
     let shared = MjSim::new(arm_sim.model().clone()).unwrap();
     arm.run_controller(&shared).unwrap();
+}
+
+#[test]
+fn negative_kp_and_inverted_ranges_are_config_errors() {
+    let sim = arm_at_home();
+    let build = |config: JointVelocityConfig| {
+        JointVelocityController::new(&sim, &ARM_JOINTS, config)
+            .unwrap_err()
+            .to_string()
+    };
+    let msg = build(JointVelocityConfig {
+        kp: (-3.0).into(),
+        ..JointVelocityConfig::default()
+    });
+    assert!(msg.contains("kp") && msg.contains("negative"), "{msg}");
+    let mut kp = vec![3.0; 7];
+    kp[4] = -1.0;
+    let msg = build(JointVelocityConfig {
+        kp: kp.into(),
+        ..JointVelocityConfig::default()
+    });
+    assert!(msg.contains("-1 is negative"), "{msg}");
+    let msg = build(JointVelocityConfig {
+        input_min: 1.0.into(),
+        input_max: (-1.0).into(),
+        ..JointVelocityConfig::default()
+    });
+    assert!(msg.contains("input_min 1 exceeds input_max -1"), "{msg}");
+    let msg = build(JointVelocityConfig {
+        output_min: 0.5.into(),
+        output_max: (-0.5).into(),
+        ..JointVelocityConfig::default()
+    });
+    assert!(msg.contains("output_min 0.5 exceeds output_max -0.5"), "{msg}");
 }

@@ -475,3 +475,46 @@ fn the_standard_controller_on_the_legacy_base_goes_astray() {
         "heading {heading}, travel {travel}"
     );
 }
+
+#[test]
+fn extreme_finite_actions_on_a_turned_base_drive_at_the_bounds() {
+    // Turned 45 degrees, forward and side near f64::MAX rotate into
+    // infinities (never NaN): the loop clips them to the ctrlrange as
+    // robosuite's np.clip does, and the step goes on, arm included.
+    let mut sim = MjSim::from_xml_path(MANIPULATOR).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    let config = mjcontrol::config::ControllerConfig::from_path(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/configs/mobile_manipulator.json"
+    ))
+    .unwrap();
+    let mut control = config.build_loop(&sim, None).unwrap();
+    // Turned after the controller took its initial frame.
+    let yaw = (sim.joint_id("mobilebase0_joint_mobile_yaw"))
+        .and_then(|j| sim.joint_qpos_addr(j))
+        .unwrap();
+    sim.qpos_mut()[yaw] = std::f64::consts::FRAC_PI_4;
+    sim.forward().unwrap();
+    let mut action = vec![0.1; 7];
+    action.extend([f64::MAX, f64::MAX, -f64::MAX]);
+    let mut base_ctrl = Vec::new();
+    control
+        .policy_step_observed(&mut sim, &action, |_, sim| {
+            base_ctrl = sim.ctrl()[..3].to_vec(); // actuators 0-2 drive the base
+        })
+        .unwrap();
+    let base = control.part("base").unwrap();
+    let goal = base
+        .controller_as::<MobileBaseJointVelocityController>()
+        .and_then(|b| b.goal())
+        .unwrap();
+    assert_eq!(goal[1], f64::INFINITY, "the rotation overflowed: {goal:?}");
+    assert!(goal.iter().all(|g| !g.is_nan()));
+    let limits: Vec<(f64, f64)> = (0..3)
+        .map(|a| sim.actuator_ctrlrange(a).unwrap().unwrap())
+        .collect();
+    assert_eq!(base_ctrl[1], limits[1].1, "side at its upper bound");
+    assert_eq!(base_ctrl[2], limits[2].0, "yaw at its lower bound");
+    assert!(sim.ctrl().iter().all(|c| c.is_finite()));
+}

@@ -309,6 +309,18 @@ fn huge_ctrl_on_an_unlimited_motor_is_reported_as_unstable() {
 }
 
 #[test]
+fn huge_ctrl_on_a_limited_motor_is_clamped_without_a_warning() {
+    // What MuJoCo does, as ctrl_mut's docs say: no Unstable here.
+    let mut sim = pendulum();
+    sim.ctrl_mut()[0] = 1e12;
+    sim.step().unwrap();
+    assert_eq!(sim.actuator_force()[0], 20.0, "clamped to ctrlrange");
+    assert!(sim.warnings().is_empty());
+    sim.ctrl_mut()[0] = f64::NAN;
+    assert!(matches!(sim.step(), Err(Error::Unstable { .. })));
+}
+
+#[test]
 fn checked_ctrl_writes_refuse_bad_input_and_write_nothing() {
     let mut sim = pendulum();
     sim.write_ctrl(&[0], &[1.5]).unwrap();

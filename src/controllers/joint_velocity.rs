@@ -195,6 +195,12 @@ impl JointVelocityController {
                 *k *= hi - lo;
             }
         }
+        if let Some(k) = config.kp.to_vec(n, "kp")?.iter().find(|k| **k < 0.0) {
+            return Err(Error::Config {
+                field: "kp".to_owned(),
+                reason: format!("{k} is negative; kp must be >= 0 (a negative gain drives the joints away from their goal)"),
+            });
+        }
         if let Some((_, joint)) = kp.iter().zip(&joints).find(|(k, _)| !k.is_finite()) {
             return Err(Error::Config {
                 field: "kp".to_owned(),

@@ -64,7 +64,8 @@ impl ScalarOrList {
 /// `scale = |out_max - out_min| / |in_max - in_min|`.
 ///
 /// FIX (empty input range): `input_max == input_min` in some dimension is
-/// a configuration error (robosuite divides by zero).
+/// a configuration error (robosuite divides by zero); so is a minimum above
+/// its maximum, input or output (robosuite's `abs` hides the swap).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActionScaler {
     input_min: Vec<f64>,
@@ -88,6 +89,21 @@ impl ActionScaler {
             output_min: output_min.to_vec(n, "output_min")?,
             output_max: output_max.to_vec(n, "output_max")?,
         };
+        let ranges = [
+            ("input", &scaler.input_min, &scaler.input_max),
+            ("output", &scaler.output_min, &scaler.output_max),
+        ];
+        for (what, min, max) in ranges {
+            let inverted = min.iter().zip(max.iter()).enumerate();
+            if let Some((i, (lo, hi))) = inverted.clone().find(|(_, (lo, hi))| lo > hi) {
+                return Err(Error::Config {
+                    field: format!("{what}_min"),
+                    reason: format!(
+                        "{what}_min {lo} exceeds {what}_max {hi} for dimension {i}; give the minimum first"
+                    ),
+                });
+            }
+        }
         let inputs = scaler.input_min.iter().zip(&scaler.input_max);
         if let Some((i, (lo, _))) = inputs.enumerate().find(|(_, (lo, hi))| lo == hi) {
             return Err(Error::Config {

@@ -405,9 +405,12 @@ impl MjSim {
         data_array!(self, ctrl, nu)
     }
     /// Actuator controls, raw and unchecked: what is written here is the
-    /// caller's responsibility (a NaN or a value beyond 1e10 makes MuJoCo
-    /// apply no actuator force and the next step report [`Error::Unstable`]). [`set_ctrl`](Self::set_ctrl)
-    /// and [`write_ctrl`](Self::write_ctrl) check their input.
+    /// caller's responsibility. A NaN, or a value beyond 1e10 on an
+    /// actuator that is not ctrl-limited, makes the next step report
+    /// [`Error::Unstable`]; on a ctrl-limited actuator MuJoCo clamps any
+    /// other value to the ctrlrange, without a warning.
+    /// [`set_ctrl`](Self::set_ctrl) and [`write_ctrl`](Self::write_ctrl)
+    /// check their input.
     pub fn ctrl_mut(&mut self) -> &mut [f64] {
         data_array_mut!(self, ctrl, nu)
     }
