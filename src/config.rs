@@ -5,9 +5,15 @@
 //! - a **part** config, robosuite's `controllers/config/default/parts/*.json`:
 //!   `{"type": "JOINT_VELOCITY", "kp": 3.0, ...}` (taken as part `right`, or
 //!   `base` for `JOINT_VELOCITY_LEGACY`);
-//! - a **composite** config: `{"type": "BASIC", "body_parts": {"right":
-//!   {...}, "base": {...}}}`, with robosuite's `"arms": {"right": ..,
-//!   "left": ..}` grouping accepted too.
+//! - a **composite** config, robosuite's composite controller config:
+//!   `{"type": "BASIC", "body_parts": {"right": {...}, "base": {...}}}`, with
+//!   robosuite's `"arms": {"right": .., "left": ..}` grouping accepted too.
+//!
+//! A part's settings are the fields of its typed config, read by serde:
+//! [`JointVelocityConfig`] for `JOINT_VELOCITY` on right/left/torso/head,
+//! [`MobileBaseConfig`] for `JOINT_VELOCITY` (standard frame) or
+//! `JOINT_VELOCITY_LEGACY` (Legacy frame) on the base. A missing key, or
+//! `null`, takes the default.
 //!
 //! Additions robosuite takes from its robot models instead: each part names
 //! what it drives, `"joints": [..]` or `"actuators": [..]`; a base may name
@@ -15,18 +21,28 @@
 //! `"body_part_ordering": [..]` sets the action layout (default: file order).
 //!
 //! Keys robosuite itself ignores for a part (gains of other controller types,
-//! IK settings, ...) are accepted; any other key is an error that names it,
-//! the file and the valid keys, with a suggestion for a likely misspelling.
+//! IK settings, the other kind's settings, ...) are accepted; the other
+//! kind's settings must still be well-formed. Any other key is an error that
+//! names it, the file and the valid keys, with a suggestion for a likely
+//! misspelling; so is a key given twice in one object.
+//!
+//! Reading checks the document's shape and types; the values (a negative
+//! `kp`, `input_min > input_max`, list lengths against the joints) are
+//! checked by the controllers' constructors, which
+//! [`ControllerConfig::build`] runs, and which check configs built in code
+//! alike.
 
+use std::cell::Cell;
 use std::path::Path;
 
+use serde::de::{self, DeserializeOwned, DeserializeSeed, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 use crate::control_loop::ControlLoop;
 use crate::controllers::{
-    BaseFrame, Controller, ImpedanceMode, Interpolation, JointSet, JointVelocityConfig,
-    JointVelocityController, MobileBaseConfig, MobileBaseJointVelocityController, ScalarOrList,
-    VelocityLimits,
+    BaseFrame, Controller, JointSet, JointVelocityConfig, JointVelocityController,
+    MobileBaseConfig, MobileBaseJointVelocityController,
 };
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
@@ -73,42 +89,18 @@ const ROBOSUITE_IGNORED: &[&str] = &[
     "control_delta",
     "damping",
 ];
-/// Keys every part reads.
-const COMMON_KEYS: &[&str] = &[
-    "type",
-    "input_max",
-    "input_min",
-    "output_max",
-    "output_min",
-    "kp",
-    "policy_freq",
-    "interpolation",
-    "ramp_ratio",
-    "joints",
-    "actuators",
-];
-/// Keys of the arm-style joint velocity controller (robosuite's base
-/// controllers ignore them).
-const JOINT_KEYS: &[&str] = &["velocity_limits", "use_torque_compensation"];
-/// Keys of the base controllers (robosuite's JointVelocityController ignores
-/// all but the two of this crate's own).
-const BASE_KEYS: &[&str] = &[
-    "damping_ratio",
-    "impedance_mode",
-    "kp_limits",
-    "damping_ratio_limits",
-    "qpos_limits",
-];
-/// This crate's own base-only keys: an error on other parts.
+/// The settings of [`MobileBaseConfig`] that robosuite's files do not have
+/// (its robot models give them): an error on a part other than the base,
+/// where the rest of the base's settings are ignored.
 const BASE_ONLY_KEYS: &[&str] = &["naming_prefix", "center_site"];
-/// Top-level composite keys; robosuite's others are ignored.
-const COMPOSITE_KEYS: &[&str] = &["type", "body_parts", "body_part_ordering"];
+/// robosuite's top-level composite keys that this crate ignores.
 const COMPOSITE_IGNORED: &[&str] = &["composite_controller_specific_configs"];
 /// Composite types whose body parts this crate can run.
 const COMPOSITE_TYPES: &[&str] = &["BASIC", "HYBRID_MOBILE_BASE"];
 
 /// What a part drives: joints or actuators (the other is derived through the
-/// actuators' joint transmissions).
+/// actuators' joint transmissions). robosuite takes these from the robot
+/// model.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Drives {
     /// `"joints": [..]`
@@ -123,8 +115,9 @@ pub enum ControllerKind {
     /// `JOINT_VELOCITY` on right/left/torso/head: robosuite's
     /// `JointVelocityController`.
     JointVelocity(JointVelocityConfig),
-    /// `JOINT_VELOCITY` or `JOINT_VELOCITY_LEGACY` on the base:
-    /// `MobileBaseJointVelocityController` (the config's `frame`).
+    /// `JOINT_VELOCITY` or `JOINT_VELOCITY_LEGACY` on the base: robosuite's
+    /// `MobileBaseJointVelocityController` (the config's `frame` tells
+    /// which).
     MobileBase(MobileBaseConfig),
 }
 
@@ -138,7 +131,8 @@ impl ControllerKind {
     }
 }
 
-/// One body part: robosuite's part name, what it drives, its controller.
+/// One body part: robosuite's part name, what it drives, its controller (an
+/// entry of robosuite's `body_parts`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PartConfig {
     /// `right`, `left`, `torso`, `head` or `base`.
@@ -156,6 +150,58 @@ pub struct PartConfig {
 pub struct ControllerConfig {
     /// The parts in the order their actions are concatenated.
     pub parts: Vec<PartConfig>,
+}
+
+/// The keys of a part that are not controller settings.
+#[derive(Serialize, Deserialize)]
+struct PartHead {
+    /// robosuite's controller type.
+    #[serde(rename = "type")]
+    ty: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    joints: Option<Vec<String>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    actuators: Option<Vec<String>>,
+}
+
+/// The top level of a composite config.
+#[derive(Serialize, Deserialize)]
+struct Composite {
+    /// robosuite's composite controller type.
+    #[serde(rename = "type")]
+    ty: Option<String>,
+    body_parts: Map<String, Value>,
+    body_part_ordering: Option<Vec<String>>,
+}
+
+/// The keys a derived `Deserialize` struct reads (serde's `FIELDS`), asked
+/// of the derive itself so that no hand-kept list repeats them.
+fn fields_of<T: DeserializeOwned>() -> &'static [&'static str] {
+    struct Probe<'a>(&'a mut &'static [&'static str]);
+    impl<'de> de::Deserializer<'de> for Probe<'_> {
+        type Error = de::value::Error;
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Self::Error> {
+            Err(de::Error::custom("not a struct"))
+        }
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> Result<V::Value, Self::Error> {
+            *self.0 = fields;
+            Err(de::Error::custom("fields taken"))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+            bytes byte_buf option unit unit_struct newtype_struct seq tuple
+            tuple_struct map enum identifier ignored_any
+        }
+    }
+    let mut fields: &'static [&'static str] = &[];
+    // The probe always fails, once it has the fields.
+    let _ = T::deserialize(Probe(&mut fields));
+    fields
 }
 
 /// Where in which file a value sits, for error messages.
@@ -176,6 +222,7 @@ impl At<'_> {
         }
     }
 
+    /// An [`Error::Config`] about the value here.
     fn error(&self, reason: impl Into<String>) -> Error {
         let field = if self.path.is_empty() {
             self.origin.to_owned()
@@ -188,79 +235,177 @@ impl At<'_> {
         }
     }
 
-    fn number(&self, v: &Value) -> Result<f64> {
-        match v.as_f64() {
-            Some(x) if x.is_finite() => Ok(x),
-            _ => Err(self.error(format!("expected a number, got {}", describe(v)))),
+    /// The place `inner`, a path below this one (as serde_path_to_error
+    /// tracks it).
+    fn below(&self, inner: &serde_path_to_error::Path) -> At<'_> {
+        use serde_path_to_error::Segment;
+        let mut path = self.path.clone();
+        for segment in inner {
+            match segment {
+                Segment::Seq { index } => path.push_str(&format!("[{index}]")),
+                Segment::Map { key } | Segment::Enum { variant: key } => {
+                    if !path.is_empty() {
+                        path.push('.');
+                    }
+                    path.push_str(key);
+                }
+                // A key that could not be read: the path stays at its
+                // object (serde_json's message has the line and column).
+                Segment::Unknown => {}
+            }
+        }
+        At {
+            origin: self.origin,
+            path,
         }
     }
 
-    fn scalar_or_list(&self, v: &Value) -> Result<ScalarOrList> {
-        match v {
-            Value::Array(items) => Ok(ScalarOrList::List(
-                items
-                    .iter()
-                    .enumerate()
-                    .map(|(i, x)| self.child(&format!("[{i}]")).number(x))
-                    .collect::<Result<_>>()?,
-            )),
-            Value::Number(_) => Ok(ScalarOrList::Scalar(self.number(v)?)),
-            other => Err(self.error(format!(
-                "expected a number or a list of numbers, got {}",
-                describe(other)
-            ))),
+    /// An [`Error::Json`] about the value here (`.`: the whole document).
+    fn json(&self, source: serde_json::Error) -> Error {
+        Error::Json {
+            origin: self.origin.to_owned(),
+            path: if self.path.is_empty() {
+                ".".to_owned()
+            } else {
+                self.path.clone()
+            },
+            source,
         }
     }
 
-    /// `[min, max]`, each a number or a list.
-    fn pair(&self, v: &Value) -> Result<(ScalarOrList, ScalarOrList)> {
-        match v.as_array().map(Vec::as_slice) {
-            Some([lo, hi]) => Ok((
-                self.child("[0]").scalar_or_list(lo)?,
-                self.child("[1]").scalar_or_list(hi)?,
-            )),
-            _ => Err(self.error(format!("expected [min, max], got {}", describe(v)))),
-        }
+    /// The value here as a `T`; a type error is an [`Error::Json`] with the
+    /// path.
+    fn read<'v, T: Deserialize<'v>>(&self, value: &'v Value) -> Result<T> {
+        serde_path_to_error::deserialize(value).map_err(|e| {
+            let at = self.below(e.path());
+            at.json(e.into_inner())
+        })
     }
 
-    fn names(&self, v: &Value) -> Result<Vec<String>> {
-        let items = v
-            .as_array()
-            .ok_or_else(|| self.error(format!("expected a list of names, got {}", describe(v))))?;
-        let names: Vec<String> = items
+    /// The value here as an object; anything else is an [`Error::Json`].
+    fn object<'v>(&self, value: &'v Value) -> Result<&'v Map<String, Value>> {
+        let unexpected = match value {
+            Value::Object(object) => return Ok(object),
+            Value::Null => de::Unexpected::Unit,
+            Value::Bool(b) => de::Unexpected::Bool(*b),
+            Value::Number(n) => match (n.as_u64(), n.as_i64()) {
+                (Some(u), _) => de::Unexpected::Unsigned(u),
+                (None, Some(i)) => de::Unexpected::Signed(i),
+                (None, None) => de::Unexpected::Float(n.as_f64().unwrap_or(f64::NAN)),
+            },
+            Value::String(s) => de::Unexpected::Str(s),
+            Value::Array(_) => de::Unexpected::Seq,
+        };
+        Err(self.json(de::Error::invalid_type(unexpected, &"an object")))
+    }
+
+    /// The settings of a `T` among `object`'s entries (`null` ones left out:
+    /// they mean the default).
+    fn read_settings<T: DeserializeOwned>(&self, object: &Map<String, Value>) -> Result<T> {
+        let fields = fields_of::<T>();
+        let settings: Map<String, Value> = object
             .iter()
-            .map(|x| {
-                x.as_str()
-                    .map(str::to_owned)
-                    .ok_or_else(|| self.error(format!("expected a name, got {}", describe(x))))
-            })
-            .collect::<Result<_>>()?;
-        if names.is_empty() {
-            return Err(self.error("the list is empty"));
+            .filter(|(key, value)| fields.contains(&key.as_str()) && !value.is_null())
+            .map(|(key, value)| (key.clone(), value.clone()))
+            .collect();
+        self.read(&Value::Object(settings))
+    }
+
+    /// A list of names that must not be empty.
+    fn names(&self, names: Option<Vec<String>>) -> Result<Option<Vec<String>>> {
+        match names {
+            Some(names) if names.is_empty() => Err(self.error("the list is empty")),
+            names => Ok(names),
         }
-        Ok(names)
-    }
-
-    fn string<'v>(&self, v: &'v Value) -> Result<&'v str> {
-        v.as_str()
-            .ok_or_else(|| self.error(format!("expected a string, got {}", describe(v))))
-    }
-
-    fn object<'v>(&self, v: &'v Value) -> Result<&'v Map<String, Value>> {
-        v.as_object()
-            .ok_or_else(|| self.error(format!("expected an object, got {}", describe(v))))
     }
 }
 
-fn describe(v: &Value) -> String {
-    match v {
-        Value::Null => "null".to_owned(),
-        Value::Bool(b) => format!("the boolean {b}"),
-        Value::Number(n) => format!("the number {n}"),
-        Value::String(s) => format!("the string {s:?}"),
-        Value::Array(_) => "a list".to_owned(),
-        Value::Object(_) => "an object".to_owned(),
+/// Reads `text` as JSON, refusing a key given twice in one object (serde_json
+/// would keep the last one silently).
+fn read_document(text: &str, origin: &str) -> Result<Value> {
+    /// Builds a [`Value`], noting the first repeated key in `.0`.
+    #[derive(Clone, Copy)]
+    struct Strict<'a>(&'a Cell<Option<String>>);
+
+    impl<'de> DeserializeSeed<'de> for Strict<'_> {
+        type Value = Value;
+        fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Value, D::Error> {
+            d.deserialize_any(self)
+        }
     }
+
+    impl<'de> Visitor<'de> for Strict<'_> {
+        type Value = Value;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a JSON value")
+        }
+        fn visit_unit<E>(self) -> Result<Value, E> {
+            Ok(Value::Null)
+        }
+        fn visit_bool<E>(self, v: bool) -> Result<Value, E> {
+            Ok(Value::Bool(v))
+        }
+        fn visit_i64<E>(self, v: i64) -> Result<Value, E> {
+            Ok(v.into())
+        }
+        fn visit_u64<E>(self, v: u64) -> Result<Value, E> {
+            Ok(v.into())
+        }
+        fn visit_f64<E>(self, v: f64) -> Result<Value, E> {
+            // JSON numbers are finite, so this is never null.
+            Ok(v.into())
+        }
+        fn visit_str<E>(self, v: &str) -> Result<Value, E> {
+            Ok(v.into())
+        }
+        fn visit_string<E>(self, v: String) -> Result<Value, E> {
+            Ok(v.into())
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+            let mut items = Vec::new();
+            while let Some(item) = seq.next_element_seed(self)? {
+                items.push(item);
+            }
+            Ok(Value::Array(items))
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+            let mut object = Map::new();
+            while let Some(key) = map.next_key::<String>()? {
+                if object.contains_key(&key) {
+                    let error = de::Error::custom(format!("duplicate key {key:?}"));
+                    self.0.set(Some(key));
+                    return Err(error);
+                }
+                let value = map.next_value_seed(self)?;
+                object.insert(key, value);
+            }
+            Ok(Value::Object(object))
+        }
+    }
+
+    let duplicate = Cell::new(None);
+    let mut track = serde_path_to_error::Track::new();
+    let mut json = serde_json::Deserializer::from_str(text);
+    let value = Strict(&duplicate)
+        .deserialize(serde_path_to_error::Deserializer::new(
+            &mut json, &mut track,
+        ))
+        .and_then(|value| json.end().map(|()| value));
+    let at = At {
+        origin,
+        path: String::new(),
+    };
+    value.map_err(|e| {
+        let path = track.path();
+        let at = at.below(&path);
+        match duplicate.take() {
+            // `path` is that of the object with the key twice.
+            Some(key) => at
+                .child(&key)
+                .error("the key is given twice in this object; give it once"),
+            None => at.json(e),
+        }
+    })
 }
 
 /// The closest of `candidates` to `key`, if it is a plausible misspelling.
@@ -294,11 +439,11 @@ fn check_keys(
     at: &At,
     object: &Map<String, Value>,
     ours: &[&str],
-    ignored: &[&str],
+    ignored: impl Fn(&str) -> bool,
     what: &str,
 ) -> Result<()> {
     for key in object.keys() {
-        if ours.contains(&key.as_str()) || ignored.contains(&key.as_str()) {
+        if ours.contains(&key.as_str()) || ignored(key) {
             continue;
         }
         let hint = suggestion(key, ours.iter().copied())
@@ -312,29 +457,18 @@ fn check_keys(
     Ok(())
 }
 
-fn parse_interpolation(at: &At, v: &Value) -> Result<Option<Interpolation>> {
-    match v {
-        Value::Null => Ok(None),
-        Value::String(s) if s == "null" => Ok(None),
-        Value::String(s) if s == "linear" => Ok(Some(Interpolation::Linear)),
-        other => Err(at.error(format!(
-            "{} is not an interpolation; use \"linear\", null or \"null\"",
-            describe(other)
-        ))),
-    }
-}
-
+/// The part called `name` in `value`.
 fn parse_part(at: &At, name: &str, value: &Value) -> Result<PartConfig> {
     let object = at.object(value)?;
-    let ty = match object.get("type") {
-        Some(t) => at.child("type").string(t)?,
-        None => return Err(at.error(format!("the part has no \"type\"; supported: {SUPPORTED}"))),
+    let head: PartHead = at.read(value)?;
+    let Some(ty) = head.ty.as_deref() else {
+        return Err(at.error(format!("the part has no \"type\"; supported: {SUPPORTED}")));
     };
-    let is_base = name == "base";
-    let kind = match (name, ty) {
-        ("base", "JOINT_VELOCITY") => "base",
-        ("base", "JOINT_VELOCITY_LEGACY") => "legacy",
-        (part, "JOINT_VELOCITY") if JOINT_PARTS.contains(&part) => "joint",
+    // `None`: the arm-style controller; `Some`: the base, in this frame.
+    let base_frame = match (name, ty) {
+        ("base", "JOINT_VELOCITY") => Some(BaseFrame::Standard),
+        ("base", "JOINT_VELOCITY_LEGACY") => Some(BaseFrame::Legacy),
+        (part, "JOINT_VELOCITY") if JOINT_PARTS.contains(&part) => None,
         _ => {
             let part_names = [&JOINT_PARTS[..], &["base"]].concat();
             let reason = if part_names.contains(&name) {
@@ -353,114 +487,48 @@ fn parse_part(at: &At, name: &str, value: &Value) -> Result<PartConfig> {
             "grippers (robosuite's GRIP) are not supported; remove the \"gripper\" entry (the action would otherwise lack its dimension)",
         ));
     }
-    let ours: Vec<&str> = if is_base {
-        [COMMON_KEYS, BASE_KEYS, BASE_ONLY_KEYS].concat()
-    } else {
-        [COMMON_KEYS, JOINT_KEYS].concat()
+    let (settings, others) = match base_frame {
+        None => (
+            fields_of::<JointVelocityConfig>(),
+            fields_of::<MobileBaseConfig>(),
+        ),
+        Some(_) => (
+            fields_of::<MobileBaseConfig>(),
+            fields_of::<JointVelocityConfig>(),
+        ),
     };
-    for key in BASE_ONLY_KEYS {
-        if !is_base && object.contains_key(*key) {
+    if base_frame.is_none() {
+        if let Some(key) = BASE_ONLY_KEYS.iter().find(|k| object.contains_key(**k)) {
             return Err(at.child(key).error("applies to the base only"));
         }
     }
-    // robosuite's vocabulary, including the other controller's keys.
-    let ignored: Vec<&str> = [ROBOSUITE_IGNORED, JOINT_KEYS, BASE_KEYS].concat();
-    check_keys(at, object, &ours, &ignored, &format!("a {ty} part"))?;
+    let ours = [fields_of::<PartHead>(), settings].concat();
+    // robosuite's vocabulary, including the other controller kind's keys.
+    let ignored = |key: &str| ROBOSUITE_IGNORED.contains(&key) || others.contains(&key);
+    check_keys(at, object, &ours, ignored, &format!("a {ty} part"))?;
 
-    let drives = match (object.get("joints"), object.get("actuators")) {
+    let drives = match (head.joints, head.actuators) {
         (Some(_), Some(_)) => return Err(at.error("give \"joints\" or \"actuators\", not both")),
-        (Some(j), None) => Some(Drives::Joints(at.child("joints").names(j)?)),
-        (None, Some(a)) => Some(Drives::Actuators(at.child("actuators").names(a)?)),
-        (None, None) => None,
+        (joints, None) => at.child("joints").names(joints)?.map(Drives::Joints),
+        (None, actuators) => at
+            .child("actuators")
+            .names(actuators)?
+            .map(Drives::Actuators),
     };
-    let get = |key: &str| object.get(key).filter(|v| !v.is_null());
-    let sol = |key: &str, default: ScalarOrList| -> Result<ScalarOrList> {
-        get(key).map_or(Ok(default), |v| at.child(key).scalar_or_list(v))
-    };
-    let num = |key: &str, default: f64| -> Result<f64> {
-        get(key).map_or(Ok(default), |v| at.child(key).number(v))
-    };
-    let interpolation = match object.get("interpolation") {
-        Some(v) => parse_interpolation(&at.child("interpolation"), v)?,
-        None => None,
-    };
-
-    let controller = if kind == "joint" {
-        let d = JointVelocityConfig::default();
-        let velocity_limits = match get("velocity_limits") {
-            None => None,
-            Some(v) => {
-                let (min, max) = at.child("velocity_limits").pair(v)?;
-                Some(VelocityLimits { min, max })
-            }
-        };
-        let use_torque_compensation = match get("use_torque_compensation") {
-            None => d.use_torque_compensation,
-            Some(v) => v.as_bool().ok_or_else(|| {
-                at.child("use_torque_compensation")
-                    .error(format!("expected true or false, got {}", describe(v)))
-            })?,
-        };
-        ControllerKind::JointVelocity(JointVelocityConfig {
-            input_max: sol("input_max", d.input_max)?,
-            input_min: sol("input_min", d.input_min)?,
-            output_max: sol("output_max", d.output_max)?,
-            output_min: sol("output_min", d.output_min)?,
-            kp: sol("kp", d.kp)?,
-            policy_freq: num("policy_freq", d.policy_freq)?,
-            velocity_limits,
-            interpolation,
-            ramp_ratio: num("ramp_ratio", d.ramp_ratio)?,
-            use_torque_compensation,
-        })
-    } else {
-        // The base never gets an interpolator (robosuite's factory); the
-        // setting is validated above and otherwise ignored.
-        let d = MobileBaseConfig::default();
-        let impedance_mode = match get("impedance_mode") {
-            None => d.impedance_mode,
-            Some(v) => at
-                .child("impedance_mode")
-                .string(v)?
-                .parse::<ImpedanceMode>()
-                .map_err(|e| match e {
-                    Error::Config { reason, .. } => at.child("impedance_mode").error(reason),
-                    other => other,
-                })?,
-        };
-        let pair_or = |key: &str,
-                       default: (ScalarOrList, ScalarOrList)|
-         -> Result<(ScalarOrList, ScalarOrList)> {
-            get(key).map_or(Ok(default), |v| at.child(key).pair(v))
-        };
-        let string_or = |key: &str| -> Result<Option<String>> {
-            get(key)
-                .map(|v| at.child(key).string(v).map(str::to_owned))
-                .transpose()
-        };
-        let config = MobileBaseConfig {
-            input_max: sol("input_max", d.input_max)?,
-            input_min: sol("input_min", d.input_min)?,
-            output_max: sol("output_max", d.output_max)?,
-            output_min: sol("output_min", d.output_min)?,
-            kp: sol("kp", d.kp)?,
-            damping_ratio: sol("damping_ratio", d.damping_ratio)?,
-            impedance_mode,
-            kp_limits: pair_or("kp_limits", d.kp_limits)?,
-            damping_ratio_limits: pair_or("damping_ratio_limits", d.damping_ratio_limits)?,
-            policy_freq: num("policy_freq", d.policy_freq)?,
-            qpos_limits: get("qpos_limits")
-                .map(|v| at.child("qpos_limits").pair(v))
-                .transpose()?,
-            naming_prefix: string_or("naming_prefix")?.unwrap_or_default(),
-            center_site: string_or("center_site")?,
-            frame: if kind == "legacy" {
-                BaseFrame::Legacy
-            } else {
-                BaseFrame::Standard
-            },
-        };
-        ControllerKind::MobileBase(config)
+    let controller = match base_frame {
+        None => {
+            let c: JointVelocityConfig = at.read_settings(object)?;
+            // The base's settings are ignored, once well-formed.
+            at.read_settings::<MobileBaseConfig>(object)?;
+            ControllerKind::JointVelocity(c)
+        }
+        Some(frame) => {
+            let c: MobileBaseConfig = at.read_settings(object)?;
+            // The arm's settings (robosuite's factory gives the base no
+            // interpolator) are ignored, once well-formed.
+            at.read_settings::<JointVelocityConfig>(object)?;
+            ControllerKind::MobileBase(MobileBaseConfig { frame, ..c })
+        }
     };
     Ok(PartConfig {
         name: name.to_owned(),
@@ -470,23 +538,21 @@ fn parse_part(at: &At, name: &str, value: &Value) -> Result<PartConfig> {
 }
 
 impl ControllerConfig {
-    /// Reads a part or composite config file.
+    /// Reads a part or composite config file (robosuite's
+    /// `load_composite_controller_config` / `load_part_controller_config`).
     pub fn from_path(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Config {
-            field: origin.clone(),
-            reason: format!("cannot read the file: {e}"),
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            action: "read the config",
+            path: path.to_owned(),
+            source,
         })?;
-        Self::from_json_str(&text, &origin)
+        Self::from_json_str(&text, &path.display().to_string())
     }
 
     /// Parses a part or composite config; `origin` names it in errors.
     pub fn from_json_str(text: &str, origin: &str) -> Result<Self> {
-        let root: Value = serde_json::from_str(text).map_err(|e| Error::Config {
-            field: origin.to_owned(),
-            reason: format!("not valid JSON: {e}"),
-        })?;
+        let root = read_document(text, origin)?;
         let at = At {
             origin,
             path: String::new(),
@@ -494,7 +560,8 @@ impl ControllerConfig {
         let object = at.object(&root)?;
         if !object.contains_key("body_parts") {
             // A lone part config, as robosuite's parts/*.json.
-            let name = match object.get("type").and_then(Value::as_str) {
+            let head: PartHead = at.read(&root)?;
+            let name = match head.ty.as_deref() {
                 Some("JOINT_VELOCITY_LEGACY") => "base",
                 _ => "right",
             };
@@ -505,22 +572,23 @@ impl ControllerConfig {
         check_keys(
             &at,
             object,
-            COMPOSITE_KEYS,
-            COMPOSITE_IGNORED,
+            fields_of::<Composite>(),
+            |key| COMPOSITE_IGNORED.contains(&key),
             "a composite config",
         )?;
-        if let Some(t) = object.get("type") {
-            let t = at.child("type").string(t)?;
-            if !COMPOSITE_TYPES.contains(&t) {
+        let body = at.child("body_parts");
+        body.object(&object["body_parts"])?;
+        let composite: Composite = at.read(&root)?;
+        if let Some(t) = &composite.ty {
+            if !COMPOSITE_TYPES.contains(&t.as_str()) {
                 return Err(at.child("type").error(format!(
                     "composite type {t:?} is not supported; use one of: {}",
                     COMPOSITE_TYPES.join(", ")
                 )));
             }
         }
-        let body = at.child("body_parts");
         let mut parts = Vec::new();
-        for (name, value) in body.object(&object["body_parts"])? {
+        for (name, value) in &composite.body_parts {
             if name == "arms" {
                 let arms = body.child("arms");
                 for (arm, value) in arms.object(value)? {
@@ -533,9 +601,8 @@ impl ControllerConfig {
         if parts.is_empty() {
             return Err(body.error("no body parts"));
         }
-        if let Some(order) = object.get("body_part_ordering") {
-            let at = at.child("body_part_ordering");
-            let order = at.names(order)?;
+        let at = at.child("body_part_ordering");
+        if let Some(order) = at.names(composite.body_part_ordering)? {
             let listed: Vec<String> = parts.iter().map(|p| p.name.clone()).collect();
             let mut ordered = Vec::with_capacity(parts.len());
             for name in &order {
@@ -558,20 +625,16 @@ impl ControllerConfig {
 
     /// The config as a composite JSON document that reads back identically.
     pub fn to_json(&self) -> Value {
-        let mut body = Map::new();
-        for part in &self.parts {
-            body.insert(part.name.clone(), part_json(part));
-        }
-        let order: Vec<Value> = self
-            .parts
-            .iter()
-            .map(|p| Value::from(p.name.clone()))
-            .collect();
-        let mut root = Map::new();
-        root.insert("type".into(), "BASIC".into());
-        root.insert("body_parts".into(), Value::Object(body));
-        root.insert("body_part_ordering".into(), Value::Array(order));
-        Value::Object(root)
+        let composite = Composite {
+            ty: Some("BASIC".to_owned()),
+            body_parts: self
+                .parts
+                .iter()
+                .map(|part| (part.name.clone(), Value::Object(part_json(part))))
+                .collect(),
+            body_part_ordering: Some(self.parts.iter().map(|p| p.name.clone()).collect()),
+        };
+        Value::Object(json_object(&composite))
     }
 
     /// The part called `name`.
@@ -579,8 +642,8 @@ impl ControllerConfig {
         self.parts.iter().find(|p| p.name == name)
     }
 
-    /// The factory: builds each part's controller for `sim`'s model, in
-    /// action order.
+    /// The factory (robosuite's `controller_factory`): builds each part's
+    /// controller for `sim`'s model, in action order.
     pub fn build(&self, sim: &MjSim) -> Result<Vec<(String, Box<dyn Controller>)>> {
         self.parts
             .iter()
@@ -605,13 +668,12 @@ impl ControllerConfig {
 fn build_part(sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
     let built = || -> Result<Box<dyn Controller>> {
         let joints = match &part.drives {
-            None => {
-                return Err(Error::Config {
-                    field: "joints".to_owned(),
-                    reason: "name the MJCF elements it drives with \"joints\": [..] or \"actuators\": [..]"
+            None => return Err(Error::Config {
+                field: "joints".to_owned(),
+                reason:
+                    "name the MJCF elements it drives with \"joints\": [..] or \"actuators\": [..]"
                         .to_owned(),
-                })
-            }
+            }),
             Some(Drives::Joints(names)) => JointSet::from_joint_names(sim, names)?,
             Some(Drives::Actuators(names)) => JointSet::from_actuator_names(sim, names)?,
         };
@@ -629,76 +691,71 @@ fn build_part(sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
     built().map_err(|e| e.in_part(&part.name))
 }
 
-fn sol_json(v: &ScalarOrList) -> Value {
-    match v {
-        ScalarOrList::Scalar(x) => Value::from(*x),
-        ScalarOrList::List(xs) => Value::from(xs.clone()),
+/// `value` as a JSON object.
+fn json_object<T: Serialize>(value: &T) -> Map<String, Value> {
+    // Plain structs of numbers, strings and lists always serialise to an
+    // object (a NaN becomes null).
+    match serde_json::to_value(value) {
+        Ok(Value::Object(object)) => object,
+        _ => Map::new(),
     }
 }
 
-fn pair_json((lo, hi): &(ScalarOrList, ScalarOrList)) -> Value {
-    Value::Array(vec![sol_json(lo), sol_json(hi)])
-}
-
-fn part_json(part: &PartConfig) -> Value {
-    let mut m = Map::new();
-    m.insert("type".into(), part.controller.type_name().into());
-    match &part.drives {
-        Some(Drives::Joints(j)) => {
-            m.insert("joints".into(), Value::from(j.clone()));
-        }
-        Some(Drives::Actuators(a)) => {
-            m.insert("actuators".into(), Value::from(a.clone()));
-        }
-        None => {}
-    }
-    let mut put = |k: &str, v: Value| {
-        m.insert(k.to_owned(), v);
+/// One part as a config file gives it: `type`, what it drives, the
+/// settings.
+fn part_json(part: &PartConfig) -> Map<String, Value> {
+    let (joints, actuators) = match &part.drives {
+        Some(Drives::Joints(j)) => (Some(j.clone()), None),
+        Some(Drives::Actuators(a)) => (None, Some(a.clone())),
+        None => (None, None),
     };
-    match &part.controller {
-        ControllerKind::JointVelocity(c) => {
-            put("input_max", sol_json(&c.input_max));
-            put("input_min", sol_json(&c.input_min));
-            put("output_max", sol_json(&c.output_max));
-            put("output_min", sol_json(&c.output_min));
-            put("kp", sol_json(&c.kp));
-            put("policy_freq", c.policy_freq.into());
-            put(
-                "velocity_limits",
-                c.velocity_limits
-                    .as_ref()
-                    .map_or(Value::Null, |l| pair_json(&(l.min.clone(), l.max.clone()))),
-            );
-            put(
-                "interpolation",
-                match c.interpolation {
-                    Some(Interpolation::Linear) => "linear".into(),
-                    None => Value::Null,
-                },
-            );
-            put("ramp_ratio", c.ramp_ratio.into());
-            put("use_torque_compensation", c.use_torque_compensation.into());
+    let mut object = json_object(&PartHead {
+        ty: Some(part.controller.type_name().to_owned()),
+        joints,
+        actuators,
+    });
+    object.extend(match &part.controller {
+        ControllerKind::JointVelocity(c) => json_object(c),
+        ControllerKind::MobileBase(c) => json_object(c),
+    });
+    object
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn field_lists_come_from_the_structs() {
+        let arm = fields_of::<JointVelocityConfig>();
+        let base = fields_of::<MobileBaseConfig>();
+        assert!(
+            arm.contains(&"kp") && arm.contains(&"velocity_limits"),
+            "{arm:?}"
+        );
+        assert!(
+            base.contains(&"impedance_mode") && !base.contains(&"frame"),
+            "{base:?}"
+        );
+        assert_eq!(fields_of::<PartHead>(), ["type", "joints", "actuators"]);
+        // The base-only keys are base settings the arm does not have.
+        for key in BASE_ONLY_KEYS {
+            assert!(base.contains(key) && !arm.contains(key), "{key}");
         }
-        ControllerKind::MobileBase(c) => {
-            put("input_max", sol_json(&c.input_max));
-            put("input_min", sol_json(&c.input_min));
-            put("output_max", sol_json(&c.output_max));
-            put("output_min", sol_json(&c.output_min));
-            put("kp", sol_json(&c.kp));
-            put("damping_ratio", sol_json(&c.damping_ratio));
-            put("impedance_mode", c.impedance_mode.as_str().into());
-            put("kp_limits", pair_json(&c.kp_limits));
-            put("damping_ratio_limits", pair_json(&c.damping_ratio_limits));
-            put("policy_freq", c.policy_freq.into());
-            put(
-                "qpos_limits",
-                c.qpos_limits.as_ref().map_or(Value::Null, pair_json),
-            );
-            put("naming_prefix", c.naming_prefix.clone().into());
-            if let Some(site) = &c.center_site {
-                put("center_site", site.clone().into());
-            }
+        // A setting is never silently ignored as robosuite's vocabulary.
+        for key in arm.iter().chain(base) {
+            assert!(!ROBOSUITE_IGNORED.contains(key), "{key}");
         }
     }
-    Value::Object(m)
+
+    #[test]
+    fn suggestions_are_close_misspellings_only() {
+        let keys = ["kp", "policy_freq", "velocity_limits"];
+        assert_eq!(suggestion("kpp", keys.into_iter()), Some("kp"));
+        assert_eq!(
+            suggestion("polcy_freq", keys.into_iter()),
+            Some("policy_freq")
+        );
+        assert_eq!(suggestion("gains", keys.into_iter()), None);
+    }
 }

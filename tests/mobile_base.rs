@@ -354,17 +354,14 @@ fn construction_errors_are_clear() {
     .unwrap_err();
     assert!(err.to_string().contains("at least 2 joints"), "{err}");
 
-    let err = "impedance"
-        .parse::<ImpedanceMode>()
+    // The config names the valid modes.
+    let text = r#"{"type": "JOINT_VELOCITY_LEGACY", "impedance_mode": "impedance"}"#;
+    let err = mjcontrol::config::ControllerConfig::from_json_str(text, "base.json")
         .unwrap_err()
-        .to_string();
+        .chain();
     assert!(
-        err.contains("\"impedance\"") && err.contains("fixed, variable, variable_kp"),
+        err.contains("impedance_mode") && err.contains("`fixed`, `variable`, `variable_kp`"),
         "{err}"
-    );
-    assert_eq!(
-        "variable_kp".parse::<ImpedanceMode>().unwrap(),
-        ImpedanceMode::VariableKp
     );
 
     let legacy_sim = load(LEGACY);

@@ -1,9 +1,6 @@
 //! robosuite's `MobileBaseJointVelocityController`, in its standard and
 //! Legacy frame conventions (`docs/behaviour.md` sections 4 and 5).
 
-use std::fmt;
-use std::str::FromStr;
-
 use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
 
 use super::{clip, ActionScaler, Controller, JointSet, ScalarOrList};
@@ -24,48 +21,12 @@ pub enum ImpedanceMode {
 }
 
 impl ImpedanceMode {
-    /// All modes, in robosuite's spelling.
-    pub const NAMES: [&'static str; 3] = ["fixed", "variable", "variable_kp"];
-
-    /// robosuite's spelling.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ImpedanceMode::Fixed => "fixed",
-            ImpedanceMode::Variable => "variable",
-            ImpedanceMode::VariableKp => "variable_kp",
-        }
-    }
-
     /// How many action entries per joint: 1, 3 or 2.
     pub fn blocks(self) -> usize {
         match self {
             ImpedanceMode::Fixed => 1,
             ImpedanceMode::Variable => 3,
             ImpedanceMode::VariableKp => 2,
-        }
-    }
-}
-
-impl fmt::Display for ImpedanceMode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for ImpedanceMode {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "fixed" => Ok(ImpedanceMode::Fixed),
-            "variable" => Ok(ImpedanceMode::Variable),
-            "variable_kp" => Ok(ImpedanceMode::VariableKp),
-            other => Err(Error::Config {
-                field: "impedance_mode".to_owned(),
-                reason: format!(
-                    "unknown mode {other:?}; the valid modes are: {}",
-                    ImpedanceMode::NAMES.join(", ")
-                ),
-            }),
         }
     }
 }
