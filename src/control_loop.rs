@@ -371,6 +371,19 @@ impl ControlLoop {
         action: &[f64],
         mut observe: impl FnMut(Substep, &MjSim),
     ) -> Result<()> {
+        self.policy_step_inspected(sim, action, |at, sim, _| observe(at, sim))
+    }
+
+    /// [`policy_step_observed`](Self::policy_step_observed), the observer
+    /// also seeing the parts as they are after this substep's `compute`:
+    /// their controllers' goals and commanded velocities, their
+    /// [`ctrl`](Part::ctrl).
+    pub fn policy_step_inspected(
+        &mut self,
+        sim: &mut MjSim,
+        action: &[f64],
+        mut observe: impl FnMut(Substep, &MjSim, &[Part]),
+    ) -> Result<()> {
         self.check_model(sim)?;
         check_values("action", action, self.action_dim)?;
         sim.step1()?;
@@ -383,7 +396,7 @@ impl ControlLoop {
                 policy_step: self.policy_steps,
                 substep,
             };
-            observe(at, sim);
+            observe(at, sim, &self.parts);
             if substep + 1 < self.substeps {
                 sim.step2_step1()?;
             } else {

@@ -9,8 +9,10 @@
 //!   `MobileBaseJointVelocityController`, and the
 //!   [`Controller`](controllers::Controller) trait for your own.
 //! - [`config`]: robosuite-format JSON configs and the controller factory.
+//! - [`replay`]: action rows through a [`ControlLoop`], every physics
+//!   substep handed to a consumer as a [`SubstepRecord`](replay::SubstepRecord).
 //! - [`trace`]: the actions CSV reader and the trace writer.
-//! - [`plot`]: SVG plots of a trace.
+//! - `plot` (feature `cli`, on by default): SVG plots of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.
 //!
@@ -23,7 +25,9 @@ pub mod config;
 pub mod control_loop;
 pub mod controllers;
 pub mod error;
+#[cfg(feature = "cli")]
 pub mod plot;
+pub mod replay;
 pub mod sim;
 pub mod trace;
 

@@ -1,6 +1,11 @@
 //! `mjcontrol`: robosuite's joint velocity controllers on MuJoCo, from the
 //! command line. `mjcontrol` alone runs the demo.
+//!
+//! Errors are one line on stderr, `error: ` and the error with its causes,
+//! and exit status 1; a failed write to stdout (a closed pipe, a full disk)
+//! is such an error too.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -8,7 +13,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::yaw_of;
-use mjcontrol::plot::{render_svg, trace_panels, Panel, PlotContext};
+use mjcontrol::plot::{dof_names, render_svg, trace_panels, PlotContext};
 use mjcontrol::sim::{mujoco_version, Integrator, MjModel, MjSim};
 use mjcontrol::trace::{read_actions, run_traced, Trace};
 use mjcontrol::ElementKind;
@@ -16,6 +21,16 @@ use mjcontrol::ElementKind;
 const DEMO_MODEL: &str = include_str!("../../assets/mobile_manipulator.xml");
 const DEMO_CONFIG: &str = include_str!("../../assets/configs/mobile_manipulator.json");
 const DEMO_SECONDS: f64 = 8.0;
+
+/// `writeln!` to the output, a failed write being an error of the command.
+macro_rules! say {
+    ($out:expr) => {
+        writeln!($out).context("cannot write to standard output")?
+    };
+    ($out:expr, $($arg:tt)*) => {
+        writeln!($out, $($arg)*).context("cannot write to standard output")?
+    };
+}
 
 #[derive(Parser)]
 #[command(
@@ -38,7 +53,7 @@ enum Command {
         out_dir: PathBuf,
     },
     /// Replay an actions CSV through the configured controllers, writing a
-    /// trace of every physics substep.
+    /// trace of every physics substep (state, controls, commanded velocities).
     Replay {
         /// MJCF model.
         #[arg(long)]
@@ -67,7 +82,8 @@ enum Command {
         #[arg(long)]
         model: PathBuf,
     },
-    /// Plot a trace as SVG: joint velocities, controls, the base's path.
+    /// Plot a trace as SVG: measured and commanded joint velocities, the
+    /// controls, the base's path. Draws only what the trace holds.
     Plot {
         /// Trace written by `replay` or `demo`.
         #[arg(long)]
@@ -75,24 +91,24 @@ enum Command {
         /// SVG output.
         #[arg(long)]
         out: PathBuf,
-        /// The model of the run (with --config: per-joint charts and the base path).
-        #[arg(long, requires = "config")]
+        /// The model of the run: names the joints and actuators.
+        #[arg(long)]
         model: Option<PathBuf>,
-        /// The controller config of the run.
+        /// The controller config of the run (with --model): a controls chart
+        /// per part and the base's path.
         #[arg(long, requires = "model")]
         config: Option<PathBuf>,
-        /// The actions of the run (with --model and --config: commanded velocities).
-        #[arg(long, requires = "config")]
-        actions: Option<PathBuf>,
     },
 }
 
 fn main() {
     let cli = Cli::parse();
-    let result = match cli.command.unwrap_or(Command::Demo {
+    let command = cli.command.unwrap_or(Command::Demo {
         out_dir: PathBuf::from("."),
-    }) {
-        Command::Demo { out_dir } => demo(&out_dir),
+    });
+    let mut out = std::io::stdout().lock();
+    let result = match command {
+        Command::Demo { out_dir } => demo(&mut out, &out_dir),
         Command::Replay {
             model,
             config,
@@ -101,6 +117,7 @@ fn main() {
             control_freq,
             keyframe,
         } => replay(
+            &mut out,
             &model,
             &config,
             &actions,
@@ -108,28 +125,24 @@ fn main() {
             control_freq,
             keyframe.as_deref(),
         ),
-        Command::Inspect { model } => inspect(&model),
+        Command::Inspect { model } => inspect(&mut out, &model),
         Command::Plot {
             trace,
-            out,
+            out: svg,
             model,
             config,
-            actions,
-        } => plot(
-            &trace,
-            &out,
-            model.as_deref(),
-            config.as_deref(),
-            actions.as_deref(),
-        ),
+        } => plot(&mut out, &trace, &svg, model.as_deref(), config.as_deref()),
     };
+    let result = result.and_then(|()| out.flush().context("cannot write to standard output"));
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        // `{:#}`: the error and its causes, each once, on one line.
+        let _ = writeln!(std::io::stderr(), "error: {e:#}");
         std::process::exit(1);
     }
 }
 
 fn replay(
+    out: &mut impl Write,
     model: &Path,
     config: &Path,
     actions: &Path,
@@ -137,6 +150,7 @@ fn replay(
     control_freq: Option<f64>,
     keyframe: Option<&str>,
 ) -> Result<()> {
+    not_an_input(trace, [model, config, actions])?;
     let mut sim = MjSim::from_xml_path(model)?;
     let config = ControllerConfig::from_path(config)?;
     match keyframe {
@@ -146,25 +160,27 @@ fn replay(
     sim.forward()?;
     let mut control = config.build_loop(&sim, control_freq)?;
     let actions = read_actions(actions, control.action_dim())?;
-    let written = run_traced(&mut sim, &mut control, &actions, trace)?;
-    println!(
+    let run = run_traced(&mut sim, &mut control, &actions, trace)?;
+    say!(
+        out,
         "replayed {} policy steps of {} substeps ({:.3} s of physics); trace: {}",
-        actions.len(),
+        run.summary.policy_steps,
         control.substeps(),
-        sim.time(),
-        written.display()
+        run.summary.time,
+        run.path.display()
     );
     Ok(())
 }
 
-fn inspect(model: &Path) -> Result<()> {
+fn inspect(out: &mut impl Write, model: &Path) -> Result<()> {
     let sim = MjSim::from_xml_path(model)?;
     let integrator = match sim.integrator() {
         Integrator::Euler => "Euler",
         Integrator::Rk4 => "RK4",
         Integrator::Implicit => "implicit",
     };
-    println!(
+    say!(
+        out,
         "{}: timestep {} s, integrator {integrator}, nq {}, nv {}, nu {}",
         model.display(),
         sim.timestep(),
@@ -174,14 +190,21 @@ fn inspect(model: &Path) -> Result<()> {
     );
     let range =
         |r: Option<(f64, f64)>| r.map_or("-".to_owned(), |(lo, hi)| format!("[{lo}, {hi}]"));
-    println!("\njoints");
-    println!(
+    say!(out, "\njoints");
+    say!(
+        out,
         "  {:<4} {:<36} {:<6} {:>5} {:>5} {:<22} axis",
-        "id", "name", "type", "qpos", "dof", "range"
+        "id",
+        "name",
+        "type",
+        "qpos",
+        "dof",
+        "range"
     );
     for j in 0..sim.njnt() {
         let a = sim.joint_axis(j)?;
-        println!(
+        say!(
+            out,
             "  {j:<4} {:<36} {:<6} {:>5} {:>5} {:<22} ({}, {}, {})",
             sim.joint_name(j)?,
             sim.joint_type(j)?.as_str(),
@@ -193,17 +216,23 @@ fn inspect(model: &Path) -> Result<()> {
             a[2]
         );
     }
-    println!("\nactuators");
-    println!(
+    say!(out, "\nactuators");
+    say!(
+        out,
         "  {:<4} {:<40} {:<9} {:<36} {:<16} gear",
-        "id", "name", "type", "joint", "ctrlrange"
+        "id",
+        "name",
+        "type",
+        "joint",
+        "ctrlrange"
     );
     for a in 0..sim.nu() {
         let joint = match sim.actuator_joint(a)? {
             Some(j) => sim.joint_name(j)?,
             None => "-".to_owned(),
         };
-        println!(
+        say!(
+            out,
             "  {a:<4} {:<40} {:<9} {joint:<36} {:<16} {}",
             sim.actuator_name(a)?,
             sim.actuator_kind(a)?,
@@ -212,56 +241,63 @@ fn inspect(model: &Path) -> Result<()> {
         );
     }
     for (title, kind) in [("sites", ElementKind::Site), ("bodies", ElementKind::Body)] {
-        println!("\n{title}\n  {}", sim.names(kind).join(", "));
+        say!(out, "\n{title}\n  {}", sim.names(kind).join(", "));
     }
     Ok(())
 }
 
 fn plot(
+    out: &mut impl Write,
     trace: &Path,
-    out: &Path,
+    svg: &Path,
     model: Option<&Path>,
     config: Option<&Path>,
-    actions: Option<&Path>,
 ) -> Result<()> {
+    not_an_input(svg, [Some(trace), model, config].into_iter().flatten())?;
     let data = Trace::read(trace)?;
-    let panels = match (model, config) {
-        (Some(model), Some(config)) => {
-            let model = Arc::new(MjModel::from_xml_path(model)?);
-            let config = ControllerConfig::from_path(config)?;
-            let width: usize = config
-                .build(&MjSim::new(model.clone())?)?
-                .iter()
-                .map(|(_, c)| c.control_dim())
-                .sum();
-            let actions = actions.map(|a| read_actions(a, width)).transpose()?;
-            trace_panels(
-                &data,
-                Some(PlotContext {
-                    model,
-                    config: &config,
-                    actions: actions.as_deref(),
-                }),
-            )?
-        }
-        _ => trace_panels(&data, None)?,
+    let config = config.map(ControllerConfig::from_path).transpose()?;
+    let context = match model {
+        Some(model) => Some(PlotContext {
+            model: Arc::new(MjModel::from_xml_path(model)?),
+            config: config.as_ref(),
+        }),
+        None => None,
     };
+    let panels = trace_panels(&data, context)?;
     render_svg(
-        out,
+        svg,
         &format!("mjcontrol trace {}", trace.display()),
         &panels,
     )?;
-    println!("plot of {} rows: {}", data.rows.len(), out.display());
+    say!(out, "plot of {} rows: {}", data.rows.len(), svg.display());
+    Ok(())
+}
+
+/// Fails if `output` is one of `inputs` (the same file, however named), so
+/// that an output never overwrites an input.
+fn not_an_input<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
+    let Ok(out) = output.canonicalize() else {
+        return Ok(()); // does not exist yet
+    };
+    for input in inputs {
+        if input.canonicalize().is_ok_and(|i| i == out) {
+            bail!(
+                "the output {} is the input {}; choose another output",
+                output.display(),
+                input.display()
+            );
+        }
+    }
     Ok(())
 }
 
 /// The demo's action for policy step `k` at `freq` Hz: the arm waves
 /// joints 1, 2, 4 and 6 while the base drives a loop (forward while
 /// turning, then sideways).
-fn demo_action(k: usize, freq: f64) -> Vec<f64> {
+fn demo_action(k: usize, freq: f64) -> [f64; 10] {
     let t = k as f64 / freq;
     let wave = |period: f64, phase: f64| (2.0 * std::f64::consts::PI * t / period + phase).sin();
-    let mut a = vec![0.0; 10];
+    let mut a = [0.0; 10];
     a[0] = 0.6 * wave(4.0, 0.0);
     a[1] = 0.4 * wave(3.0, 1.0);
     a[3] = -0.5 * wave(4.0, 0.5);
@@ -275,7 +311,7 @@ fn demo_action(k: usize, freq: f64) -> Vec<f64> {
     a
 }
 
-fn demo(out_dir: &Path) -> Result<()> {
+fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
     let model = Arc::new(MjModel::from_xml_str(DEMO_MODEL).context("the embedded demo model")?);
     let config = ControllerConfig::from_json_str(DEMO_CONFIG, "the embedded demo config")?;
     let mut sim = MjSim::new(model.clone())?;
@@ -283,46 +319,46 @@ fn demo(out_dir: &Path) -> Result<()> {
     sim.forward()?;
     let mut control = config.build_loop(&sim, None)?;
     let freq = control.control_freq();
-    let actions: Vec<Vec<f64>> = (0..(DEMO_SECONDS * freq) as usize)
-        .map(|k| demo_action(k, freq))
-        .collect();
-    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let steps = (DEMO_SECONDS * freq) as usize;
+    std::fs::create_dir_all(out_dir)
+        .with_context(|| format!("cannot create the directory {}", out_dir.display()))?;
     let trace_path = out_dir.join("mjcontrol-demo.csv");
     let svg_path = out_dir.join("mjcontrol-demo.svg");
-    let written = run_traced(&mut sim, &mut control, &actions, &trace_path)?;
+    let actions = (0..steps).map(|k| demo_action(k, freq));
+    let run = run_traced(&mut sim, &mut control, actions, &trace_path)?;
 
     let v = mujoco_version();
-    println!(
+    say!(
+        out,
         "mjcontrol demo: arm7 on a holonomic base (MuJoCo {}.{}.{}), {} policy steps at {freq} Hz x {} substeps = {:.1} s",
         v / 100,
         v / 10 % 10,
         v % 10,
-        actions.len(),
+        run.summary.policy_steps,
         control.substeps(),
-        sim.time()
+        run.summary.time
     );
-    let trace = Trace::read(&written)?;
-    let panels = trace_panels(
-        &trace,
-        Some(PlotContext {
-            model,
-            config: &config,
-            actions: Some(&actions),
-        }),
-    )?;
-    print_tracking(&panels);
+    let trace = Trace::read(&run.path)?;
+    print_tracking(out, &trace, &dof_names(&model)?)?;
     let site = sim.site_id("mobilebase0_center")?;
     let p = sim.site_xpos(site)?;
-    println!(
+    say!(
+        out,
         "\nbase pose: x {:.3} m, y {:.3} m, yaw {:.1} deg",
         p[0],
         p[1],
         yaw_of(&sim.site_xmat(site)?).to_degrees()
     );
+    let context = PlotContext {
+        model,
+        config: Some(&config),
+    };
+    let panels = trace_panels(&trace, Some(context))?;
     render_svg(&svg_path, "mjcontrol demo: mobile manipulator", &panels)?;
-    println!(
+    say!(
+        out,
         "\nwrote {} (trace, {} rows) and {} (plot)",
-        written.display(),
+        run.path.display(),
         trace.rows.len(),
         svg_path.display()
     );
@@ -332,30 +368,31 @@ fn demo(out_dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The per-joint tracking table: RMS of commanded minus measured velocity
-/// and the peak velocity, from the velocity charts.
-fn print_tracking(panels: &[Panel]) {
-    println!(
+/// The per-joint tracking table, from the trace's columns: for each
+/// commanded dof, the RMS of commanded minus measured velocity over all
+/// substeps, and the peak measured speed.
+fn print_tracking(out: &mut impl Write, trace: &Trace, dofs: &[String]) -> Result<()> {
+    say!(
+        out,
         "\n{:<44} {:>14} {:>14}",
-        "joint", "RMS error", "peak |qvel|"
+        "joint",
+        "RMS error",
+        "peak |qvel|"
     );
-    for panel in panels.iter().filter(|p| p.title.ends_with(" velocity")) {
-        let [measured, commanded] = &panel.series[..] else {
-            continue;
-        };
-        let n = measured.points.len().min(commanded.points.len()).max(1);
-        let sq: f64 = measured
-            .points
-            .iter()
-            .zip(&commanded.points)
-            .map(|(m, c)| (c.1 - m.1).powi(2))
-            .sum();
-        let peak = measured
-            .points
-            .iter()
-            .map(|p| p.1.abs())
-            .fold(0.0, f64::max);
-        let name = panel.title.trim_end_matches(" velocity");
-        println!("{name:<44} {:>14.5} {:>14.4}", (sq / n as f64).sqrt(), peak);
+    let n = trace.rows.len().max(1) as f64;
+    for (k, &dof) in trace.cmd_dofs.iter().enumerate() {
+        let (mut squared, mut peak) = (0.0, 0.0_f64);
+        for row in &trace.rows {
+            squared += (row.cmd_qvel[k] - row.qvel[dof]).powi(2);
+            peak = peak.max(row.qvel[dof].abs());
+        }
+        let name = dofs.get(dof).map_or("?", String::as_str);
+        say!(
+            out,
+            "{name:<44} {:>14.5} {:>14.4}",
+            (squared / n).sqrt(),
+            peak
+        );
     }
+    Ok(())
 }

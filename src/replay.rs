@@ -1,0 +1,500 @@
+//! Replaying actions through a [`ControlLoop`], one [`SubstepRecord`] per
+//! physics substep, streamed to a consumer.
+//!
+//! robosuite's counterpart is `playback_demonstrations_from_hdf5.py
+//! --use-actions`: `env.step(action)` for each recorded action. Here an
+//! observer also sees every physics substep inside the step (robosuite's
+//! `sim.step()` calls inside `MujocoEnv.step`), with the goals and the
+//! commanded velocities of the controllers.
+//!
+//! Nothing is collected: each record borrows the simulator's state and the
+//! loop's parts for the length of one call to the consumer, so a run of any
+//! length takes the same memory, and no substep allocates. The trace writer
+//! ([`TraceWriter`](crate::trace::TraceWriter)) is one such consumer.
+//!
+//! ```
+//! use mjcontrol::config::ControllerConfig;
+//! use mjcontrol::replay::replay;
+//! use mjcontrol::MjSim;
+//!
+//! let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+//! sim.reset_to_keyframe("home")?;
+//! let mut control = ControllerConfig::from_path("assets/configs/arm.json")?.build_loop(&sim, None)?;
+//! let actions = vec![vec![0.2, 0.0, 0.0, -0.4, 0.0, 0.0, 0.0]; 4];
+//! let mut squared_error = 0.0;
+//! let summary = replay(&mut sim, &mut control, &actions, |r| {
+//!     for (&dof, &cmd) in r.cmd_dofs.iter().zip(r.cmd_qvel) {
+//!         squared_error += (cmd - r.qvel[dof]).powi(2);
+//!     }
+//!     Ok(())
+//! })
+//! .map_err(|failure| failure.error)?;
+//! assert_eq!(summary.substeps, 4 * control.substeps());
+//! let rms = (squared_error / (7 * summary.substeps) as f64).sqrt();
+//! println!("RMS velocity tracking error: {rms:.4} rad/s");
+//! # Ok::<(), mjcontrol::Error>(())
+//! ```
+
+use std::ops::Range;
+
+use crate::control_loop::{ControlLoop, Part};
+use crate::error::{Error, Result};
+use crate::sim::MjSim;
+
+/// What a replay consumer sees on every physics substep: the state the
+/// controllers read, the controls they wrote (after `data.ctrl` is written,
+/// before `mj_step2`), and each part's goal and commanded velocity.
+///
+/// Everything is borrowed for the length of one call; copy what you keep.
+#[derive(Clone, Copy)]
+pub struct SubstepRecord<'a> {
+    /// Index of the policy step, counted by the loop since it was built or
+    /// reset (the action row's index when the loop is fresh).
+    pub policy_step: usize,
+    /// Index of the physics substep within the policy step.
+    pub substep: usize,
+    /// Simulation time (`data.time`).
+    pub time: f64,
+    /// `data.qpos` (`nq` values).
+    pub qpos: &'a [f64],
+    /// `data.qvel` (`nv` values).
+    pub qvel: &'a [f64],
+    /// `data.ctrl` as the controllers just wrote it (`nu` values).
+    pub ctrl: &'a [f64],
+    /// The whole action of this policy step.
+    pub action: &'a [f64],
+    /// The commanded joint velocities of all parts, one per commanded dof
+    /// (see [`cmd_dofs`](Self::cmd_dofs)), in part order.
+    pub cmd_qvel: &'a [f64],
+    /// The dof (`qvel` index) of each entry of
+    /// [`cmd_qvel`](Self::cmd_qvel).
+    pub cmd_dofs: &'a [usize],
+    /// The simulator, for anything else (site poses, forces).
+    pub sim: &'a MjSim,
+    parts: &'a [Part],
+    layout: &'a [PartLayout],
+}
+
+impl<'a> SubstepRecord<'a> {
+    /// The loop's parts, in action order, each with its goal and commanded
+    /// velocity.
+    pub fn parts(&self) -> impl ExactSizeIterator<Item = PartRecord<'a>> + 'a {
+        let (action, cmd_qvel, cmd_dofs) = (self.action, self.cmd_qvel, self.cmd_dofs);
+        self.parts
+            .iter()
+            .zip(self.layout)
+            .map(move |(part, layout)| PartRecord {
+                part,
+                // In range: the loop checked the action's length.
+                goal: action.get(layout.action.clone()).unwrap_or_default(),
+                cmd_qvel: &cmd_qvel[layout.cmd.clone()],
+                cmd_dofs: &cmd_dofs[layout.cmd.clone()],
+            })
+    }
+}
+
+impl std::fmt::Debug for SubstepRecord<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SubstepRecord")
+            .field("policy_step", &self.policy_step)
+            .field("substep", &self.substep)
+            .field("time", &self.time)
+            .field("qpos", &self.qpos)
+            .field("qvel", &self.qvel)
+            .field("ctrl", &self.ctrl)
+            .field("action", &self.action)
+            .field("cmd_qvel", &self.cmd_qvel)
+            .field("cmd_dofs", &self.cmd_dofs)
+            .finish_non_exhaustive()
+    }
+}
+
+/// One part of the loop on one substep.
+#[derive(Debug, Clone, Copy)]
+pub struct PartRecord<'a> {
+    /// The part: its name, its controller (for telemetry such as a
+    /// [`JointVelocityController`](crate::controllers::JointVelocityController)'s
+    /// PIDs) and the controls it wrote.
+    pub part: &'a Part,
+    /// The action slice given to the part's `set_goal` this policy step.
+    pub goal: &'a [f64],
+    /// The part's commanded joint velocities
+    /// ([`Controller::commanded_velocity`](crate::controllers::Controller::commanded_velocity)),
+    /// one per entry of [`cmd_dofs`](Self::cmd_dofs); empty when the
+    /// controller commands none.
+    pub cmd_qvel: &'a [f64],
+    /// The dof of each commanded velocity.
+    pub cmd_dofs: &'a [usize],
+}
+
+impl PartRecord<'_> {
+    /// The part's name, e.g. `right` or `base`.
+    pub fn name(&self) -> &str {
+        self.part.name()
+    }
+}
+
+/// How a replay went: what ran.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplaySummary {
+    /// Policy steps run (action rows consumed).
+    pub policy_steps: usize,
+    /// Substeps recorded (`policy_steps` x the loop's substeps).
+    pub substeps: usize,
+    /// Simulation time at the end.
+    pub time: f64,
+}
+
+/// A replay that stopped: where, and why (the [`source`](std::error::Error::source)).
+///
+/// The steps before `policy_step` ran and were recorded. When the consumer
+/// failed, the physics has finished the policy step in which it did (the
+/// loop cannot stop between substeps) but no later record was passed on.
+#[derive(Debug, thiserror::Error)]
+#[error("replay failed at policy step {policy_step} (time {time:.4} s)")]
+pub struct ReplayFailure {
+    /// The policy step that failed, counted as in
+    /// [`SubstepRecord::policy_step`].
+    pub policy_step: usize,
+    /// Simulation time at the start of that policy step.
+    pub time: f64,
+    /// What went wrong: the loop's error, or the consumer's.
+    #[source]
+    pub error: Error,
+}
+
+/// Where one part's pieces sit in the action and in the commanded buffers.
+#[derive(Debug, Clone)]
+struct PartLayout {
+    /// The part's slice of the action.
+    action: Range<usize>,
+    /// The part's entries in `cmd_qvel` / `cmd_dofs`.
+    cmd: Range<usize>,
+    /// For each of those entries, its index in the controller's
+    /// `commanded_velocity()` (= the index of its actuator).
+    from: Vec<usize>,
+    /// How many values `commanded_velocity()` gives (one per actuator).
+    commanded: usize,
+}
+
+/// A loop prepared for replay: which commanded velocities go where,
+/// resolved once (actuator -> joint -> dof). See [`replay`] for the
+/// one-call form.
+///
+/// The commanded dofs are known before the first step, so a consumer can
+/// write its header first, as the trace writer does:
+///
+/// ```no_run
+/// # use mjcontrol::{config::ControllerConfig, replay::Replay, trace::TraceWriter, MjSim};
+/// # let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// # let mut control = ControllerConfig::from_path("assets/configs/arm.json")?.build_loop(&sim, None)?;
+/// # let actions = vec![vec![0.0; 7]; 10];
+/// let mut replay = Replay::new(&sim, &mut control)?;
+/// let mut trace = TraceWriter::create("trace.csv".as_ref(), &sim, replay.cmd_dofs())?;
+/// match replay.run(&mut sim, &actions, |r| trace.record(r)) {
+///     Ok(_) => { trace.finish()?; }
+///     Err(failure) => { trace.abandon(); return Err(failure.error); }
+/// }
+/// # Ok::<(), mjcontrol::Error>(())
+/// ```
+pub struct Replay<'c> {
+    control: &'c mut ControlLoop,
+    layout: Vec<PartLayout>,
+    cmd_dofs: Vec<usize>,
+    cmd_qvel: Vec<f64>,
+}
+
+impl std::fmt::Debug for Replay<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Replay")
+            .field("control", &self.control)
+            .field("cmd_dofs", &self.cmd_dofs)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'c> Replay<'c> {
+    /// Prepares `control` (built for `sim`'s model) for replay.
+    ///
+    /// A part commands velocities when its controller's
+    /// [`commanded_velocity`](crate::controllers::Controller::commanded_velocity)
+    /// is `Some` now; it must then give one value per actuator, every
+    /// substep. Each value belongs to the dof of its actuator's joint; a
+    /// value whose actuator drives no hinge or slide joint has no dof and
+    /// is left out, and a dof commanded by two parts keeps the first one's
+    /// (in part order).
+    ///
+    /// Errors: a part whose commanded velocities are not one per actuator,
+    /// an actuator the model does not have. (A sim of another model than
+    /// the loop's fails the first policy step.)
+    pub fn new(sim: &MjSim, control: &'c mut ControlLoop) -> Result<Replay<'c>> {
+        let mut layout = Vec::with_capacity(control.parts().len());
+        let mut cmd_dofs: Vec<usize> = Vec::new();
+        for part in control.parts() {
+            let controller = part.controller();
+            let dim = controller.control_dim();
+            let action = part.action_offset()..part.action_offset() + dim;
+            let start = cmd_dofs.len();
+            let mut from = Vec::new();
+            let actuators = controller.actuators();
+            if let Some(commanded) = controller.commanded_velocity() {
+                check_commanded(part, actuators.len(), commanded.len())?;
+                for (i, &actuator) in actuators.iter().enumerate() {
+                    let dof = actuator_dof(sim, actuator).map_err(|e| e.in_part(part.name()))?;
+                    if let Some(dof) = dof.filter(|d| !cmd_dofs.contains(d)) {
+                        cmd_dofs.push(dof);
+                        from.push(i);
+                    }
+                }
+            }
+            layout.push(PartLayout {
+                action,
+                cmd: start..cmd_dofs.len(),
+                from,
+                commanded: actuators.len(),
+            });
+        }
+        Ok(Replay {
+            cmd_qvel: vec![0.0; cmd_dofs.len()],
+            control,
+            layout,
+            cmd_dofs,
+        })
+    }
+
+    /// The dof of each commanded velocity, in part order (the order of
+    /// [`SubstepRecord::cmd_qvel`]).
+    pub fn cmd_dofs(&self) -> &[usize] {
+        &self.cmd_dofs
+    }
+
+    /// The loop being replayed.
+    pub fn control(&self) -> &ControlLoop {
+        self.control
+    }
+
+    /// Runs one policy step per action row, calling `on_substep` on every
+    /// physics substep (see [`SubstepRecord`]).
+    ///
+    /// Stops at the first error, of the loop (a bad action row, a MuJoCo
+    /// error, a divergence) or of `on_substep`, returning where it stopped.
+    pub fn run<A: AsRef<[f64]>>(
+        &mut self,
+        sim: &mut MjSim,
+        actions: impl IntoIterator<Item = A>,
+        mut on_substep: impl FnMut(&SubstepRecord) -> Result<()>,
+    ) -> Result<ReplaySummary, ReplayFailure> {
+        let Replay {
+            control,
+            layout,
+            cmd_dofs,
+            cmd_qvel,
+        } = self;
+        let mut summary = ReplaySummary {
+            policy_steps: 0,
+            substeps: 0,
+            time: sim.time(),
+        };
+        for action in actions {
+            let action = action.as_ref();
+            let (policy_step, time) = (control.policy_steps(), sim.time());
+            let mut failed: Option<Error> = None;
+            let stepped = control.policy_step_inspected(sim, action, |at, sim, parts| {
+                if failed.is_some() {
+                    return;
+                }
+                if let Err(e) = copy_commanded(parts, layout, cmd_qvel) {
+                    failed = Some(e);
+                    return;
+                }
+                let record = SubstepRecord {
+                    policy_step: at.policy_step,
+                    substep: at.substep,
+                    time: sim.time(),
+                    qpos: sim.qpos(),
+                    qvel: sim.qvel(),
+                    ctrl: sim.ctrl(),
+                    action,
+                    cmd_qvel: cmd_qvel.as_slice(),
+                    cmd_dofs: cmd_dofs.as_slice(),
+                    sim,
+                    parts,
+                    layout: layout.as_slice(),
+                };
+                match on_substep(&record) {
+                    Ok(()) => summary.substeps += 1,
+                    Err(e) => failed = Some(e),
+                }
+            });
+            if let Some(error) = failed.or(stepped.err()) {
+                return Err(ReplayFailure {
+                    policy_step,
+                    time,
+                    error,
+                });
+            }
+            summary.policy_steps += 1;
+        }
+        summary.time = sim.time();
+        Ok(summary)
+    }
+}
+
+/// [`Replay::new`] and [`Replay::run`] in one call: runs one policy step
+/// per action row through `control`, calling `on_substep` on every physics
+/// substep. A `Replay::new` error is reported as a failure of the first
+/// policy step.
+pub fn replay<A: AsRef<[f64]>>(
+    sim: &mut MjSim,
+    control: &mut ControlLoop,
+    actions: impl IntoIterator<Item = A>,
+    on_substep: impl FnMut(&SubstepRecord) -> Result<()>,
+) -> Result<ReplaySummary, ReplayFailure> {
+    let (policy_step, time) = (control.policy_steps(), sim.time());
+    let mut replay = Replay::new(sim, control).map_err(|error| ReplayFailure {
+        policy_step,
+        time,
+        error,
+    })?;
+    replay.run(sim, actions, on_substep)
+}
+
+/// Copies each part's commanded velocities into `cmd_qvel`, by `layout`.
+fn copy_commanded(parts: &[Part], layout: &[PartLayout], cmd_qvel: &mut [f64]) -> Result<()> {
+    for (part, layout) in parts.iter().zip(layout) {
+        if layout.from.is_empty() {
+            continue;
+        }
+        let commanded = part.controller().commanded_velocity().unwrap_or(&[]);
+        check_commanded(part, layout.commanded, commanded.len())?;
+        for (slot, &i) in cmd_qvel[layout.cmd.clone()].iter_mut().zip(&layout.from) {
+            *slot = commanded[i];
+        }
+    }
+    Ok(())
+}
+
+/// Fails unless a part's controller commands one velocity per actuator
+/// (`expected`).
+fn check_commanded(part: &Part, expected: usize, got: usize) -> Result<()> {
+    if got == expected {
+        return Ok(());
+    }
+    let error = Error::WrongLength {
+        what: format!(
+            "{} controller's commanded velocities (one per actuator)",
+            part.controller().name()
+        ),
+        expected,
+        got,
+    };
+    Err(error.in_part(part.name()))
+}
+
+/// The dof of the hinge or slide joint that `actuator` drives, if it
+/// drives one.
+fn actuator_dof(sim: &MjSim, actuator: usize) -> Result<Option<usize>> {
+    let Some(joint) = sim.actuator_joint(actuator)? else {
+        return Ok(None);
+    };
+    if sim.joint_type(joint)?.nv() != 1 {
+        return Ok(None);
+    }
+    Ok(Some(sim.joint_dof_addr(joint)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ControllerConfig;
+
+    const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+
+    fn mobile_manipulator() -> (MjSim, ControlLoop) {
+        let mut sim = MjSim::from_xml_path(format!("{ASSETS}/mobile_manipulator.xml")).unwrap();
+        sim.reset_to_keyframe("home").unwrap();
+        sim.forward().unwrap();
+        let config =
+            ControllerConfig::from_path(format!("{ASSETS}/configs/mobile_manipulator.json"))
+                .unwrap();
+        let control = config.build_loop(&sim, None).unwrap();
+        (sim, control)
+    }
+
+    #[test]
+    fn records_every_substep_with_goals_and_commands() {
+        let (mut sim, mut control) = mobile_manipulator();
+        let substeps = control.substeps();
+        let actions: Vec<Vec<f64>> = (0..3)
+            .map(|k| {
+                let mut a: Vec<f64> = (0..7).map(|i| 0.1 * (k + i) as f64 - 0.3).collect();
+                a.extend([0.4, -0.2, 0.3]);
+                a
+            })
+            .collect();
+        let mut seen = Vec::new();
+        let summary = replay(&mut sim, &mut control, &actions, |r| {
+            seen.push((r.policy_step, r.substep));
+            assert_eq!(r.cmd_dofs, &[3, 4, 5, 6, 7, 8, 9, 0, 1, 2]);
+            let parts: Vec<PartRecord> = r.parts().collect();
+            assert_eq!(parts.len(), 2);
+            let (arm, base) = (parts[0], parts[1]);
+            assert_eq!((arm.name(), base.name()), ("right", "base"));
+            assert_eq!(arm.goal, &actions[r.policy_step][..7]);
+            assert_eq!(base.goal, &actions[r.policy_step][7..]);
+            // No interpolator: the arm's command is the scaled goal.
+            let scaled: Vec<f64> = arm.goal.iter().map(|a| a * 0.5).collect();
+            assert_eq!(arm.cmd_qvel, &scaled[..]);
+            // The base commands the ctrl of its velocity actuators.
+            for (i, &a) in base.part.controller().actuators().iter().enumerate() {
+                assert_eq!(base.cmd_qvel[i], r.ctrl[a]);
+            }
+            assert_eq!(r.time, r.sim.time());
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(summary.policy_steps, 3);
+        assert_eq!(summary.substeps, 3 * substeps);
+        let expected: Vec<(usize, usize)> = (0..3)
+            .flat_map(|k| (0..substeps).map(move |s| (k, s)))
+            .collect();
+        assert_eq!(seen, expected);
+    }
+
+    #[test]
+    fn a_consumer_error_stops_the_replay_at_its_policy_step() {
+        let (mut sim, mut control) = mobile_manipulator();
+        let actions = vec![vec![0.0; 10]; 5];
+        let mut calls = 0;
+        let failure = replay(&mut sim, &mut control, &actions, |r| {
+            calls += 1;
+            if r.policy_step == 2 && r.substep == 3 {
+                return Err(Error::InvalidLoop {
+                    reason: "stop here".into(),
+                });
+            }
+            Ok(())
+        })
+        .unwrap_err();
+        assert_eq!(failure.policy_step, 2);
+        assert_eq!(
+            calls,
+            2 * control.substeps() + 4,
+            "no record after the error"
+        );
+        let source = std::error::Error::source(&failure).unwrap().to_string();
+        assert!(source.contains("stop here"), "{source}");
+        assert!(!failure.to_string().contains("stop here"), "said once");
+    }
+
+    #[test]
+    fn a_bad_action_row_fails_with_its_step_and_time() {
+        let (mut sim, mut control) = mobile_manipulator();
+        let mut actions = vec![vec![0.0; 10]; 3];
+        actions[1][4] = f64::NAN;
+        let failure = replay(&mut sim, &mut control, &actions, |_| Ok(())).unwrap_err();
+        assert_eq!(failure.policy_step, 1);
+        assert_eq!(failure.time, sim.time(), "a bad action changes nothing");
+        assert!(matches!(failure.error, Error::NonFinite { index: 4, .. }));
+    }
+}
