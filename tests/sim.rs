@@ -55,10 +55,23 @@ fn load_error(result: Result<MjSim, Error>) -> (String, String) {
 }
 
 #[test]
-fn missing_file_names_the_path_and_mujocos_reason() {
-    let (origin, message) = load_error(MjSim::from_xml_path("/no/such/model.xml"));
-    assert_eq!(origin, "/no/such/model.xml");
-    assert!(message.contains("XML_ERROR_FILE_NOT_FOUND"), "{message}");
+fn an_unreadable_model_file_says_why() {
+    for (path, why) in [
+        ("/no/such/model.xml", std::io::ErrorKind::NotFound),
+        ("/tmp", std::io::ErrorKind::Other),
+    ] {
+        let err = MjSim::from_xml_path(path).unwrap_err();
+        match &err {
+            Error::Io { path: p, source, .. } => {
+                assert_eq!(p.to_str(), Some(path));
+                assert_eq!(source.kind(), why, "{path}");
+            }
+            other => panic!("expected an I/O error, got {other:?}"),
+        }
+        assert_eq!(err.to_string(), format!("cannot read the model file {path}"));
+    }
+    let err = MjSim::from_xml_path("/tmp").unwrap_err().chain();
+    assert!(err.ends_with("it is a directory"), "{err}");
 }
 
 #[test]

@@ -231,6 +231,19 @@ impl MjModel {
     /// include paths resolve against the file's directory.
     pub fn from_xml_path(path: impl AsRef<Path>) -> Result<MjModel> {
         let path = path.as_ref();
+        // MuJoCo says "file not found" for any file it cannot read: find
+        // out why first.
+        let readable = std::fs::metadata(path).and_then(|meta| {
+            if meta.is_dir() {
+                return Err(std::io::Error::other("it is a directory"));
+            }
+            std::fs::File::open(path).map(drop)
+        });
+        readable.map_err(|source| Error::Io {
+            action: "read the model file",
+            path: path.to_owned(),
+            source,
+        })?;
         let origin = path.display().to_string();
         let c_path = CString::new(path.as_os_str().as_bytes()).map_err(|_| Error::Load {
             origin: origin.clone(),
