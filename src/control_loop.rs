@@ -114,8 +114,10 @@ impl ControlLoopBuilder {
     /// Errors: no parts, a part name given twice, two parts driving one
     /// actuator, an actuator the model does not have, parts whose
     /// `policy_freq` disagree (without [`control_freq`](Self::control_freq)),
-    /// a rate faster than the physics, a model using RK4 (`mj_step1` /
-    /// `mj_step2` do not implement it).
+    /// a rate that is not a whole number of physics steps (FIX: robosuite
+    /// floors it; the message names the nearest valid rates) or is faster
+    /// than the physics, a model whose timestep is not positive, a model
+    /// using RK4 (`mj_step1` / `mj_step2` do not implement it).
     pub fn build(self, sim: &MjSim) -> Result<ControlLoop> {
         let invalid = |reason: String| Error::InvalidLoop { reason };
         if sim.integrator() == Integrator::Rk4 {

@@ -104,8 +104,9 @@ impl JointVelocityConfig {
 ///   construction on the attribute's name; master's semantics are used);
 /// - a wrong-length, NaN or infinite action is an error that changes no
 ///   state (robosuite asserts on the length and propagates NaN);
-/// - list-valued settings of the wrong length, `input_max == input_min` and
-///   `ramp_ratio <= 0` are configuration errors;
+/// - list-valued settings of the wrong length, `input_max == input_min`,
+///   an inverted input or output range, a negative `kp` and `ramp_ratio <=
+///   0` are configuration errors;
 /// - [`reset`](Controller::reset) clears the PID state (robosuite needs a
 ///   new controller for that);
 /// - NaN or infinite velocities or bias forces are an error before any
