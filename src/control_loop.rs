@@ -24,8 +24,8 @@ pub struct Part {
 #[derive(Debug, Clone, Copy)]
 struct Output {
     actuator: usize,
-    /// `None` for an actuator that is not ctrl-limited: written unclipped.
-    ctrl_range: Option<(f64, f64)>,
+    /// `(-inf, inf)` for an actuator that is not ctrl-limited.
+    ctrl_range: (f64, f64),
 }
 
 impl Part {
@@ -155,7 +155,8 @@ impl ControlLoopBuilder {
                         other.name
                     )));
                 }
-                let ctrl_range = sim.actuator_ctrlrange(actuator)?;
+                let ctrl_range = (sim.actuator_ctrlrange(actuator)?)
+                    .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
                 outputs.push(Output {
                     actuator,
                     ctrl_range,
@@ -437,10 +438,10 @@ impl ControlLoop {
                 .compute(sim, ctrl)
                 .map_err(|e| e.in_part(name))?;
             for (i, (c, output)) in ctrl.iter_mut().zip(&part.outputs).enumerate() {
-                // robosuite's np.clip: an infinite output goes to the bound.
-                if let Some((lo, hi)) = output.ctrl_range {
-                    *c = clip(*c, lo, hi);
-                }
+                // robosuite's np.clip: an infinite output goes to the bound
+                // (but for an actuator without one), a NaN stays NaN.
+                let (lo, hi) = output.ctrl_range;
+                *c = clip(*c, lo, hi);
                 if !c.is_finite() {
                     let error = Error::NonFinite {
                         what: format!("{} controller output", part.controller.name()),

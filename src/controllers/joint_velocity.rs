@@ -297,11 +297,16 @@ impl JointVelocityController {
         }
         let hold_integral = self.saturated;
         self.saturated = false;
+        // All of length n: the indexing below needs no bounds checks.
+        let n = self.joints.len();
+        let (target, velocities, bias) =
+            (&self.target[..n], &self.velocities[..n], &self.bias[..n]);
+        let (pids, torques) = (&mut self.pids[..n], &mut self.torques[..n]);
         for (i, joint) in self.joints.iter().enumerate() {
-            let err = self.target[i] - self.velocities[i];
-            let mut tau = self.pids[i].compute(err, hold_integral);
+            let err = target[i] - velocities[i];
+            let mut tau = pids[i].compute(err, hold_integral);
             if self.use_torque_compensation {
-                tau += self.bias[i];
+                tau += bias[i];
             }
             if tau.is_nan() {
                 return Err(Error::NonFinite {
@@ -314,9 +319,9 @@ impl JointVelocityController {
                 });
             }
             let (lo, hi) = joint.ctrl_range;
-            self.torques[i] = clip(tau, lo, hi);
+            torques[i] = clip(tau, lo, hi);
             // Faithful: one clipped joint holds every joint's integral.
-            self.saturated |= self.torques[i] != tau;
+            self.saturated |= torques[i] != tau;
         }
         Ok(&self.torques)
     }

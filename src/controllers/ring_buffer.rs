@@ -38,7 +38,11 @@ impl<const LENGTH: usize> RingBuffer<LENGTH> {
     pub fn push(&mut self, value: f64) {
         if let Some(slot) = self.slots.get_mut(self.next) {
             *slot = value;
-            self.next = (self.next + 1) % LENGTH;
+            self.next = if self.next + 1 == LENGTH {
+                0
+            } else {
+                self.next + 1
+            };
             self.len = (self.len + 1).min(LENGTH);
         }
     }
