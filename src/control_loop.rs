@@ -347,14 +347,7 @@ impl ControlLoop {
     }
 
     fn check_model(&self, sim: &MjSim) -> Result<()> {
-        if sim.id() == self.model_id {
-            Ok(())
-        } else {
-            Err(Error::ModelMismatch {
-                built_for: self.model_id,
-                got: sim.id(),
-            })
-        }
+        sim.check_id(self.model_id)
     }
 
     /// Runs one policy step: all substeps, see [`ControlLoop`].

@@ -176,14 +176,7 @@ impl JointSet {
 
     /// Fails unless `sim` runs the model these joints were resolved against.
     pub fn check_model(&self, sim: &MjSim) -> Result<()> {
-        if sim.id() == self.model_id {
-            Ok(())
-        } else {
-            Err(Error::ModelMismatch {
-                built_for: self.model_id,
-                got: sim.id(),
-            })
-        }
+        sim.check_id(self.model_id)
     }
 
     /// Copies each joint's entry of a per-dof array of `sim` (for example

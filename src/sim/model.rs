@@ -321,6 +321,19 @@ impl MjModel {
         self.id
     }
 
+    /// Fails with [`Error::ModelMismatch`] unless this is the model with id
+    /// `built_for` (what something was built for).
+    pub fn check_id(&self, built_for: u64) -> Result<()> {
+        if self.id == built_for {
+            Ok(())
+        } else {
+            Err(Error::ModelMismatch {
+                built_for,
+                got: self.id,
+            })
+        }
+    }
+
     /// The warning MuJoCo's compiler reported while loading, if any.
     pub fn load_warning(&self) -> Option<&str> {
         self.load_warning.as_deref()
