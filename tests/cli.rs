@@ -508,3 +508,382 @@ fn every_subcommand_has_help() {
         );
     }
 }
+
+/// Runs the binary, failing the test if it has not ended after `seconds`.
+fn mjcontrol_within(seconds: u64, args: &[&str]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(seconds);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("mjcontrol {args:?} did not end within {seconds} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// `replay` on the arm with these actions into `trace`, plus `extra`.
+fn replay_arm(actions: &Path, trace: &Path, extra: &[&str]) -> Output {
+    let (model, config) = (
+        format!("{ASSETS}/arm7.xml"),
+        format!("{ASSETS}/configs/arm.json"),
+    );
+    let mut args = vec![
+        "replay",
+        "--model",
+        &model,
+        "--config",
+        &config,
+        "--actions",
+        s(actions),
+        "--trace",
+        s(trace),
+    ];
+    args.extend_from_slice(extra);
+    mjcontrol(&args)
+}
+
+/// One `error:` line, exit status 1, saying all of `expected`.
+fn assert_one_error(out: &Output, expected: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    for e in expected {
+        assert!(err.contains(e), "{e:?} missing from: {err}");
+    }
+}
+
+#[test]
+fn plot_draws_non_finite_and_huge_values_quickly() {
+    // Before: plot never ended on these (plotters' tick computation).
+    let dir = scratch("plot-inf");
+    let header = "policy_step,substep,time,qpos_0,qvel_0,ctrl_0,cmd_qvel_0";
+    for (name, cells) in [
+        ("inf", ["0.5", "inf", "NaN"]),
+        ("-inf", ["-inf", "-inf", "0"]),
+        (
+            "max",
+            ["1.7976931348623157e308", "-1.7976931348623157e308", "0"],
+        ),
+        ("e300", ["1e300", "-1e300", "1e-310"]),
+    ] {
+        let trace = dir.join(format!("{name}.csv"));
+        let mut text = format!("{header}\n");
+        for (i, cell) in cells.iter().enumerate() {
+            text += &format!("0,{i},{},0.1,{cell},{cell},0.5\n", i as f64 * 0.002);
+        }
+        std::fs::write(&trace, text).unwrap();
+        let svg = dir.join(format!("{name}.svg"));
+        let out = mjcontrol_within(10, &["plot", "--trace", s(&trace), "--out", s(&svg)]);
+        assert!(out.status.success(), "{name}: {}", stderr(&out));
+        let svg = std::fs::read_to_string(&svg).unwrap();
+        if name != "e300" {
+            assert!(svg.contains("not drawn: NaN, inf or beyond"), "{name}");
+        }
+    }
+}
+
+#[test]
+fn replay_refuses_a_keyframe_with_an_infinite_ctrl() {
+    // Before: MuJoCo clamped the undriven actuator's inf ctrl, and the
+    // trace held `inf` in its column, with exit status 0.
+    let dir = scratch("key-inf");
+    let model = dir.join("m.xml");
+    std::fs::write(
+        &model,
+        r#"<mujoco><worldbody>
+            <body><joint name="a" type="slide" axis="1 0 0"/><geom type="box" size="0.1 0.1 0.1"/></body>
+            <body pos="1 0 0"><joint name="b" type="slide" axis="1 0 0"/><geom type="box" size="0.1 0.1 0.1"/></body>
+          </worldbody>
+          <actuator><motor name="ma" joint="a" ctrllimited="true" ctrlrange="-1 1"/>
+                    <motor name="mb" joint="b" ctrllimited="true" ctrlrange="-1 1"/></actuator>
+          <keyframe><key name="k" ctrl="0 inf"/></keyframe></mujoco>"#,
+    )
+    .unwrap();
+    let config = dir.join("c.json");
+    std::fs::write(
+        &config,
+        r#"{"type": "JOINT_VELOCITY", "actuators": ["ma"]}"#,
+    )
+    .unwrap();
+    let actions = dir.join("a.csv");
+    std::fs::write(&actions, "0\n0.5\n").unwrap();
+    let trace = dir.join("t.csv");
+    let out = mjcontrol(&[
+        "replay",
+        "--model",
+        s(&model),
+        "--config",
+        s(&config),
+        "--actions",
+        s(&actions),
+        "--trace",
+        s(&trace),
+        "--keyframe",
+        "k",
+    ]);
+    assert_one_error(&out, &["keyframe \"k\"", "ctrl[1]", "\"mb\"", "inf"]);
+    assert!(!trace.exists() && !dir.join("t.csv.partial").exists());
+}
+
+#[test]
+fn outputs_never_replace_what_the_user_did_not_ask_to_replace() {
+    let dir = scratch("outputs");
+    let actions = dir.join("a.csv");
+    std::fs::write(&actions, "0,0,0,0,0,0,0\n").unwrap();
+
+    // An existing trace needs --force.
+    let trace = dir.join("t.csv");
+    std::fs::write(&trace, "precious\n").unwrap();
+    let out = replay_arm(&actions, &trace, &[]);
+    assert_one_error(&out, &["t.csv exists", "--force"]);
+    assert_eq!(std::fs::read_to_string(&trace).unwrap(), "precious\n");
+    assert!(!dir.join("t.csv.partial").exists());
+    let out = replay_arm(&actions, &trace, &["--force"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(Trace::read(&trace).unwrap().rows.len(), 25);
+
+    // Special files are never replaced, not even with --force.
+    let target = dir.join("target.csv");
+    std::fs::write(&target, "target\n").unwrap();
+    let link = dir.join("link.csv");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let fifo = dir.join("fifo.csv");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let sub = dir.join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    let null = PathBuf::from("/dev/null");
+    for (path, what) in [
+        (&link, "symbolic link"),
+        (&fifo, "FIFO"),
+        (&sub, "directory"),
+        (&null, "character device"),
+    ] {
+        let out = replay_arm(&actions, path, &["--force"]);
+        assert_one_error(&out, &[what, "never replaced"]);
+        assert!(!partial_of(path).exists(), "{what}");
+    }
+    assert!(std::fs::symlink_metadata(&link).unwrap().is_symlink());
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "target\n");
+
+    // An input is never the output, nor its .partial.
+    let before = std::fs::read(&actions).unwrap();
+    let out = replay_arm(&actions, &actions, &["--force"]);
+    assert_one_error(&out, &["is the input"]);
+    let hard = dir.join("hard.csv");
+    std::fs::hard_link(&actions, &hard).unwrap();
+    let out = replay_arm(&actions, &hard, &["--force"]);
+    assert_one_error(&out, &["is the input"]);
+    let out = replay_arm(&actions, &dir.join("a"), &["--force"]);
+    assert_eq!(out.status.code(), Some(0), "a.partial is not a.csv");
+    let partial_input = dir.join("b.csv.partial");
+    std::fs::copy(&actions, &partial_input).unwrap();
+    let out = replay_arm(&partial_input, &dir.join("b.csv"), &["--force"]);
+    assert_one_error(&out, &["b.csv.partial is the input"]);
+    assert_eq!(std::fs::read(&partial_input).unwrap(), before);
+    assert_eq!(std::fs::read(&actions).unwrap(), before);
+
+    // The same for plots.
+    let svg = dir.join("p.svg");
+    std::fs::write(&svg, "old").unwrap();
+    let out = mjcontrol(&["plot", "--trace", s(&trace), "--out", s(&svg)]);
+    assert_one_error(&out, &["p.svg exists", "--force"]);
+    assert_eq!(std::fs::read_to_string(&svg).unwrap(), "old");
+    let out = mjcontrol(&["plot", "--trace", s(&trace), "--out", s(&svg), "--force"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = mjcontrol(&["plot", "--trace", s(&trace), "--out", s(&fifo), "--force"]);
+    assert_one_error(&out, &["FIFO"]);
+}
+
+fn partial_of(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".partial");
+    PathBuf::from(name)
+}
+
+#[test]
+fn the_demo_replaces_its_own_files_but_no_special_file() {
+    let dir = scratch("demo-outputs");
+    let svg = dir.join("mjcontrol-demo.svg");
+    assert!(Command::new("mkfifo").arg(&svg).status().unwrap().success());
+    let out = mjcontrol_within(20, &["demo", "--out-dir", s(&dir)]);
+    assert_one_error(&out, &["mjcontrol-demo.svg", "FIFO"]);
+    assert!(
+        !dir.join("mjcontrol-demo.csv").exists(),
+        "checked before the run"
+    );
+    std::fs::remove_file(&svg).unwrap();
+    std::fs::write(&svg, "an earlier demo's plot").unwrap();
+    std::fs::write(dir.join("mjcontrol-demo.csv"), "an earlier demo's trace").unwrap();
+    let out = mjcontrol(&["demo", "--out-dir", s(&dir)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+}
+
+#[test]
+fn actions_rows_are_read_or_refused_never_dropped() {
+    let dir = scratch("actions");
+    let row = "0.1,0,0,0,0,0,0\n";
+    // A byte-order mark before a first row of numbers: before, that row
+    // was taken for a header and dropped.
+    let bom = dir.join("bom.csv");
+    std::fs::write(&bom, format!("\u{feff}{row}{row}")).unwrap();
+    let trace = dir.join("bom-trace.csv");
+    let out = replay_arm(&bom, &trace, &[]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(Trace::read(&trace).unwrap().rows.len(), 2 * 25);
+
+    for (name, text, expected) in [
+        (
+            "typo",
+            format!("0.1,0,0,O,0,0,0\n{row}"),
+            "line 1, column 4",
+        ),
+        ("quoted", format!("\"0.1\",0,0,0,0,0,0\n{row}"), "quoted"),
+        ("empty", String::new(), "no action rows"),
+        (
+            "header-only",
+            "a0,a1,a2,a3,a4,a5,a6\n".into(),
+            "no action rows",
+        ),
+    ] {
+        let actions = dir.join(format!("{name}.csv"));
+        std::fs::write(&actions, text).unwrap();
+        let trace = dir.join(format!("{name}-trace.csv"));
+        let out = replay_arm(&actions, &trace, &[]);
+        assert_one_error(&out, &[expected]);
+        assert!(!trace.exists() && !partial_of(&trace).exists(), "{name}");
+    }
+}
+
+#[test]
+fn invalid_rates_fail_before_a_trace_is_created() {
+    let dir = scratch("rates");
+    let actions = dir.join("a.csv");
+    std::fs::write(&actions, "0,0,0,0,0,0,0\n").unwrap();
+    for freq in ["7", "1e-9"] {
+        let trace = dir.join("t.csv");
+        let out = replay_arm(&actions, &trace, &["--control-freq", freq]);
+        assert_one_error(&out, &[]);
+        assert!(!trace.exists() && !partial_of(&trace).exists(), "{freq}");
+    }
+}
+
+#[test]
+fn messages_say_what_really_happened() {
+    let dir = scratch("messages");
+    let actions = dir.join("a.csv");
+    std::fs::write(&actions, "0,0,0,0,0,0,0\n").unwrap();
+    // A trace that cannot be created claims no rows anywhere.
+    let out = replay_arm(&actions, &dir.join("missing-dir/t.csv"), &[]);
+    assert_one_error(&out, &["cannot create", "t.csv.partial"]);
+    assert!(!stderr(&out).contains("rows"), "{}", stderr(&out));
+
+    // A model that is a directory, or a dangling link, says so.
+    let dangling = dir.join("dangling.xml");
+    std::os::unix::fs::symlink(dir.join("nowhere.xml"), &dangling).unwrap();
+    let config = format!("{ASSETS}/configs/arm.json");
+    for (model, expected) in [(&dir, "is a directory"), (&dangling, "No such file")] {
+        let trace = dir.join("t.csv");
+        let out = mjcontrol(&[
+            "replay",
+            "--model",
+            s(model),
+            "--config",
+            &config,
+            "--actions",
+            s(&actions),
+            "--trace",
+            s(&trace),
+        ]);
+        assert_one_error(&out, &["cannot read the model file", expected]);
+        assert!(!partial_of(&trace).exists());
+        let out = mjcontrol(&["inspect", "--model", s(model)]);
+        assert_one_error(&out, &["cannot read the model file", expected]);
+    }
+}
+
+#[test]
+fn plot_reads_a_trace_ending_in_a_blank_line() {
+    // Before: "expected 6 columns, got 1" for the last line.
+    let dir = scratch("blank-line");
+    let trace = dir.join("t.csv");
+    std::fs::write(
+        &trace,
+        "policy_step,substep,time,qpos_0,qvel_0,ctrl_0\n0,0,0,0.1,0.2,0.3\n\n",
+    )
+    .unwrap();
+    let out = mjcontrol(&["plot", "--trace", s(&trace), "--out", s(&dir.join("t.svg"))]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("plot of 1 rows"));
+}
+
+/// Starts a long replay, sends `signal` once its trace has rows, and
+/// checks the stop: the exit status, one line saying so, and a `.partial`
+/// of whole policy steps.
+fn interrupt_a_long_replay(signal: &str, code: i32) {
+    let dir = scratch(&format!("signal-{signal}"));
+    let actions = dir.join("a.csv");
+    std::fs::write(&actions, "0.3,0,0,-0.2,0,0,0.1\n".repeat(200_000)).unwrap();
+    let trace = dir.join("t.csv");
+    let partial = partial_of(&trace);
+    let child = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        .args(["replay", "--model", &format!("{ASSETS}/arm7.xml")])
+        .args(["--config", &format!("{ASSETS}/configs/arm.json")])
+        .args(["--actions", s(&actions), "--trace", s(&trace)])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while std::fs::metadata(&partial).map_or(0, |m| m.len()) < 100_000 {
+        assert!(std::time::Instant::now() < deadline, "no rows written");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let pid = child.id().to_string();
+    let sent = Command::new("kill")
+        .args([&format!("-{signal}"), &pid])
+        .status();
+    assert!(sent.unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains(&format!("interrupted by SIG{signal}")) && err.contains("t.csv.partial"),
+        "{err}"
+    );
+    assert!(!trace.exists(), "an interrupted trace is not put in place");
+    let text = std::fs::read_to_string(&partial).unwrap();
+    assert!(text.ends_with('\n'), "ends at a row boundary");
+    let width = text.lines().next().unwrap().split(',').count();
+    assert!(text.lines().all(|l| l.split(',').count() == width));
+    let kept = Trace::read(&partial).unwrap();
+    assert!(!kept.rows.is_empty());
+    assert_eq!(kept.rows.len() % 25, 0, "whole policy steps");
+    assert!(
+        err.contains(&format!("the {} rows so far", kept.rows.len())),
+        "{err}"
+    );
+}
+
+#[test]
+fn sigint_stops_a_replay_at_a_policy_step() {
+    interrupt_a_long_replay("INT", 130);
+}
+
+#[test]
+fn sigterm_stops_a_replay_at_a_policy_step() {
+    interrupt_a_long_replay("TERM", 143);
+}

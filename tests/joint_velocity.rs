@@ -663,5 +663,8 @@ fn negative_kp_and_inverted_ranges_are_config_errors() {
         output_max: (-0.5).into(),
         ..JointVelocityConfig::default()
     });
-    assert!(msg.contains("output_min 0.5 exceeds output_max -0.5"), "{msg}");
+    assert!(
+        msg.contains("output_min 0.5 exceeds output_max -0.5"),
+        "{msg}"
+    );
 }

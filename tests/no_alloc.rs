@@ -97,7 +97,8 @@ fn replay_into_a_trace_does_not_allocate() {
     let mut sim = MjSim::from_xml_path(format!("{ASSETS}/mobile_manipulator.xml")).unwrap();
     sim.reset_to_keyframe("home").unwrap();
     sim.forward().unwrap();
-    let config = ControllerConfig::from_path(format!("{ASSETS}/configs/mobile_manipulator.json")).unwrap();
+    let config =
+        ControllerConfig::from_path(format!("{ASSETS}/configs/mobile_manipulator.json")).unwrap();
     let mut control = config.build_loop(&sim, None).unwrap();
     let actions: Vec<[f64; 10]> = (0..100)
         .map(|k| std::array::from_fn(|i| ((k + i) as f64 * 0.1).sin() * 0.5))
@@ -105,9 +106,13 @@ fn replay_into_a_trace_does_not_allocate() {
     let path = std::env::temp_dir().join(format!("mjcontrol-alloc-{}.csv", std::process::id()));
     let mut replay = Replay::new(&sim, &mut control).unwrap();
     let mut trace = TraceWriter::create(&path, &sim, replay.cmd_dofs()).unwrap();
-    replay.run(&mut sim, &actions[..1], |r| trace.record(r)).unwrap();
+    replay
+        .run(&mut sim, &actions[..1], |r| trace.record(r))
+        .unwrap();
     let before = allocations();
-    replay.run(&mut sim, &actions[1..], |r| trace.record(r)).unwrap();
+    replay
+        .run(&mut sim, &actions[1..], |r| trace.record(r))
+        .unwrap();
     assert_eq!(allocations() - before, 0);
     trace.finish().unwrap();
     std::fs::remove_file(path).unwrap();

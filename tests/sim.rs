@@ -62,13 +62,18 @@ fn an_unreadable_model_file_says_why() {
     ] {
         let err = MjSim::from_xml_path(path).unwrap_err();
         match &err {
-            Error::Io { path: p, source, .. } => {
+            Error::Io {
+                path: p, source, ..
+            } => {
                 assert_eq!(p.to_str(), Some(path));
                 assert_eq!(source.kind(), why, "{path}");
             }
             other => panic!("expected an I/O error, got {other:?}"),
         }
-        assert_eq!(err.to_string(), format!("cannot read the model file {path}"));
+        assert_eq!(
+            err.to_string(),
+            format!("cannot read the model file {path}")
+        );
     }
     let err = MjSim::from_xml_path("/tmp").unwrap_err().chain();
     assert!(err.ends_with("it is a directory"), "{err}");

@@ -3,19 +3,29 @@
 //!
 //! Errors are one line on stderr, `error: ` and the error with its causes,
 //! and exit status 1; a failed write to stdout (a closed pipe, a full disk)
-//! is such an error too.
+//! is such an error too. Inputs must be regular files; an output is
+//! written as `OUT.partial` and renamed, never replaces a special file or
+//! an input, and replaces an existing file only with `--force`. SIGINT or
+//! SIGTERM during a run stops it at the next policy step, keeps the trace
+//! so far in its `.partial` file, says so, and exits with 130 or 143 (a
+//! second signal ends the process at once).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::yaw_of;
-use mjcontrol::plot::{dof_names, render_svg, trace_panels, PlotContext};
+use mjcontrol::plot::{dof_names, render_svg_with, trace_file_panels, trace_panels, PlotContext};
 use mjcontrol::sim::{mujoco_version, Integrator, MjModel, MjSim};
-use mjcontrol::trace::{read_actions, run_traced, Trace};
+use mjcontrol::trace::{
+    check_output, partial_path, read_actions, run_traced_with, Existing, Trace, TraceOptions,
+    TraceRunError, TracedRun,
+};
+use mjcontrol::ControlLoop;
 use mjcontrol::ElementKind;
 
 const DEMO_MODEL: &str = include_str!("../../assets/mobile_manipulator.xml");
@@ -62,12 +72,18 @@ enum Command {
         #[arg(long)]
         config: PathBuf,
         /// One row per policy step: the parts' actions concatenated in
-        /// body_part_ordering; an optional header row is skipped.
+        /// body_part_ordering, unquoted numbers; an optional first row of
+        /// column names is skipped.
         #[arg(long)]
         actions: PathBuf,
-        /// Trace output (written as TRACE.partial until the run succeeds).
+        /// Trace output (written as TRACE.partial until the run succeeds;
+        /// a regular TRACE.partial left by an earlier run is replaced).
         #[arg(long)]
         trace: PathBuf,
+        /// Replace an existing trace file (never a directory, link or
+        /// special file).
+        #[arg(long)]
+        force: bool,
         /// Policy steps per second [default: the parts' policy_freq].
         #[arg(long)]
         control_freq: Option<f64>,
@@ -88,9 +104,13 @@ enum Command {
         /// Trace written by `replay` or `demo`.
         #[arg(long)]
         trace: PathBuf,
-        /// SVG output.
+        /// SVG output (a regular file: written as OUT.partial and renamed).
         #[arg(long)]
         out: PathBuf,
+        /// Replace an existing output file (never a directory, link or
+        /// special file).
+        #[arg(long)]
+        force: bool,
         /// The model of the run: names the joints and actuators.
         #[arg(long)]
         model: Option<PathBuf>,
@@ -114,6 +134,7 @@ fn main() {
             config,
             actions,
             trace,
+            force,
             control_freq,
             keyframe,
         } => replay(
@@ -121,7 +142,7 @@ fn main() {
             &model,
             &config,
             &actions,
-            &trace,
+            (&trace, force),
             control_freq,
             keyframe.as_deref(),
         ),
@@ -129,16 +150,200 @@ fn main() {
         Command::Plot {
             trace,
             out: svg,
+            force,
             model,
             config,
-        } => plot(&mut out, &trace, &svg, model.as_deref(), config.as_deref()),
+        } => plot(
+            &mut out,
+            &trace,
+            (&svg, force),
+            model.as_deref(),
+            config.as_deref(),
+        ),
     };
     let result = result.and_then(|()| out.flush().context("cannot write to standard output"));
     if let Err(e) = result {
         // `{:#}`: the error and its causes, each once, on one line.
         let _ = writeln!(std::io::stderr(), "error: {e:#}");
-        std::process::exit(1);
+        let code = e.downcast_ref::<Interrupted>().map_or(1, |i| i.code);
+        std::process::exit(code);
     }
+}
+
+/// A run stopped by a signal: the message and the exit status (128 + the
+/// signal's number, as a shell reports it).
+#[derive(Debug)]
+struct Interrupted {
+    signal: &'static str,
+    code: i32,
+    what: String,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "interrupted by {}: {}", self.signal, self.what)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+/// SIGINT and SIGTERM, caught for a run: the first sets a flag that the
+/// run checks before each policy step; a second one ends the process at
+/// once with the same status.
+struct Signals {
+    int: Arc<AtomicBool>,
+    term: Arc<AtomicBool>,
+}
+
+impl Signals {
+    fn catch() -> Result<Signals> {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let signals = Signals {
+            int: Arc::new(AtomicBool::new(false)),
+            term: Arc::new(AtomicBool::new(false)),
+        };
+        for (signal, flag, code) in [(SIGINT, &signals.int, 130), (SIGTERM, &signals.term, 143)] {
+            // The shutdown first: it fires only once the flag is set.
+            signal_hook::flag::register_conditional_shutdown(signal, code, flag.clone())
+                .and_then(|_| signal_hook::flag::register(signal, flag.clone()))
+                .with_context(|| format!("cannot catch signal {signal}"))?;
+        }
+        Ok(signals)
+    }
+
+    /// The signal caught, if any: its name and exit status.
+    fn caught(&self) -> Option<(&'static str, i32)> {
+        if self.int.load(Ordering::SeqCst) {
+            Some(("SIGINT", 130))
+        } else if self.term.load(Ordering::SeqCst) {
+            Some(("SIGTERM", 143))
+        } else {
+            None
+        }
+    }
+
+    /// An [`Interrupted`] error saying `what`, if a signal was caught.
+    fn interrupted(&self, what: impl FnOnce() -> String) -> Result<()> {
+        match self.caught() {
+            Some((signal, code)) => Err(Interrupted {
+                signal,
+                code,
+                what: what(),
+            }
+            .into()),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Runs `actions` through `control` into the trace at `path`, stopping at
+/// a policy-step boundary on SIGINT or SIGTERM.
+fn run<A: AsRef<[f64]>>(
+    sim: &mut MjSim,
+    control: &mut ControlLoop,
+    actions: impl IntoIterator<Item = A>,
+    path: &Path,
+    existing: Existing,
+    signals: &Signals,
+) -> Result<TracedRun> {
+    let stop = || signals.caught().is_some();
+    let options = TraceOptions {
+        existing,
+        stop: Some(&stop),
+    };
+    match run_traced_with(sim, control, actions, path, options) {
+        Ok(run) => Ok(run),
+        Err(e @ TraceRunError::Interrupted { .. }) => {
+            signals.interrupted(|| e.to_string())?;
+            Err(e.into())
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Fails unless `path` names a regular file that can be opened: an input.
+fn check_input(path: &Path, what: &str) -> Result<()> {
+    let fail = |reason: String| -> Result<()> {
+        bail!("cannot read the {what} {}: {reason}", path.display())
+    };
+    let meta = match std::fs::metadata(path) {
+        Ok(meta) => meta,
+        Err(e) => return fail(e.to_string()),
+    };
+    if meta.is_dir() {
+        return fail("it is a directory".into());
+    }
+    if !meta.is_file() {
+        return fail("it is not a regular file (a FIFO, socket or device)".into());
+    }
+    match std::fs::File::open(path) {
+        Ok(_) => Ok(()),
+        Err(e) => fail(e.to_string()),
+    }
+}
+
+/// Checks an output before anything runs: not one of `inputs` (nor is its
+/// `.partial`), not a directory, link or special file, and an existing
+/// file only with `--force` (or with `existing` already
+/// [`Existing::ReplaceFile`]).
+fn check_cli_output<'a>(
+    output: &Path,
+    existing: Existing,
+    inputs: impl IntoIterator<Item = &'a Path> + Clone,
+) -> Result<()> {
+    not_an_input(output, inputs.clone())?;
+    not_an_input(&partial_path(output), inputs)?;
+    match check_output(output, existing) {
+        Err(mjcontrol::Error::Io { path, source, .. })
+            if source.kind() == std::io::ErrorKind::AlreadyExists =>
+        {
+            bail!(
+                "the output {} exists; pass --force to replace it",
+                path.display()
+            )
+        }
+        result => Ok(result?),
+    }
+}
+
+fn existing(force: bool) -> Existing {
+    if force {
+        Existing::ReplaceFile
+    } else {
+        Existing::Refuse
+    }
+}
+
+/// Fails if the start state holds a number that is not finite (a keyframe
+/// may say `inf`; MuJoCo takes it, and a controller never overwrites the
+/// ctrl of an actuator it does not drive).
+fn check_start_state(sim: &MjSim, keyframe: Option<&str>) -> Result<()> {
+    let from = keyframe.map_or("the model's initial state".to_owned(), |k| {
+        format!("keyframe {k:?}")
+    });
+    for (name, values) in [
+        ("qpos", sim.qpos()),
+        ("qvel", sim.qvel()),
+        ("act", sim.act()),
+        ("ctrl", sim.ctrl()),
+    ] {
+        let Some(i) = values.iter().position(|v| !v.is_finite()) else {
+            continue;
+        };
+        let mut what = String::new();
+        if name == "ctrl" {
+            what = format!(" (actuator {:?}", sim.actuator_name(i)?);
+            if let Some((lo, hi)) = sim.actuator_ctrlrange(i)? {
+                what.push_str(&format!(", ctrlrange [{lo}, {hi}]"));
+            }
+            what.push(')');
+        }
+        bail!(
+            "{from} sets {name}[{i}]{what} to {}, not a finite number; give it a finite value",
+            values[i]
+        );
+    }
+    Ok(())
 }
 
 fn replay(
@@ -146,21 +351,33 @@ fn replay(
     model: &Path,
     config: &Path,
     actions: &Path,
-    trace: &Path,
+    (trace, force): (&Path, bool),
     control_freq: Option<f64>,
     keyframe: Option<&str>,
 ) -> Result<()> {
-    not_an_input(trace, [model, config, actions])?;
+    check_input(model, "model file")?;
+    check_input(config, "config")?;
+    check_input(actions, "actions")?;
+    check_cli_output(trace, existing(force), [model, config, actions])?;
     let mut sim = MjSim::from_xml_path(model)?;
     let config = ControllerConfig::from_path(config)?;
     match keyframe {
         Some(key) => sim.reset_to_keyframe(key)?,
         None => sim.reset()?,
     }
+    check_start_state(&sim, keyframe)?;
     sim.forward()?;
     let mut control = config.build_loop(&sim, control_freq)?;
     let actions = read_actions(actions, control.action_dim())?;
-    let run = run_traced(&mut sim, &mut control, &actions, trace)?;
+    let signals = Signals::catch()?;
+    let run = run(
+        &mut sim,
+        &mut control,
+        &actions,
+        trace,
+        existing(force),
+        &signals,
+    )?;
     say!(
         out,
         "replayed {} policy steps of {} substeps ({:.3} s of physics); trace: {}",
@@ -249,12 +466,19 @@ fn inspect(out: &mut impl Write, model: &Path) -> Result<()> {
 fn plot(
     out: &mut impl Write,
     trace: &Path,
-    svg: &Path,
+    (svg, force): (&Path, bool),
     model: Option<&Path>,
     config: Option<&Path>,
 ) -> Result<()> {
-    not_an_input(svg, [Some(trace), model, config].into_iter().flatten())?;
-    let data = Trace::read(trace)?;
+    check_input(trace, "trace")?;
+    if let Some(model) = model {
+        check_input(model, "model file")?;
+    }
+    if let Some(config) = config {
+        check_input(config, "config")?;
+    }
+    let inputs = [Some(trace), model, config].into_iter().flatten();
+    check_cli_output(svg, existing(force), inputs)?;
     let config = config.map(ControllerConfig::from_path).transpose()?;
     let context = match model {
         Some(model) => Some(PlotContext {
@@ -263,24 +487,25 @@ fn plot(
         }),
         None => None,
     };
-    let panels = trace_panels(&data, context)?;
-    render_svg(
+    let plot = trace_file_panels(trace, context)?;
+    render_svg_with(
         svg,
         &format!("mjcontrol trace {}", trace.display()),
-        &panels,
+        &plot.panels,
+        existing(force),
     )?;
-    say!(out, "plot of {} rows: {}", data.rows.len(), svg.display());
+    say!(out, "plot of {} rows: {}", plot.rows, svg.display());
     Ok(())
 }
 
-/// Fails if `output` is one of `inputs` (the same file, however named), so
-/// that an output never overwrites an input.
+/// Fails if `output` is one of `inputs` (the same file, however named or
+/// linked), so that an output never overwrites an input.
 fn not_an_input<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
-    let Ok(out) = output.canonicalize() else {
+    let Ok(out) = std::fs::metadata(output) else {
         return Ok(()); // does not exist yet
     };
     for input in inputs {
-        if input.canonicalize().is_ok_and(|i| i == out) {
+        if std::fs::metadata(input).is_ok_and(|i| same_file(&i, &out)) {
             bail!(
                 "the output {} is the input {}; choose another output",
                 output.display(),
@@ -289,6 +514,18 @@ fn not_an_input<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path>) -
         }
     }
     Ok(())
+}
+
+#[cfg(unix)]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    (a.dev(), a.ino()) == (b.dev(), b.ino())
+}
+
+#[cfg(not(unix))]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    // Without inode numbers: the same size and times, the best guess.
+    a.len() == b.len() && a.modified().ok() == b.modified().ok()
 }
 
 /// The demo's action for policy step `k` at `freq` Hz: the arm waves
@@ -324,8 +561,26 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
         .with_context(|| format!("cannot create the directory {}", out_dir.display()))?;
     let trace_path = out_dir.join("mjcontrol-demo.csv");
     let svg_path = out_dir.join("mjcontrol-demo.svg");
+    // The demo replaces its own files, never a special file.
+    for path in [&trace_path, &svg_path] {
+        check_output(path, Existing::ReplaceFile)?;
+    }
     let actions = (0..steps).map(|k| demo_action(k, freq));
-    let run = run_traced(&mut sim, &mut control, actions, &trace_path)?;
+    let signals = Signals::catch()?;
+    let run = run(
+        &mut sim,
+        &mut control,
+        actions,
+        &trace_path,
+        Existing::ReplaceFile,
+        &signals,
+    )?;
+    signals.interrupted(|| {
+        format!(
+            "the trace {} is complete; the plot was not drawn",
+            trace_path.display()
+        )
+    })?;
 
     let v = mujoco_version();
     say!(
@@ -354,7 +609,12 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
         config: Some(&config),
     };
     let panels = trace_panels(&trace, Some(context))?;
-    render_svg(&svg_path, "mjcontrol demo: mobile manipulator", &panels)?;
+    render_svg_with(
+        &svg_path,
+        "mjcontrol demo: mobile manipulator",
+        &panels,
+        Existing::ReplaceFile,
+    )?;
     say!(
         out,
         "\nwrote {} (trace, {} rows) and {} (plot)",
