@@ -111,8 +111,9 @@ impl ControlLoopBuilder {
 
     /// Builds the loop for `sim`'s model.
     ///
-    /// Errors: no parts, a part name given twice, two parts driving one
-    /// actuator, an actuator the model does not have, parts whose
+    /// Errors: no parts, a part name given twice, a part built for another
+    /// model, two parts driving one actuator, an actuator the model does
+    /// not have, parts whose
     /// `policy_freq` disagree (without [`control_freq`](Self::control_freq)),
     /// a rate that is not a whole number of physics steps (FIX: robosuite
     /// floors it; the message names the nearest valid rates) or is faster
@@ -142,6 +143,9 @@ impl ControlLoopBuilder {
         for (name, controller) in self.parts {
             if parts.iter().any(|p| p.name == name) {
                 return Err(invalid(format!("part {name:?} is listed twice")));
+            }
+            if let Some(id) = controller.model_id() {
+                sim.check_id(id).map_err(|e| e.in_part(&name))?;
             }
             let mut outputs = Vec::with_capacity(controller.actuators().len());
             for &actuator in controller.actuators() {

@@ -612,24 +612,24 @@ fn invalid_configs_are_errors_naming_the_field() {
 }
 
 #[test]
-fn a_controller_refuses_another_models_sim() {
+fn a_loop_refuses_a_controller_of_another_model() {
     let arm_sim = arm_at_home();
-    let mut arm =
-        JointVelocityController::new(&arm_sim, &ARM_JOINTS, JointVelocityConfig::default())
-            .unwrap();
+    let arm = JointVelocityController::new(&arm_sim, &ARM_JOINTS, JointVelocityConfig::default())
+        .unwrap();
+    assert_eq!(arm.model_id(), Some(arm_sim.id()));
     // Same file, another load: another model.
     let other = MjSim::from_xml_path(ARM7).unwrap();
-    assert!(matches!(
-        arm.run_controller(&other),
-        Err(Error::ModelMismatch { .. })
-    ));
-    assert!(matches!(
-        arm.set_goal(&other, &[0.0; 7]),
-        Err(Error::ModelMismatch { .. })
-    ));
+    let err = ControlLoop::builder()
+        .part("right", arm.clone())
+        .build(&other)
+        .unwrap_err();
+    assert!(matches!(err.root(), Error::ModelMismatch { .. }), "{err:?}");
     // A sim sharing the model is fine.
     let shared = MjSim::new(arm_sim.model().clone()).unwrap();
-    arm.run_controller(&shared).unwrap();
+    ControlLoop::builder()
+        .part("right", arm)
+        .build(&shared)
+        .unwrap();
 }
 
 #[test]

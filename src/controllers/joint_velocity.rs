@@ -283,10 +283,9 @@ impl JointVelocityController {
     pub fn run_controller(&mut self, sim: &MjSim) -> Result<&[f64]> {
         // FIX (non-finite state): read and check the state before any of
         // ours changes.
-        self.joints
-            .read_dofs(sim, sim.qvel(), "qvel", &mut self.velocities)?;
+        (self.joints).read_dofs(sim.qvel(), "qvel", &mut self.velocities)?;
         if self.use_torque_compensation {
-            (self.joints).read_dofs(sim, sim.qfrc_bias(), "qfrc_bias", &mut self.bias)?;
+            (self.joints).read_dofs(sim.qfrc_bias(), "qfrc_bias", &mut self.bias)?;
         }
         if !self.has_goal {
             self.apply_goal(std::iter::repeat(0.0))?;
@@ -386,8 +385,7 @@ impl Controller for JointVelocityController {
     /// clipped to `velocity_limits`; the interpolator, if any, starts a new
     /// ramp towards it. A wrong length, NaN or infinite entry is an error
     /// and changes nothing (FIX).
-    fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
-        self.joints.check_model(sim)?;
+    fn set_goal(&mut self, _: &MjSim, action: &[f64]) -> Result<()> {
         check_values("JOINT_VELOCITY action", action, self.joints.len())?;
         self.apply_goal(action.iter().copied())
     }
@@ -398,8 +396,7 @@ impl Controller for JointVelocityController {
     }
     /// Clears goal, PID states and interpolator, as if just built (FIX:
     /// robosuite only gets this by building a new controller).
-    fn reset(&mut self, sim: &MjSim) -> Result<()> {
-        self.joints.check_model(sim)?;
+    fn reset(&mut self, _: &MjSim) -> Result<()> {
         self.goal.fill(0.0);
         self.has_goal = false;
         self.target.fill(0.0);
@@ -418,6 +415,9 @@ impl Controller for JointVelocityController {
     fn policy_freq(&self) -> Option<f64> {
         Some(self.policy_freq)
     }
+    fn model_id(&self) -> Option<u64> {
+        Some(self.joints.model_id())
+    }
     /// `(input_min, input_max)`.
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
         Some(self.scaler.input_limits())
@@ -429,8 +429,7 @@ impl Controller for JointVelocityController {
     /// robosuite's `reset_goal`: the goal becomes exactly zero (not the
     /// output centre) and the interpolator ramps towards it; the PID states
     /// are kept, faithfully.
-    fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
-        self.joints.check_model(sim)?;
+    fn reset_goal(&mut self, _: &MjSim) -> Result<()> {
         self.goal.fill(0.0);
         self.has_goal = true;
         match &mut self.interpolator {

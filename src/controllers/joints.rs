@@ -179,19 +179,12 @@ impl JointSet {
         sim.check_id(self.model_id)
     }
 
-    /// Copies each joint's entry of a per-dof array of `sim` (for example
+    /// Copies each joint's entry of a per-dof array (for example
     /// `sim.qvel()` or `sim.qfrc_bias()`, called `what` in errors) into
     /// `out`, one per joint. A NaN or infinite value is an error naming the
-    /// joint (`out` may then be partly written); so is a sim of another
-    /// model.
-    pub fn read_dofs(
-        &self,
-        sim: &MjSim,
-        values: &[f64],
-        what: &str,
-        out: &mut [f64],
-    ) -> Result<()> {
-        self.check_model(sim)?;
+    /// joint (`out` may then be partly written), and so is an array too
+    /// short for these joints.
+    pub fn read_dofs(&self, values: &[f64], what: &str, out: &mut [f64]) -> Result<()> {
         for (o, joint) in out.iter_mut().zip(&self.joints) {
             *o = values.get(joint.dof).copied().unwrap_or(f64::NAN);
             if !o.is_finite() {

@@ -372,7 +372,6 @@ impl MobileBaseJointVelocityController {
     }
 
     fn yaw(&self, sim: &MjSim) -> Result<f64> {
-        self.joints.check_model(sim)?;
         Ok(yaw_of(&sim.site_xmat(self.site)?))
     }
 
@@ -496,6 +495,9 @@ impl Controller for MobileBaseJointVelocityController {
     fn policy_freq(&self) -> Option<f64> {
         Some(self.policy_freq)
     }
+    fn model_id(&self) -> Option<u64> {
+        Some(self.joints.model_id())
+    }
     /// By impedance mode: `[damping limits, kp limits, input]`, `[kp
     /// limits, input]` or `input`.
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
@@ -510,8 +512,7 @@ impl Controller for MobileBaseJointVelocityController {
     /// site pose becomes the initial frame.
     fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
         let yaw_now = self.yaw(sim)?;
-        self.joints
-            .read_dofs(sim, sim.qvel(), "qvel", &mut self.goal)?;
+        self.joints.read_dofs(sim.qvel(), "qvel", &mut self.goal)?;
         self.has_goal = true;
         self.initial_yaw = yaw_now;
         self.current_yaw = yaw_now;

@@ -43,10 +43,11 @@ use crate::sim::MjSim;
 /// The loop calls [`set_goal`](Self::set_goal) once per policy step with
 /// the part's slice of the action, then [`compute`](Self::compute) every
 /// physics substep, and clips what `compute` wrote to each actuator's
-/// `ctrlrange` on its way into `data.ctrl`. It checks once per policy step
-/// that the sim is of the model the loop was built for, and that actions
-/// are finite and of [`control_dim`](Self::control_dim) entries, so an
-/// implementation need not.
+/// `ctrlrange` on its way into `data.ctrl`. The loop checks that each part
+/// was built for the loop's model ([`model_id`](Self::model_id)) when it
+/// is built, and once per policy step that the sim is of that model and
+/// that the action is finite and of [`control_dim`](Self::control_dim)
+/// entries, so an implementation need not.
 ///
 /// Five methods are required; the rest describe the controller for plots,
 /// traces and the loop's checks, and have defaults. A joint-space PD that
@@ -113,6 +114,14 @@ pub trait Controller: Send + std::any::Any {
     /// The policy frequency in Hz the controller was configured for, if
     /// any; the loop runs at the parts' common one unless told otherwise.
     fn policy_freq(&self) -> Option<f64> {
+        None
+    }
+
+    /// The id of the model the controller was built for
+    /// ([`MjModel::id`](crate::MjModel::id)), if it knows: the loop refuses
+    /// to run it on another model's sim. Called directly, a controller
+    /// trusts that it is given a sim of its model.
+    fn model_id(&self) -> Option<u64> {
         None
     }
 
