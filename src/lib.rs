@@ -11,7 +11,8 @@
 //! - [`config`]: robosuite-format JSON configs and the controller factory.
 //! - [`replay`]: action rows through a [`ControlLoop`], every physics
 //!   substep handed to a consumer as a [`SubstepRecord`](replay::SubstepRecord).
-//! - [`trace`]: the actions CSV reader and the trace writer.
+//! - [`trace`]: the actions CSV reader, the trace writer and reader, and
+//!   traced runs.
 //! - `plot` (feature `cli`, on by default): SVG plots of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.

@@ -1,0 +1,208 @@
+//! A replay traced to a file: [`run_traced`] and [`run_traced_with`].
+
+use std::path::{Path, PathBuf};
+
+use super::{Existing, PartialTrace, TraceWriter};
+use crate::control_loop::ControlLoop;
+use crate::error::Error;
+use crate::replay::{Replay, ReplaySummary};
+use crate::sim::MjSim;
+
+/// The trace of a run that finished: where it is and what ran.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TracedRun {
+    /// The finished trace.
+    pub path: PathBuf,
+    /// What ran.
+    pub summary: ReplaySummary,
+}
+
+/// How a traced run failed or stopped.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TraceRunError {
+    /// The trace could not be started: nothing ran, and no `.partial` file
+    /// is left. The cause is the error's own.
+    #[error(transparent)]
+    Trace(Error),
+    /// A policy step failed; the rows before it are kept.
+    #[error("replay failed at policy step {policy_step} (time {time:.4} s); {kept}")]
+    Replay {
+        /// The policy step that failed (see
+        /// [`ReplayFailure`](crate::replay::ReplayFailure)).
+        policy_step: usize,
+        /// Simulation time at its start.
+        time: f64,
+        /// What the `.partial` file holds.
+        kept: PartialTrace,
+        /// What went wrong.
+        #[source]
+        error: Error,
+    },
+    /// Every step ran, but the trace could not be flushed or put in place;
+    /// its rows are kept.
+    #[error("the replay ran to its end but its trace could not be finished; {kept}")]
+    Finish {
+        /// What the `.partial` file holds.
+        kept: PartialTrace,
+        /// What went wrong.
+        #[source]
+        error: Error,
+    },
+    /// [`TraceOptions::stop`] asked the run to stop: it did before a policy
+    /// step, keeping the rows so far.
+    #[error("stopped after {policy_steps} policy steps (time {time:.4} s); {kept}")]
+    Interrupted {
+        /// Policy steps that ran.
+        policy_steps: usize,
+        /// Simulation time when it stopped.
+        time: f64,
+        /// What the `.partial` file holds.
+        kept: PartialTrace,
+    },
+}
+
+impl TraceRunError {
+    /// The underlying error, wherever the run failed (`None` for a run
+    /// that was stopped).
+    pub fn error(&self) -> Option<&Error> {
+        match self {
+            TraceRunError::Trace(error)
+            | TraceRunError::Replay { error, .. }
+            | TraceRunError::Finish { error, .. } => Some(error),
+            TraceRunError::Interrupted { .. } => None,
+        }
+    }
+
+    /// What the `.partial` file holds, when the run left one.
+    pub fn kept(&self) -> Option<&PartialTrace> {
+        match self {
+            TraceRunError::Trace(_) => None,
+            TraceRunError::Replay { kept, .. }
+            | TraceRunError::Finish { kept, .. }
+            | TraceRunError::Interrupted { kept, .. } => Some(kept),
+        }
+    }
+}
+
+/// How [`run_traced_with`] writes its trace and when it stops early.
+#[derive(Clone, Copy, Default)]
+pub struct TraceOptions<'a> {
+    /// What the finished trace may replace (see [`Existing`]).
+    pub existing: Existing,
+    /// Asked before every policy step: once it returns `true`, the run
+    /// stops there, keeps its rows in the `.partial` file and returns
+    /// [`TraceRunError::Interrupted`] (e.g. a flag that a signal handler
+    /// sets).
+    pub stop: Option<&'a dyn Fn() -> bool>,
+}
+
+impl std::fmt::Debug for TraceOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TraceOptions")
+            .field("existing", &self.existing)
+            .field("stop", &self.stop.map(|_| "Fn() -> bool"))
+            .finish()
+    }
+}
+
+/// Replays one policy step per action row through `control`, tracing every
+/// substep into `trace_path` (see the module docs and [`Replay`]). On
+/// success the trace is renamed into place, replacing a regular file there
+/// ([`Existing::ReplaceFile`]); on failure the rows so far stay in
+/// `trace_path.partial`. See [`run_traced_with`] for the options.
+// A run fails once, at its end: the error's size costs nothing.
+#[allow(clippy::result_large_err)]
+pub fn run_traced<A: AsRef<[f64]>>(
+    sim: &mut MjSim,
+    control: &mut ControlLoop,
+    actions: impl IntoIterator<Item = A>,
+    trace_path: &Path,
+) -> std::result::Result<TracedRun, TraceRunError> {
+    let options = TraceOptions {
+        existing: Existing::ReplaceFile,
+        stop: None,
+    };
+    run_traced_with(sim, control, actions, trace_path, options)
+}
+
+/// [`run_traced`] with what the trace may replace and a way to stop it
+/// early (see [`TraceOptions`]). Nothing is created before the loop is
+/// ready to run: an error of [`Replay::new`] or of [`check_output`] leaves
+/// no file.
+///
+/// [`check_output`]: crate::trace::check_output
+// A run fails once, at its end: the error's size costs nothing.
+#[allow(clippy::result_large_err)]
+pub fn run_traced_with<A: AsRef<[f64]>>(
+    sim: &mut MjSim,
+    control: &mut ControlLoop,
+    actions: impl IntoIterator<Item = A>,
+    trace_path: &Path,
+    options: TraceOptions,
+) -> std::result::Result<TracedRun, TraceRunError> {
+    let mut replay = Replay::new(sim, control).map_err(TraceRunError::Trace)?;
+    let mut writer = TraceWriter::create_with(trace_path, sim, replay.cmd_dofs(), options.existing)
+        .map_err(TraceRunError::Trace)?;
+    let stopped = std::cell::Cell::new(false);
+    let actions = actions.into_iter().take_while(|_| {
+        let stop = options.stop.is_some_and(|stop| stop());
+        stopped.set(stop);
+        !stop
+    });
+    match replay.run(sim, actions, |r| writer.record(r)) {
+        Ok(summary) if stopped.get() => Err(TraceRunError::Interrupted {
+            policy_steps: summary.policy_steps,
+            time: summary.time,
+            kept: writer.abandon(),
+        }),
+        Ok(summary) => match writer.finish_or_keep() {
+            Ok(path) => Ok(TracedRun { path, summary }),
+            Err((error, kept)) => Err(TraceRunError::Finish { kept, error }),
+        },
+        Err(failure) => Err(TraceRunError::Replay {
+            policy_step: failure.policy_step,
+            time: failure.time,
+            kept: writer.abandon(),
+            error: failure.error,
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trace::testing::{arm, scratch};
+    use crate::trace::Trace;
+
+    #[test]
+    fn a_stopped_run_keeps_whole_policy_steps() {
+        let dir = scratch("stopped");
+        let (mut sim, mut control) = arm();
+        let path = dir.join("t.csv");
+        let steps = std::cell::Cell::new(0);
+        let stop = || {
+            steps.set(steps.get() + 1);
+            steps.get() > 3
+        };
+        let options = TraceOptions {
+            existing: Existing::Refuse,
+            stop: Some(&stop),
+        };
+        let actions = vec![[0.1; 7]; 100];
+        let error = run_traced_with(&mut sim, &mut control, &actions, &path, options).unwrap_err();
+        let TraceRunError::Interrupted {
+            policy_steps, kept, ..
+        } = &error
+        else {
+            panic!("{error}");
+        };
+        assert_eq!(*policy_steps, 3);
+        assert_eq!(kept.rows, 3 * control.substeps());
+        assert!(error.to_string().contains("rows so far are in"), "{error}");
+        assert!(!path.exists());
+        let text = std::fs::read_to_string(&kept.path).unwrap();
+        assert!(text.ends_with('\n'));
+        assert_eq!(Trace::read(&kept.path).unwrap().rows.len(), kept.rows);
+    }
+}

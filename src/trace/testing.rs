@@ -1,0 +1,38 @@
+//! Helpers the unit tests of the trace module share.
+
+use std::path::PathBuf;
+
+use crate::config::ControllerConfig;
+use crate::control_loop::ControlLoop;
+use crate::error::{Error, Result};
+use crate::sim::MjSim;
+
+pub(super) const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+
+pub(super) fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mjcontrol-trace-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The (line, column) of a `BadInput`, and its reason.
+pub(super) fn bad_at(result: Result<impl std::fmt::Debug>) -> (usize, usize, String) {
+    match result {
+        Err(Error::BadInput {
+            line,
+            column,
+            reason,
+            ..
+        }) => (line, column, reason),
+        other => panic!("expected a BadInput error, got {other:?}"),
+    }
+}
+
+pub(super) fn arm() -> (MjSim, ControlLoop) {
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    let config = ControllerConfig::from_path(format!("{ASSETS}/configs/arm.json")).unwrap();
+    let control = config.build_loop(&sim, None).unwrap();
+    (sim, control)
+}

@@ -1,0 +1,286 @@
+//! The trace writer, and what an abandoned trace leaves.
+
+use std::fs::File;
+use std::io::{BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use super::{create_partial, put_in_place, trace_header, Existing};
+use crate::error::{Error, Result};
+use crate::replay::SubstepRecord;
+use crate::sim::MjSim;
+
+/// Writes a trace to `T.csv.partial` and renames it to `T.csv` when
+/// [`finish`](Self::finish)ed; an abandoned trace keeps its rows in the
+/// `.partial` file, flushed, ending at a row boundary.
+///
+/// Each row is formatted into a reused buffer and written whole, so
+/// recording does not allocate. robosuite's nearest counterpart is
+/// `DataCollectionWrapper`, which saves the flattened state and the action
+/// once per policy step; a trace has every physics substep, with the
+/// controls and commanded velocities.
+#[derive(Debug)]
+pub struct TraceWriter {
+    out: BufWriter<File>,
+    /// The row being formatted.
+    row: Vec<u8>,
+    path: PathBuf,
+    partial: PathBuf,
+    existing: Existing,
+    /// (nq, nv, nu) of the model.
+    shape: (usize, usize, usize),
+    cmd_dofs: Vec<usize>,
+    rows: usize,
+    /// Bytes of whole rows (and the header) handed to `out`.
+    complete: u64,
+    /// A write failed: no more rows.
+    failed: bool,
+}
+
+/// What an abandoned trace left: its `.partial` file and the whole rows in
+/// it. Its `Display` says so in words, e.g. "the 75 rows so far are in
+/// t.csv.partial".
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PartialTrace {
+    /// The `.partial` file.
+    pub path: PathBuf,
+    /// Whole rows in it, after the header.
+    pub rows: usize,
+    /// Whether the file is there (it is gone if it was removed during the
+    /// run).
+    pub exists: bool,
+}
+
+impl std::fmt::Display for PartialTrace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let path = self.path.display();
+        match (self.exists, self.rows) {
+            (false, _) => write!(f, "no rows were kept ({path} is gone)"),
+            (true, 0) => write!(f, "{path} holds no rows"),
+            (true, 1) => write!(f, "the 1 row so far is in {path}"),
+            (true, n) => write!(f, "the {n} rows so far are in {path}"),
+        }
+    }
+}
+
+impl TraceWriter {
+    /// Starts a trace for `sim`'s model at `path` (written as
+    /// `path.partial` until finished), with a `cmd_qvel_<dof>` column for
+    /// each of `cmd_dofs` ([`Replay::cmd_dofs`]). A regular file at `path`
+    /// is replaced when the trace is finished
+    /// ([`Existing::ReplaceFile`]); see [`create_with`](Self::create_with).
+    ///
+    /// [`Replay::cmd_dofs`]: crate::replay::Replay::cmd_dofs
+    pub fn create(path: &Path, sim: &MjSim, cmd_dofs: &[usize]) -> Result<Self> {
+        Self::create_with(path, sim, cmd_dofs, Existing::ReplaceFile)
+    }
+
+    /// [`create`](Self::create), with what may be replaced at `path`.
+    ///
+    /// Errors: what [`check_output`] refuses, and the `.partial` file's
+    /// I/O errors.
+    ///
+    /// [`check_output`]: crate::trace::check_output
+    pub fn create_with(
+        path: &Path,
+        sim: &MjSim,
+        cmd_dofs: &[usize],
+        existing: Existing,
+    ) -> Result<Self> {
+        let (file, partial) = create_partial(path, existing)?;
+        let shape = (sim.nq(), sim.nv(), sim.nu());
+        let mut writer = TraceWriter {
+            out: BufWriter::new(file),
+            row: Vec::with_capacity(32 * (3 + shape.0 + shape.1 + shape.2 + cmd_dofs.len())),
+            path: path.to_owned(),
+            partial,
+            existing,
+            shape,
+            cmd_dofs: cmd_dofs.to_vec(),
+            rows: 0,
+            complete: 0,
+            failed: false,
+        };
+        let header = trace_header(shape.0, shape.1, shape.2, cmd_dofs);
+        writer.row.extend_from_slice(header.as_bytes());
+        writer.row.push(b'\n');
+        if let Err(e) = writer.write_row() {
+            // Nothing ran: leave nothing behind.
+            let _ = std::fs::remove_file(&writer.partial);
+            return Err(e);
+        }
+        Ok(writer)
+    }
+
+    /// Appends the row of one substep.
+    ///
+    /// Errors: a write error (the trace then takes no more rows), a record
+    /// of another model or other commanded dofs than the trace's header.
+    pub fn record(&mut self, r: &SubstepRecord) -> Result<()> {
+        let shape = (r.qpos.len(), r.qvel.len(), r.ctrl.len());
+        if shape != self.shape || r.cmd_dofs != self.cmd_dofs.as_slice() {
+            return Err(self.mismatch(r));
+        }
+        self.row.clear();
+        // Writing into a Vec cannot fail.
+        let _ = write!(self.row, "{},{},{}", r.policy_step, r.substep, r.time);
+        for v in r.qpos.iter().chain(r.qvel).chain(r.ctrl).chain(r.cmd_qvel) {
+            let _ = write!(self.row, ",{v}");
+        }
+        self.row.push(b'\n');
+        self.write_row()?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Hands `self.row` to the file, whole or (on error) not counted.
+    fn write_row(&mut self) -> Result<()> {
+        if self.failed {
+            return Err(self.io_error(std::io::Error::other(
+                "an earlier write to the trace failed",
+            )));
+        }
+        match self.out.write_all(&self.row) {
+            Ok(()) => {
+                self.complete += self.row.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                self.failed = true;
+                Err(self.io_error(e))
+            }
+        }
+    }
+
+    fn io_error(&self, source: std::io::Error) -> Error {
+        Error::Io {
+            action: "write the trace",
+            path: self.partial.clone(),
+            source,
+        }
+    }
+
+    #[cold]
+    fn mismatch(&self, r: &SubstepRecord) -> Error {
+        Error::Incompatible {
+            element: format!("the trace {}", self.partial.display()),
+            reason: format!(
+                "its header has nq, nv, nu = {:?} and commanded dofs {:?}, but the record has {:?} and {:?}",
+                self.shape,
+                self.cmd_dofs,
+                (r.qpos.len(), r.qvel.len(), r.ctrl.len()),
+                r.cmd_dofs
+            ),
+        }
+    }
+
+    /// Rows written so far (not counting the header).
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Flushes and renames the trace to its final name. On error the rows
+    /// so far stay in the `.partial` file, as after
+    /// [`abandon`](Self::abandon).
+    pub fn finish(self) -> Result<PathBuf> {
+        self.finish_or_keep().map_err(|(error, _)| error)
+    }
+
+    /// [`finish`](Self::finish), saying on error what was kept.
+    pub(super) fn finish_or_keep(mut self) -> std::result::Result<PathBuf, (Error, PartialTrace)> {
+        if let Err(e) = self.out.flush() {
+            self.failed = true;
+            let error = self.io_error(e);
+            return Err((error, self.abandon()));
+        }
+        match put_in_place(&self.partial, &self.path, self.existing) {
+            Ok(()) => Ok(self.path),
+            Err(error) => Err((error, self.abandon())),
+        }
+    }
+
+    /// Flushes what was written and leaves it in the `.partial` file, cut
+    /// back to the last whole row if a write failed in the middle of one.
+    /// Returns what is kept.
+    pub fn abandon(mut self) -> PartialTrace {
+        let flushed = self.out.flush();
+        // Drop what could not be written rather than flush it again later.
+        let (file, _unwritten) = self.out.into_parts();
+        let mut rows = self.rows;
+        if self.failed || flushed.is_err() {
+            let _ = cut_to_row_boundary(&file, &self.partial, self.complete);
+            rows = count_lines(&self.partial).map_or(0, |n| n.saturating_sub(1));
+        }
+        let exists = std::fs::symlink_metadata(&self.partial).is_ok_and(|m| m.is_file());
+        PartialTrace {
+            path: self.partial,
+            rows: if exists { rows } else { 0 },
+            exists,
+        }
+    }
+}
+
+/// Truncates a trace that a failed write may have left ending inside a row
+/// (the file then holds a prefix of what was written, at most `complete`
+/// bytes) after its last newline.
+fn cut_to_row_boundary(file: &File, path: &Path, complete: u64) -> std::io::Result<()> {
+    use std::io::{Seek, SeekFrom};
+    let mut end = file.metadata()?.len().min(complete);
+    let mut reader = File::open(path)?;
+    let mut buf = [0u8; 4096];
+    while end > 0 {
+        let start = end.saturating_sub(buf.len() as u64);
+        let chunk = &mut buf[..(end - start) as usize];
+        reader.seek(SeekFrom::Start(start))?;
+        reader.read_exact(chunk)?;
+        if let Some(i) = chunk.iter().rposition(|&b| b == b'\n') {
+            return file.set_len(start + i as u64 + 1);
+        }
+        end = start;
+    }
+    file.set_len(0)
+}
+
+/// The number of `\n` in a file.
+fn count_lines(path: &Path) -> std::io::Result<usize> {
+    let mut reader = File::open(path)?;
+    let mut buf = vec![0u8; 1 << 16];
+    let mut lines = 0;
+    loop {
+        match reader.read(&mut buf)? {
+            0 => return Ok(lines),
+            n => lines += buf[..n].iter().filter(|&&b| b == b'\n').count(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::replay::Replay;
+    use crate::trace::partial_path;
+    use crate::trace::testing::{arm, scratch};
+
+    #[test]
+    fn what_a_partial_trace_holds_is_said_truly() {
+        let shown = |exists, rows| {
+            PartialTrace {
+                path: "t.csv.partial".into(),
+                rows,
+                exists,
+            }
+            .to_string()
+        };
+        assert_eq!(shown(true, 2), "the 2 rows so far are in t.csv.partial");
+        assert_eq!(shown(true, 0), "t.csv.partial holds no rows");
+        assert_eq!(shown(false, 0), "no rows were kept (t.csv.partial is gone)");
+        // A .partial removed during the run is not claimed to hold rows.
+        let dir = scratch("gone");
+        let (sim, mut control) = arm();
+        let path = dir.join("t.csv");
+        let replay = Replay::new(&sim, &mut control).unwrap();
+        let writer = TraceWriter::create(&path, &sim, replay.cmd_dofs()).unwrap();
+        std::fs::remove_file(partial_path(&path)).unwrap();
+        let kept = writer.abandon();
+        assert!(!kept.exists && kept.rows == 0, "{kept:?}");
+    }
+}
