@@ -15,7 +15,7 @@
 //!
 //! Both readers take UTF-8 text, one row a line (`\n` or `\r\n`), and skip
 //! a UTF-8 byte-order mark and blank lines. Fields are separated by commas,
-//! with no quoting: a quoted number is an error that says so. Anything
+//! with no quoting (the actions reader says so of a quoted number). Anything
 //! they cannot read is an [`Error::BadInput`] naming the line and the
 //! column (the field's number, from 1). A line longer than 16 MiB is
 //! refused rather than buffered, so a stream such as `/dev/zero` fails

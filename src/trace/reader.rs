@@ -130,9 +130,15 @@ impl<R: BufRead> TraceReader<R> {
     /// Reads a trace's header from `reader`; `origin` names it in errors.
     pub fn from_reader(reader: R, origin: &str) -> Result<Self> {
         let mut lines = Lines::new(reader, origin.to_owned());
-        let Some(Line { text: header, .. }) = lines.next_line("read the trace")? else {
-            return Err(bad_input(origin, 1, 1, "the file is empty".into()));
+        // The header is the first line that is not blank.
+        let header = loop {
+            match lines.next_line("read the trace")? {
+                None => return Err(bad_input(origin, 1, 1, "the file is empty".into())),
+                Some(Line { text, .. }) if text.trim().is_empty() => continue,
+                Some(Line { text, .. }) => break text.to_owned(),
+            }
         };
+        let header = header.as_str();
         let columns: Vec<&str> = header.split(',').collect();
         let count = |prefix: &str| columns.iter().filter(|c| c.starts_with(prefix)).count();
         let (nq, nv, nu) = (count("qpos_"), count("qvel_"), count("ctrl_"));
@@ -304,6 +310,20 @@ mod tests {
     use super::*;
     use crate::error::Error;
     use crate::trace::testing::{bad_at, scratch};
+
+    #[test]
+    fn blank_lines_before_the_header_are_skipped_and_a_blank_file_is_empty() {
+        let text = "\n\r\npolicy_step,substep,time,qpos_0,qvel_0,ctrl_0\n0,0,0,1,2,3\n";
+        let mut reader = TraceReader::from_reader(text.as_bytes(), "t.csv").unwrap();
+        let mut row = TraceRow::default();
+        assert!(reader.read_row(&mut row).unwrap());
+        assert_eq!(
+            (row.qpos.as_slice(), row.ctrl.as_slice()),
+            (&[1.0][..], &[3.0][..])
+        );
+        let err = TraceReader::from_reader("\n\n".as_bytes(), "t.csv").unwrap_err();
+        assert!(err.to_string().contains("the file is empty"), "{err}");
+    }
 
     #[test]
     fn bad_commanded_columns_are_refused() {
