@@ -16,12 +16,15 @@
 //! - `plot` (feature `cli`, on by default): SVG plots of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.
+//! - [`batch`]: a [`Batch`](batch::Batch) of controlled sims sharing one
+//!   model, stepped in parallel, deterministically, without allocating.
 //!
 //! The behaviour the controllers implement, with every deliberate
 //! difference from robosuite (each a named FIX), is specified in
 //! `docs/behaviour.md` in the repository.
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod config;
 pub mod control_loop;
 pub mod controllers;

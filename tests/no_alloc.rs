@@ -4,6 +4,7 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::sim::MjSim;
@@ -14,11 +15,16 @@ thread_local! {
     static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
 }
 
+/// Every thread's allocations, for the batch test (which runs alone in a
+/// child process, so that only its own threads count).
+static ALL_THREADS: AtomicU64 = AtomicU64::new(0);
+
 // SAFETY: defers every call to the system allocator; the counter is a
 // const-initialised thread-local Cell, which itself never allocates.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        ALL_THREADS.fetch_add(1, Ordering::Relaxed);
         // SAFETY: same contract as our caller's.
         unsafe { System.alloc(layout) }
     }
@@ -28,6 +34,7 @@ unsafe impl GlobalAlloc for Counting {
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        ALL_THREADS.fetch_add(1, Ordering::Relaxed);
         // SAFETY: same contract as our caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -116,4 +123,74 @@ fn replay_into_a_trace_does_not_allocate() {
     assert_eq!(allocations() - before, 0);
     trace.finish().unwrap();
     std::fs::remove_file(path).unwrap();
+}
+
+/// Set in the child process that runs the batch test alone.
+const BATCH_CHILD: &str = "MJCONTROL_NO_ALLOC_BATCH_CHILD";
+
+/// Allocations on all threads during 100 batch steps of `n` environments
+/// on `threads` threads (after one warm-up step).
+fn count_batch_steps(model: &str, config: &str, n: usize, threads: usize) -> u64 {
+    use mjcontrol::batch::Batch;
+    use mjcontrol::MjModel;
+    let model = MjModel::from_xml_path(format!("{ASSETS}/{model}")).unwrap();
+    let config = ControllerConfig::from_path(format!("{ASSETS}/configs/{config}")).unwrap();
+    let mut batch = Batch::builder(model, config)
+        .envs(n)
+        .keyframe("home")
+        .threads(threads)
+        .build()
+        .unwrap();
+    assert_eq!(batch.threads(), threads);
+    let dim = batch.action_dim();
+    let mut actions = vec![0.1; n * dim];
+    batch.step(&actions).unwrap();
+    let before = ALL_THREADS.load(Ordering::SeqCst);
+    for k in 0..100 {
+        for (j, a) in actions.iter_mut().enumerate() {
+            *a = ((k * 7 + j) as f64 * 0.1).sin() * 0.5;
+        }
+        batch.step(&actions).unwrap();
+    }
+    let counted = ALL_THREADS.load(Ordering::SeqCst) - before;
+    assert!(batch.envs().all(|e| e.control().policy_steps() == 101));
+    counted
+}
+
+#[test]
+fn batch_steps_do_not_allocate_on_any_thread() {
+    // The test harness runs tests side by side, whose allocations the
+    // process-wide counter would see: run this one alone, in a child.
+    if std::env::var_os(BATCH_CHILD).is_none() {
+        let name = "batch_steps_do_not_allocate_on_any_thread";
+        let child = std::process::Command::new(std::env::current_exe().unwrap())
+            .args([name, "--exact", "--test-threads=1", "--nocapture"])
+            .env(BATCH_CHILD, "1")
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&child.stdout);
+        assert!(
+            child.status.success() && stdout.contains("1 passed"),
+            "{stdout}{}",
+            String::from_utf8_lossy(&child.stderr)
+        );
+        return;
+    }
+    // The counter sees other threads' allocations: check it works.
+    let before = ALL_THREADS.load(Ordering::SeqCst);
+    std::thread::spawn(|| drop(vec![1u8; 16])).join().unwrap();
+    assert!(ALL_THREADS.load(Ordering::SeqCst) - before >= 2);
+
+    for threads in [1, 2, 3] {
+        let arm = count_batch_steps("arm7.xml", "arm.json", 6, threads);
+        assert_eq!(
+            arm, 0,
+            "allocations in 100 steps of 6 arms on {threads} threads"
+        );
+    }
+    let manipulators = count_batch_steps("mobile_manipulator.xml", "mobile_manipulator.json", 4, 2);
+    assert_eq!(
+        manipulators, 0,
+        "allocations in 100 steps of 4 mobile manipulators on 2 threads"
+    );
 }

@@ -1,0 +1,784 @@
+//! Many controlled sims stepped in parallel: a [`Batch`] of environments,
+//! each an [`MjSim`] with its own [`ControlLoop`], all sharing one compiled
+//! [`MjModel`].
+//!
+//! robosuite has no counterpart (it steps its environments one at a time);
+//! the shape is MuJoCo's `rollout` module and EnvPool's: one immutable model,
+//! one data per environment, a fixed set of threads that each step their
+//! own environments, results read from the sims or copied into arrays the
+//! caller owns.
+//!
+//! ```
+//! use mjcontrol::batch::Batch;
+//! use mjcontrol::config::{ControllerConfig, ControllerKind};
+//! use mjcontrol::MjModel;
+//!
+//! let model = MjModel::from_xml_path("assets/arm7.xml")?;
+//! let config = ControllerConfig::from_path("assets/configs/arm.json")?;
+//! // Four arms from the `home` keyframe, the i-th with kp = 1 + i.
+//! let mut batch = Batch::builder(model, config)
+//!     .envs(4)
+//!     .keyframe("home")
+//!     .vary_config(|i, config| {
+//!         if let ControllerKind::JointVelocity(arm) = &mut config.parts[0].controller {
+//!             arm.kp = (1.0 + i as f64).into();
+//!         }
+//!     })
+//!     .threads(2)
+//!     .build()?;
+//! let (n, dim) = (batch.num_envs(), batch.action_dim());
+//! let mut actions = vec![0.0; n * dim];
+//! for (i, row) in actions.chunks_mut(dim).enumerate() {
+//!     row[0] = 0.1 * i as f64; // environment i turns joint1 at 0.1 i
+//! }
+//! for _ in 0..10 {
+//!     batch.step(&actions)?;
+//! }
+//! let mut qpos = vec![0.0; n * batch.model().nq()];
+//! let (mut qvel, mut ctrl) = (vec![0.0; n * 7], vec![0.0; n * 7]);
+//! batch.fill_state(&mut qpos, &mut qvel, &mut ctrl)?;
+//! assert_eq!(qpos[0], batch.env(0).unwrap().sim().qpos()[0]);
+//! assert!(qvel[3 * 7] > qvel[7] && qvel[7] > 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! # Determinism
+//!
+//! Environment `i` runs exactly what a lone `ControlLoop::policy_step` on
+//! its sim would run, with its row of the actions: its trajectory is
+//! bit-identical to running it alone, whatever the number of threads.
+//!
+//! # Failures
+//!
+//! An environment whose step fails (a MuJoCo error, a divergence, a NaN in
+//! its row of actions, a controller error) is reported by index in
+//! [`BatchError::Envs`], marked failed ([`Env::failure`]) and skipped by
+//! later steps until [`Batch::reset_env`] or [`Batch::reset`]; the others
+//! step on.
+//!
+//! # Threads
+//!
+//! The environments are split once, in index order, into as many
+//! contiguous shards as there are threads; the calling thread steps the last
+//! shard and `threads - 1` worker threads, started when the batch is built,
+//! step the others. A step hands each worker its shard (and a copy of its
+//! rows of actions) through a mutex and condition variable and takes it
+//! back; a waiting thread polls for 100 µs before it sleeps. After
+//! construction a step allocates nothing (a failure does: its error).
+//! rayon was measured and not used: as fast here, but entering its pool
+//! from outside allocates about once every 63 calls (a new block of its
+//! injector queue). A panic in a controller is resumed on the calling
+//! thread once every shard is back.
+
+use std::any::Any;
+use std::num::NonZeroUsize;
+use std::ops::Range;
+use std::panic::{self, AssertUnwindSafe};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use crate::config::ControllerConfig;
+use crate::control_loop::ControlLoop;
+use crate::error::{ElementKind, Error};
+use crate::sim::{Keyframe, MjModel, MjSim};
+
+/// How an environment is set up after `mj_resetData` or the keyframe:
+/// `init(index, sim)`.
+type Init = Box<dyn Fn(usize, &mut MjSim) -> crate::Result<()> + Send>;
+
+/// How environment `i`'s copy of the config is changed: `vary(i, config)`.
+type Vary<'a> = Box<dyn FnMut(usize, &mut ControllerConfig) + 'a>;
+
+/// What went wrong in a batch.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BatchError {
+    /// The call as a whole was refused and did nothing: actions or buffers
+    /// of the wrong length, an unknown keyframe, an index past the last
+    /// environment, a builder setting that cannot work.
+    #[error(transparent)]
+    Batch(#[from] Error),
+    /// Some environments failed (the others went on); in index order. The
+    /// first is the [`source`](std::error::Error::source).
+    #[error("{}", describe_failures(.0))]
+    Envs(#[source] EnvFailures),
+    /// A worker thread could not be started.
+    #[error("cannot start a batch worker thread")]
+    Thread(#[source] std::io::Error),
+}
+
+/// The environments that failed in one call, in index order (never empty).
+#[derive(Debug)]
+pub struct EnvFailures(pub Vec<EnvError>);
+
+impl std::ops::Deref for EnvFailures {
+    type Target = [EnvError];
+    fn deref(&self) -> &[EnvError] {
+        &self.0
+    }
+}
+
+impl std::fmt::Display for EnvFailures {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0.first() {
+            Some(first) => first.fmt(f),
+            None => f.write_str("no environment"),
+        }
+    }
+}
+
+impl std::error::Error for EnvFailures {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.first().map(|e| &e.error as _)
+    }
+}
+
+fn describe_failures(failures: &EnvFailures) -> String {
+    let indexes: Vec<String> = failures.iter().map(|e| e.index.to_string()).collect();
+    match indexes.len() {
+        1 => format!("1 environment failed ({})", indexes[0]),
+        n => format!("{n} environments failed ({})", indexes.join(", ")),
+    }
+}
+
+/// The error of environment `index`.
+#[derive(Debug, thiserror::Error)]
+#[error("environment {index}")]
+pub struct EnvError {
+    /// The environment's index in the batch.
+    pub index: usize,
+    /// What went wrong there.
+    #[source]
+    pub error: Error,
+}
+
+/// One environment of a [`Batch`]: a sim, its control loop, and whether it
+/// has failed.
+pub struct Env {
+    index: usize,
+    sim: MjSim,
+    control: ControlLoop,
+    failure: Option<String>,
+}
+
+impl std::fmt::Debug for Env {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Env")
+            .field("index", &self.index)
+            .field("time", &self.sim.time())
+            .field("failure", &self.failure)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Env {
+    /// The environment's index in the batch.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+    /// The simulator (state, site poses, warnings).
+    pub fn sim(&self) -> &MjSim {
+        &self.sim
+    }
+    /// The simulator, mutable: change the state between steps as with a
+    /// lone sim (e.g. push an object).
+    pub fn sim_mut(&mut self) -> &mut MjSim {
+        &mut self.sim
+    }
+    /// The control loop (its parts, controllers and step count).
+    pub fn control(&self) -> &ControlLoop {
+        &self.control
+    }
+    /// The control loop, mutable.
+    pub fn control_mut(&mut self) -> &mut ControlLoop {
+        &mut self.control
+    }
+    /// Why the environment failed (the error and its causes on one line),
+    /// if it has: it is then skipped by [`Batch::step`] until it is reset.
+    pub fn failure(&self) -> Option<&str> {
+        self.failure.as_deref()
+    }
+}
+
+/// A contiguous run of environments stepped by one thread, with its copy
+/// of their actions and the errors of its last step.
+#[derive(Default)]
+struct Shard {
+    envs: Vec<Env>,
+    actions: Vec<f64>,
+    action_dim: usize,
+    failures: Vec<EnvError>,
+}
+
+impl Shard {
+    fn range(&self) -> Range<usize> {
+        let first = self.envs.first().map_or(0, |e| e.index);
+        first..first + self.envs.len()
+    }
+
+    /// One policy step of each live environment, environment `k` with row
+    /// `k` of `actions` (`envs.len() × action_dim`, checked by the caller).
+    fn step(envs: &mut [Env], actions: &[f64], dim: usize, failures: &mut Vec<EnvError>) {
+        for (k, env) in envs.iter_mut().enumerate() {
+            if env.failure.is_some() {
+                continue;
+            }
+            let action = &actions[k * dim..(k + 1) * dim];
+            if let Err(error) = env.control.policy_step(&mut env.sim, action) {
+                env.failure = Some(error.chain());
+                failures.push(EnvError {
+                    index: env.index,
+                    error,
+                });
+            }
+        }
+    }
+
+    /// [`step`](Self::step) with the shard's own copy of the actions.
+    fn step_own(&mut self) {
+        Shard::step(
+            &mut self.envs,
+            &self.actions,
+            self.action_dim,
+            &mut self.failures,
+        );
+    }
+}
+
+/// Where a shard is between the calling thread and its worker.
+enum Slot {
+    Empty,
+    Job(Shard),
+    Done(Shard, Option<Box<dyn Any + Send>>),
+    Stop,
+}
+
+/// How long a thread waiting for a hand-over polls before it sleeps: a
+/// sleeping thread takes tens of microseconds to wake, and the scheduler
+/// may wake it on the busy core.
+const SPIN: Duration = Duration::from_micros(100);
+
+/// The hand-over between the calling thread and one worker thread.
+struct Mailbox {
+    slot: Mutex<Slot>,
+    changed: Condvar,
+}
+
+impl Mailbox {
+    fn lock(&self) -> MutexGuard<'_, Slot> {
+        // Nobody panics while holding it; a poisoned lock is still sound.
+        self.slot.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    fn put(&self, slot: Slot) {
+        *self.lock() = slot;
+        self.changed.notify_all();
+    }
+
+    /// Waits until `take` accepts the slot's content, and takes it:
+    /// polling for up to [`SPIN`], then asleep on the condition variable.
+    fn wait_for<T>(&self, mut take: impl FnMut(Slot) -> Result<T, Slot>) -> T {
+        let spin_until = Instant::now() + SPIN;
+        let mut slot = self.lock();
+        loop {
+            match take(std::mem::replace(&mut *slot, Slot::Empty)) {
+                Ok(taken) => return taken,
+                Err(other) => *slot = other,
+            }
+            if Instant::now() < spin_until {
+                drop(slot);
+                std::hint::spin_loop();
+                slot = self.lock();
+            } else {
+                slot = (self.changed.wait(slot)).unwrap_or_else(PoisonError::into_inner);
+            }
+        }
+    }
+}
+
+/// A worker thread: steps each shard it is handed until told to stop.
+struct Worker {
+    mailbox: Arc<Mailbox>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Worker {
+    fn start(k: usize) -> std::io::Result<Worker> {
+        let mailbox = Arc::new(Mailbox {
+            slot: Mutex::new(Slot::Empty),
+            changed: Condvar::new(),
+        });
+        let theirs = Arc::clone(&mailbox);
+        let thread = std::thread::Builder::new()
+            .name(format!("mjcontrol-batch-{k}"))
+            .spawn(move || loop {
+                let job = theirs.wait_for(|slot| match slot {
+                    Slot::Job(shard) => Ok(Some(shard)),
+                    Slot::Stop => Ok(None),
+                    other => Err(other),
+                });
+                let Some(mut shard) = job else { return };
+                // A panicking controller: the shard goes back with the
+                // panic, which the calling thread resumes.
+                let panicked = panic::catch_unwind(AssertUnwindSafe(|| shard.step_own())).err();
+                theirs.put(Slot::Done(shard, panicked));
+            })?;
+        Ok(Worker {
+            mailbox,
+            thread: Some(thread),
+        })
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        self.mailbox.put(Slot::Stop);
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+/// How each environment starts, at construction and at every reset.
+struct Start {
+    keyframe: Option<usize>,
+    init: Option<Init>,
+}
+
+impl Start {
+    /// `mj_resetData` or the keyframe, `init`, then `mj_forward`; the
+    /// warning log is cleared.
+    fn apply(&self, index: usize, sim: &mut MjSim) -> crate::Result<()> {
+        match self.keyframe {
+            Some(key) => sim.reset_to_keyframe(key)?,
+            None => sim.reset()?,
+        }
+        sim.clear_warnings();
+        if let Some(init) = &self.init {
+            init(index, sim)?;
+        }
+        sim.forward()
+    }
+}
+
+/// A keyframe as the builder keeps it.
+enum Key {
+    Name(String),
+    Index(usize),
+}
+
+/// The settings of a [`Batch`]; see [`Batch::builder`].
+pub struct BatchBuilder<'a> {
+    model: Arc<MjModel>,
+    config: ControllerConfig,
+    envs: usize,
+    control_freq: Option<f64>,
+    keyframe: Option<Key>,
+    init: Option<Init>,
+    vary: Option<Vary<'a>>,
+    threads: Option<usize>,
+}
+
+impl<'a> BatchBuilder<'a> {
+    /// The number of environments (default 1).
+    pub fn envs(mut self, n: usize) -> Self {
+        self.envs = n;
+        self
+    }
+
+    /// Runs every loop at `hz` policy steps per second instead of the
+    /// config's `policy_freq` (as
+    /// [`ControllerConfig::build_loop`]'s `control_freq`).
+    pub fn control_freq(mut self, hz: f64) -> Self {
+        self.control_freq = Some(hz);
+        self
+    }
+
+    /// Every environment starts from this keyframe (`mj_resetDataKeyframe`)
+    /// instead of the model's defaults (`mj_resetData`).
+    pub fn keyframe<'k>(mut self, key: impl Into<Keyframe<'k>>) -> Self {
+        self.keyframe = Some(match key.into() {
+            Keyframe::Name(name) => Key::Name(name.to_owned()),
+            Keyframe::Index(i) => Key::Index(i),
+        });
+        self
+    }
+
+    /// Sets environment `i` up with `init(i, sim)` after the reset (or the
+    /// keyframe) and before `mj_forward`, at construction and on every
+    /// reset: randomise the start state here, or pick a keyframe per
+    /// environment (`sim.reset_to_keyframe(..)`). An error fails that
+    /// environment.
+    pub fn init(
+        mut self,
+        init: impl Fn(usize, &mut MjSim) -> crate::Result<()> + Send + 'static,
+    ) -> Self {
+        self.init = Some(Box::new(init));
+        self
+    }
+
+    /// Builds environment `i`'s loop from a copy of the config changed by
+    /// `vary(i, &mut copy)`, e.g. a `kp` per environment. Every
+    /// environment's action must keep the same length.
+    pub fn vary_config(mut self, vary: impl FnMut(usize, &mut ControllerConfig) + 'a) -> Self {
+        self.vary = Some(Box::new(vary));
+        self
+    }
+
+    /// The number of threads stepping the batch, the calling thread
+    /// included (default: the machine's available cores; never more than
+    /// the environments).
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = Some(threads);
+        self
+    }
+
+    /// Makes the sims, sets them up, builds their loops and starts the
+    /// worker threads.
+    ///
+    /// Errors: no environments or threads, an unknown keyframe
+    /// ([`BatchError::Batch`]); an environment whose setup or loop fails,
+    /// or whose action length differs from environment 0's
+    /// ([`BatchError::Envs`], the first such environment).
+    pub fn build(mut self) -> Result<Batch, BatchError> {
+        let invalid = |reason: &str| Error::Incompatible {
+            element: "the batch".to_owned(),
+            reason: reason.to_owned(),
+        };
+        if self.envs == 0 {
+            return Err(invalid("it has no environments; ask for at least one").into());
+        }
+        let threads = match self.threads {
+            Some(0) => return Err(invalid("0 threads cannot step it; ask for at least one").into()),
+            Some(n) => n,
+            None => std::thread::available_parallelism().map_or(1, NonZeroUsize::get),
+        };
+        let keyframe = match &self.keyframe {
+            None => None,
+            Some(Key::Name(name)) => Some(self.model.keyframe_id(name)?),
+            Some(Key::Index(index)) if *index < self.model.nkey() => Some(*index),
+            Some(Key::Index(index)) => {
+                let index = *index;
+                return Err(Error::IndexOutOfRange {
+                    kind: ElementKind::Keyframe,
+                    index,
+                    count: self.model.nkey(),
+                }
+                .into());
+            }
+        };
+        let start = Start {
+            keyframe,
+            init: self.init.take(),
+        };
+        let mut envs = Vec::with_capacity(self.envs);
+        for index in 0..self.envs {
+            let env = self
+                .make_env(index, &start)
+                .map_err(|error| BatchError::Envs(EnvFailures(vec![EnvError { index, error }])))?;
+            if let Some(first) = envs.first().map(|e: &Env| e.control.action_dim()) {
+                let dim = env.control.action_dim();
+                if dim != first {
+                    let error = invalid(&format!(
+                        "environment {index}'s action has {dim} values but environment 0's has {first}; \
+                         vary_config must keep the parts' control dims"
+                    ));
+                    return Err(BatchError::Envs(EnvFailures(vec![EnvError {
+                        index,
+                        error,
+                    }])));
+                }
+            }
+            envs.push(env);
+        }
+        Batch::new(self.model, envs, threads, start)
+    }
+
+    fn make_env(&mut self, index: usize, start: &Start) -> crate::Result<Env> {
+        let mut sim = MjSim::new(Arc::clone(&self.model))?;
+        start.apply(index, &mut sim)?;
+        let mut config = self.config.clone();
+        if let Some(vary) = &mut self.vary {
+            vary(index, &mut config);
+        }
+        let control = config.build_loop(&sim, self.control_freq)?;
+        Ok(Env {
+            index,
+            sim,
+            control,
+            failure: None,
+        })
+    }
+}
+
+/// N controlled environments sharing one model, stepped one policy step at
+/// a time in parallel; see the [module docs](self).
+///
+/// `Send` (it can move to another thread with its workers), not `Sync`.
+pub struct Batch {
+    model: Arc<MjModel>,
+    /// In index order; the last is stepped by the calling thread, shard
+    /// `k` by `workers[k]`.
+    shards: Vec<Shard>,
+    workers: Vec<Worker>,
+    num_envs: usize,
+    action_dim: usize,
+    start: Start,
+}
+
+impl std::fmt::Debug for Batch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Batch")
+            .field("num_envs", &self.num_envs)
+            .field("action_dim", &self.action_dim)
+            .field("threads", &self.shards.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Batch {
+    /// Starts a batch of environments of `model` (an [`MjModel`] or an
+    /// `Arc` of one), their loops built from `config`; set the count, the
+    /// start state, per-environment changes and the threads, then
+    /// [`build`](BatchBuilder::build).
+    pub fn builder<'a>(
+        model: impl Into<Arc<MjModel>>,
+        config: ControllerConfig,
+    ) -> BatchBuilder<'a> {
+        BatchBuilder {
+            model: model.into(),
+            config,
+            envs: 1,
+            control_freq: None,
+            keyframe: None,
+            init: None,
+            vary: None,
+            threads: None,
+        }
+    }
+
+    fn new(
+        model: Arc<MjModel>,
+        envs: Vec<Env>,
+        threads: usize,
+        start: Start,
+    ) -> Result<Batch, BatchError> {
+        let (num_envs, action_dim) = (envs.len(), envs[0].control.action_dim());
+        let threads = threads.min(num_envs);
+        let (base, extra) = (num_envs / threads, num_envs % threads);
+        let mut envs = envs.into_iter();
+        let shards: Vec<Shard> = (0..threads)
+            .map(|k| {
+                let len = base + usize::from(k < extra);
+                Shard {
+                    envs: envs.by_ref().take(len).collect(),
+                    actions: vec![0.0; len * action_dim],
+                    action_dim,
+                    failures: Vec::new(),
+                }
+            })
+            .collect();
+        let workers = (0..threads - 1)
+            .map(Worker::start)
+            .collect::<std::io::Result<_>>()
+            .map_err(BatchError::Thread)?;
+        Ok(Batch {
+            model,
+            shards,
+            workers,
+            num_envs,
+            action_dim,
+            start,
+        })
+    }
+
+    /// The shared compiled model.
+    pub fn model(&self) -> &Arc<MjModel> {
+        &self.model
+    }
+    /// The number of environments.
+    pub fn num_envs(&self) -> usize {
+        self.num_envs
+    }
+    /// The length of one environment's action (a row of
+    /// [`step`](Self::step)'s array).
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+    /// The threads stepping the batch, the calling thread included.
+    pub fn threads(&self) -> usize {
+        self.shards.len()
+    }
+
+    /// Environment `i`, or `None` past the last.
+    pub fn env(&self, i: usize) -> Option<&Env> {
+        let shard = self.shards.iter().find(|s| s.range().contains(&i))?;
+        shard.envs.get(i - shard.range().start)
+    }
+    /// Environment `i`, mutable.
+    pub fn env_mut(&mut self, i: usize) -> Option<&mut Env> {
+        let shard = self.shards.iter_mut().find(|s| s.range().contains(&i))?;
+        let first = shard.range().start;
+        shard.envs.get_mut(i - first)
+    }
+    /// The environments, in index order.
+    pub fn envs(&self) -> impl Iterator<Item = &Env> + '_ {
+        self.shards.iter().flat_map(|s| &s.envs)
+    }
+    /// The indexes of the environments that have failed and wait for a
+    /// reset.
+    pub fn failed(&self) -> impl Iterator<Item = usize> + '_ {
+        self.envs().filter(|e| e.failure.is_some()).map(|e| e.index)
+    }
+
+    /// One policy step of every live environment, in parallel: environment
+    /// `i` runs [`ControlLoop::policy_step`] with row `i` of `actions`
+    /// (`num_envs × action_dim` values, row-major).
+    ///
+    /// Errors: `actions` of the wrong length ([`BatchError::Batch`];
+    /// nothing ran); environments that failed in this step
+    /// ([`BatchError::Envs`]; the others stepped). Failed environments are
+    /// skipped (they are not reported again).
+    pub fn step(&mut self, actions: &[f64]) -> Result<(), BatchError> {
+        let dim = self.action_dim;
+        if actions.len() != self.num_envs * dim {
+            return Err(Error::WrongLength {
+                what: format!(
+                    "batch actions ({} environments × action_dim {dim})",
+                    self.num_envs
+                ),
+                expected: self.num_envs * dim,
+                got: actions.len(),
+            }
+            .into());
+        }
+        let (away, home) = self.shards.split_at_mut(self.workers.len());
+        for (shard, worker) in away.iter_mut().zip(&self.workers) {
+            let range = shard.range();
+            (shard.actions).copy_from_slice(&actions[range.start * dim..range.end * dim]);
+            worker.mailbox.put(Slot::Job(std::mem::take(shard)));
+        }
+        let mut panicked = None;
+        for shard in home.iter_mut() {
+            let range = shard.range();
+            let result = panic::catch_unwind(AssertUnwindSafe(|| {
+                let actions = &actions[range.start * dim..range.end * dim];
+                Shard::step(&mut shard.envs, actions, dim, &mut shard.failures);
+            }));
+            panicked = result.err();
+        }
+        for (shard, worker) in away.iter_mut().zip(&self.workers) {
+            let (back, payload) = worker.mailbox.wait_for(|slot| match slot {
+                Slot::Done(shard, payload) => Ok((shard, payload)),
+                other => Err(other),
+            });
+            *shard = back;
+            panicked = panicked.or(payload);
+        }
+        if let Some(payload) = panicked {
+            panic::resume_unwind(payload);
+        }
+        let mut failures = Vec::new();
+        for shard in &mut self.shards {
+            failures.append(&mut shard.failures);
+        }
+        match failures.is_empty() {
+            true => Ok(()),
+            false => Err(BatchError::Envs(EnvFailures(failures))),
+        }
+    }
+
+    /// Resets environment `i` to its start state (the reset or keyframe,
+    /// `init`, `mj_forward`; the warning log cleared) and its loop
+    /// ([`ControlLoop::reset`]), and clears its failure.
+    ///
+    /// Errors: no environment `i` ([`BatchError::Batch`]); a setup that
+    /// fails ([`BatchError::Envs`]; the environment stays failed).
+    pub fn reset_env(&mut self, i: usize) -> Result<(), BatchError> {
+        let num_envs = self.num_envs;
+        let Some(shard) = self.shards.iter_mut().find(|s| s.range().contains(&i)) else {
+            return Err(Error::Incompatible {
+                element: format!("environment {i}"),
+                reason: format!(
+                    "the batch has {num_envs} environments, 0 to {}",
+                    num_envs - 1
+                ),
+            }
+            .into());
+        };
+        let first = shard.range().start;
+        let env = &mut shard.envs[i - first];
+        let reset = self
+            .start
+            .apply(i, &mut env.sim)
+            .and_then(|()| env.control.reset(&env.sim));
+        match reset {
+            Ok(()) => {
+                env.failure = None;
+                Ok(())
+            }
+            Err(error) => {
+                env.failure = Some(error.chain());
+                Err(BatchError::Envs(EnvFailures(vec![EnvError {
+                    index: i,
+                    error,
+                }])))
+            }
+        }
+    }
+
+    /// [`reset_env`](Self::reset_env) on every environment.
+    pub fn reset(&mut self) -> Result<(), BatchError> {
+        let mut failures = Vec::new();
+        for i in 0..self.num_envs {
+            match self.reset_env(i) {
+                Ok(()) => {}
+                Err(BatchError::Envs(mut f)) => failures.append(&mut f.0),
+                Err(other) => return Err(other),
+            }
+        }
+        match failures.is_empty() {
+            true => Ok(()),
+            false => Err(BatchError::Envs(EnvFailures(failures))),
+        }
+    }
+
+    /// Copies every environment's `qpos`, `qvel` and `ctrl` into
+    /// contiguous row-major buffers of `num_envs × nq`, `num_envs × nv` and
+    /// `num_envs × nu` values (environment `i` in row `i`; a failed
+    /// environment's rows hold its sim's state as it is).
+    ///
+    /// Errors: a buffer of the wrong length ([`Error::WrongLength`], naming
+    /// which); nothing is written then.
+    pub fn fill_state(
+        &self,
+        qpos: &mut [f64],
+        qvel: &mut [f64],
+        ctrl: &mut [f64],
+    ) -> crate::Result<()> {
+        let n = self.num_envs;
+        let m = &self.model;
+        for (what, width, len) in [
+            ("qpos", m.nq(), qpos.len()),
+            ("qvel", m.nv(), qvel.len()),
+            ("ctrl", m.nu(), ctrl.len()),
+        ] {
+            if len != n * width {
+                return Err(Error::WrongLength {
+                    what: format!("batch {what} buffer ({n} environments × {width})"),
+                    expected: n * width,
+                    got: len,
+                });
+            }
+        }
+        for (i, env) in self.envs().enumerate() {
+            let sim = &env.sim;
+            let row = |width: usize| i * width..(i + 1) * width;
+            qpos[row(m.nq())].copy_from_slice(sim.qpos());
+            qvel[row(m.nv())].copy_from_slice(sim.qvel());
+            ctrl[row(m.nu())].copy_from_slice(sim.ctrl());
+        }
+        Ok(())
+    }
+}
