@@ -70,9 +70,8 @@ fn batched(batch: &mut Batch, rows: &[Vec<f64>]) -> f64 {
 }
 
 fn run(scene: &Scene) {
-    let model = std::sync::Arc::new(
-        MjModel::from_xml_path(format!("{ASSETS}/{}", scene.model)).unwrap(),
-    );
+    let model =
+        std::sync::Arc::new(MjModel::from_xml_path(format!("{ASSETS}/{}", scene.model)).unwrap());
     let config = ControllerConfig::from_path(format!("{ASSETS}/configs/{}", scene.config)).unwrap();
     let mut envs: Vec<(MjSim, ControlLoop)> = (0..ENVS)
         .map(|_| {
@@ -139,7 +138,10 @@ fn main() {
     ];
     let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
     for scene in &scenes {
-        if filter.as_ref().is_none_or(|f| scene.name.contains(f.as_str())) {
+        if filter
+            .as_ref()
+            .is_none_or(|f| scene.name.contains(f.as_str()))
+        {
             run(scene);
         }
     }
