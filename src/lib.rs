@@ -3,6 +3,29 @@
 //! robosuite's joint velocity controllers on the real MuJoCo physics engine
 //! (Debian's `libmujoco-dev` 2.2.2), through FFI.
 //!
+//! A first run: the mobile manipulator from its shipped robosuite-format
+//! config, one policy step (25 physics substeps) at a time.
+//!
+//! ```
+//! use mjcontrol::config::ControllerConfig;
+//! use mjcontrol::MjSim;
+//!
+//! let mut sim = MjSim::from_xml_path("assets/mobile_manipulator.xml")?;
+//! sim.reset_to_keyframe("home")?;
+//! sim.forward()?;
+//! let config = ControllerConfig::from_path("assets/configs/mobile_manipulator.json")?;
+//! let mut control = config.build_loop(&sim, None)?;
+//! // The arm's 7 joint velocities, then the base's forward, side and yaw.
+//! let action = [0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0];
+//! for _ in 0..20 {
+//!     control.policy_step(&mut sim, &action)?;
+//! }
+//! assert!((sim.time() - 1.0).abs() < 1e-9);
+//! # Ok::<(), mjcontrol::Error>(())
+//! ```
+//!
+//! The pieces, one module each:
+//!
 //! - [`sim`]: [`MjSim`], a safe simulator that never lets MuJoCo exit the
 //!   process: MuJoCo's fatal errors come back as [`Error::Mujoco`].
 //! - [`controllers`]: robosuite's `JointVelocityController` and
@@ -18,6 +41,10 @@
 //!   policy rate, controls written into `data.ctrl` every physics substep.
 //! - [`batch`]: a [`Batch`](batch::Batch) of controlled sims sharing one
 //!   model, stepped in parallel, deterministically, without allocating.
+//!
+//! Your own controller implements [`controllers::Controller`] (five
+//! methods) and joins robosuite's in the same loop; see the trait's docs
+//! and `examples/custom_controller.rs`.
 //!
 //! The behaviour the controllers implement, with every deliberate
 //! difference from robosuite (each a named FIX), is specified in
