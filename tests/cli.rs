@@ -499,7 +499,7 @@ fn a_failed_write_to_stdout_is_an_error_not_a_panic() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["demo", "replay", "inspect", "plot"] {
+    for sub in ["demo", "replay", "rollout", "inspect", "plot"] {
         let out = mjcontrol(&[sub, "--help"]);
         assert!(out.status.success(), "{sub}");
         assert!(
@@ -886,4 +886,454 @@ fn sigint_stops_a_replay_at_a_policy_step() {
 #[test]
 fn sigterm_stops_a_replay_at_a_policy_step() {
     interrupt_a_long_replay("TERM", 143);
+}
+
+/// An actions file of `steps` rows for the 7-joint arm, different for
+/// each `seed`.
+fn arm_actions(path: &Path, steps: usize, seed: usize) {
+    let mut text = String::new();
+    for k in 0..steps {
+        let row: Vec<String> = (0..7)
+            .map(|i| format!("{:.4}", 0.8 * (0.7 * (k + 3 * seed + i) as f64).sin()))
+            .collect();
+        text += &row.join(",");
+        text += "\n";
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// `mjcontrol rollout` on `model` and `config` (under assets/) with
+/// `args` after them.
+fn rollout(model: &str, config: &str, args: &[&str]) -> Output {
+    let (model, config) = (
+        format!("{ASSETS}/{model}"),
+        format!("{ASSETS}/configs/{config}"),
+    );
+    let mut all = vec!["rollout", "--model", &model, "--config", &config];
+    all.extend_from_slice(args);
+    mjcontrol(&all)
+}
+
+fn rollout_arm(args: &[&str]) -> Output {
+    rollout("arm7.xml", "arm.json", args)
+}
+
+/// The `.csv` files in `dir`, sorted, and nothing else there.
+fn traces_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn rollout_traces_are_the_bytes_replay_writes() {
+    let dir = scratch("rollout-bytes");
+    let actions = dir.join("actions");
+    std::fs::create_dir(&actions).unwrap();
+    let steps = [3, 7, 2, 5];
+    for (seed, n) in steps.iter().enumerate() {
+        arm_actions(&actions.join(format!("ep{seed}.csv")), *n, seed);
+    }
+    std::fs::write(actions.join("notes.txt"), "not an episode\n").unwrap();
+    // Each file alone through `replay`, with the same options.
+    let mut expected = Vec::new();
+    for seed in 0..steps.len() {
+        let trace = dir.join(format!("replay-ep{seed}.csv"));
+        let file = actions.join(format!("ep{seed}.csv"));
+        let out = replay_arm(&file, &trace, &["--keyframe", "home"]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        expected.push(std::fs::read(&trace).unwrap());
+    }
+    for threads in ["1", "2"] {
+        let out_dir = dir.join(format!("out-{threads}/nested"));
+        let out = rollout_arm(&[
+            "--actions",
+            s(&actions),
+            "--out",
+            s(&out_dir),
+            "--keyframe",
+            "home",
+            "--threads",
+            threads,
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let said = String::from_utf8_lossy(&out.stdout);
+        let total: usize = steps.iter().sum::<usize>() * 25;
+        assert!(
+            said.starts_with(&format!(
+                "rollout: 4 episodes, 0 failed, {total} substeps in"
+            )),
+            "{said}"
+        );
+        assert_eq!(
+            traces_in(&out_dir),
+            ["ep0.csv", "ep1.csv", "ep2.csv", "ep3.csv"]
+        );
+        for (seed, bytes) in expected.iter().enumerate() {
+            let got = std::fs::read(out_dir.join(format!("ep{seed}.csv"))).unwrap();
+            assert!(got == *bytes, "ep{seed} with {threads} threads");
+        }
+        // Again without --force: refused before anything runs.
+        let out = rollout_arm(&["--actions", s(&actions), "--out", s(&out_dir)]);
+        assert_one_error(&out, &["ep0.csv exists", "--force"]);
+    }
+}
+
+#[test]
+fn rollout_on_the_mobile_manipulator_matches_replay() {
+    let dir = scratch("rollout-mm");
+    let mut files = Vec::new();
+    for seed in 0..3 {
+        let file = dir.join(format!("mm{seed}.csv"));
+        let mut text = String::new();
+        for k in 0..(2 + seed) {
+            let row: Vec<String> = (0..10)
+                .map(|i| format!("{:.3}", 0.5 * ((k * 5 + i + seed) as f64).cos()))
+                .collect();
+            text += &(row.join(",") + "\n");
+        }
+        std::fs::write(&file, text).unwrap();
+        files.push(file);
+    }
+    let (model, config) = (
+        format!("{ASSETS}/mobile_manipulator.xml"),
+        format!("{ASSETS}/configs/mobile_manipulator.json"),
+    );
+    let out_dir = dir.join("out");
+    let mut args = vec!["--actions"];
+    args.extend(files.iter().map(|f| s(f)));
+    args.extend(["--out", s(&out_dir), "--keyframe", "home", "--threads", "2"]);
+    let out = rollout("mobile_manipulator.xml", "mobile_manipulator.json", &args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for (seed, file) in files.iter().enumerate() {
+        let trace = dir.join(format!("replay{seed}.csv"));
+        let out = mjcontrol(&[
+            "replay",
+            "--model",
+            &model,
+            "--config",
+            &config,
+            "--actions",
+            s(file),
+            "--trace",
+            s(&trace),
+            "--keyframe",
+            "home",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let got = std::fs::read(out_dir.join(format!("mm{seed}.csv"))).unwrap();
+        assert!(got == std::fs::read(&trace).unwrap(), "mm{seed}");
+    }
+}
+
+#[test]
+fn rollout_shards_split_the_sorted_episodes() {
+    let dir = scratch("rollout-shards");
+    let (one, two) = (dir.join("d1"), dir.join("d2"));
+    std::fs::create_dir(&one).unwrap();
+    std::fs::create_dir(&two).unwrap();
+    // Sorted by path: d1/a, d1/b, d1/c, d2/d, d2/e; given out of order,
+    // a directory mixed with files.
+    for (seed, name) in ["c", "a", "b"].iter().enumerate() {
+        arm_actions(&one.join(format!("{name}.csv")), 2 + seed, seed);
+    }
+    arm_actions(&two.join("e.csv"), 3, 7);
+    arm_actions(&two.join("d.csv"), 1, 8);
+    let (e, d) = (two.join("e.csv"), two.join("d.csv"));
+    let inputs = [s(&e), s(&one), s(&d)];
+    let whole = dir.join("whole");
+    let mut args = vec!["--actions"];
+    args.extend(inputs);
+    args.extend(["--out", s(&whole)]);
+    let out = rollout_arm(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let all = ["a.csv", "b.csv", "c.csv", "d.csv", "e.csv"];
+    assert_eq!(traces_in(&whole), all);
+
+    let expected: [&[&str]; 3] = [&["a.csv", "d.csv"], &["b.csv", "e.csv"], &["c.csv"]];
+    let shared = dir.join("shared");
+    for (i, names) in expected.iter().enumerate() {
+        let shard = format!("{i}/3");
+        let own = dir.join(format!("shard{i}"));
+        for out_dir in [&own, &shared] {
+            let mut args = vec!["--actions"];
+            args.extend(inputs);
+            args.extend(["--out", s(out_dir), "--shard", &shard]);
+            let out = rollout_arm(&args);
+            assert!(out.status.success(), "{shard}: {}", stderr(&out));
+            let said = String::from_utf8_lossy(&out.stdout);
+            assert!(said.contains(&format!("(shard {shard} of 5)")), "{said}");
+        }
+        assert_eq!(traces_in(&own), *names, "shard {shard}");
+    }
+    // The shards together are the whole rollout, byte for byte.
+    assert_eq!(traces_in(&shared), all);
+    for name in all {
+        let (a, b) = (whole.join(name), shared.join(name));
+        assert!(
+            std::fs::read(a).unwrap() == std::fs::read(b).unwrap(),
+            "{name}"
+        );
+    }
+    // More shards than episodes: the last ones run none.
+    let out_dir = dir.join("none");
+    let out = rollout_arm(&["--actions", s(&one), "--out", s(&out_dir), "--shard", "5/6"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("rollout: 0 episodes"));
+}
+
+#[test]
+fn a_failed_episode_is_reported_and_the_others_finish() {
+    // The tiny stack overflows once the falling box lands (after about
+    // 0.28 s): a 2-step episode ends before, a 200-step one fails there.
+    let dir = scratch("rollout-fail");
+    let model = dir.join("tiny_stack.xml");
+    std::fs::write(
+        &model,
+        r#"<mujoco><size nstack="200"/>
+          <worldbody><geom type="plane" size="5 5 0.1"/>
+            <body pos="0 0 0.5"><joint name="drop" type="slide" axis="0 0 1"/><geom type="box" size="0.1 0.1 0.1"/></body>
+            <body pos="0.05 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+          </worldbody>
+          <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#,
+    )
+    .unwrap();
+    let config = dir.join("c.json");
+    std::fs::write(
+        &config,
+        r#"{"type": "JOINT_VELOCITY", "actuators": ["lift"]}"#,
+    )
+    .unwrap();
+    let actions = dir.join("actions");
+    std::fs::create_dir(&actions).unwrap();
+    std::fs::write(actions.join("a_short.csv"), "0.5\n-0.5\n").unwrap();
+    std::fs::write(actions.join("b_long.csv"), "0\n".repeat(200)).unwrap();
+    std::fs::write(actions.join("c_wide.csv"), "0,0\n").unwrap();
+    std::fs::write(actions.join("d_short.csv"), "0.2\n").unwrap();
+    let out_dir = dir.join("out");
+    for threads in ["1", "2"] {
+        let _ = std::fs::remove_dir_all(&out_dir);
+        let out = mjcontrol(&[
+            "rollout",
+            "--model",
+            s(&model),
+            "--config",
+            s(&config),
+            "--actions",
+            s(&actions),
+            "--out",
+            s(&out_dir),
+            "--threads",
+            threads,
+        ]);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 2, "{err}");
+        let long = format!("error: {}: ", s(&actions.join("b_long.csv")));
+        assert!(lines[0].starts_with(&long), "{err}");
+        assert!(
+            lines[0].contains("Stack overflow") && lines[0].contains("b_long.csv.partial"),
+            "{err}"
+        );
+        let wide = format!("error: {}: ", s(&actions.join("c_wide.csv")));
+        assert!(lines[1].starts_with(&wide), "{err}");
+        assert!(lines[1].contains("expected 1 values per row"), "{err}");
+        let said = String::from_utf8_lossy(&out.stdout);
+        assert!(said.starts_with("rollout: 4 episodes, 2 failed"), "{said}");
+        // The others' traces are complete; the failed run keeps whole rows.
+        assert_eq!(
+            traces_in(&out_dir),
+            ["a_short.csv", "b_long.csv.partial", "d_short.csv"]
+        );
+        assert_eq!(
+            Trace::read(&out_dir.join("a_short.csv"))
+                .unwrap()
+                .rows
+                .len(),
+            2 * 25
+        );
+        assert_eq!(
+            Trace::read(&out_dir.join("d_short.csv"))
+                .unwrap()
+                .rows
+                .len(),
+            25
+        );
+        let kept = Trace::read(&out_dir.join("b_long.csv.partial")).unwrap();
+        assert!(!kept.rows.is_empty());
+        let text = std::fs::read_to_string(out_dir.join("b_long.csv.partial")).unwrap();
+        assert_eq!(text.lines().count(), kept.rows.len() + 1, "whole rows");
+        assert!(
+            lines[0].contains(&format!("the {} rows so far", kept.rows.len())),
+            "{err}"
+        );
+    }
+    // The same episode alone through `replay`: the same bytes.
+    let trace = dir.join("alone.csv");
+    let out = mjcontrol(&[
+        "replay",
+        "--model",
+        s(&model),
+        "--config",
+        s(&config),
+        "--actions",
+        s(&actions.join("a_short.csv")),
+        "--trace",
+        s(&trace),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rolled = std::fs::read(out_dir.join("a_short.csv")).unwrap();
+    assert!(rolled == std::fs::read(&trace).unwrap());
+}
+
+#[test]
+fn bad_rollout_inputs_give_one_line_and_write_nothing() {
+    let dir = scratch("rollout-bad");
+    let (one, two) = (dir.join("d1"), dir.join("d2"));
+    std::fs::create_dir(&one).unwrap();
+    std::fs::create_dir(&two).unwrap();
+    arm_actions(&one.join("a.csv"), 2, 0);
+    arm_actions(&one.join("b.csv"), 2, 1);
+    arm_actions(&two.join("a.csv"), 2, 2);
+    let empty = dir.join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    std::fs::write(empty.join("a.txt"), "0,0,0,0,0,0,0\n").unwrap();
+    let file = dir.join("file");
+    std::fs::write(&file, "a file\n").unwrap();
+    let out_dir = dir.join("out");
+    let (a1, a2, ones) = (one.join("a.csv"), two.join("a.csv"), s(&one));
+    let missing = dir.join("missing.csv");
+    let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        (
+            vec!["--actions", ones, "--shard", "2/2"],
+            vec!["--shard", "I/N", "0 <= I < N"],
+        ),
+        (vec!["--actions", ones, "--shard", "0/0"], vec!["I/N"]),
+        (vec!["--actions", ones, "--shard", "-1/2"], vec!["I/N"]),
+        (vec!["--actions", ones, "--shard", "1"], vec!["I/N"]),
+        (vec!["--actions", ones, "--shard", "a/b"], vec!["I/N"]),
+        (vec!["--actions", ones, "--shard", "0/2/3"], vec!["I/N"]),
+        (
+            vec!["--actions", ones, "--threads", "0"],
+            vec!["--threads 0"],
+        ),
+        (vec!["--actions", ones, "--control-freq", "7"], vec![]),
+        (vec!["--actions", ones, "--keyframe", "nope"], vec!["nope"]),
+        (
+            vec!["--actions", ones, s(&two)],
+            vec![s(&a1), s(&a2), "same stem", "a.csv"],
+        ),
+        (vec!["--actions", s(&a1), s(&a1)], vec!["given twice"]),
+        (vec!["--actions", s(&empty)], vec!["holds no *.csv file"]),
+        (
+            vec!["--actions", s(&missing)],
+            vec!["cannot read the actions", "missing.csv"],
+        ),
+        // The input is never the output.
+        (
+            vec!["--actions", ones, "--out", ones, "--force"],
+            vec!["is the input"],
+        ),
+        (
+            vec!["--actions", ones, "--out", s(&file)],
+            vec!["not a directory"],
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut all = args.clone();
+        if !all.contains(&"--out") {
+            all.extend(["--out", s(&out_dir)]);
+        }
+        let out = rollout_arm(&all);
+        assert_one_error(&out, &expected);
+        assert!(!out_dir.exists(), "{args:?}");
+    }
+    let out = rollout(
+        "nowhere.xml",
+        "arm.json",
+        &["--actions", ones, "--out", s(&out_dir)],
+    );
+    assert_one_error(&out, &["cannot read the model file"]);
+    assert!(!out_dir.exists());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "a file\n");
+    assert_eq!(traces_in(&one), ["a.csv", "b.csv"]);
+}
+
+/// Starts a rollout of three long episodes on two threads, sends
+/// `signal` once two traces have rows, and checks the stop: the exit
+/// status, one line saying so, the running episodes' `.partial` files of
+/// whole policy steps, the third not started.
+fn interrupt_a_long_rollout(signal: &str, code: i32) {
+    let dir = scratch(&format!("rollout-signal-{signal}"));
+    let actions = dir.join("actions");
+    std::fs::create_dir(&actions).unwrap();
+    let rows = "0.3,0,0,-0.2,0,0,0.1\n".repeat(200_000);
+    for name in ["a", "b", "c"] {
+        std::fs::write(actions.join(format!("{name}.csv")), &rows).unwrap();
+    }
+    let out_dir = dir.join("out");
+    let partials = [out_dir.join("a.csv.partial"), out_dir.join("b.csv.partial")];
+    let child = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        .args(["rollout", "--model", &format!("{ASSETS}/arm7.xml")])
+        .args(["--config", &format!("{ASSETS}/configs/arm.json")])
+        .args(["--actions", s(&actions), "--out", s(&out_dir)])
+        .args(["--threads", "2"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while partials
+        .iter()
+        .any(|p| std::fs::metadata(p).map_or(0, |m| m.len()) < 100_000)
+    {
+        assert!(std::time::Instant::now() < deadline, "no rows written");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let sent = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status();
+    assert!(sent.unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    // Progress lines aside, one line.
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| !l.starts_with("rollout: "))
+        .collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(
+        lines[0].starts_with(&format!("error: interrupted by SIG{signal}")),
+        "{err}"
+    );
+    assert!(
+        lines[0].contains("0 of 3 episodes complete")
+            && lines[0].contains("2 stopped at a policy step")
+            && lines[0].contains("1 not started"),
+        "{err}"
+    );
+    for partial in &partials {
+        assert!(lines[0].contains(s(partial)), "{err}");
+        let text = std::fs::read_to_string(partial).unwrap();
+        assert!(text.ends_with('\n'), "ends at a row boundary");
+        let kept = Trace::read(partial).unwrap();
+        assert!(!kept.rows.is_empty());
+        assert_eq!(kept.rows.len() % 25, 0, "whole policy steps");
+    }
+    assert_eq!(traces_in(&out_dir), ["a.csv.partial", "b.csv.partial"]);
+}
+
+#[test]
+fn sigint_stops_a_rollout_at_a_policy_step() {
+    interrupt_a_long_rollout("INT", 130);
+}
+
+#[test]
+fn sigterm_stops_a_rollout_at_a_policy_step() {
+    interrupt_a_long_rollout("TERM", 143);
 }

@@ -1,4 +1,5 @@
 //! What the benches share: the shipped models and a fresh start on them.
+#![allow(dead_code)] // each bench uses what it needs
 
 use mjcontrol::sim::MjSim;
 

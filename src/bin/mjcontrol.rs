@@ -9,11 +9,18 @@
 //! SIGTERM during a run stops it at the next policy step, keeps the trace
 //! so far in its `.partial` file, says so, and exits with 130 or 143 (a
 //! second signal ends the process at once).
+//!
+//! `rollout` runs many actions files, each one episode exactly as `replay`
+//! runs it (the same function), on a pool of threads; a failed episode is
+//! one `error:` line naming its actions file, the others finish, and the
+//! exit status is 1.
 
-use std::io::Write;
+use std::ffi::OsString;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -91,6 +98,46 @@ enum Command {
         #[arg(long)]
         keyframe: Option<String>,
     },
+    /// Replay many actions CSVs, one episode each, on a pool of threads:
+    /// each trace is what `replay` writes for that file alone.
+    Rollout {
+        /// MJCF model (loaded once, shared by all episodes).
+        #[arg(long)]
+        model: PathBuf,
+        /// Controller config (robosuite part or composite JSON).
+        #[arg(long)]
+        config: PathBuf,
+        /// Actions CSVs, one episode each, in the format of `replay
+        /// --actions`; a directory stands for every *.csv file in it.
+        /// Episodes are taken in the sorted order of their paths.
+        #[arg(long, required = true, num_args = 1.., value_name = "ACTIONS")]
+        actions: Vec<PathBuf>,
+        /// Directory for the traces (created if missing): DIR/STEM.csv for
+        /// each actions file STEM.csv, written as DIR/STEM.csv.partial
+        /// until its episode succeeds.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Worker threads [default: the machine's cores; never more than
+        /// the episodes].
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Run only shard I of N (0 <= I < N): the episodes at positions
+        /// I, I+N, I+2N, ... of the sorted list, e.g. one shard per task of
+        /// a job array.
+        #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
+        shard: Option<String>,
+        /// Replace existing traces in DIR (never a directory, link or
+        /// special file).
+        #[arg(long)]
+        force: bool,
+        /// Policy steps per second [default: the parts' policy_freq].
+        #[arg(long)]
+        control_freq: Option<f64>,
+        /// Start every episode from this keyframe instead of the model's
+        /// defaults.
+        #[arg(long)]
+        keyframe: Option<String>,
+    },
     /// List a model's joints, actuators, sites and bodies: the names a
     /// config needs.
     Inspect {
@@ -146,6 +193,30 @@ fn main() {
             control_freq,
             keyframe.as_deref(),
         ),
+        Command::Rollout {
+            model,
+            config,
+            actions,
+            out: dir,
+            threads,
+            shard,
+            force,
+            control_freq,
+            keyframe,
+        } => rollout(
+            &mut out,
+            &RolloutArgs {
+                model,
+                config,
+                actions,
+                dir,
+                threads,
+                shard,
+                force,
+                control_freq,
+                keyframe,
+            },
+        ),
         Command::Inspect { model } => inspect(&mut out, &model),
         Command::Plot {
             trace,
@@ -163,8 +234,10 @@ fn main() {
     };
     let result = result.and_then(|()| out.flush().context("cannot write to standard output"));
     if let Err(e) = result {
-        // `{:#}`: the error and its causes, each once, on one line.
-        let _ = writeln!(std::io::stderr(), "error: {e:#}");
+        if e.downcast_ref::<Reported>().is_none() {
+            // `{:#}`: the error and its causes, each once, on one line.
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+        }
         let code = e.downcast_ref::<Interrupted>().map_or(1, |i| i.code);
         std::process::exit(code);
     }
@@ -186,6 +259,19 @@ impl std::fmt::Display for Interrupted {
 }
 
 impl std::error::Error for Interrupted {}
+
+/// A command that failed and has said why on stderr already: exit status
+/// 1, nothing more printed.
+#[derive(Debug)]
+struct Reported;
+
+impl std::fmt::Display for Reported {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("the errors are reported above")
+    }
+}
+
+impl std::error::Error for Reported {}
 
 /// SIGINT and SIGTERM, caught for a run: the first sets a flag that the
 /// run checks before each policy step; a second one ends the process at
@@ -236,17 +322,37 @@ impl Signals {
     }
 }
 
+/// What the episodes of a run have done so far, updated once per policy
+/// step (never per substep), read by the progress reports.
+#[derive(Default)]
+struct Progress {
+    /// Substeps of the policy steps begun.
+    substeps: AtomicU64,
+    /// Substeps that the episodes whose actions were read run in all.
+    planned: AtomicU64,
+    /// Episodes whose actions were read.
+    read: AtomicUsize,
+}
+
 /// Runs `actions` through `control` into the trace at `path`, stopping at
-/// a policy-step boundary on SIGINT or SIGTERM.
+/// a policy-step boundary on SIGINT or SIGTERM, counting each policy step
+/// into `progress`.
 fn run<A: AsRef<[f64]>>(
     sim: &mut MjSim,
     control: &mut ControlLoop,
     actions: impl IntoIterator<Item = A>,
     path: &Path,
     existing: Existing,
-    signals: &Signals,
+    (signals, progress): (&Signals, &Progress),
 ) -> Result<TracedRun> {
-    let stop = || signals.caught().is_some();
+    let substeps = control.substeps() as u64;
+    let stop = || {
+        if signals.caught().is_some() {
+            return true;
+        }
+        progress.substeps.fetch_add(substeps, Ordering::Relaxed);
+        false
+    };
     let options = TraceOptions {
         existing,
         stop: Some(&stop),
@@ -359,34 +465,520 @@ fn replay(
     check_input(config, "config")?;
     check_input(actions, "actions")?;
     check_cli_output(trace, existing(force), [model, config, actions])?;
-    let mut sim = MjSim::from_xml_path(model)?;
-    let config = ControllerConfig::from_path(config)?;
-    match keyframe {
-        Some(key) => sim.reset_to_keyframe(key)?,
-        None => sim.reset()?,
-    }
-    check_start_state(&sim, keyframe)?;
-    sim.forward()?;
-    let mut control = config.build_loop(&sim, control_freq)?;
-    let actions = read_actions(actions, control.action_dim())?;
+    let setup = Setup::load(model, config, keyframe, control_freq)?;
     let signals = Signals::catch()?;
-    let run = run(
-        &mut sim,
-        &mut control,
-        &actions,
+    let run = episode(
+        &setup,
+        actions,
         trace,
         existing(force),
-        &signals,
+        (&signals, &Progress::default()),
     )?;
     say!(
         out,
         "replayed {} policy steps of {} substeps ({:.3} s of physics); trace: {}",
         run.summary.policy_steps,
-        control.substeps(),
+        setup.substeps,
         run.summary.time,
         run.path.display()
     );
     Ok(())
+}
+
+/// What every episode of a command starts from: the compiled model (shared
+/// by the episodes' sims), the config, the start state and the rate, each
+/// checked once.
+struct Setup {
+    model: Arc<MjModel>,
+    config: ControllerConfig,
+    keyframe: Option<String>,
+    control_freq: Option<f64>,
+    /// Substeps per policy step of the loop that [`Setup::start`] builds.
+    substeps: usize,
+}
+
+impl Setup {
+    /// Loads the model and the config, and builds the loop once on a
+    /// fresh sim: an error that every episode would meet (a bad model,
+    /// config, keyframe, start state or rate) is found here, before any
+    /// trace is created.
+    fn load(
+        model: &Path,
+        config: &Path,
+        keyframe: Option<&str>,
+        control_freq: Option<f64>,
+    ) -> Result<Setup> {
+        let mut setup = Setup {
+            model: Arc::new(MjModel::from_xml_path(model)?),
+            config: ControllerConfig::from_path(config)?,
+            keyframe: keyframe.map(str::to_owned),
+            control_freq,
+            substeps: 0,
+        };
+        let (_, control) = setup.start()?;
+        setup.substeps = control.substeps();
+        Ok(setup)
+    }
+
+    /// A fresh sim at the start state, forwarded, and its control loop.
+    fn start(&self) -> Result<(MjSim, ControlLoop)> {
+        let mut sim = MjSim::new(self.model.clone())?;
+        let keyframe = self.keyframe.as_deref();
+        match keyframe {
+            Some(key) => sim.reset_to_keyframe(key)?,
+            None => sim.reset()?,
+        }
+        check_start_state(&sim, keyframe)?;
+        sim.forward()?;
+        let control = self.config.build_loop(&sim, self.control_freq)?;
+        Ok((sim, control))
+    }
+}
+
+/// One episode, after its inputs and output were checked: a fresh sim
+/// from `setup`, the actions file read and run through its loop into the
+/// trace at `trace`. `replay` is this for one file; `rollout` runs it for
+/// each of its files, so that their traces are the same bytes.
+fn episode(
+    setup: &Setup,
+    actions: &Path,
+    trace: &Path,
+    existing: Existing,
+    (signals, progress): (&Signals, &Progress),
+) -> Result<TracedRun> {
+    let (mut sim, mut control) = setup.start()?;
+    let actions = read_actions(actions, control.action_dim())?;
+    let planned = (actions.len() * control.substeps()) as u64;
+    progress.planned.fetch_add(planned, Ordering::Relaxed);
+    progress.read.fetch_add(1, Ordering::Relaxed);
+    run(
+        &mut sim,
+        &mut control,
+        &actions,
+        trace,
+        existing,
+        (signals, progress),
+    )
+}
+
+/// The options of `rollout`.
+struct RolloutArgs {
+    model: PathBuf,
+    config: PathBuf,
+    actions: Vec<PathBuf>,
+    dir: PathBuf,
+    threads: Option<usize>,
+    shard: Option<String>,
+    force: bool,
+    control_freq: Option<f64>,
+    keyframe: Option<String>,
+}
+
+/// One episode of a rollout: its actions file and its trace.
+struct Job {
+    actions: PathBuf,
+    trace: PathBuf,
+}
+
+/// Plain progress lines (stderr not a terminal): one every this often.
+const PLAIN_EVERY: Duration = Duration::from_secs(2);
+/// How often the progress bar is redrawn.
+const BAR_EVERY: Duration = Duration::from_millis(200);
+
+fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
+    let started = Instant::now();
+    check_input(&args.model, "model file")?;
+    check_input(&args.config, "config")?;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    if args.threads == Some(0) {
+        bail!("--threads 0: a rollout needs at least 1 worker thread");
+    }
+    let all = list_actions(&args.actions)?;
+    check_out_dir(&args.dir)?;
+    let selected: Vec<&PathBuf> = match shard {
+        Some((i, n)) => all.iter().skip(i).step_by(n).collect(),
+        None => all.iter().collect(),
+    };
+    let jobs: Vec<Job> = selected
+        .into_iter()
+        .map(|actions| Job {
+            actions: actions.clone(),
+            trace: trace_in(&args.dir, actions),
+        })
+        .collect();
+    let mut inputs: Vec<&Path> = vec![&args.model, &args.config];
+    inputs.extend(all.iter().map(PathBuf::as_path));
+    let inputs = InputIds::new(&inputs);
+    for job in &jobs {
+        let suspects = inputs.suspects(&job.trace);
+        check_cli_output(&job.trace, existing(args.force), suspects.iter().copied())?;
+    }
+    let setup = Setup::load(
+        &args.model,
+        &args.config,
+        args.keyframe.as_deref(),
+        args.control_freq,
+    )?;
+    std::fs::create_dir_all(&args.dir)
+        .with_context(|| format!("cannot create the directory {}", args.dir.display()))?;
+    let signals = Signals::catch()?;
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .min(jobs.len())
+        .max(1);
+    let progress = Progress::default();
+    let results = run_pool(
+        &setup,
+        &jobs,
+        threads,
+        existing(args.force),
+        (&signals, &progress),
+    );
+
+    // Report: the failures in episode order, then the stop or the total.
+    let mut stderr = std::io::stderr().lock();
+    let (mut failed, mut stopped, mut done, mut substeps) = (0, Vec::new(), 0, 0);
+    for (job, result) in jobs.iter().zip(&results) {
+        match result {
+            None => {}
+            Some(Ok(run)) => {
+                done += 1;
+                substeps += run.summary.substeps;
+            }
+            Some(Err(e)) if e.downcast_ref::<Interrupted>().is_some() => {
+                stopped.push(partial_path(&job.trace));
+            }
+            Some(Err(e)) => {
+                failed += 1;
+                substeps += e
+                    .downcast_ref::<TraceRunError>()
+                    .and_then(TraceRunError::kept)
+                    .map_or(0, |kept| kept.rows);
+                // An error of the actions reader names the file already.
+                let (file, cause) = (job.actions.display().to_string(), format!("{e:#}"));
+                let line = match cause.strip_prefix(&file) {
+                    Some(rest) if rest.starts_with(':') => cause,
+                    _ => format!("{file}: {cause}"),
+                };
+                let _ = writeln!(stderr, "error: {line}");
+            }
+        }
+    }
+    let shard = shard.map_or(String::new(), |(i, n)| {
+        format!(" (shard {i}/{n} of {})", all.len())
+    });
+    if let Some((signal, code)) = signals.caught() {
+        let kept = match stopped.len() {
+            0 => "no episode was running".to_owned(),
+            _ => format!(
+                "the rows so far of the episodes that were running are in {}",
+                stopped
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        };
+        let not_started = results.iter().filter(|r| r.is_none()).count();
+        return Err(Interrupted {
+            signal,
+            code,
+            what: format!(
+                "{done} of {} episodes{shard} complete, {failed} failed, {} stopped at a policy step, {not_started} not started; {kept}",
+                jobs.len(),
+                stopped.len(),
+            ),
+        }
+        .into());
+    }
+    say!(
+        out,
+        "rollout: {} episodes{shard}, {failed} failed, {substeps} substeps in {:.2} s ({threads} thread{}); traces in {}",
+        jobs.len(),
+        started.elapsed().as_secs_f64(),
+        if threads == 1 { "" } else { "s" },
+        args.dir.display()
+    );
+    if failed > 0 {
+        out.flush().context("cannot write to standard output")?;
+        return Err(Reported.into());
+    }
+    Ok(())
+}
+
+/// Runs `jobs` on `threads` worker threads, each taking the next job in
+/// turn, with progress on stderr until all are done. Returns each job's
+/// result, `None` for those not started (after a signal).
+fn run_pool(
+    setup: &Setup,
+    jobs: &[Job],
+    threads: usize,
+    existing: Existing,
+    (signals, progress): (&Signals, &Progress),
+) -> Vec<Option<Result<TracedRun>>> {
+    let mut results: Vec<Option<Result<TracedRun>>> = jobs.iter().map(|_| None).collect();
+    let next = AtomicUsize::new(0);
+    let (sender, receiver) = mpsc::channel();
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            let (sender, next) = (sender.clone(), &next);
+            scope.spawn(move || {
+                while signals.caught().is_none() {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = jobs.get(i) else { break };
+                    let result = episode(
+                        setup,
+                        &job.actions,
+                        &job.trace,
+                        existing,
+                        (signals, progress),
+                    );
+                    if sender.send((i, result)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(sender);
+        let mut report = Report::new(jobs.len());
+        let mut done = 0;
+        loop {
+            match receiver.recv_timeout(report.every) {
+                Ok((i, result)) => {
+                    results[i] = Some(result);
+                    done += 1;
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+            report.update(done, progress);
+        }
+        report.finish();
+    });
+    results
+}
+
+/// Progress on stderr: a bar when it is a terminal, otherwise a plain line
+/// every [`PLAIN_EVERY`].
+struct Report {
+    bar: Option<indicatif::ProgressBar>,
+    total: usize,
+    start: Instant,
+    last: Instant,
+    /// How often to update.
+    every: Duration,
+}
+
+impl Report {
+    fn new(total: usize) -> Report {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new(total as u64);
+            let style = indicatif::ProgressStyle::with_template(
+                "rollout {bar:30} {pos}/{len} episodes, {msg}",
+            )
+            .expect("a valid template")
+            .progress_chars("=> ");
+            bar.set_style(style);
+            bar
+        });
+        let now = Instant::now();
+        Report {
+            every: if bar.is_some() {
+                BAR_EVERY
+            } else {
+                PLAIN_EVERY
+            },
+            bar,
+            total,
+            start: now,
+            last: now,
+        }
+    }
+
+    fn update(&mut self, done: usize, progress: &Progress) {
+        let now = Instant::now();
+        match &self.bar {
+            Some(bar) => {
+                bar.set_position(done as u64);
+                bar.set_message(self.rates(progress));
+            }
+            None if now.duration_since(self.last) >= PLAIN_EVERY && done < self.total => {
+                self.last = now;
+                eprintln!(
+                    "rollout: {done}/{} episodes, {}",
+                    self.total,
+                    self.rates(progress)
+                );
+            }
+            None => {}
+        }
+    }
+
+    /// Substeps per second so far, and the time left: the substeps still
+    /// to run (the episodes not yet read taken as long as the mean of
+    /// those read) at that rate.
+    fn rates(&self, progress: &Progress) -> String {
+        let seconds = self.start.elapsed().as_secs_f64();
+        let substeps = progress.substeps.load(Ordering::Relaxed) as f64;
+        let rate = substeps / seconds.max(1e-9);
+        let read = progress.read.load(Ordering::Relaxed);
+        let planned = progress.planned.load(Ordering::Relaxed) as f64;
+        let mut said = format!("{rate:.1e} substeps/s");
+        if read > 0 && rate > 0.0 {
+            let total = planned / read as f64 * self.total as f64;
+            let left = ((total - substeps) / rate).max(0.0);
+            said += &match left {
+                s if s < 120.0 => format!(", about {s:.0} s left"),
+                s if s < 7200.0 => format!(", about {:.0} min left", s / 60.0),
+                s => format!(", about {:.1} h left", s / 3600.0),
+            };
+        }
+        said
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// `I/N` with integers 0 <= I < N.
+fn parse_shard(text: &str) -> Result<(usize, usize)> {
+    let parsed = text
+        .split_once('/')
+        .and_then(|(i, n)| Some((i.trim().parse().ok()?, n.trim().parse().ok()?)));
+    match parsed {
+        Some((i, n)) if i < n => Ok((i, n)),
+        _ => bail!("--shard {text:?}: give I/N with integers 0 <= I < N, e.g. --shard 0/4"),
+    }
+}
+
+/// The actions files that `--actions` names, a directory standing for its
+/// `*.csv` files: each checked to be a regular file, in sorted order, no
+/// two with the same stem (their traces would have one name).
+fn list_actions(given: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for path in given {
+        if !std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+            files.push(path.clone());
+            continue;
+        }
+        let entries = std::fs::read_dir(path)
+            .with_context(|| format!("cannot read the actions directory {}", path.display()))?;
+        let before = files.len();
+        for entry in entries {
+            let entry = entry
+                .with_context(|| format!("cannot read the actions directory {}", path.display()))?;
+            let name = entry.file_name();
+            if Path::new(&name).extension().is_some_and(|e| e == "csv") {
+                files.push(path.join(name));
+            }
+        }
+        if files.len() == before {
+            bail!(
+                "the actions directory {} holds no *.csv file",
+                path.display()
+            );
+        }
+    }
+    files.sort();
+    let mut stems: std::collections::HashMap<OsString, &PathBuf> = Default::default();
+    for file in &files {
+        check_input(file, "actions")?;
+        let stem = file.file_stem().unwrap_or(file.as_os_str()).to_owned();
+        if let Some(other) = stems.insert(stem, file) {
+            if other == file {
+                bail!("the actions file {} is given twice", file.display());
+            }
+            bail!(
+                "the actions files {} and {} have the same stem: their traces would both be {}.csv; rename one",
+                other.display(),
+                file.display(),
+                Path::new(file.file_stem().unwrap_or_default()).display()
+            );
+        }
+    }
+    Ok(files)
+}
+
+/// Inputs by file identity, so that each of many outputs is checked
+/// against the inputs it may be, not against all of them.
+struct InputIds<'a> {
+    #[cfg(unix)]
+    ids: std::collections::HashMap<(u64, u64), Vec<&'a Path>>,
+    #[cfg(not(unix))]
+    all: Vec<&'a Path>,
+}
+
+impl<'a> InputIds<'a> {
+    #[cfg(unix)]
+    fn new(inputs: &[&'a Path]) -> Self {
+        let mut ids: std::collections::HashMap<_, Vec<_>> = Default::default();
+        for &input in inputs {
+            if let Some(id) = file_id(input) {
+                ids.entry(id).or_default().push(input);
+            }
+        }
+        InputIds { ids }
+    }
+
+    /// The inputs that `output` or its `.partial` is.
+    #[cfg(unix)]
+    fn suspects(&self, output: &Path) -> Vec<&'a Path> {
+        [output.to_owned(), partial_path(output)]
+            .iter()
+            .filter_map(|path| file_id(path))
+            .filter_map(|id| self.ids.get(&id))
+            .flatten()
+            .copied()
+            .collect()
+    }
+
+    #[cfg(not(unix))]
+    fn new(inputs: &[&'a Path]) -> Self {
+        InputIds {
+            all: inputs.to_vec(),
+        }
+    }
+
+    /// Without inode numbers: all of them.
+    #[cfg(not(unix))]
+    fn suspects(&self, _: &Path) -> Vec<&'a Path> {
+        self.all.clone()
+    }
+}
+
+#[cfg(unix)]
+fn file_id(path: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+}
+
+/// The trace of an actions file STEM.csv in `dir`: `dir/STEM.csv`.
+fn trace_in(dir: &Path, actions: &Path) -> PathBuf {
+    let mut name = actions.file_stem().unwrap_or_default().to_owned();
+    name.push(".csv");
+    dir.join(name)
+}
+
+/// Fails unless `dir` is a directory or does not exist yet.
+fn check_out_dir(dir: &Path) -> Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(meta) if meta.is_dir() => Ok(()),
+        Ok(meta) => bail!(
+            "the output directory {} is {}, not a directory",
+            dir.display(),
+            if meta.is_file() {
+                "a file"
+            } else {
+                "a special file"
+            }
+        ),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => bail!("cannot use the output directory {}: {e}", dir.display()),
+    }
 }
 
 fn inspect(out: &mut impl Write, model: &Path) -> Result<()> {
@@ -573,7 +1165,7 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
         actions,
         &trace_path,
         Existing::ReplaceFile,
-        &signals,
+        (&signals, &Progress::default()),
     )?;
     signals.interrupted(|| {
         format!(
