@@ -174,7 +174,8 @@ fn check_actions(bytes: &[u8], width: usize) -> bool {
 fn check_trace(bytes: &[u8]) -> usize {
     let reader = match TraceReader::from_reader(Cursor::new(bytes), "fuzz.csv") {
         Ok(reader) => reader,
-        Err(Error::BadInput { line: 1, .. }) => return 0,
+        // The header is the first line that is not blank.
+        Err(Error::BadInput { .. }) => return 0,
         Err(e) => panic!("{bytes:?}: {e}"),
     };
     let (nq, nv, nu, ncmd) = (
