@@ -25,6 +25,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include "guard.h"
+
 /* Exported by libmujoco 2.2.2, not declared in its public headers. */
 typedef void (*mjcg_handler)(const char*);
 void _mjPRIVATE__set_tls_error_fn(mjcg_handler h);
@@ -33,9 +35,6 @@ void _mjPRIVATE__set_tls_warning_fn(mjcg_handler h);
 mjcg_handler _mjPRIVATE__get_tls_warning_fn(void);
 
 #define MJCG_MSG_LEN 1024
-
-/* What a guarded call returns (Outcome and the constants in guard.rs). */
-enum { MJCG_OK = 0, MJCG_ERROR = 1, MJCG_WARNINGS = 2 };
 
 static _Thread_local jmp_buf* guard_jmp = NULL;
 static _Thread_local char guard_error[MJCG_MSG_LEN];
@@ -63,10 +62,8 @@ static void on_warning(const char* msg) {
   guard_nwarning++;
 }
 
-/* Runs fn(ctx) with the guard's handlers; returns MJCG_OK, or MJCG_ERROR with MuJoCo's
- * message in err (NUL-terminated, truncated to err_len). The thread's
- * handlers and jump target are restored on the way out, whichever way. */
-static int guarded(void (*fn)(void*), void* ctx, char* err, int err_len) {
+/* Declared in guard.h. */
+int mjcg_guarded(void (*fn)(void*), void* ctx, char* err, int err_len) {
   jmp_buf here;
   jmp_buf* saved_jmp = guard_jmp;
   mjcg_handler saved_error = _mjPRIVATE__get_tls_error_fn();
@@ -127,7 +124,7 @@ static int warnings_pending(const mjData* d) {
 #define SIM_GUARD(name, fn, keyval)                                         \
   int name(const mjModel* m, mjData* d, char* err, int err_len) {           \
     sim_call c = {m, d, keyval};                                            \
-    int failed = guarded(fn, &c, err, err_len);                             \
+    int failed = mjcg_guarded(fn, &c, err, err_len);                        \
     return failed ? failed : warnings_pending(d);                           \
   }
 
@@ -140,7 +137,7 @@ SIM_GUARD(mjcg_reset_data, do_reset, 0)
 
 int mjcg_reset_data_keyframe(const mjModel* m, mjData* d, int key, char* err, int err_len) {
   sim_call c = {m, d, key};
-  return guarded(do_reset_key, &c, err, err_len);
+  return mjcg_guarded(do_reset_key, &c, err, err_len);
 }
 
 typedef struct {
@@ -155,7 +152,7 @@ static void do_make_data(void* p) {
 
 int mjcg_make_data(const mjModel* m, mjData** out, char* err, int err_len) {
   make_data_call c = {m, NULL};
-  int failed = guarded(do_make_data, &c, err, err_len);
+  int failed = mjcg_guarded(do_make_data, &c, err, err_len);
   *out = failed ? NULL : c.out;
   return failed;
 }
@@ -178,7 +175,7 @@ static void do_load(void* p) {
 int mjcg_load_xml(const char* filename, const mjVFS* vfs, char* error, int error_sz,
                   mjModel** out, char* err, int err_len) {
   load_call c = {filename, vfs, error, error_sz, NULL};
-  int failed = guarded(do_load, &c, err, err_len);
+  int failed = mjcg_guarded(do_load, &c, err, err_len);
   *out = failed ? NULL : c.out;
   return failed;
 }
@@ -196,7 +193,7 @@ static void do_full_m(void* p) {
 
 int mjcg_full_m(const mjModel* m, mjtNum* dst, const mjtNum* M, char* err, int err_len) {
   full_m_call c = {m, dst, M};
-  return guarded(do_full_m, &c, err, err_len);
+  return mjcg_guarded(do_full_m, &c, err, err_len);
 }
 
 typedef struct {
@@ -221,7 +218,7 @@ static void do_open_loop(void* p) {
 int mjcg_open_loop(const mjModel* m, mjData* d, const mjtNum* ctrl, int steps, char* err,
                    int err_len) {
   open_loop_call c = {m, d, ctrl, steps};
-  int failed = guarded(do_open_loop, &c, err, err_len);
+  int failed = mjcg_guarded(do_open_loop, &c, err, err_len);
   return failed ? failed : warnings_pending(d);
 }
 

@@ -212,17 +212,44 @@ pub enum Error {
         model: (usize, usize, usize),
     },
 
-    /// A controller was called with a sim of another model than the one it
-    /// was built for.
+    /// A controller, control loop or renderer was given a sim of another
+    /// model than the one it was built for.
     #[error(
-        "this controller was built for model #{built_for} but was given a sim of model #{got}; \
-         build a controller for each model"
+        "built for model #{built_for} but given a sim of model #{got}; \
+         build one for each model"
     )]
     ModelMismatch {
         /// The id of the model the controller was built for.
         built_for: u64,
         /// The id of the model of the sim passed in.
         got: u64,
+    },
+
+    /// Offscreen rendering cannot work on this machine: no EGL library, no
+    /// EGL display or no OpenGL driver. The reason names the missing
+    /// Debian package; `scripts/setup.sh` installs them all.
+    #[error("cannot render offscreen: {reason}")]
+    RenderUnavailable {
+        /// What is missing, and which package provides it.
+        reason: String,
+    },
+
+    /// A free camera with a value that cannot place it.
+    #[error("invalid camera: {reason}")]
+    Camera {
+        /// The value, and what it must be.
+        reason: String,
+    },
+
+    /// A frame size outside what the renderer makes.
+    #[error("frame size {width}x{height}: {reason}")]
+    FrameSize {
+        /// The requested width in pixels.
+        width: u32,
+        /// The requested height in pixels.
+        height: u32,
+        /// What is wrong with it, with the valid range.
+        reason: String,
     },
 }
 
@@ -294,6 +321,8 @@ pub enum ElementKind {
     Body,
     /// `<key>` (keyframe)
     Keyframe,
+    /// `<camera>`
+    Camera,
 }
 
 impl fmt::Display for ElementKind {
@@ -304,6 +333,7 @@ impl fmt::Display for ElementKind {
             ElementKind::Site => "site",
             ElementKind::Body => "body",
             ElementKind::Keyframe => "keyframe",
+            ElementKind::Camera => "camera",
         })
     }
 }

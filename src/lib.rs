@@ -58,6 +58,7 @@ pub mod controllers;
 pub mod error;
 #[cfg(feature = "cli")]
 pub mod plot;
+pub mod render;
 pub mod replay;
 pub mod sim;
 pub mod trace;

@@ -6,7 +6,7 @@
 //! [`Error::Mujoco`] and the simulation is marked poisoned until
 //! [`MjSim::reset`].
 
-mod guard;
+pub(crate) mod guard;
 mod model;
 mod warnings;
 
@@ -188,7 +188,12 @@ impl MjSim {
         self.poisoned.as_deref()
     }
 
-    fn check_usable(&self) -> Result<()> {
+    /// The raw data, for the render layer's MuJoCo calls.
+    pub(crate) fn data_ptr(&self) -> *mut sys::mjData {
+        self.data.as_ptr()
+    }
+
+    pub(crate) fn check_usable(&self) -> Result<()> {
         match &self.poisoned {
             None => Ok(()),
             Some(message) => Err(Error::Poisoned {

@@ -371,6 +371,10 @@ impl MjModel {
     pub fn nkey(&self) -> usize {
         count(self.raw().nkey)
     }
+    /// Number of cameras (`ncam`).
+    pub fn ncam(&self) -> usize {
+        count(self.raw().ncam)
+    }
     /// The physics timestep in seconds (`opt.timestep`).
     pub fn timestep(&self) -> f64 {
         self.raw().opt.timestep
@@ -391,6 +395,7 @@ impl MjModel {
             ElementKind::Site => self.nsite(),
             ElementKind::Body => self.nbody(),
             ElementKind::Keyframe => self.nkey(),
+            ElementKind::Camera => self.ncam(),
         }
     }
 
@@ -460,6 +465,10 @@ impl MjModel {
     /// Keyframe id by name.
     pub fn keyframe_id(&self, name: &str) -> Result<usize> {
         self.id_of(ElementKind::Keyframe, name)
+    }
+    /// Camera id by name (robosuite: `sim.model.camera_name2id`).
+    pub fn camera_id(&self, name: &str) -> Result<usize> {
+        self.id_of(ElementKind::Camera, name)
     }
 
     /// Joint name by id (robosuite: `sim.model.joint_id2name`).
@@ -610,5 +619,6 @@ fn obj_type(kind: ElementKind) -> c_int {
         ElementKind::Site => sys::mjOBJ_SITE,
         ElementKind::Body => sys::mjOBJ_BODY,
         ElementKind::Keyframe => sys::mjOBJ_KEY,
+        ElementKind::Camera => sys::mjOBJ_CAMERA,
     }) as c_int
 }

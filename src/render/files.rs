@@ -1,0 +1,440 @@
+//! Frames to files: a PNG of one frame, an animated GIF of many, and a
+//! trace rendered to either ([`render_trace`], what `mjcontrol render`
+//! runs). Feature `cli`.
+//!
+//! Outputs are written to `PATH.partial` and renamed to `PATH` when
+//! complete, as the trace writer does (see [`Existing`]); a failed or
+//! abandoned output leaves nothing at `PATH`.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::{Camera, Frame, Renderer};
+use crate::error::{Error, Result};
+use crate::sim::{MjModel, MjSim};
+use crate::trace::{create_partial, put_in_place, Existing, TraceReader, TraceRow};
+
+/// The GIF frame rates accepted: GIF delays are whole hundredths of a
+/// second, and viewers slow down delays under 2 of them.
+pub const GIF_FPS: std::ops::RangeInclusive<f64> = 1.0..=50.0;
+
+/// How hard the GIF encoder works to pick each frame's 256 colours (the
+/// `gif` crate's NeuQuant sampling: 1 is best, 30 fastest).
+const GIF_QUANTIZER_SPEED: i32 = 10;
+
+fn write_error(path: &Path, source: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Error {
+    Error::Io {
+        action: "write",
+        path: path.to_owned(),
+        source: std::io::Error::other(source),
+    }
+}
+
+/// Writes `frame` as an 8-bit RGB PNG at `path`.
+pub fn write_png(path: &Path, frame: &Frame, existing: Existing) -> Result<()> {
+    let (file, partial) = create_partial(path, existing)?;
+    let result = encode_png(BufWriter::new(file), frame).map_err(|e| write_error(&partial, e));
+    finish_or_remove(result, &partial, path, existing)
+}
+
+fn encode_png(out: impl Write, frame: &Frame) -> std::result::Result<(), png::EncodingError> {
+    let mut encoder = png::Encoder::new(out, frame.width(), frame.height());
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(frame.rgb())?;
+    writer.finish()
+}
+
+/// Puts a complete `partial` in place, or removes it after a failure.
+fn finish_or_remove(
+    result: Result<()>,
+    partial: &Path,
+    path: &Path,
+    existing: Existing,
+) -> Result<()> {
+    let result = result.and_then(|()| put_in_place(partial, path, existing));
+    if result.is_err() {
+        let _ = std::fs::remove_file(partial);
+    }
+    result
+}
+
+/// An animated GIF being written: frames are added one at a time and the
+/// file appears at its path on [`finish`](GifWriter::finish). Dropped
+/// unfinished, it removes its partial file.
+pub struct GifWriter {
+    encoder: Option<gif::Encoder<BufWriter<File>>>,
+    path: PathBuf,
+    partial: PathBuf,
+    existing: Existing,
+    size: (u16, u16),
+    delay: u16,
+    frames: usize,
+}
+
+impl GifWriter {
+    /// Starts a looping GIF of `width` x `height` frames shown at `fps`
+    /// frames a second (within [`GIF_FPS`]; the delay between frames is
+    /// rounded to whole hundredths of a second).
+    pub fn create(
+        path: &Path,
+        width: u32,
+        height: u32,
+        fps: f64,
+        existing: Existing,
+    ) -> Result<GifWriter> {
+        check_fps(fps)?;
+        let size = match (u16::try_from(width), u16::try_from(height)) {
+            (Ok(w), Ok(h)) => (w, h),
+            _ => {
+                return Err(Error::FrameSize {
+                    width,
+                    height,
+                    reason: format!("a GIF is at most {0}x{0} pixels", u16::MAX),
+                })
+            }
+        };
+        let (file, partial) = create_partial(path, existing)?;
+        let encoder = gif::Encoder::new(BufWriter::new(file), size.0, size.1, &[])
+            .and_then(|mut e| e.set_repeat(gif::Repeat::Infinite).map(|()| e));
+        let encoder = match encoder {
+            Ok(encoder) => encoder,
+            Err(e) => {
+                let _ = std::fs::remove_file(&partial);
+                return Err(write_error(&partial, e));
+            }
+        };
+        Ok(GifWriter {
+            encoder: Some(encoder),
+            path: path.to_owned(),
+            partial,
+            existing,
+            size,
+            delay: (100.0 / fps).round() as u16,
+            frames: 0,
+        })
+    }
+
+    /// Appends one frame (of the size the GIF was created with).
+    pub fn add(&mut self, frame: &Frame) -> Result<()> {
+        let size = (frame.width(), frame.height());
+        if size != (u32::from(self.size.0), u32::from(self.size.1)) {
+            return Err(Error::FrameSize {
+                width: size.0,
+                height: size.1,
+                reason: format!("this GIF's frames are {}x{}", self.size.0, self.size.1),
+            });
+        }
+        let mut gif_frame =
+            gif::Frame::from_rgb_speed(self.size.0, self.size.1, frame.rgb(), GIF_QUANTIZER_SPEED);
+        gif_frame.delay = self.delay;
+        let encoder = self
+            .encoder
+            .as_mut()
+            .ok_or_else(|| write_error(&self.partial, "the GIF was already finished"))?;
+        encoder
+            .write_frame(&gif_frame)
+            .map_err(|e| write_error(&self.partial, e))?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Frames added so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Ends the GIF and puts it at its path.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        let result = match self.encoder.take() {
+            Some(encoder) => encoder
+                .into_inner()
+                .and_then(|mut out| out.flush())
+                .map_err(|e| write_error(&self.partial, e)),
+            None => Err(write_error(&self.partial, "the GIF was already finished")),
+        };
+        finish_or_remove(result, &self.partial, &self.path, self.existing)?;
+        Ok(self.path.clone())
+    }
+}
+
+impl Drop for GifWriter {
+    fn drop(&mut self) {
+        if self.encoder.take().is_some() {
+            let _ = std::fs::remove_file(&self.partial);
+        }
+    }
+}
+
+fn check_fps(fps: f64) -> Result<()> {
+    if GIF_FPS.contains(&fps) {
+        Ok(())
+    } else {
+        Err(Error::Incompatible {
+            element: format!("frame rate {fps}"),
+            reason: format!(
+                "a GIF plays {} to {} frames a second",
+                GIF_FPS.start(),
+                GIF_FPS.end()
+            ),
+        })
+    }
+}
+
+/// What [`render_trace`] draws and writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderOptions {
+    /// Frame width in pixels.
+    pub width: u32,
+    /// Frame height in pixels.
+    pub height: u32,
+    /// Where the frames are seen from.
+    pub camera: Camera,
+    /// GIF frames per simulated second.
+    pub fps: f64,
+    /// The time of a PNG's frame (default: the trace's last row).
+    pub time: Option<f64>,
+    /// What the output may replace.
+    pub existing: Existing,
+}
+
+impl Default for RenderOptions {
+    /// 480 x 360 at 10 frames a second from the free camera, the
+    /// command line's defaults.
+    fn default() -> RenderOptions {
+        RenderOptions {
+            width: 480,
+            height: 360,
+            camera: Camera::default(),
+            fps: 10.0,
+            time: None,
+            existing: Existing::Refuse,
+        }
+    }
+}
+
+/// The kinds of file [`render_trace`] writes, from the output's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputKind {
+    /// `.gif`: an animation of the whole trace.
+    Gif,
+    /// `.png`: one frame.
+    Png,
+}
+
+impl OutputKind {
+    /// The kind of `path`, from its extension (either case).
+    pub fn of(path: &Path) -> Result<OutputKind> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("gif") => Ok(OutputKind::Gif),
+            Some("png") => Ok(OutputKind::Png),
+            _ => Err(Error::Incompatible {
+                element: format!("output {}", path.display()),
+                reason: "the output must end in .gif (an animation) or .png (one frame)".into(),
+            }),
+        }
+    }
+}
+
+/// What [`render_trace`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderSummary {
+    /// The file written.
+    pub path: PathBuf,
+    /// Frames rendered.
+    pub frames: usize,
+    /// The trace times of the first and last frame.
+    pub times: (f64, f64),
+}
+
+/// The times and count of a trace's rows, read in one pass before
+/// rendering (so that the frames to come are known).
+#[derive(Debug, Clone, Copy)]
+struct TraceSpan {
+    first: f64,
+    last: f64,
+}
+
+fn trace_span(model: &MjModel, trace: &Path) -> Result<TraceSpan> {
+    let mut reader = open_for(model, trace)?;
+    let mut row = TraceRow::default();
+    let mut span: Option<TraceSpan> = None;
+    while reader.read_row(&mut row)? {
+        let s = span.get_or_insert(TraceSpan {
+            first: row.time,
+            last: row.time,
+        });
+        s.last = row.time;
+    }
+    span.ok_or_else(|| Error::Incompatible {
+        element: format!("trace {}", trace.display()),
+        reason: "it has no rows to render".into(),
+    })
+}
+
+/// Opens `trace` and checks that its columns fit `model`.
+fn open_for(model: &MjModel, trace: &Path) -> Result<TraceReader> {
+    let reader = TraceReader::open(trace)?;
+    let shape = (reader.nq(), reader.nv(), reader.nu());
+    let model_shape = (model.nq(), model.nv(), model.nu());
+    if shape != model_shape {
+        return Err(Error::TraceShape {
+            path: trace.display().to_string(),
+            trace: shape,
+            model: model_shape,
+        });
+    }
+    Ok(reader)
+}
+
+/// The number of GIF frames for a trace spanning `span` at `fps`: one at
+/// the first row's time and one every `1/fps` seconds after it, up to the
+/// last row's.
+fn gif_frame_count(span: TraceSpan, fps: f64) -> usize {
+    // The small allowance keeps a frame whose time is the last row's
+    // despite rounding in the sum of timesteps.
+    ((span.last - span.first) * fps + 1e-6).floor() as usize + 1
+}
+
+/// Renders the states of a trace recorded on `model` to `out`: a GIF of
+/// the whole trace at `options.fps` frames per simulated second (each
+/// frame is the first row at or after its time), or a PNG of the row at
+/// `options.time` (the last row at or before it; default the last row).
+/// No controller runs: each chosen row's `qpos` is set and `mj_forward`
+/// computes the positions drawn.
+///
+/// `progress(done, total)` is called after each frame.
+///
+/// Errors: those of [`Renderer::new`] and [`Renderer::render`], the
+/// trace reader's, [`Error::TraceShape`] for a trace of another model,
+/// [`Error::Incompatible`] for an output that is neither `.gif` nor
+/// `.png`, a frame rate outside [`GIF_FPS`] or a time outside the trace,
+/// and [`Error::Io`] for the output. Nothing is left at `out` on error.
+pub fn render_trace(
+    model: &Arc<MjModel>,
+    trace: &Path,
+    out: &Path,
+    options: &RenderOptions,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<RenderSummary> {
+    let kind = OutputKind::of(out)?;
+    if kind == OutputKind::Gif {
+        check_fps(options.fps)?;
+    }
+    crate::trace::check_output(out, options.existing)?;
+    let span = trace_span(model, trace)?;
+    let frame_time = match (kind, options.time) {
+        (OutputKind::Png, Some(t)) => {
+            if !(span.first..=span.last).contains(&t) {
+                return Err(Error::Incompatible {
+                    element: format!("time {t}"),
+                    reason: format!(
+                        "the trace {} covers times {} to {}",
+                        trace.display(),
+                        span.first,
+                        span.last
+                    ),
+                });
+            }
+            t
+        }
+        _ => span.last,
+    };
+    let mut sim = MjSim::new(Arc::clone(model))?;
+    let mut renderer = Renderer::new(model, options.width, options.height)?;
+    let mut reader = open_for(model, trace)?;
+    let mut row = TraceRow::default();
+    let pose = |sim: &mut MjSim, row: &TraceRow| -> Result<()> {
+        sim.qpos_mut().copy_from_slice(&row.qpos);
+        sim.forward()
+    };
+
+    match kind {
+        OutputKind::Png => {
+            // The last row at or before the frame's time.
+            let mut chosen: Option<TraceRow> = None;
+            while reader.read_row(&mut row)? && row.time <= frame_time {
+                chosen = Some(row.clone());
+            }
+            let chosen = chosen.ok_or_else(|| Error::Incompatible {
+                element: format!("trace {}", trace.display()),
+                reason: "it has no rows to render".into(),
+            })?;
+            pose(&mut sim, &chosen)?;
+            let frame = renderer.render(&sim, &options.camera)?;
+            write_png(out, frame, options.existing)?;
+            progress(1, 1);
+            Ok(RenderSummary {
+                path: out.to_owned(),
+                frames: 1,
+                times: (chosen.time, chosen.time),
+            })
+        }
+        OutputKind::Gif => {
+            let total = gif_frame_count(span, options.fps);
+            let mut gif = GifWriter::create(
+                out,
+                options.width,
+                options.height,
+                options.fps,
+                options.existing,
+            )?;
+            let mut times = (f64::NAN, f64::NAN);
+            while gif.frames() < total && reader.read_row(&mut row)? {
+                let due = span.first + gif.frames() as f64 / options.fps;
+                if row.time + 1e-9 < due {
+                    continue;
+                }
+                pose(&mut sim, &row)?;
+                let frame = renderer.render(&sim, &options.camera)?;
+                gif.add(frame)?;
+                if gif.frames() == 1 {
+                    times.0 = row.time;
+                }
+                times.1 = row.time;
+                progress(gif.frames(), total);
+            }
+            let frames = gif.frames();
+            let path = gif.finish()?;
+            Ok(RenderSummary {
+                path,
+                frames,
+                times,
+            })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gif_has_a_frame_every_period_from_the_first_row_to_the_last() {
+        let span = |first, last| TraceSpan { first, last };
+        // 8 s recorded at 2 ms substeps ends at 7.998 s: frames at 0, 0.1,
+        // ... 7.9 s.
+        assert_eq!(gif_frame_count(span(0.0, 7.998), 10.0), 80);
+        // A last row exactly on a frame time (a sum of timesteps) keeps it.
+        assert_eq!(gif_frame_count(span(0.0, 0.1 + 0.2), 10.0), 4);
+        assert_eq!(gif_frame_count(span(1.0, 1.0), 10.0), 1);
+    }
+
+    #[test]
+    fn the_output_kind_comes_from_the_extension() {
+        assert_eq!(
+            OutputKind::of(Path::new("a/b.GIF")).unwrap(),
+            OutputKind::Gif
+        );
+        assert_eq!(OutputKind::of(Path::new("b.png")).unwrap(), OutputKind::Png);
+        let err = OutputKind::of(Path::new("b.jpg")).unwrap_err().to_string();
+        assert!(err.contains(".gif") && err.contains(".png"), "{err}");
+    }
+}

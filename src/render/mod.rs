@@ -1,0 +1,365 @@
+//! Headless offscreen frames with MuJoCo's own renderer (`mjv_*`, `mjr_*`),
+//! as robosuite's offscreen `sim.render(width, height, camera_name)`.
+//!
+//! A [`Renderer`] owns an OpenGL context (EGL, no display needed; see
+//! `scripts/setup.sh` for the packages), MuJoCo's scene and GPU context for
+//! one model, and one [`Frame`] that each [`Renderer::render`] overwrites.
+//! It draws the sim's current state: set `qpos` and call
+//! [`MjSim::forward`] first when the state was not computed by a step.
+//!
+//! ```no_run
+//! use mjcontrol::render::{Camera, Renderer};
+//! use mjcontrol::MjSim;
+//!
+//! let mut sim = MjSim::from_xml_path("assets/mobile_manipulator.xml")?;
+//! sim.reset_to_keyframe("home")?;
+//! sim.forward()?;
+//! let mut renderer = Renderer::new(sim.model(), 480, 360)?;
+//! let frame = renderer.render(&sim, &Camera::default())?;
+//! assert_eq!(frame.rgb().len(), 480 * 360 * 3);
+//! # Ok::<(), mjcontrol::Error>(())
+//! ```
+//!
+//! An OpenGL context belongs to the thread that made it current, so a
+//! `Renderer` is neither `Send` nor `Sync`: make one on each thread that
+//! renders.
+
+mod egl;
+#[cfg(feature = "cli")]
+pub mod files;
+
+use std::ffi::{c_char, c_int, c_uchar};
+use std::marker::PhantomData;
+use std::ptr::NonNull;
+use std::sync::Arc;
+
+use mujoco_sys as sys;
+
+use crate::error::{Error, Result};
+use crate::sim::{guard, MjModel, MjSim};
+use egl::GlContext;
+
+/// The largest frame side the renderer makes, in pixels (about 50 MB of
+/// RGB at 4096 x 4096).
+pub const MAX_SIDE: u32 = 4096;
+
+/// The free camera's default azimuth, degrees: looking at the model from
+/// its front left (robots face +x), a three-quarter view.
+pub const DEFAULT_AZIMUTH: f64 = 150.0;
+/// The free camera's default elevation, degrees (negative: from above).
+pub const DEFAULT_ELEVATION: f64 = -20.0;
+/// The free camera's default distance, in model extents (`stat.extent`).
+pub const DEFAULT_DISTANCE: f64 = 1.2;
+
+/// Where a frame is seen from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Camera {
+    /// A camera of the model, by name (`<camera name="...">`; robosuite's
+    /// `camera_name`).
+    Model(String),
+    /// A free camera aimed at the model (MuJoCo's `mjCAMERA_FREE`).
+    Free(FreeCamera),
+}
+
+impl Default for Camera {
+    /// The free camera, framed on the model.
+    fn default() -> Camera {
+        Camera::Free(FreeCamera::default())
+    }
+}
+
+/// A free camera: it looks at `lookat` from `distance` away, turned
+/// `azimuth` degrees about the vertical and `elevation` degrees up or down
+/// (MuJoCo's `mjvCamera`). What is `None` is framed on the model: the
+/// centre of its bounding sphere (`stat.center`) and
+/// [`DEFAULT_DISTANCE`] times its size (`stat.extent`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeCamera {
+    /// The point looked at, in world coordinates (default `stat.center`).
+    pub lookat: Option<[f64; 3]>,
+    /// Metres from `lookat` (default [`DEFAULT_DISTANCE`] `* stat.extent`).
+    pub distance: Option<f64>,
+    /// Degrees about the vertical; 0 looks along +x, 90 along +y.
+    pub azimuth: f64,
+    /// Degrees above (positive) or below (negative) the horizontal.
+    pub elevation: f64,
+}
+
+impl Default for FreeCamera {
+    fn default() -> FreeCamera {
+        FreeCamera {
+            lookat: None,
+            distance: None,
+            azimuth: DEFAULT_AZIMUTH,
+            elevation: DEFAULT_ELEVATION,
+        }
+    }
+}
+
+/// One rendered image: RGB, 8 bits a channel, rows top-down (the first row
+/// is the top of the picture), `width * 3` bytes a row.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Frame {
+    width: u32,
+    height: u32,
+    rgb: Vec<u8>,
+}
+
+impl Frame {
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The pixels, `height` rows of `width` RGB triples, top row first.
+    pub fn rgb(&self) -> &[u8] {
+        &self.rgb
+    }
+
+    /// The pixel at column `x`, row `y` (from the top left), or `None`
+    /// outside the frame.
+    pub fn pixel(&self, x: u32, y: u32) -> Option<[u8; 3]> {
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        let at = 3 * (y as usize * self.width as usize + x as usize);
+        Some([self.rgb[at], self.rgb[at + 1], self.rgb[at + 2]])
+    }
+
+    /// Reverses the row order in place (OpenGL reads rows bottom-up).
+    fn flip_rows(&mut self) {
+        let row = 3 * self.width as usize;
+        let mut rows = self.rgb.chunks_exact_mut(row);
+        while let (Some(top), Some(bottom)) = (rows.next(), rows.next_back()) {
+            top.swap_with_slice(bottom);
+        }
+    }
+}
+
+/// The C side's renderer (`mjcg_renderer` in `csrc/render.c`): MuJoCo's
+/// scene, GPU context and visual options, never looked inside from Rust.
+#[repr(C)]
+struct RawRenderer {
+    _opaque: [u8; 0],
+}
+
+extern "C" {
+    fn mjcg_renderer_new(
+        m: *const sys::mjModel,
+        width: c_int,
+        height: c_int,
+        out: *mut *mut RawRenderer,
+        got_width: *mut c_int,
+        got_height: *mut c_int,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+    fn mjcg_renderer_free(r: *mut RawRenderer);
+    fn mjcg_render(
+        r: *mut RawRenderer,
+        m: *const sys::mjModel,
+        d: *mut sys::mjData,
+        camera: *mut sys::mjvCamera,
+        rgb: *mut c_uchar,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
+}
+
+/// Renders one model's sims offscreen (robosuite: `sim.render` with an
+/// offscreen `MjRenderContextOffscreen`).
+///
+/// Not `Send`: its OpenGL context is current on the thread that made it.
+pub struct Renderer {
+    model: Arc<MjModel>,
+    // Freed in `drop` with `gl` current, before `gl` itself is dropped.
+    raw: NonNull<RawRenderer>,
+    gl: GlContext,
+    frame: Frame,
+    warning: Option<String>,
+    _one_thread: PhantomData<*const ()>,
+}
+
+impl Renderer {
+    /// A renderer of `width` x `height` frames for `model`.
+    ///
+    /// Errors: [`Error::FrameSize`] for a side of 0 or over [`MAX_SIDE`]
+    /// (or over what OpenGL allows here), [`Error::RenderUnavailable`]
+    /// when the machine has no EGL or OpenGL (the message names the Debian
+    /// package), [`Error::Mujoco`] when MuJoCo's renderer refuses.
+    pub fn new(model: &Arc<MjModel>, width: u32, height: u32) -> Result<Renderer> {
+        let size_error = |reason: String| Error::FrameSize {
+            width,
+            height,
+            reason,
+        };
+        if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
+            return Err(size_error(format!(
+                "width and height must each be 1 to {MAX_SIDE} pixels"
+            )));
+        }
+        let gl = GlContext::new()?;
+        let mut raw = std::ptr::null_mut();
+        let (mut got_width, mut got_height) = (0, 0);
+        // SAFETY: the model is valid and outlives the renderer (`self.model`
+        // keeps it); `gl` is current on this thread, as mjr_makeContext
+        // needs; the out-pointers are valid locals. On failure the C side
+        // frees what it made and leaves `raw` null.
+        guard::run("mjr_makeContext", |err, len| unsafe {
+            mjcg_renderer_new(
+                model.as_ptr(),
+                width as c_int,
+                height as c_int,
+                &mut raw,
+                &mut got_width,
+                &mut got_height,
+                err,
+                len,
+            )
+        })?;
+        let raw = NonNull::new(raw).ok_or_else(|| Error::RenderUnavailable {
+            reason: "MuJoCo made no renderer".into(),
+        })?;
+        let renderer = Renderer {
+            model: Arc::clone(model),
+            raw,
+            gl,
+            frame: Frame {
+                width,
+                height,
+                rgb: vec![0; 3 * width as usize * height as usize],
+            },
+            warning: None,
+            _one_thread: PhantomData,
+        };
+        if (got_width, got_height) != (width as c_int, height as c_int) {
+            // Dropping `renderer` frees what was made.
+            return Err(size_error(format!(
+                "OpenGL here makes offscreen buffers of at most {got_width}x{got_height}"
+            )));
+        }
+        Ok(renderer)
+    }
+
+    /// The model this renderer draws.
+    pub fn model(&self) -> &Arc<MjModel> {
+        &self.model
+    }
+
+    /// The frame size, (width, height) in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.frame.width, self.frame.height)
+    }
+
+    /// The last warning MuJoCo gave while rendering, if any (for example a
+    /// scene with more geoms than the renderer has room for).
+    pub fn warning(&self) -> Option<&str> {
+        self.warning.as_deref()
+    }
+
+    /// Draws `sim`'s current state as seen from `camera` and returns the
+    /// frame (overwritten by the next call; clone it to keep it).
+    ///
+    /// Errors: [`Error::NotFound`] for a model camera that does not exist
+    /// (the message lists the model's cameras), [`Error::Camera`] for a
+    /// free camera with a non-finite or non-positive value,
+    /// [`Error::ModelMismatch`] for a sim of another model,
+    /// [`Error::Poisoned`] for a sim left inconsistent by a MuJoCo error.
+    pub fn render(&mut self, sim: &MjSim, camera: &Camera) -> Result<&Frame> {
+        sim.check_usable()?;
+        self.model.check_id(sim.model().id())?;
+        let mut camera = self.mjv_camera(camera)?;
+        self.gl.make_current()?;
+        let (r, m, d) = (self.raw.as_ptr(), self.model.as_ptr(), sim.data_ptr());
+        let rgb = self.frame.rgb.as_mut_ptr();
+        // SAFETY: `r` was made for this model and `gl` is current; `d` is
+        // the sim's data, of this model (checked above) and not poisoned.
+        // mjv_updateScene reads the state and uses only the data's scratch
+        // stack, which no Rust reference points into (MjSim is not Sync,
+        // so no other thread is in it). `rgb` holds 3 * width * height
+        // bytes, the offscreen buffer's size that mjr_readPixels fills.
+        guard::run("mjv_updateScene/mjr_render", |err, len| unsafe {
+            mjcg_render(r, m, d, &mut camera, rgb, err, len)
+        })?;
+        if let Some((_, text)) = guard::take_printed_warnings() {
+            self.warning = Some(text);
+        }
+        self.frame.flip_rows();
+        Ok(&self.frame)
+    }
+
+    /// `camera` as MuJoCo's camera struct, checked against the model.
+    fn mjv_camera(&self, camera: &Camera) -> Result<sys::mjvCamera> {
+        let mut cam = sys::mjvCamera {
+            type_: 0,
+            fixedcamid: -1,
+            trackbodyid: -1,
+            lookat: [0.0; 3],
+            distance: 0.0,
+            azimuth: 0.0,
+            elevation: 0.0,
+        };
+        match camera {
+            Camera::Model(name) => {
+                cam.type_ = sys::mjCAMERA_FIXED as c_int;
+                cam.fixedcamid = self.model.camera_id(name)? as c_int;
+            }
+            Camera::Free(free) => {
+                check_free_camera(free)?;
+                let stat = &self.model.raw().stat;
+                cam.type_ = sys::mjCAMERA_FREE as c_int;
+                cam.lookat = free.lookat.unwrap_or(stat.center);
+                cam.distance = free.distance.unwrap_or(DEFAULT_DISTANCE * stat.extent);
+                cam.azimuth = free.azimuth;
+                cam.elevation = free.elevation;
+            }
+        }
+        Ok(cam)
+    }
+}
+
+fn check_free_camera(free: &FreeCamera) -> Result<()> {
+    let bad = |reason: String| Err(Error::Camera { reason });
+    if let Some(d) = free.distance {
+        if !(d.is_finite() && d > 0.0) {
+            return bad(format!("distance {d}: must be a positive number of metres"));
+        }
+    }
+    if let Some(p) = free.lookat {
+        if p.iter().any(|v| !v.is_finite()) {
+            return bad(format!("lookat {p:?}: must be three finite coordinates"));
+        }
+    }
+    for (what, v) in [("azimuth", free.azimuth), ("elevation", free.elevation)] {
+        if !v.is_finite() {
+            return bad(format!("{what} {v}: must be a finite number of degrees"));
+        }
+    }
+    Ok(())
+}
+
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        // MuJoCo frees GPU objects with the context they were made in; if
+        // it cannot be made current the GPU side goes with the context
+        // (dropped next) and only the host memory is freed here.
+        let _ = self.gl.make_current();
+        // SAFETY: `raw` came from mjcg_renderer_new and is freed exactly
+        // once, here, with its context current (or destroyed right after).
+        unsafe { mjcg_renderer_free(self.raw.as_ptr()) }
+    }
+}
+
+impl std::fmt::Debug for Renderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Renderer")
+            .field("model", &self.model)
+            .field("size", &self.size())
+            .finish()
+    }
+}
