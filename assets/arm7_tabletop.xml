@@ -9,6 +9,17 @@
 <mujoco model="arm7_tabletop">
   <include file="arm7_robot.xml"/>
 
+  <!-- Looks only (rendering): a floor tiled in 0.5 m squares, so that motion
+       shows, and a brighter headlight. -->
+  <visual>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.5 0.5 0.5"/>
+  </visual>
+  <asset>
+    <texture name="floor" type="2d" builtin="checker" width="64" height="64"
+             rgb1="0.34 0.35 0.37" rgb2="0.26 0.27 0.29"/>
+    <material name="floor" texture="floor" texrepeat="4 4"/>
+  </asset>
+
   <default>
     <default class="block">
       <geom type="box" size="0.03 0.03 0.03" mass="0.2" contype="1" conaffinity="1"
@@ -18,7 +29,7 @@
 
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1"/>
-    <geom name="floor" type="plane" size="2 2 0.05" rgba="0.3 0.3 0.3 1"/>
+    <geom name="floor" type="plane" size="2 2 0.05" material="floor"/>
     <!-- Top at z = 0.3, in front of the arm. -->
     <geom name="table" type="box" pos="0.65 0 0.15" size="0.25 0.4 0.15" contype="1"
           conaffinity="1" rgba="0.6 0.5 0.4 1"/>

@@ -10,6 +10,17 @@
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" gravity="0 0 -9.81" integrator="Euler"/>
 
+  <!-- Looks only (rendering): a floor tiled in 0.5 m squares, so that motion
+       shows, and a brighter headlight. -->
+  <visual>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.5 0.5 0.5"/>
+  </visual>
+  <asset>
+    <texture name="floor" type="2d" builtin="checker" width="64" height="64"
+             rgb1="0.34 0.35 0.37" rgb2="0.26 0.27 0.29"/>
+    <material name="floor" texture="floor" texrepeat="20 20"/>
+  </asset>
+
   <default>
     <default class="robot0_arm">
       <joint type="hinge" axis="0 0 1" damping="0.1" armature="0.5"/>
@@ -22,7 +33,7 @@
 
   <worldbody>
     <light pos="0 0 4" dir="0 0 -1"/>
-    <geom name="floor" type="plane" size="10 10 0.05" rgba="0.3 0.3 0.3 1"/>
+    <geom name="floor" type="plane" size="10 10 0.05" material="floor"/>
     <body name="mobilebase0_base" pos="0 0 0.175">
       <joint name="mobilebase0_joint_mobile_forward" type="slide" axis="1 0 0" frictionloss="10" damping="1"/>
       <joint name="mobilebase0_joint_mobile_side" type="slide" axis="0 1 0" frictionloss="10" damping="1"/>

@@ -27,6 +27,8 @@ use clap::{Parser, Subcommand};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::yaw_of;
 use mjcontrol::plot::{dof_names, render_svg_with, trace_file_panels, trace_panels, PlotContext};
+use mjcontrol::render::files::{render_trace, OutputKind, RenderOptions};
+use mjcontrol::render::{Camera, Orbit};
 use mjcontrol::sim::{mujoco_version, Integrator, MjModel, MjSim};
 use mjcontrol::trace::{
     check_output, partial_path, read_actions, run_traced_with, Existing, Trace, TraceOptions,
@@ -138,6 +140,57 @@ enum Command {
         #[arg(long)]
         keyframe: Option<String>,
     },
+    /// Render a trace's states offscreen (no display needed): an animated
+    /// GIF of the whole run, or a PNG of one moment. No controller runs:
+    /// each frame is a row's qpos, positioned by mj_forward.
+    Render {
+        /// MJCF model the trace was recorded on.
+        #[arg(long)]
+        model: PathBuf,
+        /// Trace written by `replay`, `rollout` or `demo`.
+        #[arg(long)]
+        trace: PathBuf,
+        /// Output: OUT.gif (an animation, looping) or OUT.png (one frame);
+        /// written as OUT.partial and renamed.
+        #[arg(long)]
+        out: PathBuf,
+        /// GIF frames per simulated second (1 to 50), sampled from the
+        /// trace's time.
+        #[arg(long, default_value_t = 10.0)]
+        fps: f64,
+        /// Frame width in pixels.
+        #[arg(long, default_value_t = 480)]
+        width: u32,
+        /// Frame height in pixels.
+        #[arg(long, default_value_t = 360)]
+        height: u32,
+        /// A camera of the model, by name [default: a free camera framed
+        /// on the model, from its front left].
+        #[arg(long, conflicts_with_all = ["track", "distance", "azimuth", "elevation"])]
+        camera: Option<String>,
+        /// Follow this body with the free camera (a mobile base stays in
+        /// view), looking at its subtree's centre of mass.
+        #[arg(long, value_name = "BODY")]
+        track: Option<String>,
+        /// Free camera: metres from the point looked at [default: 1.2 x
+        /// the model's extent].
+        #[arg(long)]
+        distance: Option<f64>,
+        /// Free camera: degrees about the vertical (0 looks along +x).
+        #[arg(long, default_value_t = mjcontrol::render::DEFAULT_AZIMUTH, allow_hyphen_values = true)]
+        azimuth: f64,
+        /// Free camera: degrees above (+) or below (-) the horizontal.
+        #[arg(long, default_value_t = mjcontrol::render::DEFAULT_ELEVATION, allow_hyphen_values = true)]
+        elevation: f64,
+        /// PNG only: the moment shown, in trace time (the last row at or
+        /// before it) [default: the trace's last row].
+        #[arg(long, value_name = "T")]
+        time: Option<f64>,
+        /// Replace an existing output file (never a directory, link or
+        /// special file).
+        #[arg(long)]
+        force: bool,
+    },
     /// List a model's joints, actuators, sites and bodies: the names a
     /// config needs.
     Inspect {
@@ -217,6 +270,44 @@ fn main() {
                 keyframe,
             },
         ),
+        Command::Render {
+            model,
+            trace,
+            out: file,
+            fps,
+            width,
+            height,
+            camera,
+            track,
+            distance,
+            azimuth,
+            elevation,
+            time,
+            force,
+        } => {
+            let orbit = Orbit {
+                distance,
+                azimuth,
+                elevation,
+            };
+            let camera = match (camera, track) {
+                (Some(name), _) => Camera::Model(name),
+                (None, Some(body)) => Camera::Tracking { body, orbit },
+                (None, None) => Camera::Free {
+                    lookat: None,
+                    orbit,
+                },
+            };
+            let options = RenderOptions {
+                width,
+                height,
+                camera,
+                fps,
+                time,
+                existing: existing(force),
+            };
+            render(&mut out, &model, &trace, &file, &options)
+        }
         Command::Inspect { model } => inspect(&mut out, &model),
         Command::Plot {
             trace,
@@ -1090,6 +1181,75 @@ fn plot(
     Ok(())
 }
 
+fn render(
+    out: &mut impl Write,
+    model: &Path,
+    trace: &Path,
+    file: &Path,
+    options: &RenderOptions,
+) -> Result<()> {
+    check_input(model, "model file")?;
+    check_input(trace, "trace")?;
+    OutputKind::of(file)?;
+    if options.time.is_some() && OutputKind::of(file)? == OutputKind::Gif {
+        bail!("--time picks the frame of a .png; a .gif shows the whole trace");
+    }
+    check_cli_output(file, options.existing, [model, trace])?;
+    let model = Arc::new(MjModel::from_xml_path(model)?);
+    let bar = FrameBar::new();
+    let start = Instant::now();
+    let summary = render_trace(&model, trace, file, options, |done, total| {
+        bar.update(done, total)
+    })?;
+    bar.finish();
+    let seconds = start.elapsed().as_secs_f64();
+    say!(
+        out,
+        "rendered {} frame{} of {} ({}x{}, t = {:.3} to {:.3} s) in {seconds:.1} s: {}",
+        summary.frames,
+        if summary.frames == 1 { "" } else { "s" },
+        trace.display(),
+        options.width,
+        options.height,
+        summary.times.0,
+        summary.times.1,
+        summary.path.display()
+    );
+    Ok(())
+}
+
+/// The progress bar of `render` on a terminal (nothing otherwise: a
+/// render is short beside a rollout).
+struct FrameBar(Option<indicatif::ProgressBar>);
+
+impl FrameBar {
+    fn new() -> FrameBar {
+        FrameBar(std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new(0);
+            let style = indicatif::ProgressStyle::with_template(
+                "render {bar:30} {pos}/{len} frames, {per_sec}, {eta} left",
+            )
+            .expect("a valid template")
+            .progress_chars("=> ");
+            bar.set_style(style);
+            bar
+        }))
+    }
+
+    fn update(&self, done: usize, total: usize) {
+        if let Some(bar) = &self.0 {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.0 {
+            bar.finish_and_clear();
+        }
+    }
+}
+
 /// Fails if `output` is one of `inputs` (the same file, however named or
 /// linked), so that an output never overwrites an input.
 fn not_an_input<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
@@ -1153,8 +1313,9 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
         .with_context(|| format!("cannot create the directory {}", out_dir.display()))?;
     let trace_path = out_dir.join("mjcontrol-demo.csv");
     let svg_path = out_dir.join("mjcontrol-demo.svg");
+    let gif_path = out_dir.join("mjcontrol-demo.gif");
     // The demo replaces its own files, never a special file.
-    for path in [&trace_path, &svg_path] {
+    for path in [&trace_path, &svg_path, &gif_path] {
         check_output(path, Existing::ReplaceFile)?;
     }
     let actions = (0..steps).map(|k| demo_action(k, freq));
@@ -1197,7 +1358,7 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
         yaw_of(&sim.site_xmat(site)?).to_degrees()
     );
     let context = PlotContext {
-        model,
+        model: model.clone(),
         config: Some(&config),
     };
     let panels = trace_panels(&trace, Some(context))?;
@@ -1214,8 +1375,51 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
         trace.rows.len(),
         svg_path.display()
     );
+    demo_animation(out, &model, &run.path, &gif_path)?;
     if sim.warnings().iter().any(|w| w.kind.is_divergence()) {
         bail!("MuJoCo reported a divergence: {:?}", sim.warnings());
+    }
+    Ok(())
+}
+
+/// The demo's animation: the trace rendered from a camera that follows
+/// the base, at `render`'s defaults (480x360, 10 frames a second: 80
+/// frames, a few seconds on two cores without a GPU). A machine that
+/// cannot render gets one line saying why instead.
+fn demo_animation(
+    out: &mut impl Write,
+    model: &Arc<MjModel>,
+    trace: &Path,
+    gif: &Path,
+) -> Result<()> {
+    let options = RenderOptions {
+        camera: Camera::Tracking {
+            body: "mobilebase0_base".into(),
+            orbit: Orbit::default(),
+        },
+        existing: Existing::ReplaceFile,
+        ..RenderOptions::default()
+    };
+    let start = Instant::now();
+    let bar = FrameBar::new();
+    let result = render_trace(model, trace, gif, &options, |done, total| {
+        bar.update(done, total)
+    });
+    bar.finish();
+    match result {
+        Ok(summary) => say!(
+            out,
+            "wrote {} (animation, {} frames of {}x{}, rendered in {:.1} s)",
+            summary.path.display(),
+            summary.frames,
+            options.width,
+            options.height,
+            start.elapsed().as_secs_f64()
+        ),
+        Err(e @ (mjcontrol::Error::RenderUnavailable { .. } | mjcontrol::Error::Mujoco { .. })) => {
+            say!(out, "no animation: {e}")
+        }
+        Err(e) => return Err(e.into()),
     }
     Ok(())
 }

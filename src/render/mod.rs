@@ -57,27 +57,43 @@ pub enum Camera {
     /// A camera of the model, by name (`<camera name="...">`; robosuite's
     /// `camera_name`).
     Model(String),
-    /// A free camera aimed at the model (MuJoCo's `mjCAMERA_FREE`).
-    Free(FreeCamera),
+    /// A free camera aimed at a fixed point (MuJoCo's `mjCAMERA_FREE`):
+    /// `lookat` in world coordinates, or the centre of the model's
+    /// bounding sphere (`stat.center`) when `None`.
+    Free {
+        /// The point looked at.
+        lookat: Option<[f64; 3]>,
+        /// Where the camera is around it.
+        orbit: Orbit,
+    },
+    /// A camera that follows a body, as MuJoCo's `mjCAMERA_TRACKING`: it
+    /// looks at the centre of mass of the body and its children
+    /// (`subtree_com`) from `orbit`, so a mobile base stays in view. It is
+    /// on the body in every frame (MuJoCo's eases towards it).
+    Tracking {
+        /// The body followed, by name.
+        body: String,
+        /// Where the camera is around it.
+        orbit: Orbit,
+    },
 }
 
 impl Default for Camera {
-    /// The free camera, framed on the model.
+    /// The free camera, framed on the model from the default orbit.
     fn default() -> Camera {
-        Camera::Free(FreeCamera::default())
+        Camera::Free {
+            lookat: None,
+            orbit: Orbit::default(),
+        }
     }
 }
 
-/// A free camera: it looks at `lookat` from `distance` away, turned
-/// `azimuth` degrees about the vertical and `elevation` degrees up or down
-/// (MuJoCo's `mjvCamera`). What is `None` is framed on the model: the
-/// centre of its bounding sphere (`stat.center`) and
-/// [`DEFAULT_DISTANCE`] times its size (`stat.extent`).
+/// Where a free or tracking camera sits around the point it looks at
+/// (MuJoCo's `mjvCamera` distance, azimuth and elevation).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FreeCamera {
-    /// The point looked at, in world coordinates (default `stat.center`).
-    pub lookat: Option<[f64; 3]>,
-    /// Metres from `lookat` (default [`DEFAULT_DISTANCE`] `* stat.extent`).
+pub struct Orbit {
+    /// Metres from the point looked at; `None`: [`DEFAULT_DISTANCE`] times
+    /// the model's size (`stat.extent`).
     pub distance: Option<f64>,
     /// Degrees about the vertical; 0 looks along +x, 90 along +y.
     pub azimuth: f64,
@@ -85,10 +101,9 @@ pub struct FreeCamera {
     pub elevation: f64,
 }
 
-impl Default for FreeCamera {
-    fn default() -> FreeCamera {
-        FreeCamera {
-            lookat: None,
+impl Default for Orbit {
+    fn default() -> Orbit {
+        Orbit {
             distance: None,
             azimuth: DEFAULT_AZIMUTH,
             elevation: DEFAULT_ELEVATION,
@@ -266,14 +281,15 @@ impl Renderer {
     /// frame (overwritten by the next call; clone it to keep it).
     ///
     /// Errors: [`Error::NotFound`] for a model camera that does not exist
-    /// (the message lists the model's cameras), [`Error::Camera`] for a
-    /// free camera with a non-finite or non-positive value,
+    /// (the message lists the model's cameras) or a tracked body that does
+    /// not exist, [`Error::Camera`] for a non-finite or non-positive
+    /// distance, angle or point,
     /// [`Error::ModelMismatch`] for a sim of another model,
     /// [`Error::Poisoned`] for a sim left inconsistent by a MuJoCo error.
     pub fn render(&mut self, sim: &MjSim, camera: &Camera) -> Result<&Frame> {
         sim.check_usable()?;
         self.model.check_id(sim.model().id())?;
-        let mut camera = self.mjv_camera(camera)?;
+        let mut camera = self.mjv_camera(sim, camera)?;
         self.gl.make_current()?;
         let (r, m, d) = (self.raw.as_ptr(), self.model.as_ptr(), sim.data_ptr());
         let rgb = self.frame.rgb.as_mut_ptr();
@@ -294,7 +310,7 @@ impl Renderer {
     }
 
     /// `camera` as MuJoCo's camera struct, checked against the model.
-    fn mjv_camera(&self, camera: &Camera) -> Result<sys::mjvCamera> {
+    fn mjv_camera(&self, sim: &MjSim, camera: &Camera) -> Result<sys::mjvCamera> {
         let mut cam = sys::mjvCamera {
             type_: 0,
             fixedcamid: -1,
@@ -304,38 +320,51 @@ impl Renderer {
             azimuth: 0.0,
             elevation: 0.0,
         };
-        match camera {
+        let stat = &self.model.raw().stat;
+        let orbit = match camera {
             Camera::Model(name) => {
                 cam.type_ = sys::mjCAMERA_FIXED as c_int;
                 cam.fixedcamid = self.model.camera_id(name)? as c_int;
+                return Ok(cam);
             }
-            Camera::Free(free) => {
-                check_free_camera(free)?;
-                let stat = &self.model.raw().stat;
+            Camera::Free { lookat, orbit } => {
+                if let Some(p) = lookat {
+                    if p.iter().any(|v| !v.is_finite()) {
+                        return Err(Error::Camera {
+                            reason: format!("lookat {p:?}: must be three finite coordinates"),
+                        });
+                    }
+                }
                 cam.type_ = sys::mjCAMERA_FREE as c_int;
-                cam.lookat = free.lookat.unwrap_or(stat.center);
-                cam.distance = free.distance.unwrap_or(DEFAULT_DISTANCE * stat.extent);
-                cam.azimuth = free.azimuth;
-                cam.elevation = free.elevation;
+                cam.lookat = lookat.unwrap_or(stat.center);
+                orbit
             }
-        }
+            Camera::Tracking { body, orbit } => {
+                // A free camera on the body's centre of mass now: MuJoCo's
+                // own tracking camera eases towards the body over frames,
+                // so a frame would depend on the ones drawn before it.
+                let com = sim.subtree_com(self.model.body_id(body)?)?;
+                cam.type_ = sys::mjCAMERA_FREE as c_int;
+                cam.lookat = com.coords.into();
+                orbit
+            }
+        };
+        check_orbit(orbit)?;
+        cam.distance = orbit.distance.unwrap_or(DEFAULT_DISTANCE * stat.extent);
+        cam.azimuth = orbit.azimuth;
+        cam.elevation = orbit.elevation;
         Ok(cam)
     }
 }
 
-fn check_free_camera(free: &FreeCamera) -> Result<()> {
+fn check_orbit(orbit: &Orbit) -> Result<()> {
     let bad = |reason: String| Err(Error::Camera { reason });
-    if let Some(d) = free.distance {
+    if let Some(d) = orbit.distance {
         if !(d.is_finite() && d > 0.0) {
             return bad(format!("distance {d}: must be a positive number of metres"));
         }
     }
-    if let Some(p) = free.lookat {
-        if p.iter().any(|v| !v.is_finite()) {
-            return bad(format!("lookat {p:?}: must be three finite coordinates"));
-        }
-    }
-    for (what, v) in [("azimuth", free.azimuth), ("elevation", free.elevation)] {
+    for (what, v) in [("azimuth", orbit.azimuth), ("elevation", orbit.elevation)] {
         if !v.is_finite() {
             return bad(format!("{what} {v}: must be a finite number of degrees"));
         }

@@ -440,6 +440,15 @@ impl MjSim {
         Ok(Point3::new(p[0], p[1], p[2]))
     }
 
+    /// Centre of mass of body `id` and its descendants, in world
+    /// coordinates (`data.subtree_com`; robosuite's tracking cameras look
+    /// at it).
+    pub fn subtree_com(&self, id: usize) -> Result<Point3<f64>> {
+        let id = self.check_index(ElementKind::Body, id)?;
+        let p = &data_array!(self, subtree_com, nbody * 3)[3 * id..3 * id + 3];
+        Ok(Point3::new(p[0], p[1], p[2]))
+    }
+
     /// World orientation of site `id` (`data.site_xmat`, which MuJoCo
     /// stores row-major), as MuJoCo computed it.
     pub fn site_xmat(&self, id: usize) -> Result<Rotation3<f64>> {

@@ -399,7 +399,7 @@ impl MjModel {
         }
     }
 
-    fn check_index(&self, kind: ElementKind, index: usize) -> Result<usize> {
+    pub(crate) fn check_index(&self, kind: ElementKind, index: usize) -> Result<usize> {
         let count = self.element_count(kind);
         if index < count {
             Ok(index)
