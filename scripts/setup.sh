@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Installs the Debian packages the build needs: MuJoCo 2.2.2 (library and
-# headers), libclang for bindgen, a C compiler for the guard.
+# headers), libclang for bindgen, a C compiler for the guard, and for
+# headless rendering EGL with Mesa's drivers (software llvmpipe when there
+# is no GPU; libEGL is opened at run time, so only `render` needs them).
 # Idempotent: prints nothing and changes nothing when all are present.
 set -euo pipefail
 
-packages=(libmujoco-dev libclang-dev gcc)
+packages=(libmujoco-dev libclang-dev gcc libegl-dev libegl-mesa0 libgl1-mesa-dri)
 
 missing=()
 for p in "${packages[@]}"; do

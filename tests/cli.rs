@@ -368,6 +368,13 @@ fn demo_then_plot() {
     );
     let svg = std::fs::read_to_string(dir.join("mjcontrol-demo.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("base path"));
+    // The animation: 10 frames a second over the 8 s run.
+    assert!(
+        text.contains("mjcontrol-demo.gif (animation, 80 frames of 480x360"),
+        "{text}"
+    );
+    let gif = std::fs::read(dir.join("mjcontrol-demo.gif")).unwrap();
+    assert!(gif.starts_with(b"GIF89a"));
     assert!(svg.contains("robot0_joint4 velocity") && svg.contains("commanded"));
 
     // From the trace alone: measured and commanded velocities by dof.
@@ -499,7 +506,7 @@ fn a_failed_write_to_stdout_is_an_error_not_a_panic() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["demo", "replay", "rollout", "inspect", "plot"] {
+    for sub in ["demo", "replay", "rollout", "render", "inspect", "plot"] {
         let out = mjcontrol(&[sub, "--help"]);
         assert!(out.status.success(), "{sub}");
         assert!(
@@ -1336,4 +1343,200 @@ fn sigint_stops_a_rollout_at_a_policy_step() {
 #[test]
 fn sigterm_stops_a_rollout_at_a_policy_step() {
     interrupt_a_long_rollout("TERM", 143);
+}
+
+/// A 1 s trace of the arm (20 policy steps at 20 Hz, 25 substeps each:
+/// rows at 0 to 0.998 s) in `dir`.
+fn arm_trace(dir: &Path) -> PathBuf {
+    let (actions, trace) = (dir.join("actions.csv"), dir.join("trace.csv"));
+    arm_actions(&actions, 20, 0);
+    let out = replay_arm(&actions, &trace, &[]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    trace
+}
+
+/// `render` of an arm trace, 96x72 unless `extra` sets a size.
+fn render_arm(trace: &Path, out: &Path, extra: &[&str]) -> Output {
+    let model = format!("{ASSETS}/arm7.xml");
+    let mut args = vec![
+        "render",
+        "--model",
+        &model,
+        "--trace",
+        s(trace),
+        "--out",
+        s(out),
+    ];
+    for (option, default) in [("--width", "96"), ("--height", "72")] {
+        if !extra.contains(&option) {
+            args.extend([option, default]);
+        }
+    }
+    args.extend_from_slice(extra);
+    mjcontrol(&args)
+}
+
+#[test]
+fn render_writes_a_gif_of_the_trace_and_a_png_of_one_moment() {
+    let dir = scratch("render");
+    let trace = arm_trace(&dir);
+
+    // 10 frames a second over rows 0 to 0.998 s: frames at 0, 0.1, ... 0.9.
+    let gif = dir.join("arm.gif");
+    let out = render_arm(&trace, &gif, &[]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("rendered 10 frames") && text.contains("96x72"),
+        "{text}"
+    );
+    let mut decoder = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    assert_eq!((decoder.width(), decoder.height()), (96, 72));
+    let mut frames = 0;
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        assert_eq!(frame.delay, 10, "hundredths of a second at 10 fps");
+        frames += 1;
+    }
+    assert_eq!(frames, 10);
+    assert!(!partial_of(&gif).exists());
+
+    // The arm moves: PNGs of the first and the last row differ; --time
+    // picks the last row at or before it.
+    let (first, last) = (dir.join("first.png"), dir.join("last.png"));
+    let out = render_arm(&trace, &first, &["--time", "0"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("t = 0.000 to 0.000 s"));
+    let out = render_arm(&trace, &last, &[]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("t = 0.998 to 0.998 s"));
+    let (a, b) = (
+        std::fs::read(&first).unwrap(),
+        std::fs::read(&last).unwrap(),
+    );
+    assert!(a.starts_with(b"\x89PNG") && b.starts_with(b"\x89PNG"));
+    assert_ne!(a, b);
+
+    // Each camera option is taken: a model camera that does not exist is
+    // named with the model's cameras, a free camera's angle changes the
+    // picture.
+    let out = render_arm(&trace, &dir.join("side.png"), &["--azimuth", "90"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_ne!(std::fs::read(dir.join("side.png")).unwrap(), b);
+    let out = render_arm(&trace, &dir.join("tracked.png"), &["--track", "link7"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = render_arm(&trace, &dir.join("hand.png"), &["--track", "hand"]);
+    assert_one_error(&out, &["no body named \"hand\"", "\"link7\""]);
+}
+
+#[test]
+fn bad_render_inputs_give_one_line_and_write_nothing() {
+    let dir = scratch("render-bad");
+    let trace = arm_trace(&dir);
+    let png = dir.join("out.png");
+    let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        (
+            vec!["--camera", "front"],
+            vec!["no camera named \"front\"", "(none)"],
+        ),
+        (vec!["--width", "0"], vec!["frame size 0x72", "1 to 4096"]),
+        (
+            vec!["--height", "5000"],
+            vec!["frame size 96x5000", "1 to 4096"],
+        ),
+        (vec!["--distance", "-1"], vec!["distance -1", "positive"]),
+        (
+            vec!["--time", "3"],
+            vec!["time 3", "covers times 0 to 0.998"],
+        ),
+        (vec!["--elevation", "NaN"], vec!["elevation NaN", "finite"]),
+    ];
+    for (extra, expected) in cases {
+        let out = render_arm(&trace, &png, &extra);
+        assert_one_error(&out, &expected);
+        assert!(!png.exists() && !partial_of(&png).exists(), "{extra:?}");
+    }
+    let out = render_arm(&trace, &dir.join("out.gif"), &["--fps", "100"]);
+    assert_one_error(&out, &["frame rate 100", "1 to 50"]);
+    let out = render_arm(&trace, &dir.join("out.gif"), &["--time", "0.5"]);
+    assert_one_error(&out, &["--time", ".png"]);
+    let out = render_arm(&trace, &dir.join("out.jpg"), &[]);
+    assert_one_error(&out, &["out.jpg", ".gif", ".png"]);
+    assert!(!dir.join("out.gif").exists() && !dir.join("out.jpg").exists());
+
+    // A trace of another model (its column count).
+    let model = format!("{ASSETS}/mobile_manipulator.xml");
+    let out = mjcontrol(&[
+        "render",
+        "--model",
+        &model,
+        "--trace",
+        s(&trace),
+        "--out",
+        s(&png),
+    ]);
+    assert_one_error(&out, &["nq, nv, nu = (7, 7, 7)", "(10, 10, 10)"]);
+    assert!(!png.exists());
+
+    // An existing output is kept without --force, replaced with it.
+    std::fs::write(&png, "an earlier picture").unwrap();
+    let out = render_arm(&trace, &png, &[]);
+    assert_one_error(&out, &["out.png", "--force"]);
+    assert_eq!(std::fs::read_to_string(&png).unwrap(), "an earlier picture");
+    let out = render_arm(&trace, &png, &["--force"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn without_egl_render_fails_clearly_and_the_demo_still_succeeds() {
+    // libglvnd's libEGL with no vendor library: EGL loads but has no
+    // display, as on a machine without Mesa's EGL.
+    let no_vendor = (
+        "__EGL_VENDOR_LIBRARY_FILENAMES",
+        "/nonexistent/egl_vendor.json",
+    );
+    let dir = scratch("render-no-egl");
+    let trace = arm_trace(&dir);
+    let png = dir.join("out.png");
+    let model = format!("{ASSETS}/arm7.xml");
+    let out = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        .args([
+            "render",
+            "--model",
+            &model,
+            "--trace",
+            s(&trace),
+            "--out",
+            s(&png),
+        ])
+        .env(no_vendor.0, no_vendor.1)
+        .output()
+        .unwrap();
+    assert_one_error(
+        &out,
+        &[
+            "cannot render offscreen",
+            "libegl-mesa0",
+            "scripts/setup.sh",
+        ],
+    );
+    assert!(!png.exists() && !partial_of(&png).exists());
+
+    let out = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        .args(["demo", "--out-dir", s(&dir)])
+        .env(no_vendor.0, no_vendor.1)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let said: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("no animation: "))
+        .collect();
+    assert_eq!(said.len(), 1, "{text}");
+    assert!(said[0].contains("libegl-mesa0"), "{text}");
+    assert!(dir.join("mjcontrol-demo.svg").exists());
+    assert!(!dir.join("mjcontrol-demo.gif").exists());
 }

@@ -174,7 +174,7 @@ enum Command {
         track: Option<String>,
         /// Free camera: metres from the point looked at [default: 1.2 x
         /// the model's extent].
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         distance: Option<f64>,
         /// Free camera: degrees about the vertical (0 looks along +x).
         #[arg(long, default_value_t = mjcontrol::render::DEFAULT_AZIMUTH, allow_hyphen_values = true)]

@@ -39,8 +39,8 @@ impl GlContext {
         let display = headless_display(&egl)?;
         egl.initialize(display).map_err(|e| {
             unavailable(format!(
-                "EGL could not initialise a display ({e}); Mesa's EGL driver is Debian's \
-                 libegl-mesa0, installed by scripts/setup.sh"
+                "EGL could not initialise a display ({e}); Mesa's EGL and OpenGL drivers are \
+                 Debian's libegl-mesa0 and libgl1-mesa-dri, installed by scripts/setup.sh"
             ))
         })?;
         // No window: EGL's default surface type (a window) would rule out
