@@ -37,6 +37,9 @@
 //! - [`trace`]: the actions CSV reader, the trace writer and reader, and
 //!   traced runs.
 //! - `plot` (feature `cli`, on by default): SVG plots of a trace.
+//! - [`render`]: headless offscreen frames of a sim with MuJoCo's own
+//!   renderer (EGL, no display needed), and (feature `cli`) PNG and GIF
+//!   files of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.
 //! - [`batch`]: a [`Batch`](batch::Batch) of controlled sims sharing one

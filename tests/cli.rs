@@ -1479,6 +1479,22 @@ fn bad_render_inputs_give_one_line_and_write_nothing() {
     assert_one_error(&out, &["nq, nv, nu = (7, 7, 7)", "(10, 10, 10)"]);
     assert!(!png.exists());
 
+    // A row whose positions are not numbers is refused, not drawn.
+    let nan = dir.join("nan.csv");
+    let mut values = vec!["0".to_string(); 3 + 21];
+    values[3 + 2] = "NaN".into();
+    std::fs::write(
+        &nan,
+        format!("{}\n{}\n", trace_header(7, 7, 7, &[]), values.join(",")),
+    )
+    .unwrap();
+    let out = render_arm(&nan, &png, &[]);
+    assert_one_error(
+        &out,
+        &["nan.csv: the qpos of the row at time 0", "entry 2 is NaN"],
+    );
+    assert!(!png.exists() && !partial_of(&png).exists());
+
     // An existing output is kept without --force, replaced with it.
     std::fs::write(&png, "an earlier picture").unwrap();
     let out = render_arm(&trace, &png, &[]);

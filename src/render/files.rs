@@ -352,6 +352,17 @@ pub fn render_trace(
     let mut reader = open_for(model, trace)?;
     let mut row = TraceRow::default();
     let pose = |sim: &mut MjSim, row: &TraceRow| -> Result<()> {
+        if let Some((index, &value)) = row.qpos.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                what: format!(
+                    "{}: the qpos of the row at time {}",
+                    trace.display(),
+                    row.time
+                ),
+                index,
+                value,
+            });
+        }
         sim.qpos_mut().copy_from_slice(&row.qpos);
         sim.forward()
     };
@@ -359,14 +370,17 @@ pub fn render_trace(
     match kind {
         OutputKind::Png => {
             // The last row at or before the frame's time.
-            let mut chosen: Option<TraceRow> = None;
+            let (mut chosen, mut found) = (TraceRow::default(), false);
             while reader.read_row(&mut row)? && row.time <= frame_time {
-                chosen = Some(row.clone());
+                std::mem::swap(&mut chosen, &mut row);
+                found = true;
             }
-            let chosen = chosen.ok_or_else(|| Error::Incompatible {
-                element: format!("trace {}", trace.display()),
-                reason: "it has no rows to render".into(),
-            })?;
+            if !found {
+                return Err(Error::Incompatible {
+                    element: format!("trace {}", trace.display()),
+                    reason: "it has no rows to render".into(),
+                });
+            }
             pose(&mut sim, &chosen)?;
             let frame = renderer.render(&sim, &options.camera)?;
             write_png(out, frame, options.existing)?;

@@ -392,3 +392,38 @@ impl std::fmt::Debug for Renderer {
             .finish()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A frame whose pixel (x, y) is (x, y, 0), stored bottom row first.
+    fn bottom_up(width: u32, height: u32) -> Frame {
+        let mut rgb = Vec::new();
+        for y in (0..height).rev() {
+            for x in 0..width {
+                rgb.extend([x as u8, y as u8, 0]);
+            }
+        }
+        Frame { width, height, rgb }
+    }
+
+    #[test]
+    fn rows_read_bottom_up_become_top_down() {
+        for height in [1, 2, 5, 6] {
+            let mut frame = bottom_up(3, height);
+            frame.flip_rows();
+            for y in 0..height {
+                for x in 0..3 {
+                    assert_eq!(
+                        frame.pixel(x, y),
+                        Some([x as u8, y as u8, 0]),
+                        "height {height}"
+                    );
+                }
+            }
+            assert_eq!(frame.pixel(3, 0), None);
+            assert_eq!(frame.pixel(0, height), None);
+        }
+    }
+}
