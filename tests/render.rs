@@ -1,50 +1,1232 @@
-use mjcontrol::config::ControllerConfig;
-use mjcontrol::render::files::write_png;
-use mjcontrol::render::{Camera, Orbit, Renderer};
-use mjcontrol::trace::Existing;
-use mjcontrol::MjSim;
-use std::path::Path;
+//! The renderer against real MuJoCo physics and real (headless EGL)
+//! rendering: colours and pinhole geometry of a model camera, the arm and
+//! the base of the mobile manipulator where the free and tracking cameras
+//! put them, clear errors, PNG and GIF files of a trace, and several
+//! renderers at once.
+//!
+//! Expected pixels come from the MJCF (colours, camera pose and field of
+//! view) and from the positions MuJoCo computed (sites, centres of mass),
+//! projected with MuJoCo's pinhole camera; none is a number read off an
+//! earlier run.
 
-#[test]
-fn explore() -> anyhow::Result<()> {
-    let mut sim = MjSim::from_xml_path("assets/mobile_manipulator.xml")?;
-    sim.reset_to_keyframe("home")?;
-    sim.forward()?;
-    let mut control = ControllerConfig::from_path("assets/configs/mobile_manipulator.json")?
-        .build_loop(&sim, None)?;
-    let mut r = Renderer::new(sim.model(), 160, 120)?;
-    let cam = Camera::default();
-    let a = r.render(&sim, &cam)?.clone();
-    write_png(Path::new("/tmp/rtest/mm0.png"), &a, Existing::ReplaceFile)?;
-    let flange = sim.site_id("robot0_flange")?;
-    println!("flange {:?}", sim.site_xpos(flange)?);
-    let action = [0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-    for _ in 0..10 {
-        control.policy_step(&mut sim, &action)?;
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use mjcontrol::config::ControllerConfig;
+use mjcontrol::nalgebra::{Point3, Vector3};
+use mjcontrol::render::files::{render_trace, RenderOptions};
+use mjcontrol::render::{Camera, Frame, Orbit, Renderer, MAX_SIDE};
+use mjcontrol::trace::{partial_path, run_traced, Existing, Trace};
+use mjcontrol::{ElementKind, Error, MjModel, MjSim};
+
+const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+
+// ---- the box scene -------------------------------------------------------
+
+/// The box's half width and half height (metres), facing the camera.
+const BOX_HALF: f64 = 0.1;
+/// The box's half thickness along the view direction: a thin plate, so its
+/// visible outline is its front face.
+const BOX_HALF_DEPTH: f64 = 0.005;
+/// The box's colour (material rgba), drawn as is: emission 1 and no light
+/// (a headlight of zero ambient, diffuse and specular, no `<light>`), so
+/// the lit colour is `emission * rgba`.
+const BOX_RGBA: [f64; 3] = [0.8, 0.4, 0.2];
+/// The model camera's vertical field of view, degrees.
+const BOX_FOVY: f64 = 40.0;
+/// The model camera's position: 2 m in front of the box (-y), at its height.
+const BOX_CAMERA: [f64; 3] = [0.0, -2.0, 0.5];
+/// The camera's x and y axes (`xyaxes`): x is the world's +x, y the
+/// world's +z, so it looks along -z_cam = -(x cross y) = +y, at the box.
+const BOX_XYAXES: [[f64; 3]; 2] = [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// A box on two slide joints (x, then z) in front of a fixed camera, with
+/// nothing else in the scene: the background is the renderer's clear
+/// colour, black.
+fn box_xml() -> String {
+    let [r, g, b] = BOX_RGBA;
+    let [cx, cy, cz] = BOX_CAMERA;
+    let [[x0, x1, x2], [y0, y1, y2]] = BOX_XYAXES;
+    format!(
+        r#"<mujoco model="box">
+  <visual><headlight ambient="0 0 0" diffuse="0 0 0" specular="0 0 0"/></visual>
+  <asset><material name="paint" rgba="{r} {g} {b} 1" emission="1" specular="0" shininess="0"/></asset>
+  <worldbody>
+    <camera name="front" pos="{cx} {cy} {cz}" xyaxes="{x0} {x1} {x2} {y0} {y1} {y2}" fovy="{BOX_FOVY}"/>
+    <camera name="above" pos="0 0 3" xyaxes="1 0 0 0 1 0"/>
+    <body name="box" pos="0 0 {cz}">
+      <joint name="x" type="slide" axis="1 0 0"/>
+      <joint name="z" type="slide" axis="0 0 1"/>
+      <geom type="box" size="{BOX_HALF} {BOX_HALF_DEPTH} {BOX_HALF}" material="paint"/>
+    </body>
+  </worldbody>
+</mujoco>"#
+    )
+}
+
+fn box_sim() -> MjSim {
+    let mut sim = MjSim::from_xml_str(&box_xml()).expect("the box scene loads");
+    sim.forward().unwrap();
+    sim
+}
+
+/// The box's colour as 8-bit RGB (whole multiples of 1/255, so no
+/// rounding is in question).
+fn box_rgb() -> [u8; 3] {
+    BOX_RGBA.map(|c| (c * 255.0).round() as u8)
+}
+
+/// Whether `pixel` is the box's colour, within one step of 8 bits.
+fn is_box_colour(pixel: [u8; 3]) -> bool {
+    pixel
+        .iter()
+        .zip(box_rgb())
+        .all(|(&p, c)| p.abs_diff(c) <= 1)
+}
+
+// ---- the mobile manipulator ----------------------------------------------
+
+fn mobile_manipulator_model() -> Arc<MjModel> {
+    Arc::new(MjModel::from_xml_path(format!("{ASSETS}/mobile_manipulator.xml")).unwrap())
+}
+
+/// The mobile manipulator at its `home` keyframe, positions computed.
+fn at_home(model: &Arc<MjModel>) -> MjSim {
+    let mut sim = MjSim::new(Arc::clone(model)).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    sim
+}
+
+/// MuJoCo's field of view for free cameras, `visual/global/fovy` (degrees;
+/// MuJoCo's default, which mobile_manipulator.xml keeps).
+const DEFAULT_FOVY: f64 = 45.0;
+
+/// A free camera at a fixed point, with a distance given (so that its pose
+/// is known here without the model's bounding sphere).
+fn free_camera(lookat: Point3<f64>, distance: f64, azimuth: f64, elevation: f64) -> Camera {
+    Camera::Free {
+        lookat: Some(lookat.coords.into()),
+        orbit: Orbit {
+            distance: Some(distance),
+            azimuth,
+            elevation,
+        },
     }
-    println!("flange {:?} qpos {:?}", sim.site_xpos(flange)?, sim.qpos());
-    let b = r.render(&sim, &cam)?.clone();
-    write_png(Path::new("/tmp/rtest/mm1.png"), &b, Existing::ReplaceFile)?;
-    let diff = a
-        .rgb()
-        .chunks(3)
-        .zip(b.rgb().chunks(3))
-        .filter(|(p, q)| p != q)
-        .count();
-    println!("diff {diff}");
-    let big = Renderer::new(sim.model(), 480, 360)?
-        .render(
-            &sim,
-            &Camera::Free {
+}
+
+/// Arm joint velocities (robot0_joint1, 2 and 4; inputs in [-1, 1]) and a
+/// still base: the mobile manipulator's 10 actions, 7 arm then base forward,
+/// side and yaw.
+const ARM_SWING: [f64; 10] = [1.0, 0.6, 0.0, 0.8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+
+// ---- MuJoCo's pinhole camera --------------------------------------------
+
+/// A camera as MuJoCo's renderer projects through it: eye point, unit
+/// right, up and forward vectors, a symmetric frustum of vertical field of
+/// view `fovy` and square pixels.
+#[derive(Debug, Clone, Copy)]
+struct Pinhole {
+    eye: Vector3<f64>,
+    right: Vector3<f64>,
+    up: Vector3<f64>,
+    forward: Vector3<f64>,
+    fovy: f64,
+    width: u32,
+    height: u32,
+}
+
+impl Pinhole {
+    /// A model camera at `pos` with `xyaxes` (MuJoCo orthonormalises y
+    /// against x; the camera looks along its -z = -(x cross y)).
+    fn model(pos: [f64; 3], xyaxes: [[f64; 3]; 2], fovy: f64, width: u32, height: u32) -> Self {
+        let x = Vector3::from(xyaxes[0]).normalize();
+        let y = Vector3::from(xyaxes[1]);
+        let y = (y - x * x.dot(&y)).normalize();
+        Pinhole {
+            eye: Vector3::from(pos),
+            right: x,
+            up: y,
+            forward: -x.cross(&y),
+            fovy,
+            width,
+            height,
+        }
+    }
+
+    /// MuJoCo's free camera (`mjv_updateScene` for `mjCAMERA_FREE`):
+    /// forward (cos e cos a, cos e sin a, sin e), up (-sin e cos a,
+    /// -sin e sin a, cos e), the eye `distance` behind `lookat`.
+    fn free(
+        lookat: Point3<f64>,
+        distance: f64,
+        azimuth: f64,
+        elevation: f64,
+        size: (u32, u32),
+    ) -> Self {
+        let (a, e) = (azimuth.to_radians(), elevation.to_radians());
+        let forward = Vector3::new(e.cos() * a.cos(), e.cos() * a.sin(), e.sin());
+        let up = Vector3::new(-e.sin() * a.cos(), -e.sin() * a.sin(), e.cos());
+        Pinhole {
+            eye: lookat.coords - distance * forward,
+            right: forward.cross(&up),
+            up,
+            forward,
+            fovy: DEFAULT_FOVY,
+            width: size.0,
+            height: size.1,
+        }
+    }
+
+    /// Pixels per metre at unit depth: half the height over tan(fovy / 2).
+    fn focal(&self) -> f64 {
+        0.5 * f64::from(self.height) / (0.5 * self.fovy * PI / 180.0).tan()
+    }
+
+    /// Depth of `p` along the view direction, metres.
+    fn depth(&self, p: Point3<f64>) -> f64 {
+        (p.coords - self.eye).dot(&self.forward)
+    }
+
+    /// Where `p` lands in the frame: (column, row from the top), in pixel
+    /// units where pixel (x, y) covers [x, x + 1) x [y, y + 1).
+    fn project(&self, p: Point3<f64>) -> (f64, f64) {
+        let v = p.coords - self.eye;
+        let z = v.dot(&self.forward);
+        assert!(z > 0.0, "{p} is behind the camera");
+        let f = self.focal();
+        (
+            0.5 * f64::from(self.width) + f * v.dot(&self.right) / z,
+            0.5 * f64::from(self.height) - f * v.dot(&self.up) / z,
+        )
+    }
+}
+
+// ---- reading frames ------------------------------------------------------
+
+/// The weighted centroid of a frame: (total weight, mean column, mean row)
+/// of pixel centres, each pixel weighted by `weight(rgb)`.
+fn centroid(frame: &Frame, weight: impl Fn([u8; 3]) -> f64) -> (f64, f64, f64) {
+    let (mut sum, mut sx, mut sy) = (0.0, 0.0, 0.0);
+    for y in 0..frame.height() {
+        for x in 0..frame.width() {
+            let w = weight(frame.pixel(x, y).unwrap());
+            sum += w;
+            sx += w * (f64::from(x) + 0.5);
+            sy += w * (f64::from(y) + 0.5);
+        }
+    }
+    assert!(sum > 0.0, "no pixel has any weight");
+    (sum, sx / sum, sy / sum)
+}
+
+/// The pixels (x, y) that differ between two frames of one size.
+fn changed_pixels(a: &Frame, b: &Frame) -> Vec<(u32, u32)> {
+    assert_eq!((a.width(), a.height()), (b.width(), b.height()));
+    let mut changed = Vec::new();
+    for y in 0..a.height() {
+        for x in 0..a.width() {
+            if a.pixel(x, y) != b.pixel(x, y) {
+                changed.push((x, y));
+            }
+        }
+    }
+    changed
+}
+
+/// Whether some pixel in `pixels` is within `radius` pixels (Chebyshev) of
+/// the point `at`.
+fn any_near(pixels: &[(u32, u32)], at: (f64, f64), radius: f64) -> bool {
+    pixels.iter().any(|&(x, y)| {
+        (f64::from(x) + 0.5 - at.0).abs() <= radius && (f64::from(y) + 0.5 - at.1).abs() <= radius
+    })
+}
+
+/// The arm's paint (rgba 0.92 0.92 0.95, lit) is far brighter than the
+/// floor (checker greys of at most 0.37) and the chassis (0.2 0.2 0.25):
+/// a pixel whose darkest channel passes half of full scale is the arm's.
+fn arm_weight(p: [u8; 3]) -> f64 {
+    if p.iter().all(|&c| c >= 128) {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mjcontrol-render-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Records a traced replay of the mobile manipulator from `home`: `steps`
+/// policy steps of [`ARM_SWING`] (25 substeps each, one row a substep).
+fn mobile_manipulator_trace(model: &Arc<MjModel>, path: &Path, steps: usize) -> Trace {
+    let mut sim = at_home(model);
+    let config =
+        ControllerConfig::from_path(format!("{ASSETS}/configs/mobile_manipulator.json")).unwrap();
+    let mut control = config.build_loop(&sim, None).unwrap();
+    run_traced(&mut sim, &mut control, vec![ARM_SWING; steps], path).unwrap();
+    Trace::read(path).unwrap()
+}
+
+/// Renders the state of a trace row as `render_trace` poses it: its qpos,
+/// then forward.
+fn render_row(
+    renderer: &mut Renderer,
+    sim: &mut MjSim,
+    qpos: &[f64],
+    camera: &Camera,
+) -> anyhow::Result<Frame> {
+    sim.qpos_mut().copy_from_slice(qpos);
+    sim.forward()?;
+    Ok(renderer.render(sim, camera)?.clone())
+}
+
+fn decode_png(path: &Path) -> anyhow::Result<(u32, u32, Vec<u8>)> {
+    let decoder = png::Decoder::new(std::fs::File::open(path)?);
+    let mut reader = decoder.read_info()?;
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf)?;
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    assert_eq!(info.bit_depth, png::BitDepth::Eight);
+    buf.truncate(info.buffer_size());
+    Ok((info.width, info.height, buf))
+}
+
+/// Asserts that a failed output left nothing: neither the file nor its
+/// `.partial`.
+fn assert_nothing_at(out: &Path) {
+    assert!(!out.exists(), "{} exists", out.display());
+    let partial = partial_path(out);
+    assert!(!partial.exists(), "{} exists", partial.display());
+}
+
+// ---- 1. colour and geometry ----------------------------------------------
+
+/// The box is drawn in its MJCF colour on the black clear colour, where the
+/// pinhole camera of the MJCF's pos/xyaxes/fovy puts it, at the size it
+/// predicts, and moves by dx / (2 d tan(fovy/2)) * height pixels per dx
+/// metres, to the right for +x and up for +z.
+#[test]
+fn a_box_is_drawn_in_its_colour_where_the_pinhole_camera_puts_it() -> anyhow::Result<()> {
+    // Odd sides: rows of 3 * 161 bytes are not a multiple of 4.
+    let (width, height) = (161, 121);
+    let mut sim = box_sim();
+    let mut renderer = Renderer::new(sim.model(), width, height)?;
+    let camera = Camera::Model("front".into());
+    let pinhole = Pinhole::model(BOX_CAMERA, BOX_XYAXES, BOX_FOVY, width, height);
+    let rgb = box_rgb();
+    let body = sim.body_id("box")?;
+    let (jx, jz) = (
+        sim.joint_qpos_addr(sim.joint_id("x")?)?,
+        sim.joint_qpos_addr(sim.joint_id("z")?)?,
+    );
+    // The front face's centre: the box's centre (its centre of mass) moved
+    // half its thickness towards the camera.
+    let face = |sim: &MjSim| -> anyhow::Result<Point3<f64>> {
+        Ok(sim.subtree_com(body)? - pinhole.forward * BOX_HALF_DEPTH)
+    };
+    // Weight: how much of the box's colour a pixel has (edge pixels are
+    // multisampled blends with the black background).
+    let weight = |p: [u8; 3]| f64::from(p[0]) / f64::from(rgb[0]);
+
+    let frame = renderer.render(&sim, &camera)?.clone();
+    let at_rest = face(&sim)?;
+    let (cx, cy) = pinhole.project(at_rest);
+    assert!(
+        (cx - 80.5).abs() < 1e-9 && (cy - 60.5).abs() < 1e-9,
+        "{cx} {cy}"
+    );
+    let centre = frame.pixel(80, 60).unwrap();
+    assert!(is_box_colour(centre), "centre {centre:?}, box {rgb:?}");
+    for (x, y) in [
+        (0, 0),
+        (width - 1, 0),
+        (0, height - 1),
+        (width - 1, height - 1),
+    ] {
+        assert_eq!(frame.pixel(x, y), Some([0, 0, 0]), "corner ({x}, {y})");
+    }
+    // Every pixel is the box's colour scaled by its coverage, or black.
+    for p in frame.rgb().chunks_exact(3) {
+        let w = weight([p[0], p[1], p[2]]);
+        for c in 0..3 {
+            let expected = w * f64::from(rgb[c]);
+            assert!((f64::from(p[c]) - expected).abs() <= 2.0, "{p:?}");
+        }
+    }
+
+    // Size: the face's side 2 * half projects to 2 * half * f / depth.
+    let depth = pinhole.depth(at_rest);
+    assert!((depth - (2.0 - BOX_HALF_DEPTH)).abs() < 1e-12);
+    let side = 2.0 * BOX_HALF * pinhole.focal() / depth;
+    let (area, x0, y0) = centroid(&frame, weight);
+    assert!(
+        (area / (side * side) - 1.0).abs() < 0.03,
+        "{area} pixels of box, {} predicted",
+        side * side
+    );
+    assert!(
+        (x0 - cx).abs() < 0.25 && (y0 - cy).abs() < 0.25,
+        "{x0} {y0}"
+    );
+
+    // Moves in the plane facing the camera, at the same depth.
+    let pixels_per_metre = f64::from(height) / (2.0 * depth * (BOX_FOVY.to_radians() / 2.0).tan());
+    for (dx, dz) in [(0.3, 0.0), (-0.25, 0.15), (0.0, -0.2)] {
+        sim.qpos_mut()[jx] = dx;
+        sim.qpos_mut()[jz] = dz;
+        sim.forward()?;
+        let moved = renderer.render(&sim, &camera)?;
+        let (moved_area, x1, y1) = centroid(moved, weight);
+        let (shift_x, shift_y) = (x1 - x0, y1 - y0);
+        // +x is the camera's right (xyaxes' x): columns grow; +z its up:
+        // rows shrink (row 0 is the top).
+        let (want_x, want_y) = (dx * pixels_per_metre, -dz * pixels_per_metre);
+        assert!(
+            (shift_x - want_x).abs() < 1.0 && (shift_y - want_y).abs() < 1.0,
+            "moved ({dx}, {dz}) m: shift ({shift_x:.2}, {shift_y:.2}) px, \
+             predicted ({want_x:.2}, {want_y:.2})"
+        );
+        assert_eq!(shift_x > 1.0, dx > 0.0);
+        assert_eq!(shift_x < -1.0, dx < 0.0);
+        assert_eq!(shift_y < -1.0, dz > 0.0);
+        // The same place from the projection of the moved face.
+        let (px, py) = pinhole.project(face(&sim)?);
+        assert!((x1 - px).abs() < 1.0 && (y1 - py).abs() < 1.0, "{x1} {y1}");
+        assert!(
+            (moved_area / area - 1.0).abs() < 0.03,
+            "{moved_area} {area}"
+        );
+    }
+    Ok(())
+}
+
+// ---- 2. a replayed motion ------------------------------------------------
+
+/// Policy steps of arm motion (base still) change many pixels, around where
+/// the flange site projects before and after, and leave a corner of floor
+/// or sky and the chassis's centre untouched.
+#[test]
+fn a_replayed_arm_motion_changes_the_frame_where_the_arm_is() -> anyhow::Result<()> {
+    let (width, height) = (160, 120);
+    let model = mobile_manipulator_model();
+    let mut sim = at_home(&model);
+    let config = ControllerConfig::from_path(format!("{ASSETS}/configs/mobile_manipulator.json"))?;
+    let mut control = config.build_loop(&sim, None)?;
+    let base = sim.body_id("mobilebase0_base")?;
+    let flange = sim.site_id("robot0_flange")?;
+    let centre = sim.site_id("mobilebase0_center")?;
+    let lookat = sim.subtree_com(base)?;
+    let (distance, azimuth, elevation) = (2.5, 150.0, -20.0);
+    let camera = free_camera(lookat, distance, azimuth, elevation);
+    let pinhole = Pinhole::free(lookat, distance, azimuth, elevation, (width, height));
+    let mut renderer = Renderer::new(&model, width, height)?;
+
+    let before = renderer.render(&sim, &camera)?.clone();
+    let flange_before = sim.site_xpos(flange)?;
+    let base_qpos: Vec<f64> = sim.qpos()[..3].to_vec();
+    for _ in 0..20 {
+        control.policy_step(&mut sim, &ARM_SWING)?;
+    }
+    let after = renderer.render(&sim, &camera)?.clone();
+    let flange_after = sim.site_xpos(flange)?;
+
+    // The base stayed put (its velocity goals are zero) and the arm moved.
+    for (q, q0) in sim.qpos()[..3].iter().zip(&base_qpos) {
+        assert!((q - q0).abs() < 1e-3, "the base moved: {q} from {q0}");
+    }
+    let moved = (flange_after - flange_before).norm();
+    assert!(moved > 0.1, "the flange moved only {moved} m");
+    let (p0, p1) = (
+        pinhole.project(flange_before),
+        pinhole.project(flange_after),
+    );
+    let apart = (p1.0 - p0.0).hypot(p1.1 - p0.1);
+    assert!(apart > 5.0, "the flange's image moved only {apart} px");
+
+    let changed = changed_pixels(&before, &after);
+    assert!(changed.len() > 500, "{} pixels changed", changed.len());
+    // Where the flange was and where it is now, the picture changed.
+    for (when, p) in [("before", p0), ("after", p1)] {
+        assert!(
+            any_near(&changed, p, 2.0),
+            "nothing changed near the flange's image {when}, {p:?}"
+        );
+        let inside = |lo: u32, hi: u32, v: f64| f64::from(lo) <= v && v <= f64::from(hi) + 1.0;
+        let (x_lo, x_hi) = min_max(changed.iter().map(|c| c.0));
+        let (y_lo, y_hi) = min_max(changed.iter().map(|c| c.1));
+        assert!(
+            inside(x_lo, x_hi, p.0) && inside(y_lo, y_hi, p.1),
+            "{when} {p:?}"
+        );
+    }
+    // Far from the arm, nothing changed: the top-left 20 x 20 block (sky
+    // or floor) and the chassis around the base's centre.
+    for y in 0..20 {
+        for x in 0..20 {
+            assert_eq!(before.pixel(x, y), after.pixel(x, y), "({x}, {y})");
+        }
+    }
+    let (bx, by) = pinhole.project(sim.site_xpos(centre)?);
+    assert!(
+        !any_near(&changed, (bx, by), 2.0),
+        "the chassis changed around its centre's image ({bx:.1}, {by:.1})"
+    );
+    Ok(())
+}
+
+fn min_max(values: impl Iterator<Item = u32>) -> (u32, u32) {
+    values.fold((u32::MAX, 0), |(lo, hi), v| (lo.min(v), hi.max(v)))
+}
+
+// ---- 3. bad inputs -------------------------------------------------------
+
+/// An unknown model camera or tracked body is `NotFound` naming what the
+/// model has; a side of 0 or over MAX_SIDE is `FrameSize`; a non-positive
+/// or non-finite distance and a non-finite angle or point are `Camera`.
+#[test]
+fn bad_cameras_and_sizes_are_refused_with_clear_errors() -> anyhow::Result<()> {
+    let sim = box_sim();
+    let mut renderer = Renderer::new(sim.model(), 32, 24)?;
+
+    let err = renderer
+        .render(&sim, &Camera::Model("side".into()))
+        .unwrap_err();
+    match &err {
+        Error::NotFound {
+            kind: ElementKind::Camera,
+            name,
+            available,
+        } => {
+            assert_eq!(name, "side");
+            assert_eq!(available, &["front", "above"]);
+        }
+        other => panic!("expected NotFound for a camera, got {other:?}"),
+    }
+    assert_eq!(
+        err.to_string(),
+        r#"the model has no camera named "side"; its cameras are: "front", "above""#
+    );
+    // A model without cameras says so.
+    let model = mobile_manipulator_model();
+    let mm = at_home(&model);
+    let mut mm_renderer = Renderer::new(&model, 32, 24)?;
+    let err = mm_renderer
+        .render(&mm, &Camera::Model("front".into()))
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::NotFound {
+                kind: ElementKind::Camera,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    assert!(
+        err.to_string().ends_with("its cameras are: (none)"),
+        "{err}"
+    );
+
+    let tracking = |body: &str| Camera::Tracking {
+        body: body.into(),
+        orbit: Orbit::default(),
+    };
+    let err = mm_renderer
+        .render(&mm, &tracking("mobilebase1_base"))
+        .unwrap_err();
+    match &err {
+        Error::NotFound {
+            kind: ElementKind::Body,
+            name,
+            available,
+        } => {
+            assert_eq!(name, "mobilebase1_base");
+            assert!(
+                available.iter().any(|b| b == "mobilebase0_base"),
+                "{available:?}"
+            );
+        }
+        other => panic!("expected NotFound for a body, got {other:?}"),
+    }
+    let text = err.to_string();
+    assert!(
+        text.contains(r#"no body named "mobilebase1_base""#) && text.contains(r#""robot0_link7""#),
+        "{text}"
+    );
+
+    for (w, h) in [(0, 24), (32, 0), (MAX_SIDE + 1, 24), (32, MAX_SIDE + 1)] {
+        let err = Renderer::new(sim.model(), w, h).unwrap_err();
+        match &err {
+            Error::FrameSize { width, height, .. } => assert_eq!((*width, *height), (w, h)),
+            other => panic!("expected FrameSize for {w}x{h}, got {other:?}"),
+        }
+        let text = err.to_string();
+        assert!(
+            text.starts_with(&format!("frame size {w}x{h}: "))
+                && text.contains(&format!("1 to {MAX_SIDE} pixels")),
+            "{text}"
+        );
+    }
+
+    let orbit = |distance, azimuth, elevation| Orbit {
+        distance,
+        azimuth,
+        elevation,
+    };
+    let bad = [
+        (orbit(Some(0.0), 0.0, 0.0), "distance 0"),
+        (orbit(Some(-1.0), 0.0, 0.0), "distance -1"),
+        (orbit(Some(f64::NAN), 0.0, 0.0), "distance NaN"),
+        (orbit(Some(f64::INFINITY), 0.0, 0.0), "distance inf"),
+        (orbit(None, f64::NAN, 0.0), "azimuth NaN"),
+        (orbit(None, 0.0, f64::NEG_INFINITY), "elevation -inf"),
+    ];
+    for (orbit, what) in bad {
+        for camera in [
+            Camera::Free {
                 lookat: None,
-                orbit: Orbit::default(),
+                orbit,
             },
-        )?
+            Camera::Tracking {
+                body: "mobilebase0_base".into(),
+                orbit,
+            },
+        ] {
+            let err = mm_renderer.render(&mm, &camera).unwrap_err();
+            assert!(matches!(err, Error::Camera { .. }), "{camera:?}: {err:?}");
+            let text = err.to_string();
+            assert!(
+                text.starts_with("invalid camera: ") && text.contains(what),
+                "{camera:?}: {text}"
+            );
+        }
+    }
+    let camera = Camera::Free {
+        lookat: Some([0.0, f64::NAN, 0.0]),
+        orbit: Orbit::default(),
+    };
+    let err = mm_renderer.render(&mm, &camera).unwrap_err();
+    assert!(matches!(err, Error::Camera { .. }), "{err:?}");
+    assert!(err.to_string().contains("lookat"), "{err}");
+
+    // After all those errors the renderer still draws.
+    let frame = mm_renderer.render(&mm, &Camera::default())?;
+    assert_eq!(frame.rgb().len(), 32 * 24 * 3);
+    Ok(())
+}
+
+/// A renderer refuses a sim of another model, even one loaded from the same
+/// MJCF, with `ModelMismatch` naming both model ids.
+#[test]
+fn a_sim_of_another_model_is_refused() -> anyhow::Result<()> {
+    let sim = box_sim();
+    let twin = box_sim();
+    let mut renderer = Renderer::new(sim.model(), 32, 24)?;
+    for other in [&twin, &at_home(&mobile_manipulator_model())] {
+        let err = renderer.render(other, &Camera::default()).unwrap_err();
+        let Error::ModelMismatch { built_for, got } = err else {
+            panic!("expected ModelMismatch, got {err:?}");
+        };
+        assert_eq!(
+            (built_for, got),
+            (renderer.model().id(), other.model().id())
+        );
+        let text = err.to_string();
+        assert!(text.contains("build one for each model"), "{text}");
+    }
+    renderer.render(&sim, &Camera::Model("front".into()))?;
+    Ok(())
+}
+
+/// Two free boxes in contact overflow a MuJoCo stack of 200 numbers: a step
+/// fails with MuJoCo's error and poisons the sim (as in tests/sim.rs).
+const TINY_STACK: &str = r#"<mujoco><size nstack="200"/>
+  <worldbody><geom type="plane" size="5 5 0.1"/>
+    <body pos="0 0 1"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+    <body pos="0.05 0 1.5"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+  </worldbody></mujoco>"#;
+
+/// A sim that an earlier MuJoCo error left inconsistent is refused with
+/// `Poisoned` (naming that error) rather than drawn; after `reset` it draws.
+#[test]
+fn a_poisoned_sim_is_refused_until_reset() -> anyhow::Result<()> {
+    let mut sim = MjSim::from_xml_str(TINY_STACK)?;
+    let mut renderer = Renderer::new(sim.model(), 32, 24)?;
+    renderer.render(&sim, &Camera::default())?;
+    let failure = (0..2000).find_map(|_| sim.step().err());
+    assert!(matches!(failure, Some(Error::Mujoco { .. })), "{failure:?}");
+    let err = renderer.render(&sim, &Camera::default()).unwrap_err();
+    match &err {
+        Error::Poisoned { message } => assert_eq!(Some(message.as_str()), sim.poisoned()),
+        other => panic!("expected Poisoned, got {other:?}"),
+    }
+    assert!(err.to_string().contains("reset()"), "{err}");
+    sim.reset()?;
+    sim.forward()?;
+    renderer.render(&sim, &Camera::default())?;
+    Ok(())
+}
+
+/// `render_trace` refuses a trace of another model (`TraceShape` with both
+/// shapes), an output neither .gif nor .png, a GIF rate of 0, 100 or NaN, a
+/// PNG time outside the trace's, a zero width, an unknown camera and an
+/// existing file, each with nothing left at the output (nor a `.partial`).
+#[test]
+fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
+    let dir = scratch("refusals");
+    let model = mobile_manipulator_model();
+    let trace = mobile_manipulator_trace(&model, &dir.join("mm.csv"), 1);
+    let (first, last) = (trace.rows[0].time, trace.rows.last().unwrap().time);
+
+    // A trace of the 7-joint arm.
+    let arm_trace = dir.join("arm.csv");
+    let mut arm = MjSim::from_xml_path(format!("{ASSETS}/arm7.xml"))?;
+    arm.reset_to_keyframe("home")?;
+    let mut control = ControllerConfig::from_path(format!("{ASSETS}/configs/arm.json"))?
+        .build_loop(&arm, None)?;
+    run_traced(&mut arm, &mut control, [[0.1; 7]], &arm_trace)?;
+
+    let small = RenderOptions {
+        width: 32,
+        height: 24,
+        ..RenderOptions::default()
+    };
+    let no_progress = |_: usize, _: usize| {};
+    for name in ["a.gif", "a.png"] {
+        let out = dir.join(name);
+        let err = render_trace(&model, &arm_trace, &out, &small, no_progress).unwrap_err();
+        match &err {
+            Error::TraceShape {
+                path,
+                trace,
+                model: shape,
+            } => {
+                assert_eq!(path, &arm_trace.display().to_string());
+                assert_eq!(*trace, (arm.nq(), arm.nv(), arm.nu()));
+                assert_eq!(*shape, (model.nq(), model.nv(), model.nu()));
+                assert_ne!(trace, shape);
+            }
+            other => panic!("expected TraceShape, got {other:?}"),
+        }
+        assert!(
+            err.to_string()
+                .contains("use the model the trace was recorded on"),
+            "{err}"
+        );
+        assert_nothing_at(&out);
+    }
+
+    let mm_trace = dir.join("mm.csv");
+    let incompatible = |out: &Path, options: &RenderOptions, words: &[&str]| {
+        let err = render_trace(&model, &mm_trace, out, options, no_progress).unwrap_err();
+        assert!(matches!(err, Error::Incompatible { .. }), "{err:?}");
+        let text = err.to_string();
+        for w in words {
+            assert!(text.contains(w), "{text:?} lacks {w:?}");
+        }
+        assert_nothing_at(out);
+    };
+    for name in ["a.jpg", "a", "a.gif.tmp", "a.pn"] {
+        incompatible(&dir.join(name), &small, &[".gif", ".png"]);
+    }
+    for fps in [0.0, 100.0, f64::NAN, -10.0] {
+        let options = RenderOptions {
+            fps,
+            ..small.clone()
+        };
+        incompatible(
+            &dir.join("a.gif"),
+            &options,
+            &[&format!("frame rate {fps}"), "1 to 50"],
+        );
+    }
+    for time in [first - 0.001, last + 0.001, f64::NAN] {
+        let options = RenderOptions {
+            time: Some(time),
+            ..small.clone()
+        };
+        incompatible(
+            &dir.join("a.png"),
+            &options,
+            &[
+                &format!("time {time}"),
+                &format!("covers times {first} to {last}"),
+            ],
+        );
+    }
+
+    // Errors of the renderer itself leave nothing either.
+    for name in ["a.gif", "a.png"] {
+        let out = dir.join(name);
+        let options = RenderOptions {
+            width: 0,
+            ..small.clone()
+        };
+        let err = render_trace(&model, &mm_trace, &out, &options, no_progress).unwrap_err();
+        assert!(matches!(err, Error::FrameSize { width: 0, .. }), "{err:?}");
+        assert_nothing_at(&out);
+        let options = RenderOptions {
+            camera: Camera::Model("front".into()),
+            ..small.clone()
+        };
+        let err = render_trace(&model, &mm_trace, &out, &options, no_progress).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::NotFound {
+                    kind: ElementKind::Camera,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        assert_nothing_at(&out);
+    }
+
+    // A row whose qpos is not finite (here qpos_0 of the first and the
+    // last row, the ones a GIF and a default PNG draw) is refused, the
+    // GIF's partial file removed.
+    let text = std::fs::read_to_string(&mm_trace)?;
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let qpos_0 = 3; // after policy_step, substep, time
+    for at in [1, lines.len() - 1] {
+        let mut fields: Vec<&str> = lines[at].split(',').collect();
+        fields[qpos_0] = "NaN";
+        lines[at] = fields.join(",");
+    }
+    let bad_trace = dir.join("nan.csv");
+    std::fs::write(&bad_trace, lines.join("\n") + "\n")?;
+    for (name, time) in [("a.gif", first), ("a.png", last)] {
+        let out = dir.join(name);
+        let err = render_trace(&model, &bad_trace, &out, &small, no_progress).unwrap_err();
+        match &err {
+            Error::NonFinite { what, index, value } => {
+                assert_eq!(*index, 0);
+                assert!(value.is_nan());
+                assert!(
+                    what.contains(&format!("the qpos of the row at time {time}")),
+                    "{what}"
+                );
+            }
+            other => panic!("expected NonFinite, got {other:?}"),
+        }
+        assert_nothing_at(&out);
+    }
+
+    // Times that are not a number, or that go back (two runs in one
+    // file), are refused before anything is drawn.
+    let time = 2; // after policy_step, substep
+    let lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let with_time = |at: usize, value: &str| {
+        let mut edited = lines.clone();
+        let mut fields: Vec<&str> = edited[at].split(',').collect();
+        fields[time] = value;
+        edited[at] = fields.join(",");
+        edited.join("\n") + "\n"
+    };
+    std::fs::write(&bad_trace, with_time(lines.len() - 1, "NaN"))?;
+    let out = dir.join("t.gif");
+    let err = render_trace(&model, &bad_trace, &out, &small, no_progress).unwrap_err();
+    let rows = lines.len() - 1;
+    assert!(
+        matches!(&err, Error::NonFinite { what, .. } if what.ends_with(&format!("the time of row {rows}"))),
+        "{err:?}"
+    );
+    assert_nothing_at(&out);
+    std::fs::write(&bad_trace, with_time(3, "0"))?;
+    let err = render_trace(&model, &bad_trace, &out, &small, no_progress).unwrap_err();
+    assert!(err.to_string().contains("time goes back at row 3"), "{err}");
+    assert_nothing_at(&out);
+
+    // An existing file is kept under Existing::Refuse (the default).
+    let out = dir.join("kept.png");
+    std::fs::write(&out, b"not a png")?;
+    let err = render_trace(&model, &mm_trace, &out, &small, no_progress).unwrap_err();
+    match &err {
+        Error::Io { path, source, .. } => {
+            assert_eq!(path, &out);
+            assert_eq!(source.kind(), std::io::ErrorKind::AlreadyExists);
+        }
+        other => panic!("expected Io, got {other:?}"),
+    }
+    assert_eq!(std::fs::read(&out)?, b"not a png");
+    assert!(!partial_path(&out).exists());
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
+
+// ---- 4. files ------------------------------------------------------------
+
+/// A PNG of a trace decodes to exactly the frame `Renderer::render` draws of
+/// the row it chose (the last at or before `time`, default the last row);
+/// a GIF has floor((last - first) * fps + 1e-6) + 1 frames of the asked
+/// size, loops, and shows the trace's first and last states in order.
+#[test]
+fn render_trace_writes_the_chosen_rows_to_png_and_gif() -> anyhow::Result<()> {
+    let dir = scratch("files");
+    let model = mobile_manipulator_model();
+    let trace_path = dir.join("mm.csv");
+    let trace = mobile_manipulator_trace(&model, &trace_path, 8);
+    let rows = &trace.rows;
+    let (first, last) = (rows[0].time, rows.last().unwrap().time);
+    let dt = model.timestep();
+    let (width, height) = (96, 72);
+    let camera = free_camera(Point3::new(0.2, 0.0, 0.7), 2.0, 150.0, -20.0);
+    let options = RenderOptions {
+        width,
+        height,
+        camera: camera.clone(),
+        fps: 25.0,
+        time: None,
+        existing: Existing::Refuse,
+    };
+    let mut renderer = Renderer::new(&model, width, height)?;
+    let mut sim = MjSim::new(Arc::clone(&model))?;
+
+    // The last row, then a time between two rows: the earlier one.
+    let k = rows.len() / 2;
+    let between = rows[k].time + 0.5 * dt;
+    for (name, time, row) in [
+        ("last.png", None, rows.len() - 1),
+        ("mid.png", Some(between), k),
+    ] {
+        let out = dir.join(name);
+        let mut calls = Vec::new();
+        let options = RenderOptions {
+            time,
+            ..options.clone()
+        };
+        let summary = render_trace(&model, &trace_path, &out, &options, |d, t| {
+            calls.push((d, t))
+        })?;
+        assert_eq!(summary.path, out);
+        assert_eq!(summary.frames, 1);
+        assert_eq!(summary.times, (rows[row].time, rows[row].time));
+        assert_eq!(calls, [(1, 1)]);
+        assert!(!partial_path(&out).exists());
+        let (w, h, pixels) = decode_png(&out)?;
+        assert_eq!((w, h), (width, height));
+        let expected = render_row(&mut renderer, &mut sim, &rows[row].qpos, &camera)?;
+        assert!(
+            pixels == expected.rgb(),
+            "{name} differs from the rendered row {row}"
+        );
+    }
+    // The two PNGs differ: the arm moved between the rows.
+    let (_, _, last_png) = decode_png(&dir.join("last.png"))?;
+    let (_, _, mid_png) = decode_png(&dir.join("mid.png"))?;
+    assert_ne!(last_png, mid_png);
+
+    let out = dir.join("trace.gif");
+    let mut calls = Vec::new();
+    let summary = render_trace(&model, &trace_path, &out, &options, |d, t| {
+        calls.push((d, t))
+    })?;
+    let frames = ((last - first) * options.fps + 1e-6).floor() as usize + 1;
+    assert!(frames > 2, "{frames}");
+    assert_eq!(summary.frames, frames);
+    assert_eq!(calls, (1..=frames).map(|d| (d, frames)).collect::<Vec<_>>());
+    // The last frame is the first row at or after its time.
+    let due = first + (frames - 1) as f64 / options.fps;
+    assert_eq!(summary.times.0, first);
+    assert!(
+        summary.times.1 >= due - 1e-9 && summary.times.1 < due + dt,
+        "{:?}",
+        summary.times
+    );
+    assert!(!partial_path(&out).exists());
+
+    let mut decoder = {
+        let mut o = gif::DecodeOptions::new();
+        o.set_color_output(gif::ColorOutput::RGBA);
+        o.read_info(std::fs::File::open(&out)?)?
+    };
+    assert_eq!(
+        (u32::from(decoder.width()), u32::from(decoder.height())),
+        (width, height)
+    );
+    let mut decoded: Vec<Vec<u8>> = Vec::new();
+    while let Some(frame) = decoder.read_next_frame()? {
+        assert_eq!(
+            (u32::from(frame.width), u32::from(frame.height)),
+            (width, height)
+        );
+        // Delays are whole hundredths of a second: 100 / fps.
+        assert_eq!(f64::from(frame.delay), (100.0 / options.fps).round());
+        let rgb = frame
+            .buffer
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
+        decoded.push(rgb);
+    }
+    assert_eq!(decoded.len(), frames);
+    assert_eq!(decoder.repeat(), gif::Repeat::Infinite);
+    // 256-colour frames: each is nearer the state of its own time than the
+    // other end's.
+    let start = render_row(&mut renderer, &mut sim, &rows[0].qpos, &camera)?;
+    let end_row = rows.iter().position(|r| r.time == summary.times.1).unwrap();
+    let end = render_row(&mut renderer, &mut sim, &rows[end_row].qpos, &camera)?;
+    let distance = |a: &[u8], b: &Frame| -> u64 {
+        a.iter()
+            .zip(b.rgb())
+            .map(|(&x, &y)| u64::from(x.abs_diff(y)))
+            .sum()
+    };
+    let (gif_first, gif_last) = (&decoded[0], &decoded[frames - 1]);
+    assert!(distance(gif_first, &start) < distance(gif_first, &end));
+    assert!(distance(gif_last, &end) < distance(gif_last, &start));
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
+
+// ---- 5. the tracking camera ---------------------------------------------
+
+/// After the base slides 1 m along +x, a camera tracking mobilebase0_base
+/// shows the robot where it was in the frame, while a fixed free camera
+/// sees it move by about the projected shift of the base's centre of mass.
+#[test]
+fn a_tracking_camera_keeps_the_moved_base_in_view() -> anyhow::Result<()> {
+    let (width, height) = (160, 120);
+    let model = mobile_manipulator_model();
+    let mut sim = at_home(&model);
+    let base = sim.body_id("mobilebase0_base")?;
+    let forward = sim.joint_qpos_addr(sim.joint_id("mobilebase0_joint_mobile_forward")?)?;
+    // Seen from -y (azimuth 90 looks along +y), so +x is the frame's right.
+    let orbit = Orbit {
+        distance: Some(3.0),
+        azimuth: 90.0,
+        elevation: -20.0,
+    };
+    let tracking = Camera::Tracking {
+        body: "mobilebase0_base".into(),
+        orbit,
+    };
+    let com_before = sim.subtree_com(base)?;
+    let fixed = free_camera(com_before, 3.0, orbit.azimuth, orbit.elevation);
+    let fixed_pinhole = Pinhole::free(
+        com_before,
+        3.0,
+        orbit.azimuth,
+        orbit.elevation,
+        (width, height),
+    );
+    let mut renderer = Renderer::new(&model, width, height)?;
+
+    let track_before = renderer.render(&sim, &tracking)?.clone();
+    let fixed_before = renderer.render(&sim, &fixed)?.clone();
+    // At home the tracking camera looks at the same point as the fixed one.
+    assert_eq!(track_before, fixed_before);
+
+    let slide = 1.0;
+    sim.qpos_mut()[forward] += slide;
+    sim.forward()?;
+    let com_after = sim.subtree_com(base)?;
+    assert!((com_after - com_before - Vector3::x() * slide).norm() < 1e-9);
+    let track_after = renderer.render(&sim, &tracking)?.clone();
+    let fixed_after = renderer.render(&sim, &fixed)?.clone();
+
+    // The tracked centre of mass projects to the frame's centre, as the
+    // camera looks at it; in the fixed camera it moves right by
+    // slide * f / depth (it slides across the view at a constant depth).
+    let tracked = Pinhole::free(
+        com_after,
+        3.0,
+        orbit.azimuth,
+        orbit.elevation,
+        (width, height),
+    );
+    let (tx, ty) = tracked.project(com_after);
+    assert!((tx - 80.0).abs() < 1e-9 && (ty - 60.0).abs() < 1e-9);
+    let (fx, fy) = fixed_pinhole.project(com_after);
+    let expected = slide * fixed_pinhole.focal() / fixed_pinhole.depth(com_before);
+    assert!(
+        (fx - 80.0 - expected).abs() < 1e-6 && (fy - 60.0).abs() < 1e-6,
+        "{fx} {fy}"
+    );
+
+    // The arm (the bright pixels): in place in the tracking camera; in the
+    // fixed one, moved as the arm's own centre of mass projects (above the
+    // base's, so nearer this camera looking down, and moved further).
+    let (_, x0, y0) = centroid(&track_before, arm_weight);
+    let (_, x1, y1) = centroid(&track_after, arm_weight);
+    assert!(
+        (x1 - x0).abs() < 1.0 && (y1 - y0).abs() < 1.0,
+        "tracking: the arm moved from ({x0:.1}, {y0:.1}) to ({x1:.1}, {y1:.1})"
+    );
+    let arm = sim.body_id("robot0_link0")?;
+    let arm_after = sim.subtree_com(arm)?;
+    let arm_before = arm_after - Vector3::x() * slide;
+    let predicted = fixed_pinhole.project(arm_after).0 - fixed_pinhole.project(arm_before).0;
+    let (_, x2, y2) = centroid(&fixed_after, arm_weight);
+    let shift = x2 - x0;
+    assert!(
+        (shift - predicted).abs() < 2.0 && (y2 - y0).abs() < 2.0,
+        "fixed: the arm moved {shift:.1} px right (predicted {predicted:.1}), {:.1} down",
+        y2 - y0
+    );
+    assert!(shift > 30.0, "{shift}");
+    // The floor moved under the tracked robot: the frames differ.
+    assert_ne!(track_before, track_after);
+    Ok(())
+}
+
+// ---- 6. several renderers ------------------------------------------------
+
+/// The box's frame at its rest pose and the mobile manipulator's at home,
+/// each drawn by a renderer alone, then dropped.
+fn frames_alone(size: (u32, u32)) -> anyhow::Result<(Frame, Frame)> {
+    let sim = box_sim();
+    let boxed = Renderer::new(sim.model(), size.0, size.1)?
+        .render(&sim, &Camera::Model("front".into()))?
         .clone();
-    write_png(
-        Path::new("/tmp/rtest/mmbig.png"),
-        &big,
-        Existing::ReplaceFile,
-    )?;
+    let model = mobile_manipulator_model();
+    let mm = at_home(&model);
+    let arm = Renderer::new(&model, size.0, size.1)?
+        .render(&mm, &Camera::default())?
+        .clone();
+    Ok((boxed, arm))
+}
+
+/// Two renderers of two models on one thread, their renders interleaved,
+/// each draw what a renderer alone draws; one dropped leaves the other
+/// drawing the same; a renderer made again after a drop draws the same.
+#[test]
+fn two_renderers_on_one_thread_each_draw_what_one_alone_does() -> anyhow::Result<()> {
+    let size = (64, 48);
+    let (box_alone, arm_alone) = frames_alone(size)?;
+    assert_ne!(box_alone, arm_alone);
+    // The frame is the box's, not an empty one.
+    assert!(is_box_colour(box_alone.pixel(32, 24).unwrap()));
+
+    let sim = box_sim();
+    let model = mobile_manipulator_model();
+    let mm = at_home(&model);
+    let mut box_renderer = Renderer::new(sim.model(), size.0, size.1)?;
+    let mut arm_renderer = Renderer::new(&model, size.0, size.1)?;
+    for _ in 0..3 {
+        assert_eq!(
+            box_renderer.render(&sim, &Camera::Model("front".into()))?,
+            &box_alone
+        );
+        assert_eq!(arm_renderer.render(&mm, &Camera::default())?, &arm_alone);
+    }
+    // Dropping one (its context made current, then released) leaves the
+    // other's intact.
+    drop(box_renderer);
+    assert_eq!(arm_renderer.render(&mm, &Camera::default())?, &arm_alone);
+    // Made again, and again: the same frames.
+    for _ in 0..3 {
+        let mut again = Renderer::new(sim.model(), size.0, size.1)?;
+        assert_eq!(
+            again.render(&sim, &Camera::Model("front".into()))?,
+            &box_alone
+        );
+        assert_eq!(arm_renderer.render(&mm, &Camera::default())?, &arm_alone);
+    }
+    Ok(())
+}
+
+/// Set in the child process that [`renderers_made_and_dropped_do_not_leak`]
+/// runs its measurement in.
+const LEAK_CHILD: &str = "MJCONTROL_RENDER_LEAK_CHILD";
+
+/// Renderers made and dropped many times do not grow the process: one
+/// leaked renderer (its OpenGL context and MuJoCo's GPU context and scene)
+/// keeps tens of MB resident with llvmpipe. Measured in a child process of
+/// this test alone, so that the other tests' renderers do not count.
+#[test]
+fn renderers_made_and_dropped_do_not_leak() -> anyhow::Result<()> {
+    if std::env::var_os(LEAK_CHILD).is_none() {
+        let out = std::process::Command::new(std::env::current_exe()?)
+            .args([
+                "renderers_made_and_dropped_do_not_leak",
+                "--exact",
+                "--test-threads=1",
+                "--nocapture",
+            ])
+            .env(LEAK_CHILD, "1")
+            .output()?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(text.contains("1 passed"), "{text}");
+        return Ok(());
+    }
+    let model = mobile_manipulator_model();
+    let sim = at_home(&model);
+    let make_and_drop = || -> anyhow::Result<()> {
+        let mut renderer = Renderer::new(&model, 64, 48)?;
+        renderer.render(&sim, &Camera::default())?;
+        Ok(())
+    };
+    // Warm up: libEGL and the driver load, and their caches fill.
+    for _ in 0..2 {
+        make_and_drop()?;
+    }
+    let Some(before) = resident_kb() else {
+        return Ok(()); // No /proc here: nothing to measure.
+    };
+    let cycles = 8;
+    for _ in 0..cycles {
+        make_and_drop()?;
+    }
+    let grown = resident_kb().unwrap().saturating_sub(before);
+    assert!(
+        grown < 20 * 1024,
+        "{grown} kB more resident after {cycles} renderers made and dropped"
+    );
+    Ok(())
+}
+
+/// The resident set size of this process, kB (Linux's /proc).
+fn resident_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Renderers on two threads at once (each makes its own) draw what one
+/// alone draws on the test's thread.
+#[test]
+fn renderers_on_two_threads_at_once_both_work() -> anyhow::Result<()> {
+    let size = (64, 48);
+    let (box_alone, arm_alone) = frames_alone(size)?;
+    let rounds = 5;
+    let (boxes, arms) = std::thread::scope(|s| {
+        let boxes = s.spawn(|| -> anyhow::Result<Vec<Frame>> {
+            let sim = box_sim();
+            let mut renderer = Renderer::new(sim.model(), size.0, size.1)?;
+            let camera = Camera::Model("front".into());
+            (0..rounds)
+                .map(|_| Ok(renderer.render(&sim, &camera)?.clone()))
+                .collect()
+        });
+        let arms = s.spawn(|| -> anyhow::Result<Vec<Frame>> {
+            let model = mobile_manipulator_model();
+            let mm = at_home(&model);
+            let mut renderer = Renderer::new(&model, size.0, size.1)?;
+            (0..rounds)
+                .map(|_| Ok(renderer.render(&mm, &Camera::default())?.clone()))
+                .collect()
+        });
+        (boxes.join().unwrap(), arms.join().unwrap())
+    });
+    let (boxes, arms) = (boxes?, arms?);
+    assert_eq!(boxes.len(), rounds);
+    assert_eq!(arms.len(), rounds);
+    for (b, a) in boxes.iter().zip(&arms) {
+        assert_eq!(b, &box_alone);
+        assert_eq!(a, &arm_alone);
+    }
     Ok(())
 }

@@ -165,7 +165,7 @@ enum Command {
         #[arg(long, default_value_t = 360)]
         height: u32,
         /// A camera of the model, by name [default: a free camera framed
-        /// on the model, from its front left].
+        /// on the model, from its front right].
         #[arg(long, conflicts_with_all = ["track", "distance", "azimuth", "elevation"])]
         camera: Option<String>,
         /// Follow this body with the free camera (a mobile base stays in

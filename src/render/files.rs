@@ -267,11 +267,32 @@ fn trace_span(model: &MjModel, trace: &Path) -> Result<TraceSpan> {
     let mut row = TraceRow::default();
     let mut span: Option<TraceSpan> = None;
     while reader.read_row(&mut row)? {
-        let s = span.get_or_insert(TraceSpan {
-            first: row.time,
-            last: row.time,
-        });
-        s.last = row.time;
+        let n = reader.rows_read();
+        if !row.time.is_finite() {
+            return Err(Error::NonFinite {
+                what: format!("{}: the time of row {n}", trace.display()),
+                index: 0,
+                value: row.time,
+            });
+        }
+        match &mut span {
+            None => {
+                span = Some(TraceSpan {
+                    first: row.time,
+                    last: row.time,
+                })
+            }
+            Some(s) if row.time < s.last => {
+                return Err(Error::Incompatible {
+                    element: format!("trace {}", trace.display()),
+                    reason: format!(
+                        "its time goes back at row {n} ({} after {}); render one run's trace",
+                        row.time, s.last
+                    ),
+                })
+            }
+            Some(s) => s.last = row.time,
+        }
     }
     span.ok_or_else(|| Error::Incompatible {
         element: format!("trace {}", trace.display()),
@@ -298,10 +319,12 @@ fn open_for(model: &MjModel, trace: &Path) -> Result<TraceReader> {
 /// the first row's time and one every `1/fps` seconds after it, up to the
 /// last row's.
 fn gif_frame_count(span: TraceSpan, fps: f64) -> usize {
-    // The small allowance keeps a frame whose time is the last row's
-    // despite rounding in the sum of timesteps.
-    ((span.last - span.first) * fps + 1e-6).floor() as usize + 1
+    ((span.last - span.first) * fps + FRAME_SLACK).floor() as usize + 1
 }
+
+/// How early, in frames, a row may come and still be a frame's: keeps a
+/// frame whose time is a row's despite rounding in the sum of timesteps.
+const FRAME_SLACK: f64 = 1e-6;
 
 /// Renders the states of a trace recorded on `model` to `out`: a GIF of
 /// the whole trace at `options.fps` frames per simulated second (each
@@ -403,7 +426,7 @@ pub fn render_trace(
             let mut times = (f64::NAN, f64::NAN);
             while gif.frames() < total && reader.read_row(&mut row)? {
                 let due = span.first + gif.frames() as f64 / options.fps;
-                if row.time + 1e-9 < due {
+                if row.time + FRAME_SLACK / options.fps < due {
                     continue;
                 }
                 pose(&mut sim, &row)?;

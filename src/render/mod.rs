@@ -44,7 +44,7 @@ use egl::GlContext;
 pub const MAX_SIDE: u32 = 4096;
 
 /// The free camera's default azimuth, degrees: looking at the model from
-/// its front left (robots face +x), a three-quarter view.
+/// its front right (robots face +x), a three-quarter view.
 pub const DEFAULT_AZIMUTH: f64 = 150.0;
 /// The free camera's default elevation, degrees (negative: from above).
 pub const DEFAULT_ELEVATION: f64 = -20.0;
@@ -288,7 +288,7 @@ impl Renderer {
     /// [`Error::Poisoned`] for a sim left inconsistent by a MuJoCo error.
     pub fn render(&mut self, sim: &MjSim, camera: &Camera) -> Result<&Frame> {
         sim.check_usable()?;
-        self.model.check_id(sim.model().id())?;
+        sim.check_id(self.model.id())?;
         let mut camera = self.mjv_camera(sim, camera)?;
         self.gl.make_current()?;
         let (r, m, d) = (self.raw.as_ptr(), self.model.as_ptr(), sim.data_ptr());
