@@ -746,6 +746,16 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
             &[&format!("frame rate {fps}"), "1 to 50"],
         );
     }
+    // A time picks a PNG's frame; a GIF given one says so, not ignores it.
+    let timed = RenderOptions {
+        time: Some(first),
+        ..small.clone()
+    };
+    incompatible(
+        &dir.join("a.gif"),
+        &timed,
+        &["a time picks the frame of a .png"],
+    );
     for time in [first - 0.001, last + 0.001, f64::NAN] {
         let options = RenderOptions {
             time: Some(time),

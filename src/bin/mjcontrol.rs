@@ -27,7 +27,7 @@ use clap::{Parser, Subcommand};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::yaw_of;
 use mjcontrol::plot::{dof_names, render_svg_with, trace_file_panels, trace_panels, PlotContext};
-use mjcontrol::render::files::{render_trace, OutputKind, RenderOptions};
+use mjcontrol::render::files::{render_trace, RenderOptions};
 use mjcontrol::render::{Camera, Orbit};
 use mjcontrol::sim::{mujoco_version, Integrator, MjModel, MjSim};
 use mjcontrol::trace::{
@@ -1190,10 +1190,6 @@ fn render(
 ) -> Result<()> {
     check_input(model, "model file")?;
     check_input(trace, "trace")?;
-    OutputKind::of(file)?;
-    if options.time.is_some() && OutputKind::of(file)? == OutputKind::Gif {
-        bail!("--time picks the frame of a .png; a .gif shows the whole trace");
-    }
     check_cli_output(file, options.existing, [model, trace])?;
     let model = Arc::new(MjModel::from_xml_path(model)?);
     let bar = FrameBar::new();

@@ -294,10 +294,14 @@ fn trace_span(model: &MjModel, trace: &Path) -> Result<TraceSpan> {
             Some(s) => s.last = row.time,
         }
     }
-    span.ok_or_else(|| Error::Incompatible {
+    span.ok_or_else(|| no_rows(trace))
+}
+
+fn no_rows(trace: &Path) -> Error {
+    Error::Incompatible {
         element: format!("trace {}", trace.display()),
         reason: "it has no rows to render".into(),
-    })
+    }
 }
 
 /// Opens `trace` and checks that its columns fit `model`.
@@ -338,7 +342,8 @@ const FRAME_SLACK: f64 = 1e-6;
 /// Errors: those of [`Renderer::new`] and [`Renderer::render`], the
 /// trace reader's, [`Error::TraceShape`] for a trace of another model,
 /// [`Error::Incompatible`] for an output that is neither `.gif` nor
-/// `.png`, a frame rate outside [`GIF_FPS`] or a time outside the trace,
+/// `.png`, a frame rate outside [`GIF_FPS`], a time outside the trace or
+/// a time given for a GIF,
 /// and [`Error::Io`] for the output. Nothing is left at `out` on error.
 pub fn render_trace(
     model: &Arc<MjModel>,
@@ -350,6 +355,12 @@ pub fn render_trace(
     let kind = OutputKind::of(out)?;
     if kind == OutputKind::Gif {
         check_fps(options.fps)?;
+        if let Some(t) = options.time {
+            return Err(Error::Incompatible {
+                element: format!("time {t} (--time)"),
+                reason: "a time picks the frame of a .png; a .gif shows the whole trace".into(),
+            });
+        }
     }
     crate::trace::check_output(out, options.existing)?;
     let span = trace_span(model, trace)?;
@@ -399,10 +410,8 @@ pub fn render_trace(
                 found = true;
             }
             if !found {
-                return Err(Error::Incompatible {
-                    element: format!("trace {}", trace.display()),
-                    reason: "it has no rows to render".into(),
-                });
+                // The file changed since its span was read.
+                return Err(no_rows(trace));
             }
             pose(&mut sim, &chosen)?;
             let frame = renderer.render(&sim, &options.camera)?;
