@@ -65,9 +65,10 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run the shipped mobile manipulator through a built-in scenario; write
-    /// mjcontrol-demo.csv (trace) and mjcontrol-demo.svg (plot). The default.
+    /// mjcontrol-demo.csv (trace), mjcontrol-demo.svg (plot) and, where the
+    /// machine can render, mjcontrol-demo.gif (animation). The default.
     Demo {
-        /// Directory for the trace and the plot.
+        /// Directory for the trace, the plot and the animation.
         #[arg(long, default_value = ".")]
         out_dir: PathBuf,
     },
