@@ -68,6 +68,28 @@ pub enum Error {
         time: f64,
     },
 
+    /// MuJoCo dropped contacts or constraints in a step because a buffer of
+    /// fixed size was full (2.2 sizes them when the model is compiled, from
+    /// `<size nconmax njmax>`): the step completed, but with physics that
+    /// is not the model's (objects sink through floors). Raise the
+    /// attribute, or accept dropped contacts with
+    /// [`MjSim::set_allow_dropped_contacts`](crate::MjSim::set_allow_dropped_contacts).
+    #[error(
+        "MuJoCo dropped physics in the step from time {time}: {warning} \
+         (or accept dropped contacts: MjSim::set_allow_dropped_contacts, \
+         --allow-dropped-contacts on the command line)"
+    )]
+    DroppedPhysics {
+        /// What MuJoCo dropped and the attribute to raise, e.g. "contact
+        /// buffer full (1 contacts), contacts were dropped; raise nconmax
+        /// in the model's <size>".
+        warning: String,
+        /// The `<size>` attribute to raise: `nconmax` or `njmax`.
+        attribute: &'static str,
+        /// Simulation time at the start of the step.
+        time: f64,
+    },
+
     /// A name that the model does not have.
     #[error("the model has no {kind} named {name:?}; its {kind}s are: {}", NameList(.available))]
     NotFound {

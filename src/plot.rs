@@ -34,7 +34,7 @@ use crate::config::{ControllerConfig, ControllerKind, Drives};
 use crate::controllers::JointSet;
 use crate::error::{Error, Result};
 use crate::sim::{MjModel, MjSim};
-use crate::trace::{create_partial, put_in_place, Existing, Trace, TraceReader, TraceRow};
+use crate::trace::{create_partial, Existing, Trace, TraceReader, TraceRow};
 
 /// Buckets per series once a trace has more rows; at most twice as many.
 const BUCKETS: usize = 512;
@@ -637,14 +637,15 @@ pub fn render_svg_with(
     let written = file.write_all(svg.as_bytes()).and_then(|()| file.flush());
     drop(file);
     if let Err(source) = written {
-        let _ = std::fs::remove_file(&partial);
-        return Err(Error::Io {
+        let error = Error::Io {
             action: "write the plot",
-            path: partial,
+            path: partial.path().to_owned(),
             source,
-        });
+        };
+        partial.remove();
+        return Err(error);
     }
-    put_in_place(&partial, path, existing)
+    partial.put_in_place(path, existing)
 }
 
 /// The SVG text of `panels` under `title`.

@@ -246,6 +246,70 @@ fn a_mujoco_fatal_error_keeps_the_partial_trace() {
 }
 
 #[test]
+fn dropped_contacts_stop_a_replay_unless_allowed() {
+    // Two boxes fall onto the floor; each needs 4 contacts, the model has
+    // room for 2.
+    let dir = scratch("dropped");
+    let model = dir.join("small_buffers.xml");
+    std::fs::write(
+        &model,
+        r#"<mujoco><size nconmax="2"/>
+          <worldbody><geom type="plane" size="5 5 0.1"/>
+            <body pos="0 0 0.5"><joint name="drop" type="slide" axis="0 0 1"/><geom type="box" size="0.1 0.1 0.1"/></body>
+            <body pos="0.5 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+          </worldbody>
+          <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#,
+    )
+    .unwrap();
+    let config = dir.join("c.json");
+    std::fs::write(
+        &config,
+        r#"{"type": "JOINT_VELOCITY", "actuators": ["lift"]}"#,
+    )
+    .unwrap();
+    let actions = dir.join("a.csv");
+    std::fs::write(&actions, "0\n".repeat(40)).unwrap();
+    let replay = |trace: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "replay",
+            "--model",
+            s(&model),
+            "--config",
+            s(&config),
+            "--actions",
+            s(&actions),
+            "--trace",
+            s(trace),
+        ];
+        args.extend_from_slice(extra);
+        mjcontrol(&args)
+    };
+
+    let trace = dir.join("t.csv");
+    let out = replay(&trace, &[]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("contacts were dropped")
+            && err.contains("nconmax")
+            && err.contains("policy step")
+            && err.contains("--allow-dropped-contacts"),
+        "{err}"
+    );
+    assert!(!trace.exists());
+    let kept = Trace::read(&partial_of(&trace)).unwrap();
+    // The first box lands after about 0.3 s: the rows before are kept.
+    assert!(kept.rows.len() > 100, "{} rows", kept.rows.len());
+    assert!(kept.rows.len() < 40 * 25, "{} rows", kept.rows.len());
+
+    let allowed = dir.join("allowed.csv");
+    let out = replay(&allowed, &["--allow-dropped-contacts"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(Trace::read(&allowed).unwrap().rows.len(), 40 * 25);
+}
+
+#[test]
 fn bad_inputs_give_one_line_and_no_trace() {
     let dir = scratch("bad");
     let model = format!("{ASSETS}/arm7.xml");
@@ -886,6 +950,58 @@ fn interrupt_a_long_replay(signal: &str, code: i32) {
 }
 
 #[test]
+fn a_second_run_on_the_same_output_stops_and_the_first_finishes_whole() {
+    let dir = scratch("two-writers");
+    let actions = dir.join("a.csv");
+    let steps = 2000;
+    std::fs::write(&actions, "0.3,0,0,-0.2,0,0,0.1\n".repeat(steps)).unwrap();
+    let trace = dir.join("t.csv");
+    let partial = partial_of(&trace);
+    let first = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        .args(["replay", "--model", &format!("{ASSETS}/arm7.xml")])
+        .args(["--config", &format!("{ASSETS}/configs/arm.json")])
+        .args(["--actions", s(&actions), "--trace", s(&trace)])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = first.id().to_string();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while std::fs::metadata(&partial).map_or(0, |m| m.len()) < 10_000 {
+        assert!(std::time::Instant::now() < deadline, "no rows written");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    // The first run holds still while the second tries (with and without
+    // --force) and while a plot of the same name is tried.
+    assert!(Command::new("kill").args(["-STOP", &pid]).status().unwrap().success());
+    let before = std::fs::metadata(&partial).unwrap().len();
+    for extra in [&[][..], &["--force"][..]] {
+        let out = replay_arm(&actions, &trace, extra);
+        assert_eq!(out.status.code(), Some(1));
+        let err = stderr(&out);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains("another run is writing") && err.contains("t.csv"),
+            "{err}"
+        );
+    }
+    assert_eq!(std::fs::metadata(&partial).unwrap().len(), before);
+    assert!(!trace.exists());
+    assert!(Command::new("kill").args(["-CONT", &pid]).status().unwrap().success());
+    let out = first.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(Trace::read(&trace).unwrap().rows.len(), steps * 25);
+    assert!(!partial.exists());
+    // A killed run's .partial holds no lock: the next run takes it over.
+    std::fs::write(&partial, "left by a killed run\n").unwrap();
+    let again = dir.join("again.csv");
+    std::fs::copy(&partial, partial_of(&again)).unwrap();
+    let out = replay_arm(&actions, &again, &[]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(Trace::read(&again).unwrap().rows.len(), steps * 25);
+}
+
+#[test]
 fn sigint_stops_a_replay_at_a_policy_step() {
     interrupt_a_long_replay("INT", 130);
 }
@@ -1195,6 +1311,33 @@ fn a_failed_episode_is_reported_and_the_others_finish() {
     assert!(out.status.success(), "{}", stderr(&out));
     let rolled = std::fs::read(out_dir.join("a_short.csv")).unwrap();
     assert!(rolled == std::fs::read(&trace).unwrap());
+}
+
+#[test]
+fn a_worker_thread_that_cannot_start_is_an_error_not_a_panic() {
+    let dir = scratch("no-threads");
+    let episodes = dir.join("episodes");
+    std::fs::create_dir_all(&episodes).unwrap();
+    arm_actions(&episodes.join("a.csv"), 3, 1);
+    arm_actions(&episodes.join("b.csv"), 3, 2);
+    let out_dir = dir.join("traces");
+    // A thread stack no machine can map: every spawn fails, as under a
+    // process or memory limit.
+    let out = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        .args(["rollout", "--model", &format!("{ASSETS}/arm7.xml")])
+        .args(["--config", &format!("{ASSETS}/configs/arm.json")])
+        .args(["--actions", s(&episodes), "--out", s(&out_dir), "--threads", "2"])
+        .env("RUST_MIN_STACK", "100000000000000")
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: cannot start worker thread 1 of 2") && err.contains("no episode ran"),
+        "{err}"
+    );
+    assert!(traces_in(&out_dir).is_empty());
 }
 
 #[test]

@@ -351,18 +351,62 @@ fn a_panicking_controller_panics_the_caller_and_leaves_the_sim_usable() {
     sim.step().unwrap();
 }
 
-#[test]
-fn warnings_mid_step_are_tallied_and_the_step_goes_on() {
-    // A box sunk 1 cm into the floor touches it at 4 points, with room for
-    // 1 contact: every mj_step1 warns (contact buffer full) and goes on.
-    let xml = r#"<mujoco><size nconmax="1"/><option timestep="0.002"/>
+/// A box sunk 1 cm into the floor touches it at 4 points; `size` is the
+/// model's `<size>` element.
+fn sunk_box(size: &str) -> String {
+    format!(
+        r#"<mujoco>{size}<option timestep="0.002"/>
       <worldbody><geom type="plane" size="5 5 0.1"/>
         <body pos="0 0 0.09"><joint name="slide" type="slide" axis="1 0 0"/>
           <geom type="box" size="0.1 0.1 0.1"/></body>
       </worldbody>
       <actuator><motor name="push" joint="slide" ctrllimited="true" ctrlrange="-1 1"/></actuator>
-    </mujoco>"#;
-    let mut sim = MjSim::from_xml_str(xml).unwrap();
+    </mujoco>"#
+    )
+}
+
+#[test]
+fn dropped_contacts_or_constraints_stop_the_policy_step() {
+    // 4 contacts, room for 1; then 4 contacts of 4 pyramid rows each (the
+    // floor's condim 3), room for 2 rows.
+    for (size, attribute) in [
+        (r#"<size nconmax="1"/>"#, "nconmax"),
+        (r#"<size nconmax="10" njmax="2"/>"#, "njmax"),
+    ] {
+        let mut sim = MjSim::from_xml_str(&sunk_box(size)).unwrap();
+        let recorder = Recorder::new(&sim, "slide", 0.5);
+        let mut control = ControlLoop::builder()
+            .part("box", recorder)
+            .build(&sim)
+            .unwrap();
+        let mut runs = 0;
+        let error = control
+            .policy_step_observed(&mut sim, &[0.0, 0.0], |_, _| runs += 1)
+            .unwrap_err();
+        match &error {
+            Error::DroppedPhysics {
+                attribute: a,
+                time,
+                warning,
+            } => {
+                assert_eq!(*a, attribute);
+                assert_eq!(*time, 0.0, "the first mj_step1 drops");
+                assert!(warning.contains(attribute), "{warning}");
+            }
+            other => panic!("expected DroppedPhysics, got {other:?}"),
+        }
+        assert!(error.to_string().contains("allow"), "{error}");
+        assert_eq!(runs, 0, "no substep ran on dropped physics");
+    }
+}
+
+#[test]
+fn warnings_mid_step_are_tallied_and_the_step_goes_on() {
+    // Room for 1 of the box's 4 contacts, and dropped contacts allowed:
+    // every mj_step1 warns (contact buffer full) and goes on.
+    let mut sim = MjSim::from_xml_str(&sunk_box(r#"<size nconmax="1"/>"#)).unwrap();
+    assert!(!sim.allow_dropped_contacts());
+    sim.set_allow_dropped_contacts(true);
     let recorder = Recorder::new(&sim, "slide", 0.5);
     let mut control = ControlLoop::builder()
         .part("box", recorder)

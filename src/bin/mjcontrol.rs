@@ -19,11 +19,11 @@ use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{mpsc, Arc};
+use std::sync::{mpsc, Arc, RwLock};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::yaw_of;
 use mjcontrol::plot::{dof_names, render_svg_with, trace_file_panels, trace_panels, PlotContext};
@@ -62,6 +62,23 @@ struct Cli {
     command: Option<Command>,
 }
 
+/// How the episodes of `replay` and `rollout` start and run.
+#[derive(Args, Clone)]
+struct StartArgs {
+    /// Policy steps per second [default: the parts' policy_freq].
+    #[arg(long)]
+    control_freq: Option<f64>,
+    /// Start (every episode) from this keyframe instead of the model's
+    /// defaults.
+    #[arg(long)]
+    keyframe: Option<String>,
+    /// Go on when MuJoCo drops contacts or constraints because the model's
+    /// <size nconmax njmax> buffers are full (they are counted, not
+    /// errors); without it such a step stops the run.
+    #[arg(long)]
+    allow_dropped_contacts: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run the shipped mobile manipulator through a built-in scenario; write
@@ -94,12 +111,8 @@ enum Command {
         /// special file).
         #[arg(long)]
         force: bool,
-        /// Policy steps per second [default: the parts' policy_freq].
-        #[arg(long)]
-        control_freq: Option<f64>,
-        /// Start from this keyframe instead of the model's defaults.
-        #[arg(long)]
-        keyframe: Option<String>,
+        #[command(flatten)]
+        start: StartArgs,
     },
     /// Replay many actions CSVs, one episode each, on a pool of threads:
     /// each trace is what `replay` writes for that file alone.
@@ -133,13 +146,8 @@ enum Command {
         /// special file).
         #[arg(long)]
         force: bool,
-        /// Policy steps per second [default: the parts' policy_freq].
-        #[arg(long)]
-        control_freq: Option<f64>,
-        /// Start every episode from this keyframe instead of the model's
-        /// defaults.
-        #[arg(long)]
-        keyframe: Option<String>,
+        #[command(flatten)]
+        start: StartArgs,
     },
     /// Render a trace's states offscreen (no display needed): an animated
     /// GIF of the whole run, or a PNG of one moment. No controller runs:
@@ -236,17 +244,8 @@ fn main() {
             actions,
             trace,
             force,
-            control_freq,
-            keyframe,
-        } => replay(
-            &mut out,
-            &model,
-            &config,
-            &actions,
-            (&trace, force),
-            control_freq,
-            keyframe.as_deref(),
-        ),
+            start,
+        } => replay(&mut out, &model, &config, &actions, (&trace, force), &start),
         Command::Rollout {
             model,
             config,
@@ -255,8 +254,7 @@ fn main() {
             threads,
             shard,
             force,
-            control_freq,
-            keyframe,
+            start,
         } => rollout(
             &mut out,
             &RolloutArgs {
@@ -267,8 +265,7 @@ fn main() {
                 threads,
                 shard,
                 force,
-                control_freq,
-                keyframe,
+                start,
             },
         ),
         Command::Render {
@@ -550,14 +547,13 @@ fn replay(
     config: &Path,
     actions: &Path,
     (trace, force): (&Path, bool),
-    control_freq: Option<f64>,
-    keyframe: Option<&str>,
+    start: &StartArgs,
 ) -> Result<()> {
     check_input(model, "model file")?;
     check_input(config, "config")?;
     check_input(actions, "actions")?;
     check_cli_output(trace, existing(force), [model, config, actions])?;
-    let setup = Setup::load(model, config, keyframe, control_freq)?;
+    let setup = Setup::load(model, config, start)?;
     let signals = Signals::catch()?;
     let run = episode(
         &setup,
@@ -583,8 +579,7 @@ fn replay(
 struct Setup {
     model: Arc<MjModel>,
     config: ControllerConfig,
-    keyframe: Option<String>,
-    control_freq: Option<f64>,
+    start: StartArgs,
     /// Substeps per policy step of the loop that [`Setup::start`] builds.
     substeps: usize,
 }
@@ -597,14 +592,12 @@ impl Setup {
     fn load(
         model: &Path,
         config: &Path,
-        keyframe: Option<&str>,
-        control_freq: Option<f64>,
+        start: &StartArgs,
     ) -> Result<Setup> {
         let mut setup = Setup {
             model: Arc::new(MjModel::from_xml_path(model)?),
             config: ControllerConfig::from_path(config)?,
-            keyframe: keyframe.map(str::to_owned),
-            control_freq,
+            start: start.clone(),
             substeps: 0,
         };
         let (_, control) = setup.start()?;
@@ -615,14 +608,15 @@ impl Setup {
     /// A fresh sim at the start state, forwarded, and its control loop.
     fn start(&self) -> Result<(MjSim, ControlLoop)> {
         let mut sim = MjSim::new(self.model.clone())?;
-        let keyframe = self.keyframe.as_deref();
+        sim.set_allow_dropped_contacts(self.start.allow_dropped_contacts);
+        let keyframe = self.start.keyframe.as_deref();
         match keyframe {
             Some(key) => sim.reset_to_keyframe(key)?,
             None => sim.reset()?,
         }
         check_start_state(&sim, keyframe)?;
         sim.forward()?;
-        let control = self.config.build_loop(&sim, self.control_freq)?;
+        let control = self.config.build_loop(&sim, self.start.control_freq)?;
         Ok((sim, control))
     }
 }
@@ -662,8 +656,7 @@ struct RolloutArgs {
     threads: Option<usize>,
     shard: Option<String>,
     force: bool,
-    control_freq: Option<f64>,
-    keyframe: Option<String>,
+    start: StartArgs,
 }
 
 /// One episode of a rollout: its actions file and its trace.
@@ -708,8 +701,7 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
     let setup = Setup::load(
         &args.model,
         &args.config,
-        args.keyframe.as_deref(),
-        args.control_freq,
+        &args.start,
     )?;
     std::fs::create_dir_all(&args.dir)
         .with_context(|| format!("cannot create the directory {}", args.dir.display()))?;
@@ -726,7 +718,7 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
         threads,
         existing(args.force),
         (&signals, &progress),
-    );
+    )?;
 
     // Report: the failures in episode order, then the stop or the total.
     let mut stderr = std::io::stderr().lock();
@@ -801,21 +793,32 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
 
 /// Runs `jobs` on `threads` worker threads, each taking the next job in
 /// turn, with progress on stderr until all are done. Returns each job's
-/// result, `None` for those not started (after a signal).
+/// result, `None` for those not started (after a signal); an error, before
+/// any episode starts, when a worker thread cannot be started (a process
+/// or memory limit).
 fn run_pool(
     setup: &Setup,
     jobs: &[Job],
     threads: usize,
     existing: Existing,
     (signals, progress): (&Signals, &Progress),
-) -> Vec<Option<Result<TracedRun>>> {
+) -> Result<Vec<Option<Result<TracedRun>>>> {
     let mut results: Vec<Option<Result<TracedRun>>> = jobs.iter().map(|_| None).collect();
     let next = AtomicUsize::new(0);
     let (sender, receiver) = mpsc::channel();
+    // Workers wait at the gate until all of them are started; if one
+    // cannot be, the others end there without running an episode.
+    let gate = RwLock::new(());
+    let all_started = AtomicBool::new(false);
     std::thread::scope(|scope| {
-        for _ in 0..threads {
-            let (sender, next) = (sender.clone(), &next);
-            scope.spawn(move || {
+        let held = gate.write();
+        for k in 0..threads {
+            let (sender, next, gate, all_started) = (sender.clone(), &next, &gate, &all_started);
+            let worker = std::thread::Builder::new().spawn_scoped(scope, move || {
+                drop(gate.read());
+                if !all_started.load(Ordering::Acquire) {
+                    return;
+                }
                 while signals.caught().is_none() {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = jobs.get(i) else { break };
@@ -831,7 +834,17 @@ fn run_pool(
                     }
                 }
             });
+            if let Err(e) = worker {
+                drop(held);
+                return Err(anyhow::anyhow!(
+                    "cannot start worker thread {} of {threads} ({e}); no episode ran: \
+                     try fewer --threads, or raise the process or memory limit",
+                    k + 1
+                ));
+            }
         }
+        all_started.store(true, Ordering::Release);
+        drop(held);
         drop(sender);
         let mut report = Report::new(jobs.len());
         let mut done = 0;
@@ -847,8 +860,9 @@ fn run_pool(
             report.update(done, progress);
         }
         report.finish();
-    });
-    results
+        Ok(())
+    })?;
+    Ok(results)
 }
 
 /// Progress on stderr: a bar when it is a terminal, otherwise a plain line

@@ -457,7 +457,7 @@ impl<'de> serde::Deserialize<'de> for VelocityLimits {
 
 /// robosuite's `interpolation`: `"linear"`, or `null` or `"null"` (robosuite
 /// writes both) for none.
-fn deserialize_interpolation<'de, D: serde::Deserializer<'de>>(
+pub(crate) fn deserialize_interpolation<'de, D: serde::Deserializer<'de>>(
     deserializer: D,
 ) -> Result<Option<Interpolation>, D::Error> {
     struct Visitor;

@@ -14,7 +14,7 @@ use std::sync::Arc;
 use super::{Camera, Frame, Renderer};
 use crate::error::{Error, Result};
 use crate::sim::{MjModel, MjSim};
-use crate::trace::{create_partial, put_in_place, Existing, TraceReader, TraceRow};
+use crate::trace::{create_partial, Existing, Partial, TraceReader, TraceRow};
 
 /// The GIF frame rates accepted: GIF delays are whole hundredths of a
 /// second, and viewers slow down delays under 2 of them.
@@ -35,7 +35,8 @@ fn write_error(path: &Path, source: impl Into<Box<dyn std::error::Error + Send +
 /// Writes `frame` as an 8-bit RGB PNG at `path`.
 pub fn write_png(path: &Path, frame: &Frame, existing: Existing) -> Result<()> {
     let (file, partial) = create_partial(path, existing)?;
-    let result = encode_png(BufWriter::new(file), frame).map_err(|e| write_error(&partial, e));
+    let result =
+        encode_png(BufWriter::new(file), frame).map_err(|e| write_error(partial.path(), e));
     finish_or_remove(result, &partial, path, existing)
 }
 
@@ -51,13 +52,13 @@ fn encode_png(out: impl Write, frame: &Frame) -> std::result::Result<(), png::En
 /// Puts a complete `partial` in place, or removes it after a failure.
 fn finish_or_remove(
     result: Result<()>,
-    partial: &Path,
+    partial: &Partial,
     path: &Path,
     existing: Existing,
 ) -> Result<()> {
-    let result = result.and_then(|()| put_in_place(partial, path, existing));
+    let result = result.and_then(|()| partial.put_in_place(path, existing));
     if result.is_err() {
-        let _ = std::fs::remove_file(partial);
+        let _ = std::fs::remove_file(partial.path());
     }
     result
 }
@@ -68,7 +69,7 @@ fn finish_or_remove(
 pub struct GifWriter {
     encoder: Option<gif::Encoder<BufWriter<File>>>,
     path: PathBuf,
-    partial: PathBuf,
+    partial: Partial,
     existing: Existing,
     size: (u16, u16),
     delay: u16,
@@ -103,8 +104,9 @@ impl GifWriter {
         let encoder = match encoder {
             Ok(encoder) => encoder,
             Err(e) => {
-                let _ = std::fs::remove_file(&partial);
-                return Err(write_error(&partial, e));
+                let error = write_error(partial.path(), e);
+                partial.remove();
+                return Err(error);
             }
         };
         Ok(GifWriter {
@@ -134,10 +136,10 @@ impl GifWriter {
         let encoder = self
             .encoder
             .as_mut()
-            .ok_or_else(|| write_error(&self.partial, "the GIF was already finished"))?;
+            .ok_or_else(|| write_error(self.partial.path(), "the GIF was already finished"))?;
         encoder
             .write_frame(&gif_frame)
-            .map_err(|e| write_error(&self.partial, e))?;
+            .map_err(|e| write_error(self.partial.path(), e))?;
         self.frames += 1;
         Ok(())
     }
@@ -153,8 +155,8 @@ impl GifWriter {
             Some(encoder) => encoder
                 .into_inner()
                 .and_then(|mut out| out.flush())
-                .map_err(|e| write_error(&self.partial, e)),
-            None => Err(write_error(&self.partial, "the GIF was already finished")),
+                .map_err(|e| write_error(self.partial.path(), e)),
+            None => Err(write_error(self.partial.path(), "the GIF was already finished")),
         };
         finish_or_remove(result, &self.partial, &self.path, self.existing)?;
         Ok(self.path.clone())
@@ -164,7 +166,7 @@ impl GifWriter {
 impl Drop for GifWriter {
     fn drop(&mut self) {
         if self.encoder.take().is_some() {
-            let _ = std::fs::remove_file(&self.partial);
+            let _ = std::fs::remove_file(self.partial.path());
         }
     }
 }
@@ -382,6 +384,9 @@ pub fn render_trace(
         _ => span.last,
     };
     let mut sim = MjSim::new(Arc::clone(model))?;
+    // Frames are drawn from qpos alone: contacts that mj_forward finds no
+    // room for change no picture.
+    sim.set_allow_dropped_contacts(true);
     let mut renderer = Renderer::new(model, options.width, options.height)?;
     let mut reader = open_for(model, trace)?;
     let mut row = TraceRow::default();

@@ -75,6 +75,7 @@ pub struct MjSim {
     data: NonNull<sys::mjData>,
     poisoned: Option<String>,
     warnings: WarningLog,
+    allow_dropped_contacts: bool,
 }
 
 // SAFETY: the mjData is owned by this struct alone and only touched through
@@ -175,6 +176,7 @@ impl MjSim {
             data,
             poisoned: None,
             warnings: WarningLog::default(),
+            allow_dropped_contacts: false,
         })
     }
 
@@ -241,20 +243,43 @@ impl MjSim {
         let printed = guard::take_printed_warnings();
         // SAFETY: `data` is valid and exclusively borrowed through &mut self.
         let d = unsafe { self.data.as_mut() };
-        match self.warnings.collect(&mut d.warning, printed, time) {
+        let allow_dropped = self.allow_dropped_contacts;
+        match self.warnings.collect(&mut d.warning, printed, time, allow_dropped) {
             None => Ok(()),
-            Some((kind, info)) => Err(Error::Unstable {
-                warning: WarningLog::describe(kind, info),
-                time,
-            }),
+            Some((kind, info)) => {
+                let warning = WarningLog::describe(kind, info);
+                Err(match kind.size_attribute() {
+                    Some(attribute) => Error::DroppedPhysics {
+                        warning,
+                        attribute,
+                        time,
+                    },
+                    None => Error::Unstable { warning, time },
+                })
+            }
         }
+    }
+
+    /// Whether a step that made MuJoCo drop contacts or constraints (their
+    /// buffers, sized by `<size nconmax njmax>`, were full) is accepted:
+    /// `false` (the default) makes it an [`Error::DroppedPhysics`]; `true`
+    /// only tallies it in [`warnings`](Self::warnings).
+    pub fn set_allow_dropped_contacts(&mut self, allow: bool) {
+        self.allow_dropped_contacts = allow;
+    }
+
+    /// See [`set_allow_dropped_contacts`](Self::set_allow_dropped_contacts).
+    pub fn allow_dropped_contacts(&self) -> bool {
+        self.allow_dropped_contacts
     }
 
     /// One physics step (`mj_step`).
     ///
     /// Errors: [`Error::Mujoco`] when MuJoCo raised an error (the sim is then
     /// poisoned), [`Error::Unstable`] when the state diverged (MuJoCo has
-    /// reset it), [`Error::Poisoned`] after an earlier MuJoCo error.
+    /// reset it), [`Error::DroppedPhysics`] when MuJoCo dropped contacts or
+    /// constraints (unless [allowed](Self::set_allow_dropped_contacts)),
+    /// [`Error::Poisoned`] after an earlier MuJoCo error.
     pub fn step(&mut self) -> Result<()> {
         self.guarded_sim_call("mj_step", guard::mjcg_step)
     }
@@ -379,6 +404,82 @@ impl MjSim {
             guard::mjcg_full_m(m, dst, q_m, err, len)
         })
         .map(drop)
+    }
+
+    /// The Jacobians of site `id` (`mj_jacSite`): `jacp` (translational)
+    /// and `jacr` (rotational), each `3 * nv` row-major, so that the site's
+    /// world linear velocity is `jacp · qvel` and its angular velocity
+    /// `jacr · qvel`. Valid after [`forward`](Self::forward) or a step (they
+    /// use `cdof` and `subtree_com`).
+    pub fn site_jacobian(&self, id: usize, jacp: &mut [f64], jacr: &mut [f64]) -> Result<()> {
+        self.check_usable()?;
+        let id = self.site_index(id)?;
+        self.check_jacobian_buffers(jacp, jacr)?;
+        // SAFETY: model and data are valid and of one model; `id` is a site
+        // index in range; both buffers hold 3*nv values (checked). In
+        // MuJoCo 2.2.2 mj_jacSite (and the mj_jac it calls) only reads the
+        // data and writes the buffers; it calls no allocator and raises no
+        // MuJoCo error (its only calls are mju_zero, mju_sub3, mju_cross),
+        // so it needs no guard.
+        unsafe {
+            sys::mj_jacSite(
+                self.model.as_ptr(),
+                self.data.as_ptr(),
+                jacp.as_mut_ptr(),
+                jacr.as_mut_ptr(),
+                id as std::ffi::c_int,
+            )
+        };
+        Ok(())
+    }
+
+    /// The Jacobians of the origin of body `id`'s frame (`mj_jacBody`),
+    /// laid out as in [`site_jacobian`](Self::site_jacobian).
+    pub fn body_jacobian(&self, id: usize, jacp: &mut [f64], jacr: &mut [f64]) -> Result<()> {
+        self.check_usable()?;
+        let id = self.check_index(ElementKind::Body, id)?;
+        self.check_jacobian_buffers(jacp, jacr)?;
+        // SAFETY: as in `site_jacobian`, with a body index in range;
+        // mj_jacBody only forwards to mj_jac.
+        unsafe {
+            sys::mj_jacBody(
+                self.model.as_ptr(),
+                self.data.as_ptr(),
+                jacp.as_mut_ptr(),
+                jacr.as_mut_ptr(),
+                id as std::ffi::c_int,
+            )
+        };
+        Ok(())
+    }
+
+    fn check_jacobian_buffers(&self, jacp: &[f64], jacr: &[f64]) -> Result<()> {
+        let expected = 3 * self.model.nv();
+        for (what, buf) in [("jacp buffer", jacp), ("jacr buffer", jacr)] {
+            if buf.len() != expected {
+                return Err(Error::WrongLength {
+                    what: what.to_owned(),
+                    expected,
+                    got: buf.len(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// World position of the origin of body `id`'s frame (`data.xpos`).
+    pub fn body_xpos(&self, id: usize) -> Result<Point3<f64>> {
+        let id = self.check_index(ElementKind::Body, id)?;
+        let p = &data_array!(self, xpos, nbody * 3)[3 * id..3 * id + 3];
+        Ok(Point3::new(p[0], p[1], p[2]))
+    }
+
+    /// World orientation of body `id`'s frame (`data.xmat`, row-major in
+    /// MuJoCo), as MuJoCo computed it.
+    pub fn body_xmat(&self, id: usize) -> Result<Rotation3<f64>> {
+        let id = self.check_index(ElementKind::Body, id)?;
+        let r = &data_array!(self, xmat, nbody * 9)[9 * id..9 * id + 9];
+        Ok(Rotation3::from_matrix_unchecked(Matrix3::from_row_slice(r)))
     }
 
     /// Simulation time in seconds (`data.time`).

@@ -53,11 +53,28 @@ impl WarningKind {
         )
     }
 
+    /// Whether MuJoCo dropped contacts or constraints because a buffer of
+    /// fixed size (`<size nconmax njmax>`) was full: the physics that ran
+    /// is not the model's.
+    pub fn is_dropped_physics(self) -> bool {
+        self.size_attribute().is_some()
+    }
+
+    /// The `<size>` attribute whose buffer was full: `nconmax` for
+    /// contacts, `njmax` for constraints.
+    pub fn size_attribute(self) -> Option<&'static str> {
+        match self {
+            WarningKind::ContactFull => Some("nconmax"),
+            WarningKind::ConstraintFull => Some("njmax"),
+            _ => None,
+        }
+    }
+
     fn describe(self, info: i32) -> String {
         match self {
             WarningKind::Inertia => format!("(near) singular inertia matrix at dof {info}"),
-            WarningKind::ContactFull => format!("contact buffer full ({info} contacts); increase nconmax"),
-            WarningKind::ConstraintFull => format!("constraint buffer full ({info}); increase njmax"),
+            WarningKind::ContactFull => format!("contact buffer full ({info} contacts), contacts were dropped; raise nconmax in the model's <size>"),
+            WarningKind::ConstraintFull => format!("constraint buffer full ({info} rows), constraints were dropped; raise njmax in the model's <size>"),
             WarningKind::VisualGeomFull => format!("visual geom buffer full ({info})"),
             WarningKind::BadQpos => format!("NaN, Inf or huge value in qpos at dof {info}; MuJoCo reset the state"),
             WarningKind::BadQvel => format!("NaN, Inf or huge value in qvel at dof {info}; MuJoCo reset the state"),
@@ -125,14 +142,17 @@ pub(crate) struct WarningLog {
 
 impl WarningLog {
     /// Reads and zeroes the warning counters of `mjData`; returns the first
-    /// divergence among them as (kind, info).
+    /// divergence among them as (kind, info), else the first dropped
+    /// contact or constraint unless `allow_dropped`.
     pub(crate) fn collect(
         &mut self,
         stats: &mut [sys::mjWarningStat; DATA_KINDS.len()],
         printed: Option<(usize, String)>,
         time: f64,
+        allow_dropped: bool,
     ) -> Option<(WarningKind, i32)> {
         let mut divergence = None;
+        let mut dropped = None;
         let mut any_data = false;
         for (i, stat) in stats.iter_mut().enumerate() {
             if stat.number > 0 {
@@ -141,6 +161,9 @@ impl WarningLog {
                 let kind = DATA_KINDS[i];
                 if kind.is_divergence() && divergence.is_none() {
                     divergence = Some((kind, stat.lastinfo));
+                }
+                if kind.is_dropped_physics() && !allow_dropped && dropped.is_none() {
+                    dropped = Some((kind, stat.lastinfo));
                 }
                 // Zeroed so that the next occurrence is seen as new even
                 // after MuJoCo's own reset re-counts it from zero.
@@ -152,7 +175,7 @@ impl WarningLog {
             self.printed.add(n as u64, 0, time);
             self.printed_text = text;
         }
-        divergence
+        divergence.or(dropped)
     }
 
     pub(crate) fn describe(kind: WarningKind, info: i32) -> String {

@@ -50,7 +50,7 @@ mod writer;
 
 pub use input::{read_actions, read_actions_from};
 pub use output::{check_output, partial_path, Existing};
-pub(crate) use output::{create_partial, put_in_place};
+pub(crate) use output::{create_partial, Partial};
 pub use reader::{Trace, TraceReader, TraceRow};
 pub use run::{run_traced, run_traced_with, TraceOptions, TraceRunError, TracedRun};
 pub use writer::{PartialTrace, TraceWriter};

@@ -4,7 +4,7 @@ use std::fs::File;
 use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
-use super::{create_partial, put_in_place, trace_header, Existing};
+use super::{create_partial, trace_header, Existing, Partial};
 use crate::error::{Error, Result};
 use crate::replay::SubstepRecord;
 use crate::sim::MjSim;
@@ -24,7 +24,7 @@ pub struct TraceWriter {
     /// The row being formatted.
     row: Vec<u8>,
     path: PathBuf,
-    partial: PathBuf,
+    partial: Partial,
     existing: Existing,
     /// (nq, nv, nu) of the model.
     shape: (usize, usize, usize),
@@ -105,7 +105,7 @@ impl TraceWriter {
         writer.row.push(b'\n');
         if let Err(e) = writer.write_row() {
             // Nothing ran: leave nothing behind.
-            let _ = std::fs::remove_file(&writer.partial);
+            let _ = std::fs::remove_file(writer.partial.path());
             return Err(e);
         }
         Ok(writer)
@@ -154,7 +154,7 @@ impl TraceWriter {
     fn io_error(&self, source: std::io::Error) -> Error {
         Error::Io {
             action: "write the trace",
-            path: self.partial.clone(),
+            path: self.partial.path().to_owned(),
             source,
         }
     }
@@ -162,7 +162,7 @@ impl TraceWriter {
     #[cold]
     fn mismatch(&self, r: &SubstepRecord) -> Error {
         Error::Incompatible {
-            element: format!("the trace {}", self.partial.display()),
+            element: format!("the trace {}", self.partial.path().display()),
             reason: format!(
                 "its header has nq, nv, nu = {:?} and commanded dofs {:?}, but the record has {:?} and {:?}",
                 self.shape,
@@ -192,7 +192,7 @@ impl TraceWriter {
             let error = self.io_error(e);
             return Err((error, self.abandon()));
         }
-        match put_in_place(&self.partial, &self.path, self.existing) {
+        match self.partial.put_in_place(&self.path, self.existing) {
             Ok(()) => Ok(self.path),
             Err(error) => Err((error, self.abandon())),
         }
@@ -207,12 +207,13 @@ impl TraceWriter {
         let (file, _unwritten) = self.out.into_parts();
         let mut rows = self.rows;
         if self.failed || flushed.is_err() {
-            let _ = cut_to_row_boundary(&file, &self.partial, self.complete);
-            rows = count_lines(&self.partial).map_or(0, |n| n.saturating_sub(1));
+            let _ = cut_to_row_boundary(&file, self.partial.path(), self.complete);
+            rows = count_lines(self.partial.path()).map_or(0, |n| n.saturating_sub(1));
         }
-        let exists = std::fs::symlink_metadata(&self.partial).is_ok_and(|m| m.is_file());
+        let path = self.partial.path().to_owned();
+        let exists = std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_file());
         PartialTrace {
-            path: self.partial,
+            path,
             rows: if exists { rows } else { 0 },
             exists,
         }
