@@ -24,6 +24,17 @@ typedef struct {
  * mjv_updateScene warns (it does not fail) when a model needs more. */
 #define MJCG_MAX_GEOM 10000
 
+/* Ceilings on the model's <visual><quality> settings, applied to the copy
+ * mjr_makeContext is given: finer tessellation than this adds nothing a
+ * frame of at most MAX_SIDE pixels can show, and MuJoCo allocates what is
+ * asked without a limit (numslices = numstacks = 100000 grows the process
+ * by gigabytes inside the GL driver). */
+#define MJCG_MAX_TESSELLATION 512
+#define MJCG_MAX_OFFSAMPLES 16
+#define MJCG_MAX_SHADOWSIZE 8192
+
+static int at_most(int value, int ceiling) { return value > ceiling ? ceiling : value; }
+
 typedef struct {
   const mjModel* m;
   int width, height;
@@ -37,12 +48,18 @@ static void do_make(void* p) {
   mjv_makeScene(c->m, &r->scene, MJCG_MAX_GEOM);
   /* mjr_makeContext sizes the offscreen buffer from vis.global.offwidth and
    * offheight. The model is shared and never written, so it is given a
-   * copy of the model's top-level struct with the requested size: the copy
+   * copy of the model's top-level struct with the requested size (and its
+   * quality settings kept within the ceilings above): the copy
    * points at the same arrays, which mjr_makeContext only reads, and keeps
    * no pointer to it. */
   mjModel sized = *c->m;
   sized.vis.global.offwidth = c->width;
   sized.vis.global.offheight = c->height;
+  sized.vis.quality.numslices = at_most(sized.vis.quality.numslices, MJCG_MAX_TESSELLATION);
+  sized.vis.quality.numstacks = at_most(sized.vis.quality.numstacks, MJCG_MAX_TESSELLATION);
+  sized.vis.quality.numquads = at_most(sized.vis.quality.numquads, MJCG_MAX_TESSELLATION);
+  sized.vis.quality.offsamples = at_most(sized.vis.quality.offsamples, MJCG_MAX_OFFSAMPLES);
+  sized.vis.quality.shadowsize = at_most(sized.vis.quality.shadowsize, MJCG_MAX_SHADOWSIZE);
   mjr_makeContext(&sized, &r->context, mjFONTSCALE_100);
   mjr_setBuffer(mjFB_OFFSCREEN, &r->context);
   if (r->context.currentBuffer != mjFB_OFFSCREEN) {

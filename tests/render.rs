@@ -1240,3 +1240,36 @@ fn renderers_on_two_threads_at_once_both_work() -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// A lit sphere in front of the box scene's camera, with `quality` as the
+/// model's `<visual><quality>` attributes.
+fn sphere_xml(quality: &str) -> String {
+    format!(
+        r#"<mujoco><visual><quality {quality}/></visual>
+  <worldbody><light pos="0 -1 1" dir="0 1 -1"/>
+    <camera name="front" pos="0 -1 0" xyaxes="1 0 0 0 0 1"/>
+    <geom type="sphere" size="0.3" rgba="0.2 0.6 0.9 1"/></worldbody></mujoco>"#
+    )
+}
+
+/// Tessellation finer than a frame can show is capped before MuJoCo
+/// allocates it (without the cap, 100000 x 100000 slices and stacks grow
+/// the process by gigabytes inside the GL driver and crash it under a
+/// memory limit): the frame is the one at the cap.
+#[test]
+fn quality_settings_beyond_what_a_frame_shows_are_capped() -> anyhow::Result<()> {
+    let frame = |quality: &str| -> anyhow::Result<Frame> {
+        let mut sim = MjSim::from_xml_str(&sphere_xml(quality))?;
+        sim.forward()?;
+        let mut renderer = Renderer::new(sim.model(), 64, 48)?;
+        Ok(renderer
+            .render(&sim, &Camera::Model("front".into()))?
+            .clone())
+    };
+    let huge = frame(r#"numslices="100000" numstacks="100000" numquads="100000""#)?;
+    let capped = frame(r#"numslices="512" numstacks="512" numquads="512""#)?;
+    let coarse = frame(r#"numslices="3" numstacks="2""#)?;
+    assert_eq!(huge, capped);
+    assert_ne!(huge, coarse, "the quality settings do reach the frame");
+    Ok(())
+}

@@ -203,6 +203,12 @@ pub struct Renderer {
 impl Renderer {
     /// A renderer of `width` x `height` frames for `model`.
     ///
+    /// The model's `<visual><quality>` settings are used up to ceilings
+    /// beyond which a frame shows nothing more and MuJoCo would allocate
+    /// without bound: `numslices`, `numstacks` and `numquads` at most 512,
+    /// `offsamples` at most 16, `shadowsize` at most 8192. The model itself
+    /// is not changed.
+    ///
     /// Errors: [`Error::FrameSize`] for a side of 0 or over [`MAX_SIDE`]
     /// (or over what OpenGL allows here), [`Error::RenderUnavailable`]
     /// when the machine has no EGL or OpenGL (the message names the Debian
