@@ -10,7 +10,8 @@
 //!
 //! ```
 //! use mjcontrol::batch::Batch;
-//! use mjcontrol::config::{ControllerConfig, ControllerKind};
+//! use mjcontrol::config::ControllerConfig;
+//! use mjcontrol::controllers::JointVelocityConfig;
 //! use mjcontrol::MjModel;
 //!
 //! let model = MjModel::from_xml_path("assets/arm7.xml")?;
@@ -20,7 +21,7 @@
 //!     .envs(4)
 //!     .keyframe("home")
 //!     .vary_config(|i, config| {
-//!         if let ControllerKind::JointVelocity(arm) = &mut config.parts[0].controller {
+//!         if let Some(arm) = config.parts[0].settings_mut::<JointVelocityConfig>() {
 //!             arm.kp = (1.0 + i as f64).into();
 //!         }
 //!     })

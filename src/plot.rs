@@ -30,8 +30,8 @@ use plotters::coord::Shift;
 use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::*;
 
-use crate::config::{ControllerConfig, ControllerKind, Drives};
-use crate::controllers::JointSet;
+use crate::config::ControllerConfig;
+use crate::controllers::MobileBaseConfig;
 use crate::error::{Error, Result};
 use crate::sim::{MjModel, MjSim};
 use crate::trace::{create_partial, Existing, Trace, TraceReader, TraceRow};
@@ -255,8 +255,7 @@ impl TracePlotter {
             (Some(config), Some(sim)) => {
                 let mut rest: Vec<usize> = (0..nu).collect();
                 for part in &config.parts {
-                    let actuators = part_actuators(sim, part.drives.as_ref())
-                        .map_err(|e| e.in_part(&part.name))?;
+                    let actuators = part.build(sim)?.actuators().to_vec();
                     rest.retain(|a| !actuators.contains(a));
                     layout.push(controls(format!("{}: controls", part.name), &actuators));
                 }
@@ -271,9 +270,9 @@ impl TracePlotter {
         }
 
         let base_site = config.and_then(|config| {
-            config.parts.iter().find_map(|p| match &p.controller {
-                ControllerKind::MobileBase(c) => Some(c.center_site_name()),
-                _ => None,
+            config.parts.iter().find_map(|p| {
+                p.settings::<MobileBaseConfig>()
+                    .map(MobileBaseConfig::center_site_name)
             })
         });
         let base = match (base_site, sim) {
@@ -369,16 +368,6 @@ impl TracePlotter {
         }
         Ok(panels)
     }
-}
-
-/// The actuators a part's config drives, resolved by name.
-fn part_actuators(sim: &MjSim, drives: Option<&Drives>) -> Result<Vec<usize>> {
-    let joints = match drives {
-        None => return Ok(Vec::new()),
-        Some(Drives::Joints(names)) => JointSet::from_joint_names(sim, names)?,
-        Some(Drives::Actuators(names)) => JointSet::from_actuator_names(sim, names)?,
-    };
-    Ok(joints.actuators().to_vec())
 }
 
 /// Whether a value can reach the plotting library.

@@ -8,7 +8,8 @@
 use std::sync::Arc;
 
 use mjcontrol::batch::{Batch, BatchError};
-use mjcontrol::config::{ControllerConfig, ControllerKind};
+use mjcontrol::config::ControllerConfig;
+use mjcontrol::controllers::JointVelocityConfig;
 use mjcontrol::sim::{MjModel, MjSim};
 use mjcontrol::Error;
 
@@ -28,9 +29,9 @@ fn kp(i: usize) -> f64 {
 }
 
 fn set_kp(i: usize, config: &mut ControllerConfig) {
-    match &mut config.parts[0].controller {
-        ControllerKind::JointVelocity(arm) => arm.kp = kp(i).into(),
-        other => panic!("not an arm: {other:?}"),
+    match config.parts[0].settings_mut::<JointVelocityConfig>() {
+        Some(arm) => arm.kp = kp(i).into(),
+        None => panic!("not an arm: {:?}", config.parts[0]),
     }
 }
 
@@ -344,7 +345,7 @@ fn builder_errors_name_what_is_wrong() {
         .envs(3)
         .vary_config(|i, c| {
             if i == 2 {
-                if let ControllerKind::JointVelocity(arm) = &mut c.parts[0].controller {
+                if let Some(arm) = c.parts[0].settings_mut::<JointVelocityConfig>() {
                     arm.kp = (-1.0).into();
                 }
             }

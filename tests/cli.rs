@@ -973,7 +973,11 @@ fn a_second_run_on_the_same_output_stops_and_the_first_finishes_whole() {
     }
     // The first run holds still while the second tries (with and without
     // --force) and while a plot of the same name is tried.
-    assert!(Command::new("kill").args(["-STOP", &pid]).status().unwrap().success());
+    assert!(Command::new("kill")
+        .args(["-STOP", &pid])
+        .status()
+        .unwrap()
+        .success());
     let before = std::fs::metadata(&partial).unwrap().len();
     for extra in [&[][..], &["--force"][..]] {
         let out = replay_arm(&actions, &trace, extra);
@@ -987,7 +991,11 @@ fn a_second_run_on_the_same_output_stops_and_the_first_finishes_whole() {
     }
     assert_eq!(std::fs::metadata(&partial).unwrap().len(), before);
     assert!(!trace.exists());
-    assert!(Command::new("kill").args(["-CONT", &pid]).status().unwrap().success());
+    assert!(Command::new("kill")
+        .args(["-CONT", &pid])
+        .status()
+        .unwrap()
+        .success());
     let out = first.wait_with_output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(Trace::read(&trace).unwrap().rows.len(), steps * 25);
@@ -1326,7 +1334,14 @@ fn a_worker_thread_that_cannot_start_is_an_error_not_a_panic() {
     let out = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
         .args(["rollout", "--model", &format!("{ASSETS}/arm7.xml")])
         .args(["--config", &format!("{ASSETS}/configs/arm.json")])
-        .args(["--actions", s(&episodes), "--out", s(&out_dir), "--threads", "2"])
+        .args([
+            "--actions",
+            s(&episodes),
+            "--out",
+            s(&out_dir),
+            "--threads",
+            "2",
+        ])
         .env("RUST_MIN_STACK", "100000000000000")
         .output()
         .unwrap();
@@ -1334,7 +1349,8 @@ fn a_worker_thread_that_cannot_start_is_an_error_not_a_panic() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.starts_with("error: cannot start worker thread 1 of 2") && err.contains("no episode ran"),
+        err.starts_with("error: cannot start worker thread 1 of 2")
+            && err.contains("no episode ran"),
         "{err}"
     );
     assert!(traces_in(&out_dir).is_empty());

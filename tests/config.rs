@@ -2,8 +2,10 @@
 
 mod common;
 
-use mjcontrol::config::{ControllerConfig, ControllerKind, Drives};
-use mjcontrol::controllers::{BaseFrame, ImpedanceMode, Interpolation, JointVelocityConfig};
+use mjcontrol::config::{ControllerConfig, Drives};
+use mjcontrol::controllers::{
+    BaseFrame, ImpedanceMode, Interpolation, JointVelocityConfig, MobileBaseConfig,
+};
 use mjcontrol::sim::MjSim;
 use mjcontrol::Error;
 
@@ -54,8 +56,8 @@ fn robosuites_own_joint_velocity_json_parses() {
     assert_eq!(part.name, "right");
     assert_eq!(part.drives, None);
     assert_eq!(
-        part.controller,
-        ControllerKind::JointVelocity(JointVelocityConfig::robosuite_default_json())
+        part.settings::<JointVelocityConfig>(),
+        Some(&JointVelocityConfig::robosuite_default_json())
     );
 }
 
@@ -99,7 +101,7 @@ fn every_shipped_config_round_trips_and_builds_on_its_model() {
         assert_eq!(got, expected, "{file}");
     }
     let legacy = ControllerConfig::from_path(format!("{ASSETS}/configs/legacy_base.json")).unwrap();
-    let ControllerKind::MobileBase(c) = &legacy.parts[0].controller else {
+    let Some(c) = legacy.parts[0].settings::<MobileBaseConfig>() else {
         panic!("{legacy:?}")
     };
     assert_eq!(c.frame, BaseFrame::Legacy);
@@ -289,11 +291,11 @@ fn null_means_the_default() {
     .unwrap();
     assert_eq!(config.parts[0].drives, None);
     assert_eq!(
-        config.parts[0].controller,
-        ControllerKind::JointVelocity(JointVelocityConfig::default())
+        config.parts[0].settings::<JointVelocityConfig>(),
+        Some(&JointVelocityConfig::default())
     );
     let config = parse(r#"{"type": "JOINT_VELOCITY", "interpolation": "linear"}"#).unwrap();
-    let ControllerKind::JointVelocity(c) = &config.parts[0].controller else {
+    let Some(c) = config.parts[0].settings::<JointVelocityConfig>() else {
         panic!()
     };
     assert_eq!(c.interpolation, Some(Interpolation::Linear));
@@ -304,9 +306,9 @@ fn joint_velocity_legacy_is_the_legacy_base_frame() {
     let frame = |text: &str| {
         let config = parse(text).unwrap();
         let part = config.part("base").expect("a base part");
-        match &part.controller {
-            ControllerKind::MobileBase(c) => c.frame,
-            other => panic!("{other:?}"),
+        match part.settings::<MobileBaseConfig>() {
+            Some(c) => c.frame,
+            None => panic!("{part:?}"),
         }
     };
     assert_eq!(
@@ -364,8 +366,8 @@ fn keys_robosuite_ignores_are_accepted() {
     )
     .unwrap();
     assert_eq!(
-        config.parts[0].controller,
-        ControllerKind::JointVelocity(JointVelocityConfig::default())
+        config.parts[0].settings::<JointVelocityConfig>(),
+        Some(&JointVelocityConfig::default())
     );
     let config = parse(
         r#"{"body_parts": {"base": {"type": "JOINT_VELOCITY", "velocity_limits": [-1, 1],
@@ -374,10 +376,7 @@ fn keys_robosuite_ignores_are_accepted() {
           "composite_controller_specific_configs": {}}"#,
     )
     .unwrap();
-    assert!(matches!(
-        config.parts[0].controller,
-        ControllerKind::MobileBase(_)
-    ));
+    assert!(config.parts[0].settings::<MobileBaseConfig>().is_some());
     // Ignored, but still well-formed: a misspelt value is not hidden.
     let (path, _) = json_error(
         r#"{"body_parts": {"base": {"type": "JOINT_VELOCITY", "interpolation": "cubic"}}}"#,
@@ -439,7 +438,7 @@ fn base_settings_are_read() {
         part.drives,
         Some(Drives::Actuators(vec!["a".into(), "b".into(), "c".into()]))
     );
-    let ControllerKind::MobileBase(c) = &part.controller else {
+    let Some(c) = part.settings::<MobileBaseConfig>() else {
         panic!()
     };
     assert_eq!(c.impedance_mode, ImpedanceMode::Variable);

@@ -589,11 +589,7 @@ impl Setup {
     /// fresh sim: an error that every episode would meet (a bad model,
     /// config, keyframe, start state or rate) is found here, before any
     /// trace is created.
-    fn load(
-        model: &Path,
-        config: &Path,
-        start: &StartArgs,
-    ) -> Result<Setup> {
+    fn load(model: &Path, config: &Path, start: &StartArgs) -> Result<Setup> {
         let mut setup = Setup {
             model: Arc::new(MjModel::from_xml_path(model)?),
             config: ControllerConfig::from_path(config)?,
@@ -698,11 +694,7 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
         let suspects = inputs.suspects(&job.trace);
         check_cli_output(&job.trace, existing(args.force), suspects.iter().copied())?;
     }
-    let setup = Setup::load(
-        &args.model,
-        &args.config,
-        &args.start,
-    )?;
+    let setup = Setup::load(&args.model, &args.config, &args.start)?;
     std::fs::create_dir_all(&args.dir)
         .with_context(|| format!("cannot create the directory {}", args.dir.display()))?;
     let signals = Signals::catch()?;

@@ -3,6 +3,7 @@
 use super::{
     clip, ActionScaler, Controller, JointSet, LinearInterpolator, Pid, PidGains, ScalarOrList,
 };
+use crate::config::{ControllerSettings, PartConfig, JOINT_PARTS};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
 
@@ -370,6 +371,21 @@ impl JointVelocityController {
     /// Whether `qfrc_bias` is added to the torques.
     pub fn uses_torque_compensation(&self) -> bool {
         self.use_torque_compensation
+    }
+}
+
+/// `JOINT_VELOCITY` on an arm, the torso or the head.
+impl ControllerSettings for JointVelocityConfig {
+    const TYPES: &'static [&'static str] = &["JOINT_VELOCITY"];
+    const PARTS: &'static [&'static str] = JOINT_PARTS;
+
+    fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
+        let joints = part.joint_set(sim)?;
+        Ok(Box::new(JointVelocityController::with_joints(
+            sim,
+            joints,
+            self.clone(),
+        )?))
     }
 }
 

@@ -4,6 +4,7 @@
 use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
 
 use super::{clip, ActionScaler, Controller, JointSet, ScalarOrList};
+use crate::config::{ControllerSettings, PartConfig};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
 
@@ -449,6 +450,31 @@ impl MobileBaseJointVelocityController {
     /// The (unused, faithfully) position limits.
     pub fn qpos_limits(&self) -> Option<(&[f64], &[f64])> {
         self.qpos_limits.as_ref().map(|(lo, hi)| (&lo[..], &hi[..]))
+    }
+}
+
+/// `JOINT_VELOCITY` (standard frame) or `JOINT_VELOCITY_LEGACY` (Legacy
+/// frame) on the base.
+impl ControllerSettings for MobileBaseConfig {
+    const TYPES: &'static [&'static str] = &["JOINT_VELOCITY", "JOINT_VELOCITY_LEGACY"];
+    const PARTS: &'static [&'static str] = &["base"];
+
+    fn for_type(self, type_name: &str) -> Self {
+        let frame = if type_name == BaseFrame::Legacy.type_name() {
+            BaseFrame::Legacy
+        } else {
+            BaseFrame::Standard
+        };
+        MobileBaseConfig { frame, ..self }
+    }
+
+    fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
+        let joints = part.joint_set(sim)?;
+        Ok(Box::new(MobileBaseJointVelocityController::with_joints(
+            sim,
+            joints,
+            self.clone(),
+        )?))
     }
 }
 

@@ -244,7 +244,10 @@ impl MjSim {
         // SAFETY: `data` is valid and exclusively borrowed through &mut self.
         let d = unsafe { self.data.as_mut() };
         let allow_dropped = self.allow_dropped_contacts;
-        match self.warnings.collect(&mut d.warning, printed, time, allow_dropped) {
+        match self
+            .warnings
+            .collect(&mut d.warning, printed, time, allow_dropped)
+        {
             None => Ok(()),
             Some((kind, info)) => {
                 let warning = WarningLog::describe(kind, info);

@@ -1,0 +1,532 @@
+//! robosuite-format controller configs (JSON) -> validated typed configs,
+//! and the factory that builds the controllers for a model.
+//!
+//! Two file shapes are read:
+//! - a **part** config, robosuite's `controllers/config/default/parts/*.json`:
+//!   `{"type": "JOINT_VELOCITY", "kp": 3.0, ...}` (taken as part `right`, or
+//!   `base` for `JOINT_VELOCITY_LEGACY`);
+//! - a **composite** config, robosuite's composite controller config:
+//!   `{"type": "BASIC", "body_parts": {"right": {...}, "base": {...}}}`, with
+//!   robosuite's `"arms": {"right": .., "left": ..}` grouping accepted too.
+//!
+//! A part's `"type"` selects a controller type of the [`Registry`]
+//! (robosuite's `controller_factory`; [`Registry::robosuite`] lists the
+//! built-in ones, and your own can be [registered](Registry::register)),
+//! and its settings are the fields of that type's settings struct, read by
+//! serde ([`ControllerSettings`]): e.g.
+//! [`JointVelocityConfig`](crate::controllers::JointVelocityConfig) for
+//! `JOINT_VELOCITY` on right/left/torso/head,
+//! [`MobileBaseConfig`](crate::controllers::MobileBaseConfig) for
+//! `JOINT_VELOCITY` (standard frame) or `JOINT_VELOCITY_LEGACY` (Legacy
+//! frame) on the base. A missing key, or `null`, takes the default.
+//!
+//! Additions robosuite takes from its robot models instead: each part names
+//! what it drives, `"joints": [..]` or `"actuators": [..]`; a base may name
+//! its `"center_site"` (default `naming_prefix + "center"`); a top-level
+//! `"body_part_ordering": [..]` sets the action layout (default: file order).
+//!
+//! Keys robosuite itself ignores for a part (gains of other controller types,
+//! IK settings, the other types' settings, ...) are accepted; the built-in
+//! types' settings among them must still be well-formed. Any other key is an error that
+//! names it, the file and the valid keys, with a suggestion for a likely
+//! misspelling; so is a key given twice in one object.
+//!
+//! Reading checks the document's shape and types; the values (a negative
+//! `kp`, `input_min > input_max`, list lengths against the joints) are
+//! checked by the controllers' constructors, which
+//! [`ControllerConfig::build`] runs, and which check configs built in code
+//! alike.
+
+mod json;
+mod registry;
+
+pub use registry::{ControllerSettings, Registry, ARM_PARTS, GRIPPER_PARTS, JOINT_PARTS};
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+use json::{check_keys, fields_of, json_object, read_document, At};
+use registry::AnySettings;
+
+use crate::control_loop::ControlLoop;
+use crate::controllers::{Controller, JointSet};
+use crate::error::{Error, Result};
+use crate::sim::MjSim;
+
+/// Keys of robosuite's controller vocabulary that this crate's controllers
+/// do not use; robosuite's controllers ignore them too (`**kwargs`).
+const ROBOSUITE_IGNORED: &[&str] = &[
+    "kd",
+    "kv",
+    "input_type",
+    "input_ref_frame",
+    "position_limits",
+    "orientation_limits",
+    "uncouple_pos_ori",
+    "use_action_scaling",
+    "ref_name",
+    "max_dq",
+    "torque_limits",
+    "verbose",
+    "lite_physics",
+    "part_name",
+    "actuation_part_names",
+    "nullspace_joint_weights",
+    "use_joint_angle_action_input",
+    "ik_pseudo_inverse_damping",
+    "ik_integration_dt",
+    "ik_input_rotation_repr",
+    "ik_input_type",
+    "ik_max_dq",
+    "ik_max_dq_torso",
+    "ik_input_ref_frame",
+    "ik_posture_weights",
+    "ik_hand_pos_cost",
+    "ik_hand_ori_cost",
+    "ik_verbose",
+    "ik_pos_limit",
+    "ik_ori_limit",
+    "control_delta",
+    "damping",
+];
+/// The settings of [`MobileBaseConfig`] that robosuite's files do not have
+/// (its robot models give them): an error on a part other than the base,
+/// where the rest of the base's settings are ignored.
+const BASE_ONLY_KEYS: &[&str] = &["naming_prefix", "center_site"];
+/// robosuite's top-level composite keys that this crate ignores.
+const COMPOSITE_IGNORED: &[&str] = &["composite_controller_specific_configs"];
+/// Composite types whose body parts this crate can run.
+const COMPOSITE_TYPES: &[&str] = &["BASIC", "HYBRID_MOBILE_BASE"];
+
+/// What a part drives: joints or actuators (the other is derived through the
+/// actuators' joint transmissions). robosuite takes these from the robot
+/// model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Drives {
+    /// `"joints": [..]`
+    Joints(Vec<String>),
+    /// `"actuators": [..]`
+    Actuators(Vec<String>),
+}
+
+/// One body part: robosuite's part name, what it drives, its controller
+/// type and settings (an entry of robosuite's `body_parts`).
+#[derive(Debug, Clone)]
+pub struct PartConfig {
+    /// `right`, `left`, `torso`, `head`, `base`, or a gripper
+    /// (`right_gripper`, `left_gripper`).
+    pub name: String,
+    /// robosuite's controller type, e.g. `JOINT_VELOCITY`.
+    pub type_name: String,
+    /// The joints or actuators; required to build, optional to parse
+    /// (robosuite's own files do not have them).
+    pub drives: Option<Drives>,
+    settings: Box<dyn AnySettings>,
+}
+
+impl PartialEq for PartConfig {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name
+            && self.type_name == other.type_name
+            && self.drives == other.drives
+            && self.settings.eq_dyn(other.settings.as_ref())
+    }
+}
+
+impl PartConfig {
+    /// A part of controller type `type_name` with `settings`; the type must
+    /// be one of the settings' [`TYPES`](ControllerSettings::TYPES).
+    pub fn new<S: ControllerSettings>(
+        name: impl Into<String>,
+        type_name: &str,
+        drives: Option<Drives>,
+        settings: S,
+    ) -> Result<PartConfig> {
+        if !S::TYPES.contains(&type_name) {
+            return Err(Error::Config {
+                field: "type".to_owned(),
+                reason: format!(
+                    "{type_name:?} is not a type of these settings; they are: {}",
+                    S::TYPES.join(", ")
+                ),
+            });
+        }
+        Ok(PartConfig {
+            name: name.into(),
+            type_name: type_name.to_owned(),
+            drives,
+            settings: Box::new(settings.for_type(type_name)),
+        })
+    }
+
+    /// The settings, if they are an `S`, e.g.
+    /// `part.settings::<JointVelocityConfig>()`.
+    pub fn settings<S: ControllerSettings>(&self) -> Option<&S> {
+        self.settings.as_any().downcast_ref()
+    }
+
+    /// The settings to change, if they are an `S`.
+    pub fn settings_mut<S: ControllerSettings>(&mut self) -> Option<&mut S> {
+        self.settings.as_any_mut().downcast_mut()
+    }
+
+    /// The joints (and their actuators) the part drives, resolved in
+    /// `sim`'s model from [`drives`](Self::drives).
+    pub fn joint_set(&self, sim: &MjSim) -> Result<JointSet> {
+        match &self.drives {
+            None => Err(Error::Config {
+                field: "joints".to_owned(),
+                reason:
+                    "name the MJCF elements it drives with \"joints\": [..] or \"actuators\": [..]"
+                        .to_owned(),
+            }),
+            Some(Drives::Joints(names)) => JointSet::from_joint_names(sim, names),
+            Some(Drives::Actuators(names)) => JointSet::from_actuator_names(sim, names),
+        }
+    }
+
+    /// Builds the part's controller for `sim`'s model (robosuite's
+    /// `controller_factory`); an error names the part.
+    pub fn build(&self, sim: &MjSim) -> Result<Box<dyn Controller>> {
+        self.settings
+            .build(sim, self)
+            .map_err(|e| e.in_part(&self.name))
+    }
+}
+
+/// A whole controller configuration: the parts, in action order (robosuite's
+/// composite controller config).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerConfig {
+    /// The parts in the order their actions are concatenated.
+    pub parts: Vec<PartConfig>,
+}
+
+/// The keys of a part that are not controller settings.
+#[derive(Serialize, Deserialize)]
+struct PartHead {
+    /// robosuite's controller type.
+    #[serde(rename = "type")]
+    ty: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    joints: Option<Vec<String>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    actuators: Option<Vec<String>>,
+}
+
+/// The top level of a composite config.
+#[derive(Serialize, Deserialize)]
+struct Composite {
+    /// robosuite's composite controller type.
+    #[serde(rename = "type")]
+    ty: Option<String>,
+    body_parts: Map<String, Value>,
+    body_part_ordering: Option<Vec<String>>,
+}
+
+/// The part called `name` in `value`, and the gripper nested in it
+/// (robosuite's `"gripper"` entry of an arm: part `<name>_gripper`).
+fn parse_part(
+    registry: &Registry,
+    at: &At,
+    name: &str,
+    value: &Value,
+) -> Result<(PartConfig, Option<PartConfig>)> {
+    let supported = || registry.supported();
+    let object = at.object(value)?;
+    let head: PartHead = at.read(value)?;
+    let Some(ty) = head.ty.as_deref() else {
+        return Err(at.error(format!(
+            "the part has no \"type\"; supported: {}",
+            supported()
+        )));
+    };
+    let fields = registry.fields(name, ty);
+    let Some(settings) = registry.read(at, name, ty, object) else {
+        let reason = if registry.knows_part(name) {
+            format!(
+                "type {ty:?} is not supported for part {name:?}; supported: {}",
+                supported()
+            )
+        } else {
+            format!(
+                "unknown part {name:?}; the parts are {}; supported: {}",
+                registry.parts().join(", "),
+                supported()
+            )
+        };
+        return Err(at.child("type").error(reason));
+    };
+    let gripper_part = format!("{name}_gripper");
+    let gripper = match object.get("gripper") {
+        None | Some(Value::Null) => None,
+        Some(_) if !registry.knows_part(&gripper_part) => {
+            return Err(at.child("gripper").error(format!(
+                "no controller type (robosuite's GRIP) drives part {gripper_part:?} here; \
+                 remove the \"gripper\" entry; supported: {}",
+                supported()
+            )))
+        }
+        Some(value) => {
+            let (gripper, _) = parse_part(registry, &at.child("gripper"), &gripper_part, value)?;
+            Some(gripper)
+        }
+    };
+    if let Some(key) = BASE_ONLY_KEYS
+        .iter()
+        .find(|k| object.contains_key(**k) && !fields.contains(*k))
+    {
+        return Err(at.child(key).error("applies to the base only"));
+    }
+    let mut ours = [fields_of::<PartHead>(), fields].concat();
+    if gripper.is_some() {
+        ours.push("gripper");
+    }
+    // robosuite's vocabulary, including the other types' keys.
+    let others = registry.other_fields(name, ty);
+    let ignored = |key: &str| ROBOSUITE_IGNORED.contains(&key) || others.contains(&key);
+    check_keys(at, object, &ours, ignored, &format!("a {ty} part"))?;
+    let settings = settings?;
+    registry.check_others(at, name, ty, object)?;
+
+    let drives = match (head.joints, head.actuators) {
+        (Some(_), Some(_)) => return Err(at.error("give \"joints\" or \"actuators\", not both")),
+        (joints, None) => at.child("joints").names(joints)?.map(Drives::Joints),
+        (None, actuators) => at
+            .child("actuators")
+            .names(actuators)?
+            .map(Drives::Actuators),
+    };
+    let part = PartConfig {
+        name: name.to_owned(),
+        type_name: ty.to_owned(),
+        drives,
+        settings,
+    };
+    Ok((part, gripper))
+}
+
+impl ControllerConfig {
+    /// Reads a part or composite config file (robosuite's
+    /// `load_composite_controller_config` / `load_part_controller_config`).
+    pub fn from_path(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            action: "read the config",
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_json_str(&text, &path.display().to_string())
+    }
+
+    /// [`from_path`](Self::from_path), with the controller types of
+    /// `registry` (e.g. with your own registered).
+    pub fn from_path_with(path: impl AsRef<Path>, registry: &Registry) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            action: "read the config",
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_json_str_with(&text, &path.display().to_string(), registry)
+    }
+
+    /// Parses a part or composite config; `origin` names it in errors.
+    pub fn from_json_str(text: &str, origin: &str) -> Result<Self> {
+        Self::from_json_str_with(text, origin, &Registry::robosuite())
+    }
+
+    /// [`from_json_str`](Self::from_json_str), with the controller types of
+    /// `registry`.
+    pub fn from_json_str_with(text: &str, origin: &str, registry: &Registry) -> Result<Self> {
+        let root = read_document(text, origin)?;
+        let at = At {
+            origin,
+            path: String::new(),
+        };
+        let object = at.object(&root)?;
+        if !object.contains_key("body_parts") {
+            // A lone part config, as robosuite's parts/*.json.
+            // It is the right arm's, or the first part that takes its type
+            // (the base's for JOINT_VELOCITY_LEGACY).
+            let head: PartHead = at.read(&root)?;
+            let name = head
+                .ty
+                .as_deref()
+                .and_then(|ty| registry.part_for(ty))
+                .unwrap_or("right");
+            let (part, gripper) = parse_part(registry, &at, name, &root)?;
+            return Ok(ControllerConfig {
+                parts: std::iter::once(part).chain(gripper).collect(),
+            });
+        }
+        check_keys(
+            &at,
+            object,
+            fields_of::<Composite>(),
+            |key| COMPOSITE_IGNORED.contains(&key),
+            "a composite config",
+        )?;
+        let body = at.child("body_parts");
+        body.object(&object["body_parts"])?;
+        let composite: Composite = at.read(&root)?;
+        if let Some(t) = &composite.ty {
+            if !COMPOSITE_TYPES.contains(&t.as_str()) {
+                return Err(at.child("type").error(format!(
+                    "composite type {t:?} is not supported; use one of: {}",
+                    COMPOSITE_TYPES.join(", ")
+                )));
+            }
+        }
+        let mut parts = Vec::new();
+        let mut add = |at: &At, name: &str, value: &Value| -> Result<()> {
+            let (part, gripper) = parse_part(registry, at, name, value)?;
+            parts.push(part);
+            parts.extend(gripper);
+            Ok(())
+        };
+        for (name, value) in &composite.body_parts {
+            if name == "arms" {
+                let arms = body.child("arms");
+                for (arm, value) in arms.object(value)? {
+                    add(&arms.child(arm), arm, value)?;
+                }
+            } else {
+                add(&body.child(name), name, value)?;
+            }
+        }
+        if parts.is_empty() {
+            return Err(body.error("no body parts"));
+        }
+        let at = at.child("body_part_ordering");
+        if let Some(order) = at.names(composite.body_part_ordering)? {
+            let listed: Vec<String> = parts.iter().map(|p| p.name.clone()).collect();
+            let mut ordered = Vec::with_capacity(parts.len());
+            for name in &order {
+                let i = parts.iter().position(|p| &p.name == name).ok_or_else(|| {
+                    at.error(format!(
+                        "{name:?} is not a body part (or is listed twice); the parts are: {}",
+                        listed.join(", ")
+                    ))
+                })?;
+                ordered.push(parts.remove(i));
+            }
+            if !parts.is_empty() {
+                let missing: Vec<&str> = parts.iter().map(|p| p.name.as_str()).collect();
+                return Err(at.error(format!("does not list {}", missing.join(", "))));
+            }
+            parts = ordered;
+        }
+        Ok(ControllerConfig { parts })
+    }
+
+    /// The config as a composite JSON document that reads back identically.
+    pub fn to_json(&self) -> Value {
+        let composite = Composite {
+            ty: Some("BASIC".to_owned()),
+            body_parts: self
+                .parts
+                .iter()
+                .map(|part| (part.name.clone(), Value::Object(part_json(part))))
+                .collect(),
+            body_part_ordering: Some(self.parts.iter().map(|p| p.name.clone()).collect()),
+        };
+        Value::Object(json_object(&composite))
+    }
+
+    /// The part called `name`.
+    pub fn part(&self, name: &str) -> Option<&PartConfig> {
+        self.parts.iter().find(|p| p.name == name)
+    }
+
+    /// The factory (robosuite's `controller_factory`): builds each part's
+    /// controller for `sim`'s model, in action order.
+    pub fn build(&self, sim: &MjSim) -> Result<Vec<(String, Box<dyn Controller>)>> {
+        self.parts
+            .iter()
+            .map(|part| Ok((part.name.clone(), part.build(sim)?)))
+            .collect()
+    }
+
+    /// The factory and the control loop, at `control_freq` Hz or, when
+    /// `None`, at the parts' common `policy_freq`.
+    pub fn build_loop(&self, sim: &MjSim, control_freq: Option<f64>) -> Result<ControlLoop> {
+        let mut builder = ControlLoop::builder();
+        for (name, controller) in self.build(sim)? {
+            builder = builder.boxed_part(name, controller);
+        }
+        if let Some(hz) = control_freq {
+            builder = builder.control_freq(hz);
+        }
+        builder.build(sim)
+    }
+}
+
+/// One part as a config file gives it: `type`, what it drives, the
+/// settings.
+fn part_json(part: &PartConfig) -> Map<String, Value> {
+    let (joints, actuators) = match &part.drives {
+        Some(Drives::Joints(j)) => (Some(j.clone()), None),
+        Some(Drives::Actuators(a)) => (None, Some(a.clone())),
+        None => (None, None),
+    };
+    let mut object = json_object(&PartHead {
+        ty: Some(part.type_name.clone()),
+        joints,
+        actuators,
+    });
+    object.extend(part.settings.to_json());
+    object
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    use crate::controllers::{JointVelocityConfig, MobileBaseConfig};
+    use json::suggestion;
+
+    #[test]
+    fn the_built_in_types_declare_each_part_and_type_once() {
+        let pairs = Registry::robosuite().pairs();
+        for (i, pair) in pairs.iter().enumerate() {
+            assert!(!pairs[..i].contains(pair), "{pair:?} twice");
+        }
+    }
+
+    #[test]
+    fn field_lists_come_from_the_structs() {
+        let arm = fields_of::<JointVelocityConfig>();
+        let base = fields_of::<MobileBaseConfig>();
+        assert!(
+            arm.contains(&"kp") && arm.contains(&"velocity_limits"),
+            "{arm:?}"
+        );
+        assert!(
+            base.contains(&"impedance_mode") && !base.contains(&"frame"),
+            "{base:?}"
+        );
+        assert_eq!(fields_of::<PartHead>(), ["type", "joints", "actuators"]);
+        // The base-only keys are base settings the arm does not have.
+        for key in BASE_ONLY_KEYS {
+            assert!(base.contains(key) && !arm.contains(key), "{key}");
+        }
+        // A setting is never silently ignored as robosuite's vocabulary.
+        for key in Registry::robosuite().all_fields() {
+            assert!(!ROBOSUITE_IGNORED.contains(&key), "{key}");
+        }
+    }
+
+    #[test]
+    fn suggestions_are_close_misspellings_only() {
+        let keys = ["kp", "policy_freq", "velocity_limits"];
+        assert_eq!(suggestion("kpp", keys.into_iter()), Some("kp"));
+        assert_eq!(
+            suggestion("polcy_freq", keys.into_iter()),
+            Some("policy_freq")
+        );
+        assert_eq!(suggestion("gains", keys.into_iter()), None);
+    }
+}
