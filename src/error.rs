@@ -90,6 +90,14 @@ pub enum Error {
         time: f64,
     },
 
+    /// A long run stopped because its caller asked it to (e.g. a progress
+    /// callback returned [`ControlFlow::Break`](std::ops::ControlFlow)).
+    #[error("stopped on request: {what}")]
+    Stopped {
+        /// What was stopped, and what was kept.
+        what: String,
+    },
+
     /// A name that the model does not have.
     #[error("the model has no {kind} named {name:?}; its {kind}s are: {}", NameList(.available))]
     NotFound {

@@ -1015,6 +1015,150 @@ fn sigint_stops_a_replay_at_a_policy_step() {
 }
 
 #[test]
+fn sighup_stops_a_replay_at_a_policy_step() {
+    interrupt_a_long_replay("HUP", 129);
+}
+
+/// Starts `args` of the binary (through `sh -c` with `shell` before it),
+/// waits until `path` exists, sends `signal` and returns the output.
+fn signal_when_written(shell: &str, args: &[&str], path: &Path, signal: &str) -> Output {
+    let quoted: Vec<String> = args.iter().map(|a| format!("'{a}'")).collect();
+    let script = format!(
+        "{shell} exec '{}' {}",
+        env!("CARGO_BIN_EXE_mjcontrol"),
+        quoted.join(" ")
+    );
+    let child = Command::new("sh")
+        .args(["-c", &script])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::fs::metadata(path).map_or(0, |m| m.len()) == 0 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "{} never appeared",
+            path.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let sent = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status();
+    assert!(sent.unwrap().success());
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn a_signal_the_run_was_started_with_ignored_stays_ignored() {
+    // A background job of a shell starts with SIGINT ignored: Ctrl-C of its
+    // terminal is not for it.
+    let dir = scratch("ignored-int");
+    let actions = dir.join("a.csv");
+    std::fs::write(&actions, "0.3,0,0,-0.2,0,0,0.1\n".repeat(400)).unwrap();
+    let trace = dir.join("t.csv");
+    let (model, config) = (
+        format!("{ASSETS}/arm7.xml"),
+        format!("{ASSETS}/configs/arm.json"),
+    );
+    let args = [
+        "replay",
+        "--model",
+        &model,
+        "--config",
+        &config,
+        "--actions",
+        s(&actions),
+        "--trace",
+        s(&trace),
+    ];
+    let out = signal_when_written("trap '' INT;", &args, &partial_of(&trace), "INT");
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(Trace::read(&trace).unwrap().rows.len(), 400 * 25);
+}
+
+#[test]
+fn a_file_size_limit_is_a_write_error_and_the_rows_stay_whole() {
+    let dir = scratch("fsize");
+    let actions = dir.join("a.csv");
+    std::fs::write(&actions, "0.3,0,0,-0.2,0,0,0.1\n".repeat(400)).unwrap();
+    let trace = dir.join("t.csv");
+    let script = format!(
+        "ulimit -f 64; exec '{}' replay --model '{ASSETS}/arm7.xml' --config '{ASSETS}/configs/arm.json' --actions '{}' --trace '{}'",
+        env!("CARGO_BIN_EXE_mjcontrol"),
+        s(&actions),
+        s(&trace)
+    );
+    let out = Command::new("sh").args(["-c", &script]).output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("too large") && err.contains("t.csv.partial"),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(partial_of(&trace)).unwrap();
+    assert!(text.len() <= 64 * 1024 && text.ends_with('\n'));
+    let kept = Trace::read(&partial_of(&trace)).unwrap();
+    assert!(!kept.rows.is_empty());
+}
+
+#[test]
+fn signals_stop_a_render_and_leave_no_file() {
+    let dir = scratch("render-signal");
+    let actions = dir.join("actions.csv");
+    arm_actions(&actions, 400, 0);
+    let trace = dir.join("trace.csv");
+    assert!(replay_arm(&actions, &trace, &[]).status.success());
+    let model = format!("{ASSETS}/arm7.xml");
+    for (signal, code) in [("INT", 130), ("TERM", 143), ("HUP", 129)] {
+        let gif = dir.join(format!("{signal}.gif"));
+        let args = [
+            "render",
+            "--model",
+            &model,
+            "--trace",
+            s(&trace),
+            "--out",
+            s(&gif),
+            "--fps",
+            "50",
+        ];
+        let out = signal_when_written("", &args, &partial_of(&gif), signal);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(code), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains(&format!("interrupted by SIG{signal}"))
+                && err.contains("no file was written"),
+            "{err}"
+        );
+        assert!(!gif.exists() && !partial_of(&gif).exists());
+    }
+}
+
+#[test]
+fn ctrl_c_during_the_demos_animation_stops_the_demo() {
+    let dir = scratch("demo-signal");
+    let gif = dir.join("mjcontrol-demo.gif");
+    let out = signal_when_written(
+        "",
+        &["demo", "--out-dir", s(&dir)],
+        &partial_of(&gif),
+        "INT",
+    );
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted by SIGINT") && err.contains("no file was written"),
+        "{err}"
+    );
+    assert!(!gif.exists() && !partial_of(&gif).exists());
+    assert!(dir.join("mjcontrol-demo.csv").exists());
+}
+
+#[test]
 fn sigterm_stops_a_replay_at_a_policy_step() {
     interrupt_a_long_replay("TERM", 143);
 }

@@ -10,6 +10,7 @@
 //! earlier run.
 
 use std::f64::consts::PI;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -697,7 +698,7 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
         height: 24,
         ..RenderOptions::default()
     };
-    let no_progress = |_: usize, _: usize| {};
+    let no_progress = |_: usize, _: usize| ControlFlow::Continue(());
     for name in ["a.gif", "a.png"] {
         let out = dir.join(name);
         let err = render_trace(&model, &arm_trace, &out, &small, no_progress).unwrap_err();
@@ -913,7 +914,8 @@ fn render_trace_writes_the_chosen_rows_to_png_and_gif() -> anyhow::Result<()> {
             ..options.clone()
         };
         let summary = render_trace(&model, &trace_path, &out, &options, |d, t| {
-            calls.push((d, t))
+            calls.push((d, t));
+            ControlFlow::Continue(())
         })?;
         assert_eq!(summary.path, out);
         assert_eq!(summary.frames, 1);
@@ -936,10 +938,24 @@ fn render_trace_writes_the_chosen_rows_to_png_and_gif() -> anyhow::Result<()> {
     let out = dir.join("trace.gif");
     let mut calls = Vec::new();
     let summary = render_trace(&model, &trace_path, &out, &options, |d, t| {
-        calls.push((d, t))
+        calls.push((d, t));
+        ControlFlow::Continue(())
     })?;
     let frames = ((last - first) * options.fps + 1e-6).floor() as usize + 1;
     assert!(frames > 2, "{frames}");
+    // Stopped after its second frame, a GIF leaves no file.
+    let stopped = dir.join("stopped.gif");
+    let err = render_trace(&model, &trace_path, &stopped, &options, |d, _| {
+        if d < 2 {
+            ControlFlow::Continue(())
+        } else {
+            ControlFlow::Break(())
+        }
+    })
+    .unwrap_err();
+    assert!(matches!(err, Error::Stopped { .. }), "{err:?}");
+    assert!(err.to_string().contains("after 2 of"), "{err}");
+    assert!(!stopped.exists() && !partial_path(&stopped).exists());
     assert_eq!(summary.frames, frames);
     assert_eq!(calls, (1..=frames).map(|d| (d, frames)).collect::<Vec<_>>());
     // The last frame is the first row at or after its time.

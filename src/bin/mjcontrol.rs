@@ -362,39 +362,65 @@ impl std::fmt::Display for Reported {
 
 impl std::error::Error for Reported {}
 
-/// SIGINT and SIGTERM, caught for a run: the first sets a flag that the
-/// run checks before each policy step; a second one ends the process at
-/// once with the same status.
+/// SIGINT, SIGTERM and SIGHUP, caught for a run: the first sets a flag
+/// that the run checks at each boundary (a policy step, a frame); a second
+/// one ends the process at once with the same status. A signal the process
+/// was started with ignored (a background job's SIGINT, `nohup`'s SIGHUP)
+/// stays ignored. SIGXFSZ (a file-size limit) is caught too, so that a
+/// write past the limit fails as an ordinary write error instead of
+/// killing the process.
 struct Signals {
-    int: Arc<AtomicBool>,
-    term: Arc<AtomicBool>,
+    caught: Vec<(&'static str, i32, Arc<AtomicBool>)>,
 }
 
 impl Signals {
     fn catch() -> Result<Signals> {
-        use signal_hook::consts::{SIGINT, SIGTERM};
-        let signals = Signals {
-            int: Arc::new(AtomicBool::new(false)),
-            term: Arc::new(AtomicBool::new(false)),
-        };
-        for (signal, flag, code) in [(SIGINT, &signals.int, 130), (SIGTERM, &signals.term, 143)] {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM, SIGXFSZ};
+        let ignored = inherited_ignored_signals();
+        let mut signals = Signals { caught: Vec::new() };
+        for (signal, name, code) in [
+            (SIGINT, "SIGINT", 130),
+            (SIGTERM, "SIGTERM", 143),
+            (SIGHUP, "SIGHUP", 129),
+        ] {
+            if ignored & (1 << (signal - 1)) != 0 {
+                continue;
+            }
+            let flag = Arc::new(AtomicBool::new(false));
             // The shutdown first: it fires only once the flag is set.
             signal_hook::flag::register_conditional_shutdown(signal, code, flag.clone())
                 .and_then(|_| signal_hook::flag::register(signal, flag.clone()))
-                .with_context(|| format!("cannot catch signal {signal}"))?;
+                .with_context(|| format!("cannot catch {name}"))?;
+            signals.caught.push((name, code, flag));
         }
+        signal_hook::flag::register(SIGXFSZ, Arc::new(AtomicBool::new(false)))
+            .context("cannot catch SIGXFSZ")?;
         Ok(signals)
     }
 
     /// The signal caught, if any: its name and exit status.
     fn caught(&self) -> Option<(&'static str, i32)> {
-        if self.int.load(Ordering::SeqCst) {
-            Some(("SIGINT", 130))
-        } else if self.term.load(Ordering::SeqCst) {
-            Some(("SIGTERM", 143))
-        } else {
-            None
+        self.caught
+            .iter()
+            .find(|(_, _, flag)| flag.load(Ordering::SeqCst))
+            .map(|&(name, code, _)| (name, code))
+    }
+
+    /// Whether a long library call goes on past this boundary.
+    fn at_boundary(&self) -> std::ops::ControlFlow<()> {
+        match self.caught() {
+            Some(_) => std::ops::ControlFlow::Break(()),
+            None => std::ops::ControlFlow::Continue(()),
         }
+    }
+
+    /// `result`, with a stop that [`at_boundary`](Self::at_boundary) asked
+    /// for as the [`Interrupted`] error of the signal.
+    fn stopped<T>(&self, result: mjcontrol::Result<T>) -> Result<T> {
+        if let Err(mjcontrol::Error::Stopped { what }) = &result {
+            self.interrupted(|| what.clone())?;
+        }
+        Ok(result?)
     }
 
     /// An [`Interrupted`] error saying `what`, if a signal was caught.
@@ -409,6 +435,18 @@ impl Signals {
             None => Ok(()),
         }
     }
+}
+
+/// The signals this process was started with ignored, as a mask (bit
+/// `n - 1` for signal `n`), from Linux's `/proc/self/status`; none where
+/// it cannot be read.
+fn inherited_ignored_signals() -> u64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find_map(|line| line.strip_prefix("SigIgn:"))
+        .and_then(|mask| u64::from_str_radix(mask.trim(), 16).ok())
+        .unwrap_or(0)
 }
 
 /// What the episodes of a run have done so far, updated once per policy
@@ -1199,12 +1237,15 @@ fn render(
     check_input(trace, "trace")?;
     check_cli_output(file, options.existing, [model, trace])?;
     let model = Arc::new(MjModel::from_xml_path(model)?);
+    let signals = Signals::catch()?;
     let bar = FrameBar::new();
     let start = Instant::now();
-    let summary = render_trace(&model, trace, file, options, |done, total| {
-        bar.update(done, total)
-    })?;
+    let result = render_trace(&model, trace, file, options, |done, total| {
+        bar.update(done, total);
+        signals.at_boundary()
+    });
     bar.finish();
+    let summary = signals.stopped(result)?;
     let seconds = start.elapsed().as_secs_f64();
     say!(
         out,
@@ -1378,7 +1419,7 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
         trace.rows.len(),
         svg_path.display()
     );
-    demo_animation(out, &model, &run.path, &gif_path)?;
+    demo_animation(out, &model, &run.path, &gif_path, &signals)?;
     if sim.warnings().iter().any(|w| w.kind.is_divergence()) {
         bail!("MuJoCo reported a divergence: {:?}", sim.warnings());
     }
@@ -1394,6 +1435,7 @@ fn demo_animation(
     model: &Arc<MjModel>,
     trace: &Path,
     gif: &Path,
+    signals: &Signals,
 ) -> Result<()> {
     let options = RenderOptions {
         camera: Camera::Tracking {
@@ -1406,9 +1448,16 @@ fn demo_animation(
     let start = Instant::now();
     let bar = FrameBar::new();
     let result = render_trace(model, trace, gif, &options, |done, total| {
-        bar.update(done, total)
+        bar.update(done, total);
+        signals.at_boundary()
     });
     bar.finish();
+    let result = match result {
+        Err(mjcontrol::Error::Stopped { what }) => {
+            return signals.interrupted(|| format!("the trace and the plot are complete; {what}"));
+        }
+        other => other,
+    };
     match result {
         Ok(summary) => say!(
             out,

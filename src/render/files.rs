@@ -8,6 +8,7 @@
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -156,7 +157,10 @@ impl GifWriter {
                 .into_inner()
                 .and_then(|mut out| out.flush())
                 .map_err(|e| write_error(self.partial.path(), e)),
-            None => Err(write_error(self.partial.path(), "the GIF was already finished")),
+            None => Err(write_error(
+                self.partial.path(),
+                "the GIF was already finished",
+            )),
         };
         finish_or_remove(result, &self.partial, &self.path, self.existing)?;
         Ok(self.path.clone())
@@ -339,7 +343,9 @@ const FRAME_SLACK: f64 = 1e-6;
 /// No controller runs: each chosen row's `qpos` is set and `mj_forward`
 /// computes the positions drawn.
 ///
-/// `progress(done, total)` is called after each frame.
+/// `progress(done, total)` is called after each frame; returning
+/// [`ControlFlow::Break`] stops a GIF there with [`Error::Stopped`], and
+/// no file is written.
 ///
 /// Errors: those of [`Renderer::new`] and [`Renderer::render`], the
 /// trace reader's, [`Error::TraceShape`] for a trace of another model,
@@ -352,7 +358,7 @@ pub fn render_trace(
     trace: &Path,
     out: &Path,
     options: &RenderOptions,
-    mut progress: impl FnMut(usize, usize),
+    mut progress: impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<RenderSummary> {
     let kind = OutputKind::of(out)?;
     if kind == OutputKind::Gif {
@@ -421,7 +427,8 @@ pub fn render_trace(
             pose(&mut sim, &chosen)?;
             let frame = renderer.render(&sim, &options.camera)?;
             write_png(out, frame, options.existing)?;
-            progress(1, 1);
+            // The one frame is written: nothing is left to stop.
+            let _ = progress(1, 1);
             Ok(RenderSummary {
                 path: out.to_owned(),
                 frames: 1,
@@ -450,7 +457,16 @@ pub fn render_trace(
                     times.0 = row.time;
                 }
                 times.1 = row.time;
-                progress(gif.frames(), total);
+                if progress(gif.frames(), total).is_break() {
+                    // Dropped unfinished, the GIF removes its partial file.
+                    return Err(Error::Stopped {
+                        what: format!(
+                            "rendering {} after {} of {total} frames; no file was written",
+                            out.display(),
+                            gif.frames()
+                        ),
+                    });
+                }
             }
             let frames = gif.frames();
             let path = gif.finish()?;
