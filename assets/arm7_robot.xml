@@ -54,6 +54,9 @@
   <worldbody>
     <body name="link0">
       <geom name="link0_geom" fromto="0 0 0.03 0 0 0.2" size="0.07"/>
+      <!-- The arm's base frame, as robosuite names it (robot0_right_center
+           in its models): the frame of operational space goals in "base". -->
+      <site name="right_center" size="0.01"/>
       <body name="link1" pos="0 0 0.333">
         <inertial pos="3.875e-3 2.081e-3 -4.762e-2" mass="4.970684"
                   fullinertia="0.70337 0.70661 0.009117 -1.39e-4 6.772e-3 1.9169e-2"/>

@@ -3,7 +3,7 @@
 
 use std::any::Any;
 
-use crate::controllers::{clip, Controller};
+use crate::controllers::{clip, Controller, GoalUpdateMode};
 use crate::error::{check_values, Error, Result};
 use crate::sim::{Integrator, MjSim};
 
@@ -86,6 +86,7 @@ pub struct Substep {
 pub struct ControlLoopBuilder {
     parts: Vec<(String, Box<dyn Controller>)>,
     control_freq: Option<f64>,
+    mode_entry: bool,
 }
 
 impl ControlLoopBuilder {
@@ -99,6 +100,17 @@ impl ControlLoopBuilder {
     /// factory builds them).
     pub fn boxed_part(mut self, name: impl Into<String>, controller: Box<dyn Controller>) -> Self {
         self.parts.push((name.into(), controller));
+        self
+    }
+
+    /// Ends the action with robosuite's `HYBRID_MOBILE_BASE` mode entry:
+    /// each policy step, before the parts' goals are set, a last entry
+    /// above 0 sets every part's goal update mode to
+    /// [`Desired`](GoalUpdateMode::Desired), anything else to
+    /// [`Achieved`](GoalUpdateMode::Achieved)
+    /// ([`Controller::set_goal_update_mode`]).
+    pub fn mode_entry(mut self) -> Self {
+        self.mode_entry = true;
         self
     }
 
@@ -181,7 +193,8 @@ impl ControlLoopBuilder {
             model_id: sim.id(),
             control_freq,
             substeps,
-            action_dim: offset,
+            action_dim: offset + usize::from(self.mode_entry),
+            mode_entry: self.mode_entry,
             policy_steps: 0,
         })
     }
@@ -283,6 +296,8 @@ pub struct ControlLoop {
     control_freq: f64,
     substeps: usize,
     action_dim: usize,
+    /// The action ends with `HYBRID_MOBILE_BASE`'s mode entry.
+    mode_entry: bool,
     policy_steps: usize,
 }
 
@@ -321,7 +336,9 @@ impl ControlLoop {
                 available: self.parts.iter().map(|p| p.name.clone()).collect(),
             })
     }
-    /// The length of a full action: the sum of the parts' control dims.
+    /// The length of a full action: the sum of the parts' control dims,
+    /// and the mode entry if the loop has one
+    /// ([`mode_entry`](ControlLoopBuilder::mode_entry)).
     pub fn action_dim(&self) -> usize {
         self.action_dim
     }
@@ -410,7 +427,15 @@ impl ControlLoop {
     /// Each part's `set_goal` with its slice of `action` (of `action_dim`
     /// finite values).
     fn set_goals(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
+        let mode = match (self.mode_entry, action.last()) {
+            (true, Some(&m)) if m > 0.0 => Some(GoalUpdateMode::Desired),
+            (true, _) => Some(GoalUpdateMode::Achieved),
+            (false, _) => None,
+        };
         for part in &mut self.parts {
+            if let Some(mode) = mode {
+                part.controller.set_goal_update_mode(mode);
+            }
             let dim = part.controller.control_dim();
             let slice =
                 action

@@ -80,9 +80,9 @@ pub enum Error {
          --allow-dropped-contacts on the command line)"
     )]
     DroppedPhysics {
-        /// What MuJoCo dropped and the attribute to raise, e.g. "contact
+        /// What MuJoCo dropped and the attribute to raise, e.g. `contact
         /// buffer full (1 contacts), contacts were dropped; raise nconmax
-        /// in the model's <size>".
+        /// in the model's <size>`.
         warning: String,
         /// The `<size>` attribute to raise: `nconmax` or `njmax`.
         attribute: &'static str,

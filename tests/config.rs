@@ -2,7 +2,7 @@
 
 mod common;
 
-use mjcontrol::config::{ControllerConfig, Drives};
+use mjcontrol::config::{ControllerConfig, Drives, Registry};
 use mjcontrol::controllers::{
     BaseFrame, ImpedanceMode, Interpolation, JointVelocityConfig, MobileBaseConfig,
 };
@@ -386,13 +386,25 @@ fn keys_robosuite_ignores_are_accepted() {
 
 #[test]
 fn unsupported_types_list_the_supported_pairs() {
-    let supported =
-        "right/left/torso/head: JOINT_VELOCITY; base: JOINT_VELOCITY or JOINT_VELOCITY_LEGACY";
+    let supported = &Registry::robosuite().supported();
+    assert_eq!(
+        supported,
+        "right/left: JOINT_VELOCITY or JOINT_POSITION or JOINT_TORQUE or OSC_POSE or OSC_POSITION; \
+         torso/head: JOINT_VELOCITY or JOINT_POSITION; \
+         base: JOINT_VELOCITY or JOINT_VELOCITY_LEGACY; right_gripper/left_gripper: GRIP"
+    );
     let (field, reason) =
-        config_error(r#"{"body_parts": {"arms": {"right": {"type": "OSC_POSE"}}}}"#);
+        config_error(r#"{"body_parts": {"arms": {"right": {"type": "IK_POSE"}}}}"#);
     assert_eq!(field, "test.json: body_parts.arms.right.type");
     assert!(
-        reason.contains("\"OSC_POSE\"") && reason.contains(supported),
+        reason.contains("\"IK_POSE\"")
+            && reason.contains("inverse kinematics")
+            && reason.contains(supported),
+        "{reason}"
+    );
+    let (_, reason) = config_error(r#"{"body_parts": {"torso": {"type": "OSC_POSE"}}}"#);
+    assert!(
+        reason.contains("not supported for part \"torso\""),
         "{reason}"
     );
     let (_, reason) =
@@ -401,10 +413,13 @@ fn unsupported_types_list_the_supported_pairs() {
     let (_, reason) = config_error(r#"{"body_parts": {"legs": {"type": "JOINT_VELOCITY"}}}"#);
     assert!(reason.contains("unknown part \"legs\""), "{reason}");
     let (field, reason) = config_error(
-        r#"{"body_parts": {"right": {"type": "JOINT_VELOCITY", "gripper": {"type": "GRIP"}}}}"#,
+        r#"{"body_parts": {"torso": {"type": "JOINT_VELOCITY", "gripper": {"type": "GRIP"}}}}"#,
     );
-    assert_eq!(field, "test.json: body_parts.right.gripper");
-    assert!(reason.contains("GRIP"), "{reason}");
+    assert_eq!(field, "test.json: body_parts.torso.gripper");
+    assert!(
+        reason.contains("GRIP") && reason.contains("torso_gripper"),
+        "{reason}"
+    );
     let (_, reason) = config_error(r#"{"type": "WHOLE_BODY_IK", "body_parts": {}}"#);
     assert!(reason.contains("BASIC"), "{reason}");
     let (_, reason) = config_error(

@@ -194,3 +194,106 @@ fn batch_steps_do_not_allocate_on_any_thread() {
         "allocations in 100 steps of 4 mobile manipulators on 2 threads"
     );
 }
+
+#[test]
+fn gripper_policy_steps_do_not_allocate() {
+    use mjcontrol::controllers::{
+        GripConfig, GripperKind, JointVelocityConfig, JointVelocityController, SimpleGripController,
+    };
+    use mjcontrol::ControlLoop;
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/mobile_manipulator_gripper.xml")).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    let joints: Vec<String> = (1..=7).map(|i| format!("robot0_joint{i}")).collect();
+    let arm =
+        JointVelocityController::new(&sim, &joints, JointVelocityConfig::robosuite_default_json())
+            .unwrap();
+    let kind = GripperKind::PandaGripper;
+    let grip =
+        SimpleGripController::for_gripper(&sim, "gripper0_right_", kind, GripConfig::default())
+            .unwrap();
+    let mut control = ControlLoop::builder()
+        .part("right", arm)
+        .part("right_gripper", grip)
+        .build(&sim)
+        .unwrap();
+    let mut action = [0.0; 8];
+    control.policy_step(&mut sim, &action).unwrap();
+    let before = allocations();
+    for k in 0..100 {
+        // Closing, holding, opening and a fraction: every path of set_goal.
+        action[7] = [1.0, 0.0, -1.0, 0.3][k % 4];
+        control.policy_step(&mut sim, &action).unwrap();
+    }
+    control.reset(&sim).unwrap();
+    let part = control
+        .parts_mut()
+        .iter_mut()
+        .find(|p| p.name() == "right_gripper")
+        .unwrap();
+    part.controller_mut().reset_goal(&sim).unwrap();
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations in 100 gripper policy steps"
+    );
+}
+
+#[test]
+fn joint_position_and_torque_policy_steps_do_not_allocate() {
+    use mjcontrol::controllers::{
+        ImpedanceMode, Interpolation, JointPositionConfig, JointPositionController, JointSet,
+        JointTorqueConfig, JointTorqueController,
+    };
+    use mjcontrol::ControlLoop;
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    let names = [
+        "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
+    ];
+    let shoulder = JointSet::from_joint_names(&sim, &names[..4]).unwrap();
+    let wrist = JointSet::from_joint_names(&sim, &names[4..]).unwrap();
+    // Every branch that runs per step: variable gains, limits, interpolation.
+    let position = JointPositionConfig {
+        impedance_mode: ImpedanceMode::Variable,
+        qpos_limits: Some(((-3.0).into(), 3.0.into())),
+        interpolation: Some(Interpolation::Linear),
+        ..JointPositionConfig::robosuite_default_json()
+    };
+    let torque = JointTorqueConfig {
+        interpolation: Some(Interpolation::Linear),
+        ..JointTorqueConfig::robosuite_default_json()
+    };
+    let mut control = ControlLoop::builder()
+        .part(
+            "right",
+            JointPositionController::new(&sim, shoulder, position).unwrap(),
+        )
+        .part(
+            "wrist",
+            JointTorqueController::new(&sim, wrist, torque).unwrap(),
+        )
+        .build(&sim)
+        .unwrap();
+    let mut action = [0.0; 15];
+    control.policy_step(&mut sim, &action).unwrap();
+    let before = allocations();
+    for k in 0..100 {
+        for (j, a) in action.iter_mut().enumerate() {
+            *a = ((k * 7 + j) as f64 * 0.1).sin();
+        }
+        action[..4].fill(1.0); // damping ratios
+        action[4..8].fill(50.0); // kp
+        control.policy_step(&mut sim, &action).unwrap();
+    }
+    control.reset(&sim).unwrap();
+    for part in control.parts_mut() {
+        part.controller_mut().reset_goal(&sim).unwrap();
+    }
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations in 100 joint position/torque policy steps"
+    );
+}

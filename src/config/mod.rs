@@ -38,6 +38,7 @@
 //! alike.
 
 mod json;
+mod naming;
 mod registry;
 
 pub use registry::{ControllerSettings, Registry, ARM_PARTS, GRIPPER_PARTS, JOINT_PARTS};
@@ -58,19 +59,9 @@ use crate::sim::MjSim;
 /// Keys of robosuite's controller vocabulary that this crate's controllers
 /// do not use; robosuite's controllers ignore them too (`**kwargs`).
 const ROBOSUITE_IGNORED: &[&str] = &[
-    "kd",
     "kv",
-    "input_type",
-    "input_ref_frame",
-    "position_limits",
-    "orientation_limits",
-    "uncouple_pos_ori",
-    "use_action_scaling",
-    "ref_name",
     "max_dq",
-    "torque_limits",
     "verbose",
-    "lite_physics",
     "part_name",
     "actuation_part_names",
     "nullspace_joint_weights",
@@ -97,8 +88,39 @@ const ROBOSUITE_IGNORED: &[&str] = &[
 const BASE_ONLY_KEYS: &[&str] = &["naming_prefix", "center_site"];
 /// robosuite's top-level composite keys that this crate ignores.
 const COMPOSITE_IGNORED: &[&str] = &["composite_controller_specific_configs"];
-/// Composite types whose body parts this crate can run.
-const COMPOSITE_TYPES: &[&str] = &["BASIC", "HYBRID_MOBILE_BASE"];
+/// robosuite's composite types that are not supported, and why.
+const UNSUPPORTED_COMPOSITES: &[&str] = &["WHOLE_BODY_IK", "WHOLE_BODY_MINK_IK"];
+
+/// robosuite's composite controller types this crate runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Composite {
+    /// `BASIC`: the parts' actions one after another (robosuite's
+    /// `CompositeController`).
+    #[default]
+    Basic,
+    /// `HYBRID_MOBILE_BASE`: as `BASIC`, with one more entry at the end of
+    /// the action: above 0, the arms' operational space controllers update
+    /// their goals from the last goal (`"desired"`, the goal moves with
+    /// the base), else from the pose reached (`"achieved"`) (robosuite's
+    /// `HybridMobileBase`).
+    HybridMobileBase,
+}
+
+impl Composite {
+    /// robosuite's type name.
+    pub fn type_name(self) -> &'static str {
+        match self {
+            Composite::Basic => "BASIC",
+            Composite::HybridMobileBase => "HYBRID_MOBILE_BASE",
+        }
+    }
+
+    fn from_name(name: &str) -> Option<Composite> {
+        [Composite::Basic, Composite::HybridMobileBase]
+            .into_iter()
+            .find(|c| c.type_name() == name)
+    }
+}
 
 /// What a part drives: joints or actuators (the other is derived through the
 /// actuators' joint transmissions). robosuite takes these from the robot
@@ -173,18 +195,56 @@ impl PartConfig {
     }
 
     /// The joints (and their actuators) the part drives, resolved in
-    /// `sim`'s model from [`drives`](Self::drives).
+    /// `sim`'s model: from [`drives`](Self::drives), or when the config
+    /// names none, the actuators robosuite's naming gives the part
+    /// ([`found_by_naming`](Self::found_by_naming)).
     pub fn joint_set(&self, sim: &MjSim) -> Result<JointSet> {
         match &self.drives {
-            None => Err(Error::Config {
-                field: "joints".to_owned(),
-                reason:
-                    "name the MJCF elements it drives with \"joints\": [..] or \"actuators\": [..]"
-                        .to_owned(),
-            }),
+            None => {
+                let actuators = self.found_by_naming(sim);
+                if actuators.is_empty() {
+                    return Err(Error::Config {
+                        field: "joints".to_owned(),
+                        reason: format!(
+                            "name the MJCF elements it drives with \"joints\": [..] or \
+                             \"actuators\": [..]; robosuite's naming finds no actuator of part \
+                             {:?} in this model (it looks for robot0_*, mobilebase0_*, leg0_* \
+                             and gripper0_<arm>_* names)",
+                            self.name
+                        ),
+                    });
+                }
+                JointSet::from_actuator_names(sim, &actuators)
+            }
             Some(Drives::Joints(names)) => JointSet::from_joint_names(sim, names),
             Some(Drives::Actuators(names)) => JointSet::from_actuator_names(sim, names),
         }
+    }
+
+    /// The actuators robosuite's naming gives this part in `sim`'s model
+    /// (`robot0_` arms split in halves, `torso`, `mobile`, `head` names,
+    /// the gripper's `gripper0_<arm>_` prefix; see `docs/behaviour.md`),
+    /// in the model's order; empty when the model has no such part.
+    pub fn found_by_naming(&self, sim: &MjSim) -> Vec<String> {
+        naming::part_actuators(sim, &self.name)
+    }
+
+    /// The site robosuite's arm controllers steer for this arm (its
+    /// gripper's `grip_site`, robosuite's `ref_name`): `gripper0_<arm>_grip_site`.
+    pub fn robosuite_grip_site(&self) -> String {
+        naming::grip_site(&self.name)
+    }
+
+    /// The site whose frame is this arm's base frame in robosuite
+    /// (`input_ref_frame = "base"`): `robot0_<arm>_center`.
+    pub fn robosuite_center_site(&self) -> String {
+        naming::arm_center_site(&self.name)
+    }
+
+    /// Whether `sim`'s model has this part: the config names what it
+    /// drives, or robosuite's naming finds it.
+    pub fn is_in(&self, sim: &MjSim) -> bool {
+        self.drives.is_some() || !self.found_by_naming(sim).is_empty()
     }
 
     /// Builds the part's controller for `sim`'s model (robosuite's
@@ -202,6 +262,8 @@ impl PartConfig {
 pub struct ControllerConfig {
     /// The parts in the order their actions are concatenated.
     pub parts: Vec<PartConfig>,
+    /// How the parts' actions make the whole action.
+    pub composite: Composite,
 }
 
 /// The keys of a part that are not controller settings.
@@ -218,7 +280,7 @@ struct PartHead {
 
 /// The top level of a composite config.
 #[derive(Serialize, Deserialize)]
-struct Composite {
+struct CompositeFile {
     /// robosuite's composite controller type.
     #[serde(rename = "type")]
     ty: Option<String>,
@@ -245,7 +307,13 @@ fn parse_part(
     };
     let fields = registry.fields(name, ty);
     let Some(settings) = registry.read(at, name, ty, object) else {
-        let reason = if registry.knows_part(name) {
+        let reason = if ty == "IK_POSE" {
+            format!(
+                "type \"IK_POSE\" (robosuite's inverse kinematics) is not implemented here; \
+                 supported: {}",
+                supported()
+            )
+        } else if registry.knows_part(name) {
             format!(
                 "type {ty:?} is not supported for part {name:?}; supported: {}",
                 supported()
@@ -360,31 +428,39 @@ impl ControllerConfig {
             let (part, gripper) = parse_part(registry, &at, name, &root)?;
             return Ok(ControllerConfig {
                 parts: std::iter::once(part).chain(gripper).collect(),
+                composite: Composite::Basic,
             });
         }
         check_keys(
             &at,
             object,
-            fields_of::<Composite>(),
+            fields_of::<CompositeFile>(),
             |key| COMPOSITE_IGNORED.contains(&key),
             "a composite config",
         )?;
         let body = at.child("body_parts");
         body.object(&object["body_parts"])?;
-        let composite: Composite = at.read(&root)?;
-        if let Some(t) = &composite.ty {
-            if !COMPOSITE_TYPES.contains(&t.as_str()) {
-                return Err(at.child("type").error(format!(
-                    "composite type {t:?} is not supported; use one of: {}",
-                    COMPOSITE_TYPES.join(", ")
-                )));
-            }
-        }
-        let mut parts = Vec::new();
+        let composite: CompositeFile = at.read(&root)?;
+        let kind = match composite.ty.as_deref() {
+            None => Composite::Basic,
+            Some(t) => Composite::from_name(t).ok_or_else(|| {
+                let why = if UNSUPPORTED_COMPOSITES.contains(&t) {
+                    "robosuite's inverse-kinematics composites are not implemented here"
+                } else {
+                    "it is not one of robosuite's composite types"
+                };
+                at.child("type").error(format!(
+                    "composite type {t:?} is not supported ({why}); use BASIC or HYBRID_MOBILE_BASE"
+                ))
+            })?,
+        };
+        // robosuite's order: the body parts in file order, then their
+        // grippers.
+        let (mut parts, mut grippers) = (Vec::new(), Vec::new());
         let mut add = |at: &At, name: &str, value: &Value| -> Result<()> {
             let (part, gripper) = parse_part(registry, at, name, value)?;
             parts.push(part);
-            parts.extend(gripper);
+            grippers.extend(gripper);
             Ok(())
         };
         for (name, value) in &composite.body_parts {
@@ -397,6 +473,7 @@ impl ControllerConfig {
                 add(&body.child(name), name, value)?;
             }
         }
+        parts.append(&mut grippers);
         if parts.is_empty() {
             return Err(body.error("no body parts"));
         }
@@ -413,19 +490,27 @@ impl ControllerConfig {
                 })?;
                 ordered.push(parts.remove(i));
             }
-            if !parts.is_empty() {
-                let missing: Vec<&str> = parts.iter().map(|p| p.name.as_str()).collect();
+            // Grippers it does not list keep their place after the parts.
+            let (grippers, missing): (Vec<_>, Vec<_>) = parts
+                .into_iter()
+                .partition(|p| GRIPPER_PARTS.contains(&p.name.as_str()));
+            if !missing.is_empty() {
+                let missing: Vec<&str> = missing.iter().map(|p| p.name.as_str()).collect();
                 return Err(at.error(format!("does not list {}", missing.join(", "))));
             }
+            ordered.extend(grippers);
             parts = ordered;
         }
-        Ok(ControllerConfig { parts })
+        Ok(ControllerConfig {
+            parts,
+            composite: kind,
+        })
     }
 
     /// The config as a composite JSON document that reads back identically.
     pub fn to_json(&self) -> Value {
-        let composite = Composite {
-            ty: Some("BASIC".to_owned()),
+        let composite = CompositeFile {
+            ty: Some(self.composite.type_name().to_owned()),
             body_parts: self
                 .parts
                 .iter()
@@ -443,10 +528,31 @@ impl ControllerConfig {
 
     /// The factory (robosuite's `controller_factory`): builds each part's
     /// controller for `sim`'s model, in action order.
+    ///
+    /// A part the model does not have ([`absent_parts`](Self::absent_parts))
+    /// is skipped, as robosuite skips it, unless no part is there at all
+    /// (then the first part's error says what it looked for).
     pub fn build(&self, sim: &MjSim) -> Result<Vec<(String, Box<dyn Controller>)>> {
+        let present: Vec<&PartConfig> = self.parts.iter().filter(|p| p.is_in(sim)).collect();
+        let parts = if present.is_empty() {
+            self.parts.iter().collect()
+        } else {
+            present
+        };
+        parts
+            .into_iter()
+            .map(|part| Ok((part.name.clone(), part.build(sim)?)))
+            .collect()
+    }
+
+    /// The parts the config names that `sim`'s model does not have: no
+    /// `joints` or `actuators` given, and robosuite's naming finds none
+    /// (robosuite drops them with a warning; so does [`build`](Self::build)).
+    pub fn absent_parts(&self, sim: &MjSim) -> Vec<&str> {
         self.parts
             .iter()
-            .map(|part| Ok((part.name.clone(), part.build(sim)?)))
+            .filter(|p| !p.is_in(sim))
+            .map(|p| p.name.as_str())
             .collect()
     }
 
@@ -459,6 +565,9 @@ impl ControllerConfig {
         }
         if let Some(hz) = control_freq {
             builder = builder.control_freq(hz);
+        }
+        if self.composite == Composite::HybridMobileBase {
+            builder = builder.mode_entry();
         }
         builder.build(sim)
     }
@@ -514,9 +623,11 @@ mod tests {
             assert!(base.contains(key) && !arm.contains(key), "{key}");
         }
         // A setting is never silently ignored as robosuite's vocabulary.
-        for key in Registry::robosuite().all_fields() {
-            assert!(!ROBOSUITE_IGNORED.contains(&key), "{key}");
-        }
+        let shadowed: Vec<&str> = Registry::robosuite()
+            .all_fields()
+            .filter(|key| ROBOSUITE_IGNORED.contains(key))
+            .collect();
+        assert!(shadowed.is_empty(), "{shadowed:?}");
     }
 
     #[test]

@@ -17,7 +17,10 @@ use serde_json::{Map, Value};
 
 use super::json::{fields_of, json_object, At};
 use super::PartConfig;
-use crate::controllers::{Controller, JointVelocityConfig, MobileBaseConfig};
+use crate::controllers::{
+    Controller, GripConfig, JointPositionConfig, JointTorqueConfig, JointVelocityConfig,
+    MobileBaseConfig, OscConfig,
+};
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
 
@@ -141,12 +144,15 @@ impl Clone for Box<dyn AnySettings> {
     }
 }
 
+/// Reads one type's settings from a part's object, for a type name.
+type ReadSettings = fn(&At, &Map<String, Value>, &str) -> Result<Box<dyn AnySettings>>;
+
 /// One registered type.
 struct Entry {
     types: &'static [&'static str],
     parts: &'static [&'static str],
     fields: &'static [&'static str],
-    read: fn(&At, &Map<String, Value>, &str) -> Result<Box<dyn AnySettings>>,
+    read: ReadSettings,
     /// A built-in type: its keys in other types' parts must be well-formed.
     built_in: bool,
 }
@@ -173,6 +179,10 @@ impl Registry {
         // type) pair is declared twice).
         registry.add::<JointVelocityConfig>(true);
         registry.add::<MobileBaseConfig>(true);
+        registry.add::<JointPositionConfig>(true);
+        registry.add::<JointTorqueConfig>(true);
+        registry.add::<OscConfig>(true);
+        registry.add::<GripConfig>(true);
         registry
     }
 

@@ -6,6 +6,19 @@
 //! - [`MobileBaseJointVelocityController`]: robosuite's holonomic base
 //!   controller, in its standard and Legacy frame conventions
 //!   (sections 4-5).
+//! - [`SimpleGripController`]: robosuite's `GRIP` gripper controller, with
+//!   each gripper's action formatting ([`GripperKind`], [`GripperFormat`]:
+//!   robosuite's `format_action`), section "Gripper".
+//! - [`JointPositionController`]: robosuite's `JointPositionController`
+//!   (`JOINT_POSITION`), a joint-space PD through the mass matrix, with
+//!   fixed or action-given gains ("Joint position controller").
+//! - [`JointTorqueController`]: robosuite's `JointTorqueController`
+//!   (`JOINT_TORQUE`), the scaled action as torque ("Joint torque
+//!   controller").
+//! - [`OperationalSpaceController`]: robosuite's `OperationalSpaceController`
+//!   (`OSC_POSE`, `OSC_POSITION`) for arms, with the orientation arithmetic
+//!   of robosuite's `transform_utils` it needs in [`orientation`]
+//!   (`docs/behaviour.md`, section "Operational space controller").
 //! - [`Pid`], [`RingBuffer`], [`ActionScaler`], [`LinearInterpolator`]:
 //!   the velocity PID of one joint, robosuite's `RingBuffer`,
 //!   `scale_action` and `LinearInterpolator`.
@@ -14,21 +27,32 @@
 //!
 //! Controllers never own the simulator: each call takes the [`MjSim`].
 
+mod gripper;
 mod interpolator;
+mod joint_position;
+mod joint_torque;
 mod joint_velocity;
 mod joints;
 mod mobile_base;
+pub mod orientation;
+mod osc;
 mod pid;
 mod ring_buffer;
 mod scaling;
 
+pub use gripper::{GripConfig, GripperFormat, GripperKind, SimpleGripController};
 pub use interpolator::LinearInterpolator;
+pub use joint_position::{InputType, JointPositionConfig, JointPositionController};
+pub use joint_torque::{JointTorqueConfig, JointTorqueController};
 pub use joint_velocity::{
     Interpolation, JointVelocityConfig, JointVelocityController, VelocityLimits,
 };
 pub use joints::{ControlledJoint, JointSet};
 pub use mobile_base::{
     yaw_of, BaseFrame, ImpedanceMode, MobileBaseConfig, MobileBaseJointVelocityController,
+};
+pub use osc::{
+    Bounds, GoalUpdateMode, InputRefFrame, OperationalSpaceController, OscConfig, OscState, OscType,
 };
 pub use pid::{Pid, PidGains, PidState, DERIVATIVE_WINDOW};
 pub use ring_buffer::RingBuffer;
@@ -137,6 +161,15 @@ pub trait Controller: Send + std::any::Any {
     /// base's velocity actuators. Traces and plots show them.
     fn commanded_velocity(&self) -> Option<&[f64]> {
         None
+    }
+
+    /// robosuite's `set_goal_update_mode`, which its `HYBRID_MOBILE_BASE`
+    /// composite calls before each policy step's [`set_goal`](Self::set_goal):
+    /// whether a delta goal is added to the pose reached or to the last
+    /// goal. Default: ignored (only the operational space controller has
+    /// one).
+    fn set_goal_update_mode(&mut self, mode: GoalUpdateMode) {
+        let _ = mode;
     }
 
     /// robosuite's `reset_goal`: the goal becomes the controller's neutral

@@ -363,7 +363,7 @@ impl MjSim {
     pub fn step_open_loop(&mut self, ctrl: &[f64]) -> Result<()> {
         self.check_usable()?;
         let nu = self.model.nu();
-        if nu == 0 || ctrl.len() % nu != 0 {
+        if nu == 0 || !ctrl.len().is_multiple_of(nu) {
             return Err(Error::WrongLength {
                 what: format!("open-loop ctrl sequence (a multiple of nu = {nu})"),
                 expected: nu * (ctrl.len() / nu.max(1)).max(1),

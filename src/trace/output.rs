@@ -103,7 +103,8 @@ fn special_kind(_: &std::fs::FileType) -> &'static str {
 #[derive(Debug)]
 pub(crate) struct Partial {
     path: PathBuf,
-    lock: File,
+    /// Held for its lock, released when the `Partial` is dropped.
+    _lock: File,
 }
 
 impl Partial {
@@ -137,10 +138,10 @@ impl Partial {
     }
 
     /// Removes the partial (an output that failed before it held anything
-    /// worth keeping).
+    /// worth keeping), then releases its lock.
+    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
     pub(crate) fn remove(self) {
         let _ = std::fs::remove_file(&self.path);
-        drop(self.lock);
     }
 }
 
@@ -198,7 +199,7 @@ pub(crate) fn create_partial(path: &Path, existing: Existing) -> Result<(File, P
             file,
             Partial {
                 path: partial,
-                lock,
+                _lock: lock,
             },
         ));
     }

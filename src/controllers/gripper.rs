@@ -1,0 +1,903 @@
+//! robosuite's gripper control (`docs/behaviour.md`, section "Gripper"):
+//! the `GRIP` part controller, robosuite's `SimpleGripController`, and the
+//! per-gripper action formatting of robosuite's gripper models
+//! (`GripperModel.format_action`, `dof`, `speed`), which robosuite's
+//! `CompositeController.set_goal` applies to a gripper's slice of the
+//! action before the controller sees it.
+
+use super::{clip, ActionScaler, Controller, Interpolation, JointSet, ScalarOrList};
+use crate::config::{ControllerSettings, PartConfig, GRIPPER_PARTS};
+use crate::error::{check_values, ElementKind, Error, Result};
+use crate::sim::MjSim;
+
+/// A gripper robosuite 1.5.2 ships (its `GRIPPER_MAPPING`), for its
+/// action formatting: how many action dimensions the policy gives it
+/// ([`dof`](Self::dof)), how many controls it makes of them, one per
+/// actuator ([`output_len`](Self::output_len)), and the rule
+/// ([`GripperFormat`]).
+///
+/// "Accumulating" below means: the gripper keeps `current_action` between
+/// policy steps, and each step adds `speed * sign(action)` to it (numpy's
+/// `sign`: 0 for ±0) and clips it to `[-1, 1]`, so a held action moves the
+/// fingers `speed` of their range per policy step, and a zero holds them.
+/// robosuite's `Robot.reset` sets `current_action` back to zero
+/// ([`GripperFormat::reset`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GripperKind {
+    /// robosuite's `PandaGripper` (dof 1, speed 0.2, 2 actuators):
+    /// accumulating, the two fingers in opposite directions,
+    /// `current += [-1, 1] * speed * sign(a)`. -1 opens, +1 closes.
+    PandaGripper,
+    /// robosuite's `RethinkGripper` (dof 1, speed 0.2, 2 actuators):
+    /// accumulating, `current += [1, -1] * speed * sign(a)`.
+    RethinkGripper,
+    /// robosuite's `Robotiq85Gripper` (dof 1, speed 0.2, 2 actuators):
+    /// accumulating, both actuators alike, `current = current * [1, 1] +
+    /// speed * sign(a)`.
+    Robotiq85Gripper,
+    /// robosuite's `Robotiq140Gripper` (dof 1, speed 0.2, 2 actuators):
+    /// accumulating, `current += [1, -1] * speed * sign(a)`.
+    Robotiq140Gripper,
+    /// robosuite's `RobotiqThreeFingerGripper` (dof 1, speed 0.2, 4
+    /// actuators): accumulates `speed * a` (the action itself, not its
+    /// sign), and gives `[c, c, c, -1]`: three fingers alike, the scissor
+    /// joint held at -1.
+    RobotiqThreeFingerGripper,
+    /// robosuite's `RobotiqThreeFingerDexterousGripper` (dof 4, speed 0.2,
+    /// 4 actuators): each dimension accumulating on its own,
+    /// `current += speed * sign(a)`.
+    RobotiqThreeFingerDexterousGripper,
+    /// robosuite's `JacoThreeFingerGripper` (dof 1, speed 0.01, 3
+    /// actuators): accumulating with the opposite sign, `current -= speed *
+    /// sign(a)`, given to all three fingers.
+    JacoThreeFingerGripper,
+    /// robosuite's `JacoThreeFingerDexterousGripper` (dof 3, speed 0.01, 3
+    /// actuators): each dimension `current -= speed * sign(a)`.
+    JacoThreeFingerDexterousGripper,
+    /// robosuite's `BDGripper` (Spot's; dof 1, speed 0.2, 1 actuator):
+    /// accumulating, `current += [1] * speed * sign(a)`.
+    BDGripper,
+    /// robosuite's `XArm7Gripper` (dof 1, speed 0.2, 1 actuator, on a
+    /// tendon): accumulating, `current += speed * sign(a)`.
+    XArm7Gripper,
+    /// robosuite's `InspireLeftHand` (dof 6, speed 0.15 unused, 12
+    /// actuators): no state; action `i` is copied to the joints of finger
+    /// `i`, by indices `[0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 4, 5]`.
+    InspireLeftHand,
+    /// robosuite's `InspireRightHand`: as [`InspireLeftHand`](Self::InspireLeftHand).
+    InspireRightHand,
+    /// robosuite's `FourierLeftHand` (dof 6, speed 0.15 unused, 11
+    /// actuators): no state; indices `[0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5]`.
+    FourierLeftHand,
+    /// robosuite's `FourierRightHand`: as [`FourierLeftHand`](Self::FourierLeftHand).
+    FourierRightHand,
+    /// robosuite's `WipingGripper` (no actuators, dof 0): the action as
+    /// given (empty).
+    WipingGripper,
+    /// robosuite's `NullGripper`, the `None` entry of `GRIPPER_MAPPING` (no
+    /// actuators, dof 0): the action as given (empty).
+    NullGripper,
+}
+
+/// Copies of a hand's actions, one per actuator: robosuite's indices.
+const INSPIRE_INDICES: [usize; 12] = [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 4, 5];
+const FOURIER_INDICES: [usize; 11] = [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5];
+
+impl GripperKind {
+    /// Every gripper, in robosuite's `GRIPPER_MAPPING` order.
+    pub const ALL: [GripperKind; 16] = [
+        GripperKind::RethinkGripper,
+        GripperKind::PandaGripper,
+        GripperKind::JacoThreeFingerGripper,
+        GripperKind::JacoThreeFingerDexterousGripper,
+        GripperKind::WipingGripper,
+        GripperKind::Robotiq85Gripper,
+        GripperKind::Robotiq140Gripper,
+        GripperKind::RobotiqThreeFingerGripper,
+        GripperKind::RobotiqThreeFingerDexterousGripper,
+        GripperKind::BDGripper,
+        GripperKind::InspireLeftHand,
+        GripperKind::InspireRightHand,
+        GripperKind::FourierLeftHand,
+        GripperKind::FourierRightHand,
+        GripperKind::XArm7Gripper,
+        GripperKind::NullGripper,
+    ];
+
+    /// robosuite's class name, e.g. `"PandaGripper"`.
+    pub fn robosuite_name(self) -> &'static str {
+        match self {
+            GripperKind::PandaGripper => "PandaGripper",
+            GripperKind::RethinkGripper => "RethinkGripper",
+            GripperKind::Robotiq85Gripper => "Robotiq85Gripper",
+            GripperKind::Robotiq140Gripper => "Robotiq140Gripper",
+            GripperKind::RobotiqThreeFingerGripper => "RobotiqThreeFingerGripper",
+            GripperKind::RobotiqThreeFingerDexterousGripper => "RobotiqThreeFingerDexterousGripper",
+            GripperKind::JacoThreeFingerGripper => "JacoThreeFingerGripper",
+            GripperKind::JacoThreeFingerDexterousGripper => "JacoThreeFingerDexterousGripper",
+            GripperKind::BDGripper => "BDGripper",
+            GripperKind::XArm7Gripper => "XArm7Gripper",
+            GripperKind::InspireLeftHand => "InspireLeftHand",
+            GripperKind::InspireRightHand => "InspireRightHand",
+            GripperKind::FourierLeftHand => "FourierLeftHand",
+            GripperKind::FourierRightHand => "FourierRightHand",
+            GripperKind::WipingGripper => "WipingGripper",
+            GripperKind::NullGripper => "NullGripper",
+        }
+    }
+
+    /// The gripper whose actuators are `joints`' actuators, told by the
+    /// ends of their names (robosuite's gripper models name them): Panda's
+    /// `gripper_finger_joint1/2`, Rethink's `gripper_r/l_finger_joint`,
+    /// Jaco's `thumb`, `index`, `pinky`. Robotiq's 85 and 140 grippers
+    /// share `finger_1/2` (and format their actions differently): for
+    /// them, and any other, the error asks for `gripper_type`.
+    pub fn recognise(sim: &MjSim, joints: &JointSet) -> Result<GripperKind> {
+        const SIGNATURES: [(GripperKind, &[&str]); 3] = [
+            (
+                GripperKind::PandaGripper,
+                &["gripper_finger_joint1", "gripper_finger_joint2"],
+            ),
+            (
+                GripperKind::RethinkGripper,
+                &["gripper_r_finger_joint", "gripper_l_finger_joint"],
+            ),
+            (
+                GripperKind::JacoThreeFingerGripper,
+                &["thumb", "index", "pinky"],
+            ),
+        ];
+        let all = sim.names(ElementKind::Actuator);
+        let names: Vec<&str> = joints
+            .actuators()
+            .iter()
+            .filter_map(|&a| all.get(a).map(String::as_str))
+            .collect();
+        let matches = |ends: &[&str]| {
+            names.len() == ends.len() && names.iter().zip(ends).all(|(n, e)| n.ends_with(e))
+        };
+        SIGNATURES
+            .iter()
+            .find(|(_, ends)| matches(ends))
+            .map(|&(kind, _)| kind)
+            .ok_or_else(|| Error::Config {
+                field: "gripper_type".to_owned(),
+                reason: format!(
+                    "the actuators {names:?} do not tell which gripper this is; give robosuite's \
+                     class name, one of: {}",
+                    GripperKind::ALL.map(GripperKind::robosuite_name).join(", ")
+                ),
+            })
+    }
+
+    /// The gripper of robosuite's class name `name`. An unknown name is an
+    /// error that lists robosuite's grippers.
+    pub fn from_robosuite_name(name: &str) -> Result<GripperKind> {
+        GripperKind::ALL
+            .into_iter()
+            .find(|kind| kind.robosuite_name() == name)
+            .ok_or_else(|| Error::Config {
+                field: "gripper".to_owned(),
+                reason: format!(
+                    "unknown gripper {name:?}; robosuite's grippers are: {}",
+                    GripperKind::ALL.map(GripperKind::robosuite_name).join(", ")
+                ),
+            })
+    }
+
+    /// The number of action dimensions the policy gives this gripper
+    /// (robosuite's `dof`, by which `CompositeController` splits the
+    /// action).
+    pub fn dof(self) -> usize {
+        match self {
+            GripperKind::RobotiqThreeFingerDexterousGripper => 4,
+            GripperKind::JacoThreeFingerDexterousGripper => 3,
+            GripperKind::InspireLeftHand
+            | GripperKind::InspireRightHand
+            | GripperKind::FourierLeftHand
+            | GripperKind::FourierRightHand => 6,
+            GripperKind::WipingGripper | GripperKind::NullGripper => 0,
+            _ => 1,
+        }
+    }
+
+    /// How far one policy step moves `current_action` (robosuite's
+    /// `speed`; 0 for the grippers without one, unused by the hands).
+    pub fn speed(self) -> f64 {
+        match self {
+            GripperKind::JacoThreeFingerGripper | GripperKind::JacoThreeFingerDexterousGripper => {
+                0.01
+            }
+            GripperKind::InspireLeftHand
+            | GripperKind::InspireRightHand
+            | GripperKind::FourierLeftHand
+            | GripperKind::FourierRightHand => 0.15,
+            GripperKind::WipingGripper | GripperKind::NullGripper => 0.0,
+            _ => 0.2,
+        }
+    }
+
+    /// The number of controls the formatted action has: one per actuator
+    /// of robosuite's gripper model (its `actuators`).
+    pub fn output_len(self) -> usize {
+        match self {
+            GripperKind::PandaGripper
+            | GripperKind::RethinkGripper
+            | GripperKind::Robotiq85Gripper
+            | GripperKind::Robotiq140Gripper => 2,
+            GripperKind::RobotiqThreeFingerGripper
+            | GripperKind::RobotiqThreeFingerDexterousGripper => 4,
+            GripperKind::JacoThreeFingerGripper | GripperKind::JacoThreeFingerDexterousGripper => 3,
+            GripperKind::BDGripper | GripperKind::XArm7Gripper => 1,
+            GripperKind::InspireLeftHand | GripperKind::InspireRightHand => 12,
+            GripperKind::FourierLeftHand | GripperKind::FourierRightHand => 11,
+            GripperKind::WipingGripper | GripperKind::NullGripper => 0,
+        }
+    }
+
+    /// The length of `current_action` once formatted (robosuite starts it
+    /// as `zeros(dof)`, which numpy broadcasts to this length on the first
+    /// call: the same numbers); 0 for the grippers without state.
+    fn state_len(self) -> usize {
+        match self {
+            GripperKind::PandaGripper
+            | GripperKind::RethinkGripper
+            | GripperKind::Robotiq85Gripper
+            | GripperKind::Robotiq140Gripper => 2,
+            GripperKind::InspireLeftHand
+            | GripperKind::InspireRightHand
+            | GripperKind::FourierLeftHand
+            | GripperKind::FourierRightHand
+            | GripperKind::WipingGripper
+            | GripperKind::NullGripper => 0,
+            other => other.dof(),
+        }
+    }
+}
+
+impl std::fmt::Display for GripperKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.robosuite_name())
+    }
+}
+
+impl std::str::FromStr for GripperKind {
+    type Err = Error;
+    fn from_str(name: &str) -> Result<GripperKind> {
+        GripperKind::from_robosuite_name(name)
+    }
+}
+
+/// Written as robosuite's class name.
+impl serde::Serialize for GripperKind {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.robosuite_name())
+    }
+}
+
+/// Reads robosuite's class name, e.g. `"PandaGripper"`; another name is an
+/// error that lists robosuite's grippers.
+impl<'de> serde::Deserialize<'de> for GripperKind {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        GripperKind::from_robosuite_name(&name).map_err(serde::de::Error::custom)
+    }
+}
+
+/// Fails unless `action` has `kind.dof()` finite values; the error names
+/// the gripper (and allocates only then).
+fn check_action(kind: GripperKind, action: &[f64]) -> Result<()> {
+    check_values("gripper action", action, kind.dof()).map_err(|e| match e {
+        Error::WrongLength { expected, got, .. } => Error::WrongLength {
+            what: format!("{kind} action (GRIP)"),
+            expected,
+            got,
+        },
+        Error::NonFinite { index, value, .. } => Error::NonFinite {
+            what: format!("{kind} action (GRIP)"),
+            index,
+            value,
+        },
+        other => other,
+    })
+}
+
+/// numpy's `sign`: -1, 0 (for both zeros) or 1; NaN stays NaN.
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else if x == 0.0 {
+        0.0
+    } else {
+        x
+    }
+}
+
+/// One gripper's action formatting and the state it keeps between policy
+/// steps: robosuite's gripper model (`format_action` and
+/// `current_action`), without its XML.
+///
+/// ```
+/// use mjcontrol::controllers::{GripperFormat, GripperKind};
+///
+/// let mut panda = GripperFormat::new(GripperKind::PandaGripper);
+/// assert_eq!(panda.format(&[1.0])?, &[-0.2, 0.2]); // closing, one step
+/// assert_eq!(panda.format(&[0.7])?, &[-0.4, 0.4]); // only the sign counts
+/// assert_eq!(panda.format(&[0.0])?, &[-0.4, 0.4]); // zero holds
+/// panda.reset();
+/// assert_eq!(panda.format(&[-1.0])?, &[0.2, -0.2]); // opening
+/// # Ok::<(), mjcontrol::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct GripperFormat {
+    kind: GripperKind,
+    /// robosuite's `current_action`.
+    current: Vec<f64>,
+    /// The formatted action of the last call.
+    out: Vec<f64>,
+}
+
+impl GripperFormat {
+    /// The formatting of `kind`, with `current_action` zero.
+    pub fn new(kind: GripperKind) -> GripperFormat {
+        GripperFormat {
+            kind,
+            current: vec![0.0; kind.state_len()],
+            out: vec![0.0; kind.output_len()],
+        }
+    }
+
+    /// The gripper.
+    pub fn kind(&self) -> GripperKind {
+        self.kind
+    }
+
+    /// robosuite's `current_action` (empty for the grippers without
+    /// state).
+    pub fn current_action(&self) -> &[f64] {
+        &self.current
+    }
+
+    /// The formatted action of the last [`format`](Self::format) (zeros
+    /// before the first).
+    pub fn formatted(&self) -> &[f64] {
+        &self.out
+    }
+
+    /// `current_action = zeros(dof)`, as robosuite's `Robot.reset` does.
+    pub fn reset(&mut self) {
+        self.current.fill(0.0);
+        self.out.fill(0.0);
+    }
+
+    /// robosuite's `format_action`: the gripper's controls, one per
+    /// actuator, for one policy step's action of [`dof`](GripperKind::dof)
+    /// values. A wrong length (robosuite asserts) or a NaN or infinite
+    /// value is an error that changes nothing (FIX: robosuite takes the
+    /// sign of an infinity and propagates NaN).
+    pub fn format(&mut self, action: &[f64]) -> Result<&[f64]> {
+        check_action(self.kind, action)?;
+        self.format_checked(action);
+        Ok(&self.out)
+    }
+
+    /// [`format`](Self::format) of an action already checked.
+    fn format_checked(&mut self, action: &[f64]) {
+        let speed = self.kind.speed();
+        let (cur, out) = (&mut self.current, &mut self.out);
+        // robosuite's expressions, in numpy's order of operations.
+        let mut accumulate = |dir: [f64; 2], a: f64| {
+            let s = sign(a);
+            for (c, d) in cur.iter_mut().zip(dir) {
+                *c = clip(*c + d * speed * s, -1.0, 1.0);
+            }
+            out.copy_from_slice(cur);
+        };
+        match self.kind {
+            GripperKind::PandaGripper => accumulate([-1.0, 1.0], action[0]),
+            GripperKind::RethinkGripper | GripperKind::Robotiq140Gripper => {
+                accumulate([1.0, -1.0], action[0])
+            }
+            GripperKind::Robotiq85Gripper => {
+                // current * [1, 1] + speed * sign(a)
+                let delta = speed * sign(action[0]);
+                for c in cur.iter_mut() {
+                    *c = clip(*c * 1.0 + delta, -1.0, 1.0);
+                }
+                out.copy_from_slice(cur);
+            }
+            GripperKind::RobotiqThreeFingerGripper => {
+                cur[0] = clip(cur[0] + speed * action[0], -1.0, 1.0);
+                out[..3].fill(cur[0]);
+                out[3] = -1.0;
+            }
+            GripperKind::RobotiqThreeFingerDexterousGripper
+            | GripperKind::BDGripper
+            | GripperKind::XArm7Gripper => {
+                for (c, &a) in cur.iter_mut().zip(action) {
+                    *c = clip(*c + speed * sign(a), -1.0, 1.0);
+                }
+                out.copy_from_slice(cur);
+            }
+            GripperKind::JacoThreeFingerGripper => {
+                cur[0] = clip(cur[0] - speed * sign(action[0]), -1.0, 1.0);
+                out.fill(cur[0]);
+            }
+            GripperKind::JacoThreeFingerDexterousGripper => {
+                for (c, &a) in cur.iter_mut().zip(action) {
+                    *c = clip(*c - speed * sign(a), -1.0, 1.0);
+                }
+                out.copy_from_slice(cur);
+            }
+            GripperKind::InspireLeftHand | GripperKind::InspireRightHand => {
+                for (o, &i) in out.iter_mut().zip(&INSPIRE_INDICES) {
+                    *o = action[i];
+                }
+            }
+            GripperKind::FourierLeftHand | GripperKind::FourierRightHand => {
+                for (o, &i) in out.iter_mut().zip(&FOURIER_INDICES) {
+                    *o = action[i];
+                }
+            }
+            GripperKind::WipingGripper | GripperKind::NullGripper => {}
+        }
+    }
+}
+
+/// Configuration of a [`SimpleGripController`]: the keyword arguments of
+/// robosuite's `SimpleGripController`, with its defaults.
+///
+/// robosuite's shipped configs give a gripper only `{"type": "GRIP"}`
+/// (some add `"use_action_scaling": false`), and robosuite's `Robot`
+/// passes on only those two keys: the limits below take effect in
+/// robosuite only when the class is built directly. See
+/// [`as_robosuite_robot_passes`](Self::as_robosuite_robot_passes).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GripConfig {
+    /// `input_max` (default 1), one number or one per actuator.
+    pub input_max: ScalarOrList,
+    /// `input_min` (default -1).
+    pub input_min: ScalarOrList,
+    /// `output_max` (default 1).
+    pub output_max: ScalarOrList,
+    /// `output_min` (default -1).
+    pub output_min: ScalarOrList,
+    /// `policy_freq` in Hz (default 20).
+    pub policy_freq: f64,
+    /// `qpos_limits` `[min, max]` (default none): stored and checked, and,
+    /// as in robosuite, used for nothing.
+    #[serde(
+        deserialize_with = "super::scaling::deserialize_opt_min_max",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub qpos_limits: Option<(ScalarOrList, ScalarOrList)>,
+    /// `use_action_scaling` (default true): scale the formatted action
+    /// from the input to the output range, then map `[-1, 1]` onto each
+    /// actuator's ctrlrange. Without it the formatted action is the
+    /// control itself (clipped to the ctrlrange on its way into
+    /// `data.ctrl`).
+    pub use_action_scaling: bool,
+    /// `interpolation` (default none). robosuite's gripper factory never
+    /// builds an interpolator for `GRIP`, whatever the config says: here
+    /// `"linear"` is an error (FIX) rather than silently ignored.
+    #[serde(deserialize_with = "deserialize_interpolation")]
+    pub interpolation: Option<Interpolation>,
+    /// `ramp_ratio` (default 0.2): accepted because robosuite's configs
+    /// carry it; it has no effect (no interpolator).
+    pub ramp_ratio: f64,
+    /// The gripper model, by robosuite's class name (robosuite's robot
+    /// argument `gripper_types`; its configs do not say). Default: told
+    /// from the gripper's actuator names where they tell one gripper
+    /// ([`GripperKind::recognise`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gripper_type: Option<GripperKind>,
+}
+
+impl Default for GripConfig {
+    fn default() -> Self {
+        GripConfig {
+            input_max: 1.0.into(),
+            input_min: (-1.0).into(),
+            output_max: 1.0.into(),
+            output_min: (-1.0).into(),
+            policy_freq: 20.0,
+            qpos_limits: None,
+            use_action_scaling: true,
+            interpolation: None,
+            ramp_ratio: 0.2,
+            gripper_type: None,
+        }
+    }
+}
+
+/// `GRIP` on a gripper part (`right_gripper`, `left_gripper`: an arm's
+/// nested `"gripper"` entry in robosuite's configs).
+impl ControllerSettings for GripConfig {
+    const TYPES: &'static [&'static str] = &["GRIP"];
+    const PARTS: &'static [&'static str] = GRIPPER_PARTS;
+
+    fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
+        let joints = part.joint_set(sim)?;
+        let kind = match self.gripper_type {
+            Some(kind) => kind,
+            None => GripperKind::recognise(sim, &joints)?,
+        };
+        Ok(Box::new(SimpleGripController::with_joints(
+            sim,
+            joints,
+            kind,
+            self.clone(),
+        )?))
+    }
+}
+
+impl GripConfig {
+    /// The config as robosuite's `Robot._load_arm_controllers` hands it to
+    /// the controller: `use_action_scaling` kept, every other setting at
+    /// its default (robosuite passes `policy_freq` from the robot's control
+    /// frequency, given here as `policy_freq`).
+    pub fn as_robosuite_robot_passes(&self, policy_freq: f64) -> GripConfig {
+        GripConfig {
+            use_action_scaling: self.use_action_scaling,
+            policy_freq,
+            ..GripConfig::default()
+        }
+    }
+}
+
+/// robosuite's `SimpleGripController` (part type `GRIP`), together with
+/// its gripper's action formatting: the controller of a gripper's
+/// position actuators.
+///
+/// Per policy step ([`set_goal`](Controller::set_goal)): the gripper's
+/// action of [`dof`](GripperKind::dof) values is formatted by the gripper's
+/// rule ([`GripperFormat`], robosuite's `format_action`, applied by
+/// robosuite's `CompositeController`), then, with `use_action_scaling`,
+/// scaled from `[input_min, input_max]` to `[output_min, output_max]`
+/// (robosuite's `scale_action`): the goal. Per substep
+/// ([`run_controller`](Self::run_controller)): with `use_action_scaling`,
+/// `ctrl = (hi + lo) / 2 + (hi - lo) / 2 * goal` for each actuator's
+/// ctrlrange `[lo, hi]`, without it `ctrl = goal`; the loop clips it to
+/// the ctrlrange. robosuite calls the goal `goal_qvel`, but it is a
+/// position set point of the actuators.
+///
+/// Differences from robosuite (the FIXes of `docs/behaviour.md`): a
+/// wrong-length, NaN or infinite action is an error that changes nothing;
+/// `interpolation: "linear"` is an error (robosuite ignores it); the list
+/// settings of the wrong length and inverted or empty ranges are errors;
+/// [`name`](Controller::name) is `"GRIP"` (robosuite's says
+/// `"JOINT_VELOCITY"`); [`reset_goal`](Controller::reset_goal) reads the
+/// actuated joints' velocities (robosuite: every joint of the gripper,
+/// which breaks its next `run_controller` when the gripper has passive
+/// joints).
+///
+/// ```
+/// use mjcontrol::controllers::{Controller, GripConfig, GripperKind, SimpleGripController};
+/// use mjcontrol::MjSim;
+///
+/// let mut sim = MjSim::from_xml_path("assets/mobile_manipulator_gripper.xml")?;
+/// sim.reset_to_keyframe("home")?;
+/// let mut grip = SimpleGripController::for_gripper(
+///     &sim, "gripper0_right_", GripperKind::PandaGripper, GripConfig::default())?;
+/// grip.set_goal(&sim, &[1.0])?; // close, one step of 0.2
+/// assert_eq!(grip.formatted(), &[-0.2, 0.2]);
+/// // finger 1 in [0, 0.04], finger 2 in [-0.04, 0]: both 0.4 of the way closed
+/// assert_eq!(grip.run_controller(&sim)?, &[0.016, -0.016]);
+/// # Ok::<(), mjcontrol::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct SimpleGripController {
+    joints: JointSet,
+    format: GripperFormat,
+    scaler: ActionScaler,
+    use_action_scaling: bool,
+    policy_freq: f64,
+    qpos_limits: Option<(Vec<f64>, Vec<f64>)>,
+    /// `[-1; dof]` and `[1; dof]`: the composite controller's action
+    /// limits of a gripper.
+    limits: (Vec<f64>, Vec<f64>),
+    /// Per actuator `0.5 * (hi + lo)` and `0.5 * (hi - lo)`.
+    bias: Vec<f64>,
+    weight: Vec<f64>,
+    /// robosuite's `goal_qvel`, valid once `has_goal`.
+    goal: Vec<f64>,
+    has_goal: bool,
+    /// The output of the last substep (robosuite's `vels`).
+    output: Vec<f64>,
+    /// The joints' velocities, read by `reset_goal`.
+    velocities: Vec<f64>,
+}
+
+impl SimpleGripController {
+    /// Builds the controller for the named actuators of `sim`'s model (in
+    /// the order of the gripper's formatted action: robosuite's
+    /// `gripper.actuators`); each must drive one hinge or slide joint and
+    /// have a control range. There must be one per control of `kind`'s
+    /// formatted action ([`GripperKind::output_len`]).
+    pub fn new<S: AsRef<str>>(
+        sim: &MjSim,
+        actuators: &[S],
+        kind: GripperKind,
+        config: GripConfig,
+    ) -> Result<Self> {
+        Self::with_joints(
+            sim,
+            JointSet::from_actuator_names(sim, actuators)?,
+            kind,
+            config,
+        )
+    }
+
+    /// Builds the controller for the actuators of the gripper whose names
+    /// start with `prefix` (robosuite's naming: `gripper0_right_`), in the
+    /// model's order, as robosuite takes a gripper model's `actuators`.
+    pub fn for_gripper(
+        sim: &MjSim,
+        prefix: &str,
+        kind: GripperKind,
+        config: GripConfig,
+    ) -> Result<Self> {
+        let all = sim.names(ElementKind::Actuator);
+        let mine: Vec<&String> = all.iter().filter(|n| n.starts_with(prefix)).collect();
+        if mine.is_empty() && kind.output_len() > 0 {
+            return Err(Error::Config {
+                field: "naming_prefix".to_owned(),
+                reason: format!(
+                    "no actuator's name starts with {prefix:?}; the model's actuators are: {}",
+                    all.join(", ")
+                ),
+            });
+        }
+        Self::new(sim, &mine, kind, config)
+    }
+
+    /// Builds the controller for actuators already resolved against `sim`.
+    pub fn with_joints(
+        sim: &MjSim,
+        joints: JointSet,
+        kind: GripperKind,
+        config: GripConfig,
+    ) -> Result<Self> {
+        joints.check_model(sim)?;
+        let n = joints.len();
+        if n != kind.output_len() {
+            return Err(Error::Config {
+                field: "actuators".to_owned(),
+                reason: format!(
+                    "{kind} formats its action into {} control{}, one per actuator, but {n} \
+                     actuator{} given",
+                    kind.output_len(),
+                    if kind.output_len() == 1 { "" } else { "s" },
+                    if n == 1 { " was" } else { "s were" }
+                ),
+            });
+        }
+        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
+            return Err(Error::Config {
+                field: "policy_freq".to_owned(),
+                reason: format!("{} is not a positive number", config.policy_freq),
+            });
+        }
+        if let Some(interpolation) = config.interpolation {
+            return Err(Error::Config {
+                field: "interpolation".to_owned(),
+                reason: format!(
+                    "{interpolation:?} is not available for GRIP: robosuite's gripper factory \
+                     never interpolates (it ignores the setting); use null"
+                ),
+            });
+        }
+        let scaler = ActionScaler::new(
+            n,
+            &config.input_min,
+            &config.input_max,
+            &config.output_min,
+            &config.output_max,
+        )?;
+        let qpos_limits = match &config.qpos_limits {
+            None => None,
+            Some((min, max)) => {
+                let lo = min.to_vec(n, "qpos_limits[0]")?;
+                let hi = max.to_vec(n, "qpos_limits[1]")?;
+                if let Some(i) = (0..n).find(|&i| lo[i] > hi[i]) {
+                    return Err(Error::Config {
+                        field: "qpos_limits".to_owned(),
+                        reason: format!(
+                            "minimum {} exceeds maximum {} for actuator {i}",
+                            lo[i], hi[i]
+                        ),
+                    });
+                }
+                Some((lo, hi))
+            }
+        };
+        let dof = kind.dof();
+        let (bias, weight) = joints
+            .iter()
+            .map(|j| {
+                let (lo, hi) = j.ctrl_range;
+                (0.5 * (hi + lo), 0.5 * (hi - lo))
+            })
+            .unzip();
+        Ok(SimpleGripController {
+            joints,
+            format: GripperFormat::new(kind),
+            scaler,
+            use_action_scaling: config.use_action_scaling,
+            policy_freq: config.policy_freq,
+            qpos_limits,
+            limits: (vec![-1.0; dof], vec![1.0; dof]),
+            bias,
+            weight,
+            goal: vec![0.0; n],
+            has_goal: false,
+            output: vec![0.0; n],
+            velocities: vec![0.0; n],
+        })
+    }
+
+    /// robosuite's `SimpleGripController.set_goal` of an already formatted
+    /// action of one value per actuator: scaled, or taken as it is.
+    fn apply_goal(
+        scaler: &ActionScaler,
+        use_action_scaling: bool,
+        formatted: impl Iterator<Item = f64>,
+        goal: &mut [f64],
+    ) {
+        if use_action_scaling {
+            scaler.scale_into(formatted, goal);
+        } else {
+            for (g, f) in goal.iter_mut().zip(formatted) {
+                *g = f;
+            }
+        }
+    }
+
+    /// Computes the actuators' controls for one substep (robosuite's
+    /// `run_controller`), before the loop clips them to the ctrlrange.
+    ///
+    /// Without a goal yet, robosuite's `set_goal(zeros)` comes first: the
+    /// goal of a formatted action of zeros, the gripper's formatting
+    /// bypassed (faithfully: the centre of the output range).
+    pub fn run_controller(&mut self, _sim: &MjSim) -> Result<&[f64]> {
+        if !self.has_goal {
+            let zeros = std::iter::repeat(0.0);
+            Self::apply_goal(&self.scaler, self.use_action_scaling, zeros, &mut self.goal);
+            self.has_goal = true;
+        }
+        if self.use_action_scaling {
+            for ((o, g), (b, w)) in
+                (self.output.iter_mut().zip(&self.goal)).zip(self.bias.iter().zip(&self.weight))
+            {
+                *o = b + w * g;
+            }
+        } else {
+            self.output.copy_from_slice(&self.goal);
+        }
+        Ok(&self.output)
+    }
+
+    /// The gripper.
+    pub fn kind(&self) -> GripperKind {
+        self.format.kind()
+    }
+    /// The gripper's formatting and its state (`current_action`).
+    pub fn format(&self) -> &GripperFormat {
+        &self.format
+    }
+    /// The formatted action of the last [`set_goal`](Controller::set_goal),
+    /// one per actuator.
+    pub fn formatted(&self) -> &[f64] {
+        self.format.formatted()
+    }
+    /// The actuators and their joints.
+    pub fn joints(&self) -> &JointSet {
+        &self.joints
+    }
+    /// The goal (robosuite's `goal_qvel`), `None` before the first.
+    pub fn goal(&self) -> Option<&[f64]> {
+        self.has_goal.then_some(&self.goal[..])
+    }
+    /// The controls of the last substep, before the loop's clip
+    /// (robosuite's `vels`).
+    pub fn output(&self) -> &[f64] {
+        &self.output
+    }
+    /// Whether the formatted action is scaled and mapped onto the
+    /// ctrlrange (`use_action_scaling`).
+    pub fn uses_action_scaling(&self) -> bool {
+        self.use_action_scaling
+    }
+    /// The action scaling.
+    pub fn scaler(&self) -> &ActionScaler {
+        &self.scaler
+    }
+    /// `qpos_limits`, per actuator, if configured (unused, as in robosuite).
+    pub fn qpos_limits(&self) -> Option<(&[f64], &[f64])> {
+        self.qpos_limits.as_ref().map(|(lo, hi)| (&lo[..], &hi[..]))
+    }
+}
+
+impl Controller for SimpleGripController {
+    fn actuators(&self) -> &[usize] {
+        self.joints.actuators()
+    }
+    /// The gripper's [`dof`](GripperKind::dof): the policy's action for it.
+    fn control_dim(&self) -> usize {
+        self.kind().dof()
+    }
+    /// The gripper's `format_action`, then robosuite's `set_goal`. A wrong
+    /// length, NaN or infinite entry is an error and changes nothing (FIX).
+    fn set_goal(&mut self, _: &MjSim, action: &[f64]) -> Result<()> {
+        check_action(self.kind(), action)?;
+        self.format.format_checked(action);
+        let formatted = self.format.out.iter().copied();
+        Self::apply_goal(
+            &self.scaler,
+            self.use_action_scaling,
+            formatted,
+            &mut self.goal,
+        );
+        self.has_goal = true;
+        Ok(())
+    }
+    fn compute(&mut self, sim: &MjSim, ctrl: &mut [f64]) -> Result<()> {
+        let out = self.run_controller(sim)?;
+        ctrl.copy_from_slice(out);
+        Ok(())
+    }
+    /// Clears the goal and the gripper's `current_action`, as if just
+    /// built (robosuite's `Robot.reset` zeroes `current_action` and builds
+    /// a new controller).
+    fn reset(&mut self, _: &MjSim) -> Result<()> {
+        self.format.reset();
+        self.goal.fill(0.0);
+        self.has_goal = false;
+        self.output.fill(0.0);
+        Ok(())
+    }
+    /// `"GRIP"`.
+    fn name(&self) -> &str {
+        "GRIP"
+    }
+    fn policy_freq(&self) -> Option<f64> {
+        Some(self.policy_freq)
+    }
+    fn model_id(&self) -> Option<u64> {
+        Some(self.joints.model_id())
+    }
+    /// `[-1, 1]` per action dimension: robosuite's `CompositeController`
+    /// gives a gripper these whatever the controller's input limits.
+    fn control_limits(&self) -> Option<(&[f64], &[f64])> {
+        Some((&self.limits.0, &self.limits.1))
+    }
+    /// robosuite's `reset_goal`: the goal becomes the actuated joints'
+    /// velocities as they are (unscaled: robosuite's quirk); the gripper's
+    /// `current_action` is kept. NaN or infinite velocities are an error
+    /// that changes nothing.
+    fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
+        self.joints
+            .read_dofs(sim.qvel(), "qvel", &mut self.velocities)?;
+        self.goal.copy_from_slice(&self.velocities);
+        self.has_goal = true;
+        Ok(())
+    }
+}
+
+/// `interpolation`: `"linear"`, or `null` or `"null"` for none.
+fn deserialize_interpolation<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<Option<Interpolation>, D::Error> {
+    let text: Option<String> = serde::Deserialize::deserialize(deserializer)?;
+    match text.as_deref() {
+        None | Some("null") => Ok(None),
+        Some("linear") => Ok(Some(Interpolation::Linear)),
+        Some(other) => Err(serde::de::Error::invalid_value(
+            serde::de::Unexpected::Str(other),
+            &"\"linear\", null or \"null\"",
+        )),
+    }
+}
