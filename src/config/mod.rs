@@ -41,6 +41,7 @@ mod json;
 mod naming;
 mod registry;
 
+pub use naming::ROBOSUITE_BASE_PREFIX;
 pub use registry::{ControllerSettings, Registry, ARM_PARTS, GRIPPER_PARTS, JOINT_PARTS};
 
 use std::path::Path;

@@ -16,8 +16,10 @@ use crate::sim::MjSim;
 
 /// The robot's own prefix (robosuite's robot `idn` 0).
 pub(crate) const ROBOT_PREFIX: &str = "robot0_";
+/// The prefix of robosuite's mobile bases (`mobilebase{idn}_`).
+pub const ROBOSUITE_BASE_PREFIX: &str = "mobilebase0_";
 /// The prefixes of the bases robosuite mounts a robot on.
-const BASE_PREFIXES: [&str; 2] = ["mobilebase0_", "leg0_"];
+const BASE_PREFIXES: [&str; 2] = [ROBOSUITE_BASE_PREFIX, "leg0_"];
 
 /// The body part robosuite gives a robot or base actuator called `name`
 /// (`ManipulatorModel.update_actuators`).

@@ -4,7 +4,7 @@
 use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
 
 use super::{clip, ActionScaler, Controller, JointSet, ScalarOrList};
-use crate::config::{ControllerSettings, PartConfig};
+use crate::config::{ControllerSettings, PartConfig, ROBOSUITE_BASE_PREFIX};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
 
@@ -468,12 +468,18 @@ impl ControllerSettings for MobileBaseConfig {
         MobileBaseConfig { frame, ..self }
     }
 
+    /// A base found by robosuite's naming (no `joints` or `actuators`
+    /// given) has robosuite's base prefix, `mobilebase0_`, unless the
+    /// config names a prefix or a center site.
     fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
         let joints = part.joint_set(sim)?;
+        let mut config = self.clone();
+        if part.drives.is_none() && config.naming_prefix.is_empty() && config.center_site.is_none()
+        {
+            config.naming_prefix = ROBOSUITE_BASE_PREFIX.to_owned();
+        }
         Ok(Box::new(MobileBaseJointVelocityController::with_joints(
-            sim,
-            joints,
-            self.clone(),
+            sim, joints, config,
         )?))
     }
 }

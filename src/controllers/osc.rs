@@ -935,13 +935,6 @@ impl OperationalSpaceController {
         }
     }
 
-    /// Sets robosuite's goal update mode (`set_goal_update_mode`, which its
-    /// `HYBRID_MOBILE_BASE` composite sets before each goal:
-    /// [`Desired`](GoalUpdateMode::Desired) while the base moves).
-    pub fn set_goal_update_mode(&mut self, mode: GoalUpdateMode) {
-        self.goal_update_mode = mode;
-    }
-
     /// The goal update mode.
     pub fn goal_update_mode(&self) -> GoalUpdateMode {
         self.goal_update_mode
@@ -1041,6 +1034,13 @@ impl ControllerSettings for OscConfig {
 }
 
 impl Controller for OperationalSpaceController {
+    /// robosuite's `set_goal_update_mode` (which its `HYBRID_MOBILE_BASE`
+    /// composite sets before each goal: [`Desired`](GoalUpdateMode::Desired)
+    /// while the base moves).
+    fn set_goal_update_mode(&mut self, mode: GoalUpdateMode) {
+        self.goal_update_mode = mode;
+    }
+
     fn actuators(&self) -> &[usize] {
         self.joints.actuators()
     }

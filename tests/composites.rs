@@ -1,0 +1,175 @@
+//! robosuite's own default configs, as they are, on a model with
+//! robosuite's names: the parts found by robosuite's naming, the parts the
+//! model lacks skipped, the action laid out as robosuite lays it out, and
+//! HYBRID_MOBILE_BASE's mode entry switching the arm's goal update mode.
+
+use mjcontrol::config::{Composite, ControllerConfig};
+use mjcontrol::controllers::{
+    GoalUpdateMode, MobileBaseJointVelocityController, OperationalSpaceController,
+    SimpleGripController,
+};
+use mjcontrol::sim::MjSim;
+use mjcontrol::ControlLoop;
+
+const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+
+fn gripper_robot() -> MjSim {
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/mobile_manipulator_gripper.xml")).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    sim
+}
+
+fn robosuite_config(robot: &str) -> ControllerConfig {
+    ControllerConfig::from_path(format!("{DATA}/robosuite_default_{robot}.json")).unwrap()
+}
+
+/// (part, action offset, control dim, actuator names) of each part.
+fn layout(sim: &MjSim, control: &ControlLoop) -> Vec<(String, usize, usize, Vec<String>)> {
+    let names = sim.names(mjcontrol::ElementKind::Actuator);
+    control
+        .parts()
+        .iter()
+        .map(|p| {
+            let actuators = p.controller().actuators();
+            (
+                p.name().to_owned(),
+                p.action_offset(),
+                p.controller().control_dim(),
+                actuators.iter().map(|&a| names[a].clone()).collect(),
+            )
+        })
+        .collect()
+}
+
+fn strings(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+fn arm_actuators() -> Vec<String> {
+    (1..=7).map(|j| format!("robot0_torq_j{j}")).collect()
+}
+
+#[test]
+fn robosuites_panda_default_runs_unchanged() {
+    let sim = gripper_robot();
+    let config = robosuite_config("panda");
+    assert_eq!(config.composite, Composite::Basic);
+    let names: Vec<&str> = config.parts.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["right", "right_gripper"]);
+    let control = config.build_loop(&sim, None).unwrap();
+    // robosuite: {'right': (0, 6), 'right_gripper': (6, 7)}, 7 in all.
+    let gripper = strings(&[
+        "gripper0_right_gripper_finger_joint1",
+        "gripper0_right_gripper_finger_joint2",
+    ]);
+    assert_eq!(
+        layout(&sim, &control),
+        [
+            ("right".to_owned(), 0, 6, arm_actuators()),
+            ("right_gripper".to_owned(), 6, 1, gripper),
+        ]
+    );
+    assert_eq!(control.action_dim(), 7);
+    assert!(control
+        .part("right_gripper")
+        .unwrap()
+        .controller_as::<SimpleGripController>()
+        .is_some());
+}
+
+#[test]
+fn robosuites_pandaomron_default_skips_the_torso_and_ends_with_the_mode() {
+    let sim = gripper_robot();
+    let config = robosuite_config("pandaomron");
+    assert_eq!(config.composite, Composite::HybridMobileBase);
+    // The model has no torso (robosuite's PandaOmron has a lift): the part
+    // is skipped, as robosuite skips what a robot lacks.
+    assert_eq!(config.absent_parts(&sim), ["torso"]);
+    let control = config.build_loop(&sim, None).unwrap();
+    // robosuite on PandaOmron: {'right': (0, 6), 'torso': (6, 7), 'base':
+    // (7, 10), 'right_gripper': (10, 11)}, mode at 11; without the torso:
+    let base = strings(&[
+        "mobilebase0_actuator_mobile_forward",
+        "mobilebase0_actuator_mobile_side",
+        "mobilebase0_actuator_mobile_yaw",
+    ]);
+    let gripper = strings(&[
+        "gripper0_right_gripper_finger_joint1",
+        "gripper0_right_gripper_finger_joint2",
+    ]);
+    assert_eq!(
+        layout(&sim, &control),
+        [
+            ("right".to_owned(), 0, 6, arm_actuators()),
+            ("base".to_owned(), 6, 3, base),
+            ("right_gripper".to_owned(), 9, 1, gripper),
+        ]
+    );
+    assert_eq!(control.action_dim(), 11, "the mode entry last");
+    // The base found by naming has robosuite's frame site.
+    let base = control.part("base").unwrap();
+    let base = base
+        .controller_as::<MobileBaseJointVelocityController>()
+        .unwrap();
+    assert_eq!(base.center_site().1, "mobilebase0_center");
+}
+
+/// The flange in the arm's base frame (`robot0_right_center`).
+fn flange_in_base(sim: &MjSim) -> mjcontrol::nalgebra::Vector3<f64> {
+    let flange = sim
+        .site_pose(sim.site_id("robot0_flange").unwrap())
+        .unwrap();
+    let base = sim
+        .site_pose(sim.site_id("robot0_right_center").unwrap())
+        .unwrap();
+    (base.inverse() * flange).translation.vector
+}
+
+#[test]
+fn the_mode_entry_sets_the_arms_goal_update_mode_each_policy_step() {
+    let mut sim = gripper_robot();
+    let mut control = robosuite_config("pandaomron")
+        .build_loop(&sim, None)
+        .unwrap();
+    let mode = |control: &ControlLoop| {
+        control
+            .part("right")
+            .unwrap()
+            .controller_as::<OperationalSpaceController>()
+            .unwrap()
+            .goal_update_mode()
+    };
+    // One step in arm mode first: robosuite's reset_goal leaves the goal
+    // in world coordinates even for base-frame input, so "desired" right
+    // after a reset would steer to the world pose read as a base-frame one
+    // (robosuite's quirk, kept; docs/behaviour.md).
+    let mut action = [0.0; 11];
+    action[10] = -1.0;
+    control.policy_step(&mut sim, &action).unwrap();
+    assert_eq!(mode(&control), GoalUpdateMode::Achieved);
+    // Arm still, base forward at half its speed, gripper held; base mode.
+    action[6] = 0.5;
+    action[10] = 1.0;
+    let start = flange_in_base(&sim);
+    for _ in 0..20 {
+        control.policy_step(&mut sim, &action).unwrap();
+        assert_eq!(mode(&control), GoalUpdateMode::Desired);
+    }
+    // The base moved about 0.5 m (1 s at 0.5 m/s, less the start)...
+    let base = sim
+        .site_xpos(sim.site_id("mobilebase0_center").unwrap())
+        .unwrap();
+    assert!(base.x > 0.3, "{base:?}");
+    // ...and the arm held its goal in the base frame: the OSC's stiffness
+    // (kp 150) against the base's acceleration leaves millimetres.
+    let moved = (flange_in_base(&sim) - start).norm();
+    assert!(moved < 0.01, "{moved}");
+    action[10] = -1.0;
+    control.policy_step(&mut sim, &action).unwrap();
+    assert_eq!(mode(&control), GoalUpdateMode::Achieved);
+    action[10] = 0.0;
+    control.policy_step(&mut sim, &action).unwrap();
+    assert_eq!(mode(&control), GoalUpdateMode::Achieved, "0 is not > 0");
+}
