@@ -1859,3 +1859,62 @@ fn without_egl_render_fails_clearly_and_the_demo_still_succeeds() {
     assert!(dir.join("mjcontrol-demo.svg").exists());
     assert!(!dir.join("mjcontrol-demo.gif").exists());
 }
+
+#[test]
+fn robosuites_default_config_replays_and_inspects_on_a_robosuite_named_model() {
+    let dir = scratch("robosuite-default");
+    let model = format!("{ASSETS}/mobile_manipulator_gripper.xml");
+    let config = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/robosuite_default_pandaomron.json"
+    );
+    let out = mjcontrol(&["inspect", "--model", &model, "--config", config]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for expected in [
+        "HYBRID_MOBILE_BASE, 11 action entries",
+        "right          OSC_POSE",
+        "torso          skipped",
+        "9    right_gripper  grip",
+        "10   mode",
+    ] {
+        assert!(text.contains(expected), "{expected:?} in {text}");
+    }
+    // 11 entries a row: arm 6, base 3, gripper 1, mode 1.
+    let actions = dir.join("a.csv");
+    let row = "0.2,0,0,0,0,0.1,0.3,0,0,1,-1\n";
+    std::fs::write(&actions, row.repeat(4)).unwrap();
+    let trace = dir.join("t.csv");
+    let out = mjcontrol(&[
+        "replay",
+        "--model",
+        &model,
+        "--config",
+        config,
+        "--actions",
+        s(&actions),
+        "--trace",
+        s(&trace),
+        "--keyframe",
+        "home",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(said.contains("skipped part \"torso\""), "{said}");
+    assert_eq!(Trace::read(&trace).unwrap().rows.len(), 4 * 25);
+    // A row of 10 is refused, naming the width.
+    std::fs::write(&actions, "0,0,0,0,0,0,0,0,0,0\n").unwrap();
+    let out = mjcontrol(&[
+        "replay",
+        "--model",
+        &model,
+        "--config",
+        config,
+        "--actions",
+        s(&actions),
+        "--trace",
+        s(&dir.join("u.csv")),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("11"), "{}", stderr(&out));
+}

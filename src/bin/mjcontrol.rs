@@ -206,6 +206,10 @@ enum Command {
         /// MJCF model.
         #[arg(long)]
         model: PathBuf,
+        /// Also resolve this controller config on the model: each part's
+        /// actuators, the parts skipped, and what each action entry means.
+        #[arg(long)]
+        config: Option<PathBuf>,
     },
     /// Plot a trace as SVG: measured and commanded joint velocities, the
     /// controls, the base's path. Draws only what the trace holds.
@@ -306,7 +310,7 @@ fn main() {
             };
             render(&mut out, &model, &trace, &file, &options)
         }
-        Command::Inspect { model } => inspect(&mut out, &model),
+        Command::Inspect { model, config } => inspect(&mut out, &model, config.as_deref()),
         Command::Plot {
             trace,
             out: svg,
@@ -592,6 +596,7 @@ fn replay(
     check_input(actions, "actions")?;
     check_cli_output(trace, existing(force), [model, config, actions])?;
     let setup = Setup::load(model, config, start)?;
+    setup.say_skipped(out)?;
     let signals = Signals::catch()?;
     let run = episode(
         &setup,
@@ -620,6 +625,8 @@ struct Setup {
     start: StartArgs,
     /// Substeps per policy step of the loop that [`Setup::start`] builds.
     substeps: usize,
+    /// The parts of the config the model does not have (skipped).
+    skipped: Vec<String>,
 }
 
 impl Setup {
@@ -633,10 +640,29 @@ impl Setup {
             config: ControllerConfig::from_path(config)?,
             start: start.clone(),
             substeps: 0,
+            skipped: Vec::new(),
         };
-        let (_, control) = setup.start()?;
+        let (sim, control) = setup.start()?;
         setup.substeps = control.substeps();
+        setup.skipped = setup
+            .config
+            .absent_parts(&sim)
+            .into_iter()
+            .map(str::to_owned)
+            .collect();
         Ok(setup)
+    }
+
+    /// One line per skipped part, as robosuite warns of them.
+    fn say_skipped(&self, out: &mut impl Write) -> Result<()> {
+        for part in &self.skipped {
+            say!(
+                out,
+                "skipped part {part:?}: the config names no joints or actuators for it and \
+                 robosuite's naming finds none in this model"
+            );
+        }
+        Ok(())
     }
 
     /// A fresh sim at the start state, forwarded, and its control loop.
@@ -733,6 +759,7 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
         check_cli_output(&job.trace, existing(args.force), suspects.iter().copied())?;
     }
     let setup = Setup::load(&args.model, &args.config, &args.start)?;
+    setup.say_skipped(out)?;
     std::fs::create_dir_all(&args.dir)
         .with_context(|| format!("cannot create the directory {}", args.dir.display()))?;
     let signals = Signals::catch()?;
@@ -1117,8 +1144,8 @@ fn check_out_dir(dir: &Path) -> Result<()> {
     }
 }
 
-fn inspect(out: &mut impl Write, model: &Path) -> Result<()> {
-    let sim = MjSim::from_xml_path(model)?;
+fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<()> {
+    let mut sim = MjSim::from_xml_path(model)?;
     let integrator = match sim.integrator() {
         Integrator::Euler => "Euler",
         Integrator::Rk4 => "RK4",
@@ -1187,6 +1214,78 @@ fn inspect(out: &mut impl Write, model: &Path) -> Result<()> {
     }
     for (title, kind) in [("sites", ElementKind::Site), ("bodies", ElementKind::Body)] {
         say!(out, "\n{title}\n  {}", sim.names(kind).join(", "));
+    }
+    if let Some(path) = config {
+        sim.forward()?;
+        inspect_config(out, &sim, path)?;
+    }
+    Ok(())
+}
+
+/// The config resolved on the model: the parts, their actuators, the
+/// action entries.
+fn inspect_config(out: &mut impl Write, sim: &MjSim, path: &Path) -> Result<()> {
+    let config = ControllerConfig::from_path(path)?;
+    let control = config.build_loop(sim, None)?;
+    let types: std::collections::HashMap<&str, &str> = config
+        .parts
+        .iter()
+        .map(|p| (p.name.as_str(), p.type_name.as_str()))
+        .collect();
+    say!(
+        out,
+        "\ncontrollers ({}: {}, {} action entries, {} Hz, {} substeps a policy step)",
+        path.display(),
+        config.composite.type_name(),
+        control.action_dim(),
+        control.control_freq(),
+        control.substeps()
+    );
+    for part in control.parts() {
+        let names: Vec<String> = part
+            .controller()
+            .actuators()
+            .iter()
+            .map(|&a| sim.actuator_name(a).map(|n| n.to_string()))
+            .collect::<mjcontrol::Result<_>>()?;
+        say!(
+            out,
+            "  {:<14} {:<22} {}",
+            part.name(),
+            types.get(part.name()).copied().unwrap_or("?"),
+            names.join(", ")
+        );
+    }
+    for name in config.absent_parts(sim) {
+        say!(
+            out,
+            "  {name:<14} skipped: the config names no joints or actuators for it and \
+             robosuite's naming finds none in this model"
+        );
+    }
+    say!(out, "\naction");
+    for part in control.parts() {
+        let controller = part.controller();
+        let limits = controller.control_limits();
+        for i in 0..controller.control_dim() {
+            let range = limits.map_or(String::new(), |(lo, hi)| format!("[{}, {}]", lo[i], hi[i]));
+            say!(
+                out,
+                "  {:<4} {:<14} {:<40} {range}",
+                part.action_offset() + i,
+                part.name(),
+                controller.action_label(i)
+            );
+        }
+    }
+    if config.composite == mjcontrol::config::Composite::HybridMobileBase {
+        say!(
+            out,
+            "  {:<4} {:<14} {:<40} [-1, 1]",
+            control.action_dim() - 1,
+            "mode",
+            "> 0: arm goals follow the base (\"desired\"), else \"achieved\""
+        );
     }
     Ok(())
 }

@@ -829,6 +829,12 @@ impl Controller for SimpleGripController {
     fn control_dim(&self) -> usize {
         self.kind().dof()
     }
+    fn action_label(&self, entry: usize) -> String {
+        match self.kind().dof() {
+            1 => "grip (> 0 closes, < 0 opens)".to_owned(),
+            _ => format!("grip {entry}"),
+        }
+    }
     /// The gripper's `format_action`, then robosuite's `set_goal`. A wrong
     /// length, NaN or infinite entry is an error and changes nothing (FIX).
     fn set_goal(&mut self, _: &MjSim, action: &[f64]) -> Result<()> {

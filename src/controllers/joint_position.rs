@@ -563,6 +563,15 @@ impl Controller for JointPositionController {
     fn control_dim(&self) -> usize {
         self.control_dim
     }
+    fn action_label(&self, entry: usize) -> String {
+        let what = match self.input_type {
+            InputType::Delta => "position change",
+            InputType::Absolute => "position",
+        };
+        self.mode.action_label(self.joints.len(), entry, |i| {
+            super::joint_label(&self.joints, i, what)
+        })
+    }
     /// robosuite's `set_goal`: in the variable modes the gains are set from
     /// the action; the goal is the current positions plus the scaled delta,
     /// clipped to `qpos_limits` (or, with absolute input, the action); the

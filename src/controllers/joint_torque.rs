@@ -276,6 +276,9 @@ impl Controller for JointTorqueController {
     fn control_dim(&self) -> usize {
         self.joints.len()
     }
+    fn action_label(&self, entry: usize) -> String {
+        super::joint_label(&self.joints, entry, "torque")
+    }
     /// robosuite's `set_goal`: the goal torque is the scaled action,
     /// clipped to `torque_limits`; the interpolator, if any, starts a new
     /// ramp towards it. A wrong length, NaN or infinite entry is an error

@@ -1,7 +1,8 @@
 //! robosuite's `JointVelocityController` (`docs/behaviour.md` section 2).
 
 use super::{
-    clip, ActionScaler, Controller, JointSet, LinearInterpolator, Pid, PidGains, ScalarOrList,
+    clip, joint_label, ActionScaler, Controller, JointSet, LinearInterpolator, Pid, PidGains,
+    ScalarOrList,
 };
 use crate::config::{ControllerSettings, PartConfig, JOINT_PARTS};
 use crate::error::{check_values, Error, Result};
@@ -396,6 +397,9 @@ impl Controller for JointVelocityController {
     /// One per joint.
     fn control_dim(&self) -> usize {
         self.joints.len()
+    }
+    fn action_label(&self, entry: usize) -> String {
+        joint_label(&self.joints, entry, "velocity")
     }
     /// robosuite's `set_goal`: the goal velocity is the scaled action,
     /// clipped to `velocity_limits`; the interpolator, if any, starts a new

@@ -30,6 +30,21 @@ impl ImpedanceMode {
             ImpedanceMode::VariableKp => 2,
         }
     }
+
+    /// What entry `entry` of an action laid out robosuite's way means:
+    /// `[damping ratios], [kp], goal` blocks of `n` entries each, the
+    /// goal's entries named by `goal`.
+    pub fn action_label(self, n: usize, entry: usize, goal: impl Fn(usize) -> String) -> String {
+        let n = n.max(1);
+        let (block, i) = (entry / n, entry % n);
+        match (self, block) {
+            (ImpedanceMode::Variable, 0) => format!("damping ratio of {}", goal(i)),
+            (ImpedanceMode::Variable, 1) | (ImpedanceMode::VariableKp, 0) => {
+                format!("kp of {}", goal(i))
+            }
+            _ => goal(i),
+        }
+    }
 }
 
 /// Configuration of the mobile base controller: the keyword arguments of
@@ -491,6 +506,12 @@ impl Controller for MobileBaseJointVelocityController {
     /// `n`, `2n` or `3n` by impedance mode.
     fn control_dim(&self) -> usize {
         self.zero_action.len()
+    }
+    /// `forward`, `side` and `yaw` velocities (after the gains in the
+    /// variable modes).
+    fn action_label(&self, entry: usize) -> String {
+        const GOAL: [&str; 3] = ["forward velocity", "side velocity", "yaw velocity"];
+        self.mode.action_label(3, entry, |i| GOAL[i].to_owned())
     }
     /// robosuite's `set_goal`: updates kp/kd in the variable modes, and sets
     /// the goal to the velocity block rotated from the current into the

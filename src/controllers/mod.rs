@@ -163,6 +163,13 @@ pub trait Controller: Send + std::any::Any {
         None
     }
 
+    /// What action entry `entry` (below [`control_dim`](Self::control_dim))
+    /// means, for listings such as `mjcontrol inspect`: e.g.
+    /// `robot0_joint1 velocity`, `kp of x`. Default: `entry <entry>`.
+    fn action_label(&self, entry: usize) -> String {
+        format!("entry {entry}")
+    }
+
     /// robosuite's `set_goal_update_mode`, which its `HYBRID_MOBILE_BASE`
     /// composite calls before each policy step's [`set_goal`](Self::set_goal):
     /// whether a delta goal is added to the pose reached or to the last
@@ -176,6 +183,14 @@ pub trait Controller: Send + std::any::Any {
     /// one (default: [`reset`](Self::reset)).
     fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
         self.reset(sim)
+    }
+}
+
+/// `<joint> <what>` for entry `entry` of `joints` (an action per joint).
+pub(crate) fn joint_label(joints: &JointSet, entry: usize, what: &str) -> String {
+    match joints.get(entry) {
+        Some(joint) => format!("{} {what}", joint.name),
+        None => format!("entry {entry}"),
     }
 }
 

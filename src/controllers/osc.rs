@@ -1054,6 +1054,19 @@ impl Controller for OperationalSpaceController {
         };
         self.config.osc_type.goal_dim() + gains
     }
+    /// The gains of the six axes first in the variable modes, then the
+    /// goal: `x`, `y`, `z` (m), and for `OSC_POSE` the rotation `ax`,
+    /// `ay`, `az` (axis-angle, rad).
+    fn action_label(&self, entry: usize) -> String {
+        const AXES: [&str; 6] = ["x", "y", "z", "ax", "ay", "az"];
+        let gains = self.control_dim() - self.config.osc_type.goal_dim();
+        let axis = |i: usize| AXES.get(i).copied().unwrap_or("?").to_owned();
+        if entry < gains {
+            self.config.impedance_mode.action_label(6, entry, axis)
+        } else {
+            axis(entry - gains)
+        }
+    }
     /// robosuite's `set_goal`: reads the sim, then `[damping_ratio(6)],
     /// [kp(6)], goal` per the impedance mode; gains are clipped to their
     /// limits, a delta goal is scaled and added to the goal update mode's
