@@ -118,6 +118,11 @@ pub fn dof_names(model: &MjModel) -> Result<Vec<String>> {
 ///   `qvel_` column) and `commanded` (its `cmd_qvel_` column);
 /// - `"joint velocities"`: the dofs without a command (all of them in a
 ///   trace without `cmd_qvel_` columns);
+/// - for each position target, `"<joint> position"`: `target` (its
+///   `cmd_qpos_` column) and, with a model, `measured` (the joint's
+///   `qpos_` column); for each torque target, `"<joint> torque target"`;
+///   for each end-effector goal, `"<part>: end-effector goal"` (its x, y,
+///   z);
 /// - the controls: with a config, `"<part>: controls"` per part (and
 ///   `"other controls"` for actuators of no part), else one `"controls"`;
 /// - with a config that has a mobile base, `"base path"`: the x-y position
@@ -133,7 +138,7 @@ pub fn dof_names(model: &MjModel) -> Result<Vec<String>> {
 pub fn trace_panels(trace: &Trace, context: Option<PlotContext>) -> Result<Vec<Panel>> {
     let origin = trace.path.display().to_string();
     let shape = (trace.nq, trace.nv, trace.nu);
-    let mut plotter = TracePlotter::new(&origin, shape, &trace.cmd_dofs, context)?;
+    let mut plotter = TracePlotter::new(&origin, shape, &trace.cmd_columns, context)?;
     for row in &trace.rows {
         plotter.push(row);
     }
@@ -148,8 +153,8 @@ pub fn trace_panels(trace: &Trace, context: Option<PlotContext>) -> Result<Vec<P
 pub fn trace_file_panels(path: &Path, context: Option<PlotContext>) -> Result<TracePanels> {
     let mut reader = TraceReader::open(path)?;
     let shape = (reader.nq(), reader.nv(), reader.nu());
-    let cmd_dofs = reader.cmd_dofs().to_vec();
-    let mut plotter = TracePlotter::new(reader.origin(), shape, &cmd_dofs, context)?;
+    let cmd_columns = reader.cmd_columns().to_vec();
+    let mut plotter = TracePlotter::new(reader.origin(), shape, &cmd_columns, context)?;
     let mut row = TraceRow::default();
     while reader.read_row(&mut row)? {
         plotter.push(&row);
@@ -173,8 +178,8 @@ struct TracePlotter {
     nq: usize,
     nv: usize,
     nu: usize,
-    /// One decimated series per plotted column: qvel, then ctrl, then
-    /// cmd_qvel, each against time.
+    /// One decimated series per plotted column: qvel, then ctrl, then the
+    /// targets, then qpos, each against time.
     columns: Vec<Decimated>,
     layout: Vec<Layout>,
     /// The sim, the base's centre site and one qpos per bucket, for the
@@ -188,14 +193,28 @@ impl TracePlotter {
     fn new(
         origin: &str,
         shape: (usize, usize, usize),
-        cmd_dofs: &[usize],
+        cmd_columns: &[String],
         context: Option<PlotContext>,
     ) -> Result<Self> {
         let (nq, nv, nu) = shape;
-        if let Some(&dof) = cmd_dofs.iter().find(|&&d| d >= nv) {
+        let dof_of =
+            |column: &str, kind: &str| -> Option<usize> { column.strip_prefix(kind)?.parse().ok() };
+        let cmd_dofs: Vec<usize> = cmd_columns
+            .iter()
+            .filter_map(|c| dof_of(c, "cmd_qvel_"))
+            .collect();
+        let joint_dofs = cmd_columns
+            .iter()
+            .filter_map(|c| dof_of(c, "cmd_qpos_").or_else(|| dof_of(c, "cmd_qfrc_")));
+        if let Some(dof) = cmd_dofs
+            .iter()
+            .copied()
+            .chain(joint_dofs)
+            .find(|&d| d >= nv)
+        {
             return Err(Error::Incompatible {
                 element: format!("the trace {origin}"),
-                reason: format!("it commands dof {dof}, but has nv = {nv}"),
+                reason: format!("it has a target of dof {dof}, but nv = {nv}"),
             });
         }
         let sim = match &context {
@@ -231,13 +250,47 @@ impl TracePlotter {
             series: actuators.iter().map(|&a| (actuator(a), nv + a)).collect(),
         };
 
-        let mut layout = Vec::new();
-        for (k, &dof) in cmd_dofs.iter().enumerate() {
-            layout.push(Layout {
-                title: format!("{} velocity", dofs[dof]),
-                y_label: "qvel",
-                series: vec![("measured".into(), dof), ("commanded".into(), nv + nu + k)],
-            });
+        // Columns of the targets, then of qpos.
+        let (cmd_at, qpos_at) = (nv + nu, nv + nu + cmd_columns.len());
+        let mut layout: Vec<Layout> = Vec::new();
+        for (k, column) in cmd_columns.iter().enumerate() {
+            if let Some(dof) = dof_of(column, "cmd_qvel_") {
+                layout.push(Layout {
+                    title: format!("{} velocity", dofs[dof]),
+                    y_label: "qvel",
+                    series: vec![("measured".into(), dof), ("commanded".into(), cmd_at + k)],
+                });
+            } else if let Some(dof) = dof_of(column, "cmd_qpos_") {
+                let mut series = vec![("target".to_owned(), cmd_at + k)];
+                if let Some(q) = sim.as_ref().and_then(|sim| qpos_of_dof(sim, dof)) {
+                    series.push(("measured".to_owned(), qpos_at + q));
+                }
+                layout.push(Layout {
+                    title: format!("{} position", dofs[dof]),
+                    y_label: "qpos",
+                    series,
+                });
+            } else if let Some(dof) = dof_of(column, "cmd_qfrc_") {
+                layout.push(Layout {
+                    title: format!("{} torque target", dofs[dof]),
+                    y_label: "torque",
+                    series: vec![("target".to_owned(), cmd_at + k)],
+                });
+            } else if let Some(part) = column.strip_suffix("_eef_x") {
+                // The goal's x, y, z: the three columns from here.
+                let part = part.strip_prefix("cmd_").unwrap_or(part);
+                let series = ["x", "y", "z"]
+                    .iter()
+                    .enumerate()
+                    .map(|(i, axis)| (axis.to_string(), cmd_at + k + i))
+                    .filter(|(_, c)| *c < qpos_at)
+                    .collect();
+                layout.push(Layout {
+                    title: format!("{part}: end-effector goal"),
+                    y_label: "position [m]",
+                    series,
+                });
+            }
         }
         let uncommanded: Vec<(String, usize)> = (0..nv)
             .filter(|d| !cmd_dofs.contains(d))
@@ -282,9 +335,7 @@ impl TracePlotter {
             }
             _ => None,
         };
-        let columns = (0..nv + nu + cmd_dofs.len())
-            .map(|_| Decimated::default())
-            .collect();
+        let columns = (0..qpos_at + nq).map(|_| Decimated::default()).collect();
         Ok(TracePlotter {
             nq,
             nv,
@@ -300,11 +351,13 @@ impl TracePlotter {
     /// drawn).
     fn push(&mut self, row: &TraceRow) {
         let (nv, nu) = (self.nv, self.nu);
+        let qpos_at = self.columns.len() - self.nq;
         for (i, column) in self.columns.iter_mut().enumerate() {
             let y = match i {
                 i if i < nv => row.qvel.get(i),
                 i if i < nv + nu => row.ctrl.get(i - nv),
-                i => row.cmd_qvel.get(i - nv - nu),
+                i if i < qpos_at => row.cmd.get(i - nv - nu),
+                i => row.qpos.get(i - qpos_at),
             };
             column.push(row.time, y.copied().unwrap_or(f64::NAN));
         }
@@ -368,6 +421,14 @@ impl TracePlotter {
         }
         Ok(panels)
     }
+}
+
+/// The qpos index of the one-dof joint whose dof is `dof`.
+fn qpos_of_dof(sim: &MjSim, dof: usize) -> Option<usize> {
+    (0..sim.njnt()).find_map(|j| {
+        let one_dof = sim.joint_type(j).ok()?.nv() == 1;
+        (one_dof && sim.joint_dof_addr(j).ok()? == dof).then(|| sim.joint_qpos_addr(j).ok())?
+    })
 }
 
 /// Whether a value can reach the plotting library.

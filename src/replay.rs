@@ -5,7 +5,9 @@
 //! --use-actions`: `env.step(action)` for each recorded action. Here an
 //! observer also sees every physics substep inside the step (robosuite's
 //! `sim.step()` calls inside `MujocoEnv.step`), with the goals and the
-//! commanded velocities of the controllers.
+//! targets of the controllers ([`Controller::targets`]).
+//!
+//! [`Controller::targets`]: crate::controllers::Controller::targets
 //!
 //! Nothing is collected: each record borrows the simulator's state and the
 //! loop's parts for the length of one call to the consumer, so a run of any
@@ -23,8 +25,10 @@
 //! let actions = vec![vec![0.2, 0.0, 0.0, -0.4, 0.0, 0.0, 0.0]; 4];
 //! let mut squared_error = 0.0;
 //! let summary = replay(&mut sim, &mut control, &actions, |r| {
-//!     for (&dof, &cmd) in r.cmd_dofs.iter().zip(r.cmd_qvel) {
-//!         squared_error += (cmd - r.qvel[dof]).powi(2);
+//!     for (column, &cmd) in r.cmd_columns.iter().zip(r.cmd) {
+//!         if let Some(dof) = column.qvel_dof() {
+//!             squared_error += (cmd - r.qvel[dof]).powi(2);
+//!         }
 //!     }
 //!     Ok(())
 //! })
@@ -38,12 +42,47 @@
 use std::ops::Range;
 
 use crate::control_loop::{ControlLoop, Part};
+use crate::controllers::Targets;
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
 
+/// What a target column holds ([`Targets`]), as its trace column's name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TargetColumn {
+    /// The trace column: `cmd_qvel_<dof>`, `cmd_qpos_<dof>`,
+    /// `cmd_qfrc_<dof>` or `cmd_<part>_eef_<x|y|z|qw|qx|qy|qz>`.
+    pub name: String,
+}
+
+impl AsRef<str> for TargetColumn {
+    fn as_ref(&self) -> &str {
+        &self.name
+    }
+}
+
+impl TargetColumn {
+    /// The dof of a commanded joint velocity (`cmd_qvel_<dof>`).
+    pub fn qvel_dof(&self) -> Option<usize> {
+        self.name.strip_prefix("cmd_qvel_")?.parse().ok()
+    }
+}
+
+/// The trace column prefix of a per-joint target kind; `None` for a pose.
+fn joint_kind(targets: &Targets) -> Option<&'static str> {
+    match targets {
+        Targets::JointVelocity(_) => Some("qvel"),
+        Targets::JointPosition(_) => Some("qpos"),
+        Targets::JointTorque(_) => Some("qfrc"),
+        Targets::EndEffectorPose(_) => None,
+    }
+}
+
+/// The end-effector pose's columns, after `cmd_<part>_eef_`.
+const POSE_FIELDS: [&str; 7] = ["x", "y", "z", "qw", "qx", "qy", "qz"];
+
 /// What a replay consumer sees on every physics substep: the state the
 /// controllers read, the controls they wrote (after `data.ctrl` is written,
-/// before `mj_step2`), and each part's goal and commanded velocity.
+/// before `mj_step2`), and each part's goal and targets.
 ///
 /// Everything is borrowed for the length of one call; copy what you keep.
 #[derive(Clone, Copy)]
@@ -63,12 +102,11 @@ pub struct SubstepRecord<'a> {
     pub ctrl: &'a [f64],
     /// The whole action of this policy step.
     pub action: &'a [f64],
-    /// The commanded joint velocities of all parts, one per commanded dof
-    /// (see [`cmd_dofs`](Self::cmd_dofs)), in part order.
-    pub cmd_qvel: &'a [f64],
-    /// The dof (`qvel` index) of each entry of
-    /// [`cmd_qvel`](Self::cmd_qvel).
-    pub cmd_dofs: &'a [usize],
+    /// The targets of all parts, in part order, one per entry of
+    /// [`cmd_columns`](Self::cmd_columns).
+    pub cmd: &'a [f64],
+    /// What each entry of [`cmd`](Self::cmd) is.
+    pub cmd_columns: &'a [TargetColumn],
     /// The simulator, for anything else (site poses, forces).
     pub sim: &'a MjSim,
     parts: &'a [Part],
@@ -76,10 +114,9 @@ pub struct SubstepRecord<'a> {
 }
 
 impl<'a> SubstepRecord<'a> {
-    /// The loop's parts, in action order, each with its goal and commanded
-    /// velocity.
+    /// The loop's parts, in action order, each with its goal and targets.
     pub fn parts(&self) -> impl ExactSizeIterator<Item = PartRecord<'a>> + 'a {
-        let (action, cmd_qvel, cmd_dofs) = (self.action, self.cmd_qvel, self.cmd_dofs);
+        let (action, cmd, cmd_columns) = (self.action, self.cmd, self.cmd_columns);
         self.parts
             .iter()
             .zip(self.layout)
@@ -87,8 +124,8 @@ impl<'a> SubstepRecord<'a> {
                 part,
                 // In range: the loop checked the action's length.
                 goal: action.get(layout.action.clone()).unwrap_or_default(),
-                cmd_qvel: &cmd_qvel[layout.cmd.clone()],
-                cmd_dofs: &cmd_dofs[layout.cmd.clone()],
+                cmd: &cmd[layout.cmd.clone()],
+                cmd_columns: &cmd_columns[layout.cmd.clone()],
             })
     }
 }
@@ -103,8 +140,8 @@ impl std::fmt::Debug for SubstepRecord<'_> {
             .field("qvel", &self.qvel)
             .field("ctrl", &self.ctrl)
             .field("action", &self.action)
-            .field("cmd_qvel", &self.cmd_qvel)
-            .field("cmd_dofs", &self.cmd_dofs)
+            .field("cmd", &self.cmd)
+            .field("cmd_columns", &self.cmd_columns)
             .finish_non_exhaustive()
     }
 }
@@ -118,13 +155,13 @@ pub struct PartRecord<'a> {
     pub part: &'a Part,
     /// The action slice given to the part's `set_goal` this policy step.
     pub goal: &'a [f64],
-    /// The part's commanded joint velocities
-    /// ([`Controller::commanded_velocity`](crate::controllers::Controller::commanded_velocity)),
-    /// one per entry of [`cmd_dofs`](Self::cmd_dofs); empty when the
-    /// controller commands none.
-    pub cmd_qvel: &'a [f64],
-    /// The dof of each commanded velocity.
-    pub cmd_dofs: &'a [usize],
+    /// The part's targets
+    /// ([`Controller::targets`](crate::controllers::Controller::targets)),
+    /// one per entry of [`cmd_columns`](Self::cmd_columns); empty when the
+    /// controller gives none.
+    pub cmd: &'a [f64],
+    /// What each target is.
+    pub cmd_columns: &'a [TargetColumn],
 }
 
 impl PartRecord<'_> {
@@ -163,25 +200,26 @@ pub struct ReplayFailure {
     pub error: Error,
 }
 
-/// Where one part's pieces sit in the action and in the commanded buffers.
+/// Where one part's pieces sit in the action and in the target buffers.
 #[derive(Debug, Clone)]
 struct PartLayout {
     /// The part's slice of the action.
     action: Range<usize>,
-    /// The part's entries in `cmd_qvel` / `cmd_dofs`.
+    /// The part's entries in `cmd` / `cmd_columns`.
     cmd: Range<usize>,
     /// For each of those entries, its index in the controller's
-    /// `commanded_velocity()` (= the index of its actuator).
+    /// `targets()` values.
     from: Vec<usize>,
-    /// How many values `commanded_velocity()` gives (one per actuator).
-    commanded: usize,
+    /// The kind of the targets (its column prefix; `None` for a pose) and
+    /// how many values they hold, as when the replay was prepared.
+    kind: Option<&'static str>,
+    len: usize,
 }
 
-/// A loop prepared for replay: which commanded velocities go where,
-/// resolved once (actuator -> joint -> dof). See [`replay`] for the
-/// one-call form.
+/// A loop prepared for replay: which targets go where, resolved once
+/// (actuator -> joint -> dof). See [`replay`] for the one-call form.
 ///
-/// The commanded dofs are known before the first step, so a consumer can
+/// The target columns are known before the first step, so a consumer can
 /// write its header first, as the trace writer does:
 ///
 /// ```no_run
@@ -190,7 +228,7 @@ struct PartLayout {
 /// # let mut control = ControllerConfig::from_path("assets/configs/arm.json")?.build_loop(&sim, None)?;
 /// # let actions = vec![vec![0.0; 7]; 10];
 /// let mut replay = Replay::new(&sim, &mut control)?;
-/// let mut trace = TraceWriter::create("trace.csv".as_ref(), &sim, replay.cmd_dofs())?;
+/// let mut trace = TraceWriter::create("trace.csv".as_ref(), &sim, replay.cmd_columns())?;
 /// match replay.run(&mut sim, &actions, |r| trace.record(r)) {
 ///     Ok(_) => { trace.finish()?; }
 ///     Err(failure) => { trace.abandon(); return Err(failure.error); }
@@ -200,15 +238,15 @@ struct PartLayout {
 pub struct Replay<'c> {
     control: &'c mut ControlLoop,
     layout: Vec<PartLayout>,
-    cmd_dofs: Vec<usize>,
-    cmd_qvel: Vec<f64>,
+    cmd_columns: Vec<TargetColumn>,
+    cmd: Vec<f64>,
 }
 
 impl std::fmt::Debug for Replay<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Replay")
             .field("control", &self.control)
-            .field("cmd_dofs", &self.cmd_dofs)
+            .field("cmd_columns", &self.cmd_columns)
             .finish_non_exhaustive()
     }
 }
@@ -216,56 +254,76 @@ impl std::fmt::Debug for Replay<'_> {
 impl<'c> Replay<'c> {
     /// Prepares `control` (built for `sim`'s model) for replay.
     ///
-    /// A part commands velocities when its controller's
-    /// [`commanded_velocity`](crate::controllers::Controller::commanded_velocity)
-    /// is `Some` now; it must then give one value per actuator, every
-    /// substep. Each value belongs to the dof of its actuator's joint; a
-    /// value whose actuator drives no hinge or slide joint has no dof and
-    /// is left out, and a dof commanded by two parts keeps the first one's
-    /// (in part order).
+    /// A part has targets when its controller's
+    /// [`targets`](crate::controllers::Controller::targets) is `Some` now;
+    /// they must then keep their kind and length every substep. A joint's
+    /// target (velocity, position, torque: one per actuator) belongs to
+    /// the dof of its actuator's joint: a value whose actuator drives no
+    /// hinge or slide joint has no dof and is left out, and a column two
+    /// parts give (one dof, one kind) keeps the first one's (in part
+    /// order). An end-effector pose has seven columns named after its part.
     ///
-    /// Errors: a part whose commanded velocities are not one per actuator,
-    /// an actuator the model does not have. (A sim of another model than
-    /// the loop's fails the first policy step.)
+    /// Errors: a part whose joint targets are not one per actuator, an
+    /// actuator the model does not have. (A sim of another model than the
+    /// loop's fails the first policy step.)
     pub fn new(sim: &MjSim, control: &'c mut ControlLoop) -> Result<Replay<'c>> {
         let mut layout = Vec::with_capacity(control.parts().len());
-        let mut cmd_dofs: Vec<usize> = Vec::new();
+        let mut cmd_columns: Vec<TargetColumn> = Vec::new();
         for part in control.parts() {
             let controller = part.controller();
             let dim = controller.control_dim();
             let action = part.action_offset()..part.action_offset() + dim;
-            let start = cmd_dofs.len();
+            let start = cmd_columns.len();
             let mut from = Vec::new();
-            let actuators = controller.actuators();
-            if let Some(commanded) = controller.commanded_velocity() {
-                check_commanded(part, actuators.len(), commanded.len())?;
-                for (i, &actuator) in actuators.iter().enumerate() {
-                    let dof = actuator_dof(sim, actuator).map_err(|e| e.in_part(part.name()))?;
-                    if let Some(dof) = dof.filter(|d| !cmd_dofs.contains(d)) {
-                        cmd_dofs.push(dof);
+            let targets = controller.targets();
+            let (kind, len) = match &targets {
+                Some(t) => (joint_kind(t), t.values().len()),
+                None => (None, 0),
+            };
+            match (&targets, kind) {
+                (None, _) => {}
+                (Some(_), Some(kind)) => {
+                    let actuators = controller.actuators();
+                    check_targets(part, actuators.len(), len)?;
+                    for (i, &actuator) in actuators.iter().enumerate() {
+                        let dof =
+                            actuator_dof(sim, actuator).map_err(|e| e.in_part(part.name()))?;
+                        let Some(dof) = dof else { continue };
+                        let name = format!("cmd_{kind}_{dof}");
+                        if !cmd_columns.iter().any(|c| c.name == name) {
+                            cmd_columns.push(TargetColumn { name });
+                            from.push(i);
+                        }
+                    }
+                }
+                (Some(_), None) => {
+                    for (i, field) in POSE_FIELDS.iter().enumerate() {
+                        let name = format!("cmd_{}_eef_{field}", part.name());
+                        cmd_columns.push(TargetColumn { name });
                         from.push(i);
                     }
                 }
             }
             layout.push(PartLayout {
                 action,
-                cmd: start..cmd_dofs.len(),
+                cmd: start..cmd_columns.len(),
                 from,
-                commanded: actuators.len(),
+                kind,
+                len,
             });
         }
         Ok(Replay {
-            cmd_qvel: vec![0.0; cmd_dofs.len()],
+            cmd: vec![0.0; cmd_columns.len()],
             control,
             layout,
-            cmd_dofs,
+            cmd_columns,
         })
     }
 
-    /// The dof of each commanded velocity, in part order (the order of
-    /// [`SubstepRecord::cmd_qvel`]).
-    pub fn cmd_dofs(&self) -> &[usize] {
-        &self.cmd_dofs
+    /// What each target is, in part order (the order of
+    /// [`SubstepRecord::cmd`]).
+    pub fn cmd_columns(&self) -> &[TargetColumn] {
+        &self.cmd_columns
     }
 
     /// The loop being replayed.
@@ -287,8 +345,8 @@ impl<'c> Replay<'c> {
         let Replay {
             control,
             layout,
-            cmd_dofs,
-            cmd_qvel,
+            cmd_columns,
+            cmd,
         } = self;
         let mut summary = ReplaySummary {
             policy_steps: 0,
@@ -303,7 +361,7 @@ impl<'c> Replay<'c> {
                 if failed.is_some() {
                     return;
                 }
-                if let Err(e) = copy_commanded(parts, layout, cmd_qvel) {
+                if let Err(e) = copy_targets(parts, layout, cmd) {
                     failed = Some(e);
                     return;
                 }
@@ -315,8 +373,8 @@ impl<'c> Replay<'c> {
                     qvel: sim.qvel(),
                     ctrl: sim.ctrl(),
                     action,
-                    cmd_qvel: cmd_qvel.as_slice(),
-                    cmd_dofs: cmd_dofs.as_slice(),
+                    cmd: cmd.as_slice(),
+                    cmd_columns: cmd_columns.as_slice(),
                     sim,
                     parts,
                     layout: layout.as_slice(),
@@ -359,30 +417,39 @@ pub fn replay<A: AsRef<[f64]>>(
     replay.run(sim, actions, on_substep)
 }
 
-/// Copies each part's commanded velocities into `cmd_qvel`, by `layout`.
-fn copy_commanded(parts: &[Part], layout: &[PartLayout], cmd_qvel: &mut [f64]) -> Result<()> {
+/// Copies each part's targets into `cmd`, by `layout`.
+fn copy_targets(parts: &[Part], layout: &[PartLayout], cmd: &mut [f64]) -> Result<()> {
     for (part, layout) in parts.iter().zip(layout) {
         if layout.from.is_empty() {
             continue;
         }
-        let commanded = part.controller().commanded_velocity().unwrap_or(&[]);
-        check_commanded(part, layout.commanded, commanded.len())?;
-        for (slot, &i) in cmd_qvel[layout.cmd.clone()].iter_mut().zip(&layout.from) {
-            *slot = commanded[i];
+        let targets = part.controller().targets();
+        let values = targets.as_ref().map_or(&[][..], Targets::values);
+        let kind = targets.as_ref().and_then(joint_kind);
+        if kind != layout.kind {
+            let error = Error::Incompatible {
+                element: format!("the {} controller's targets", part.controller().name()),
+                reason: "they changed kind during the replay".to_owned(),
+            };
+            return Err(error.in_part(part.name()));
+        }
+        check_targets(part, layout.len, values.len())?;
+        for (slot, &i) in cmd[layout.cmd.clone()].iter_mut().zip(&layout.from) {
+            *slot = values[i];
         }
     }
     Ok(())
 }
 
-/// Fails unless a part's controller commands one velocity per actuator
-/// (`expected`).
-fn check_commanded(part: &Part, expected: usize, got: usize) -> Result<()> {
+/// Fails unless a part's controller gives as many targets as `expected`
+/// (one per actuator for a joint's, as when the replay was prepared).
+fn check_targets(part: &Part, expected: usize, got: usize) -> Result<()> {
     if got == expected {
         return Ok(());
     }
     let error = Error::WrongLength {
         what: format!(
-            "{} controller's commanded velocities (one per actuator)",
+            "{} controller's targets (one per actuator)",
             part.controller().name()
         ),
         expected,
@@ -435,7 +502,8 @@ mod tests {
         let mut seen = Vec::new();
         let summary = replay(&mut sim, &mut control, &actions, |r| {
             seen.push((r.policy_step, r.substep));
-            assert_eq!(r.cmd_dofs, &[3, 4, 5, 6, 7, 8, 9, 0, 1, 2]);
+            let dofs: Vec<usize> = r.cmd_columns.iter().filter_map(|c| c.qvel_dof()).collect();
+            assert_eq!(dofs, [3, 4, 5, 6, 7, 8, 9, 0, 1, 2]);
             let parts: Vec<PartRecord> = r.parts().collect();
             assert_eq!(parts.len(), 2);
             let (arm, base) = (parts[0], parts[1]);
@@ -444,10 +512,10 @@ mod tests {
             assert_eq!(base.goal, &actions[r.policy_step][7..]);
             // No interpolator: the arm's command is the scaled goal.
             let scaled: Vec<f64> = arm.goal.iter().map(|a| a * 0.5).collect();
-            assert_eq!(arm.cmd_qvel, &scaled[..]);
+            assert_eq!(arm.cmd, &scaled[..]);
             // The base commands the ctrl of its velocity actuators.
             for (i, &a) in base.part.controller().actuators().iter().enumerate() {
-                assert_eq!(base.cmd_qvel[i], r.ctrl[a]);
+                assert_eq!(base.cmd[i], r.ctrl[a]);
             }
             assert_eq!(r.time, r.sim.time());
             Ok(())

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use mjcontrol::config::ControllerConfig;
+use mjcontrol::controllers::Targets;
 use mjcontrol::sim::MjSim;
 use mjcontrol::trace::{trace_header, Trace};
 
@@ -86,14 +87,12 @@ fn replay_and_check(model: &str, config: &str, keyframe: &str, actions: &[Vec<f6
         .collect();
     let text = std::fs::read_to_string(&trace_path).unwrap();
     let header = text.lines().next().unwrap();
-    let old = trace_header(sim.nq(), sim.nv(), sim.nu(), &[]);
+    let old = trace_header::<&str>(sim.nq(), sim.nv(), sim.nu(), &[]);
     assert!(header.starts_with(&format!("{old},cmd_qvel_")), "{header}");
-    assert_eq!(
-        header,
-        trace_header(sim.nq(), sim.nv(), sim.nu(), &cmd_dofs)
-    );
+    let columns: Vec<String> = cmd_dofs.iter().map(|d| format!("cmd_qvel_{d}")).collect();
+    assert_eq!(header, trace_header(sim.nq(), sim.nv(), sim.nu(), &columns));
     let trace = Trace::read(&trace_path).unwrap();
-    assert_eq!(trace.cmd_dofs, cmd_dofs);
+    assert_eq!(trace.cmd_dofs(), cmd_dofs);
     assert_eq!(
         trace.rows.len(),
         actions.len() * 25,
@@ -113,7 +112,10 @@ fn replay_and_check(model: &str, config: &str, keyframe: &str, actions: &[Vec<f6
             offset += dim;
             let mut out = vec![0.0; c.actuators().len()];
             c.compute(&sim, &mut out).unwrap();
-            let commanded = c.commanded_velocity().unwrap();
+            let commanded = c.targets().unwrap();
+            let Targets::JointVelocity(commanded) = commanded else {
+                panic!("{commanded:?}")
+            };
             for (i, &a) in c.actuators().iter().enumerate() {
                 let (lo, hi) = sim.actuator_ctrlrange(a).unwrap().unwrap();
                 assert_eq!(
@@ -123,7 +125,7 @@ fn replay_and_check(model: &str, config: &str, keyframe: &str, actions: &[Vec<f6
                     row.substep
                 );
                 let k = trace.cmd_column(dof_of(&sim, a)).unwrap();
-                assert_eq!(row.cmd_qvel[k], commanded[i], "substep {}", row.substep);
+                assert_eq!(row.cmd[k], commanded[i], "substep {}", row.substep);
             }
         }
     }
@@ -131,7 +133,7 @@ fn replay_and_check(model: &str, config: &str, keyframe: &str, actions: &[Vec<f6
     // action x 0.5 (output +-0.5 over input +-1), every substep.
     for row in &trace.rows {
         for (i, &a) in actions[row.policy_step][..7].iter().enumerate() {
-            assert_eq!(row.cmd_qvel[i], 0.5 * a, "arm joint {i}, row {row:?}");
+            assert_eq!(row.cmd[i], 0.5 * a, "arm joint {i}, row {row:?}");
         }
     }
     trace
@@ -171,7 +173,7 @@ fn replay_on_the_mobile_manipulator() {
         let a = sim.actuator_id(name).unwrap();
         let k = trace.cmd_column(dof_of(&sim, a)).unwrap();
         for row in &trace.rows {
-            assert_eq!(row.cmd_qvel[k], row.ctrl[a], "{name}");
+            assert_eq!(row.cmd[k], row.ctrl[a], "{name}");
         }
     }
 }
@@ -426,7 +428,7 @@ fn demo_then_plot() {
     let data = Trace::read(&trace).unwrap();
     assert_eq!(data.rows.len(), 160 * 25);
     assert_eq!(
-        data.cmd_dofs.len(),
+        data.cmd_dofs().len(),
         10,
         "every dof of the demo is commanded"
     );
@@ -532,7 +534,7 @@ fn plot_reads_a_trace_without_commanded_columns() {
     )
     .unwrap();
     let data = Trace::read(&trace).unwrap();
-    assert!(data.cmd_dofs.is_empty() && data.rows[1].cmd_qvel.is_empty());
+    assert!(data.cmd_dofs().is_empty() && data.rows[1].cmd.is_empty());
     assert_eq!(data.rows[1].qvel, [0.25]);
     let svg = dir.join("old.svg");
     let out = mjcontrol(&["plot", "--trace", s(&trace), "--out", s(&svg)]);
@@ -1788,7 +1790,11 @@ fn bad_render_inputs_give_one_line_and_write_nothing() {
     values[3 + 2] = "NaN".into();
     std::fs::write(
         &nan,
-        format!("{}\n{}\n", trace_header(7, 7, 7, &[]), values.join(",")),
+        format!(
+            "{}\n{}\n",
+            trace_header::<&str>(7, 7, 7, &[]),
+            values.join(",")
+        ),
     )
     .unwrap();
     let out = render_arm(&nan, &png, &[]);
@@ -1901,7 +1907,57 @@ fn robosuites_default_config_replays_and_inspects_on_a_robosuite_named_model() {
     assert!(out.status.success(), "{}", stderr(&out));
     let said = String::from_utf8_lossy(&out.stdout);
     assert!(said.contains("skipped part \"torso\""), "{said}");
-    assert_eq!(Trace::read(&trace).unwrap().rows.len(), 4 * 25);
+    let data = Trace::read(&trace).unwrap();
+    assert_eq!(data.rows.len(), 4 * 25);
+    // The targets: the arm's end-effector goal, the base's velocities; the
+    // gripper has none.
+    let eef: Vec<String> = ["x", "y", "z", "qw", "qx", "qy", "qz"]
+        .iter()
+        .map(|f| format!("cmd_right_eef_{f}"))
+        .collect();
+    assert_eq!(data.cmd_columns[..7], eef[..]);
+    assert_eq!(
+        data.cmd_columns[7..],
+        ["cmd_qvel_0", "cmd_qvel_1", "cmd_qvel_2"]
+    );
+    // The first goal: the grip site moved 0.2 x 0.05 m along the arm base's
+    // x axis (a delta in robosuite's "base" frame), from where it was.
+    let mut sim = MjSim::from_xml_path(&model).unwrap();
+    sim.qpos_mut().copy_from_slice(&data.rows[0].qpos);
+    sim.forward().unwrap();
+    let grip = sim
+        .site_xpos(sim.site_id("gripper0_right_grip_site").unwrap())
+        .unwrap();
+    let base = sim
+        .site_xmat(sim.site_id("robot0_right_center").unwrap())
+        .unwrap();
+    let expected = grip.coords + base * mjcontrol::nalgebra::Vector3::new(0.2 * 0.05, 0.0, 0.0);
+    for i in 0..3 {
+        assert!(
+            (data.rows[0].cmd[i] - expected[i]).abs() < 1e-12,
+            "{i}: {:?}",
+            data.rows[0].cmd
+        );
+    }
+    let q = &data.rows[0].cmd[3..7];
+    let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    // A unit quaternion, of a goal orientation robosuite builds in single
+    // precision (quat2mat in f32): unit to about 1e-7.
+    assert!((norm - 1.0).abs() < 1e-6, "{q:?}");
+    // The plot shows the goal.
+    let svg = dir.join("t.svg");
+    let out = mjcontrol(&[
+        "plot",
+        "--trace",
+        s(&trace),
+        "--out",
+        s(&svg),
+        "--model",
+        &model,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("right: end-effector goal"), "no goal panel");
     // A row of 10 is refused, naming the width.
     std::fs::write(&actions, "0,0,0,0,0,0,0,0,0,0\n").unwrap();
     let out = mjcontrol(&[

@@ -1,6 +1,10 @@
 //! No heap allocation per policy step after construction: a counting global
 //! allocator (per thread, so the test harness's own threads do not count)
-//! around 100 policy steps of the arm and of the mobile manipulator.
+//! around 100 policy steps of the arm and of the mobile manipulator, of the
+//! gripper, joint position and torque controllers, and of the whole loop
+//! robosuite's own default_pandaomron.json builds (OSC_POSE, GRIP, the
+//! base, HYBRID_MOBILE_BASE's mode entry), bare and replayed into a trace.
+//! (The OSC's other settings are covered in tests/osc.rs.)
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -112,7 +116,7 @@ fn replay_into_a_trace_does_not_allocate() {
         .collect();
     let path = std::env::temp_dir().join(format!("mjcontrol-alloc-{}.csv", std::process::id()));
     let mut replay = Replay::new(&sim, &mut control).unwrap();
-    let mut trace = TraceWriter::create(&path, &sim, replay.cmd_dofs()).unwrap();
+    let mut trace = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
     replay
         .run(&mut sim, &actions[..1], |r| trace.record(r))
         .unwrap();
@@ -296,4 +300,75 @@ fn joint_position_and_torque_policy_steps_do_not_allocate() {
         0,
         "allocations in 100 joint position/torque policy steps"
     );
+}
+
+/// robosuite's default_pandaomron.json, unchanged, on our robosuite-named
+/// mobile manipulator (the torso skipped: the model has none): the loop
+/// the config builds, 100 policy steps with every per-step path of its
+/// parts (arm deltas, the base, closing / holding / opening / a fraction
+/// of the gripper, the mode entry flipping the OSC between "achieved" and
+/// "desired" goals), then the same loop replayed into a trace.
+#[test]
+fn robosuites_pandaomron_default_loop_does_not_allocate() {
+    use mjcontrol::replay::Replay;
+    use mjcontrol::trace::TraceWriter;
+    let config = ControllerConfig::from_path(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/robosuite_default_pandaomron.json"
+    ))
+    .unwrap();
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/mobile_manipulator_gripper.xml")).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    assert_eq!(config.absent_parts(&sim), ["torso"]);
+    let mut control = config.build_loop(&sim, None).unwrap();
+    let names: Vec<&str> = control.parts().iter().map(|p| p.name()).collect();
+    assert_eq!(names, ["right", "base", "right_gripper"]);
+    // Arm (6), base (3), gripper, mode: 11.
+    assert_eq!(control.action_dim(), 11);
+    let action = |k: usize| -> [f64; 11] {
+        let mut a: [f64; 11] = std::array::from_fn(|i| 0.5 * ((k * 7 + i) as f64 * 0.1).sin());
+        a[9] = [1.0, 0.0, -1.0, 0.3][k % 4];
+        a[10] = if (k / 10) % 2 == 1 { 1.0 } else { -1.0 };
+        a
+    };
+    control.policy_step(&mut sim, &action(0)).unwrap();
+    let before = allocations();
+    for k in 1..=100 {
+        control.policy_step(&mut sim, &action(k)).unwrap();
+    }
+    control.reset(&sim).unwrap();
+    for part in control.parts_mut() {
+        part.controller_mut().reset_goal(&sim).unwrap();
+    }
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations in 100 policy steps of robosuite's default PandaOmron loop"
+    );
+
+    let actions: Vec<[f64; 11]> = (0..101).map(action).collect();
+    let path = std::env::temp_dir().join(format!(
+        "mjcontrol-alloc-pandaomron-{}.csv",
+        std::process::id()
+    ));
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    control.reset(&sim).unwrap();
+    let mut replay = Replay::new(&sim, &mut control).unwrap();
+    let mut trace = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
+    replay
+        .run(&mut sim, &actions[..1], |r| trace.record(r))
+        .unwrap();
+    let before = allocations();
+    replay
+        .run(&mut sim, &actions[1..], |r| trace.record(r))
+        .unwrap();
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations replaying robosuite's default PandaOmron loop into a trace"
+    );
+    trace.finish().unwrap();
+    std::fs::remove_file(path).unwrap();
 }

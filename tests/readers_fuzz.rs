@@ -136,7 +136,14 @@ fn good_actions(rng: &mut Rng, width: usize) -> Vec<u8> {
 
 fn good_trace(rng: &mut Rng) -> Vec<u8> {
     let (nq, nv, nu) = (1 + rng.below(2), 1 + rng.below(2), rng.below(2));
-    let cmd: Vec<usize> = (0..nv).filter(|_| rng.below(2) == 0).collect();
+    // Commanded velocities of some dofs, and a position target.
+    let mut cmd: Vec<String> = (0..nv)
+        .filter(|_| rng.below(2) == 0)
+        .map(|d| format!("cmd_qvel_{d}"))
+        .collect();
+    if rng.below(2) == 0 {
+        cmd.push("cmd_qpos_0".to_owned());
+    }
     let mut text = trace_header(nq, nv, nu, &cmd) + "\n";
     for i in 0..1 + rng.below(6) {
         text += &format!("{},{},{}", i / 3, i % 3, i as f64 * 0.002);
@@ -182,7 +189,7 @@ fn check_trace(bytes: &[u8]) -> usize {
         reader.nq(),
         reader.nv(),
         reader.nu(),
-        reader.cmd_dofs().len(),
+        reader.cmd_columns().len(),
     );
     assert!(reader.cmd_dofs().iter().all(|&d| d < nv));
     let mut rows = 0;
@@ -194,7 +201,7 @@ fn check_trace(bytes: &[u8]) -> usize {
                         row.qpos.len(),
                         row.qvel.len(),
                         row.ctrl.len(),
-                        row.cmd_qvel.len()
+                        row.cmd.len()
                     ),
                     (nq, nv, nu, ncmd),
                     "{bytes:?}"

@@ -1587,10 +1587,13 @@ fn print_tracking(out: &mut impl Write, trace: &Trace, dofs: &[String]) -> Resul
         "peak |qvel|"
     );
     let n = trace.rows.len().max(1) as f64;
-    for (k, &dof) in trace.cmd_dofs.iter().enumerate() {
+    for dof in trace.cmd_dofs() {
+        let Some(k) = trace.cmd_column(dof) else {
+            continue;
+        };
         let (mut squared, mut peak) = (0.0, 0.0_f64);
         for row in &trace.rows {
-            squared += (row.cmd_qvel[k] - row.qvel[dof]).powi(2);
+            squared += (row.cmd[k] - row.qvel[dof]).powi(2);
             peak = peak.max(row.qvel[dof].abs());
         }
         let name = dofs.get(dof).map_or("?", String::as_str);

@@ -3,7 +3,7 @@
 
 use super::{
     clip, ActionScaler, Controller, ImpedanceMode, Interpolation, JointSet, LinearInterpolator,
-    ScalarOrList,
+    ScalarOrList, Targets,
 };
 use crate::config::{ControllerSettings, PartConfig, JOINT_PARTS};
 use crate::error::{check_values, Error, Result};
@@ -562,6 +562,11 @@ impl Controller for JointPositionController {
     /// `n`, `2n` or `3n` by impedance mode.
     fn control_dim(&self) -> usize {
         self.control_dim
+    }
+    /// The position target of the last substep (robosuite's
+    /// `desired_qpos`).
+    fn targets(&self) -> Option<Targets<'_>> {
+        Some(Targets::JointPosition(&self.target))
     }
     fn action_label(&self, entry: usize) -> String {
         let what = match self.input_type {

@@ -4,6 +4,7 @@
 use super::joint_position::min_max;
 use super::{
     clip, ActionScaler, Controller, Interpolation, JointSet, LinearInterpolator, ScalarOrList,
+    Targets,
 };
 use crate::config::{ControllerSettings, PartConfig, ARM_PARTS};
 use crate::error::{check_values, Error, Result};
@@ -275,6 +276,11 @@ impl Controller for JointTorqueController {
     /// One per joint.
     fn control_dim(&self) -> usize {
         self.joints.len()
+    }
+    /// The torque of the last substep before compensation (robosuite's
+    /// `current_torque`).
+    fn targets(&self) -> Option<Targets<'_>> {
+        Some(Targets::JointTorque(&self.current))
     }
     fn action_label(&self, entry: usize) -> String {
         super::joint_label(&self.joints, entry, "torque")

@@ -2,7 +2,7 @@
 
 use super::{
     clip, joint_label, ActionScaler, Controller, JointSet, LinearInterpolator, Pid, PidGains,
-    ScalarOrList,
+    ScalarOrList, Targets,
 };
 use crate::config::{ControllerSettings, PartConfig, JOINT_PARTS};
 use crate::error::{check_values, Error, Result};
@@ -443,8 +443,8 @@ impl Controller for JointVelocityController {
         Some(self.scaler.input_limits())
     }
     /// The velocity target of the last substep.
-    fn commanded_velocity(&self) -> Option<&[f64]> {
-        Some(&self.target)
+    fn targets(&self) -> Option<Targets<'_>> {
+        Some(Targets::JointVelocity(&self.target))
     }
     /// robosuite's `reset_goal`: the goal becomes exactly zero (not the
     /// output centre) and the interpolator ramps towards it; the PID states

@@ -3,7 +3,7 @@
 
 use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
 
-use super::{clip, ActionScaler, Controller, JointSet, ScalarOrList};
+use super::{clip, ActionScaler, Controller, JointSet, ScalarOrList, Targets};
 use crate::config::{ControllerSettings, PartConfig, ROBOSUITE_BASE_PREFIX};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
@@ -128,6 +128,10 @@ impl MobileBaseConfig {
 pub enum BaseFrame {
     /// robosuite's `JOINT_VELOCITY`: the forward joint slides along the
     /// base's x axis; `(v0, v1)` is rotated by `theta`.
+    /// FIX: robosuite 1.5.2 as released rotates by `-theta` here (the
+    /// Legacy rotation), which on a turned base drives it `2 theta` off
+    /// the commanded direction (`docs/behaviour.md` section 4, "base
+    /// rotation sign").
     #[default]
     Standard,
     /// robosuite's `JOINT_VELOCITY_LEGACY`, for older bases whose
@@ -557,8 +561,8 @@ impl Controller for MobileBaseJointVelocityController {
         Some((&self.control_limits.0, &self.control_limits.1))
     }
     /// The controls of the last substep: the velocity actuators' targets.
-    fn commanded_velocity(&self) -> Option<&[f64]> {
-        Some(&self.ctrl)
+    fn targets(&self) -> Option<Targets<'_>> {
+        Some(Targets::JointVelocity(&self.ctrl))
     }
     /// robosuite's `reset_goal`: the goal becomes the current joint
     /// velocities (faithful, whatever their units), and the current centre

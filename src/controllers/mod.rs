@@ -155,11 +155,10 @@ pub trait Controller: Send + std::any::Any {
         None
     }
 
-    /// The joint velocities the controller asked for in its last
-    /// [`compute`](Self::compute), one per actuator, if it asks for
-    /// velocities: the target of the joint velocity PID, the ctrl of a
-    /// base's velocity actuators. Traces and plots show them.
-    fn commanded_velocity(&self) -> Option<&[f64]> {
+    /// What the controller aimed at in its last
+    /// [`compute`](Self::compute), if it says: traces and plots show it
+    /// beside what the robot did.
+    fn targets(&self) -> Option<Targets<'_>> {
         None
     }
 
@@ -183,6 +182,36 @@ pub trait Controller: Send + std::any::Any {
     /// one (default: [`reset`](Self::reset)).
     fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
         self.reset(sim)
+    }
+}
+
+/// What a controller aimed at on a substep ([`Controller::targets`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Targets<'a> {
+    /// Joint velocities, one per actuator (the joint it drives): the
+    /// target of the joint velocity PID, the ctrl of a base's velocity
+    /// actuators. Trace columns `cmd_qvel_<dof>`.
+    JointVelocity(&'a [f64]),
+    /// Joint positions, one per actuator: the joint position controller's
+    /// (interpolated) goal. Trace columns `cmd_qpos_<dof>`.
+    JointPosition(&'a [f64]),
+    /// Joint torques, one per actuator, before bias compensation: the
+    /// joint torque controller's (interpolated) goal. Trace columns
+    /// `cmd_qfrc_<dof>`.
+    JointTorque(&'a [f64]),
+    /// An end-effector pose in the world: position (m), then the
+    /// orientation as a unit quaternion `w, x, y, z`: the operational space
+    /// controller's goal. Trace columns `cmd_<part>_eef_x` .. `_eef_qz`.
+    EndEffectorPose(&'a [f64; 7]),
+}
+
+impl Targets<'_> {
+    /// The values, in trace column order.
+    pub fn values(&self) -> &[f64] {
+        match self {
+            Targets::JointVelocity(v) | Targets::JointPosition(v) | Targets::JointTorque(v) => v,
+            Targets::EndEffectorPose(pose) => &pose[..],
+        }
     }
 }
 

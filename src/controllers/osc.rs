@@ -1,12 +1,15 @@
 //! robosuite's `OperationalSpaceController` (`OSC_POSE`, `OSC_POSITION`;
 //! `docs/behaviour.md`, section "Operational space controller").
 
-use nalgebra::{Cholesky, DMatrix, Dyn, Matrix3, Matrix6, OMatrix, Vector3, Vector6, SVD, U6};
+use nalgebra::{
+    Cholesky, DMatrix, Dyn, Matrix3, Matrix6, OMatrix, Rotation3, UnitQuaternion, Vector3, Vector6,
+    SVD, U6,
+};
 
 use super::orientation::{
     axis_angle_to_quat, orientation_error, quat_to_matrix, rotvec_to_matrix, EulerSlerpInterpolator,
 };
-use super::{clip, ScalarOrList};
+use super::{clip, ScalarOrList, Targets};
 use super::{
     ActionScaler, Controller, ImpedanceMode, InputType, Interpolation, JointSet, LinearInterpolator,
 };
@@ -357,6 +360,9 @@ pub struct OperationalSpaceController {
     interp_ori: Option<EulerSlerpInterpolator>,
     /// The orientation at the last goal (`ori_ref`, with interpolation).
     ori_ref: Matrix3<f64>,
+    /// The goal of the last substep in the world: the position steered to,
+    /// the goal orientation as a quaternion (w, x, y, z).
+    target_pose: [f64; 7],
     /// The base pose of the last update_origin (`origin_pos`, `origin_ori`).
     origin_pos: Vector3<f64>,
     origin_ori: Matrix3<f64>,
@@ -498,6 +504,7 @@ impl OperationalSpaceController {
             interp_pos,
             interp_ori,
             ori_ref: Matrix3::identity(),
+            target_pose: [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
             origin_pos: Vector3::zeros(),
             origin_ori: Matrix3::identity(),
             initial_joint: vec![0.0; n],
@@ -786,6 +793,20 @@ impl OperationalSpaceController {
                 orientation_error(&desired_ori, &st.ref_ori)
             }
         };
+        let goal_ori = match frame {
+            InputRefFrame::Base => self.origin_ori * self.goal_ori,
+            InputRefFrame::World => self.goal_ori,
+        };
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(goal_ori));
+        self.target_pose = [
+            desired_pos.x,
+            desired_pos.y,
+            desired_pos.z,
+            q.w,
+            q.i,
+            q.j,
+            q.k,
+        ];
         let pos_err = desired_pos - st.ref_pos;
         let vel_pos_err = -(st.ref_pos_vel - st.base_pos_vel);
         let vel_ori_err = -(st.ref_ori_vel - st.base_ori_vel);
@@ -1057,6 +1078,11 @@ impl Controller for OperationalSpaceController {
     /// The gains of the six axes first in the variable modes, then the
     /// goal: `x`, `y`, `z` (m), and for `OSC_POSE` the rotation `ax`,
     /// `ay`, `az` (axis-angle, rad).
+    /// The world goal of the last substep: the position steered to and the
+    /// goal orientation.
+    fn targets(&self) -> Option<Targets<'_>> {
+        Some(Targets::EndEffectorPose(&self.target_pose))
+    }
     fn action_label(&self, entry: usize) -> String {
         const AXES: [&str; 6] = ["x", "y", "z", "ax", "ay", "az"];
         let gains = self.control_dim() - self.config.osc_type.goal_dim();

@@ -1,13 +1,18 @@
 //! CSV in and out: the actions file a replay reads and the trace it writes.
 //!
 //! Trace format: a header
-//! `policy_step,substep,time,qpos_0..,qvel_0..,ctrl_0..,cmd_qvel_<dof>..`
+//! `policy_step,substep,time,qpos_0..,qvel_0..,ctrl_0..,cmd_..`
 //! and one row per physics substep, recorded after the controllers wrote
 //! `data.ctrl` and before `mj_step2` (the state they read, the controls they
-//! sent; see [`SubstepRecord`]). The `cmd_qvel_<dof>` columns, one per
-//! commanded dof in part order, hold the velocities the controllers asked
-//! of those dofs ([`Controller::commanded_velocity`]); traces written before
-//! they existed end at the `ctrl_` columns and still read. Floats are
+//! sent; see [`SubstepRecord`]). The `cmd_` columns, in part order, hold
+//! what the controllers aimed at ([`Controller::targets`]):
+//! `cmd_qvel_<dof>` a joint velocity (joint velocity and base
+//! controllers), `cmd_qpos_<dof>` a joint position (joint position),
+//! `cmd_qfrc_<dof>` a joint torque before compensation (joint torque), and
+//! `cmd_<part>_eef_x`, `_y`, `_z`, `_qw`, `_qx`, `_qy`, `_qz` an end
+//! effector's goal position and orientation in the world (operational
+//! space); grippers have none. Traces written before they existed end at
+//! the `ctrl_` columns and still read. Floats are
 //! written in Rust's shortest round-trip form, so the file holds the
 //! numbers exactly.
 //!
@@ -32,7 +37,7 @@
 //! earlier run that failed) and is replaced; anything else there is an
 //! error.
 //!
-//! [`Controller::commanded_velocity`]: crate::controllers::Controller::commanded_velocity
+//! [`Controller::targets`]: crate::controllers::Controller::targets
 //! [`SubstepRecord`]: crate::replay::SubstepRecord
 //! [`Error::BadInput`]: crate::Error::BadInput
 
@@ -55,16 +60,17 @@ pub use reader::{Trace, TraceReader, TraceRow};
 pub use run::{run_traced, run_traced_with, TraceOptions, TraceRunError, TracedRun};
 pub use writer::{PartialTrace, TraceWriter};
 
-/// The trace header for a model with these sizes and commanded dofs.
-pub fn trace_header(nq: usize, nv: usize, nu: usize, cmd_dofs: &[usize]) -> String {
+/// The trace header for a model with these sizes and target columns.
+pub fn trace_header<S: AsRef<str>>(nq: usize, nv: usize, nu: usize, cmd_columns: &[S]) -> String {
     let mut h = String::from("policy_step,substep,time");
     for (name, n) in [("qpos", nq), ("qvel", nv), ("ctrl", nu)] {
         for i in 0..n {
             h.push_str(&format!(",{name}_{i}"));
         }
     }
-    for dof in cmd_dofs {
-        h.push_str(&format!(",cmd_qvel_{dof}"));
+    for column in cmd_columns {
+        h.push(',');
+        h.push_str(column.as_ref());
     }
     h
 }
@@ -80,10 +86,12 @@ mod tests {
     #[test]
     fn commanded_columns_follow_the_old_header() {
         assert_eq!(
-            trace_header(1, 2, 1, &[1, 0]),
+            trace_header(1, 2, 1, &["cmd_qvel_1", "cmd_qvel_0"]),
             "policy_step,substep,time,qpos_0,qvel_0,qvel_1,ctrl_0,cmd_qvel_1,cmd_qvel_0"
         );
-        assert!(trace_header(7, 7, 7, &[3]).starts_with(&trace_header(7, 7, 7, &[])));
+        assert!(
+            trace_header(7, 7, 7, &["cmd_qvel_3"]).starts_with(&trace_header::<&str>(7, 7, 7, &[]))
+        );
     }
 
     #[test]
@@ -95,12 +103,12 @@ mod tests {
         let mut control = config.build_loop(&sim, None).unwrap();
         let path = dir.join("t.csv");
         let mut replay = Replay::new(&sim, &mut control).unwrap();
-        let mut writer = TraceWriter::create(&path, &sim, replay.cmd_dofs()).unwrap();
+        let mut writer = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
         let mut recorded = Vec::new();
         let actions = [[0.3, -0.1, 0.0, 0.2, 0.0, 0.0, 0.1]; 2];
         replay
             .run(&mut sim, actions, |r| {
-                recorded.push((r.qvel.to_vec(), r.cmd_qvel.to_vec()));
+                recorded.push((r.qvel.to_vec(), r.cmd.to_vec()));
                 writer.record(r)
             })
             .unwrap();
@@ -108,10 +116,10 @@ mod tests {
         assert_eq!(writer.finish().unwrap(), path);
         assert!(!partial_path(&path).exists());
         let trace = Trace::read(&path).unwrap();
-        assert_eq!(trace.cmd_dofs, (0..7).collect::<Vec<_>>());
+        assert_eq!(trace.cmd_dofs(), (0..7).collect::<Vec<_>>());
         assert_eq!(trace.cmd_column(4), Some(4));
         for (row, (qvel, cmd)) in trace.rows.iter().zip(&recorded) {
-            assert_eq!((&row.qvel, &row.cmd_qvel), (qvel, cmd));
+            assert_eq!((&row.qvel, &row.cmd), (qvel, cmd));
         }
     }
 }

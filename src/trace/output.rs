@@ -294,7 +294,7 @@ mod tests {
         let path = dir.join("late.csv");
         let mut replay = Replay::new(&sim, &mut control).unwrap();
         let mut writer =
-            TraceWriter::create_with(&path, &sim, replay.cmd_dofs(), Existing::Refuse).unwrap();
+            TraceWriter::create_with(&path, &sim, replay.cmd_columns(), Existing::Refuse).unwrap();
         replay
             .run(&mut sim, [[0.0; 7]], |r| writer.record(r))
             .unwrap();

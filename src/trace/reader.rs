@@ -24,9 +24,9 @@ pub struct TraceRow {
     pub qvel: Vec<f64>,
     /// `ctrl` (length `nu`).
     pub ctrl: Vec<f64>,
-    /// The commanded velocities, one per entry of [`Trace::cmd_dofs`]
-    /// (empty for a trace without them).
-    pub cmd_qvel: Vec<f64>,
+    /// The targets, one per entry of [`Trace::cmd_columns`] (empty for a
+    /// trace without them).
+    pub cmd: Vec<f64>,
 }
 
 /// A trace read back from its CSV file.
@@ -40,8 +40,9 @@ pub struct Trace {
     pub nv: usize,
     /// Number of ctrl columns.
     pub nu: usize,
-    /// The dof of each `cmd_qvel_<dof>` column, in file order.
-    pub cmd_dofs: Vec<usize>,
+    /// The target columns' names (`cmd_qvel_3`, `cmd_right_eef_x`, ...),
+    /// in file order.
+    pub cmd_columns: Vec<String>,
     /// The rows, in file order.
     pub rows: Vec<TraceRow>,
 }
@@ -63,16 +64,46 @@ impl Trace {
             nq: reader.nq,
             nv: reader.nv,
             nu: reader.nu,
-            cmd_dofs: reader.cmd_dofs,
+            cmd_columns: reader.cmd_columns,
             rows,
         })
     }
 
-    /// The index into [`TraceRow::cmd_qvel`] of the commanded velocity of
-    /// `dof`, if the trace has one.
+    /// The index into [`TraceRow::cmd`] of the commanded velocity of
+    /// `dof` (column `cmd_qvel_<dof>`), if the trace has one.
     pub fn cmd_column(&self, dof: usize) -> Option<usize> {
-        self.cmd_dofs.iter().position(|&d| d == dof)
+        qvel_column(&self.cmd_columns, dof)
     }
+
+    /// The dofs whose velocities the trace has commanded (`cmd_qvel_<dof>`
+    /// columns), in file order.
+    pub fn cmd_dofs(&self) -> Vec<usize> {
+        qvel_dofs(&self.cmd_columns)
+    }
+}
+
+/// The dof of a `cmd_qvel_<dof>` column.
+fn qvel_dof(column: &str) -> Option<usize> {
+    column.strip_prefix("cmd_qvel_")?.parse().ok()
+}
+
+fn qvel_column(columns: &[String], dof: usize) -> Option<usize> {
+    columns.iter().position(|c| qvel_dof(c) == Some(dof))
+}
+
+fn qvel_dofs(columns: &[String]) -> Vec<usize> {
+    columns.iter().filter_map(|c| qvel_dof(c)).collect()
+}
+
+/// Whether `column` is a target column name: `cmd_` and lower-case
+/// letters, digits and underscores.
+fn is_target_column(column: &str) -> bool {
+    column.strip_prefix("cmd_").is_some_and(|rest| {
+        !rest.is_empty()
+            && rest
+                .bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_')
+    })
 }
 
 /// Reads a trace one row at a time, in constant memory.
@@ -97,7 +128,7 @@ pub struct TraceReader<R = BufReader<File>> {
     nq: usize,
     nv: usize,
     nu: usize,
-    cmd_dofs: Vec<usize>,
+    cmd_columns: Vec<String>,
     width: usize,
     rows: usize,
     values: Vec<f64>,
@@ -112,7 +143,7 @@ impl<R> std::fmt::Debug for TraceReader<R> {
             .field("nq", &self.nq)
             .field("nv", &self.nv)
             .field("nu", &self.nu)
-            .field("cmd_dofs", &self.cmd_dofs)
+            .field("cmd_columns", &self.cmd_columns)
             .field("rows", &self.rows)
             .finish_non_exhaustive()
     }
@@ -142,26 +173,28 @@ impl<R: BufRead> TraceReader<R> {
         let columns: Vec<&str> = header.split(',').collect();
         let count = |prefix: &str| columns.iter().filter(|c| c.starts_with(prefix)).count();
         let (nq, nv, nu) = (count("qpos_"), count("qvel_"), count("ctrl_"));
-        let mut cmd_dofs = Vec::new();
-        for (c, column) in columns.iter().enumerate() {
-            let Some(dof) = column.strip_prefix("cmd_qvel_") else {
-                continue;
-            };
-            match dof.parse::<usize>() {
-                Ok(dof) if dof < nv && !cmd_dofs.contains(&dof) => cmd_dofs.push(dof),
-                _ => {
-                    let reason = format!("{column:?} is not a dof below nv = {nv}, or repeats one");
-                    return Err(bad_input(origin, 1, c + 1, reason));
-                }
+        let first_cmd = (3 + nq + nv + nu).min(columns.len());
+        let mut cmd_columns: Vec<String> = Vec::new();
+        for (c, column) in columns.iter().enumerate().skip(first_cmd) {
+            let bad_dof = column
+                .strip_prefix("cmd_qvel_")
+                .is_some_and(|dof| !dof.parse::<usize>().is_ok_and(|dof| dof < nv));
+            if !is_target_column(column) || bad_dof || cmd_columns.iter().any(|k| k == column) {
+                let reason = format!(
+                    "{column:?} is not a target column (cmd_qvel_<dof> with a dof below nv = \
+                     {nv}, cmd_qpos_<dof>, cmd_qfrc_<dof>, cmd_<part>_eef_<field>), or repeats one"
+                );
+                return Err(bad_input(origin, 1, c + 1, reason));
             }
+            cmd_columns.push((*column).to_owned());
         }
         let width = columns.len();
-        if header != trace_header(nq, nv, nu, &cmd_dofs) {
+        if header != trace_header(nq, nv, nu, &cmd_columns) {
             return Err(bad_input(
                 origin,
                 1,
                 1,
-                "not a trace header (policy_step,substep,time,qpos_0..,qvel_0..,ctrl_0..,cmd_qvel_<dof>..)"
+                "not a trace header (policy_step,substep,time,qpos_0..,qvel_0..,ctrl_0..,cmd_..)"
                     .into(),
             ));
         }
@@ -170,7 +203,7 @@ impl<R: BufRead> TraceReader<R> {
             nq,
             nv,
             nu,
-            cmd_dofs,
+            cmd_columns,
             width,
             rows: 0,
             values: Vec::with_capacity(width),
@@ -193,9 +226,20 @@ impl<R: BufRead> TraceReader<R> {
         self.nu
     }
 
-    /// The dof of each `cmd_qvel_<dof>` column, in file order.
-    pub fn cmd_dofs(&self) -> &[usize] {
-        &self.cmd_dofs
+    /// The target columns' names, in file order.
+    pub fn cmd_columns(&self) -> &[String] {
+        &self.cmd_columns
+    }
+
+    /// The index into [`TraceRow::cmd`] of the commanded velocity of
+    /// `dof`, if the trace has one.
+    pub fn cmd_column(&self, dof: usize) -> Option<usize> {
+        qvel_column(&self.cmd_columns, dof)
+    }
+
+    /// The dofs whose velocities the trace has commanded, in file order.
+    pub fn cmd_dofs(&self) -> Vec<usize> {
+        qvel_dofs(&self.cmd_columns)
     }
 
     /// What the trace is called in errors (its path).
@@ -279,7 +323,7 @@ impl<R: BufRead> TraceReader<R> {
             (&mut row.qpos, &values[3..q]),
             (&mut row.qvel, &values[q..d]),
             (&mut row.ctrl, &values[d..u]),
-            (&mut row.cmd_qvel, &values[u..]),
+            (&mut row.cmd, &values[u..]),
         ] {
             dst.clear();
             dst.extend_from_slice(src);
@@ -366,7 +410,7 @@ mod tests {
         assert_eq!(rows.len(), 2);
         assert!(rows[1].qpos[0].is_infinite() && rows[1].qvel[0].is_nan());
         let crlf = format!("\u{feff}{SMALL_HEADER}\r\n0,0,0,1,2,3,4\r\n");
-        assert_eq!(trace_from(&crlf).unwrap()[0].cmd_qvel, [4.0]);
+        assert_eq!(trace_from(&crlf).unwrap()[0].cmd, [4.0]);
     }
 
     #[test]

@@ -142,8 +142,9 @@ pub fn run_traced_with<A: AsRef<[f64]>>(
     options: TraceOptions,
 ) -> std::result::Result<TracedRun, TraceRunError> {
     let mut replay = Replay::new(sim, control).map_err(TraceRunError::Trace)?;
-    let mut writer = TraceWriter::create_with(trace_path, sim, replay.cmd_dofs(), options.existing)
-        .map_err(TraceRunError::Trace)?;
+    let mut writer =
+        TraceWriter::create_with(trace_path, sim, replay.cmd_columns(), options.existing)
+            .map_err(TraceRunError::Trace)?;
     let stopped = std::cell::Cell::new(false);
     let actions = actions.into_iter().take_while(|_| {
         let stop = options.stop.is_some_and(|stop| stop());

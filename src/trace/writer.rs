@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use super::{create_partial, trace_header, Existing, Partial};
 use crate::error::{Error, Result};
-use crate::replay::SubstepRecord;
+use crate::replay::{SubstepRecord, TargetColumn};
 use crate::sim::MjSim;
 
 /// Writes a trace to `T.csv.partial` and renames it to `T.csv` when
@@ -28,7 +28,7 @@ pub struct TraceWriter {
     existing: Existing,
     /// (nq, nv, nu) of the model.
     shape: (usize, usize, usize),
-    cmd_dofs: Vec<usize>,
+    cmd_columns: Vec<TargetColumn>,
     rows: usize,
     /// Bytes of whole rows (and the header) handed to `out`.
     complete: u64,
@@ -64,14 +64,14 @@ impl std::fmt::Display for PartialTrace {
 
 impl TraceWriter {
     /// Starts a trace for `sim`'s model at `path` (written as
-    /// `path.partial` until finished), with a `cmd_qvel_<dof>` column for
-    /// each of `cmd_dofs` ([`Replay::cmd_dofs`]). A regular file at `path`
+    /// `path.partial` until finished), with a target column for each of
+    /// `cmd_columns` ([`Replay::cmd_columns`]). A regular file at `path`
     /// is replaced when the trace is finished
     /// ([`Existing::ReplaceFile`]); see [`create_with`](Self::create_with).
     ///
-    /// [`Replay::cmd_dofs`]: crate::replay::Replay::cmd_dofs
-    pub fn create(path: &Path, sim: &MjSim, cmd_dofs: &[usize]) -> Result<Self> {
-        Self::create_with(path, sim, cmd_dofs, Existing::ReplaceFile)
+    /// [`Replay::cmd_columns`]: crate::replay::Replay::cmd_columns
+    pub fn create(path: &Path, sim: &MjSim, cmd_columns: &[TargetColumn]) -> Result<Self> {
+        Self::create_with(path, sim, cmd_columns, Existing::ReplaceFile)
     }
 
     /// [`create`](Self::create), with what may be replaced at `path`.
@@ -83,24 +83,24 @@ impl TraceWriter {
     pub fn create_with(
         path: &Path,
         sim: &MjSim,
-        cmd_dofs: &[usize],
+        cmd_columns: &[TargetColumn],
         existing: Existing,
     ) -> Result<Self> {
         let (file, partial) = create_partial(path, existing)?;
         let shape = (sim.nq(), sim.nv(), sim.nu());
         let mut writer = TraceWriter {
             out: BufWriter::new(file),
-            row: Vec::with_capacity(32 * (3 + shape.0 + shape.1 + shape.2 + cmd_dofs.len())),
+            row: Vec::with_capacity(32 * (3 + shape.0 + shape.1 + shape.2 + cmd_columns.len())),
             path: path.to_owned(),
             partial,
             existing,
             shape,
-            cmd_dofs: cmd_dofs.to_vec(),
+            cmd_columns: cmd_columns.to_vec(),
             rows: 0,
             complete: 0,
             failed: false,
         };
-        let header = trace_header(shape.0, shape.1, shape.2, cmd_dofs);
+        let header = trace_header(shape.0, shape.1, shape.2, cmd_columns);
         writer.row.extend_from_slice(header.as_bytes());
         writer.row.push(b'\n');
         if let Err(e) = writer.write_row() {
@@ -117,13 +117,13 @@ impl TraceWriter {
     /// of another model or other commanded dofs than the trace's header.
     pub fn record(&mut self, r: &SubstepRecord) -> Result<()> {
         let shape = (r.qpos.len(), r.qvel.len(), r.ctrl.len());
-        if shape != self.shape || r.cmd_dofs != self.cmd_dofs.as_slice() {
+        if shape != self.shape || r.cmd_columns != self.cmd_columns.as_slice() {
             return Err(self.mismatch(r));
         }
         self.row.clear();
         // Writing into a Vec cannot fail.
         let _ = write!(self.row, "{},{},{}", r.policy_step, r.substep, r.time);
-        for v in r.qpos.iter().chain(r.qvel).chain(r.ctrl).chain(r.cmd_qvel) {
+        for v in r.qpos.iter().chain(r.qvel).chain(r.ctrl).chain(r.cmd) {
             let _ = write!(self.row, ",{v}");
         }
         self.row.push(b'\n');
@@ -164,11 +164,11 @@ impl TraceWriter {
         Error::Incompatible {
             element: format!("the trace {}", self.partial.path().display()),
             reason: format!(
-                "its header has nq, nv, nu = {:?} and commanded dofs {:?}, but the record has {:?} and {:?}",
+                "its header has nq, nv, nu = {:?} and target columns {:?}, but the record has {:?} and {:?}",
                 self.shape,
-                self.cmd_dofs,
+                self.cmd_columns,
                 (r.qpos.len(), r.qvel.len(), r.ctrl.len()),
-                r.cmd_dofs
+                r.cmd_columns
             ),
         }
     }
@@ -279,7 +279,7 @@ mod tests {
         let (sim, mut control) = arm();
         let path = dir.join("t.csv");
         let replay = Replay::new(&sim, &mut control).unwrap();
-        let writer = TraceWriter::create(&path, &sim, replay.cmd_dofs()).unwrap();
+        let writer = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
         std::fs::remove_file(partial_path(&path)).unwrap();
         let kept = writer.abandon();
         assert!(!kept.exists && kept.rows == 0, "{kept:?}");
