@@ -68,8 +68,10 @@
 //! construction a step allocates nothing (a failure does: its error).
 //! rayon was measured and not used: as fast here, but entering its pool
 //! from outside allocates about once every 63 calls (a new block of its
-//! injector queue). A panic in a controller is resumed on the calling
-//! thread once every shard is back.
+//! injector queue). A panic in a controller fails its environment with
+//! [`Error::Panicked`] (the environment needs a reset) and the others step
+//! on; a panic elsewhere on a worker is resumed on the calling thread once
+//! every shard is back.
 
 use std::any::Any;
 use std::num::NonZeroUsize;
@@ -226,7 +228,18 @@ impl Shard {
                 continue;
             }
             let action = &actions[k * dim..(k + 1) * dim];
-            if let Err(error) = env.control.policy_step(&mut env.sim, action) {
+            // A panicking controller fails its own environment (left mid-
+            // step, it needs a reset), not the step of the others.
+            let stepped = panic::catch_unwind(AssertUnwindSafe(|| {
+                env.control.policy_step(&mut env.sim, action)
+            }))
+            .unwrap_or_else(|payload| {
+                Err(Error::Panicked {
+                    what: "a controller".to_owned(),
+                    message: panic_message(payload.as_ref()),
+                })
+            });
+            if let Err(error) = stepped {
                 env.failure = Some(error.chain());
                 failures.push(EnvError {
                     index: env.index,
@@ -244,6 +257,18 @@ impl Shard {
             self.action_dim,
             &mut self.failures,
         );
+    }
+}
+
+/// The text of a panic's payload (a `&str` or `String` message).
+fn panic_message(payload: &(dyn Any + Send)) -> String {
+    match (
+        payload.downcast_ref::<&str>(),
+        payload.downcast_ref::<String>(),
+    ) {
+        (Some(s), _) => (*s).to_owned(),
+        (_, Some(s)) => s.clone(),
+        _ => "(no message)".to_owned(),
     }
 }
 
@@ -772,6 +797,19 @@ impl Batch {
                     got: len,
                 });
             }
+        }
+        // A sim replaced by one of another model (through `env_mut`) is
+        // found before anything is copied.
+        if let Some(i) = self
+            .envs()
+            .position(|env| env.sim.check_id(m.id()).is_err())
+        {
+            return Err(Error::Incompatible {
+                element: format!("environment {i}'s sim"),
+                reason: "it is of another model than the batch's (replaced through \
+                         env_mut().sim_mut()); its state does not fit the buffers"
+                    .to_owned(),
+            });
         }
         for (i, env) in self.envs().enumerate() {
             let sim = &env.sim;

@@ -90,6 +90,16 @@ pub enum Error {
         time: f64,
     },
 
+    /// Code the crate called back (a controller in a batch) panicked; the
+    /// panic was caught, and what it was running is failed.
+    #[error("{what} panicked: {message}")]
+    Panicked {
+        /// What panicked, e.g. `a controller`.
+        what: String,
+        /// The panic's message.
+        message: String,
+    },
+
     /// A long run stopped because its caller asked it to (e.g. a progress
     /// callback returned [`ControlFlow::Break`](std::ops::ControlFlow)).
     #[error("stopped on request: {what}")]

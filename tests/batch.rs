@@ -328,6 +328,23 @@ fn fill_state_copies_every_environment_and_checks_lengths() {
     let err = batch.fill_state(&mut fresh, &mut short, &mut ctrl);
     assert!(err.is_err());
     assert!(fresh.iter().all(|&x| x == -1.0), "written before the check");
+    // An environment whose sim was replaced by another model's is an error
+    // (it panicked on the slice lengths), and nothing is written.
+    let pendulum = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/pendulum.xml");
+    *batch.env_mut(1).unwrap().sim_mut() = MjSim::from_xml_path(pendulum).unwrap();
+    let mut qvel = vec![-1.0; N * nv];
+    let err = batch
+        .fill_state(&mut fresh, &mut qvel, &mut ctrl)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("environment 1") && err.contains("another model"),
+        "{err}"
+    );
+    assert!(
+        fresh.iter().chain(&qvel).all(|&x| x == -1.0),
+        "nothing written"
+    );
 }
 
 #[test]
@@ -414,4 +431,95 @@ fn the_mobile_manipulator_matches_its_lone_run() {
 fn a_batch_is_send() {
     fn send<T: Send>() {}
     send::<Batch>();
+}
+
+/// `{"type": "PANICKY"}`: drives joint1 with no torque, or panics in its
+/// compute when `panic` is set.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Panicky {
+    panic: bool,
+}
+
+struct PanickyController {
+    joints: mjcontrol::controllers::JointSet,
+    panic: bool,
+}
+
+impl mjcontrol::controllers::Controller for PanickyController {
+    fn actuators(&self) -> &[usize] {
+        self.joints.actuators()
+    }
+    fn control_dim(&self) -> usize {
+        0
+    }
+    fn set_goal(&mut self, _: &MjSim, _: &[f64]) -> mjcontrol::Result<()> {
+        Ok(())
+    }
+    fn compute(&mut self, _: &MjSim, ctrl: &mut [f64]) -> mjcontrol::Result<()> {
+        assert!(!self.panic, "told to panic");
+        ctrl.fill(0.0);
+        Ok(())
+    }
+    fn reset(&mut self, _: &MjSim) -> mjcontrol::Result<()> {
+        Ok(())
+    }
+}
+
+impl mjcontrol::config::ControllerSettings for Panicky {
+    const TYPES: &'static [&'static str] = &["PANICKY"];
+    const PARTS: &'static [&'static str] = &["right"];
+    fn build(
+        &self,
+        sim: &MjSim,
+        part: &mjcontrol::config::PartConfig,
+    ) -> mjcontrol::Result<Box<dyn mjcontrol::controllers::Controller>> {
+        Ok(Box::new(PanickyController {
+            joints: part.joint_set(sim)?,
+            panic: self.panic,
+        }))
+    }
+}
+
+#[test]
+fn a_panicking_controller_fails_its_environment_and_the_others_step_on() {
+    let part = mjcontrol::config::PartConfig::new(
+        "right",
+        "PANICKY",
+        Some(mjcontrol::config::Drives::Joints(vec!["joint1".into()])),
+        Panicky::default(),
+    )
+    .unwrap();
+    let config = ControllerConfig {
+        parts: vec![part],
+        composite: mjcontrol::config::Composite::Basic,
+    };
+    // Two threads: environments 0 and 1 on the worker, 2 and 3 here; 1
+    // panics, so 0 before it and 2, 3 on the other thread must step.
+    let mut batch = Batch::builder(arm_model(), config)
+        .envs(4)
+        .keyframe("home")
+        .vary_config(|i, c| c.parts[0].settings_mut::<Panicky>().unwrap().panic = i == 1)
+        .control_freq(20.0)
+        .threads(2)
+        .build()
+        .unwrap();
+    let err = batch.step(&[]).unwrap_err();
+    let BatchError::Envs(failures) = &err else {
+        panic!("{err:?}")
+    };
+    assert_eq!(failures.len(), 1);
+    assert_eq!(failures[0].index, 1);
+    assert!(
+        matches!(&failures[0].error.root(), Error::Panicked { message, .. } if message == "told to panic"),
+        "{:?}",
+        failures[0].error
+    );
+    assert_eq!(batch.failed().collect::<Vec<_>>(), [1]);
+    for i in [0, 2, 3] {
+        let time = batch.env(i).unwrap().sim().time();
+        assert!((time - 0.05).abs() < 1e-12, "env {i} at {time}");
+    }
+    // The failed environment is skipped from now on; the others go on.
+    batch.step(&[]).unwrap();
+    assert!((batch.env(3).unwrap().sim().time() - 0.1).abs() < 1e-12);
 }

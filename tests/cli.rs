@@ -1974,3 +1974,50 @@ fn robosuites_default_config_replays_and_inspects_on_a_robosuite_named_model() {
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("11"), "{}", stderr(&out));
 }
+
+#[test]
+fn render_says_when_mujoco_drew_fewer_geoms_than_the_model_has() {
+    // 10001 geoms: one more than the renderer's scene holds.
+    let dir = scratch("many-geoms");
+    let geoms: String = (0..10_001)
+        .map(|i| {
+            format!(
+                r#"<geom type="box" size="0.01 0.01 0.01" pos="{} 0 0"/>"#,
+                0.03 * (i % 100) as f64
+            )
+        })
+        .collect();
+    let model = dir.join("many.xml");
+    std::fs::write(
+        &model,
+        format!(r#"<mujoco><worldbody>{geoms}<body><joint name="s" type="slide"/><geom size="0.1"/></body></worldbody></mujoco>"#),
+    )
+    .unwrap();
+    let trace = dir.join("t.csv");
+    std::fs::write(
+        &trace,
+        "policy_step,substep,time,qpos_0,qvel_0\n0,0,0,0,0\n",
+    )
+    .unwrap();
+    let png = dir.join("t.png");
+    let out = mjcontrol(&[
+        "render",
+        "--model",
+        s(&model),
+        "--trace",
+        s(&trace),
+        "--out",
+        s(&png),
+        "--width",
+        "64",
+        "--height",
+        "48",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        said.contains("note: MuJoCo warned while rendering"),
+        "{said}"
+    );
+    assert!(png.exists());
+}

@@ -1345,6 +1345,9 @@ fn render(
     });
     bar.finish();
     let summary = signals.stopped(result)?;
+    if let Some(warning) = &summary.warning {
+        say!(out, "note: MuJoCo warned while rendering: {warning}");
+    }
     let seconds = start.elapsed().as_secs_f64();
     say!(
         out,

@@ -258,6 +258,9 @@ pub struct RenderSummary {
     pub frames: usize,
     /// The trace times of the first and last frame.
     pub times: (f64, f64),
+    /// The last warning MuJoCo gave while rendering ([`Renderer::warning`]),
+    /// e.g. that the scene had room for fewer geoms than the model has.
+    pub warning: Option<String>,
 }
 
 /// The times and count of a trace's rows, read in one pass before
@@ -328,9 +331,23 @@ fn open_for(model: &MjModel, trace: &Path) -> Result<TraceReader> {
 /// The number of GIF frames for a trace spanning `span` at `fps`: one at
 /// the first row's time and one every `1/fps` seconds after it, up to the
 /// last row's.
-fn gif_frame_count(span: TraceSpan, fps: f64) -> usize {
-    ((span.last - span.first) * fps + FRAME_SLACK).floor() as usize + 1
+fn gif_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usize> {
+    let frames = ((span.last - span.first) * fps + FRAME_SLACK).floor() + 1.0;
+    if frames > MAX_GIF_FRAMES as f64 {
+        return Err(Error::Incompatible {
+            element: format!("a GIF of {} at {fps} frames a second", trace.display()),
+            reason: format!(
+                "the trace spans {:e} s, which would be {frames:e} frames; a GIF here has at \
+                 most {MAX_GIF_FRAMES}: lower the frame rate or render a shorter trace",
+                span.last - span.first
+            ),
+        });
+    }
+    Ok(frames as usize)
 }
+
+/// The most frames a GIF is given (an hour at 25 frames a second).
+pub const MAX_GIF_FRAMES: usize = 90_000;
 
 /// How early, in frames, a row may come and still be a frame's: keeps a
 /// frame whose time is a row's despite rounding in the sum of timesteps.
@@ -433,10 +450,11 @@ pub fn render_trace(
                 path: out.to_owned(),
                 frames: 1,
                 times: (chosen.time, chosen.time),
+                warning: renderer.warning().map(str::to_owned),
             })
         }
         OutputKind::Gif => {
-            let total = gif_frame_count(span, options.fps);
+            let total = gif_frame_count(trace, span, options.fps)?;
             let mut gif = GifWriter::create(
                 out,
                 options.width,
@@ -474,6 +492,7 @@ pub fn render_trace(
                 path,
                 frames,
                 times,
+                warning: renderer.warning().map(str::to_owned),
             })
         }
     }
@@ -488,10 +507,20 @@ mod tests {
         let span = |first, last| TraceSpan { first, last };
         // 8 s recorded at 2 ms substeps ends at 7.998 s: frames at 0, 0.1,
         // ... 7.9 s.
-        assert_eq!(gif_frame_count(span(0.0, 7.998), 10.0), 80);
+        let count = |first, last, fps| gif_frame_count(Path::new("t.csv"), span(first, last), fps);
+        assert_eq!(count(0.0, 7.998, 10.0).unwrap(), 80);
         // A last row exactly on a frame time (a sum of timesteps) keeps it.
-        assert_eq!(gif_frame_count(span(0.0, 0.1 + 0.2), 10.0), 4);
-        assert_eq!(gif_frame_count(span(1.0, 1.0), 10.0), 1);
+        assert_eq!(count(0.0, 0.1 + 0.2, 10.0).unwrap(), 4);
+        assert_eq!(count(1.0, 1.0, 10.0).unwrap(), 1);
+        // A span no GIF can hold (1e300 s: the count once wrapped to 0 and
+        // an empty GIF was written) is an error naming the limit.
+        assert_eq!(count(0.0, 3599.96, 25.0).unwrap(), 90_000);
+        assert!(count(0.0, 3600.0, 25.0).is_err());
+        let err = count(0.0, 1e300, 10.0).unwrap_err().to_string();
+        assert!(
+            err.contains("at most 90000") && err.contains("1e300"),
+            "{err}"
+        );
     }
 
     #[test]
