@@ -109,7 +109,7 @@ pub enum Error {
     },
 
     /// A name that the model does not have.
-    #[error("the model has no {kind} named {name:?}; its {kind}s are: {}", NameList(.available))]
+    #[error("the model has no {kind} named {name:?}; its {} are: {}", .kind.plural(), NameList(.available))]
     NotFound {
         /// What was looked up.
         kind: ElementKind,
@@ -120,7 +120,7 @@ pub enum Error {
     },
 
     /// An index beyond the model's element count.
-    #[error("{kind} index {index} is out of range: the model has {count} {kind}s")]
+    #[error("{kind} index {index} is out of range: the model has {count} {}", .kind.plural())]
     IndexOutOfRange {
         /// What was indexed.
         kind: ElementKind,
@@ -348,6 +348,17 @@ pub(crate) fn check_values(what: &str, values: &[f64], expected: usize) -> Resul
     }
 }
 
+/// `v` for a message: as Rust writes it when that is short (`0.5`, `-90`,
+/// `NaN`), in exponent form otherwise (`1e300`, not a 301-digit number).
+pub(crate) fn short_number(v: f64) -> String {
+    let plain = v.to_string();
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Kinds of MJCF elements that are looked up by name or index.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ElementKind {
@@ -363,6 +374,20 @@ pub enum ElementKind {
     Keyframe,
     /// `<camera>`
     Camera,
+}
+
+impl ElementKind {
+    /// The kind's plural, for messages: `joints`, `bodies`.
+    pub fn plural(self) -> &'static str {
+        match self {
+            ElementKind::Joint => "joints",
+            ElementKind::Actuator => "actuators",
+            ElementKind::Site => "sites",
+            ElementKind::Body => "bodies",
+            ElementKind::Keyframe => "keyframes",
+            ElementKind::Camera => "cameras",
+        }
+    }
 }
 
 impl fmt::Display for ElementKind {

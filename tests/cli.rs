@@ -2021,3 +2021,15 @@ fn render_says_when_mujoco_drew_fewer_geoms_than_the_model_has() {
     );
     assert!(png.exists());
 }
+
+#[test]
+fn a_rollout_of_one_episode_says_one_episode() {
+    let dir = scratch("one-episode");
+    let episodes = dir.join("episodes");
+    std::fs::create_dir_all(&episodes).unwrap();
+    arm_actions(&episodes.join("a.csv"), 2, 0);
+    let out = rollout_arm(&["--actions", s(&episodes), "--out", s(&dir.join("traces"))]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(said.starts_with("rollout: 1 episode, 0 failed"), "{said}");
+}

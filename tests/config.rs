@@ -494,3 +494,19 @@ fn the_factory_reports_missing_or_unknown_elements() {
         .unwrap();
     assert_eq!(by_joints[0].1.actuators(), by_actuators[0].1.actuators());
 }
+
+#[test]
+fn a_byte_order_mark_is_skipped_and_plurals_read_right() {
+    // Some editors start UTF-8 files with a byte-order mark; the CSV
+    // readers skip it, and so does the config reader.
+    let with_mark = format!("\u{feff}{ROBOSUITE_JOINT_VELOCITY}");
+    assert_eq!(
+        parse(&with_mark).unwrap(),
+        parse(ROBOSUITE_JOINT_VELOCITY).unwrap()
+    );
+    let sim = MjSim::from_xml_path(common::ARM7).unwrap();
+    let err = sim.body_id("hand").unwrap_err().to_string();
+    assert!(err.contains("its bodies are: \"world\""), "{err}");
+    let err = sim.keyframe_id("away").unwrap_err().to_string();
+    assert!(err.contains("its keyframes are: \"home\""), "{err}");
+}

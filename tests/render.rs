@@ -587,6 +587,18 @@ fn bad_cameras_and_sizes_are_refused_with_clear_errors() -> anyhow::Result<()> {
         (orbit(Some(f64::INFINITY), 0.0, 0.0), "distance inf"),
         (orbit(None, f64::NAN, 0.0), "azimuth NaN"),
         (orbit(None, 0.0, f64::NEG_INFINITY), "elevation -inf"),
+        // Beyond the far clipping plane the frame is black; beyond ±90
+        // degrees the view is upside down; the numbers in short form.
+        (orbit(Some(1e308), 0.0, 0.0), "distance 1e308"),
+        (
+            orbit(None, 0.0, 1e300),
+            "elevation 1e300: must be a finite number of degrees, -90 to 90",
+        ),
+        (orbit(None, 0.0, -90.5), "elevation -90.5"),
+        (
+            orbit(None, 1e6, 0.0),
+            "azimuth 1000000: must be a finite number of degrees, -360 to 360",
+        ),
     ];
     for (orbit, what) in bad {
         for camera in [

@@ -707,6 +707,11 @@ fn episode(
     )
 }
 
+/// `1 episode`, `2 episodes`.
+fn episodes(n: usize) -> String {
+    format!("{n} episode{}", if n == 1 { "" } else { "s" })
+}
+
 /// The options of `rollout`.
 struct RolloutArgs {
     model: PathBuf,
@@ -826,8 +831,8 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
             signal,
             code,
             what: format!(
-                "{done} of {} episodes{shard} complete, {failed} failed, {} stopped at a policy step, {not_started} not started; {kept}",
-                jobs.len(),
+                "{done} of {}{shard} complete, {failed} failed, {} stopped at a policy step, {not_started} not started; {kept}",
+                episodes(jobs.len()),
                 stopped.len(),
             ),
         }
@@ -835,8 +840,8 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
     }
     say!(
         out,
-        "rollout: {} episodes{shard}, {failed} failed, {substeps} substeps in {:.2} s ({threads} thread{}); traces in {}",
-        jobs.len(),
+        "rollout: {}{shard}, {failed} failed, {substeps} substeps in {:.2} s ({threads} thread{}); traces in {}",
+        episodes(jobs.len()),
         started.elapsed().as_secs_f64(),
         if threads == 1 { "" } else { "s" },
         args.dir.display()

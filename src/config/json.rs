@@ -161,7 +161,10 @@ impl At<'_> {
 
 /// Reads `text` as JSON, refusing a key given twice in one object (serde_json
 /// would keep the last one silently).
+/// A UTF-8 byte-order mark before the document is skipped, as the CSV
+/// readers skip it.
 pub(crate) fn read_document(text: &str, origin: &str) -> Result<Value> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     /// Builds a [`Value`], noting the first repeated key in `.0`.
     #[derive(Clone, Copy)]
     struct Strict<'a>(&'a Cell<Option<String>>);

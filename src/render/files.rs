@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::{Camera, Frame, Renderer};
-use crate::error::{Error, Result};
+use crate::error::{short_number, Error, Result};
 use crate::sim::{MjModel, MjSim};
 use crate::trace::{create_partial, Existing, Partial, TraceReader, TraceRow};
 
@@ -337,9 +337,10 @@ fn gif_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usize> {
         return Err(Error::Incompatible {
             element: format!("a GIF of {} at {fps} frames a second", trace.display()),
             reason: format!(
-                "the trace spans {:e} s, which would be {frames:e} frames; a GIF here has at \
-                 most {MAX_GIF_FRAMES}: lower the frame rate or render a shorter trace",
-                span.last - span.first
+                "the trace spans {} s, which would be {} frames; a GIF here has at most \
+                 {MAX_GIF_FRAMES}: lower the frame rate or render a shorter trace",
+                short_number(span.last - span.first),
+                short_number(frames)
             ),
         });
     }

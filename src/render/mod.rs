@@ -35,7 +35,7 @@ use std::sync::Arc;
 
 use mujoco_sys as sys;
 
-use crate::error::{Error, Result};
+use crate::error::{short_number, Error, Result};
 use crate::sim::{guard, MjModel, MjSim};
 use egl::GlContext;
 
@@ -355,7 +355,10 @@ impl Renderer {
                 orbit
             }
         };
-        check_orbit(orbit)?;
+        // Past the far clipping plane (`visual/map/zfar`, in extents) the
+        // model is not drawn at all.
+        let zfar = self.model.raw().vis.map.zfar as f64 * stat.extent;
+        check_orbit(orbit, zfar)?;
         cam.distance = orbit.distance.unwrap_or(DEFAULT_DISTANCE * stat.extent);
         cam.azimuth = orbit.azimuth;
         cam.elevation = orbit.elevation;
@@ -363,16 +366,31 @@ impl Renderer {
     }
 }
 
-fn check_orbit(orbit: &Orbit) -> Result<()> {
+/// An orbit a frame can show: a distance within the far clipping plane
+/// (`zfar`, metres), an azimuth within a turn either way, an elevation
+/// from straight below to straight above (beyond, the view turns upside
+/// down).
+fn check_orbit(orbit: &Orbit, zfar: f64) -> Result<()> {
     let bad = |reason: String| Err(Error::Camera { reason });
     if let Some(d) = orbit.distance {
-        if !(d.is_finite() && d > 0.0) {
-            return bad(format!("distance {d}: must be a positive number of metres"));
+        if !(d.is_finite() && d > 0.0 && d < zfar) {
+            return bad(format!(
+                "distance {}: must be a positive number of metres below the model's far \
+                 clipping plane, {} m (visual/map/zfar times the model's extent)",
+                short_number(d),
+                short_number(zfar)
+            ));
         }
     }
-    for (what, v) in [("azimuth", orbit.azimuth), ("elevation", orbit.elevation)] {
-        if !v.is_finite() {
-            return bad(format!("{what} {v}: must be a finite number of degrees"));
+    for (what, v, limit) in [
+        ("azimuth", orbit.azimuth, 360.0),
+        ("elevation", orbit.elevation, 90.0),
+    ] {
+        if !(v.is_finite() && v.abs() <= limit) {
+            return bad(format!(
+                "{what} {}: must be a finite number of degrees, -{limit} to {limit}",
+                short_number(v)
+            ));
         }
     }
     Ok(())
