@@ -59,6 +59,7 @@ pub mod config;
 pub mod control_loop;
 pub mod controllers;
 pub mod error;
+mod files;
 #[cfg(feature = "cli")]
 pub mod plot;
 pub mod render;

@@ -2033,3 +2033,30 @@ fn a_rollout_of_one_episode_says_one_episode() {
     let said = String::from_utf8_lossy(&out.stdout);
     assert!(said.starts_with("rollout: 1 episode, 0 failed"), "{said}");
 }
+
+#[test]
+fn fifos_are_refused_not_waited_on_included_or_read() {
+    let dir = scratch("fifos");
+    let fifo = dir.join("part.xml");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let model = dir.join("m.xml");
+    std::fs::write(
+        &model,
+        r#"<mujoco><include file="part.xml"/><worldbody/></mujoco>"#,
+    )
+    .unwrap();
+    // Before, MuJoCo's open() of the included FIFO waited for ever.
+    let out = mjcontrol_within(20, &["inspect", "--model", s(&model)]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("part.xml") && err.contains("a FIFO"), "{err}");
+    // The library's readers open without blocking too.
+    let error = mjcontrol::trace::read_actions(&fifo, 7).unwrap_err();
+    assert!(error.chain().contains("a FIFO"), "{}", error.chain());
+    let error = mjcontrol::trace::Trace::read(&fifo).unwrap_err();
+    assert!(error.chain().contains("a FIFO"), "{}", error.chain());
+}

@@ -306,3 +306,60 @@ fn good_files_read_back_and_files_on_disk_behave_as_in_memory() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// robosuite's default PandaOmron config, the good file the config fuzz
+/// mutates.
+const ROBOSUITE_CONFIG: &str = include_str!("data/robosuite_default_pandaomron.json");
+
+/// The config reader on `text`: a config, or an error of the config kinds;
+/// never a panic. Returns whether it parsed.
+fn check_config(text: &str) -> bool {
+    match mjcontrol::config::ControllerConfig::from_json_str(text, "fuzz.json") {
+        Ok(config) => {
+            assert!(!config.parts.is_empty(), "{text:?}");
+            true
+        }
+        Err(Error::Json { .. } | Error::Config { .. }) => false,
+        Err(e) => panic!("{text:?}: not a config error: {e}"),
+    }
+}
+
+#[test]
+fn the_config_reader_takes_any_text_and_limits_size_and_depth() {
+    within(60, || {
+        let mut rng = Rng(0xC0F1_6000_1234);
+        let mut parsed = 0;
+        for case in 0..CASES / 4 {
+            let bytes = match case % 4 {
+                0 => random_bytes(&mut rng),
+                _ => mutate(&mut rng, ROBOSUITE_CONFIG.as_bytes()),
+            };
+            parsed += usize::from(check_config(&String::from_utf8_lossy(&bytes)));
+        }
+        assert!(parsed > 0 && parsed < CASES / 4, "{parsed} parsed");
+        // Deep nesting is an error (serde_json's depth limit), not a stack
+        // overflow.
+        let deep = format!(
+            r#"{{"type": "JOINT_VELOCITY", "kp": {}1{}}}"#,
+            "[".repeat(100_000),
+            "]".repeat(100_000)
+        );
+        assert!(!check_config(&deep));
+    });
+    // A file over the limit is refused before it is read: a 100 MB array
+    // took 3.6 GB to reach its error.
+    let path =
+        std::env::temp_dir().join(format!("mjcontrol-big-config-{}.json", std::process::id()));
+    let big = format!(
+        r#"{{"type": "JOINT_VELOCITY", "kp": [{}1]}}"#,
+        "1,".repeat(mjcontrol::config::MAX_CONFIG_BYTES as usize)
+    );
+    std::fs::write(&path, big).unwrap();
+    let err = mjcontrol::config::ControllerConfig::from_path(&path).unwrap_err();
+    assert!(
+        err.chain().contains("larger than a config may be"),
+        "{}",
+        err.chain()
+    );
+    std::fs::remove_file(&path).unwrap();
+}

@@ -377,28 +377,47 @@ fn parse_part(
     Ok((part, gripper))
 }
 
+/// The largest config file read (robosuite's are a few kilobytes).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
+/// The text of a config file of at most [`MAX_CONFIG_BYTES`], a regular
+/// file (a FIFO is refused, not waited on).
+fn read_config_file(path: &Path) -> Result<String> {
+    use std::io::Read;
+    let io = |source| Error::Io {
+        action: "read the config",
+        path: path.to_owned(),
+        source,
+    };
+    let file = crate::files::open_regular(path).map_err(io)?;
+    let mut text = String::new();
+    file.take(MAX_CONFIG_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(io)?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(io(std::io::Error::other(format!(
+            "it is larger than a config may be ({MAX_CONFIG_BYTES} bytes)"
+        ))));
+    }
+    Ok(text)
+}
+
 impl ControllerConfig {
     /// Reads a part or composite config file (robosuite's
     /// `load_composite_controller_config` / `load_part_controller_config`).
+    ///
+    /// A file over [`MAX_CONFIG_BYTES`] is refused before it is read (a
+    /// config is a few kilobytes; a 100 MB array would take gigabytes to
+    /// parse).
     pub fn from_path(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            action: "read the config",
-            path: path.to_owned(),
-            source,
-        })?;
-        Self::from_json_str(&text, &path.display().to_string())
+        Self::from_path_with(path, &Registry::robosuite())
     }
 
     /// [`from_path`](Self::from_path), with the controller types of
     /// `registry` (e.g. with your own registered).
     pub fn from_path_with(path: impl AsRef<Path>, registry: &Registry) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            action: "read the config",
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = read_config_file(path)?;
         Self::from_json_str_with(&text, &path.display().to_string(), registry)
     }
 

@@ -226,24 +226,53 @@ impl Drop for Vfs {
     }
 }
 
+/// How deep `<include>`s are followed when checking a model's files.
+const INCLUDE_DEPTH: usize = 16;
+
+/// Fails unless the model file and the files it includes (as far as they
+/// exist: MuJoCo reports missing ones) are regular files that can be read.
+/// MuJoCo resolves an include against the main model's directory.
+fn check_model_files(path: &Path) -> Result<()> {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut pending = vec![(path.to_owned(), 0, "read the model file")];
+    let mut seen = Vec::new();
+    while let Some((file, depth, action)) = pending.pop() {
+        if seen.contains(&file) || depth > INCLUDE_DEPTH {
+            continue;
+        }
+        let io = |source| Error::Io {
+            action,
+            path: file.clone(),
+            source,
+        };
+        let mut opened = match crate::files::open_regular(&file) {
+            Ok(opened) => opened,
+            Err(e) if depth > 0 && e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) => return Err(io(e)),
+        };
+        let mut text = String::new();
+        // A file that is not text is MuJoCo's to report.
+        let _ = std::io::Read::read_to_string(&mut opened, &mut text);
+        for include in crate::files::mjcf_includes(&text) {
+            pending.push((
+                dir.join(include),
+                depth + 1,
+                "read the model's included file",
+            ));
+        }
+        seen.push(file);
+    }
+    Ok(())
+}
+
 impl MjModel {
     /// Loads and compiles an MJCF file (`mj_loadXML`). Relative mesh and
     /// include paths resolve against the file's directory.
     pub fn from_xml_path(path: impl AsRef<Path>) -> Result<MjModel> {
         let path = path.as_ref();
-        // MuJoCo says "file not found" for any file it cannot read: find
-        // out why first.
-        let readable = std::fs::metadata(path).and_then(|meta| {
-            if meta.is_dir() {
-                return Err(std::io::Error::other("it is a directory"));
-            }
-            std::fs::File::open(path).map(drop)
-        });
-        readable.map_err(|source| Error::Io {
-            action: "read the model file",
-            path: path.to_owned(),
-            source,
-        })?;
+        // MuJoCo says "file not found" for any file it cannot read, and
+        // waits for ever on a FIFO, included ones too: find out first.
+        check_model_files(path)?;
         let origin = path.display().to_string();
         let c_path = CString::new(path.as_os_str().as_bytes()).map_err(|_| Error::Load {
             origin: origin.clone(),

@@ -113,7 +113,7 @@ pub(super) fn bad_input(origin: &str, line: usize, column: usize, reason: String
 }
 
 pub(super) fn open_input(path: &Path, action: &'static str) -> Result<BufReader<File>> {
-    let file = File::open(path).map_err(|source| Error::Io {
+    let file = crate::files::open_regular(path).map_err(|source| Error::Io {
         action,
         path: path.to_owned(),
         source,

@@ -1,0 +1,93 @@
+//! Opening input files without hanging on special files.
+//!
+//! `open()` of a FIFO waits for a writer, for ever if none comes; a path
+//! checked to be a regular file can be swapped for one before it is opened.
+//! So inputs are opened without blocking (`O_NONBLOCK`, which changes
+//! nothing for a regular file) and refused unless what was opened is a
+//! regular file.
+
+use std::fs::File;
+use std::os::unix::fs::OpenOptionsExt;
+use std::path::Path;
+
+/// Opens `path` for reading if it is a regular file (after following
+/// links); a directory, FIFO, socket or device is an error saying what it
+/// is, and opening it never blocks.
+pub(crate) fn open_regular(path: &Path) -> std::io::Result<File> {
+    let file = File::options()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    let kind = file.metadata()?.file_type();
+    if kind.is_file() {
+        return Ok(file);
+    }
+    use std::os::unix::fs::FileTypeExt;
+    let what = if kind.is_dir() {
+        "a directory"
+    } else if kind.is_fifo() {
+        "a FIFO"
+    } else if kind.is_socket() {
+        "a socket"
+    } else if kind.is_char_device() || kind.is_block_device() {
+        "a device"
+    } else {
+        "a special file"
+    };
+    Err(std::io::Error::other(format!(
+        "it is {what}, not a regular file"
+    )))
+}
+
+/// The `file` attributes of the `<include>` elements of an MJCF text, as
+/// written (a plain scan: an include inside a comment is listed too, which
+/// only means one more file is checked).
+pub(crate) fn mjcf_includes(text: &str) -> Vec<String> {
+    let mut files = Vec::new();
+    let mut rest = text;
+    while let Some(at) = rest.find("<include") {
+        rest = &rest[at + "<include".len()..];
+        let tag = &rest[..rest.find('>').unwrap_or(rest.len())];
+        if let Some(value) = attribute(tag, "file") {
+            files.push(value.to_owned());
+        }
+    }
+    files
+}
+
+/// The value of attribute `name` in the inside of a tag.
+fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+    let mut rest = tag;
+    while let Some(at) = rest.find(name) {
+        let before = rest[..at].chars().next_back();
+        let after = rest[at + name.len()..].trim_start();
+        rest = &rest[at + name.len()..];
+        if before.is_some_and(|c| !c.is_whitespace()) {
+            continue;
+        }
+        let Some(value) = after.strip_prefix('=') else {
+            continue;
+        };
+        let value = value.trim_start();
+        let quote = value.chars().next()?;
+        if quote != '"' && quote != '\'' {
+            return None;
+        }
+        let value = &value[1..];
+        return value.find(quote).map(|end| &value[..end]);
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn includes_are_found_with_either_quote() {
+        let text = r#"<mujoco><include file="a.xml"/> <include  file = 'b/c.xml' />
+            <include profile="x" file="d.xml"/><compiler/></mujoco>"#;
+        assert_eq!(mjcf_includes(text), ["a.xml", "b/c.xml", "d.xml"]);
+        assert!(mjcf_includes("<mujoco/>").is_empty());
+    }
+}
