@@ -793,7 +793,9 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
                 substeps += run.summary.substeps;
             }
             Some(Err(e)) if e.downcast_ref::<Interrupted>().is_some() => {
-                stopped.push(partial_path(&job.trace));
+                // Only a .partial that is there is named as kept.
+                let partial = partial_path(&job.trace);
+                stopped.push(partial.is_file().then_some(partial));
             }
             Some(Err(e)) => {
                 failed += 1;
@@ -815,15 +817,17 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
         format!(" (shard {i}/{n} of {})", all.len())
     });
     if let Some((signal, code)) = signals.caught() {
-        let kept = match stopped.len() {
-            0 => "no episode was running".to_owned(),
+        let kept: Vec<String> = stopped
+            .iter()
+            .flatten()
+            .map(|p| p.display().to_string())
+            .collect();
+        let kept = match (stopped.len(), kept.len()) {
+            (0, _) => "no episode was running".to_owned(),
+            (_, 0) => "the episodes that were running had written no rows".to_owned(),
             _ => format!(
                 "the rows so far of the episodes that were running are in {}",
-                stopped
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                kept.join(", ")
             ),
         };
         let not_started = results.iter().filter(|r| r.is_none()).count();
@@ -909,17 +913,21 @@ fn run_pool(
         drop(held);
         drop(sender);
         let mut report = Report::new(jobs.len());
-        let mut done = 0;
+        // Episodes that succeeded, and those that failed or were stopped.
+        let (mut done, mut not_done) = (0, 0);
         loop {
             match receiver.recv_timeout(report.every) {
                 Ok((i, result)) => {
+                    match &result {
+                        Ok(_) => done += 1,
+                        Err(_) => not_done += 1,
+                    }
                     results[i] = Some(result);
-                    done += 1;
                 }
                 Err(mpsc::RecvTimeoutError::Timeout) => {}
                 Err(mpsc::RecvTimeoutError::Disconnected) => break,
             }
-            report.update(done, progress);
+            report.update(done, not_done, progress);
         }
         report.finish();
         Ok(())
@@ -964,17 +972,24 @@ impl Report {
         }
     }
 
-    fn update(&mut self, done: usize, progress: &Progress) {
+    /// `done` episodes succeeded, `not_done` failed or were stopped.
+    fn update(&mut self, done: usize, not_done: usize, progress: &Progress) {
         let now = Instant::now();
+        let failed = match not_done {
+            0 => String::new(),
+            n => format!(", {n} failed or stopped"),
+        };
         match &self.bar {
             Some(bar) => {
                 bar.set_position(done as u64);
-                bar.set_message(self.rates(progress));
+                bar.set_message(format!("{}{failed}", self.rates(progress)));
             }
-            None if now.duration_since(self.last) >= PLAIN_EVERY && done < self.total => {
+            None if now.duration_since(self.last) >= PLAIN_EVERY
+                && done + not_done < self.total =>
+            {
                 self.last = now;
                 eprintln!(
-                    "rollout: {done}/{} episodes, {}",
+                    "rollout: {done}/{} episodes done{failed}, {}",
                     self.total,
                     self.rates(progress)
                 );
