@@ -173,3 +173,68 @@ fn the_mode_entry_sets_the_arms_goal_update_mode_each_policy_step() {
     control.policy_step(&mut sim, &action).unwrap();
     assert_eq!(mode(&control), GoalUpdateMode::Achieved, "0 is not > 0");
 }
+
+/// A gripper of `names` (after `gripper0_right_`) with these control ranges.
+fn gripper_model(fingers: &[(&str, f64, f64)]) -> MjSim {
+    let mut bodies = String::new();
+    let mut actuators = String::new();
+    for (i, (name, lo, hi)) in fingers.iter().enumerate() {
+        bodies += &format!(
+            r#"<body pos="{i} 0 0"><joint name="j{i}" type="slide"/><geom size="0.01" mass="0.1"/></body>"#
+        );
+        actuators += &format!(
+            r#"<position name="gripper0_right_{name}" joint="j{i}" kp="10" ctrllimited="true" ctrlrange="{lo} {hi}"/>"#
+        );
+    }
+    MjSim::from_xml_str(&format!(
+        "<mujoco><worldbody>{bodies}</worldbody><actuator>{actuators}</actuator></mujoco>"
+    ))
+    .unwrap()
+}
+
+#[test]
+fn a_gripper_found_by_naming_is_told_by_its_actuators() {
+    use mjcontrol::controllers::{GripperKind, JointSet};
+    let kind = |fingers: &[(&str, f64, f64)]| {
+        let sim = gripper_model(fingers);
+        let names: Vec<String> = fingers
+            .iter()
+            .map(|(n, _, _)| format!("gripper0_right_{n}"))
+            .collect();
+        GripperKind::recognise(&sim, &JointSet::from_actuator_names(&sim, &names).unwrap())
+    };
+    let cases = [
+        (
+            vec![
+                ("gripper_finger_joint1", 0.0, 0.04),
+                ("gripper_finger_joint2", -0.04, 0.0),
+            ],
+            GripperKind::PandaGripper,
+        ),
+        // robosuite's Robotiq 85 (UR5e, Kinova3, Tiago) and 140 (IIWA).
+        (
+            vec![("finger_1", 0.0, 0.8), ("finger_2", 0.0, 0.8)],
+            GripperKind::Robotiq85Gripper,
+        ),
+        (
+            vec![("finger_1", 0.0, 0.7), ("finger_2", -0.7, 0.0)],
+            GripperKind::Robotiq140Gripper,
+        ),
+        (
+            vec![
+                ("thumb", 0.0, 1.51),
+                ("index", 0.0, 1.51),
+                ("pinky", 0.0, 1.51),
+            ],
+            GripperKind::JacoThreeFingerGripper,
+        ),
+    ];
+    for (fingers, expected) in cases {
+        assert_eq!(kind(&fingers).unwrap(), expected, "{fingers:?}");
+    }
+    let err = kind(&[("claw", 0.0, 1.0)]).unwrap_err().to_string();
+    assert!(
+        err.contains("gripper_type") && err.contains("BDGripper"),
+        "{err}"
+    );
+}

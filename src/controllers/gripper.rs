@@ -130,8 +130,11 @@ impl GripperKind {
     /// ends of their names (robosuite's gripper models name them): Panda's
     /// `gripper_finger_joint1/2`, Rethink's `gripper_r/l_finger_joint`,
     /// Jaco's `thumb`, `index`, `pinky`. Robotiq's 85 and 140 grippers
-    /// share `finger_1/2` (and format their actions differently): for
-    /// them, and any other, the error asks for `gripper_type`.
+    /// share `finger_1/2` and differ in the second finger's control range,
+    /// which robosuite's 140 model makes negative (its `format_action`
+    /// drives the two fingers in opposite directions, the 85's in the
+    /// same): that range tells them apart. For any other gripper the error
+    /// asks for `gripper_type`.
     pub fn recognise(sim: &MjSim, joints: &JointSet) -> Result<GripperKind> {
         const SIGNATURES: [(GripperKind, &[&str]); 3] = [
             (
@@ -156,10 +159,19 @@ impl GripperKind {
         let matches = |ends: &[&str]| {
             names.len() == ends.len() && names.iter().zip(ends).all(|(n, e)| n.ends_with(e))
         };
+        let robotiq = matches(&["finger_1", "finger_2"]).then(|| {
+            let second = joints.actuators().get(1).copied();
+            let range = second.and_then(|a| sim.actuator_ctrlrange(a).ok().flatten());
+            match range {
+                Some((lo, hi)) if lo < 0.0 && hi <= 0.0 => GripperKind::Robotiq140Gripper,
+                _ => GripperKind::Robotiq85Gripper,
+            }
+        });
         SIGNATURES
             .iter()
             .find(|(_, ends)| matches(ends))
             .map(|&(kind, _)| kind)
+            .or(robotiq)
             .ok_or_else(|| Error::Config {
                 field: "gripper_type".to_owned(),
                 reason: format!(
