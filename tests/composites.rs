@@ -22,7 +22,11 @@ fn gripper_robot() -> MjSim {
 }
 
 fn robosuite_config(robot: &str) -> ControllerConfig {
-    ControllerConfig::from_path(format!("{DATA}/robosuite_default_{robot}.json")).unwrap()
+    robosuite_config_file(&format!("default_{robot}"))
+}
+
+fn robosuite_config_file(name: &str) -> ControllerConfig {
+    ControllerConfig::from_path(format!("{DATA}/robosuite_{name}.json")).unwrap()
 }
 
 /// (part, action offset, control dim, actuator names) of each part.
@@ -237,4 +241,20 @@ fn a_gripper_found_by_naming_is_told_by_its_actuators() {
         err.contains("gripper_type") && err.contains("BDGripper"),
         "{err}"
     );
+}
+
+#[test]
+fn robosuites_basic_json_skips_every_part_the_robot_lacks() {
+    // robosuite's fallback config names both arms, torso, head, base and
+    // legs; this robot has one arm, a base and a gripper.
+    let sim = gripper_robot();
+    let config = robosuite_config_file("basic");
+    assert_eq!(
+        config.absent_parts(&sim),
+        ["left", "torso", "head", "legs", "left_gripper"]
+    );
+    let control = config.build_loop(&sim, None).unwrap();
+    let names: Vec<&str> = control.parts().iter().map(|p| p.name()).collect();
+    assert_eq!(names, ["right", "base", "right_gripper"]);
+    assert_eq!(control.action_dim(), 6 + 3 + 1);
 }

@@ -5,7 +5,7 @@ use super::{
     clip, ActionScaler, Controller, ImpedanceMode, Interpolation, JointSet, LinearInterpolator,
     ScalarOrList, Targets,
 };
-use crate::config::{ControllerSettings, PartConfig, JOINT_PARTS};
+use crate::config::{ControllerSettings, PartConfig};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
 
@@ -543,7 +543,8 @@ impl JointPositionController {
 /// arm, torso and head factories).
 impl ControllerSettings for JointPositionConfig {
     const TYPES: &'static [&'static str] = &["JOINT_POSITION"];
-    const PARTS: &'static [&'static str] = JOINT_PARTS;
+    /// robosuite's arm, torso, head and legs factories take it.
+    const PARTS: &'static [&'static str] = &["right", "left", "torso", "head", "legs"];
 
     fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
         let joints = part.joint_set(sim)?;

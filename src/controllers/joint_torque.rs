@@ -6,7 +6,7 @@ use super::{
     clip, ActionScaler, Controller, Interpolation, JointSet, LinearInterpolator, ScalarOrList,
     Targets,
 };
-use crate::config::{ControllerSettings, PartConfig, ARM_PARTS};
+use crate::config::{ControllerSettings, PartConfig};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
 
@@ -257,7 +257,8 @@ impl JointTorqueController {
 /// `JOINT_TORQUE` on an arm (robosuite's arm factory).
 impl ControllerSettings for JointTorqueConfig {
     const TYPES: &'static [&'static str] = &["JOINT_TORQUE"];
-    const PARTS: &'static [&'static str] = ARM_PARTS;
+    /// robosuite's arm and legs factories take it.
+    const PARTS: &'static [&'static str] = &["right", "left", "legs"];
 
     fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
         let joints = part.joint_set(sim)?;
