@@ -391,7 +391,8 @@ fn unsupported_types_list_the_supported_pairs() {
         supported,
         "right/left: JOINT_VELOCITY or JOINT_POSITION or JOINT_TORQUE or OSC_POSE or OSC_POSITION; \
          torso/head: JOINT_VELOCITY or JOINT_POSITION; \
-         base: JOINT_VELOCITY or JOINT_VELOCITY_LEGACY; right_gripper/left_gripper: GRIP"
+         base: JOINT_VELOCITY or JOINT_VELOCITY_LEGACY; legs: JOINT_POSITION or JOINT_TORQUE; \
+         right_gripper/left_gripper: GRIP"
     );
     let (field, reason) =
         config_error(r#"{"body_parts": {"arms": {"right": {"type": "IK_POSE"}}}}"#);
@@ -410,8 +411,8 @@ fn unsupported_types_list_the_supported_pairs() {
     let (_, reason) =
         config_error(r#"{"body_parts": {"right": {"type": "JOINT_VELOCITY_LEGACY"}}}"#);
     assert!(reason.contains(supported), "{reason}");
-    let (_, reason) = config_error(r#"{"body_parts": {"legs": {"type": "JOINT_VELOCITY"}}}"#);
-    assert!(reason.contains("unknown part \"legs\""), "{reason}");
+    let (_, reason) = config_error(r#"{"body_parts": {"wings": {"type": "JOINT_VELOCITY"}}}"#);
+    assert!(reason.contains("unknown part \"wings\""), "{reason}");
     let (field, reason) = config_error(
         r#"{"body_parts": {"torso": {"type": "JOINT_VELOCITY", "gripper": {"type": "GRIP"}}}}"#,
     );
