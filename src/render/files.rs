@@ -25,11 +25,25 @@ pub const GIF_FPS: std::ops::RangeInclusive<f64> = 1.0..=50.0;
 /// `gif` crate's NeuQuant sampling: 1 is best, 30 fastest).
 const GIF_QUANTIZER_SPEED: i32 = 10;
 
+/// An [`Error::Io`] writing `path`. An encoder's error that wraps an I/O
+/// error (a full disk) becomes that I/O error, so that its cause is said
+/// once, not once by the encoder and again as its source.
 fn write_error(path: &Path, source: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Error {
+    let boxed = source.into();
+    let source = match boxed.downcast::<std::io::Error>() {
+        Ok(io) => *io,
+        Err(other) => match other
+            .source()
+            .and_then(|s| s.downcast_ref::<std::io::Error>())
+        {
+            Some(io) => std::io::Error::new(io.kind(), io.to_string()),
+            None => std::io::Error::other(other),
+        },
+    };
     Error::Io {
         action: "write",
         path: path.to_owned(),
-        source: std::io::Error::other(source),
+        source,
     }
 }
 
@@ -522,6 +536,19 @@ mod tests {
             err.contains("at most 90000") && err.contains("1e300"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn an_encoders_io_error_is_said_once() {
+        let full = || std::io::Error::from_raw_os_error(28); // ENOSPC
+        let error = write_error(Path::new("t.gif"), gif::EncodingError::from(full()));
+        let chain = error.chain();
+        let told = full().to_string();
+        assert_eq!(chain.matches(&told).count(), 1, "{chain}");
+        let Error::Io { source, .. } = &error else {
+            panic!("{error:?}")
+        };
+        assert_eq!(source.kind(), full().kind());
     }
 
     #[test]
