@@ -151,6 +151,20 @@ pub fn trace_panels(trace: &Trace, context: Option<PlotContext>) -> Result<Vec<P
 /// Errors: those of [`TraceReader`] and of [`trace_panels`]; a model of
 /// the wrong shape is refused before any row is read.
 pub fn trace_file_panels(path: &Path, context: Option<PlotContext>) -> Result<TracePanels> {
+    trace_file_panels_until(path, context, || false)
+}
+
+/// How many rows [`trace_file_panels_until`] reads between two calls of
+/// its `stop`.
+const ROWS_PER_STOP_CHECK: usize = 4096;
+
+/// [`trace_file_panels`], asking `stop` every few thousand rows whether to
+/// give up ([`Error::Stopped`]; e.g. on a signal).
+pub fn trace_file_panels_until(
+    path: &Path,
+    context: Option<PlotContext>,
+    stop: impl Fn() -> bool,
+) -> Result<TracePanels> {
     let mut reader = TraceReader::open(path)?;
     let shape = (reader.nq(), reader.nv(), reader.nu());
     let cmd_columns = reader.cmd_columns().to_vec();
@@ -158,6 +172,15 @@ pub fn trace_file_panels(path: &Path, context: Option<PlotContext>) -> Result<Tr
     let mut row = TraceRow::default();
     while reader.read_row(&mut row)? {
         plotter.push(&row);
+        if reader.rows_read() % ROWS_PER_STOP_CHECK == 0 && stop() {
+            return Err(Error::Stopped {
+                what: format!(
+                    "plotting {} after {} rows; no plot was written",
+                    path.display(),
+                    reader.rows_read()
+                ),
+            });
+        }
     }
     Ok(TracePanels {
         panels: plotter.finish()?,

@@ -2060,3 +2060,16 @@ fn fifos_are_refused_not_waited_on_included_or_read() {
     let error = mjcontrol::trace::Trace::read(&fifo).unwrap_err();
     assert!(error.chain().contains("a FIFO"), "{}", error.chain());
 }
+
+#[test]
+fn a_plot_stops_when_asked_and_writes_nothing() {
+    let dir = scratch("plot-stop");
+    let (actions, trace) = (dir.join("a.csv"), dir.join("t.csv"));
+    arm_actions(&actions, 200, 0);
+    assert!(replay_arm(&actions, &trace, &[]).status.success());
+    let err = mjcontrol::plot::trace_file_panels_until(&trace, None, || true).unwrap_err();
+    assert!(matches!(err, mjcontrol::Error::Stopped { .. }), "{err:?}");
+    assert!(err.to_string().contains("after 4096 rows"), "{err}");
+    let read = mjcontrol::plot::trace_file_panels_until(&trace, None, || false).unwrap();
+    assert_eq!(read.rows, 200 * 25);
+}

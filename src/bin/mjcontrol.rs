@@ -26,7 +26,9 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::yaw_of;
-use mjcontrol::plot::{dof_names, render_svg_with, trace_file_panels, trace_panels, PlotContext};
+use mjcontrol::plot::{
+    dof_names, render_svg_with, trace_file_panels_until, trace_panels, PlotContext,
+};
 use mjcontrol::render::files::{render_trace, RenderOptions};
 use mjcontrol::render::{Camera, Orbit};
 use mjcontrol::sim::{mujoco_version, Integrator, MjModel, MjSim};
@@ -944,6 +946,26 @@ struct Report {
     last: Instant,
     /// How often to update.
     every: Duration,
+    /// The substeps seen at the last update, and when they last grew.
+    seen: u64,
+    moved_at: Instant,
+}
+
+/// After this long without a substep run, the time-left estimate (whose
+/// rate would only fall) gives way to how long nothing moved.
+const STALLED: Duration = Duration::from_secs(10);
+
+/// `, about 5 s left`, or `, no progress for 12 s` once `stalled` (seconds
+/// since the substeps last grew) reaches [`STALLED`].
+fn time_left(left: f64, stalled: f64) -> String {
+    if stalled >= STALLED.as_secs_f64() {
+        return format!(", no progress for {stalled:.0} s");
+    }
+    match left {
+        s if s < 120.0 => format!(", about {s:.0} s left"),
+        s if s < 7200.0 => format!(", about {:.0} min left", s / 60.0),
+        s => format!(", about {:.1} h left", s / 3600.0),
+    }
 }
 
 impl Report {
@@ -969,6 +991,8 @@ impl Report {
             total,
             start: now,
             last: now,
+            seen: 0,
+            moved_at: now,
         }
     }
 
@@ -979,19 +1003,19 @@ impl Report {
             0 => String::new(),
             n => format!(", {n} failed or stopped"),
         };
+        let rates = self.rates(progress);
         match &self.bar {
             Some(bar) => {
                 bar.set_position(done as u64);
-                bar.set_message(format!("{}{failed}", self.rates(progress)));
+                bar.set_message(format!("{rates}{failed}"));
             }
             None if now.duration_since(self.last) >= PLAIN_EVERY
                 && done + not_done < self.total =>
             {
                 self.last = now;
                 eprintln!(
-                    "rollout: {done}/{} episodes done{failed}, {}",
-                    self.total,
-                    self.rates(progress)
+                    "rollout: {done}/{} episodes done{failed}, {rates}",
+                    self.total
                 );
             }
             None => {}
@@ -1001,9 +1025,13 @@ impl Report {
     /// Substeps per second so far, and the time left: the substeps still
     /// to run (the episodes not yet read taken as long as the mean of
     /// those read) at that rate.
-    fn rates(&self, progress: &Progress) -> String {
+    fn rates(&mut self, progress: &Progress) -> String {
         let seconds = self.start.elapsed().as_secs_f64();
-        let substeps = progress.substeps.load(Ordering::Relaxed) as f64;
+        let now_substeps = progress.substeps.load(Ordering::Relaxed);
+        if now_substeps > self.seen {
+            (self.seen, self.moved_at) = (now_substeps, Instant::now());
+        }
+        let substeps = now_substeps as f64;
         let rate = substeps / seconds.max(1e-9);
         let read = progress.read.load(Ordering::Relaxed);
         let planned = progress.planned.load(Ordering::Relaxed) as f64;
@@ -1011,11 +1039,7 @@ impl Report {
         if read > 0 && rate > 0.0 {
             let total = planned / read as f64 * self.total as f64;
             let left = ((total - substeps) / rate).max(0.0);
-            said += &match left {
-                s if s < 120.0 => format!(", about {s:.0} s left"),
-                s if s < 7200.0 => format!(", about {:.0} min left", s / 60.0),
-                s => format!(", about {:.1} h left", s / 3600.0),
-            };
+            said += &time_left(left, self.moved_at.elapsed().as_secs_f64());
         }
         said
     }
@@ -1334,7 +1358,10 @@ fn plot(
         }),
         None => None,
     };
-    let plot = trace_file_panels(trace, context)?;
+    let signals = Signals::catch()?;
+    let plot = signals.stopped(trace_file_panels_until(trace, context, || {
+        signals.caught().is_some()
+    }))?;
     render_svg_with(
         svg,
         &format!("mjcontrol trace {}", trace.display()),
@@ -1628,4 +1655,17 @@ fn print_tracking(out: &mut impl Write, trace: &Trace, dofs: &[String]) -> Resul
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stalled_rollout_says_so_instead_of_a_growing_estimate() {
+        assert_eq!(time_left(42.0, 0.0), ", about 42 s left");
+        assert_eq!(time_left(600.0, 3.0), ", about 10 min left");
+        assert_eq!(time_left(9000.0, 9.9), ", about 2.5 h left");
+        assert_eq!(time_left(9000.0, 12.0), ", no progress for 12 s");
+    }
 }
