@@ -980,6 +980,21 @@ fn a_second_run_on_the_same_output_stops_and_the_first_finishes_whole() {
         .status()
         .unwrap()
         .success());
+    // SIGSTOP is delivered asynchronously: wait until the process is
+    // stopped ("T" in /proc) before measuring what it wrote.
+    let stopped = || {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+        stat.rsplit(')')
+            .next()
+            .is_some_and(|rest| rest.trim_start().starts_with('T'))
+    };
+    while !stopped() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the first run did not stop"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
     let before = std::fs::metadata(&partial).unwrap().len();
     for extra in [&[][..], &["--force"][..]] {
         let out = replay_arm(&actions, &trace, extra);

@@ -76,7 +76,10 @@ fn an_unreadable_model_file_says_why() {
         );
     }
     let err = MjSim::from_xml_path("/tmp").unwrap_err().chain();
-    assert!(err.ends_with("it is a directory, not a regular file"), "{err}");
+    assert!(
+        err.ends_with("it is a directory, not a regular file"),
+        "{err}"
+    );
 }
 
 #[test]
