@@ -2088,3 +2088,38 @@ fn a_plot_stops_when_asked_and_writes_nothing() {
     let read = mjcontrol::plot::trace_file_panels_until(&trace, None, || false).unwrap();
     assert_eq!(read.rows, 200 * 25);
 }
+
+#[test]
+fn rollout_progress_counts_failed_episodes_apart_from_done_ones() {
+    // One episode fails at once (a row of the wrong width), the other runs
+    // for more than the 2 s between two plain progress lines.
+    let dir = scratch("progress");
+    let episodes = dir.join("episodes");
+    std::fs::create_dir_all(&episodes).unwrap();
+    std::fs::write(episodes.join("a_bad.csv"), "0,0\n").unwrap();
+    std::fs::write(
+        episodes.join("b_long.csv"),
+        "0.3,0,0,-0.2,0,0,0.1\n".repeat(8000),
+    )
+    .unwrap();
+    let out = rollout_arm(&[
+        "--actions",
+        s(&episodes),
+        "--out",
+        s(&dir.join("traces")),
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    let progress: Vec<&str> = err.lines().filter(|l| l.starts_with("rollout: ")).collect();
+    assert!(!progress.is_empty(), "no progress line: {err}");
+    for line in progress {
+        assert!(
+            line.starts_with("rollout: 0/2 episodes done, 1 failed or stopped"),
+            "{line}"
+        );
+    }
+    // The long trace is large: not left behind.
+    let _ = std::fs::remove_dir_all(&dir);
+}
