@@ -1,6 +1,8 @@
 //! # mjcontrol
 //!
-//! robosuite's joint velocity controllers on the real MuJoCo physics engine
+//! robosuite's control stack (joint velocity, position and torque,
+//! operational space, the gripper, the mobile base, the BASIC and
+//! HYBRID_MOBILE_BASE composites) on the real MuJoCo physics engine
 //! (Debian's `libmujoco-dev` 2.2.2), through FFI.
 //!
 //! A first run: the mobile manipulator from its shipped robosuite-format
@@ -28,10 +30,13 @@
 //!
 //! - [`sim`]: [`MjSim`], a safe simulator that never lets MuJoCo exit the
 //!   process: MuJoCo's fatal errors come back as [`Error::Mujoco`].
-//! - [`controllers`]: robosuite's `JointVelocityController` and
-//!   `MobileBaseJointVelocityController`, and the
-//!   [`Controller`](controllers::Controller) trait for your own.
-//! - [`config`]: robosuite-format JSON configs and the controller factory.
+//! - [`controllers`]: robosuite's part controllers (`JointVelocityController`,
+//!   `MobileBaseJointVelocityController`, `JointPositionController`,
+//!   `JointTorqueController`, `OperationalSpaceController`,
+//!   `SimpleGripController`), and the [`Controller`](controllers::Controller)
+//!   trait for your own.
+//! - [`config`]: robosuite-format JSON configs: the registry of controller
+//!   types, parts found by robosuite's naming, the composites.
 //! - [`replay`]: action rows through a [`ControlLoop`], every physics
 //!   substep handed to a consumer as a [`SubstepRecord`](replay::SubstepRecord).
 //! - [`trace`]: the actions CSV reader, the trace writer and reader, and

@@ -1,4 +1,4 @@
-//! robosuite's joint velocity controllers, the pieces they share, and the
+//! robosuite's part controllers, the pieces they share, and the
 //! [`Controller`] trait the control loop drives (yours too).
 //!
 //! - [`JointVelocityController`]: robosuite's `JointVelocityController`, for
