@@ -687,12 +687,7 @@ impl SimpleGripController {
                 ),
             });
         }
-        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
-            return Err(Error::Config {
-                field: "policy_freq".to_owned(),
-                reason: format!("{} is not a positive number", config.policy_freq),
-            });
-        }
+        super::check_policy_freq(config.policy_freq)?;
         if let Some(interpolation) = config.interpolation {
             return Err(Error::Config {
                 field: "interpolation".to_owned(),

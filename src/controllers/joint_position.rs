@@ -202,20 +202,8 @@ impl JointPositionController {
     /// [`JointSet::from_joint_names`]); the goal starts at their current
     /// positions.
     pub fn new(sim: &MjSim, joints: JointSet, config: JointPositionConfig) -> Result<Self> {
-        joints.check_model(sim)?;
-        let n = joints.len();
-        if n == 0 {
-            return Err(Error::Config {
-                field: "joints".to_owned(),
-                reason: "no joints to control".to_owned(),
-            });
-        }
-        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
-            return Err(Error::Config {
-                field: "policy_freq".to_owned(),
-                reason: format!("{} is not a positive number", config.policy_freq),
-            });
-        }
+        let n = super::check_joints(sim, &joints)?;
+        super::check_policy_freq(config.policy_freq)?;
         if config.input_type == InputType::Absolute && config.impedance_mode != ImpedanceMode::Fixed
         {
             return Err(Error::Config {

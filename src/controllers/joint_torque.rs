@@ -7,7 +7,7 @@ use super::{
     Targets,
 };
 use crate::config::{ControllerSettings, PartConfig};
-use crate::error::{check_values, Error, Result};
+use crate::error::{check_values, Result};
 use crate::sim::MjSim;
 
 /// Configuration of a [`JointTorqueController`]: the keyword arguments of
@@ -125,20 +125,8 @@ impl JointTorqueController {
     /// Builds the controller for joints resolved against `sim` (for example
     /// [`JointSet::from_joint_names`]).
     pub fn new(sim: &MjSim, joints: JointSet, config: JointTorqueConfig) -> Result<Self> {
-        joints.check_model(sim)?;
-        let n = joints.len();
-        if n == 0 {
-            return Err(Error::Config {
-                field: "joints".to_owned(),
-                reason: "no joints to control".to_owned(),
-            });
-        }
-        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
-            return Err(Error::Config {
-                field: "policy_freq".to_owned(),
-                reason: format!("{} is not a positive number", config.policy_freq),
-            });
-        }
+        let n = super::check_joints(sim, &joints)?;
+        super::check_policy_freq(config.policy_freq)?;
         let scaler = ActionScaler::new(
             n,
             &config.input_min,

@@ -168,20 +168,8 @@ impl JointVelocityController {
     /// Builds the controller for joints already resolved against `sim`
     /// (for example [`JointSet::from_actuator_names`]).
     pub fn with_joints(sim: &MjSim, joints: JointSet, config: JointVelocityConfig) -> Result<Self> {
-        joints.check_model(sim)?;
-        let n = joints.len();
-        if n == 0 {
-            return Err(Error::Config {
-                field: "joints".to_owned(),
-                reason: "no joints to control".to_owned(),
-            });
-        }
-        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
-            return Err(Error::Config {
-                field: "policy_freq".to_owned(),
-                reason: format!("{} is not a positive number", config.policy_freq),
-            });
-        }
+        let n = super::check_joints(sim, &joints)?;
+        super::check_policy_freq(config.policy_freq)?;
         let scaler = ActionScaler::new(
             n,
             &config.input_min,

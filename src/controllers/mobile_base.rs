@@ -245,12 +245,7 @@ impl MobileBaseJointVelocityController {
                 ),
             });
         }
-        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
-            return Err(Error::Config {
-                field: "policy_freq".to_owned(),
-                reason: format!("{} is not a positive number", config.policy_freq),
-            });
-        }
+        super::check_policy_freq(config.policy_freq)?;
         let reversed = match config.frame {
             BaseFrame::Standard => false,
             BaseFrame::Legacy => {

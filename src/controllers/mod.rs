@@ -215,6 +215,31 @@ impl Targets<'_> {
     }
 }
 
+/// The first check of a joint controller's constructor: `joints` are of
+/// `sim`'s model, and there is at least one. Returns how many.
+pub(crate) fn check_joints(sim: &MjSim, joints: &JointSet) -> Result<usize> {
+    joints.check_model(sim)?;
+    match joints.len() {
+        0 => Err(crate::Error::Config {
+            field: "joints".to_owned(),
+            reason: "no joints to control".to_owned(),
+        }),
+        n => Ok(n),
+    }
+}
+
+/// `policy_freq` must be a positive number (robosuite divides by it).
+pub(crate) fn check_policy_freq(hz: f64) -> Result<()> {
+    if hz.is_finite() && hz > 0.0 {
+        Ok(())
+    } else {
+        Err(crate::Error::Config {
+            field: "policy_freq".to_owned(),
+            reason: format!("{hz} is not a positive number"),
+        })
+    }
+}
+
 /// `<joint> <what>` for entry `entry` of `joints` (an action per joint).
 pub(crate) fn joint_label(joints: &JointSet, entry: usize, what: &str) -> String {
     match joints.get(entry) {

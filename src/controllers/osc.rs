@@ -403,11 +403,7 @@ impl OperationalSpaceController {
         origin_site: Option<&str>,
         config: OscConfig,
     ) -> Result<Self> {
-        joints.check_model(sim)?;
-        let n = joints.len();
-        if n == 0 {
-            return Err(config_error("joints", "no joints to control"));
-        }
+        let n = super::check_joints(sim, &joints)?;
         let site = sim.site_id(ref_site)?;
         let origin_site = origin_site.map(|o| sim.site_id(o)).transpose()?;
         let scaler = ActionScaler::new(
@@ -417,12 +413,7 @@ impl OperationalSpaceController {
             &config.output_min,
             &config.output_max,
         )?;
-        if !(config.policy_freq.is_finite() && config.policy_freq > 0.0) {
-            return Err(config_error(
-                "policy_freq",
-                format!("{} is not a positive number", config.policy_freq),
-            ));
-        }
+        super::check_policy_freq(config.policy_freq)?;
         let kp = six(&config.kp, "kp")?;
         let damping = six(&config.damping_ratio, "damping_ratio")?;
         for (field, values) in [("kp", &kp), ("damping_ratio", &damping)] {
