@@ -2123,3 +2123,28 @@ fn rollout_progress_counts_failed_episodes_apart_from_done_ones() {
     // The long trace is large: not left behind.
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn inspect_with_a_config_that_does_not_resolve_prints_only_the_error() {
+    let config = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/robosuite_default_panda.json"
+    );
+    // arm7 has no robosuite names: the arm's grip site is not there.
+    let out = mjcontrol(&[
+        "inspect",
+        "--model",
+        &format!("{ASSETS}/arm7.xml"),
+        "--config",
+        config,
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        out.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let err = stderr(&out);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("part \"right\""), "{err}");
+}

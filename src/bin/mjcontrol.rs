@@ -1190,6 +1190,16 @@ fn check_out_dir(dir: &Path) -> Result<()> {
 
 fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<()> {
     let mut sim = MjSim::from_xml_path(model)?;
+    // A config that does not resolve fails before anything is printed.
+    let resolved = match config {
+        Some(path) => {
+            sim.forward()?;
+            let config = ControllerConfig::from_path(path)?;
+            let control = config.build_loop(&sim, None)?;
+            Some((path, config, control))
+        }
+        None => None,
+    };
     let integrator = match sim.integrator() {
         Integrator::Euler => "Euler",
         Integrator::Rk4 => "RK4",
@@ -1259,18 +1269,21 @@ fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<
     for (title, kind) in [("sites", ElementKind::Site), ("bodies", ElementKind::Body)] {
         say!(out, "\n{title}\n  {}", sim.names(kind).join(", "));
     }
-    if let Some(path) = config {
-        sim.forward()?;
-        inspect_config(out, &sim, path)?;
+    if let Some((path, config, control)) = resolved {
+        inspect_config(out, &sim, path, &config, &control)?;
     }
     Ok(())
 }
 
 /// The config resolved on the model: the parts, their actuators, the
 /// action entries.
-fn inspect_config(out: &mut impl Write, sim: &MjSim, path: &Path) -> Result<()> {
-    let config = ControllerConfig::from_path(path)?;
-    let control = config.build_loop(sim, None)?;
+fn inspect_config(
+    out: &mut impl Write,
+    sim: &MjSim,
+    path: &Path,
+    config: &ControllerConfig,
+    control: &ControlLoop,
+) -> Result<()> {
     let types: std::collections::HashMap<&str, &str> = config
         .parts
         .iter()
