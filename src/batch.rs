@@ -568,6 +568,12 @@ impl Batch {
     /// `Arc` of one), their loops built from `config`; set the count, the
     /// start state, per-environment changes and the threads, then
     /// [`build`](BatchBuilder::build).
+    ///
+    /// Your own controller runs in a batch as a part of `config`: give its
+    /// settings a [`ControllerSettings`](crate::config::ControllerSettings)
+    /// impl and add the part with
+    /// [`PartConfig::new`](crate::config::PartConfig::new) (or register the
+    /// type and name it in a JSON file).
     pub fn builder<'a>(
         model: impl Into<Arc<MjModel>>,
         config: ControllerConfig,
