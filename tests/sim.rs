@@ -433,6 +433,45 @@ fn mass_matrix_of_the_pendulum_is_m_l_squared() {
 }
 
 #[test]
+fn a_mass_matrix_block_is_mj_fullms_entries_bit_for_bit() {
+    // A base, an arm on it, fingers, and a free object: branching dof trees.
+    let mut sim = MjSim::from_xml_path(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/mobile_manipulator_gripper.xml"
+    ))
+    .unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    let nv = sim.nv();
+    let mut full = vec![0.0; nv * nv];
+    sim.full_mass_matrix(&mut full).unwrap();
+    let all: Vec<usize> = (0..nv).collect();
+    let reversed: Vec<usize> = (0..nv).rev().collect();
+    let scattered: Vec<usize> = (0..nv).filter(|d| d % 3 != 1).rev().collect();
+    for dofs in [all, reversed, scattered, vec![nv - 1], vec![]] {
+        let n = dofs.len();
+        let mut block = vec![f64::NAN; n * n];
+        sim.mass_matrix_block(&dofs, &mut block).unwrap();
+        for (r, &i) in dofs.iter().enumerate() {
+            for (c, &j) in dofs.iter().enumerate() {
+                assert_eq!(
+                    block[r * n + c].to_bits(),
+                    full[i * nv + j].to_bits(),
+                    "{i},{j}"
+                );
+            }
+        }
+    }
+    assert!(
+        full.iter().filter(|m| **m != 0.0).count() < nv * nv,
+        "some dofs are uncoupled"
+    );
+    let err = sim.mass_matrix_block(&[0, nv], &mut [0.0; 4]).unwrap_err();
+    assert!(err.to_string().contains(&format!("dof {nv}")), "{err}");
+    assert!(sim.mass_matrix_block(&[0, 1], &mut [0.0; 3]).is_err());
+}
+
+#[test]
 fn open_loop_stepping_equals_stepping_by_hand() {
     let ctrl: Vec<f64> = (0..50).map(|i| (i as f64 * 0.3).sin() * 5.0).collect();
     let mut by_hand = pendulum();

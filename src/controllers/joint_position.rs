@@ -176,7 +176,6 @@ pub struct JointPositionController {
     use_torque_compensation: bool,
     policy_freq: f64,
     control_dim: usize,
-    nv: usize,
     // state
     kp: Vec<f64>,
     kd: Vec<f64>,
@@ -193,7 +192,7 @@ pub struct JointPositionController {
     velocities: Vec<f64>,
     bias: Vec<f64>,
     scaled: Vec<f64>,
-    /// `mj_fullM`, nv * nv row-major.
+    /// `mj_fullM` restricted to the joints' dofs, n * n row-major.
     mass_matrix: Vec<f64>,
 }
 
@@ -271,7 +270,6 @@ impl JointPositionController {
                 config.ramp_ratio,
             )?),
         };
-        let nv = sim.model().nv();
         let mut controller = JointPositionController {
             joints,
             scaler,
@@ -286,7 +284,6 @@ impl JointPositionController {
             use_torque_compensation: config.use_torque_compensation,
             policy_freq: config.policy_freq,
             control_dim: n * config.impedance_mode.blocks(),
-            nv,
             kp,
             kd,
             goal: vec![0.0; n],
@@ -297,7 +294,7 @@ impl JointPositionController {
             velocities: vec![0.0; n],
             bias: vec![0.0; n],
             scaled: vec![0.0; n],
-            mass_matrix: vec![0.0; nv * nv],
+            mass_matrix: vec![0.0; n * n],
         };
         controller.reset(sim)?;
         Ok(controller)
@@ -412,7 +409,7 @@ impl JointPositionController {
         (self.joints).read_dofs(sim.qvel(), "qvel", &mut self.velocities)?;
         if self.use_torque_compensation {
             (self.joints).read_dofs(sim.qfrc_bias(), "qfrc_bias", &mut self.bias)?;
-            sim.full_mass_matrix(&mut self.mass_matrix)?;
+            sim.mass_matrix_block(self.joints.dofs(), &mut self.mass_matrix)?;
         }
         match &mut self.interpolator {
             Some(interp) => interp.next_into(&mut self.target),
@@ -434,11 +431,10 @@ impl JointPositionController {
         let (torques, bias) = (&mut self.torques[..n], &self.bias[..n]);
         if self.use_torque_compensation {
             // M[dofs][:, dofs] · desired + qfrc_bias[dofs]
-            for (i, row_joint) in self.joints.iter().enumerate() {
-                let row = &self.mass_matrix[row_joint.dof * self.nv..(row_joint.dof + 1) * self.nv];
+            for (i, row) in self.mass_matrix.chunks_exact(n).enumerate() {
                 let mut tau = 0.0;
-                for (col_joint, &d) in self.joints.iter().zip(desired.iter()) {
-                    tau += row[col_joint.dof] * d;
+                for (m, d) in row.iter().zip(desired.iter()) {
+                    tau += m * d;
                 }
                 torques[i] = tau + bias[i];
             }

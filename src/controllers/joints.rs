@@ -43,6 +43,8 @@ pub struct JointSet {
     joints: Vec<ControlledJoint>,
     /// `joints[i].actuator`, as the slice [`Controller::actuators`](super::Controller::actuators) returns.
     actuators: Vec<usize>,
+    /// `joints[i].dof`.
+    dofs: Vec<usize>,
 }
 
 impl JointSet {
@@ -137,11 +139,18 @@ impl JointSet {
             });
         }
         let actuators = joints.iter().map(|j| j.actuator).collect();
+        let dofs = joints.iter().map(|j| j.dof).collect();
         Ok(JointSet {
             model_id: sim.id(),
             joints,
             actuators,
+            dofs,
         })
+    }
+
+    /// Their dofs (`jnt_dofadr`), in order.
+    pub fn dofs(&self) -> &[usize] {
+        &self.dofs
     }
 
     /// Number of joints.

@@ -1,9 +1,11 @@
 //! robosuite's `OperationalSpaceController` (`OSC_POSE`, `OSC_POSITION`;
 //! `docs/behaviour.md`, section "Operational space controller").
 
+use nalgebra::constraint::{DimEq, ShapeConstraint};
+use nalgebra::storage::{Storage, StorageMut};
 use nalgebra::{
-    Cholesky, DMatrix, Dyn, Matrix3, Matrix6, OMatrix, Rotation3, UnitQuaternion, Vector3, Vector6,
-    SVD, U6,
+    Cholesky, DMatrix, DVector, Dim, Dyn, Matrix, Matrix3, Matrix6, OMatrix, Rotation3, SMatrix,
+    UnitQuaternion, Vector3, Vector6, SVD, U6,
 };
 
 use super::orientation::{
@@ -373,17 +375,18 @@ pub struct OperationalSpaceController {
     jacr: Vec<f64>,
     base_jacp: Vec<f64>,
     base_jacr: Vec<f64>,
-    full_mass: Vec<f64>,
     mass_work: DMatrix<f64>,
-    mass_inv: DMatrix<f64>,
-    /// `J M⁻¹` (6 x n) and `M⁻¹ Jᵀ Λ` (n x 6).
-    j_minv: OMatrix<f64, U6, Dyn>,
+    /// `Jᵀ`, `M⁻¹ Jᵀ` and `Jbar = M⁻¹ Jᵀ Λ`.
+    jt: OMatrix<f64, Dyn, U6>,
+    minv_jt: OMatrix<f64, Dyn, U6>,
     jbar: OMatrix<f64, Dyn, U6>,
     nullspace: DMatrix<f64>,
-    posture: Vec<f64>,
-    posture_torque: Vec<f64>,
+    /// The posture's joint accelerations, `M` times them, `Nᵀ` times that.
+    posture: DVector<f64>,
+    posture_torque: DVector<f64>,
+    nullspace_torque: DVector<f64>,
     scaled: [f64; 6],
-    torques: Vec<f64>,
+    torques: DVector<f64>,
     /// `control_limits`: (low, high).
     limits: (Vec<f64>, Vec<f64>),
 }
@@ -504,16 +507,16 @@ impl OperationalSpaceController {
             jacr: vec![0.0; 3 * nv],
             base_jacp: vec![0.0; 3 * nv],
             base_jacr: vec![0.0; 3 * nv],
-            full_mass: vec![0.0; nv * nv],
             mass_work: DMatrix::zeros(n, n),
-            mass_inv: DMatrix::zeros(n, n),
-            j_minv: OMatrix::<f64, U6, Dyn>::zeros(n),
+            jt: OMatrix::<f64, Dyn, U6>::zeros(n),
+            minv_jt: OMatrix::<f64, Dyn, U6>::zeros(n),
             jbar: OMatrix::<f64, Dyn, U6>::zeros(n),
             nullspace: DMatrix::zeros(n, n),
-            posture: vec![0.0; n],
-            posture_torque: vec![0.0; n],
+            posture: DVector::zeros(n),
+            posture_torque: DVector::zeros(n),
+            nullspace_torque: DVector::zeros(n),
             scaled: [0.0; 6],
-            torques: vec![0.0; n],
+            torques: DVector::zeros(n),
             limits,
             config,
         };
@@ -566,12 +569,8 @@ impl OperationalSpaceController {
             }
             st.joint_pos[c] = sim.qpos().get(joint.qpos).copied().unwrap_or(f64::NAN);
         }
-        sim.full_mass_matrix(&mut self.full_mass)?;
-        for (r, jr) in self.joints.iter().enumerate() {
-            for (c, jc) in self.joints.iter().enumerate() {
-                st.mass_matrix[(r, c)] = self.full_mass[jr.dof * nv + jc.dof];
-            }
-        }
+        // Symmetric: row-major is column-major.
+        sim.mass_matrix_block(self.joints.dofs(), st.mass_matrix.as_mut_slice())?;
         (self.joints).read_dofs(qvel, "qvel", &mut st.joint_vel)?;
         (self.joints).read_dofs(sim.qfrc_bias(), "qfrc_bias", &mut st.bias)?;
         self.check_state()
@@ -758,6 +757,12 @@ impl OperationalSpaceController {
     /// joint torques, unclipped.
     pub fn run_from_state(&mut self) -> Result<&[f64]> {
         self.check_state()?;
+        self.run_controller()
+    }
+
+    #[allow(clippy::needless_range_loop)]
+    /// [`run_from_state`](Self::run_from_state) on a checked state.
+    fn run_controller(&mut self) -> Result<&[f64]> {
         self.update_origin();
         let frame = self.config.input_ref_frame;
         let desired_pos = match &mut self.interp_pos {
@@ -808,60 +813,22 @@ impl OperationalSpaceController {
             torque[i] = ori_err[i] * self.kp[3 + i] + vel_ori_err[i] * self.kd[3 + i];
         }
 
-        // opspace_matrices: M⁻¹, Λ = pinv(J M⁻¹ Jᵀ) (full, position,
-        // orientation), the nullspace N = I - M⁻¹ Jᵀ Λ J.
-        self.invert_mass_matrix()?;
+        // opspace_matrices: M⁻¹ Jᵀ, Λ = pinv(J M⁻¹ Jᵀ) (full, position,
+        // orientation), Jbar = M⁻¹ Jᵀ Λ, the nullspace N = I - Jbar J.
+        self.state.jacobian.transpose_to(&mut self.jt);
+        self.solve_mass_matrix()?;
         let n = self.joints.len();
-        let (j, minv) = (&self.state.jacobian, &self.mass_inv);
-        for r in 0..6 {
-            for c in 0..n {
-                let mut s = 0.0;
-                for k in 0..n {
-                    s += j[(r, k)] * minv[(k, c)];
-                }
-                self.j_minv[(r, c)] = s;
-            }
-        }
+        let j = &self.state.jacobian;
         let mut lambda_inv = Matrix6::zeros();
-        for r in 0..6 {
-            for c in 0..6 {
-                let mut s = 0.0;
-                for k in 0..n {
-                    s += self.j_minv[(r, k)] * j[(c, k)];
-                }
-                lambda_inv[(r, c)] = s;
-            }
-        }
+        mul_to(j, &self.minv_jt, &mut lambda_inv);
         let lambda_full = pinv6(&lambda_inv);
         let lambda_pos = pinv3(&lambda_inv.fixed_view::<3, 3>(0, 0).into_owned());
         let lambda_ori = pinv3(&lambda_inv.fixed_view::<3, 3>(3, 3).into_owned());
-        // Jbar = (M⁻¹ Jᵀ) Λ = (J M⁻¹)ᵀ Λ, M⁻¹ being symmetric up to rounding:
-        // robosuite multiplies M⁻¹ by Jᵀ, so do the same.
-        for r in 0..n {
-            let mut minv_jt = [0.0; 6];
-            for (c, v) in minv_jt.iter_mut().enumerate() {
-                let mut s = 0.0;
-                for k in 0..n {
-                    s += minv[(r, k)] * j[(c, k)];
-                }
-                *v = s;
-            }
-            for c in 0..6 {
-                let mut s = 0.0;
-                for (k, v) in minv_jt.iter().enumerate() {
-                    s += v * lambda_full[(k, c)];
-                }
-                self.jbar[(r, c)] = s;
-            }
-        }
-        for r in 0..n {
-            for c in 0..n {
-                let mut s = 0.0;
-                for k in 0..6 {
-                    s += self.jbar[(r, k)] * j[(k, c)];
-                }
-                self.nullspace[(r, c)] = f64::from(u8::from(r == c)) - s;
-            }
+        mul_to(&self.minv_jt, &lambda_full, &mut self.jbar);
+        mul_to(&self.jbar, j, &mut self.nullspace);
+        self.nullspace.neg_mut();
+        for i in 0..n {
+            self.nullspace[(i, i)] += 1.0;
         }
 
         let wrench: Vector6<f64> = if self.config.uncouple_pos_ori {
@@ -874,37 +841,25 @@ impl OperationalSpaceController {
                     force[0], force[1], force[2], torque[0], torque[1], torque[2],
                 )
         };
+        // τ = Jᵀ F (+ qfrc_bias), then nullspace_torques: Nᵀ M (kp (q₀ - q)
+        // - kv q̇), kv = 2 √kp.
+        self.jt.mul_to(&wrench, &mut self.torques);
         let st = &self.state;
-        for c in 0..n {
-            let mut s = 0.0;
-            for r in 0..6 {
-                s += j[(r, c)] * wrench[r];
-            }
-            self.torques[c] = s;
-            if self.config.use_torque_compensation {
-                self.torques[c] += st.bias[c];
+        if self.config.use_torque_compensation {
+            for (t, b) in self.torques.iter_mut().zip(&st.bias) {
+                *t += b;
             }
         }
-        // nullspace_torques: Nᵀ M (kp (q₀ - q) - kv q̇), kv = 2 √kp.
         let kv = NULLSPACE_KP.sqrt() * 2.0;
         for i in 0..n {
             self.posture[i] =
                 NULLSPACE_KP * (self.initial_joint[i] - st.joint_pos[i]) - kv * st.joint_vel[i];
         }
-        for r in 0..n {
-            let mut s = 0.0;
-            for k in 0..n {
-                s += st.mass_matrix[(r, k)] * self.posture[k];
-            }
-            self.posture_torque[r] = s;
-        }
-        for c in 0..n {
-            let mut s = 0.0;
-            for r in 0..n {
-                s += self.nullspace[(r, c)] * self.posture_torque[r];
-            }
-            self.torques[c] += s;
-        }
+        st.mass_matrix
+            .mul_to(&self.posture, &mut self.posture_torque);
+        self.nullspace
+            .tr_mul_to(&self.posture_torque, &mut self.nullspace_torque);
+        self.torques += &self.nullspace_torque;
         if let Some((i, &t)) = self
             .torques
             .iter()
@@ -920,19 +875,19 @@ impl OperationalSpaceController {
                 value: t,
             });
         }
-        Ok(&self.torques)
+        Ok(self.torques.as_slice())
     }
 
-    /// `mass_inv = M⁻¹` by Cholesky, in place (robosuite: LU via
-    /// `np.linalg.inv`; the two agree to rounding).
-    fn invert_mass_matrix(&mut self) -> Result<()> {
+    /// `minv_jt = M⁻¹ Jᵀ`, solved by Cholesky (robosuite inverts `M` by LU
+    /// with `np.linalg.inv` and multiplies; the two agree to rounding).
+    fn solve_mass_matrix(&mut self) -> Result<()> {
         self.mass_work.copy_from(&self.state.mass_matrix);
         let work = std::mem::replace(&mut self.mass_work, DMatrix::zeros(0, 0));
         let n = self.joints.len();
         match Cholesky::new(work) {
             Some(chol) => {
-                self.mass_inv.fill_with_identity();
-                chol.solve_mut(&mut self.mass_inv);
+                self.minv_jt.copy_from(&self.jt);
+                chol.solve_mut(&mut self.minv_jt);
                 self.mass_work = chol.unpack_dirty();
                 Ok(())
             }
@@ -986,7 +941,7 @@ impl OperationalSpaceController {
     }
     /// The torques of the last substep, unclipped (`torques`).
     pub fn torques(&self) -> &[f64] {
-        &self.torques
+        self.torques.as_slice()
     }
     /// The configuration it was built with.
     pub fn config(&self) -> &OscConfig {
@@ -1095,7 +1050,7 @@ impl Controller for OperationalSpaceController {
     }
     fn compute(&mut self, sim: &MjSim, ctrl: &mut [f64]) -> Result<()> {
         self.update(sim)?;
-        let torques = self.run_from_state()?;
+        let torques = self.run_controller()?;
         ctrl.copy_from_slice(torques);
         Ok(())
     }
@@ -1179,21 +1134,60 @@ fn jac_times(jac: &[f64], qvel: &[f64], nv: usize) -> Vector3<f64> {
     out
 }
 
-/// numpy's `pinv` (SVD, singular values at or below `1e-15` times the
-/// largest dropped), for the 6x6 task-space inertia.
-fn pinv6(m: &Matrix6<f64>) -> Matrix6<f64> {
-    let svd = SVD::new(*m, true, true);
-    let cutoff = 1e-15 * svd.singular_values.max();
-    svd.pseudo_inverse(cutoff)
-        .unwrap_or_else(|_| Matrix6::zeros())
+/// `out = a b`, a column at a time: nalgebra's `mul_to` hands products
+/// whose three sizes all pass 5 to matrixmultiply, which allocates its
+/// packing buffers on every call; a matrix-vector product never does.
+fn mul_to<R1: Dim, C1: Dim, R2: Dim, C2: Dim, SA, SB, SC>(
+    a: &Matrix<f64, R1, C1, SA>,
+    b: &Matrix<f64, R2, C2, SB>,
+    out: &mut Matrix<f64, R1, C2, SC>,
+) where
+    SA: Storage<f64, R1, C1>,
+    SB: Storage<f64, R2, C2>,
+    SC: StorageMut<f64, R1, C2>,
+    ShapeConstraint: DimEq<C1, R2>,
+{
+    for (column, mut out_column) in b.column_iter().zip(out.column_iter_mut()) {
+        a.mul_to(&column, &mut out_column);
+    }
 }
 
-/// [`pinv6`] for 3x3.
+/// numpy's `pinv` of a task-space inertia's inverse `J M⁻¹ Jᵀ` (6x6),
+/// which is symmetric positive semi-definite: [`well_conditioned_inverse`]
+/// where numpy's cutoff drops no singular value, else numpy's route (SVD,
+/// singular values at or below `1e-15` times the largest dropped).
+fn pinv6(m: &Matrix6<f64>) -> Matrix6<f64> {
+    well_conditioned_inverse(m).unwrap_or_else(|| {
+        let svd = SVD::new(*m, true, true);
+        let cutoff = 1e-15 * svd.singular_values.max();
+        svd.pseudo_inverse(cutoff)
+            .unwrap_or_else(|_| Matrix6::zeros())
+    })
+}
+
+/// [`pinv6`] for the position and orientation blocks (3x3).
 fn pinv3(m: &Matrix3<f64>) -> Matrix3<f64> {
-    let svd = SVD::new(*m, true, true);
-    let cutoff = 1e-15 * svd.singular_values.max();
-    svd.pseudo_inverse(cutoff)
-        .unwrap_or_else(|_| Matrix3::zeros())
+    well_conditioned_inverse(m).unwrap_or_else(|| {
+        let svd = SVD::new(*m, true, true);
+        let cutoff = 1e-15 * svd.singular_values.max();
+        svd.pseudo_inverse(cutoff)
+            .unwrap_or_else(|_| Matrix3::zeros())
+    })
+}
+
+/// The inverse of a symmetric matrix by Cholesky, if it is positive
+/// definite with a 1-norm condition number under `1e12`. Its 2-norm
+/// condition number is then under `N · 1e12`, so numpy's `pinv` drops no
+/// singular value and the pseudo-inverse is this inverse (the two agree
+/// to rounding: `docs/behaviour.md`, "Operational space controller").
+fn well_conditioned_inverse<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
+    let norm1 = |a: &SMatrix<f64, N, N>| {
+        (a.column_iter())
+            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    let inverse = m.cholesky()?.inverse();
+    (norm1(m) * norm1(&inverse) < 1e12).then_some(inverse)
 }
 
 /// robosuite's `interpolation`: `"linear"`, or `null` or `"null"` for none.

@@ -409,6 +409,46 @@ impl MjSim {
         .map(drop)
     }
 
+    /// The inertia matrix restricted to `dofs` (`n = dofs.len()`): `out`,
+    /// `n * n` row-major, gets `M[dofs[r]][dofs[c]]` at `r * n + c`. The
+    /// values are `mj_fullM`'s, read straight from the sparse `qM` without
+    /// forming the `nv * nv` matrix. Valid after
+    /// [`forward`](Self::forward) or a step. A dof out of range is an error.
+    pub fn mass_matrix_block(&self, dofs: &[usize], out: &mut [f64]) -> Result<()> {
+        self.check_usable()?;
+        let n = dofs.len();
+        if out.len() != n * n {
+            return Err(Error::WrongLength {
+                what: "mass matrix block buffer".to_owned(),
+                expected: n * n,
+                got: out.len(),
+            });
+        }
+        let nv = self.model.nv();
+        if let Some(&dof) = dofs.iter().find(|&&d| d >= nv) {
+            return Err(Error::Incompatible {
+                element: format!("dof {dof}"),
+                reason: format!("the model has {nv} dofs (0 to {})", nv.saturating_sub(1)),
+            });
+        }
+        let q_m = data_array!(self, qM, nm);
+        let (madr, parent) = self.model.dof_tree();
+        out.fill(0.0);
+        // Row i of qM holds M[i][j] for i and its ancestors j, from i up.
+        for (r, &i) in dofs.iter().enumerate() {
+            let (mut j, mut adr) = (i as i32, madr[i] as usize);
+            while j >= 0 {
+                if let Some(c) = dofs.iter().position(|&d| d as i32 == j) {
+                    out[r * n + c] = q_m[adr];
+                    out[c * n + r] = q_m[adr];
+                }
+                j = parent[j as usize];
+                adr += 1;
+            }
+        }
+        Ok(())
+    }
+
     /// The Jacobians of site `id` (`mj_jacSite`): `jacp` (translational)
     /// and `jacr` (rotational), each `3 * nv` row-major, so that the site's
     /// world linear velocity is `jacp · qvel` and its angular velocity

@@ -380,6 +380,18 @@ impl MjModel {
     pub fn nu(&self) -> usize {
         count(self.raw().nu)
     }
+    /// Number of non-zeros of the sparse inertia matrix `qM` (`nM`).
+    pub(crate) fn nm(&self) -> usize {
+        count(self.raw().nM)
+    }
+    /// Per dof, where its row of the sparse `qM` starts (`dof_Madr`) and
+    /// its parent dof, -1 for none (`dof_parentid`).
+    pub(crate) fn dof_tree(&self) -> (&[i32], &[i32]) {
+        (
+            model_array!(self, dof_Madr, nv),
+            model_array!(self, dof_parentid, nv),
+        )
+    }
     /// Number of actuator activations (`na`).
     pub fn na(&self) -> usize {
         count(self.raw().na)
