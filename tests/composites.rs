@@ -198,14 +198,14 @@ fn gripper_model(fingers: &[(&str, f64, f64)]) -> MjSim {
 
 #[test]
 fn a_gripper_found_by_naming_is_told_by_its_actuators() {
-    use mjcontrol::controllers::{GripperKind, JointSet};
+    use mjcontrol::controllers::{GripperActuators, GripperKind};
     let kind = |fingers: &[(&str, f64, f64)]| {
         let sim = gripper_model(fingers);
         let names: Vec<String> = fingers
             .iter()
             .map(|(n, _, _)| format!("gripper0_right_{n}"))
             .collect();
-        GripperKind::recognise(&sim, &JointSet::from_actuator_names(&sim, &names).unwrap())
+        GripperKind::recognise(&GripperActuators::from_names(&sim, &names).unwrap())
     };
     let cases = [
         (
@@ -232,13 +232,20 @@ fn a_gripper_found_by_naming_is_told_by_its_actuators() {
             ],
             GripperKind::JacoThreeFingerGripper,
         ),
+        // robosuite's xArm7 gripper (a tendon in robosuite's model: the
+        // name tells it) and the BD gripper (SpotWithArm).
+        (
+            vec![("fingers_actuator", 0.0, 255.0)],
+            GripperKind::XArm7Gripper,
+        ),
+        (vec![("arm_f1x", -1.57, 0.0)], GripperKind::BDGripper),
     ];
     for (fingers, expected) in cases {
         assert_eq!(kind(&fingers).unwrap(), expected, "{fingers:?}");
     }
     let err = kind(&[("claw", 0.0, 1.0)]).unwrap_err().to_string();
     assert!(
-        err.contains("gripper_type") && err.contains("BDGripper"),
+        err.contains("gripper_type") && err.contains("WipingGripper"),
         "{err}"
     );
 }

@@ -99,7 +99,7 @@ fn replay(scenario: &str, config: GripConfig, reset_goal_first: bool) -> f64 {
     let mut grip =
         SimpleGripController::for_gripper(&sim, PREFIX, GripperKind::PandaGripper, config).unwrap();
     assert_eq!(grip.actuators(), &[10, 11]);
-    let ranges: Vec<(f64, f64)> = grip.joints().iter().map(|j| j.ctrl_range).collect();
+    let ranges = grip.gripper_actuators().ctrl_ranges().to_vec();
     if reset_goal_first {
         // robosuite's env reset: reset_goal at the home state (at rest).
         grip.reset_goal(&sim).unwrap();
@@ -593,4 +593,108 @@ fn other_grippers_drive_the_same_fingers_their_own_way() {
     assert_eq!(grip.formatted(), &[0.2, 0.2]);
     let out = grip.run_controller(&sim).unwrap();
     assert_eq!(out, &[0.02 + 0.02 * 0.2, -0.02 + 0.02 * 0.2]);
+}
+
+/// Two hinged fingers coupled by one fixed tendon that one position-like
+/// `general` actuator pulls, as robosuite's xArm7 gripper is driven (its
+/// numbers: gain 0.333, bias `0 -100 -10`, ctrlrange `0 255`); no gravity.
+const TENDON_GRIPPER: &str = r#"<mujoco>
+  <compiler angle="radian"/>
+  <option gravity="0 0 0"/>
+  <worldbody>
+    <body name="right_finger" pos="0 0.05 0">
+      <joint name="gripper0_right_right_driver_joint" axis="1 0 0" limited="true" range="0 0.85" damping="0.1" armature="0.005"/>
+      <geom type="capsule" size="0.01" fromto="0 0 0 0 0 0.06" mass="0.05" contype="0" conaffinity="0"/>
+    </body>
+    <body name="left_finger" pos="0 -0.05 0">
+      <joint name="gripper0_right_left_driver_joint" axis="1 0 0" limited="true" range="0 0.85" damping="0.1" armature="0.005"/>
+      <geom type="capsule" size="0.01" fromto="0 0 0 0 0 0.06" mass="0.05" contype="0" conaffinity="0"/>
+    </body>
+  </worldbody>
+  <tendon>
+    <fixed name="gripper0_right_split">
+      <joint joint="gripper0_right_right_driver_joint" coef="0.5"/>
+      <joint joint="gripper0_right_left_driver_joint" coef="0.5"/>
+    </fixed>
+  </tendon>
+  <actuator>
+    <general name="gripper0_right_fingers_actuator" tendon="gripper0_right_split" ctrllimited="true"
+             ctrlrange="0 255" forcelimited="true" forcerange="-50 50" gainprm="0.333"
+             biastype="affine" biasprm="0 -100 -10"/>
+  </actuator>
+</mujoco>"#;
+
+#[test]
+fn a_tendon_driven_gripper_is_robosuites_xarm7_and_closes_on_physics() {
+    use mjcontrol::controllers::GripperActuators;
+    let mut sim = MjSim::from_xml_str(TENDON_GRIPPER).unwrap();
+    sim.forward().unwrap();
+    let actuators = GripperActuators::from_names(&sim, &["gripper0_right_fingers_actuator"]).unwrap();
+    assert_eq!(GripperKind::recognise(&actuators).unwrap(), GripperKind::XArm7Gripper);
+    let mut grip = SimpleGripController::with_actuators(
+        &sim,
+        actuators,
+        GripperKind::XArm7Gripper,
+        GripConfig::default(),
+    )
+    .unwrap();
+    let mut control = ControlLoop::builder()
+        .part("right_gripper", grip.clone())
+        .build(&sim)
+        .unwrap();
+    assert_eq!((control.action_dim(), control.substeps()), (1, 25));
+    // robosuite's XArm7Gripper: +0.2 a step, held at 1; ctrl = 127.5 +
+    // 127.5 current_action, so after five closing steps 255: the servo's
+    // rest is where 0.333 ctrl = 100 length, a tendon length of 0.84915.
+    let mut ctrl = Vec::new();
+    for _ in 0..5 {
+        control.policy_step(&mut sim, &[1.0]).unwrap();
+        ctrl.push(sim.ctrl()[0]);
+    }
+    assert_eq!(ctrl, [153.0, 178.5, 204.0, 229.5, 255.0]);
+    for _ in 0..80 {
+        control.policy_step(&mut sim, &[0.0]).unwrap();
+    }
+    let rest = 0.333 * 255.0 / 100.0;
+    let length = 0.5 * (sim.qpos()[0] + sim.qpos()[1]);
+    assert!((length - rest).abs() < 1e-3, "tendon length {length}, rest {rest}");
+    // reset_goal takes the tendon's velocity (0.5 of each finger's).
+    sim.qvel_mut()[0] = 0.4;
+    sim.qvel_mut()[1] = 0.2;
+    sim.forward().unwrap();
+    grip.reset_goal(&sim).unwrap();
+    let expected = 0.5 * 0.4 + 0.5 * 0.2;
+    assert_eq!(grip.goal(), Some(&[expected][..]));
+    sim.qvel_mut()[0] = f64::NAN;
+    sim.forward().ok();
+    let err = grip.reset_goal(&sim).unwrap_err().to_string();
+    assert!(err.contains("ten_velocity"), "{err}");
+    assert_eq!(grip.goal(), Some(&[expected][..]));
+}
+
+#[test]
+fn gripper_actuators_that_drive_no_joint_or_tendon_or_a_ball_are_refused() {
+    use mjcontrol::controllers::GripperActuators;
+    let sim = MjSim::from_xml_str(
+        r#"<mujoco><worldbody>
+          <body><joint name="ball" type="ball"/><geom size="0.1" mass="1"/></body>
+          <body pos="1 0 0"><joint name="hinge"/><geom size="0.1" mass="1"/>
+            <site name="s"/></body>
+        </worldbody><actuator>
+          <motor name="on_ball" joint="ball" ctrllimited="true" ctrlrange="-1 1"/>
+          <motor name="on_site" site="s" gear="1 0 0 0 0 0" ctrllimited="true" ctrlrange="-1 1"/>
+          <motor name="unlimited" joint="hinge"/>
+        </actuator></mujoco>"#,
+    )
+    .unwrap();
+    for (name, says) in [
+        ("on_ball", "ball joint"),
+        ("on_site", "neither a joint nor a tendon"),
+        ("unlimited", "no control range"),
+    ] {
+        let err = GripperActuators::from_names(&sim, &[name]).unwrap_err().to_string();
+        assert!(err.contains(name) && err.contains(says), "{err}");
+    }
+    let err = GripperActuators::from_names(&sim, &["nope"]).unwrap_err().to_string();
+    assert!(err.contains("on_ball"), "lists the actuators: {err}");
 }

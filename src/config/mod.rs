@@ -201,6 +201,17 @@ impl PartConfig {
     /// ([`found_by_naming`](Self::found_by_naming)).
     pub fn joint_set(&self, sim: &MjSim) -> Result<JointSet> {
         match &self.drives {
+            Some(Drives::Joints(names)) => JointSet::from_joint_names(sim, names),
+            _ => JointSet::from_actuator_names(sim, &self.actuator_names(sim)?),
+        }
+    }
+
+    /// The names of the actuators this part drives in `sim`'s model: those
+    /// it names, those of the joints it names, or those robosuite's naming
+    /// gives it (an error when that finds none). For parts whose
+    /// actuators need not drive joints (a gripper's may pull a tendon).
+    pub fn actuator_names(&self, sim: &MjSim) -> Result<Vec<String>> {
+        match &self.drives {
             None => {
                 let actuators = self.found_by_naming(sim);
                 if actuators.is_empty() {
@@ -215,10 +226,13 @@ impl PartConfig {
                         ),
                     });
                 }
-                JointSet::from_actuator_names(sim, &actuators)
+                Ok(actuators)
             }
-            Some(Drives::Joints(names)) => JointSet::from_joint_names(sim, names),
-            Some(Drives::Actuators(names)) => JointSet::from_actuator_names(sim, names),
+            Some(Drives::Joints(names)) => {
+                let joints = JointSet::from_joint_names(sim, names)?;
+                joints.actuators().iter().map(|&a| sim.actuator_name(a)).collect()
+            }
+            Some(Drives::Actuators(names)) => Ok(names.clone()),
         }
     }
 

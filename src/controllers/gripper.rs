@@ -6,9 +6,148 @@
 //! action before the controller sees it.
 
 use super::{clip, ActionScaler, Controller, Interpolation, JointSet, ScalarOrList};
+use crate::sim::JointType;
 use crate::config::{ControllerSettings, PartConfig, GRIPPER_PARTS};
 use crate::error::{check_values, ElementKind, Error, Result};
 use crate::sim::MjSim;
+
+/// The actuators a gripper controller drives, in the order of its
+/// formatted action (robosuite's `gripper.actuators`): each with a control
+/// range, and a joint or a tendon as its transmission (robosuite's xArm7
+/// gripper pulls one tendon that couples both fingers).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GripperActuators {
+    model_id: u64,
+    ids: Vec<usize>,
+    names: Vec<String>,
+    ctrl_ranges: Vec<(f64, f64)>,
+    moves: Vec<Moves>,
+}
+
+/// What a gripper actuator moves, whose velocity
+/// [`reset_goal`](Controller::reset_goal) reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Moves {
+    /// A hinge or slide joint's dof.
+    Dof(usize),
+    /// A tendon.
+    Tendon(usize),
+}
+
+impl GripperActuators {
+    /// Resolves actuators by name. Each must have a control range and
+    /// drive a hinge or slide joint or a tendon; none may come twice.
+    pub fn from_names<S: AsRef<str>>(sim: &MjSim, names: &[S]) -> Result<Self> {
+        let mut found = GripperActuators {
+            model_id: sim.id(),
+            ids: Vec::with_capacity(names.len()),
+            names: Vec::with_capacity(names.len()),
+            ctrl_ranges: Vec::with_capacity(names.len()),
+            moves: Vec::with_capacity(names.len()),
+        };
+        for name in names {
+            let name = name.as_ref();
+            let id = sim.actuator_id(name)?;
+            let element = || format!("actuator {name:?}");
+            if found.ids.contains(&id) {
+                return Err(Error::Incompatible {
+                    element: element(),
+                    reason: "listed twice".to_owned(),
+                });
+            }
+            let moves = match (sim.actuator_joint(id)?, sim.actuator_tendon(id)?) {
+                (Some(joint), _) => match sim.joint_type(joint)? {
+                    JointType::Hinge | JointType::Slide => Moves::Dof(sim.joint_dof_addr(joint)?),
+                    other => {
+                        return Err(Error::Incompatible {
+                            element: element(),
+                            reason: format!(
+                                "it drives a {} joint; a gripper's actuators drive hinge or \
+                                 slide joints or tendons",
+                                other.as_str()
+                            ),
+                        })
+                    }
+                },
+                (None, Some(tendon)) => Moves::Tendon(tendon),
+                (None, None) => {
+                    return Err(Error::Incompatible {
+                        element: element(),
+                        reason: "its transmission is neither a joint nor a tendon".to_owned(),
+                    })
+                }
+            };
+            // FIX (actuator without ctrlrange), as for joints.
+            let ctrl_range = sim.actuator_ctrlrange(id)?.ok_or_else(|| Error::Incompatible {
+                element: element(),
+                reason: "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the \
+                         model"
+                    .to_owned(),
+            })?;
+            found.ids.push(id);
+            found.names.push(name.to_owned());
+            found.ctrl_ranges.push(ctrl_range);
+            found.moves.push(moves);
+        }
+        Ok(found)
+    }
+
+    /// The actuators of `joints`, in their order.
+    pub fn of_joints(sim: &MjSim, joints: &JointSet) -> Result<Self> {
+        joints.check_model(sim)?;
+        let names: Vec<String> = (joints.actuators().iter())
+            .map(|&a| sim.actuator_name(a))
+            .collect::<Result<_>>()?;
+        Self::from_names(sim, &names)
+    }
+
+    /// The actuator ids.
+    pub fn ids(&self) -> &[usize] {
+        &self.ids
+    }
+    /// Their names.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+    /// Their control ranges `(lo, hi)`.
+    pub fn ctrl_ranges(&self) -> &[(f64, f64)] {
+        &self.ctrl_ranges
+    }
+    /// Number of actuators.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+    /// Whether there are none (robosuite's `NullGripper`).
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+    /// The id of the model they were resolved in.
+    pub fn model_id(&self) -> u64 {
+        self.model_id
+    }
+
+    /// The velocity of what each actuator moves (its joint's `qvel`, its
+    /// tendon's `ten_velocity`) into `out`. A NaN or infinite one is an
+    /// error, and `out` is then partly written.
+    fn read_velocities(&self, sim: &MjSim, out: &mut [f64]) -> Result<()> {
+        for (i, (moves, o)) in self.moves.iter().zip(out.iter_mut()).enumerate() {
+            let (what, value) = match *moves {
+                Moves::Dof(dof) => ("qvel", sim.qvel().get(dof)),
+                Moves::Tendon(tendon) => ("ten_velocity", sim.ten_velocity().get(tendon)),
+            };
+            let value = value.copied().unwrap_or(f64::NAN);
+            if !value.is_finite() {
+                return Err(Error::NonFinite {
+                    what: format!("{what} of gripper actuator {:?}", self.names[i]),
+                    index: i,
+                    value,
+                });
+            }
+            *o = value;
+        }
+        Ok(())
+    }
+}
 
 /// A gripper robosuite 1.5.2 ships (its `GRIPPER_MAPPING`), for its
 /// action formatting: how many action dimensions the policy gives it
@@ -126,17 +265,18 @@ impl GripperKind {
         }
     }
 
-    /// The gripper whose actuators are `joints`' actuators, told by the
-    /// ends of their names (robosuite's gripper models name them): Panda's
+    /// The gripper whose actuators these are, told by the ends of their
+    /// names (robosuite's gripper models name them): Panda's
     /// `gripper_finger_joint1/2`, Rethink's `gripper_r/l_finger_joint`,
-    /// Jaco's `thumb`, `index`, `pinky`. Robotiq's 85 and 140 grippers
+    /// Jaco's `thumb`, `index`, `pinky`, xArm7's `fingers_actuator`, the BD
+    /// gripper's `arm_f1x`. Robotiq's 85 and 140 grippers
     /// share `finger_1/2` and differ in the second finger's control range,
     /// which robosuite's 140 model makes negative (its `format_action`
     /// drives the two fingers in opposite directions, the 85's in the
     /// same): that range tells them apart. For any other gripper the error
     /// asks for `gripper_type`.
-    pub fn recognise(sim: &MjSim, joints: &JointSet) -> Result<GripperKind> {
-        const SIGNATURES: [(GripperKind, &[&str]); 3] = [
+    pub fn recognise(actuators: &GripperActuators) -> Result<GripperKind> {
+        const SIGNATURES: [(GripperKind, &[&str]); 5] = [
             (
                 GripperKind::PandaGripper,
                 &["gripper_finger_joint1", "gripper_finger_joint2"],
@@ -149,21 +289,16 @@ impl GripperKind {
                 GripperKind::JacoThreeFingerGripper,
                 &["thumb", "index", "pinky"],
             ),
+            (GripperKind::XArm7Gripper, &["fingers_actuator"]),
+            (GripperKind::BDGripper, &["arm_f1x"]),
         ];
-        let all = sim.names(ElementKind::Actuator);
-        let names: Vec<&str> = joints
-            .actuators()
-            .iter()
-            .filter_map(|&a| all.get(a).map(String::as_str))
-            .collect();
+        let names = actuators.names();
         let matches = |ends: &[&str]| {
             names.len() == ends.len() && names.iter().zip(ends).all(|(n, e)| n.ends_with(e))
         };
         let robotiq = matches(&["finger_1", "finger_2"]).then(|| {
-            let second = joints.actuators().get(1).copied();
-            let range = second.and_then(|a| sim.actuator_ctrlrange(a).ok().flatten());
-            match range {
-                Some((lo, hi)) if lo < 0.0 && hi <= 0.0 => GripperKind::Robotiq140Gripper,
+            match actuators.ctrl_ranges().get(1) {
+                Some(&(lo, hi)) if lo < 0.0 && hi <= 0.0 => GripperKind::Robotiq140Gripper,
                 _ => GripperKind::Robotiq85Gripper,
             }
         });
@@ -532,14 +667,14 @@ impl ControllerSettings for GripConfig {
     const PARTS: &'static [&'static str] = GRIPPER_PARTS;
 
     fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
-        let joints = part.joint_set(sim)?;
+        let actuators = GripperActuators::from_names(sim, &part.actuator_names(sim)?)?;
         let kind = match self.gripper_type {
             Some(kind) => kind,
-            None => GripperKind::recognise(sim, &joints)?,
+            None => GripperKind::recognise(&actuators)?,
         };
-        Ok(Box::new(SimpleGripController::with_joints(
+        Ok(Box::new(SimpleGripController::with_actuators(
             sim,
-            joints,
+            actuators,
             kind,
             self.clone(),
         )?))
@@ -602,7 +737,7 @@ impl GripConfig {
 /// ```
 #[derive(Debug, Clone)]
 pub struct SimpleGripController {
-    joints: JointSet,
+    actuators: GripperActuators,
     format: GripperFormat,
     scaler: ActionScaler,
     use_action_scaling: bool,
@@ -619,25 +754,25 @@ pub struct SimpleGripController {
     has_goal: bool,
     /// The output of the last substep (robosuite's `vels`).
     output: Vec<f64>,
-    /// The joints' velocities, read by `reset_goal`.
+    /// The velocities of what the actuators move, read by `reset_goal`.
     velocities: Vec<f64>,
 }
 
 impl SimpleGripController {
     /// Builds the controller for the named actuators of `sim`'s model (in
     /// the order of the gripper's formatted action: robosuite's
-    /// `gripper.actuators`); each must drive one hinge or slide joint and
-    /// have a control range. There must be one per control of `kind`'s
-    /// formatted action ([`GripperKind::output_len`]).
+    /// `gripper.actuators`); each must drive one hinge or slide joint or a
+    /// tendon and have a control range. There must be one per control of
+    /// `kind`'s formatted action ([`GripperKind::output_len`]).
     pub fn new<S: AsRef<str>>(
         sim: &MjSim,
         actuators: &[S],
         kind: GripperKind,
         config: GripConfig,
     ) -> Result<Self> {
-        Self::with_joints(
+        Self::with_actuators(
             sim,
-            JointSet::from_actuator_names(sim, actuators)?,
+            GripperActuators::from_names(sim, actuators)?,
             kind,
             config,
         )
@@ -667,14 +802,14 @@ impl SimpleGripController {
     }
 
     /// Builds the controller for actuators already resolved against `sim`.
-    pub fn with_joints(
+    pub fn with_actuators(
         sim: &MjSim,
-        joints: JointSet,
+        actuators: GripperActuators,
         kind: GripperKind,
         config: GripConfig,
     ) -> Result<Self> {
-        joints.check_model(sim)?;
-        let n = joints.len();
+        sim.check_id(actuators.model_id())?;
+        let n = actuators.len();
         if n != kind.output_len() {
             return Err(Error::Config {
                 field: "actuators".to_owned(),
@@ -722,15 +857,11 @@ impl SimpleGripController {
             }
         };
         let dof = kind.dof();
-        let (bias, weight) = joints
-            .iter()
-            .map(|j| {
-                let (lo, hi) = j.ctrl_range;
-                (0.5 * (hi + lo), 0.5 * (hi - lo))
-            })
+        let (bias, weight) = (actuators.ctrl_ranges().iter())
+            .map(|&(lo, hi)| (0.5 * (hi + lo), 0.5 * (hi - lo)))
             .unzip();
         Ok(SimpleGripController {
-            joints,
+            actuators,
             format: GripperFormat::new(kind),
             scaler,
             use_action_scaling: config.use_action_scaling,
@@ -800,9 +931,9 @@ impl SimpleGripController {
     pub fn formatted(&self) -> &[f64] {
         self.format.formatted()
     }
-    /// The actuators and their joints.
-    pub fn joints(&self) -> &JointSet {
-        &self.joints
+    /// The actuators, their control ranges and what they move.
+    pub fn gripper_actuators(&self) -> &GripperActuators {
+        &self.actuators
     }
     /// The goal (robosuite's `goal_qvel`), `None` before the first.
     pub fn goal(&self) -> Option<&[f64]> {
@@ -830,7 +961,7 @@ impl SimpleGripController {
 
 impl Controller for SimpleGripController {
     fn actuators(&self) -> &[usize] {
-        self.joints.actuators()
+        self.actuators.ids()
     }
     /// The gripper's [`dof`](GripperKind::dof): the policy's action for it.
     fn control_dim(&self) -> usize {
@@ -880,20 +1011,19 @@ impl Controller for SimpleGripController {
         Some(self.policy_freq)
     }
     fn model_id(&self) -> Option<u64> {
-        Some(self.joints.model_id())
+        Some(self.actuators.model_id())
     }
     /// `[-1, 1]` per action dimension: robosuite's `CompositeController`
     /// gives a gripper these whatever the controller's input limits.
     fn control_limits(&self) -> Option<(&[f64], &[f64])> {
         Some((&self.limits.0, &self.limits.1))
     }
-    /// robosuite's `reset_goal`: the goal becomes the actuated joints'
-    /// velocities as they are (unscaled: robosuite's quirk); the gripper's
-    /// `current_action` is kept. NaN or infinite velocities are an error
-    /// that changes nothing.
+    /// robosuite's `reset_goal`: the goal becomes the velocities of the
+    /// actuated joints (or tendons) as they are (unscaled: robosuite's
+    /// quirk); the gripper's `current_action` is kept. NaN or infinite
+    /// velocities are an error that changes nothing.
     fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
-        self.joints
-            .read_dofs(sim.qvel(), "qvel", &mut self.velocities)?;
+        self.actuators.read_velocities(sim, &mut self.velocities)?;
         self.goal.copy_from_slice(&self.velocities);
         self.has_goal = true;
         Ok(())

@@ -40,7 +40,7 @@ mod pid;
 mod ring_buffer;
 mod scaling;
 
-pub use gripper::{GripConfig, GripperFormat, GripperKind, SimpleGripController};
+pub use gripper::{GripConfig, GripperActuators, GripperFormat, GripperKind, SimpleGripController};
 pub use interpolator::LinearInterpolator;
 pub use joint_position::{InputType, JointPositionConfig, JointPositionController};
 pub use joint_torque::{JointTorqueConfig, JointTorqueController};

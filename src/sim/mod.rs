@@ -572,6 +572,11 @@ impl MjSim {
     pub fn qfrc_bias(&self) -> &[f64] {
         data_array!(self, qfrc_bias, nv)
     }
+    /// Tendon velocities (`data.ten_velocity`, length `ntendon`), as of the
+    /// last `mj_step1`, `mj_forward` or step.
+    pub fn ten_velocity(&self) -> &[f64] {
+        data_array!(self, ten_velocity, ntendon)
+    }
     /// Actuator forces (`data.actuator_force`, length `nu`).
     pub fn actuator_force(&self) -> &[f64] {
         data_array!(self, actuator_force, nu)

@@ -380,6 +380,10 @@ impl MjModel {
     pub fn nu(&self) -> usize {
         count(self.raw().nu)
     }
+    /// Number of tendons (`ntendon`).
+    pub fn ntendon(&self) -> usize {
+        count(self.raw().ntendon)
+    }
     /// Number of non-zeros of the sparse inertia matrix `qM` (`nM`).
     pub(crate) fn nm(&self) -> usize {
         count(self.raw().nM)
@@ -579,6 +583,17 @@ impl MjModel {
         let id = self.check_index(ElementKind::Actuator, id)?;
         let trn = model_array!(self, actuator_trntype, nu)[id] as u32;
         if trn != sys::mjTRN_JOINT && trn != sys::mjTRN_JOINTINPARENT {
+            return Ok(None);
+        }
+        Ok(usize::try_from(model_array!(self, actuator_trnid, nu, 2)[2 * id]).ok())
+    }
+
+    /// The tendon that actuator `id` pulls, when its transmission is a
+    /// tendon (`actuator_trntype` tendon; `actuator_trnid[0]`).
+    pub fn actuator_tendon(&self, id: usize) -> Result<Option<usize>> {
+        let id = self.check_index(ElementKind::Actuator, id)?;
+        let trn = model_array!(self, actuator_trntype, nu)[id] as u32;
+        if trn != sys::mjTRN_TENDON {
             return Ok(None);
         }
         Ok(usize::try_from(model_array!(self, actuator_trnid, nu, 2)[2 * id]).ok())
