@@ -629,8 +629,12 @@ fn a_tendon_driven_gripper_is_robosuites_xarm7_and_closes_on_physics() {
     use mjcontrol::controllers::GripperActuators;
     let mut sim = MjSim::from_xml_str(TENDON_GRIPPER).unwrap();
     sim.forward().unwrap();
-    let actuators = GripperActuators::from_names(&sim, &["gripper0_right_fingers_actuator"]).unwrap();
-    assert_eq!(GripperKind::recognise(&actuators).unwrap(), GripperKind::XArm7Gripper);
+    let actuators =
+        GripperActuators::from_names(&sim, &["gripper0_right_fingers_actuator"]).unwrap();
+    assert_eq!(
+        GripperKind::recognise(&actuators).unwrap(),
+        GripperKind::XArm7Gripper
+    );
     let mut grip = SimpleGripController::with_actuators(
         &sim,
         actuators,
@@ -657,7 +661,10 @@ fn a_tendon_driven_gripper_is_robosuites_xarm7_and_closes_on_physics() {
     }
     let rest = 0.333 * 255.0 / 100.0;
     let length = 0.5 * (sim.qpos()[0] + sim.qpos()[1]);
-    assert!((length - rest).abs() < 1e-3, "tendon length {length}, rest {rest}");
+    assert!(
+        (length - rest).abs() < 1e-3,
+        "tendon length {length}, rest {rest}"
+    );
     // reset_goal takes the tendon's velocity (0.5 of each finger's).
     sim.qvel_mut()[0] = 0.4;
     sim.qvel_mut()[1] = 0.2;
@@ -692,9 +699,13 @@ fn gripper_actuators_that_drive_no_joint_or_tendon_or_a_ball_are_refused() {
         ("on_site", "neither a joint nor a tendon"),
         ("unlimited", "no control range"),
     ] {
-        let err = GripperActuators::from_names(&sim, &[name]).unwrap_err().to_string();
+        let err = GripperActuators::from_names(&sim, &[name])
+            .unwrap_err()
+            .to_string();
         assert!(err.contains(name) && err.contains(says), "{err}");
     }
-    let err = GripperActuators::from_names(&sim, &["nope"]).unwrap_err().to_string();
+    let err = GripperActuators::from_names(&sim, &["nope"])
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("on_ball"), "lists the actuators: {err}");
 }

@@ -230,7 +230,11 @@ impl PartConfig {
             }
             Some(Drives::Joints(names)) => {
                 let joints = JointSet::from_joint_names(sim, names)?;
-                joints.actuators().iter().map(|&a| sim.actuator_name(a)).collect()
+                joints
+                    .actuators()
+                    .iter()
+                    .map(|&a| sim.actuator_name(a))
+                    .collect()
             }
             Some(Drives::Actuators(names)) => Ok(names.clone()),
         }

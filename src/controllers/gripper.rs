@@ -6,9 +6,9 @@
 //! action before the controller sees it.
 
 use super::{clip, ActionScaler, Controller, Interpolation, JointSet, ScalarOrList};
-use crate::sim::JointType;
 use crate::config::{ControllerSettings, PartConfig, GRIPPER_PARTS};
 use crate::error::{check_values, ElementKind, Error, Result};
+use crate::sim::JointType;
 use crate::sim::MjSim;
 
 /// The actuators a gripper controller drives, in the order of its
@@ -78,12 +78,15 @@ impl GripperActuators {
                 }
             };
             // FIX (actuator without ctrlrange), as for joints.
-            let ctrl_range = sim.actuator_ctrlrange(id)?.ok_or_else(|| Error::Incompatible {
-                element: element(),
-                reason: "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the \
+            let ctrl_range = sim
+                .actuator_ctrlrange(id)?
+                .ok_or_else(|| Error::Incompatible {
+                    element: element(),
+                    reason:
+                        "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the \
                          model"
-                    .to_owned(),
-            })?;
+                            .to_owned(),
+                })?;
             found.ids.push(id);
             found.names.push(name.to_owned());
             found.ctrl_ranges.push(ctrl_range);
@@ -296,12 +299,11 @@ impl GripperKind {
         let matches = |ends: &[&str]| {
             names.len() == ends.len() && names.iter().zip(ends).all(|(n, e)| n.ends_with(e))
         };
-        let robotiq = matches(&["finger_1", "finger_2"]).then(|| {
-            match actuators.ctrl_ranges().get(1) {
+        let robotiq =
+            matches(&["finger_1", "finger_2"]).then(|| match actuators.ctrl_ranges().get(1) {
                 Some(&(lo, hi)) if lo < 0.0 && hi <= 0.0 => GripperKind::Robotiq140Gripper,
                 _ => GripperKind::Robotiq85Gripper,
-            }
-        });
+            });
         SIGNATURES
             .iter()
             .find(|(_, ends)| matches(ends))
