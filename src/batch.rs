@@ -43,6 +43,20 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
+//! # Your own loops, observations and episodes
+//!
+//! [`Batch::with_loops`] builds each environment's [`ControlLoop`] with
+//! your factory (any controllers, yours included) instead of a config.
+//! [`BatchBuilder::after_step`] runs your hook after every policy step on
+//! the thread that stepped the environment: it writes the environment's
+//! observation ([`Batch::fill_observations`] copies them out in one array)
+//! and ends episodes ([`EnvStep::terminated`], [`EnvStep::truncated`];
+//! [`Batch::fill_episode_ends`]); with [`BatchBuilder::auto_reset`] an
+//! ended episode restarts at once. [`BatchBuilder::init`] sets each episode
+//! up from its [`EnvEpisode`]: index, episode count and a seed derived from
+//! the batch's ([`BatchBuilder::seed`]). [`Batch::action_bounds`] and
+//! [`Batch::action_names`] describe the action.
+//!
 //! # Determinism
 //!
 //! Environment `i` runs exactly what a lone `ControlLoop::policy_step` on
@@ -87,11 +101,73 @@ use crate::error::{ElementKind, Error};
 use crate::sim::{Keyframe, MjModel, MjSim};
 
 /// How an environment is set up after `mj_resetData` or the keyframe:
-/// `init(index, sim)`.
-type Init = Box<dyn Fn(usize, &mut MjSim) -> crate::Result<()> + Send>;
+/// `init(episode, sim)`. Shared by the threads that reset environments.
+type Init = Arc<dyn Fn(EnvEpisode, &mut MjSim) -> crate::Result<()> + Send + Sync>;
 
 /// How environment `i`'s copy of the config is changed: `vary(i, config)`.
 type Vary<'a> = Box<dyn FnMut(usize, &mut ControllerConfig) + 'a>;
+
+/// How environment `i`'s loop is built: `factory(i, sim)`.
+type Factory<'a> = Box<dyn FnMut(usize, &MjSim) -> crate::Result<ControlLoop> + 'a>;
+
+/// What runs after each environment's policy step, on the thread that
+/// stepped it: `after_step(&mut step)`.
+type AfterStep = Arc<dyn Fn(&mut EnvStep<'_>) -> crate::Result<()> + Send + Sync>;
+
+/// Which episode an environment is starting, for [`BatchBuilder::init`]:
+/// its index, how many times it has been reset since the batch was built
+/// (0 at construction), and a seed derived from the batch's
+/// ([`BatchBuilder::seed`]) by [`episode_seed`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct EnvEpisode {
+    /// The environment's index in the batch.
+    pub index: usize,
+    /// Its episode: 0 at construction, one more at every reset.
+    pub episode: u64,
+    /// `episode_seed(batch seed, index, episode)`.
+    pub seed: u64,
+}
+
+/// The seed of environment `index`'s episode `episode` in a batch seeded
+/// with `batch_seed`: SplitMix64's output function over the three, so that
+/// neighbouring environments and episodes get unrelated seeds and a run is
+/// reproducible from the batch seed alone.
+pub fn episode_seed(batch_seed: u64, index: usize, episode: u64) -> u64 {
+    let mix = |mut z: u64| {
+        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    };
+    mix(mix(mix(batch_seed) ^ index as u64) ^ episode)
+}
+
+/// One environment right after its policy step (or its reset), as the
+/// hook of [`BatchBuilder::after_step`] sees it: read the sim, write the
+/// environment's observation, say whether its episode has ended.
+pub struct EnvStep<'e> {
+    /// Which environment and episode.
+    pub episode: EnvEpisode,
+    /// `true` when the environment has just been reset (built, reset or
+    /// auto-reset) rather than stepped: write the episode's first
+    /// observation; the flags are then ignored.
+    pub after_reset: bool,
+    /// Its simulator, after the policy step. Its site and body poses are
+    /// those of the last substep's start (as robosuite's `lite_physics`);
+    /// call [`MjSim::forward`] first for fresh ones.
+    pub sim: &'e mut MjSim,
+    /// Its control loop.
+    pub control: &'e ControlLoop,
+    /// Its row of the observations ([`BatchBuilder::after_step`]'s
+    /// `observation_dim` values), as the last call left it.
+    pub observation: &'e mut [f64],
+    /// Set when the episode ended in a terminal state (cleared before each
+    /// step).
+    pub terminated: bool,
+    /// Set when the episode was cut short, e.g. by a time limit (cleared
+    /// before each step).
+    pub truncated: bool,
+}
 
 /// What went wrong in a batch.
 #[derive(Debug, thiserror::Error)]
@@ -160,9 +236,14 @@ pub struct EnvError {
 /// has failed.
 pub struct Env {
     index: usize,
+    episode: u64,
     sim: MjSim,
     control: ControlLoop,
     failure: Option<String>,
+    observation: Vec<f64>,
+    final_observation: Vec<f64>,
+    terminated: bool,
+    truncated: bool,
 }
 
 impl std::fmt::Debug for Env {
@@ -202,6 +283,66 @@ impl Env {
     pub fn failure(&self) -> Option<&str> {
         self.failure.as_deref()
     }
+    /// Its episode: 0 at construction, one more at every reset.
+    pub fn episode(&self) -> u64 {
+        self.episode
+    }
+    /// Its observation, as the [`after_step`](BatchBuilder::after_step)
+    /// hook last wrote it (empty without one).
+    pub fn observation(&self) -> &[f64] {
+        &self.observation
+    }
+    /// With [`auto_reset`](BatchBuilder::auto_reset): the last observation
+    /// of the episode that ended in the last step (before the reset
+    /// overwrote [`observation`](Self::observation)).
+    pub fn final_observation(&self) -> &[f64] {
+        &self.final_observation
+    }
+    /// Whether the hook said the episode ended in a terminal state in the
+    /// last step.
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+    /// Whether the hook said the episode was cut short in the last step.
+    pub fn truncated(&self) -> bool {
+        self.truncated
+    }
+
+    /// Calls the hook on this environment; `after_reset` as for
+    /// [`EnvStep::after_reset`].
+    fn run_hook(&mut self, hook: &AfterStep, seed: u64, after_reset: bool) -> crate::Result<()> {
+        let mut step = EnvStep {
+            episode: EnvEpisode {
+                index: self.index,
+                episode: self.episode,
+                seed: episode_seed(seed, self.index, self.episode),
+            },
+            after_reset,
+            sim: &mut self.sim,
+            control: &self.control,
+            observation: &mut self.observation,
+            terminated: false,
+            truncated: false,
+        };
+        catch_panic("the after_step hook", || hook(&mut step))?;
+        if !after_reset {
+            (self.terminated, self.truncated) = (step.terminated, step.truncated);
+        }
+        Ok(())
+    }
+
+    /// The start state, the loop's reset, and the hook's first observation
+    /// (the flags are left as they are).
+    fn restart(&mut self, hooks: &Hooks) -> crate::Result<()> {
+        hooks
+            .start
+            .apply(hooks.env_episode(self.index, self.episode), &mut self.sim)?;
+        self.control.reset(&self.sim)?;
+        match &hooks.after_step {
+            Some(hook) => self.run_hook(hook, hooks.seed, true),
+            None => Ok(()),
+        }
+    }
 }
 
 /// A contiguous run of environments stepped by one thread, with its copy
@@ -214,6 +355,35 @@ struct Shard {
     failures: Vec<EnvError>,
 }
 
+/// What every environment runs at its starts and after its steps, shared
+/// by the threads.
+struct Hooks {
+    start: Start,
+    seed: u64,
+    after_step: Option<AfterStep>,
+    auto_reset: bool,
+}
+
+impl Hooks {
+    fn env_episode(&self, index: usize, episode: u64) -> EnvEpisode {
+        EnvEpisode {
+            index,
+            episode,
+            seed: episode_seed(self.seed, index, episode),
+        }
+    }
+}
+
+/// Runs `f`, a panic in it becoming [`Error::Panicked`] naming `what`.
+fn catch_panic<T>(what: &str, f: impl FnOnce() -> crate::Result<T>) -> crate::Result<T> {
+    panic::catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|payload| {
+        Err(Error::Panicked {
+            what: what.to_owned(),
+            message: panic_message(payload.as_ref()),
+        })
+    })
+}
+
 impl Shard {
     fn range(&self) -> Range<usize> {
         let first = self.envs.first().map_or(0, |e| e.index);
@@ -221,24 +391,34 @@ impl Shard {
     }
 
     /// One policy step of each live environment, environment `k` with row
-    /// `k` of `actions` (`envs.len() × action_dim`, checked by the caller).
-    fn step(envs: &mut [Env], actions: &[f64], dim: usize, failures: &mut Vec<EnvError>) {
+    /// `k` of `actions` (`envs.len() × action_dim`, checked by the caller),
+    /// then its hook, then with auto-reset the reset of an ended episode.
+    fn step(
+        envs: &mut [Env],
+        actions: &[f64],
+        dim: usize,
+        hooks: &Hooks,
+        failures: &mut Vec<EnvError>,
+    ) {
         for (k, env) in envs.iter_mut().enumerate() {
             if env.failure.is_some() {
                 continue;
             }
+            (env.terminated, env.truncated) = (false, false);
             let action = &actions[k * dim..(k + 1) * dim];
             // A panicking controller fails its own environment (left mid-
             // step, it needs a reset), not the step of the others.
-            let stepped = panic::catch_unwind(AssertUnwindSafe(|| {
+            let mut stepped = catch_panic("a controller", || {
                 env.control.policy_step(&mut env.sim, action)
-            }))
-            .unwrap_or_else(|payload| {
-                Err(Error::Panicked {
-                    what: "a controller".to_owned(),
-                    message: panic_message(payload.as_ref()),
-                })
             });
+            if let (Ok(()), Some(hook)) = (&stepped, &hooks.after_step) {
+                stepped = env.run_hook(hook, hooks.seed, false);
+            }
+            if stepped.is_ok() && hooks.auto_reset && (env.terminated || env.truncated) {
+                env.final_observation.copy_from_slice(&env.observation);
+                env.episode += 1;
+                stepped = env.restart(hooks);
+            }
             if let Err(error) = stepped {
                 env.failure = Some(error.chain());
                 failures.push(EnvError {
@@ -250,14 +430,27 @@ impl Shard {
     }
 
     /// [`step`](Self::step) with the shard's own copy of the actions.
-    fn step_own(&mut self) {
+    fn step_own(&mut self, hooks: &Hooks) {
         Shard::step(
             &mut self.envs,
             &self.actions,
             self.action_dim,
+            hooks,
             &mut self.failures,
         );
     }
+}
+
+/// A buffer of `n` rows of `width` values has `len` values.
+fn check_rows(what: &str, n: usize, width: usize, len: usize) -> crate::Result<()> {
+    if len == n * width {
+        return Ok(());
+    }
+    Err(Error::WrongLength {
+        what: format!("{what} ({n} environments × {width})"),
+        expected: n * width,
+        got: len,
+    })
 }
 
 /// The text of a panic's payload (a `&str` or `String` message).
@@ -330,7 +523,7 @@ struct Worker {
 }
 
 impl Worker {
-    fn start(k: usize) -> std::io::Result<Worker> {
+    fn start(k: usize, hooks: Arc<Hooks>) -> std::io::Result<Worker> {
         let mailbox = Arc::new(Mailbox {
             slot: Mutex::new(Slot::Empty),
             changed: Condvar::new(),
@@ -347,7 +540,8 @@ impl Worker {
                 let Some(mut shard) = job else { return };
                 // A panicking controller: the shard goes back with the
                 // panic, which the calling thread resumes.
-                let panicked = panic::catch_unwind(AssertUnwindSafe(|| shard.step_own())).err();
+                let panicked =
+                    panic::catch_unwind(AssertUnwindSafe(|| shard.step_own(&hooks))).err();
                 theirs.put(Slot::Done(shard, panicked));
             })?;
         Ok(Worker {
@@ -375,17 +569,28 @@ struct Start {
 impl Start {
     /// `mj_resetData` or the keyframe, `init`, then `mj_forward`; the
     /// warning log is cleared.
-    fn apply(&self, index: usize, sim: &mut MjSim) -> crate::Result<()> {
+    fn apply(&self, episode: EnvEpisode, sim: &mut MjSim) -> crate::Result<()> {
         match self.keyframe {
             Some(key) => sim.reset_to_keyframe(key)?,
             None => sim.reset()?,
         }
         sim.clear_warnings();
         if let Some(init) = &self.init {
-            init(index, sim)?;
+            catch_panic("the init hook", || init(episode, sim))?;
         }
         sim.forward()
     }
+}
+
+/// Where the builder gets each environment's loop.
+enum Loops<'a> {
+    /// From a config, changed per environment by `vary_config`.
+    Config {
+        config: ControllerConfig,
+        vary: Option<Vary<'a>>,
+    },
+    /// From the user's factory.
+    Factory(Factory<'a>),
 }
 
 /// A keyframe as the builder keeps it.
@@ -397,12 +602,16 @@ enum Key {
 /// The settings of a [`Batch`]; see [`Batch::builder`].
 pub struct BatchBuilder<'a> {
     model: Arc<MjModel>,
-    config: ControllerConfig,
+    loops: Loops<'a>,
+    /// `vary_config` given with a factory: refused by `build`.
+    vary_without_config: bool,
     envs: usize,
     control_freq: Option<f64>,
     keyframe: Option<Key>,
     init: Option<Init>,
-    vary: Option<Vary<'a>>,
+    seed: u64,
+    after_step: Option<(usize, AfterStep)>,
+    auto_reset: bool,
     threads: Option<usize>,
 }
 
@@ -415,7 +624,8 @@ impl<'a> BatchBuilder<'a> {
 
     /// Runs every loop at `hz` policy steps per second instead of the
     /// config's `policy_freq` (as
-    /// [`ControllerConfig::build_loop`]'s `control_freq`).
+    /// [`ControllerConfig::build_loop`]'s `control_freq`). For a batch
+    /// built from a config only; a factory sets its loops' frequency.
     pub fn control_freq(mut self, hz: f64) -> Self {
         self.control_freq = Some(hz);
         self
@@ -431,24 +641,68 @@ impl<'a> BatchBuilder<'a> {
         self
     }
 
-    /// Sets environment `i` up with `init(i, sim)` after the reset (or the
-    /// keyframe) and before `mj_forward`, at construction and on every
-    /// reset: randomise the start state here, or pick a keyframe per
-    /// environment (`sim.reset_to_keyframe(..)`). An error fails that
+    /// Sets each environment up with `init(episode, sim)` after the reset
+    /// (or the keyframe) and before `mj_forward`, at construction and on
+    /// every reset: randomise the start state here from `episode.seed`, or
+    /// pick a keyframe per environment (`sim.reset_to_keyframe(..)`). It
+    /// runs on whichever thread resets the environment (a worker's, for an
+    /// [`auto_reset`](Self::auto_reset)). An error or a panic fails that
     /// environment.
     pub fn init(
         mut self,
-        init: impl Fn(usize, &mut MjSim) -> crate::Result<()> + Send + 'static,
+        init: impl Fn(EnvEpisode, &mut MjSim) -> crate::Result<()> + Send + Sync + 'static,
     ) -> Self {
-        self.init = Some(Box::new(init));
+        self.init = Some(Arc::new(init));
+        self
+    }
+
+    /// The batch's seed (default 0), from which each episode's
+    /// [`EnvEpisode::seed`] is derived ([`episode_seed`]).
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
         self
     }
 
     /// Builds environment `i`'s loop from a copy of the config changed by
     /// `vary(i, &mut copy)`, e.g. a `kp` per environment. Every
-    /// environment's action must keep the same length.
+    /// environment's action must keep the same length. For a batch built
+    /// from a config ([`Batch::builder`]); with a factory, `build` refuses
+    /// it (the factory builds each loop as it likes).
     pub fn vary_config(mut self, vary: impl FnMut(usize, &mut ControllerConfig) + 'a) -> Self {
-        self.vary = Some(Box::new(vary));
+        match &mut self.loops {
+            Loops::Config { vary: slot, .. } => *slot = Some(Box::new(vary)),
+            Loops::Factory(_) => self.vary_without_config = true,
+        }
+        self
+    }
+
+    /// Runs `hook` after every policy step of every environment, on the
+    /// thread that stepped it, and after every reset (construction,
+    /// [`Batch::reset_env`], auto-reset) with
+    /// [`EnvStep::after_reset`]: write the environment's observation
+    /// (`observation_dim` values, read back with
+    /// [`Batch::fill_observations`] or [`Env::observation`]) and set
+    /// [`EnvStep::terminated`] or [`EnvStep::truncated`] when its episode
+    /// ends. An error or a panic fails that environment.
+    pub fn after_step(
+        mut self,
+        observation_dim: usize,
+        hook: impl Fn(&mut EnvStep<'_>) -> crate::Result<()> + Send + Sync + 'static,
+    ) -> Self {
+        self.after_step = Some((observation_dim, Arc::new(hook)));
+        self
+    }
+
+    /// Resets an environment whose episode the
+    /// [`after_step`](Self::after_step) hook ended (terminated or
+    /// truncated) right after that step, on its thread: its
+    /// [`final_observation`](Env::final_observation) keeps the ended
+    /// episode's last observation, its [`observation`](Env::observation)
+    /// becomes the next episode's first, and the flags stay set until the
+    /// next step (robosuite's and Gymnasium's vector environments' "same
+    /// step" auto-reset).
+    pub fn auto_reset(mut self, on: bool) -> Self {
+        self.auto_reset = on;
         self
     }
 
@@ -494,14 +748,36 @@ impl<'a> BatchBuilder<'a> {
                 .into());
             }
         };
-        let start = Start {
-            keyframe,
-            init: self.init.take(),
+        if self.vary_without_config {
+            return Err(invalid(
+                "vary_config was given with a loop factory; change the loops in the factory",
+            )
+            .into());
+        }
+        if self.control_freq.is_some() && matches!(self.loops, Loops::Factory(_)) {
+            return Err(invalid(
+                "control_freq was given with a loop factory; set it on the loops the factory \
+                 builds (ControlLoopBuilder::control_freq)",
+            )
+            .into());
+        }
+        let (observation_dim, after_step) = match self.after_step.take() {
+            Some((dim, hook)) => (dim, Some(hook)),
+            None => (0, None),
+        };
+        let hooks = Hooks {
+            start: Start {
+                keyframe,
+                init: self.init.take(),
+            },
+            seed: self.seed,
+            after_step,
+            auto_reset: self.auto_reset,
         };
         let mut envs = Vec::with_capacity(self.envs);
         for index in 0..self.envs {
             let env = self
-                .make_env(index, &start)
+                .make_env(index, &hooks, observation_dim)
                 .map_err(|error| BatchError::Envs(EnvFailures(vec![EnvError { index, error }])))?;
             if let Some(first) = envs.first().map(|e: &Env| e.control.action_dim()) {
                 let dim = env.control.action_dim();
@@ -518,23 +794,46 @@ impl<'a> BatchBuilder<'a> {
             }
             envs.push(env);
         }
-        Batch::new(self.model, envs, threads, start)
+        Batch::new(self.model, envs, threads, hooks, observation_dim)
     }
 
-    fn make_env(&mut self, index: usize, start: &Start) -> crate::Result<Env> {
+    fn make_env(
+        &mut self,
+        index: usize,
+        hooks: &Hooks,
+        observation_dim: usize,
+    ) -> crate::Result<Env> {
         let mut sim = MjSim::new(Arc::clone(&self.model))?;
-        start.apply(index, &mut sim)?;
-        let mut config = self.config.clone();
-        if let Some(vary) = &mut self.vary {
-            vary(index, &mut config);
-        }
-        let control = config.build_loop(&sim, self.control_freq)?;
-        Ok(Env {
+        hooks.start.apply(hooks.env_episode(index, 0), &mut sim)?;
+        let control = match &mut self.loops {
+            Loops::Config { config, vary } => {
+                let mut config = config.clone();
+                if let Some(vary) = vary {
+                    vary(index, &mut config);
+                }
+                config.build_loop(&sim, self.control_freq)?
+            }
+            Loops::Factory(factory) => {
+                let control = catch_panic("the loop factory", || factory(index, &sim))?;
+                sim.check_id(control.model_id())?;
+                control
+            }
+        };
+        let mut env = Env {
             index,
+            episode: 0,
             sim,
             control,
             failure: None,
-        })
+            observation: vec![0.0; observation_dim],
+            final_observation: vec![0.0; observation_dim],
+            terminated: false,
+            truncated: false,
+        };
+        if let Some(hook) = &hooks.after_step {
+            env.run_hook(hook, hooks.seed, true)?;
+        }
+        Ok(env)
     }
 }
 
@@ -550,7 +849,10 @@ pub struct Batch {
     workers: Vec<Worker>,
     num_envs: usize,
     action_dim: usize,
-    start: Start,
+    observation_dim: usize,
+    action_bounds: (Vec<f64>, Vec<f64>),
+    action_names: Vec<String>,
+    hooks: Arc<Hooks>,
 }
 
 impl std::fmt::Debug for Batch {
@@ -569,23 +871,70 @@ impl Batch {
     /// start state, per-environment changes and the threads, then
     /// [`build`](BatchBuilder::build).
     ///
-    /// Your own controller runs in a batch as a part of `config`: give its
-    /// settings a [`ControllerSettings`](crate::config::ControllerSettings)
-    /// impl and add the part with
-    /// [`PartConfig::new`](crate::config::PartConfig::new) (or register the
-    /// type and name it in a JSON file).
+    /// To build each environment's loop yourself (your own controllers),
+    /// use [`with_loops`](Self::with_loops).
     pub fn builder<'a>(
         model: impl Into<Arc<MjModel>>,
         config: ControllerConfig,
     ) -> BatchBuilder<'a> {
+        Self::with(model.into(), Loops::Config { config, vary: None })
+    }
+
+    /// [`builder`](Self::builder) with the config read from `path`
+    /// ([`ControllerConfig::from_path`]).
+    pub fn from_config_path<'a>(
+        model: impl Into<Arc<MjModel>>,
+        path: impl AsRef<std::path::Path>,
+    ) -> crate::Result<BatchBuilder<'a>> {
+        Ok(Self::builder(model, ControllerConfig::from_path(path)?))
+    }
+
+    /// Starts a batch whose environment `i` runs the loop
+    /// `factory(i, &sim)` builds on its sim (set up as the builder says:
+    /// reset or keyframe, `init`, `mj_forward`), any controllers at all:
+    ///
+    /// ```
+    /// use mjcontrol::batch::Batch;
+    /// use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
+    /// use mjcontrol::{ControlLoop, MjModel};
+    ///
+    /// let model = MjModel::from_xml_path("assets/arm7.xml")?;
+    /// let joints = ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"];
+    /// let mut batch = Batch::with_loops(model, |i, sim| {
+    ///     let mut config = JointVelocityConfig::robosuite_default_json();
+    ///     config.kp = (1.0 + i as f64).into();
+    ///     ControlLoop::builder()
+    ///         .part("arm", JointVelocityController::new(sim, &joints, config)?)
+    ///         .build(sim)
+    /// })
+    /// .envs(2)
+    /// .keyframe("home")
+    /// .build()?;
+    /// batch.step(&[0.1; 14])?;
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// Every loop must take actions of environment 0's length; a loop
+    /// built for another model is an error.
+    pub fn with_loops<'a>(
+        model: impl Into<Arc<MjModel>>,
+        factory: impl FnMut(usize, &MjSim) -> crate::Result<ControlLoop> + 'a,
+    ) -> BatchBuilder<'a> {
+        Self::with(model.into(), Loops::Factory(Box::new(factory)))
+    }
+
+    fn with(model: Arc<MjModel>, loops: Loops<'_>) -> BatchBuilder<'_> {
         BatchBuilder {
-            model: model.into(),
-            config,
+            model,
+            loops,
+            vary_without_config: false,
             envs: 1,
             control_freq: None,
             keyframe: None,
             init: None,
-            vary: None,
+            seed: 0,
+            after_step: None,
+            auto_reset: false,
             threads: None,
         }
     }
@@ -594,9 +943,13 @@ impl Batch {
         model: Arc<MjModel>,
         envs: Vec<Env>,
         threads: usize,
-        start: Start,
+        hooks: Hooks,
+        observation_dim: usize,
     ) -> Result<Batch, BatchError> {
         let (num_envs, action_dim) = (envs.len(), envs[0].control.action_dim());
+        let action_bounds = envs[0].control.action_bounds();
+        let action_names = envs[0].control.action_names();
+        let hooks = Arc::new(hooks);
         let threads = threads.min(num_envs);
         let (base, extra) = (num_envs / threads, num_envs % threads);
         let mut envs = envs.into_iter();
@@ -612,7 +965,7 @@ impl Batch {
             })
             .collect();
         let workers = (0..threads - 1)
-            .map(Worker::start)
+            .map(|k| Worker::start(k, Arc::clone(&hooks)))
             .collect::<std::io::Result<_>>()
             .map_err(BatchError::Thread)?;
         Ok(Batch {
@@ -621,7 +974,10 @@ impl Batch {
             workers,
             num_envs,
             action_dim,
-            start,
+            observation_dim,
+            action_bounds,
+            action_names,
+            hooks,
         })
     }
 
@@ -641,6 +997,20 @@ impl Batch {
     /// The threads stepping the batch, the calling thread included.
     pub fn threads(&self) -> usize {
         self.shards.len()
+    }
+    /// The length of one environment's observation (the
+    /// [`after_step`](BatchBuilder::after_step) hook's; 0 without one).
+    pub fn observation_dim(&self) -> usize {
+        self.observation_dim
+    }
+    /// Each action entry's bounds `(min, max)`, environment 0's loop's
+    /// [`ControlLoop::action_bounds`] (robosuite's `action_spec`).
+    pub fn action_bounds(&self) -> (&[f64], &[f64]) {
+        (&self.action_bounds.0, &self.action_bounds.1)
+    }
+    /// What each action entry means ([`ControlLoop::action_names`]).
+    pub fn action_names(&self) -> &[String] {
+        &self.action_names
     }
 
     /// Environment `i`, or `None` past the last.
@@ -696,7 +1066,13 @@ impl Batch {
             let range = shard.range();
             let result = panic::catch_unwind(AssertUnwindSafe(|| {
                 let actions = &actions[range.start * dim..range.end * dim];
-                Shard::step(&mut shard.envs, actions, dim, &mut shard.failures);
+                Shard::step(
+                    &mut shard.envs,
+                    actions,
+                    dim,
+                    &self.hooks,
+                    &mut shard.failures,
+                );
             }));
             panicked = result.err();
         }
@@ -723,7 +1099,10 @@ impl Batch {
 
     /// Resets environment `i` to its start state (the reset or keyframe,
     /// `init`, `mj_forward`; the warning log cleared) and its loop
-    /// ([`ControlLoop::reset`]), and clears its failure.
+    /// ([`ControlLoop::reset`]), runs the
+    /// [`after_step`](BatchBuilder::after_step) hook for its first
+    /// observation, and clears its failure and flags; its episode count
+    /// goes up by one.
     ///
     /// Errors: no environment `i` ([`BatchError::Batch`]); a setup that
     /// fails ([`BatchError::Envs`]; the environment stays failed).
@@ -741,11 +1120,9 @@ impl Batch {
         };
         let first = shard.range().start;
         let env = &mut shard.envs[i - first];
-        let reset = self
-            .start
-            .apply(i, &mut env.sim)
-            .and_then(|()| env.control.reset(&env.sim));
-        match reset {
+        env.episode += 1;
+        (env.terminated, env.truncated) = (false, false);
+        match env.restart(&self.hooks) {
             Ok(()) => {
                 env.failure = None;
                 Ok(())
@@ -774,6 +1151,44 @@ impl Batch {
             true => Ok(()),
             false => Err(BatchError::Envs(EnvFailures(failures))),
         }
+    }
+
+    /// Copies every environment's observation (the
+    /// [`after_step`](BatchBuilder::after_step) hook's) into row `i` of
+    /// `out`, `num_envs × observation_dim` values. A buffer of the wrong
+    /// length is an error that writes nothing.
+    pub fn fill_observations(&self, out: &mut [f64]) -> crate::Result<()> {
+        let dim = self.observation_dim;
+        check_rows("batch observations buffer", self.num_envs, dim, out.len())?;
+        for (row, env) in out.chunks_exact_mut(dim.max(1)).zip(self.envs()) {
+            row.copy_from_slice(&env.observation);
+        }
+        Ok(())
+    }
+
+    /// Copies every environment's episode-end flags of the last step
+    /// ([`Env::terminated`], [`Env::truncated`]), one per environment. A
+    /// buffer of the wrong length is an error that writes nothing.
+    pub fn fill_episode_ends(
+        &self,
+        terminated: &mut [bool],
+        truncated: &mut [bool],
+    ) -> crate::Result<()> {
+        check_rows(
+            "batch terminated buffer",
+            self.num_envs,
+            1,
+            terminated.len(),
+        )?;
+        check_rows("batch truncated buffer", self.num_envs, 1, truncated.len())?;
+        for ((te, tr), env) in terminated
+            .iter_mut()
+            .zip(truncated.iter_mut())
+            .zip(self.envs())
+        {
+            (*te, *tr) = (env.terminated, env.truncated);
+        }
+        Ok(())
     }
 
     /// Copies every environment's `qpos`, `qvel` and `ctrl` into

@@ -311,6 +311,9 @@ impl std::fmt::Debug for ControlLoop {
     }
 }
 
+/// What the mode entry of a HYBRID_MOBILE_BASE loop means.
+pub const MODE_LABEL: &str = "> 0: arm goals follow the base (\"desired\"), else \"achieved\"";
+
 impl ControlLoop {
     /// Starts building a loop: add parts, optionally a control frequency,
     /// then [`build`](ControlLoopBuilder::build).
@@ -341,6 +344,59 @@ impl ControlLoop {
     /// ([`mode_entry`](ControlLoopBuilder::mode_entry)).
     pub fn action_dim(&self) -> usize {
         self.action_dim
+    }
+    /// Each action entry's bounds `(min, max)`: the parts' own (robosuite's
+    /// `CompositeController.action_limits`: a controller's
+    /// `control_limits`, `[-1, 1]` for a gripper), unbounded for a part that
+    /// states none, `[-1, 1]` for the mode entry.
+    pub fn action_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let (mut low, mut high) = (Vec::new(), Vec::new());
+        for part in &self.parts {
+            let dim = part.controller.control_dim();
+            if let Some((lo, hi)) = part.controller.control_limits() {
+                low.extend_from_slice(&lo[..dim.min(lo.len())]);
+                high.extend_from_slice(&hi[..dim.min(hi.len())]);
+            }
+            low.resize(part.action_offset() + dim, f64::NEG_INFINITY);
+            high.resize(part.action_offset() + dim, f64::INFINITY);
+        }
+        if self.mode_entry {
+            low.push(-1.0);
+            high.push(1.0);
+        }
+        (low, high)
+    }
+
+    /// What each action entry means, `"<part>: <label>"` (the controller's
+    /// [`action_label`](crate::controllers::Controller::action_label)), and
+    /// for the mode entry `"mode: ..."`.
+    pub fn action_names(&self) -> Vec<String> {
+        let mut names = Vec::with_capacity(self.action_dim);
+        for part in &self.parts {
+            for entry in 0..part.controller.control_dim() {
+                names.push(format!(
+                    "{}: {}",
+                    part.name,
+                    part.controller.action_label(entry)
+                ));
+            }
+        }
+        if self.mode_entry {
+            names.push(format!("mode: {MODE_LABEL}"));
+        }
+        names
+    }
+
+    /// Whether the last action entry is the mode entry
+    /// ([`mode_entry`](ControlLoopBuilder::mode_entry)).
+    pub fn has_mode_entry(&self) -> bool {
+        self.mode_entry
+    }
+
+    /// The id of the model the loop was built for
+    /// ([`MjModel::id`](crate::MjModel::id)); it steps only sims of it.
+    pub fn model_id(&self) -> u64 {
+        self.model_id
     }
     /// Physics substeps per policy step.
     pub fn substeps(&self) -> usize {

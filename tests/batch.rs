@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use mjcontrol::batch::{Batch, BatchError};
+use mjcontrol::batch::{episode_seed, Batch, BatchError, EnvEpisode, EnvStep};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::JointVelocityConfig;
 use mjcontrol::sim::{MjModel, MjSim};
@@ -35,9 +35,18 @@ fn set_kp(i: usize, config: &mut ControllerConfig) {
     }
 }
 
+/// Environment `i`'s first episode, as the batch's `init` sees it.
+fn start(i: usize) -> EnvEpisode {
+    EnvEpisode {
+        index: i,
+        episode: 0,
+        seed: episode_seed(0, i, 0),
+    }
+}
+
 /// Environment `i`'s start: `home`, joint 2 moved by 0.01 i.
-fn nudge(i: usize, sim: &mut MjSim) -> mjcontrol::Result<()> {
-    sim.qpos_mut()[1] += 0.01 * i as f64;
+fn nudge(start: EnvEpisode, sim: &mut MjSim) -> mjcontrol::Result<()> {
+    sim.qpos_mut()[1] += 0.01 * start.index as f64;
     Ok(())
 }
 
@@ -85,7 +94,7 @@ fn state(sim: &MjSim) -> State {
 fn solo(i: usize, steps: usize) -> Vec<State> {
     let mut sim = MjSim::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap();
     sim.reset_to_keyframe("home").unwrap();
-    nudge(i, &mut sim).unwrap();
+    nudge(start(i), &mut sim).unwrap();
     sim.forward().unwrap();
     let mut config = arm_config();
     set_kp(i, &mut config);
@@ -227,8 +236,8 @@ const STACK_CONFIG: &str = r#"{"type": "JOINT_VELOCITY", "joints": ["drop"], "kp
 fn a_mujoco_error_fails_its_environment_only() {
     let model = Arc::new(MjModel::from_xml_str(STACK_XML).unwrap());
     let config = ControllerConfig::from_json_str(STACK_CONFIG, "stack").unwrap();
-    let away = |i: usize, sim: &mut MjSim| {
-        if i != 1 {
+    let away = |start: EnvEpisode, sim: &mut MjSim| {
+        if start.index != 1 {
             // Both boxes high above: they touch nothing in this test.
             sim.qpos_mut()[0] = 100.0;
             sim.qpos_mut()[3] = 1000.0;
@@ -260,7 +269,7 @@ fn a_mujoco_error_fails_its_environment_only() {
         batch.step(&[0.0; 3]).unwrap();
     }
     let mut sim = MjSim::from_xml_str(STACK_XML).unwrap();
-    away(0, &mut sim).unwrap();
+    away(start(0), &mut sim).unwrap();
     sim.forward().unwrap();
     let mut control = config.build_loop(&sim, None).unwrap();
     for _ in 0..steps + 6 {
@@ -522,4 +531,336 @@ fn a_panicking_controller_fails_its_environment_and_the_others_step_on() {
     // The failed environment is skipped from now on; the others go on.
     batch.step(&[]).unwrap();
     assert!((batch.env(3).unwrap().sim().time() - 0.1).abs() < 1e-12);
+}
+
+/// A user's own controller: a PD pull of every joint to a set point the
+/// action gives, `ctrl = kp (a - q) - kd qd`, in velocity units clipped by
+/// the loop (the arm's actuators are velocity servos).
+struct PullTo {
+    joints: mjcontrol::controllers::JointSet,
+    kp: f64,
+    target: Vec<f64>,
+}
+
+impl mjcontrol::controllers::Controller for PullTo {
+    fn actuators(&self) -> &[usize] {
+        self.joints.actuators()
+    }
+    fn control_dim(&self) -> usize {
+        self.joints.len()
+    }
+    fn set_goal(&mut self, _: &MjSim, action: &[f64]) -> mjcontrol::Result<()> {
+        self.target.copy_from_slice(action);
+        Ok(())
+    }
+    fn compute(&mut self, sim: &MjSim, ctrl: &mut [f64]) -> mjcontrol::Result<()> {
+        for ((c, joint), t) in ctrl.iter_mut().zip(&self.joints).zip(&self.target) {
+            *c = self.kp * (t - sim.qpos()[joint.qpos]);
+        }
+        Ok(())
+    }
+    fn reset(&mut self, _: &MjSim) -> mjcontrol::Result<()> {
+        self.target.fill(0.0);
+        Ok(())
+    }
+}
+
+const JOINTS: [&str; 7] = [
+    "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
+];
+
+fn pull_loop(i: usize, sim: &MjSim) -> mjcontrol::Result<mjcontrol::ControlLoop> {
+    let joints = mjcontrol::controllers::JointSet::from_joint_names(sim, &JOINTS)?;
+    let n = joints.len();
+    mjcontrol::ControlLoop::builder()
+        .control_freq(20.0)
+        .part(
+            "arm",
+            PullTo {
+                joints,
+                kp: 1.0 + i as f64,
+                target: vec![0.0; n],
+            },
+        )
+        .build(sim)
+}
+
+#[test]
+fn a_factory_runs_a_users_own_controller_as_a_lone_loop_would() {
+    let model = arm_model();
+    let mut batch = Batch::with_loops(Arc::clone(&model), pull_loop)
+        .envs(3)
+        .keyframe("home")
+        .threads(2)
+        .build()
+        .unwrap();
+    let mut lone = Vec::new();
+    for i in 0..3 {
+        let mut sim = MjSim::new(Arc::clone(&model)).unwrap();
+        sim.reset_to_keyframe("home").unwrap();
+        sim.forward().unwrap();
+        let control = pull_loop(i, &sim).unwrap();
+        lone.push((sim, control));
+    }
+    for k in 0..20 {
+        batch.step(&actions(3, k)).unwrap();
+        for (i, (sim, control)) in lone.iter_mut().enumerate() {
+            control.policy_step(sim, &action(i, k)).unwrap();
+        }
+    }
+    for (i, (sim, _)) in lone.iter().enumerate() {
+        assert_eq!(
+            state(batch.env(i).unwrap().sim()),
+            state(sim),
+            "environment {i}"
+        );
+    }
+    // Each pulled its joints towards the action at its own gain.
+    let moved = |i: usize| (batch.env(i).unwrap().sim().qpos()[0] - 0.0).abs();
+    assert!(moved(2) != moved(0));
+}
+
+#[test]
+fn factory_errors_are_the_batchs_and_name_the_environment() {
+    let model = arm_model();
+    // A setting that only a config can take.
+    let err = Batch::with_loops(Arc::clone(&model), pull_loop)
+        .vary_config(set_kp)
+        .build()
+        .unwrap_err();
+    assert!(err.to_string().contains("vary_config"), "{err}");
+    let err = Batch::with_loops(Arc::clone(&model), pull_loop)
+        .control_freq(10.0)
+        .build()
+        .unwrap_err();
+    assert!(err.to_string().contains("control_freq"), "{err}");
+    // A loop of another model, a loop of another action length, a factory
+    // that fails and one that panics.
+    let other = arm_model();
+    let err = Batch::with_loops(Arc::clone(&model), |_, _| {
+        let sim = MjSim::new(Arc::clone(&other))?;
+        pull_loop(0, &sim)
+    })
+    .build()
+    .unwrap_err();
+    assert!(chain(&err).contains("model"), "{}", chain(&err));
+    let err = Batch::with_loops(Arc::clone(&model), |i, sim| {
+        let joints = mjcontrol::controllers::JointSet::from_joint_names(sim, &JOINTS[..7 - i])?;
+        let n = joints.len();
+        mjcontrol::ControlLoop::builder()
+            .control_freq(20.0)
+            .part(
+                "arm",
+                PullTo {
+                    joints,
+                    kp: 1.0,
+                    target: vec![0.0; n],
+                },
+            )
+            .build(sim)
+    })
+    .envs(2)
+    .build()
+    .unwrap_err();
+    assert!(chain(&err).contains("environment 1"), "{}", chain(&err));
+    let err = Batch::with_loops(Arc::clone(&model), |_, sim| {
+        mjcontrol::controllers::JointSet::from_joint_names(sim, &["no_such_joint"])?;
+        unreachable!()
+    })
+    .build()
+    .unwrap_err();
+    assert!(chain(&err).contains("no_such_joint"), "{}", chain(&err));
+    let err = Batch::with_loops(model, |_, _| panic!("my factory broke"))
+        .build()
+        .unwrap_err();
+    assert!(chain(&err).contains("my factory broke"), "{}", chain(&err));
+}
+
+#[test]
+fn init_gets_each_episodes_index_count_and_a_reproducible_seed() {
+    use std::sync::Mutex;
+    let seen = Arc::new(Mutex::new(Vec::new()));
+    let run = |seed: u64| {
+        seen.lock().unwrap().clear();
+        let log = Arc::clone(&seen);
+        let mut batch = Batch::builder(arm_model(), arm_config())
+            .envs(3)
+            .keyframe("home")
+            .seed(seed)
+            .init(move |start, sim| {
+                log.lock().unwrap().push(start);
+                // A start drawn from the seed: reproducible per episode.
+                sim.qpos_mut()[0] = (start.seed % 1000) as f64 * 1e-3;
+                Ok(())
+            })
+            .threads(2)
+            .build()
+            .unwrap();
+        batch.reset_env(1).unwrap();
+        batch.reset().unwrap();
+        let q0: Vec<f64> = batch.envs().map(|e| e.sim().qpos()[0]).collect();
+        (
+            seen.lock().unwrap().clone(),
+            q0,
+            batch.env(1).unwrap().episode(),
+        )
+    };
+    let (starts, q0, episode) = run(7);
+    let expected: Vec<(usize, u64)> = vec![(0, 0), (1, 0), (2, 0), (1, 1), (0, 1), (1, 2), (2, 1)];
+    let got: Vec<(usize, u64)> = starts.iter().map(|s| (s.index, s.episode)).collect();
+    assert_eq!(got, expected);
+    assert!(starts
+        .iter()
+        .all(|s| s.seed == episode_seed(7, s.index, s.episode)));
+    assert_eq!(episode, 2);
+    // The same batch seed gives the same starts; another gives others.
+    assert_eq!(run(7).1, q0);
+    assert_ne!(run(8).1, q0);
+    let mut seeds: Vec<u64> = (0..4)
+        .flat_map(|i| (0..4).map(move |e| episode_seed(7, i, e)))
+        .collect();
+    seeds.sort();
+    seeds.dedup();
+    assert_eq!(seeds.len(), 16, "neighbouring episodes get different seeds");
+}
+
+/// Observations: joint 1's position and velocity; the episode is cut short
+/// after 5 policy steps.
+fn observe(step: &mut EnvStep<'_>) -> mjcontrol::Result<()> {
+    step.observation[0] = step.sim.qpos()[0];
+    step.observation[1] = step.sim.qvel()[0];
+    step.truncated = step.control.policy_steps() == 5;
+    if step.episode.index == 2 && step.control.policy_steps() == 3 && step.episode.episode == 0 {
+        step.terminated = true;
+    }
+    Ok(())
+}
+
+#[test]
+fn after_step_writes_observations_on_the_workers_and_auto_reset_starts_the_next_episode() {
+    use std::sync::Mutex;
+    let threads_seen = Arc::new(Mutex::new(std::collections::BTreeSet::new()));
+    let log = Arc::clone(&threads_seen);
+    let mut batch = Batch::builder(arm_model(), arm_config())
+        .envs(3)
+        .keyframe("home")
+        .init(nudge)
+        .after_step(2, move |step| {
+            if !step.after_reset {
+                let name = std::thread::current().name().unwrap_or("").to_owned();
+                log.lock().unwrap().insert((step.episode.index, name));
+            }
+            observe(step)
+        })
+        .auto_reset(true)
+        .threads(2)
+        .build()
+        .unwrap();
+    assert_eq!(batch.observation_dim(), 2);
+    let mut obs = vec![f64::NAN; 6];
+    batch.fill_observations(&mut obs).unwrap();
+    // The first observation of each episode: the start state.
+    for i in 0..3 {
+        assert_eq!(obs[2 * i], batch.env(i).unwrap().sim().qpos()[0]);
+        assert_eq!(obs[2 * i + 1], 0.0);
+    }
+    let (mut terminated, mut truncated) = ([false; 3], [false; 3]);
+    let mut last = [0.0; 3];
+    for k in 0..5 {
+        batch.step(&actions(3, k)).unwrap();
+        batch
+            .fill_episode_ends(&mut terminated, &mut truncated)
+            .unwrap();
+        batch.fill_observations(&mut obs).unwrap();
+        let env2 = batch.env(2).unwrap();
+        if k == 2 {
+            // Environment 2 ended (terminated) at its 3rd step and restarted.
+            assert_eq!((terminated, truncated), ([false, false, true], [false; 3]));
+            assert_eq!(env2.episode(), 1);
+            // Its last observation was of a moving arm, the new one at rest.
+            assert_ne!(env2.final_observation()[0], last[2]);
+            assert_ne!(env2.final_observation()[1], 0.0);
+            assert_eq!(obs[5], 0.0);
+            assert_eq!(obs[4], env2.sim().qpos()[0], "the new episode's first");
+            assert_eq!(env2.control().policy_steps(), 0);
+        }
+        for i in 0..3 {
+            last[i] = obs[2 * i];
+        }
+    }
+    // Environments 0 and 1 were cut short at their 5th step; 2 is 2 steps
+    // into its second episode.
+    assert_eq!((terminated, truncated), ([false; 3], [true, true, false]));
+    for i in 0..2 {
+        let env = batch.env(i).unwrap();
+        assert_eq!(env.episode(), 1);
+        assert_ne!(env.final_observation()[0], obs[2 * i]);
+        assert_eq!(obs[2 * i], env.sim().qpos()[0]);
+        assert_eq!(obs[2 * i + 1], 0.0, "at rest at the start");
+    }
+    assert_eq!(batch.env(2).unwrap().control().policy_steps(), 2);
+    // Environment 0 (the first shard) was stepped on a worker thread, 2
+    // (the last shard) on this one.
+    let seen = threads_seen.lock().unwrap().clone();
+    assert!(seen
+        .iter()
+        .any(|(i, t)| *i == 0 && t.starts_with("mjcontrol-batch-")));
+    assert!(seen
+        .iter()
+        .all(|(i, t)| *i != 2 || !t.starts_with("mjcontrol-batch-")));
+    // Wrong buffer lengths are errors.
+    assert!(batch.fill_observations(&mut [0.0; 5]).is_err());
+    assert!(batch
+        .fill_episode_ends(&mut [false; 2], &mut [false; 3])
+        .is_err());
+}
+
+#[test]
+fn a_failing_or_panicking_hook_fails_its_environment_only() {
+    let mut batch = Batch::builder(arm_model(), arm_config())
+        .envs(3)
+        .keyframe("home")
+        .after_step(0, |step| match (step.after_reset, step.episode.index) {
+            (false, 0) => Err(mjcontrol::Error::Config {
+                field: "observation".to_owned(),
+                reason: "my hook refused".to_owned(),
+            }),
+            (false, 1) => panic!("my hook panicked"),
+            _ => Ok(()),
+        })
+        .threads(2)
+        .build()
+        .unwrap();
+    let Err(BatchError::Envs(failures)) = batch.step(&actions(3, 0)) else {
+        panic!("the hooks did not fail");
+    };
+    let indexes: Vec<usize> = failures.iter().map(|f| f.index).collect();
+    assert_eq!(indexes, [0, 1]);
+    assert!(chain(&failures[0]).contains("my hook refused"));
+    assert!(chain(&failures[1]).contains("my hook panicked"));
+    assert_eq!(batch.env(2).unwrap().control().policy_steps(), 1);
+}
+
+#[test]
+fn action_bounds_and_names_come_from_the_parts() {
+    let batch = Batch::builder(arm_model(), arm_config()).build().unwrap();
+    let control = batch.env(0).unwrap().control();
+    let (low, high) = batch.action_bounds();
+    assert_eq!((low.len(), batch.action_names().len()), (7, 7));
+    let (lo, hi) = control.parts()[0].controller().control_limits().unwrap();
+    assert_eq!((low, high), (lo, hi));
+    assert!(batch.action_names()[0].starts_with(&format!("{}: ", control.parts()[0].name())));
+    assert!(
+        batch.action_names()[0].contains("joint1"),
+        "{:?}",
+        batch.action_names()
+    );
+    // A part that states no limits is unbounded.
+    let batch = Batch::with_loops(arm_model(), pull_loop).build().unwrap();
+    assert!(batch
+        .action_bounds()
+        .0
+        .iter()
+        .all(|v| *v == f64::NEG_INFINITY));
+    assert_eq!(batch.action_names()[6], "arm: entry 6");
 }

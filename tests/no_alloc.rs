@@ -139,9 +139,16 @@ fn count_batch_steps(model: &str, config: &str, n: usize, threads: usize) -> u64
     use mjcontrol::MjModel;
     let model = MjModel::from_xml_path(format!("{ASSETS}/{model}")).unwrap();
     let config = ControllerConfig::from_path(format!("{ASSETS}/configs/{config}")).unwrap();
+    // With a hook on every environment, as an RL loop's observations.
     let mut batch = Batch::builder(model, config)
         .envs(n)
         .keyframe("home")
+        .after_step(2, |step| {
+            step.observation[0] = step.sim.qpos()[0];
+            step.observation[1] = step.sim.site_xpos(0)?.x;
+            step.truncated = step.control.policy_steps() > 1000;
+            Ok(())
+        })
         .threads(threads)
         .build()
         .unwrap();
@@ -149,6 +156,7 @@ fn count_batch_steps(model: &str, config: &str, n: usize, threads: usize) -> u64
     let dim = batch.action_dim();
     let mut actions = vec![0.1; n * dim];
     batch.step(&actions).unwrap();
+    let mut observations = vec![0.0; n * 2];
     let before = ALL_THREADS.load(Ordering::SeqCst);
     for k in 0..100 {
         for (j, a) in actions.iter_mut().enumerate() {
@@ -156,6 +164,7 @@ fn count_batch_steps(model: &str, config: &str, n: usize, threads: usize) -> u64
         }
         batch.step(&actions).unwrap();
     }
+    batch.fill_observations(&mut observations).unwrap();
     let counted = ALL_THREADS.load(Ordering::SeqCst) - before;
     assert!(batch.envs().all(|e| e.control().policy_steps() == 101));
     counted

@@ -25,6 +25,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mjcontrol::config::ControllerConfig;
+use mjcontrol::control_loop::MODE_LABEL;
 use mjcontrol::controllers::yaw_of;
 use mjcontrol::plot::{
     dof_names, render_svg_with, trace_file_panels_until, trace_panels, PlotContext,
@@ -1321,28 +1322,20 @@ fn inspect_config(
         );
     }
     say!(out, "\naction");
-    for part in control.parts() {
-        let controller = part.controller();
-        let limits = controller.control_limits();
-        for i in 0..controller.control_dim() {
-            let range = limits.map_or(String::new(), |(lo, hi)| format!("[{}, {}]", lo[i], hi[i]));
-            say!(
-                out,
-                "  {:<4} {:<14} {:<40} {range}",
-                part.action_offset() + i,
-                part.name(),
-                controller.action_label(i)
-            );
-        }
-    }
-    if config.composite == mjcontrol::config::Composite::HybridMobileBase {
-        say!(
-            out,
-            "  {:<4} {:<14} {:<40} [-1, 1]",
-            control.action_dim() - 1,
-            "mode",
-            "> 0: arm goals follow the base (\"desired\"), else \"achieved\""
-        );
+    let (low, high) = control.action_bounds();
+    let parts = control.parts().iter().flat_map(|p| {
+        let dim = p.controller().control_dim();
+        (0..dim).map(move |i| (p.name(), p.controller().action_label(i)))
+    });
+    let mode = control
+        .has_mode_entry()
+        .then(|| ("mode", MODE_LABEL.to_owned()));
+    for (entry, (part, label)) in parts.chain(mode).enumerate() {
+        let range = match (low[entry], high[entry]) {
+            (lo, hi) if lo.is_finite() || hi.is_finite() => format!("[{lo}, {hi}]"),
+            _ => String::new(),
+        };
+        say!(out, "  {entry:<4} {part:<14} {label:<40} {range}");
     }
     Ok(())
 }
