@@ -10,7 +10,11 @@
 //! alternate the serial loops, the batch on 1 thread and the batch on 2
 //! threads, so that the machine's drift hits all alike. Shown: the median
 //! over rounds of each, in policy steps per second (all environments
-//! together), and the ratios that the budgets name.
+//! together, summed), and the ratios that the budgets name. A
+//! fourth pair: the loops built by a factory (`Batch::with_loops`) with an
+//! `after_step` hook reading an observation (joint 1's position and
+//! velocity, site 0's position) on 1 thread, beside the serial loops
+//! reading the same observation after each step.
 
 use std::time::Instant;
 
@@ -43,19 +47,35 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The observation the hooked runs read after each step.
+fn observe(sim: &MjSim, out: &mut [f64]) -> mjcontrol::Result<()> {
+    out[0] = sim.qpos()[0];
+    out[1] = sim.qvel()[0];
+    out[2..5].copy_from_slice(sim.site_xpos(0)?.coords.as_slice());
+    Ok(())
+}
+
+const OBSERVATION: usize = 5;
+
 /// Seconds for one episode of every environment through its own loop,
-/// one environment after the other.
-fn serial(envs: &mut [(MjSim, ControlLoop)], actions: &[Vec<Vec<f64>>]) -> f64 {
+/// one environment after the other (reading the observation after each
+/// step if `observed`).
+fn serial(envs: &mut [(MjSim, ControlLoop)], actions: &[Vec<Vec<f64>>], observed: bool) -> f64 {
     for (sim, control) in envs.iter_mut() {
         restart(sim);
         control.reset(sim).unwrap();
     }
+    let mut obs = vec![0.0; envs.len() * OBSERVATION];
     let start = Instant::now();
     for (i, (sim, control)) in envs.iter_mut().enumerate() {
         for row in &actions[i] {
             control.policy_step(sim, row).unwrap();
+            if observed {
+                observe(sim, &mut obs[i * OBSERVATION..(i + 1) * OBSERVATION]).unwrap();
+            }
         }
     }
+    std::hint::black_box(&obs);
     start.elapsed().as_secs_f64()
 }
 
@@ -98,16 +118,28 @@ fn run(scene: &Scene) {
             .unwrap()
     };
     let (mut one, mut two) = (build(1), build(2));
+    let mut hooked = Batch::with_loops(model.clone(), |_, sim| config.build_loop(sim, None))
+        .envs(ENVS)
+        .keyframe(0)
+        .after_step(OBSERVATION, |step| observe(step.sim, step.observation))
+        .threads(1)
+        .build()
+        .unwrap();
     let (mut t_serial, mut t_one, mut t_two) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut t_serial_obs, mut t_hooked) = (Vec::new(), Vec::new());
     for round in 0..=ROUNDS {
-        let s = serial(&mut envs, &actions);
+        let s = serial(&mut envs, &actions, false);
         let a = batched(&mut one, &rows);
         let b = batched(&mut two, &rows);
+        let so = serial(&mut envs, &actions, true);
+        let h = batched(&mut hooked, &rows);
         if round > 0 {
             // Round 0 warms the caches up.
             t_serial.push(s);
             t_one.push(a);
             t_two.push(b);
+            t_serial_obs.push(so);
+            t_hooked.push(h);
         }
     }
     let steps = (ENVS * EPISODE) as f64;
@@ -120,6 +152,11 @@ fn run(scene: &Scene) {
         100.0 * (a / s - 1.0),
         steps / b,
         a / b
+    );
+    let (so, h) = (median(t_serial_obs), median(t_hooked));
+    println!(
+        "{:<20} serial + observation {:>7.0} steps/s   factory + after_step hook, 1 thread {:>7.0} steps/s ({:+.2}% time)",
+        "", steps / so, steps / h, 100.0 * (h / so - 1.0)
     );
 }
 
