@@ -171,10 +171,29 @@ def pandaomron_config():
                         "default_pandaomron.json")
 
 
-def write_scene(env, path):
+def write_scene(env, path, pin_inertias=False):
     """env.model.get_xml() with a keyframe of the current state; the meshes and textures it names
-    stay in the installed robosuite (absolute paths)."""
+    stay in the installed robosuite (absolute paths). With pin_inertias, every body with mass gets
+    an explicit <inertial> of what this mujoco compiled: MuJoCo 2.2.2 computes the inertia of a
+    mesh-shaped link differently (robosuite's IIWA: a gripper link 4 % heavier in mujoco 4.1), and
+    pinned, both builds simulate the same masses."""
     root = ET.fromstring(env.model.get_xml())
+    if pin_inertias:
+        model = env.sim.model._model
+        for body in root.iter("body"):
+            name = body.get("name")
+            if name is None:
+                continue
+            b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+            if b < 0 or model.body_mass[b] == 0:
+                continue
+            for old in body.findall("inertial"):
+                body.remove(old)
+            fmt = lambda v: " ".join(repr(float(x)) for x in v)
+            body.insert(0, ET.Element("inertial", pos=fmt(model.body_ipos[b]),
+                                      quat=fmt(model.body_iquat[b]),
+                                      mass=repr(float(model.body_mass[b])),
+                                      diaginertia=fmt(model.body_inertia[b])))
     for element in root.iter():
         file = element.get("file")
         if file is not None and not os.path.isabs(file):

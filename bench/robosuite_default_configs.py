@@ -1,14 +1,23 @@
 #!/usr/bin/env python3
 """robosuite's default controller configs, unchanged, on robosuite's own robots through mjcontrol.
 
-For each robot: robosuite 1.5.2 builds its Lift scene; its MJCF (`env.model.get_xml()`, meshes
-from the installed robosuite) is written to a temporary directory; `mjcontrol inspect --config`
-resolves the default config robosuite itself loads for the robot (robots/default_<robot>.json, or
-default/composite/basic.json) on it, and `mjcontrol replay` runs 20 policy steps. Prints one line
-per robot: robosuite's action dimension, ours, the parts skipped, and how the replay went.
+For each robot: robosuite 1.5.2 builds its Lift scene (seeded) and resets it; its MJCF
+(`env.model.get_xml()`, meshes from the installed robosuite, plus a keyframe of the reset state) is
+written to a temporary directory; `mjcontrol inspect --config` resolves the default config robosuite
+itself loads for the robot (robots/default_<robot>.json, or default/composite/basic.json) on it, and
+`mjcontrol replay` runs 20 policy steps from that keyframe. robosuite runs the same actions through
+its own loop (mj_step1, Robot.control, mj_step2), and the two runs' data.ctrl are compared substep by
+substep: on the first substep (the same state on both sides: what differs is the controllers'
+arithmetic and the two MuJoCo builds' mass matrices and bias forces: the scene pins every body's
+inertia to what mujoco 4.x compiled, since MuJoCo 2.2.2 computes mesh inertias differently) and
+over the whole run (the two builds' physics drifting apart too). Prints per robot: robosuite's action dimension, ours, the
+parts skipped, how the replay went, and the largest ctrl gap relative to the ctrl's size.
+robosuite's controllers leave a reset with `new_update` false, so that their first substep reads the
+state their reset saw; for the comparison they are marked for a fresh read (the gap of the first
+substep as robosuite runs it is printed apart).
 
-robosuite 1.5.2 does not build environments on mujoco 4.x as released: two in-memory fixes below
-(joint addresses, the mj_fullM call), as in scripts/golden/. Not run by CI: run it through
+robosuite 1.5.2 does not build environments on mujoco 4.x as released: two in-memory fixes
+(joint addresses, the mj_fullM call: compare_robosuite.patch_robosuite_for_mujoco4). Not run by CI: run it through
 bench/robosuite_default_configs.sh, which makes the virtual environment.
 """
 
@@ -19,34 +28,83 @@ import sys
 import tempfile
 
 import mujoco
+import numpy as np
 import robosuite
-from robosuite.utils import binding_utils as bu
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from compare_robosuite import KEYFRAME, patch_robosuite_for_mujoco4, write_scene  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.join(REPO, "target", "release", "mjcontrol")
 ROBOTS = ["Panda", "PandaOmron", "Tiago", "IIWA", "Jaco", "Kinova3", "UR5e", "XArm7"]
 
 
-def _addr(self, name, field, free_n, ball_n):
-    jid = self.joint_name2id(name)
-    jt = int(self.jnt_type[jid])
-    a = int(getattr(self, field)[jid])
-    n = {int(mujoco.mjtJoint.mjJNT_FREE): free_n, int(mujoco.mjtJoint.mjJNT_BALL): ball_n}.get(jt, 1)
-    return a if n == 1 else (a, a + n)
+# mujoco 4.x: robosuite 1.5.2's joint address helpers and mj_fullM call, fixed in memory.
+patch_robosuite_for_mujoco4()
 
 
-# mujoco 4.x: robosuite's joint type check fails for every joint, and mj_fullM changed arguments.
-bu.MjModel.get_joint_qpos_addr = lambda self, name: _addr(self, name, "jnt_qposadr", 7, 4)
-bu.MjModel.get_joint_qvel_addr = lambda self, name: _addr(self, name, "jnt_dofadr", 6, 3)
-bu.MjData.qM = property(lambda self: self._data)
-_full_m = mujoco.mj_fullM
-mujoco.mj_fullM = lambda m, a, b: _full_m(m, b, a) if isinstance(b, mujoco.MjData) else _full_m(m, a, b)
+def make(robot):
+    """robosuite's Lift with the robot, seeded and reset: the same start every time."""
+    env = robosuite.make("Lift", robots=robot, has_renderer=False,
+                         has_offscreen_renderer=False, use_camera_obs=False, seed=0)
+    env.reset()
+    return env
 
 
 def default_config(robot):
     base = os.path.join(os.path.dirname(robosuite.__file__), "controllers", "config")
     own = os.path.join(base, "robots", f"default_{robot.lower()}.json")
     return own if os.path.exists(own) else os.path.join(base, "default", "composite", "basic.json")
+
+
+def robosuite_ctrl(env, actions):
+    """data.ctrl after each substep's Robot.control, robosuite's own loop on the env as reset."""
+    robot = env.robots[0]
+    model, data = env.sim.model._model, env.sim.data._data
+    substeps = int(round(env.control_timestep / env.model_timestep))
+    rows = []
+    for row in actions:
+        for s in range(substeps):
+            mujoco.mj_step1(model, data)
+            robot.control(np.array(row), policy_step=(s == 0))
+            rows.append(data.ctrl.copy())
+            mujoco.mj_step2(model, data)
+    return np.array(rows)
+
+
+def read_trace(path):
+    """The trace's columns by name, as float arrays."""
+    with open(path) as f:
+        header = f.readline().rstrip("\n").split(",")
+        values = np.array([[float(x) for x in line.split(",")] for line in f])
+    return {name: values[:, i] for i, name in enumerate(header)}
+
+
+def block(trace, prefix, n):
+    return np.stack([trace[f"{prefix}_{i}"] for i in range(n)], axis=1)
+
+
+def robosuite_ctrl_on_our_states(env, actions, trace, substeps=None):
+    """robosuite's Robot.control run on the states our replay's controllers read (the trace's qpos
+    and qvel of each substep, set into robosuite's data and mj_forward-ed), in the same sequence
+    of policy steps and substeps: data.ctrl after each call."""
+    robot = env.robots[0]
+    model, data = env.sim.model._model, env.sim.data._data
+    qpos, qvel = block(trace, "qpos", model.nq), block(trace, "qvel", model.nv)
+    rows = []
+    for r in range(len(qpos) if substeps is None else substeps):
+        data.qpos[:], data.qvel[:] = qpos[r], qvel[r]
+        mujoco.mj_forward(model, data)
+        k, s = int(trace["policy_step"][r]), int(trace["substep"][r])
+        robot.control(np.array(actions[k]), policy_step=(s == 0))
+        rows.append(data.ctrl.copy())
+    return np.array(rows)
+
+
+def gap(ours, theirs):
+    """The largest |ours - theirs| relative to the largest |ctrl| of that actuator over the run."""
+    scale = np.maximum(np.abs(theirs).max(axis=0), 1e-12)
+    return float((np.abs(ours - theirs) / scale).max())
 
 
 def run(*args):
@@ -58,11 +116,9 @@ def main():
     tmp = tempfile.mkdtemp(prefix="mjcontrol-robots-")
     print(f"{'robot':<11} {'robosuite':>9} {'ours':>5}  result")
     for robot in ROBOTS:
-        env = robosuite.make("Lift", robots=robot, has_renderer=False,
-                             has_offscreen_renderer=False, use_camera_obs=False)
+        env = make(robot)
         model = os.path.join(tmp, f"{robot}.xml")
-        with open(model, "w") as f:
-            f.write(env.model.get_xml())
+        write_scene(env, model, pin_inertias=True)
         config = default_config(robot)
         code, out, err = run("inspect", "--model", model, "--config", config)
         if code != 0:
@@ -71,15 +127,39 @@ def main():
         dim = int(re.search(r"(\d+) action entries", out).group(1))
         skipped = re.findall(r"^  (\S+)\s+skipped", out, re.M)
         actions = os.path.join(tmp, f"{robot}.csv")
+        rows = []
+        for k in range(20):
+            row = [0.0] * dim
+            row[0] = 0.3 if k < 10 else -0.3
+            rows.append(row)
         with open(actions, "w") as f:
-            for k in range(20):
-                row = [0.0] * dim
-                row[0] = 0.3 if k < 10 else -0.3
-                f.write(",".join(map(str, row)) + "\n")
+            f.writelines(",".join(map(repr, row)) + "\n" for row in rows)
+        trace = os.path.join(tmp, f"{robot}.trace.csv")
         code, out, err = run("replay", "--model", model, "--config", config, "--actions", actions,
-                             "--trace", os.path.join(tmp, f"{robot}.trace.csv"))
+                             "--trace", trace, "--keyframe", KEYFRAME)
         said = out.strip().splitlines()[-1] if code == 0 else err
         note = f"skipped {', '.join(skipped)}; " if skipped else ""
+        if code == 0 and dim == env.action_dim:
+            # The trace's rows: each substep's state as the controllers read it (after mj_step1)
+            # and the ctrl they wrote, as robosuite's rows.
+            ours = read_trace(trace)
+            ctrl = block(ours, "ctrl", env.sim.model.nu)
+            free = robosuite_ctrl(env, rows)
+            # A second env of the same seed: the same start, its controllers reset there.
+            twin = make(robot)
+            assert np.array_equal(twin.sim.data.qpos, block(ours, "qpos", twin.sim.model.nq)[0])
+            stale = robosuite_ctrl_on_our_states(make(robot), rows, ours, substeps=1)
+            # robosuite's controllers leave reset with new_update false: their first substep reads
+            # the state their reset saw, not the current one (docs/behaviour.md). Marked for a
+            # fresh read, as on every later substep:
+            for controller in twin.robots[0].composite_controller.part_controllers.values():
+                controller.new_update = True
+            synced = robosuite_ctrl_on_our_states(twin, rows, ours)
+            twin.close()
+            n = min(len(ctrl), len(free))
+            said += (f"; ctrl gap to robosuite's Robot.control on the same states "
+                     f"{gap(ctrl, synced):.1e} (first substep as robosuite runs it, on its reset's "
+                     f"state: {gap(ctrl[:1], stale):.1e}), free runs {gap(ctrl[:n], free[:n]):.1e}")
         print(f"{robot:<11} {env.action_dim:>9} {dim:>5}  {note}{said}")
         env.close()
 

@@ -38,17 +38,20 @@
 //!   and the whole stack agrees with it.
 //! - robosuite's `FixedBaseRobot.control` refreshes the arm's base frame
 //!   before `set_goal`; `WheeledRobot.control` does not (its `update_state`
-//!   is commented out), and neither does this crate's loop, so `set_goal`
-//!   sees the previous substep's base pose. Scenario `panda` (FixedBaseRobot
-//!   order, on this model whose base can move) therefore differs by the
-//!   base's motion in one physics step; `panda_wheeled` (the same config in
-//!   WheeledRobot order) agrees.
+//!   is commented out). This crate follows robosuite's class for the model:
+//!   on this one, with robosuite's mobile base, WheeledRobot's order, where
+//!   `set_goal` sees the previous substep's base pose. Scenario `panda`
+//!   (FixedBaseRobot order, on this model whose base can move) therefore
+//!   differs by the base's motion in one physics step, and agrees once the
+//!   OSC is told to refresh its base frame (`refresh_origin_at_goal`, what
+//!   a model without a mobile base gets); `panda_wheeled` (the same config
+//!   in WheeledRobot order) agrees as built.
 
 use std::collections::HashMap;
 
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::{
-    GoalUpdateMode, MobileBaseJointVelocityController, OperationalSpaceController,
+    GoalUpdateMode, MobileBaseJointVelocityController, OperationalSpaceController, OscConfig,
 };
 use mjcontrol::nalgebra::{Rotation2, Vector2};
 use mjcontrol::sim::MjSim;
@@ -157,11 +160,24 @@ struct OurRow {
 }
 
 fn build(robot: &str) -> (MjSim, ControlLoop) {
+    build_in_order(robot, None)
+}
+
+/// [`build`], the arm's OSC told which robosuite robot class's order to
+/// follow (`Some(true)`: `FixedBaseRobot`'s, the base frame refreshed
+/// before `set_goal`; `None`: the class robosuite gives this model, a
+/// `WheeledRobot`).
+fn build_in_order(robot: &str, refresh_origin_at_goal: Option<bool>) -> (MjSim, ControlLoop) {
     let mut sim = MjSim::from_xml_path(MODEL).unwrap();
     sim.reset_to_keyframe("home").unwrap();
     sim.forward().unwrap();
-    let config =
+    let mut config =
         ControllerConfig::from_path(format!("{DATA}/robosuite_default_{robot}.json")).unwrap();
+    for part in &mut config.parts {
+        if let Some(osc) = part.settings_mut::<OscConfig>() {
+            osc.refresh_origin_at_goal = refresh_origin_at_goal;
+        }
+    }
     let control = config.build_loop(&sim, None).unwrap();
     (sim, control)
 }
@@ -169,7 +185,12 @@ fn build(robot: &str) -> (MjSim, ControlLoop) {
 /// Runs our loop on the recorded actions; with `sync`, the recorded state
 /// of each policy step's first substep is set first.
 fn run(robot: &str, table: &Table, sync: bool) -> Vec<OurRow> {
-    let (mut sim, mut control) = build(robot);
+    run_in_order(robot, table, sync, None)
+}
+
+/// [`run`] in a given robot class's order (see [`build_in_order`]).
+fn run_in_order(robot: &str, table: &Table, sync: bool, refresh: Option<bool>) -> Vec<OurRow> {
+    let (mut sim, mut control) = build_in_order(robot, refresh);
     assert_eq!(control.substeps(), SUBSTEPS);
     let adim = table.count("action");
     assert_eq!(control.action_dim(), adim, "the action layouts agree");
@@ -401,7 +422,7 @@ fn robosuites_own_base_rotation_is_the_other_way_round() {
 }
 
 #[test]
-fn basic_panda_default_in_fixed_base_robot_order_differs_by_the_base_frame_refresh() {
+fn basic_panda_default_in_fixed_base_robot_order_is_ours_when_the_base_frame_is_refreshed() {
     let name = "panda";
     let table = Table::load(name);
     let wheeled = Table::load("panda_wheeled");
@@ -440,4 +461,10 @@ fn basic_panda_default_in_fixed_base_robot_order_differs_by_the_base_frame_refre
     );
     let g = Gaps::of(&table, &ours, &acts, all_rows());
     report(name, "all steps, re-synced", &g);
+    // Told to follow FixedBaseRobot's order (as ControllerConfig::build
+    // does on a robot without a mobile base), ours agrees with it.
+    let fixed_order = run_in_order("panda", &table, true, Some(true));
+    let g = Gaps::of(&table, &fixed_order, &acts, synced_rows());
+    report(name, "FixedBaseRobot order, policy substeps", &g);
+    assert!(g.arm_rel <= SYNCED_ARM_TOLERANCE, "{g:?}");
 }

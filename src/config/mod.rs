@@ -53,7 +53,7 @@ use json::{check_keys, fields_of, json_object, read_document, At};
 use registry::AnySettings;
 
 use crate::control_loop::ControlLoop;
-use crate::controllers::{Controller, JointSet};
+use crate::controllers::{Controller, JointSet, OscConfig};
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
 
@@ -570,6 +570,14 @@ impl ControllerConfig {
     /// A part the model does not have ([`absent_parts`](Self::absent_parts))
     /// is skipped, as robosuite skips it, unless no part is there at all
     /// (then the first part's error says what it looked for).
+    ///
+    /// On a model with robosuite's mobile base (`mobilebase<N>_`
+    /// actuators), which robosuite runs as a `WheeledRobot`, an operational
+    /// space controller keeps the base frame of the last substep at
+    /// `set_goal` ([`OscConfig::refresh_origin_at_goal`] `false`), as
+    /// robosuite's `WheeledRobot.control` does; elsewhere it takes the
+    /// current one, as `FixedBaseRobot` and `LeggedRobot` do (unless the
+    /// settings say otherwise).
     pub fn build(&self, sim: &MjSim) -> Result<Vec<(String, Box<dyn Controller>)>> {
         let present: Vec<&PartConfig> = self.parts.iter().filter(|p| p.is_in(sim)).collect();
         let parts = if present.is_empty() {
@@ -577,9 +585,24 @@ impl ControllerConfig {
         } else {
             present
         };
+        let wheeled = !naming::part_actuators(sim, "base").is_empty();
         parts
             .into_iter()
-            .map(|part| Ok((part.name.clone(), part.build(sim)?)))
+            .map(|part| {
+                let by_class = part
+                    .settings::<OscConfig>()
+                    .is_some_and(|osc| osc.refresh_origin_at_goal.is_none());
+                let controller = if by_class {
+                    let mut part = part.clone();
+                    if let Some(osc) = part.settings_mut::<OscConfig>() {
+                        osc.refresh_origin_at_goal = Some(!wheeled);
+                    }
+                    part.build(sim)?
+                } else {
+                    part.build(sim)?
+                };
+                Ok((part.name.clone(), controller))
+            })
             .collect()
     }
 

@@ -178,6 +178,17 @@ pub struct OscConfig {
     /// `robot0_<part>_center`, else none: the world frame); `new` takes it
     /// as an argument.
     pub origin_site: Option<String>,
+    /// Wiring (not a key of robosuite's json files): whether `set_goal`
+    /// takes the base frame from the state it reads (`Some(true)`), as
+    /// robosuite's `FixedBaseRobot.control` and `LeggedRobot.control` do
+    /// (they call the composite's `update_state` first), or keeps the one
+    /// of the last substep's `run_controller` (`Some(false)`), as
+    /// robosuite's `WheeledRobot.control` does (it does not). Default
+    /// `None`: robosuite's choice by robot class, which
+    /// [`ControllerConfig::build`](crate::config::ControllerConfig::build)
+    /// makes: `false` on a model with robosuite's mobile base
+    /// (`mobilebase<N>_` actuators: a `WheeledRobot`), else `true`.
+    pub refresh_origin_at_goal: Option<bool>,
 }
 
 impl Default for OscConfig {
@@ -205,6 +216,7 @@ impl Default for OscConfig {
             lite_physics: true,
             ref_name: None,
             origin_site: None,
+            refresh_origin_at_goal: None,
         }
     }
 }
@@ -1046,6 +1058,9 @@ impl Controller for OperationalSpaceController {
     fn set_goal(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
         check_values(self.config.osc_type.name(), action, self.control_dim())?;
         self.update(sim)?;
+        if self.config.refresh_origin_at_goal != Some(false) {
+            self.update_origin();
+        }
         self.set_goal_from_state(action)
     }
     fn compute(&mut self, sim: &MjSim, ctrl: &mut [f64]) -> Result<()> {
