@@ -107,6 +107,15 @@ static void do_step2_step1(void* p) {
   mj_step1(c->m, c->d);
 }
 static void do_forward(void* p) { sim_call* c = p; mj_forward(c->m, c->d); }
+/* What mj_forward computes first, for poses, Jacobians and body
+ * velocities: positions (mj_kinematics, mj_comPos), then velocities
+ * (mj_comVel). */
+static void do_kinematics(void* p) {
+  sim_call* c = p;
+  mj_kinematics(c->m, c->d);
+  mj_comPos(c->m, c->d);
+  mj_comVel(c->m, c->d);
+}
 static void do_reset(void* p) { sim_call* c = p; mj_resetData(c->m, c->d); }
 static void do_reset_key(void* p) { sim_call* c = p; mj_resetDataKeyframe(c->m, c->d, c->key); }
 
@@ -133,6 +142,7 @@ SIM_GUARD(mjcg_step1, do_step1, 0)
 SIM_GUARD(mjcg_step2, do_step2, 0)
 SIM_GUARD(mjcg_step2_step1, do_step2_step1, 0)
 SIM_GUARD(mjcg_forward, do_forward, 0)
+SIM_GUARD(mjcg_kinematics, do_kinematics, 0)
 SIM_GUARD(mjcg_reset_data, do_reset, 0)
 
 int mjcg_reset_data_keyframe(const mjModel* m, mjData* d, int key, char* err, int err_len) {

@@ -253,7 +253,8 @@ pub enum Error {
     },
 
     /// A controller, control loop or renderer was given a sim of another
-    /// model than the one it was built for.
+    /// model than the one it was built for, or a state snapshot was
+    /// restored into (or saved into from) a sim of another model.
     #[error(
         "built for model #{built_for} but given a sim of model #{got}; \
          build one for each model"
@@ -374,6 +375,10 @@ pub enum ElementKind {
     Keyframe,
     /// `<camera>`
     Camera,
+    /// `<sensor>` children
+    Sensor,
+    /// `<geom>`
+    Geom,
 }
 
 impl ElementKind {
@@ -386,6 +391,8 @@ impl ElementKind {
             ElementKind::Body => "bodies",
             ElementKind::Keyframe => "keyframes",
             ElementKind::Camera => "cameras",
+            ElementKind::Sensor => "sensors",
+            ElementKind::Geom => "geoms",
         }
     }
 }
@@ -399,6 +406,8 @@ impl fmt::Display for ElementKind {
             ElementKind::Body => "body",
             ElementKind::Keyframe => "keyframe",
             ElementKind::Camera => "camera",
+            ElementKind::Sensor => "sensor",
+            ElementKind::Geom => "geom",
         })
     }
 }

@@ -42,6 +42,12 @@ extern "C" {
         err: *mut c_char,
         len: c_int,
     ) -> c_int;
+    pub(crate) fn mjcg_kinematics(
+        m: *const mjModel,
+        d: *mut mjData,
+        err: *mut c_char,
+        len: c_int,
+    ) -> c_int;
     pub(crate) fn mjcg_reset_data(
         m: *const mjModel,
         d: *mut mjData,

@@ -14,14 +14,17 @@ use std::ops::Deref;
 use std::ptr::{self, NonNull};
 use std::sync::Arc;
 
-use mujoco_sys as sys;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, UnitQuaternion};
 
 pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel};
+pub use state::State;
+pub use views::{Contact, Frame};
 pub use warnings::{Warning, WarningKind};
+/// The raw MuJoCo 2.2.2 bindings (`mujoco-sys`), for the pointers of
+/// [`MjSim::raw`].
+pub use mujoco_sys as sys;
 
 use crate::error::{check_values, ElementKind, Error, Result};
-use model::raw_slice;
 use warnings::WarningLog;
 
 /// A keyframe, by name or by index.
@@ -53,6 +56,32 @@ impl From<usize> for Keyframe<'_> {
 ///
 /// It is `Send` (it can move to another thread) but not `Sync`: one thread
 /// at a time steps it.
+///
+/// # When views are fresh
+///
+/// What MuJoCo derives from the state (body, geom and site poses, centres
+/// of mass, Jacobians, body and site velocities, sensors, contacts and
+/// their forces, `qacc`, `qfrc_bias`, the mass matrix) is what the last
+/// call that computes it left, not a function of the current `qpos` and
+/// `qvel`:
+/// - [`step`](Self::step) runs `mj_forward` on the state it starts from,
+///   then integrates: afterwards every derived value is that of the start
+///   of the step, one step behind `qpos`.
+/// - [`step1`](Self::step1) computes the position and velocity stages
+///   (poses, Jacobians, velocities, contacts, position and velocity
+///   sensors) of the current state; [`step2`](Self::step2) the rest
+///   (`qacc`, contact forces, acceleration and force sensors), then
+///   integrates.
+/// - After [`ControlLoop::policy_step`](crate::ControlLoop::policy_step)
+///   (`mj_step1`, control, `mj_step2` per substep) they are those of the
+///   start of its last substep, as robosuite sees them with
+///   `lite_physics`.
+/// - [`forward`](Self::forward) makes all of them fresh;
+///   [`refresh_kinematics`](Self::refresh_kinematics) only poses,
+///   Jacobians and body and site velocities, for less.
+///
+/// Writing `qpos`, `qvel`, mocap poses or the time changes none of them
+/// until one of these calls.
 ///
 /// ```compile_fail
 /// fn shared_between_threads<T: Sync>() {}
@@ -121,7 +150,7 @@ macro_rules! data_array {
         // SAFETY: mj_makeData allocates `$field` with this many elements for
         // the model the data was made from (`self.model`), and the data lives
         // as long as `self`.
-        unsafe { raw_slice($self.data.as_ref().$field, len) }
+        unsafe { $crate::sim::model::raw_slice($self.data.as_ref().$field, len) }
     }};
 }
 
@@ -146,6 +175,9 @@ macro_rules! unsafe_field_ptr {
         unsafe { $self.data.as_ref().$field }
     }};
 }
+
+mod state;
+mod views;
 
 impl MjSim {
     /// Loads an MJCF file and makes fresh data for it.

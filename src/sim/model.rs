@@ -420,6 +420,26 @@ impl MjModel {
     pub fn ncam(&self) -> usize {
         count(self.raw().ncam)
     }
+    /// Number of sensors (`nsensor`).
+    pub fn nsensor(&self) -> usize {
+        count(self.raw().nsensor)
+    }
+    /// Number of sensor values, all sensors together (`nsensordata`).
+    pub fn nsensordata(&self) -> usize {
+        count(self.raw().nsensordata)
+    }
+    /// Number of geoms (`ngeom`).
+    pub fn ngeom(&self) -> usize {
+        count(self.raw().ngeom)
+    }
+    /// Number of mocap bodies (`nmocap`).
+    pub fn nmocap(&self) -> usize {
+        count(self.raw().nmocap)
+    }
+    /// Number of user data values (`nuserdata`, `<size nuserdata>`).
+    pub fn nuserdata(&self) -> usize {
+        count(self.raw().nuserdata)
+    }
     /// The physics timestep in seconds (`opt.timestep`).
     pub fn timestep(&self) -> f64 {
         self.raw().opt.timestep
@@ -441,6 +461,8 @@ impl MjModel {
             ElementKind::Body => self.nbody(),
             ElementKind::Keyframe => self.nkey(),
             ElementKind::Camera => self.ncam(),
+            ElementKind::Sensor => self.nsensor(),
+            ElementKind::Geom => self.ngeom(),
         }
     }
 
@@ -515,6 +537,14 @@ impl MjModel {
     pub fn camera_id(&self, name: &str) -> Result<usize> {
         self.id_of(ElementKind::Camera, name)
     }
+    /// Sensor id by name (robosuite: `sim.model.sensor_name2id`).
+    pub fn sensor_id(&self, name: &str) -> Result<usize> {
+        self.id_of(ElementKind::Sensor, name)
+    }
+    /// Geom id by name (robosuite: `sim.model.geom_name2id`).
+    pub fn geom_id(&self, name: &str) -> Result<usize> {
+        self.id_of(ElementKind::Geom, name)
+    }
 
     /// Joint name by id (robosuite: `sim.model.joint_id2name`).
     pub fn joint_name(&self, id: usize) -> Result<String> {
@@ -553,6 +583,30 @@ impl MjModel {
         let id = self.check_index(ElementKind::Joint, id)?;
         let a = &model_array!(self, jnt_axis, njnt, 3)[3 * id..3 * id + 3];
         Ok(Vector3::new(a[0], a[1], a[2]))
+    }
+
+    /// The body that geom `id` is attached to (`geom_bodyid`; 0 is the
+    /// world body).
+    pub fn geom_body(&self, id: usize) -> Result<usize> {
+        let id = self.check_index(ElementKind::Geom, id)?;
+        Ok(count(model_array!(self, geom_bodyid, ngeom)[id]))
+    }
+
+    /// Where sensor `id`'s values start in `sensordata` (`sensor_adr`) and
+    /// how many there are (`sensor_dim`): 3 for a `framepos`, 1 for a
+    /// `jointpos`.
+    pub fn sensor_span(&self, id: usize) -> Result<std::ops::Range<usize>> {
+        let id = self.check_index(ElementKind::Sensor, id)?;
+        let adr = count(model_array!(self, sensor_adr, nsensor)[id]);
+        let dim = count(model_array!(self, sensor_dim, nsensor)[id]);
+        Ok(adr..adr + dim)
+    }
+
+    /// The mocap index of body `id` (`body_mocapid`: its row of
+    /// `mocap_pos` and `mocap_quat`), `None` when it is not a mocap body.
+    pub fn body_mocap(&self, id: usize) -> Result<Option<usize>> {
+        let id = self.check_index(ElementKind::Body, id)?;
+        Ok(usize::try_from(model_array!(self, body_mocapid, nbody)[id]).ok())
     }
 
     /// The position range of joint `id`, or `None` when it is not limited.
@@ -676,5 +730,7 @@ fn obj_type(kind: ElementKind) -> c_int {
         ElementKind::Body => sys::mjOBJ_BODY,
         ElementKind::Keyframe => sys::mjOBJ_KEY,
         ElementKind::Camera => sys::mjOBJ_CAMERA,
+        ElementKind::Sensor => sys::mjOBJ_SENSOR,
+        ElementKind::Geom => sys::mjOBJ_GEOM,
     }) as c_int
 }
