@@ -17,12 +17,12 @@ use std::sync::Arc;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, UnitQuaternion};
 
 pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel};
-pub use state::State;
-pub use views::{Contact, Frame};
-pub use warnings::{Warning, WarningKind};
 /// The raw MuJoCo 2.2.2 bindings (`mujoco-sys`), for the pointers of
 /// [`MjSim::raw`].
 pub use mujoco_sys as sys;
+pub use state::State;
+pub use views::{Contact, Frame};
+pub use warnings::{Warning, WarningKind};
 
 use crate::error::{check_values, ElementKind, Error, Result};
 use warnings::WarningLog;
