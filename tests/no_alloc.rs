@@ -372,3 +372,58 @@ fn robosuites_pandaomron_default_loop_does_not_allocate() {
     trace.finish().unwrap();
     std::fs::remove_file(path).unwrap();
 }
+
+/// The views a user's own loop reads and writes every step (tests/sim_views.rs
+/// checks their values): none allocates, nor does saving a snapshot into
+/// one made before or restoring it.
+#[test]
+fn per_step_sim_views_do_not_allocate() {
+    use mjcontrol::nalgebra::{Point3, UnitQuaternion};
+    use mjcontrol::sim::Frame;
+    let mut sim = MjSim::from_xml_str(
+        r#"<mujoco><worldbody><geom type="plane" size="2 2 0.1"/>
+          <body name="box" pos="0 0 0.1"><freejoint/>
+            <geom type="box" size="0.1 0.1 0.1" mass="2"/><site name="top" pos="0 0 0.1"/></body>
+          <body name="target" mocap="true"><geom size="0.05" contype="0" conaffinity="0"/></body>
+        </worldbody><sensor><framepos name="top_pos" objtype="site" objname="top"/></sensor></mujoco>"#,
+    )
+    .unwrap();
+    let (body, site) = (sim.body_id("box").unwrap(), sim.site_id("top").unwrap());
+    let target = sim.body_id("target").unwrap();
+    let sensor = sim.sensor_id("top_pos").unwrap();
+    let nv = sim.nv();
+    let (mut jacp, mut jacr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+    let mut state = sim.state();
+    let start = sim.state();
+    let before = allocations();
+    let mut sum = 0.0;
+    for k in 0..100 {
+        sim.set_mocap_pos(target, Point3::new(0.0, 0.0, k as f64 * 0.01))
+            .unwrap();
+        sim.set_mocap_quat(target, UnitQuaternion::identity())
+            .unwrap();
+        sim.set_xfrc_applied(body, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+            .unwrap();
+        sim.qfrc_applied_mut()[0] = 0.1;
+        sim.step().unwrap();
+        sim.refresh_kinematics().unwrap();
+        sum += sim.body_velocity(body, Frame::World).unwrap()[5];
+        sum += sim.site_velocity(site, Frame::Local).unwrap()[3];
+        sum += sim.body_pose(body).unwrap().translation.z + sim.body_xipos(body).unwrap().z;
+        sim.body_com_jacobian(body, &mut jacp, &mut jacr).unwrap();
+        sum += sim.sensor_data(sensor).unwrap()[2] + sim.qacc()[2];
+        for contact in sim.contacts().unwrap() {
+            sum += contact.force()[0] + contact.dist() + contact.normal().z;
+        }
+        sim.save_state(&mut state).unwrap();
+        if k % 10 == 9 {
+            sim.restore_state(&start).unwrap();
+        }
+    }
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations in 100 steps of views"
+    );
+    assert!(sum.is_finite());
+}
