@@ -3,8 +3,8 @@
 //! around 100 policy steps of the arm and of the mobile manipulator, of the
 //! gripper, joint position and torque controllers, and of the whole loop
 //! robosuite's own default_pandaomron.json builds (OSC_POSE, GRIP, the
-//! base, HYBRID_MOBILE_BASE's mode entry), bare and replayed into a trace.
-//! (The OSC's other settings are covered in tests/osc.rs.)
+//! base, HYBRID_MOBILE_BASE's mode entry), bare and replayed into a trace;
+//! and the sim's per-step views and snapshots. (The OSC's other settings are covered in tests/osc.rs.)
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
