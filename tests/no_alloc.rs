@@ -4,7 +4,8 @@
 //! gripper, joint position and torque controllers, and of the whole loop
 //! robosuite's own default_pandaomron.json builds (OSC_POSE, GRIP, the
 //! base, HYBRID_MOBILE_BASE's mode entry), bare and replayed into a trace;
-//! and the sim's per-step views and snapshots. (The OSC's other settings are covered in tests/osc.rs.)
+//! and the sim's per-step views and snapshots. (The OSC's other settings
+//! are covered in tests/osc.rs.)
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
