@@ -230,7 +230,10 @@ impl MjSim {
     /// Jacobians and body and site velocities are fresh, bit for bit as
     /// [`forward`](Self::forward) would make them; sensors, contacts and
     /// their forces, `qacc`, `qfrc_bias` and the mass matrix are not
-    /// ([when views are fresh](MjSim#when-views-are-fresh)). Errors as
+    /// ([when views are fresh](MjSim#when-views-are-fresh)). It costs a
+    /// half to a quarter of `forward` (measured: 3.1 against 6.9 us on
+    /// `assets/arm7.xml`, 4.5 against 17.8 us on
+    /// `assets/mobile_manipulator_gripper.xml`). Errors as
     /// [`forward`](Self::forward).
     pub fn refresh_kinematics(&mut self) -> Result<()> {
         self.guarded_sim_call("mj_kinematics", super::guard::mjcg_kinematics)
