@@ -29,7 +29,10 @@
 //! The pieces, one module each:
 //!
 //! - [`sim`]: [`MjSim`], a safe simulator that never lets MuJoCo exit the
-//!   process: MuJoCo's fatal errors come back as [`Error::Mujoco`].
+//!   process: MuJoCo's fatal errors come back as [`Error::Mujoco`]. Its
+//!   views (poses, velocities, Jacobians, sensors, contacts, applied
+//!   forces, mocap bodies) and [`State`](sim::State) snapshots serve a
+//!   loop of your own.
 //! - [`controllers`]: robosuite's part controllers (`JointVelocityController`,
 //!   `MobileBaseJointVelocityController`, `JointPositionController`,
 //!   `JointTorqueController`, `OperationalSpaceController`,
