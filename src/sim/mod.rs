@@ -341,7 +341,9 @@ impl MjSim {
     }
 
     /// Recomputes everything derived from the state without integrating
-    /// (`mj_forward`).
+    /// (`mj_forward`): the way to make every view fresh, e.g. after a step
+    /// or a policy step, or after writing `qpos` or a mocap pose
+    /// ([when views are fresh](MjSim#when-views-are-fresh)).
     pub fn forward(&mut self) -> Result<()> {
         self.guarded_sim_call("mj_forward", guard::mjcg_forward)
     }
