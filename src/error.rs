@@ -108,6 +108,24 @@ pub enum Error {
         what: String,
     },
 
+    /// The start state of an episode holds a number that is not finite (a
+    /// keyframe may say `inf`: MuJoCo takes it, and a controller never
+    /// overwrites the ctrl of an actuator it does not drive).
+    #[error("{from} sets {field}[{index}]{detail} to {value}, not a finite number; give it a finite value")]
+    NonFiniteStart {
+        /// Where the state came from: `keyframe "home"` or `the model's
+        /// initial state`.
+        from: String,
+        /// The `mjData` array: `qpos`, `qvel`, `act` or `ctrl`.
+        field: &'static str,
+        /// The first bad entry.
+        index: usize,
+        /// For `ctrl`: ` (actuator "name", ctrlrange [lo, hi])`; else empty.
+        detail: String,
+        /// The bad value.
+        value: f64,
+    },
+
     /// A name that the model does not have.
     #[error("the model has no {kind} named {name:?}; its {} are: {}", .kind.plural(), NameList(.available))]
     NotFound {

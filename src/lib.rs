@@ -47,6 +47,9 @@
 //!   files of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.
+//! - [`episodes`]: one episode from a start state into a trace, and a
+//!   pool of threads running many, each keeping its sim between them
+//!   (what `mjcontrol rollout` runs), with a manifest of what each left.
 //! - [`batch`]: a [`Batch`](batch::Batch) of controlled sims sharing one
 //!   model, stepped in parallel, deterministically, without allocating.
 //!
@@ -63,6 +66,7 @@ pub mod batch;
 pub mod config;
 pub mod control_loop;
 pub mod controllers;
+pub mod episodes;
 pub mod error;
 mod files;
 #[cfg(feature = "cli")]

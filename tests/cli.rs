@@ -1210,11 +1210,12 @@ fn rollout_arm(args: &[&str]) -> Output {
     rollout("arm7.xml", "arm.json", args)
 }
 
-/// The `.csv` files in `dir`, sorted, and nothing else there.
+/// The files in `dir` but the rollout's manifests, sorted.
 fn traces_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|name| !(name.starts_with("manifest") && name.ends_with(".jsonl")))
         .collect();
     names.sort();
     names

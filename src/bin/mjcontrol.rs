@@ -18,14 +18,17 @@
 use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{mpsc, Arc, RwLock};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::yaw_of;
+use mjcontrol::episodes::{
+    run_pool, EpisodeSetup, EpisodeStart, Job, PoolError, PoolOptions, PoolProgress, StartState,
+};
 use mjcontrol::plot::{
     dof_names, render_svg_with, trace_file_panels_until, trace_panels, PlotContext,
 };
@@ -455,42 +458,35 @@ fn inherited_ignored_signals() -> u64 {
         .unwrap_or(0)
 }
 
-/// What the episodes of a run have done so far, updated once per policy
-/// step (never per substep), read by the progress reports.
-#[derive(Default)]
-struct Progress {
-    /// Substeps of the policy steps begun.
-    substeps: AtomicU64,
-    /// Substeps that the episodes whose actions were read run in all.
-    planned: AtomicU64,
-    /// Episodes whose actions were read.
-    read: AtomicUsize,
-}
-
 /// Runs `actions` through `control` into the trace at `path`, stopping at
-/// a policy-step boundary on SIGINT or SIGTERM, counting each policy step
-/// into `progress`.
+/// a policy-step boundary on SIGINT or SIGTERM.
 fn run<A: AsRef<[f64]>>(
     sim: &mut MjSim,
     control: &mut ControlLoop,
     actions: impl IntoIterator<Item = A>,
     path: &Path,
     existing: Existing,
-    (signals, progress): (&Signals, &Progress),
+    signals: &Signals,
 ) -> Result<TracedRun> {
-    let substeps = control.substeps() as u64;
-    let stop = || {
-        if signals.caught().is_some() {
-            return true;
-        }
-        progress.substeps.fetch_add(substeps, Ordering::Relaxed);
-        false
-    };
+    let stop = || signals.caught().is_some();
     let options = TraceOptions {
         existing,
         stop: Some(&stop),
     };
-    match run_traced_with(sim, control, actions, path, options) {
+    traced(
+        run_traced_with(sim, control, actions, path, options),
+        signals,
+    )
+}
+
+/// A traced run's result, a stop by a signal as the [`Interrupted`] error
+/// of the signal.
+#[allow(clippy::result_large_err)]
+fn traced(
+    result: std::result::Result<TracedRun, TraceRunError>,
+    signals: &Signals,
+) -> Result<TracedRun> {
+    match result {
         Ok(run) => Ok(run),
         Err(e @ TraceRunError::Interrupted { .. }) => {
             signals.interrupted(|| e.to_string())?;
@@ -553,38 +549,6 @@ fn existing(force: bool) -> Existing {
     }
 }
 
-/// Fails if the start state holds a number that is not finite (a keyframe
-/// may say `inf`; MuJoCo takes it, and a controller never overwrites the
-/// ctrl of an actuator it does not drive).
-fn check_start_state(sim: &MjSim, keyframe: Option<&str>) -> Result<()> {
-    let from = keyframe.map_or("the model's initial state".to_owned(), |k| {
-        format!("keyframe {k:?}")
-    });
-    for (name, values) in [
-        ("qpos", sim.qpos()),
-        ("qvel", sim.qvel()),
-        ("act", sim.act()),
-        ("ctrl", sim.ctrl()),
-    ] {
-        let Some(i) = values.iter().position(|v| !v.is_finite()) else {
-            continue;
-        };
-        let mut what = String::new();
-        if name == "ctrl" {
-            what = format!(" (actuator {:?}", sim.actuator_name(i)?);
-            if let Some((lo, hi)) = sim.actuator_ctrlrange(i)? {
-                what.push_str(&format!(", ctrlrange [{lo}, {hi}]"));
-            }
-            what.push(')');
-        }
-        bail!(
-            "{from} sets {name}[{i}]{what} to {}, not a finite number; give it a finite value",
-            values[i]
-        );
-    }
-    Ok(())
-}
-
 fn replay(
     out: &mut impl Write,
     model: &Path,
@@ -597,116 +561,56 @@ fn replay(
     check_input(config, "config")?;
     check_input(actions, "actions")?;
     check_cli_output(trace, existing(force), [model, config, actions])?;
-    let setup = Setup::load(model, config, start)?;
-    setup.say_skipped(out)?;
+    let setup = load_setup(model, config, start)?;
+    say_skipped(out, &setup)?;
+    let actions = read_actions(actions, setup.action_dim())?;
+    let mut sim = setup.sim()?;
     let signals = Signals::catch()?;
-    let run = episode(
-        &setup,
-        actions,
-        trace,
-        existing(force),
-        (&signals, &Progress::default()),
-    )?;
+    let stop = || signals.caught().is_some();
+    let options = TraceOptions {
+        existing: existing(force),
+        stop: Some(&stop),
+    };
+    let run = traced(setup.run(&mut sim, &actions, trace, options), &signals)?;
     say!(
         out,
         "replayed {} policy steps of {} substeps ({:.3} s of physics); trace: {}",
         run.summary.policy_steps,
-        setup.substeps,
+        setup.substeps(),
         run.summary.time,
         run.path.display()
     );
     Ok(())
 }
 
-/// What every episode of a command starts from: the compiled model (shared
-/// by the episodes' sims), the config, the start state and the rate, each
-/// checked once.
-struct Setup {
-    model: Arc<MjModel>,
-    config: ControllerConfig,
-    start: StartArgs,
-    /// Substeps per policy step of the loop that [`Setup::start`] builds.
-    substeps: usize,
-    /// The parts of the config the model does not have (skipped).
-    skipped: Vec<String>,
+/// What every episode of `replay` or `rollout` starts from, loaded and
+/// checked once: an error that every episode would meet (a bad model,
+/// config, keyframe, start state or rate) is found here, before any trace
+/// is created.
+fn load_setup(model: &Path, config: &Path, start: &StartArgs) -> Result<EpisodeSetup> {
+    let model = MjModel::from_xml_path(model)?;
+    let config = ControllerConfig::from_path(config)?;
+    let start = EpisodeStart {
+        state: start
+            .keyframe
+            .clone()
+            .map_or(StartState::ModelDefaults, StartState::Keyframe),
+        control_freq: start.control_freq,
+        allow_dropped_contacts: start.allow_dropped_contacts,
+    };
+    Ok(EpisodeSetup::new(model, config, start)?)
 }
 
-impl Setup {
-    /// Loads the model and the config, and builds the loop once on a
-    /// fresh sim: an error that every episode would meet (a bad model,
-    /// config, keyframe, start state or rate) is found here, before any
-    /// trace is created.
-    fn load(model: &Path, config: &Path, start: &StartArgs) -> Result<Setup> {
-        let mut setup = Setup {
-            model: Arc::new(MjModel::from_xml_path(model)?),
-            config: ControllerConfig::from_path(config)?,
-            start: start.clone(),
-            substeps: 0,
-            skipped: Vec::new(),
-        };
-        let (sim, control) = setup.start()?;
-        setup.substeps = control.substeps();
-        setup.skipped = setup
-            .config
-            .absent_parts(&sim)
-            .into_iter()
-            .map(str::to_owned)
-            .collect();
-        Ok(setup)
+/// One line per skipped part, as robosuite warns of them.
+fn say_skipped(out: &mut impl Write, setup: &EpisodeSetup) -> Result<()> {
+    for part in setup.skipped_parts() {
+        say!(
+            out,
+            "skipped part {part:?}: the config names no joints or actuators for it and \
+             robosuite's naming finds none in this model"
+        );
     }
-
-    /// One line per skipped part, as robosuite warns of them.
-    fn say_skipped(&self, out: &mut impl Write) -> Result<()> {
-        for part in &self.skipped {
-            say!(
-                out,
-                "skipped part {part:?}: the config names no joints or actuators for it and \
-                 robosuite's naming finds none in this model"
-            );
-        }
-        Ok(())
-    }
-
-    /// A fresh sim at the start state, forwarded, and its control loop.
-    fn start(&self) -> Result<(MjSim, ControlLoop)> {
-        let mut sim = MjSim::new(self.model.clone())?;
-        sim.set_allow_dropped_contacts(self.start.allow_dropped_contacts);
-        let keyframe = self.start.keyframe.as_deref();
-        match keyframe {
-            Some(key) => sim.reset_to_keyframe(key)?,
-            None => sim.reset()?,
-        }
-        check_start_state(&sim, keyframe)?;
-        sim.forward()?;
-        let control = self.config.build_loop(&sim, self.start.control_freq)?;
-        Ok((sim, control))
-    }
-}
-
-/// One episode, after its inputs and output were checked: a fresh sim
-/// from `setup`, the actions file read and run through its loop into the
-/// trace at `trace`. `replay` is this for one file; `rollout` runs it for
-/// each of its files, so that their traces are the same bytes.
-fn episode(
-    setup: &Setup,
-    actions: &Path,
-    trace: &Path,
-    existing: Existing,
-    (signals, progress): (&Signals, &Progress),
-) -> Result<TracedRun> {
-    let (mut sim, mut control) = setup.start()?;
-    let actions = read_actions(actions, control.action_dim())?;
-    let planned = (actions.len() * control.substeps()) as u64;
-    progress.planned.fetch_add(planned, Ordering::Relaxed);
-    progress.read.fetch_add(1, Ordering::Relaxed);
-    run(
-        &mut sim,
-        &mut control,
-        &actions,
-        trace,
-        existing,
-        (signals, progress),
-    )
+    Ok(())
 }
 
 /// `1 episode`, `2 episodes`.
@@ -724,12 +628,6 @@ struct RolloutArgs {
     shard: Option<String>,
     force: bool,
     start: StartArgs,
-}
-
-/// One episode of a rollout: its actions file and its trace.
-struct Job {
-    actions: PathBuf,
-    trace: PathBuf,
 }
 
 /// Plain progress lines (stderr not a terminal): one every this often.
@@ -761,52 +659,59 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
     let mut inputs: Vec<&Path> = vec![&args.model, &args.config];
     inputs.extend(all.iter().map(PathBuf::as_path));
     let inputs = InputIds::new(&inputs);
-    for job in &jobs {
-        let suspects = inputs.suspects(&job.trace);
-        check_cli_output(&job.trace, existing(args.force), suspects.iter().copied())?;
+    let manifest = manifest_in(&args.dir, shard);
+    for output in jobs.iter().map(|job| &job.trace).chain([&manifest]) {
+        let suspects = inputs.suspects(output);
+        check_cli_output(output, existing(args.force), suspects.iter().copied())?;
     }
-    let setup = Setup::load(&args.model, &args.config, &args.start)?;
-    setup.say_skipped(out)?;
+    let setup = load_setup(&args.model, &args.config, &args.start)?;
+    say_skipped(out, &setup)?;
     std::fs::create_dir_all(&args.dir)
         .with_context(|| format!("cannot create the directory {}", args.dir.display()))?;
     let signals = Signals::catch()?;
     let threads = args
         .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .min(jobs.len())
-        .max(1);
-    let progress = Progress::default();
-    let results = run_pool(
-        &setup,
-        &jobs,
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut report = Report::new(jobs.len());
+    let stop = || signals.caught().is_some();
+    let options = PoolOptions {
         threads,
-        existing(args.force),
-        (&signals, &progress),
-    )?;
+        existing: existing(args.force),
+        stop: Some(&stop),
+        manifest: Some(manifest),
+        report_every: report.every,
+    };
+    let run = match run_pool(&setup, &jobs, &options, |p| report.update(p)) {
+        Ok(run) => run,
+        Err(e @ PoolError::Thread { .. }) => {
+            bail!("{e}: try fewer --threads, or raise the process or memory limit")
+        }
+        Err(e) => return Err(e.into()),
+    };
+    report.finish();
+    let threads = run.threads;
 
     // Report: the failures in episode order, then the stop or the total.
     let mut stderr = std::io::stderr().lock();
     let (mut failed, mut stopped, mut done, mut substeps) = (0, Vec::new(), 0, 0);
-    for (job, result) in jobs.iter().zip(&results) {
+    for (job, result) in jobs.iter().zip(run.results) {
         match result {
             None => {}
             Some(Ok(run)) => {
                 done += 1;
                 substeps += run.summary.substeps;
             }
-            Some(Err(e)) if e.downcast_ref::<Interrupted>().is_some() => {
+            Some(Err(TraceRunError::Interrupted { .. })) => {
                 // Only a .partial that is there is named as kept.
                 let partial = partial_path(&job.trace);
                 stopped.push(partial.is_file().then_some(partial));
             }
             Some(Err(e)) => {
                 failed += 1;
-                substeps += e
-                    .downcast_ref::<TraceRunError>()
-                    .and_then(TraceRunError::kept)
-                    .map_or(0, |kept| kept.rows);
+                substeps += e.kept().map_or(0, |kept| kept.rows);
                 // An error of the actions reader names the file already.
-                let (file, cause) = (job.actions.display().to_string(), format!("{e:#}"));
+                let cause = format!("{:#}", anyhow::Error::new(e));
+                let file = job.actions.display().to_string();
                 let line = match cause.strip_prefix(&file) {
                     Some(rest) if rest.starts_with(':') => cause,
                     _ => format!("{file}: {cause}"),
@@ -832,7 +737,7 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
                 kept.join(", ")
             ),
         };
-        let not_started = results.iter().filter(|r| r.is_none()).count();
+        let not_started = jobs.len() - done - failed - stopped.len();
         return Err(Interrupted {
             signal,
             code,
@@ -844,9 +749,18 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
         }
         .into());
     }
+    let manifest = match run.manifest {
+        Some(Ok(path)) => format!(", manifest {}", path.display()),
+        Some(Err(e)) => {
+            failed += 1;
+            let _ = writeln!(stderr, "error: {:#}", anyhow::Error::new(e));
+            ", no manifest".to_owned()
+        }
+        None => String::new(),
+    };
     say!(
         out,
-        "rollout: {}{shard}, {failed} failed, {substeps} substeps in {:.2} s ({threads} thread{}); traces in {}",
+        "rollout: {}{shard}, {failed} failed, {substeps} substeps in {:.2} s ({threads} thread{}); traces in {}{manifest}",
         episodes(jobs.len()),
         started.elapsed().as_secs_f64(),
         if threads == 1 { "" } else { "s" },
@@ -857,84 +771,6 @@ fn rollout(out: &mut impl Write, args: &RolloutArgs) -> Result<()> {
         return Err(Reported.into());
     }
     Ok(())
-}
-
-/// Runs `jobs` on `threads` worker threads, each taking the next job in
-/// turn, with progress on stderr until all are done. Returns each job's
-/// result, `None` for those not started (after a signal); an error, before
-/// any episode starts, when a worker thread cannot be started (a process
-/// or memory limit).
-fn run_pool(
-    setup: &Setup,
-    jobs: &[Job],
-    threads: usize,
-    existing: Existing,
-    (signals, progress): (&Signals, &Progress),
-) -> Result<Vec<Option<Result<TracedRun>>>> {
-    let mut results: Vec<Option<Result<TracedRun>>> = jobs.iter().map(|_| None).collect();
-    let next = AtomicUsize::new(0);
-    let (sender, receiver) = mpsc::channel();
-    // Workers wait at the gate until all of them are started; if one
-    // cannot be, the others end there without running an episode.
-    let gate = RwLock::new(());
-    let all_started = AtomicBool::new(false);
-    std::thread::scope(|scope| {
-        let held = gate.write();
-        for k in 0..threads {
-            let (sender, next, gate, all_started) = (sender.clone(), &next, &gate, &all_started);
-            let worker = std::thread::Builder::new().spawn_scoped(scope, move || {
-                drop(gate.read());
-                if !all_started.load(Ordering::Acquire) {
-                    return;
-                }
-                while signals.caught().is_none() {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(job) = jobs.get(i) else { break };
-                    let result = episode(
-                        setup,
-                        &job.actions,
-                        &job.trace,
-                        existing,
-                        (signals, progress),
-                    );
-                    if sender.send((i, result)).is_err() {
-                        break;
-                    }
-                }
-            });
-            if let Err(e) = worker {
-                drop(held);
-                return Err(anyhow::anyhow!(
-                    "cannot start worker thread {} of {threads} ({e}); no episode ran: \
-                     try fewer --threads, or raise the process or memory limit",
-                    k + 1
-                ));
-            }
-        }
-        all_started.store(true, Ordering::Release);
-        drop(held);
-        drop(sender);
-        let mut report = Report::new(jobs.len());
-        // Episodes that succeeded, and those that failed or were stopped.
-        let (mut done, mut not_done) = (0, 0);
-        loop {
-            match receiver.recv_timeout(report.every) {
-                Ok((i, result)) => {
-                    match &result {
-                        Ok(_) => done += 1,
-                        Err(_) => not_done += 1,
-                    }
-                    results[i] = Some(result);
-                }
-                Err(mpsc::RecvTimeoutError::Timeout) => {}
-                Err(mpsc::RecvTimeoutError::Disconnected) => break,
-            }
-            report.update(done, not_done, progress);
-        }
-        report.finish();
-        Ok(())
-    })?;
-    Ok(results)
 }
 
 /// Progress on stderr: a bar when it is a terminal, otherwise a plain line
@@ -996,8 +832,10 @@ impl Report {
         }
     }
 
-    /// `done` episodes succeeded, `not_done` failed or were stopped.
-    fn update(&mut self, done: usize, not_done: usize, progress: &Progress) {
+    /// The pool's counts now: `done` succeeded, the others failed or were
+    /// stopped.
+    fn update(&mut self, progress: &PoolProgress) {
+        let (done, not_done) = (progress.done, progress.failed + progress.stopped);
         let now = Instant::now();
         let failed = match not_done {
             0 => String::new(),
@@ -1025,16 +863,16 @@ impl Report {
     /// Substeps per second so far, and the time left: the substeps still
     /// to run (the episodes not yet read taken as long as the mean of
     /// those read) at that rate.
-    fn rates(&mut self, progress: &Progress) -> String {
+    fn rates(&mut self, progress: &PoolProgress) -> String {
         let seconds = self.start.elapsed().as_secs_f64();
-        let now_substeps = progress.substeps.load(Ordering::Relaxed);
+        let now_substeps = progress.substeps;
         if now_substeps > self.seen {
             (self.seen, self.moved_at) = (now_substeps, Instant::now());
         }
         let substeps = now_substeps as f64;
         let rate = substeps / seconds.max(1e-9);
-        let read = progress.read.load(Ordering::Relaxed);
-        let planned = progress.planned.load(Ordering::Relaxed) as f64;
+        let read = progress.read;
+        let planned = progress.planned_substeps as f64;
         let mut said = format!("{rate:.1e} substeps/s");
         if read > 0 && rate > 0.0 {
             let total = planned / read as f64 * self.total as f64;
@@ -1161,6 +999,15 @@ impl<'a> InputIds<'a> {
 fn file_id(path: &Path) -> Option<(u64, u64)> {
     use std::os::unix::fs::MetadataExt;
     std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+}
+
+/// The manifest of a rollout into `dir`: `dir/manifest.jsonl`, or for
+/// shard I of N `dir/manifest-I-of-N.jsonl` (shards may share `dir`).
+fn manifest_in(dir: &Path, shard: Option<(usize, usize)>) -> PathBuf {
+    match shard {
+        None => dir.join("manifest.jsonl"),
+        Some((i, n)) => dir.join(format!("manifest-{i}-of-{n}.jsonl")),
+    }
 }
 
 /// The trace of an actions file STEM.csv in `dir`: `dir/STEM.csv`.
@@ -1532,7 +1379,7 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
         actions,
         &trace_path,
         Existing::ReplaceFile,
-        (&signals, &Progress::default()),
+        &signals,
     )?;
     signals.interrupted(|| {
         format!(

@@ -139,7 +139,6 @@ impl Partial {
 
     /// Removes the partial (an output that failed before it held anything
     /// worth keeping), then releases its lock.
-    #[cfg_attr(not(feature = "cli"), allow(dead_code))]
     pub(crate) fn remove(self) {
         let _ = std::fs::remove_file(&self.path);
     }

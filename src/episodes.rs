@@ -1,0 +1,764 @@
+//! Episodes: one run of actions from a start state into a trace, and a
+//! pool of threads running many (what `mjcontrol rollout` runs).
+//!
+//! robosuite resets its environment between episodes (`env.reset()`, which
+//! ends in `sim.reset()` and `sim.forward()`) and steps one environment at
+//! a time; here an [`EpisodeSetup`] holds what every episode shares (the
+//! compiled model, the config, the start state, the rate), checked once,
+//! and [`run_pool`] runs [`Job`]s (an actions file and a trace each) on
+//! worker threads that each keep one [`MjSim`] for all their episodes.
+//!
+//! ```
+//! use mjcontrol::config::ControllerConfig;
+//! use mjcontrol::episodes::{run_pool, EpisodeSetup, EpisodeStart, Job, PoolOptions, StartState};
+//! use mjcontrol::MjModel;
+//!
+//! let dir = std::env::temp_dir().join(format!("mjcontrol-episodes-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir)?;
+//! let model = MjModel::from_xml_path("assets/arm7.xml")?;
+//! let config = ControllerConfig::from_path("assets/configs/arm.json")?;
+//! let start = EpisodeStart {
+//!     state: StartState::Keyframe("home".into()),
+//!     ..EpisodeStart::default()
+//! };
+//! let setup = EpisodeSetup::new(model, config, start)?;
+//! let jobs: Vec<Job> = (0..3)
+//!     .map(|k| {
+//!         let actions = dir.join(format!("ep{k}.csv"));
+//!         std::fs::write(&actions, format!("{k},0,0,0,0,0,0.1\n").repeat(4)).unwrap();
+//!         Job { trace: dir.join(format!("trace{k}.csv")), actions }
+//!     })
+//!     .collect();
+//! let options = PoolOptions {
+//!     threads: 2,
+//!     manifest: Some(dir.join("manifest.jsonl")),
+//!     existing: mjcontrol::trace::Existing::ReplaceFile,
+//!     ..PoolOptions::default()
+//! };
+//! let run = run_pool(&setup, &jobs, &options, |_progress| {})?;
+//! assert_eq!(run.progress.done, 3);
+//! let manifest = std::fs::read_to_string(dir.join("manifest.jsonl"))?;
+//! assert_eq!(manifest.lines().count(), 3);
+//! # std::fs::remove_dir_all(&dir)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! # Sims reused
+//!
+//! `mj_makeData` on a robosuite scene is expensive: its MJCF asks
+//! `njmax = nconmax = 5000`, which MuJoCo 2.2.2 turns into a 48 MB buffer
+//! and a 1 GB stack per `mjData`, allocated and paged in afresh by every
+//! new one. A worker therefore makes its sim once and, before each
+//! episode, resets it ([`StartState::apply`]: `mj_resetData` or
+//! `mj_resetDataKeyframe`, which clear the whole buffer: state, `time`,
+//! `act`, `ctrl`, warm start, contacts, MuJoCo's warning counters; then
+//! the sim's own warning log, and `mj_forward`) and builds a fresh
+//! [`ControlLoop`]. A trace is byte for byte the trace of the same episode
+//! on a fresh sim, whichever episodes ran on that sim before (failed ones
+//! included), in whatever order and on however many threads (tested).
+//!
+//! # The manifest
+//!
+//! With [`PoolOptions::manifest`], the pool writes one JSON object a line
+//! per episode ([`ManifestEntry`]), appended as each episode ends (in the
+//! order they end), each line with one write, to `MANIFEST.partial`,
+//! renamed to `MANIFEST` when the pool ends. A process killed meanwhile
+//! leaves the `.partial` with whole lines, one per episode that ended.
+
+use std::fs::File;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{mpsc, Arc, Mutex, PoisonError, RwLock};
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::config::ControllerConfig;
+use crate::control_loop::ControlLoop;
+use crate::error::{Error, Result};
+use crate::sim::{MjModel, MjSim};
+use crate::trace::{
+    create_partial, read_actions, run_traced_with, Existing, Partial, TraceOptions, TraceRunError,
+    TracedRun,
+};
+
+/// The state every episode starts from.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum StartState {
+    /// The model's defaults (`mj_resetData`: `qpos0`, zero velocities,
+    /// controls and activations).
+    #[default]
+    ModelDefaults,
+    /// A keyframe of the model, by name (`mj_resetDataKeyframe`).
+    Keyframe(String),
+}
+
+impl StartState {
+    /// Puts `sim` at this state: `mj_resetData` or `mj_resetDataKeyframe`
+    /// (which clear all of `mjData`'s buffer, the poisoned mark and
+    /// MuJoCo's warning counters), the sim's warning log cleared, the
+    /// state checked ([`check_start_state`]) and `mj_forward`. A sim that
+    /// ran an episode before is then indistinguishable from a fresh one.
+    ///
+    /// Errors: an unknown keyframe ([`Error::NotFound`], listing the
+    /// model's), a non-finite number in the state
+    /// ([`Error::NonFiniteStart`]), a MuJoCo error.
+    pub fn apply(&self, sim: &mut MjSim) -> Result<()> {
+        match self {
+            StartState::ModelDefaults => sim.reset()?,
+            StartState::Keyframe(key) => sim.reset_to_keyframe(key.as_str())?,
+        }
+        sim.clear_warnings();
+        check_start_state(sim, self)?;
+        sim.forward()
+    }
+
+    /// What the state is, as errors name it: `keyframe "home"` or `the
+    /// model's initial state`.
+    pub fn describe(&self) -> String {
+        match self {
+            StartState::ModelDefaults => "the model's initial state".to_owned(),
+            StartState::Keyframe(key) => format!("keyframe {key:?}"),
+        }
+    }
+}
+
+/// Fails if `sim`'s `qpos`, `qvel`, `act` or `ctrl` holds a number that is
+/// not finite, naming the first ([`Error::NonFiniteStart`]; for `ctrl`
+/// also the actuator and its `ctrlrange`). A keyframe may say `inf`, and
+/// MuJoCo takes it; a controller never overwrites the ctrl of an actuator
+/// it does not drive, so the run would carry it.
+pub fn check_start_state(sim: &MjSim, start: &StartState) -> Result<()> {
+    for (field, values) in [
+        ("qpos", sim.qpos()),
+        ("qvel", sim.qvel()),
+        ("act", sim.act()),
+        ("ctrl", sim.ctrl()),
+    ] {
+        let Some(index) = values.iter().position(|v| !v.is_finite()) else {
+            continue;
+        };
+        let mut detail = String::new();
+        if field == "ctrl" {
+            detail = format!(" (actuator {:?}", sim.actuator_name(index)?);
+            if let Some((lo, hi)) = sim.actuator_ctrlrange(index)? {
+                detail.push_str(&format!(", ctrlrange [{lo}, {hi}]"));
+            }
+            detail.push(')');
+        }
+        return Err(Error::NonFiniteStart {
+            from: start.describe(),
+            field,
+            index,
+            detail,
+            value: values[index],
+        });
+    }
+    Ok(())
+}
+
+/// How every episode starts and runs.
+#[derive(Debug, Clone, Default)]
+pub struct EpisodeStart {
+    /// The start state.
+    pub state: StartState,
+    /// Policy steps per second (`None`: the parts' `policy_freq`), as
+    /// [`ControllerConfig::build_loop`]'s `control_freq`.
+    pub control_freq: Option<f64>,
+    /// Accept steps in which MuJoCo dropped contacts or constraints
+    /// ([`MjSim::set_allow_dropped_contacts`]).
+    pub allow_dropped_contacts: bool,
+}
+
+/// What every episode of a run shares: the compiled model (shared by the
+/// episodes' sims), the config and the start, checked once.
+///
+/// `Sync`: the workers of [`run_pool`] share it.
+pub struct EpisodeSetup {
+    model: Arc<MjModel>,
+    config: ControllerConfig,
+    start: EpisodeStart,
+    substeps: usize,
+    action_dim: usize,
+    skipped: Vec<String>,
+    /// The sim [`new`](Self::new) checked the setup on, for the first
+    /// [`sim`](Self::sim) to take (one `mj_makeData` saved).
+    spare: Mutex<Option<MjSim>>,
+}
+
+impl std::fmt::Debug for EpisodeSetup {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EpisodeSetup")
+            .field("start", &self.start)
+            .field("substeps", &self.substeps)
+            .field("action_dim", &self.action_dim)
+            .field("skipped", &self.skipped)
+            .finish_non_exhaustive()
+    }
+}
+
+impl EpisodeSetup {
+    /// Makes a sim of `model`, puts it at the start state and builds the
+    /// loop once: an error every episode would meet (a bad config,
+    /// keyframe, start state or rate) is found here, before any trace is
+    /// created.
+    pub fn new(
+        model: impl Into<Arc<MjModel>>,
+        config: ControllerConfig,
+        start: EpisodeStart,
+    ) -> Result<EpisodeSetup> {
+        let mut setup = EpisodeSetup {
+            model: model.into(),
+            config,
+            start,
+            substeps: 0,
+            action_dim: 0,
+            skipped: Vec::new(),
+            spare: Mutex::new(None),
+        };
+        let mut sim = setup.new_sim()?;
+        let control = setup.prepare(&mut sim)?;
+        setup.substeps = control.substeps();
+        setup.action_dim = control.action_dim();
+        setup.skipped = (setup.config.absent_parts(&sim).into_iter())
+            .map(str::to_owned)
+            .collect();
+        setup.spare = Mutex::new(Some(sim));
+        Ok(setup)
+    }
+
+    /// The shared compiled model.
+    pub fn model(&self) -> &Arc<MjModel> {
+        &self.model
+    }
+    /// The config every episode's loop is built from.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+    /// How every episode starts.
+    pub fn start(&self) -> &EpisodeStart {
+        &self.start
+    }
+    /// Physics substeps per policy step.
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+    /// Values per action row.
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+    /// The parts of the config the model does not have (skipped, as
+    /// robosuite skips them).
+    pub fn skipped_parts(&self) -> &[String] {
+        &self.skipped
+    }
+
+    /// A sim for episodes: the one [`new`](Self::new) checked the setup on
+    /// the first time, a new one (`mj_makeData`) after that. Keep it for
+    /// all your episodes: [`run`](Self::run) resets it.
+    pub fn sim(&self) -> Result<MjSim> {
+        let spare = self
+            .spare
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .take();
+        match spare {
+            Some(sim) => Ok(sim),
+            None => self.new_sim(),
+        }
+    }
+
+    fn new_sim(&self) -> Result<MjSim> {
+        let mut sim = MjSim::new(Arc::clone(&self.model))?;
+        sim.set_allow_dropped_contacts(self.start.allow_dropped_contacts);
+        Ok(sim)
+    }
+
+    /// Puts `sim` at the start state ([`StartState::apply`]) and builds
+    /// a fresh loop on it: an episode's beginning.
+    pub fn prepare(&self, sim: &mut MjSim) -> Result<ControlLoop> {
+        sim.check_id(self.model.id())?;
+        self.start.state.apply(sim)?;
+        self.config.build_loop(sim, self.start.control_freq)
+    }
+
+    /// One episode: `sim` prepared ([`prepare`](Self::prepare)), then
+    /// `actions` run through the loop into the trace at `trace` (as
+    /// [`run_traced_with`], with its options). A failed preparation is a
+    /// [`TraceRunError::Trace`]: nothing ran and no file was made.
+    // A run fails once, at its end: the error's size costs nothing.
+    #[allow(clippy::result_large_err)]
+    pub fn run<A: AsRef<[f64]>>(
+        &self,
+        sim: &mut MjSim,
+        actions: impl IntoIterator<Item = A>,
+        trace: &Path,
+        options: TraceOptions,
+    ) -> std::result::Result<TracedRun, TraceRunError> {
+        let mut control = self.prepare(sim).map_err(TraceRunError::Trace)?;
+        run_traced_with(sim, &mut control, actions, trace, options)
+    }
+}
+
+/// One episode of a pool: its actions file and its trace.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Job {
+    /// The actions CSV (see [`read_actions`]).
+    pub actions: PathBuf,
+    /// The trace to write (as `TRACE.partial` until it succeeds).
+    pub trace: PathBuf,
+}
+
+/// How [`run_pool`] runs.
+pub struct PoolOptions<'a> {
+    /// Worker threads (at least 1; never more are started than there are
+    /// jobs).
+    pub threads: usize,
+    /// What a finished trace (and the manifest) may replace.
+    pub existing: Existing,
+    /// Asked before every policy step and before each episode: once it
+    /// returns `true`, running episodes stop at a policy step (keeping
+    /// their rows; [`TraceRunError::Interrupted`]) and no other starts
+    /// (e.g. a flag a signal handler sets).
+    pub stop: Option<&'a (dyn Fn() -> bool + Sync)>,
+    /// Where to write the manifest (see the [module docs](self)), `None`
+    /// for none. Its `trace` paths are relative to its directory.
+    pub manifest: Option<PathBuf>,
+    /// How often the progress callback is called while nothing ends
+    /// (it is also called each time an episode ends).
+    pub report_every: Duration,
+}
+
+impl Default for PoolOptions<'_> {
+    fn default() -> Self {
+        PoolOptions {
+            threads: 1,
+            existing: Existing::Refuse,
+            stop: None,
+            manifest: None,
+            report_every: Duration::from_secs(1),
+        }
+    }
+}
+
+impl std::fmt::Debug for PoolOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PoolOptions")
+            .field("threads", &self.threads)
+            .field("existing", &self.existing)
+            .field("stop", &self.stop.map(|_| "Fn() -> bool"))
+            .field("manifest", &self.manifest)
+            .field("report_every", &self.report_every)
+            .finish()
+    }
+}
+
+/// How far a pool is: what its progress callback sees.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PoolProgress {
+    /// Episodes in the pool.
+    pub total: usize,
+    /// Episodes that finished, their traces in place.
+    pub done: usize,
+    /// Episodes that failed.
+    pub failed: usize,
+    /// Episodes that the stop request stopped at a policy step.
+    pub stopped: usize,
+    /// Episodes whose actions were read.
+    pub read: usize,
+    /// Substeps of the policy steps begun (counted a policy step at a
+    /// time, never per substep).
+    pub substeps: u64,
+    /// Substeps the episodes whose actions were read run in all.
+    pub planned_substeps: u64,
+}
+
+/// What a pool ran.
+#[derive(Debug)]
+pub struct PoolRun {
+    /// Each job's result, in job order; `None` for those not started (after
+    /// a stop).
+    pub results: Vec<Option<std::result::Result<TracedRun, TraceRunError>>>,
+    /// The counts at the end.
+    pub progress: PoolProgress,
+    /// The worker threads that ran.
+    pub threads: usize,
+    /// The manifest, if one was asked for: its path, or why it could not
+    /// be written (the episodes ran all the same).
+    pub manifest: Option<Result<PathBuf>>,
+}
+
+/// How [`run_pool`] failed before any episode ran.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PoolError {
+    /// The options cannot work (0 threads).
+    #[error(transparent)]
+    Options(Error),
+    /// The manifest could not be created.
+    #[error(transparent)]
+    Manifest(Error),
+    /// A worker thread could not be started (a process or memory limit).
+    #[error("cannot start worker thread {worker} of {threads} ({source}); no episode ran")]
+    Thread {
+        /// Which, from 1.
+        worker: usize,
+        /// How many were asked for.
+        threads: usize,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+}
+
+/// One line of the manifest: an episode and what became of it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ManifestEntry {
+    /// The actions file's stem (`ep7` for `episodes/ep7.csv`).
+    pub episode: String,
+    /// The actions file, as given.
+    pub actions: String,
+    /// `ok`, or `failed` (a stopped episode included).
+    pub status: ManifestStatus,
+    /// The trace, relative to the manifest's directory: the finished
+    /// trace, or for a failed episode its `.partial` with the rows so far
+    /// (`null` if it left none).
+    pub trace: Option<String>,
+    /// The SHA-256 of that file, 64 lowercase hex digits (`null` with no
+    /// file).
+    pub sha256: Option<String>,
+    /// Policy steps that ran (and are in the trace).
+    pub policy_steps: usize,
+    /// Substeps in the trace: its rows after the header.
+    pub substeps: usize,
+    /// Why it failed: the error and its causes on one line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// An episode's status in the manifest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ManifestStatus {
+    /// The trace is complete and in place.
+    Ok,
+    /// The episode failed or was stopped; `error` says why.
+    Failed,
+}
+
+/// The SHA-256 of the file at `path`, as 64 lowercase hex digits.
+pub fn sha256_file(path: &Path) -> Result<String> {
+    let io = |source| Error::Io {
+        action: "read for its sha256",
+        path: path.to_owned(),
+        source,
+    };
+    let mut file = File::open(path).map_err(io)?;
+    let mut hasher = Sha256::new();
+    let mut buffer = vec![0; 1 << 16];
+    loop {
+        match file.read(&mut buffer) {
+            Ok(0) => break,
+            Ok(n) => hasher.update(&buffer[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(io(e)),
+        }
+    }
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
+}
+
+/// What the workers count, read by the progress reports.
+#[derive(Default)]
+struct Counters {
+    substeps: AtomicU64,
+    planned: AtomicU64,
+    read: AtomicUsize,
+}
+
+/// The manifest being written: its `.partial`, one line per episode.
+struct Manifest {
+    path: PathBuf,
+    dir: PathBuf,
+    file: File,
+    partial: Partial,
+    existing: Existing,
+    /// The first write that failed: no line is written after it.
+    failed: Option<Error>,
+}
+
+impl Manifest {
+    fn create(path: &Path, existing: Existing) -> Result<Manifest> {
+        let (file, partial) = create_partial(path, existing)?;
+        Ok(Manifest {
+            path: path.to_owned(),
+            dir: path.parent().map(Path::to_owned).unwrap_or_default(),
+            file,
+            partial,
+            existing,
+            failed: None,
+        })
+    }
+
+    /// Appends `entry` as one line, in one write.
+    fn append(&mut self, entry: &ManifestEntry) {
+        if self.failed.is_some() {
+            return;
+        }
+        let mut line = serde_json::to_string(entry).expect("a manifest entry serialises");
+        line.push('\n');
+        if let Err(source) = self.file.write_all(line.as_bytes()) {
+            self.failed = Some(Error::Io {
+                action: "write",
+                path: self.partial.path().to_owned(),
+                source,
+            });
+        }
+    }
+
+    /// Puts the manifest in place, unless a write failed.
+    fn finish(self) -> Result<PathBuf> {
+        if let Some(error) = self.failed {
+            return Err(error);
+        }
+        drop(self.file);
+        self.partial.put_in_place(&self.path, self.existing)?;
+        Ok(self.path)
+    }
+}
+
+/// The manifest line of `job`'s `result` (`trace` paths relative to `dir`).
+fn manifest_entry(
+    job: &Job,
+    result: &std::result::Result<TracedRun, TraceRunError>,
+    dir: &Path,
+    substeps_per_step: usize,
+) -> ManifestEntry {
+    let (file, policy_steps, substeps) = match result {
+        Ok(run) => (
+            Some(run.path.clone()),
+            run.summary.policy_steps,
+            run.summary.substeps,
+        ),
+        Err(e) => {
+            let kept = e.kept().filter(|k| k.exists);
+            let rows = kept.map_or(0, |k| k.rows);
+            let steps = match e {
+                TraceRunError::Interrupted { policy_steps, .. } => *policy_steps,
+                TraceRunError::Replay { policy_step, .. } => *policy_step,
+                _ => rows / substeps_per_step.max(1),
+            };
+            (kept.map(|k| k.path.clone()), steps, rows)
+        }
+    };
+    let (trace, sha256, hash_error) = match &file {
+        Some(path) => match sha256_file(path) {
+            Ok(sum) => (Some(relative(path, dir)), Some(sum), None::<String>),
+            Err(e) => (Some(relative(path, dir)), None, Some(e.chain())),
+        },
+        None => (None, None, None),
+    };
+    let error = match result {
+        Ok(_) => hash_error,
+        Err(e) => Some(chain(e)),
+    };
+    ManifestEntry {
+        episode: job
+            .actions
+            .file_stem()
+            .unwrap_or(job.actions.as_os_str())
+            .to_string_lossy()
+            .into_owned(),
+        actions: job.actions.display().to_string(),
+        status: match (result, &error) {
+            (Ok(_), None) => ManifestStatus::Ok,
+            _ => ManifestStatus::Failed,
+        },
+        trace,
+        sha256,
+        policy_steps,
+        substeps,
+        error,
+    }
+}
+
+/// `path` relative to `dir` when it is under it, else as it is.
+fn relative(path: &Path, dir: &Path) -> String {
+    path.strip_prefix(dir)
+        .unwrap_or(path)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// An error and its causes on one line, `outer: inner: ...`.
+fn chain(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut cause = error.source();
+    while let Some(e) = cause {
+        text.push_str(": ");
+        text.push_str(&e.to_string());
+        cause = e.source();
+    }
+    text
+}
+
+/// What a worker sends back for job `i`.
+type Ended = (
+    usize,
+    std::result::Result<TracedRun, TraceRunError>,
+    Option<ManifestEntry>,
+);
+
+/// Runs `jobs` on `options.threads` worker threads, each taking the next
+/// job in turn and keeping one sim for all its episodes (reset per
+/// episode; see the [module docs](self)). Each episode reads its actions
+/// file and runs it as [`EpisodeSetup::run`] on the worker's sim;
+/// `progress` is called on the calling thread each time an episode ends
+/// and every [`PoolOptions::report_every`].
+///
+/// A failed episode (its actions file unreadable, a MuJoCo error, a trace
+/// that cannot be written) is its result; the others go on.
+///
+/// Errors, before any episode runs: 0 threads, a manifest that cannot be
+/// created, a worker thread that cannot be started.
+pub fn run_pool(
+    setup: &EpisodeSetup,
+    jobs: &[Job],
+    options: &PoolOptions,
+    mut progress: impl FnMut(&PoolProgress),
+) -> std::result::Result<PoolRun, PoolError> {
+    if options.threads == 0 {
+        return Err(PoolError::Options(Error::Incompatible {
+            element: "the episode pool".to_owned(),
+            reason: "0 threads cannot run it; ask for at least one".to_owned(),
+        }));
+    }
+    let threads = options.threads.min(jobs.len()).max(1);
+    let mut manifest = match &options.manifest {
+        Some(path) => Some(Manifest::create(path, options.existing).map_err(PoolError::Manifest)?),
+        None => None,
+    };
+    let manifest_dir = manifest.as_ref().map(|m| m.dir.clone());
+    let stop = || options.stop.is_some_and(|stop| stop());
+    let counters = Counters::default();
+    let mut results: Vec<Option<std::result::Result<TracedRun, TraceRunError>>> =
+        jobs.iter().map(|_| None).collect();
+    let mut state = PoolProgress {
+        total: jobs.len(),
+        ..PoolProgress::default()
+    };
+    let next = AtomicUsize::new(0);
+    let (sender, receiver) = mpsc::channel::<Ended>();
+    // Workers wait at the gate until all of them are started; if one
+    // cannot be, the others end there without running an episode.
+    let gate = RwLock::new(());
+    let all_started = AtomicBool::new(false);
+    let started = std::thread::scope(|scope| {
+        let held = gate.write();
+        for k in 0..threads {
+            let sender = sender.clone();
+            let (next, gate, all_started) = (&next, &gate, &all_started);
+            let (counters, stop, dir) = (&counters, &stop, manifest_dir.as_deref());
+            let worker = std::thread::Builder::new().spawn_scoped(scope, move || {
+                drop(gate.read());
+                if !all_started.load(Ordering::Acquire) {
+                    return;
+                }
+                let mut sim = None;
+                while !stop() {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = jobs.get(i) else { break };
+                    let result = episode(setup, &mut sim, job, options.existing, stop, counters);
+                    let entry = dir.map(|dir| manifest_entry(job, &result, dir, setup.substeps));
+                    if sender.send((i, result, entry)).is_err() {
+                        break;
+                    }
+                }
+            });
+            if let Err(source) = worker {
+                drop(held);
+                return Err(PoolError::Thread {
+                    worker: k + 1,
+                    threads,
+                    source,
+                });
+            }
+        }
+        all_started.store(true, Ordering::Release);
+        drop(held);
+        drop(sender);
+        loop {
+            match receiver.recv_timeout(options.report_every) {
+                Ok((i, result, entry)) => {
+                    match &result {
+                        Ok(_) => state.done += 1,
+                        Err(TraceRunError::Interrupted { .. }) => state.stopped += 1,
+                        Err(_) => state.failed += 1,
+                    }
+                    if let (Some(manifest), Some(entry)) = (manifest.as_mut(), &entry) {
+                        manifest.append(entry);
+                    }
+                    results[i] = Some(result);
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+            state.read = counters.read.load(Ordering::Relaxed);
+            state.substeps = counters.substeps.load(Ordering::Relaxed);
+            state.planned_substeps = counters.planned.load(Ordering::Relaxed);
+            progress(&state);
+        }
+        Ok(())
+    });
+    if let Err(e) = started {
+        if let Some(manifest) = manifest {
+            manifest.partial.remove();
+        }
+        return Err(e);
+    }
+    Ok(PoolRun {
+        results,
+        progress: state,
+        threads,
+        manifest: manifest.map(Manifest::finish),
+    })
+}
+
+/// One job on a worker: its actions read, then run on the worker's sim
+/// (made on its first episode, and again after one could not be made).
+#[allow(clippy::result_large_err)]
+fn episode(
+    setup: &EpisodeSetup,
+    sim: &mut Option<MjSim>,
+    job: &Job,
+    existing: Existing,
+    stop: &(dyn Fn() -> bool + Sync),
+    counters: &Counters,
+) -> std::result::Result<TracedRun, TraceRunError> {
+    let actions = read_actions(&job.actions, setup.action_dim).map_err(TraceRunError::Trace)?;
+    let substeps = setup.substeps as u64;
+    counters
+        .planned
+        .fetch_add(actions.len() as u64 * substeps, Ordering::Relaxed);
+    counters.read.fetch_add(1, Ordering::Relaxed);
+    let sim = match sim {
+        Some(sim) => sim,
+        None => sim.insert(setup.sim().map_err(TraceRunError::Trace)?),
+    };
+    let stop_or_count = || {
+        if stop() {
+            return true;
+        }
+        counters.substeps.fetch_add(substeps, Ordering::Relaxed);
+        false
+    };
+    let options = TraceOptions {
+        existing,
+        stop: Some(&stop_or_count),
+    };
+    setup.run(sim, &actions, &job.trace, options)
+}
