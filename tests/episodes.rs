@@ -1,0 +1,368 @@
+//! The episode engine: sims reused between episodes write the bytes of
+//! fresh ones, and the pool's stop, progress, failures and manifest.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use mjcontrol::config::ControllerConfig;
+use mjcontrol::episodes::{
+    check_start_state, run_pool, sha256_file, EpisodeSetup, EpisodeStart, Job, ManifestEntry,
+    ManifestStatus, PoolOptions, PoolProgress, StartState,
+};
+use mjcontrol::trace::{partial_path, Existing, TraceOptions, TraceRunError};
+use mjcontrol::{Error, MjModel, MjSim};
+
+const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+
+fn scratch(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("mjcontrol-episodes-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `steps` rows of 7 joint velocities, different for each `seed`.
+fn arm_actions(path: &Path, steps: usize, seed: usize) {
+    let mut text = String::new();
+    for k in 0..steps {
+        let row: Vec<String> = (0..7)
+            .map(|i| (0.9 * (0.3 * k as f64 + seed as f64 + 0.7 * i as f64).sin()).to_string())
+            .collect();
+        text += &row.join(",");
+        text += "\n";
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// arm7 beside a table with four resting blocks (contacts every step, so
+/// the solver's warm start matters), from `home`.
+fn tabletop() -> EpisodeSetup {
+    let model = MjModel::from_xml_path(format!("{ASSETS}/arm7_tabletop.xml")).unwrap();
+    let config = ControllerConfig::from_path(format!("{ASSETS}/configs/arm.json")).unwrap();
+    let start = EpisodeStart {
+        state: StartState::Keyframe("home".into()),
+        ..EpisodeStart::default()
+    };
+    EpisodeSetup::new(model, config, start).unwrap()
+}
+
+/// Each job run alone on a fresh sim (`mj_makeData`), into `dir`: the
+/// bytes of each trace (or of its `.partial`, for one that failed).
+fn fresh_bytes(setup: &EpisodeSetup, jobs: &[Job], dir: &Path) -> Vec<Vec<u8>> {
+    jobs.iter()
+        .map(|job| {
+            let mut sim = MjSim::new(Arc::clone(setup.model())).unwrap();
+            let actions = mjcontrol::trace::read_actions(&job.actions, setup.action_dim()).unwrap();
+            let trace = dir.join(job.trace.file_name().unwrap());
+            let options = TraceOptions {
+                existing: Existing::ReplaceFile,
+                stop: None,
+            };
+            match setup.run(&mut sim, &actions, &trace, options) {
+                Ok(run) => std::fs::read(run.path).unwrap(),
+                Err(e) => std::fs::read(&e.kept().unwrap().path).unwrap(),
+            }
+        })
+        .collect()
+}
+
+/// The bytes a job of a pool left: its trace, or its `.partial`.
+fn left(job: &Job) -> Vec<u8> {
+    std::fs::read(&job.trace)
+        .or_else(|_| std::fs::read(partial_path(&job.trace)))
+        .unwrap()
+}
+
+fn pool(setup: &EpisodeSetup, jobs: &[Job], threads: usize) -> mjcontrol::episodes::PoolRun {
+    let options = PoolOptions {
+        threads,
+        existing: Existing::ReplaceFile,
+        ..PoolOptions::default()
+    };
+    run_pool(setup, jobs, &options, |_| {}).unwrap()
+}
+
+#[test]
+fn reused_sims_write_the_bytes_of_fresh_ones_in_any_order() {
+    let dir = scratch("reuse");
+    let setup = tabletop();
+    let steps = [6, 11, 3, 8, 5];
+    let jobs: Vec<Job> = steps
+        .iter()
+        .enumerate()
+        .map(|(seed, &n)| {
+            let actions = dir.join(format!("ep{seed}.csv"));
+            arm_actions(&actions, n, seed);
+            Job {
+                actions,
+                trace: dir.join(format!("out/ep{seed}.csv")),
+            }
+        })
+        .collect();
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    std::fs::create_dir_all(dir.join("fresh")).unwrap();
+    let fresh = fresh_bytes(&setup, &jobs, &dir.join("fresh"));
+    // The episodes differ (so that equal bytes mean something).
+    assert!(fresh.windows(2).all(|w| w[0] != w[1]));
+    let orders: [&[usize]; 3] = [&[0, 1, 2, 3, 4], &[4, 3, 2, 1, 0], &[2, 0, 4, 1, 3]];
+    for order in orders {
+        for threads in [1, 2] {
+            let ordered: Vec<Job> = order.iter().map(|&i| jobs[i].clone()).collect();
+            let run = pool(&setup, &ordered, threads);
+            assert_eq!(run.threads, threads);
+            assert_eq!(run.progress.done, 5);
+            for (&i, job) in order.iter().zip(&ordered) {
+                assert!(
+                    left(job) == fresh[i],
+                    "ep{i}, order {order:?}, {threads} threads: not the fresh sim's bytes"
+                );
+            }
+        }
+    }
+    // One sim for all the episodes, one after the other, by hand.
+    let mut sim = setup.sim().unwrap();
+    for &i in orders[2] {
+        let actions = mjcontrol::trace::read_actions(&jobs[i].actions, 7).unwrap();
+        let options = TraceOptions {
+            existing: Existing::ReplaceFile,
+            stop: None,
+        };
+        let run = setup
+            .run(&mut sim, &actions, &jobs[i].trace, options)
+            .unwrap();
+        assert!(
+            std::fs::read(run.path).unwrap() == fresh[i],
+            "ep{i} by hand"
+        );
+    }
+}
+
+#[test]
+fn a_sim_that_failed_writes_the_bytes_of_a_fresh_one_after_its_reset() {
+    // The tiny stack overflows once the falling box lands (after about
+    // 0.28 s): MuJoCo's error poisons the sim mid-episode.
+    let dir = scratch("poisoned");
+    let model = MjModel::from_xml_str(
+        r#"<mujoco><size nstack="200"/>
+          <worldbody><geom type="plane" size="5 5 0.1"/>
+            <body pos="0 0 0.5"><joint name="drop" type="slide" axis="0 0 1"/><geom type="box" size="0.1 0.1 0.1"/></body>
+            <body pos="0.05 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+          </worldbody>
+          <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#,
+    )
+    .unwrap();
+    let config = ControllerConfig::from_json_str(
+        r#"{"type": "JOINT_VELOCITY", "actuators": ["lift"]}"#,
+        "c",
+    )
+    .unwrap();
+    let setup = EpisodeSetup::new(model, config, EpisodeStart::default()).unwrap();
+    let files = [
+        ("a_long", "0.3\n".repeat(200)),
+        ("b_short", "0.5\n-0.5\n0.2\n".into()),
+    ];
+    let jobs: Vec<Job> = files
+        .iter()
+        .map(|(name, text)| {
+            let actions = dir.join(format!("{name}.csv"));
+            std::fs::write(&actions, text).unwrap();
+            Job {
+                actions,
+                trace: dir.join(format!("{name}.trace.csv")),
+            }
+        })
+        .collect();
+    std::fs::create_dir_all(dir.join("fresh")).unwrap();
+    let fresh = fresh_bytes(&setup, &jobs, &dir.join("fresh"));
+    let run = pool(&setup, &jobs, 1);
+    let failed = run.results[0].as_ref().unwrap().as_ref().unwrap_err();
+    assert!(failed.to_string().contains("policy step"), "{failed}");
+    assert!(run.results[1].as_ref().unwrap().is_ok());
+    assert!(left(&jobs[0]) == fresh[0], "the failed episode's rows");
+    assert!(left(&jobs[1]) == fresh[1], "the episode after it");
+}
+
+#[test]
+fn the_pool_counts_reports_fails_and_stops() {
+    let dir = scratch("pool");
+    let setup = tabletop();
+    let mut jobs = Vec::new();
+    for (k, steps) in [4, 4, 4, 4, 4, 4].into_iter().enumerate() {
+        let actions = dir.join(format!("ep{k}.csv"));
+        arm_actions(&actions, steps, k);
+        jobs.push(Job {
+            actions,
+            trace: dir.join(format!("ep{k}.trace.csv")),
+        });
+    }
+    // Episode 2 has rows of 6 values, not 7: it fails before it runs.
+    std::fs::write(&jobs[2].actions, "0,0,0,0,0,0\n").unwrap();
+    let manifest = dir.join("manifest.jsonl");
+    let mut seen = Vec::new();
+    let options = PoolOptions {
+        threads: 2,
+        manifest: Some(manifest.clone()),
+        ..PoolOptions::default()
+    };
+    let run = run_pool(&setup, &jobs, &options, |p| seen.push(*p)).unwrap();
+    let last = *seen.last().unwrap();
+    assert_eq!(last, run.progress);
+    assert_eq!(
+        (last.total, last.done, last.failed, last.stopped),
+        (6, 5, 1, 0)
+    );
+    assert_eq!(last.read, 5);
+    assert_eq!(last.substeps, 5 * 4 * 25);
+    assert_eq!(last.planned_substeps, 5 * 4 * 25);
+    // Called as each episode ended, the counts never going back.
+    assert!(seen.len() >= 6);
+    assert!(seen
+        .windows(2)
+        .all(|w| w[0].done <= w[1].done && w[0].failed <= w[1].failed));
+    let error = run.results[2].as_ref().unwrap().as_ref().unwrap_err();
+    assert!(
+        matches!(error, TraceRunError::Trace(Error::BadInput { .. })),
+        "{error}"
+    );
+
+    // The manifest: one whole line per episode.
+    assert_eq!(run.manifest.unwrap().unwrap(), manifest);
+    assert!(!partial_path(&manifest).exists());
+    let entries: Vec<ManifestEntry> = std::fs::read_to_string(&manifest)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(entries.len(), 6);
+    for entry in &entries {
+        let k: usize = entry.episode.strip_prefix("ep").unwrap().parse().unwrap();
+        assert_eq!(entry.actions, jobs[k].actions.display().to_string());
+        if k == 2 {
+            assert_eq!(entry.status, ManifestStatus::Failed);
+            assert_eq!(
+                (entry.trace.as_deref(), entry.sha256.as_deref()),
+                (None, None)
+            );
+            assert!(
+                entry.error.as_ref().unwrap().contains("line 1"),
+                "{entry:?}"
+            );
+            continue;
+        }
+        assert_eq!(entry.status, ManifestStatus::Ok);
+        assert_eq!(
+            entry.trace.as_deref(),
+            Some(format!("ep{k}.trace.csv").as_str())
+        );
+        assert_eq!((entry.policy_steps, entry.substeps), (4, 100));
+        let sum = sha256_file(&jobs[k].trace).unwrap();
+        assert_eq!(entry.sha256.as_deref(), Some(sum.as_str()));
+        assert_eq!(entry.error, None);
+    }
+
+    // A stop after 6 policy steps in all: 1 episode done (4 steps), the
+    // one running stopped after its 2nd, none other started.
+    let asked = AtomicUsize::new(0);
+    let stop = || asked.fetch_add(1, Ordering::SeqCst) >= 8;
+    let options = PoolOptions {
+        threads: 1,
+        existing: Existing::ReplaceFile,
+        stop: Some(&stop),
+        manifest: Some(manifest.clone()),
+        ..PoolOptions::default()
+    };
+    let mut seen = PoolProgress::default();
+    let run = run_pool(&setup, &jobs, &options, |p| seen = *p).unwrap();
+    assert_eq!((seen.done, seen.failed, seen.stopped), (1, 0, 1));
+    assert!(run.results[2..].iter().all(Option::is_none));
+    let Some(Err(TraceRunError::Interrupted {
+        policy_steps, kept, ..
+    })) = &run.results[1]
+    else {
+        panic!("{:?}", run.results[1]);
+    };
+    assert_eq!((*policy_steps, kept.rows), (2, 2 * 25));
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let entries: Vec<ManifestEntry> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(entries.len(), 2);
+    let stopped = entries.iter().find(|e| e.episode == "ep1").unwrap();
+    assert_eq!(stopped.status, ManifestStatus::Failed);
+    assert_eq!(stopped.trace.as_deref(), Some("ep1.trace.csv.partial"));
+    assert_eq!(
+        stopped.sha256.as_deref(),
+        Some(sha256_file(&partial_path(&jobs[1].trace)).unwrap().as_str())
+    );
+    assert!(stopped
+        .error
+        .as_ref()
+        .unwrap()
+        .starts_with("stopped after 2 policy steps"));
+
+    // An existing manifest is not replaced under Existing::Refuse: nothing runs.
+    let options = PoolOptions {
+        threads: 1,
+        manifest: Some(manifest.clone()),
+        ..PoolOptions::default()
+    };
+    let error = run_pool(&setup, &jobs[..1], &options, |_| {}).unwrap_err();
+    assert!(error.to_string().contains("manifest.jsonl"), "{error}");
+    let zero = PoolOptions {
+        threads: 0,
+        ..PoolOptions::default()
+    };
+    assert!(run_pool(&setup, &jobs, &zero, |_| {}).is_err());
+}
+
+#[test]
+fn sha256_is_fips_180_2s() {
+    let dir = scratch("sha");
+    let path = dir.join("abc");
+    std::fs::write(&path, "abc").unwrap();
+    // FIPS 180-2, appendix B.1.
+    assert_eq!(
+        sha256_file(&path).unwrap(),
+        "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+    );
+    assert!(sha256_file(&dir.join("none")).is_err());
+}
+
+#[test]
+fn a_start_state_with_an_infinite_ctrl_is_refused() {
+    let model = MjModel::from_xml_str(
+        r#"<mujoco><worldbody><body><joint name="a" type="hinge"/><geom size="0.1"/></body>
+             <body pos="1 0 0"><joint name="b" type="hinge"/><geom size="0.1"/></body></worldbody>
+           <actuator><velocity name="ma" joint="a"/>
+             <motor name="mb" joint="b" ctrllimited="true" ctrlrange="-2 2"/></actuator>
+           <keyframe><key name="k" ctrl="0 inf"/></keyframe></mujoco>"#,
+    )
+    .unwrap();
+    let mut sim = MjSim::new(Arc::new(model)).unwrap();
+    let start = StartState::Keyframe("k".into());
+    let error = start.apply(&mut sim).unwrap_err();
+    let Error::NonFiniteStart {
+        field,
+        index,
+        value,
+        ..
+    } = &error
+    else {
+        panic!("{error}");
+    };
+    assert_eq!((*field, *index, *value), ("ctrl", 1, f64::INFINITY));
+    assert_eq!(
+        error.to_string(),
+        "keyframe \"k\" sets ctrl[1] (actuator \"mb\", ctrlrange [-2, 2]) to inf, \
+         not a finite number; give it a finite value"
+    );
+    StartState::ModelDefaults.apply(&mut sim).unwrap();
+    check_start_state(&sim, &StartState::ModelDefaults).unwrap();
+    let unknown = StartState::Keyframe("nope".into())
+        .apply(&mut sim)
+        .unwrap_err();
+    assert!(unknown.to_string().contains("\"k\""), "{unknown}");
+}
