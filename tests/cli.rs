@@ -1378,6 +1378,127 @@ fn rollout_shards_split_the_sorted_episodes() {
     assert!(String::from_utf8_lossy(&out.stdout).starts_with("rollout: 0 episodes"));
 }
 
+/// The manifest's lines, each a JSON object.
+fn manifest_lines(path: &Path) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(text.is_empty() || text.ends_with('\n'), "whole lines");
+    text.lines()
+        .map(|line| serde_json::from_str(line).unwrap())
+        .collect()
+}
+
+/// The SHA-256 of a file by coreutils' `sha256sum`.
+fn sha256sum(path: &Path) -> String {
+    let out = Command::new("sha256sum").arg(path).output().unwrap();
+    assert!(out.status.success());
+    String::from_utf8(out.stdout).unwrap()[..64].to_owned()
+}
+
+#[test]
+fn rollout_writes_a_manifest_and_each_shard_its_own() {
+    let dir = scratch("rollout-manifest");
+    let actions = dir.join("actions");
+    std::fs::create_dir(&actions).unwrap();
+    for (seed, name) in ["a", "b", "d"].iter().enumerate() {
+        arm_actions(&actions.join(format!("{name}.csv")), 2 + seed, seed);
+    }
+    // c has rows of 3 values, not 7: it fails.
+    std::fs::write(actions.join("c.csv"), "0,0,0\n").unwrap();
+    let out_dir = dir.join("out");
+    let out = rollout_arm(&["--actions", s(&actions), "--out", s(&out_dir)]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let manifest = out_dir.join("manifest.jsonl");
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        said.contains(&format!("manifest {}", s(&manifest))),
+        "{said}"
+    );
+    let lines = manifest_lines(&manifest);
+    assert_eq!(lines.len(), 4);
+    let mut episodes: Vec<&str> = lines
+        .iter()
+        .map(|l| l["episode"].as_str().unwrap())
+        .collect();
+    episodes.sort();
+    assert_eq!(episodes, ["a", "b", "c", "d"]);
+    for line in &lines {
+        let episode = line["episode"].as_str().unwrap();
+        let given = actions.join(format!("{episode}.csv"));
+        assert_eq!(line["actions"], s(&given));
+        if episode == "c" {
+            assert_eq!(line["status"], "failed");
+            assert_eq!(line["trace"], serde_json::Value::Null);
+            assert_eq!(line["policy_steps"], 0);
+            let error = line["error"].as_str().unwrap();
+            assert!(
+                error.contains("line 1") && error.contains("7 values"),
+                "{error}"
+            );
+            continue;
+        }
+        let steps = line["policy_steps"].as_u64().unwrap() as usize;
+        let trace = out_dir.join(line["trace"].as_str().unwrap());
+        assert_eq!(line["status"], "ok");
+        assert_eq!(trace, out_dir.join(format!("{episode}.csv")));
+        assert_eq!(line["sha256"].as_str().unwrap(), sha256sum(&trace));
+        assert_eq!(Trace::read(&trace).unwrap().rows.len(), steps * 25);
+        assert_eq!(line["substeps"], steps * 25);
+        assert_eq!(
+            steps,
+            std::fs::read_to_string(&given).unwrap().lines().count()
+        );
+        assert!(line.get("error").is_none(), "{line}");
+    }
+    // Again, without --force: refused, the manifest kept.
+    std::fs::remove_file(out_dir.join("a.csv")).unwrap();
+    std::fs::remove_file(out_dir.join("b.csv")).unwrap();
+    std::fs::remove_file(out_dir.join("d.csv")).unwrap();
+    let before = std::fs::read(&manifest).unwrap();
+    let out = rollout_arm(&["--actions", s(&actions), "--out", s(&out_dir)]);
+    assert_one_error(&out, &["manifest.jsonl exists", "--force"]);
+    assert!(std::fs::read(&manifest).unwrap() == before);
+
+    // Two shards into one directory: a manifest each, together every
+    // episode once, the same traces.
+    std::fs::remove_file(actions.join("c.csv")).unwrap();
+    let shared = dir.join("shared");
+    let mut seen = Vec::new();
+    for i in 0..2 {
+        let shard = format!("{i}/2");
+        let args = [
+            "--actions",
+            s(&actions),
+            "--out",
+            s(&shared),
+            "--shard",
+            &shard,
+        ];
+        let out = rollout_arm(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let own = shared.join(format!("manifest-{i}-of-2.jsonl"));
+        for line in manifest_lines(&own) {
+            assert_eq!(line["status"], "ok");
+            let trace = shared.join(line["trace"].as_str().unwrap());
+            assert_eq!(line["sha256"].as_str().unwrap(), sha256sum(&trace));
+            seen.push(line["episode"].as_str().unwrap().to_owned());
+        }
+    }
+    assert!(!shared.join("manifest.jsonl").exists());
+    seen.sort();
+    assert_eq!(seen, ["a", "b", "d"]);
+    // A shard with no episode writes an empty manifest: the gather sees it ran.
+    let out = rollout_arm(&[
+        "--actions",
+        s(&actions),
+        "--out",
+        s(&shared),
+        "--shard",
+        "4/5",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(manifest_lines(&shared.join("manifest-4-of-5.jsonl")).is_empty());
+}
+
 #[test]
 fn a_failed_episode_is_reported_and_the_others_finish() {
     // The tiny stack overflows once the falling box lands (after about
