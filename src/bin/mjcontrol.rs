@@ -11,9 +11,11 @@
 //! second signal ends the process at once).
 //!
 //! `rollout` runs many actions files, each one episode exactly as `replay`
-//! runs it (the same function), on a pool of threads; a failed episode is
-//! one `error:` line naming its actions file, the others finish, and the
-//! exit status is 1.
+//! runs it (the same library function, `mjcontrol::episodes`), on a pool
+//! of threads; a failed episode is one `error:` line naming its actions
+//! file, the others finish, and the exit status is 1. It writes
+//! `DIR/manifest.jsonl` (a shard `DIR/manifest-I-of-N.jsonl`): a line per
+//! episode (docs/scale-out.md).
 
 use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
@@ -135,7 +137,9 @@ enum Command {
         actions: Vec<PathBuf>,
         /// Directory for the traces (created if missing): DIR/STEM.csv for
         /// each actions file STEM.csv, written as DIR/STEM.csv.partial
-        /// until its episode succeeds.
+        /// until its episode succeeds; and DIR/manifest.jsonl (with
+        /// --shard I/N: DIR/manifest-I-of-N.jsonl), a JSON line per
+        /// episode: its status, trace, sha256, policy steps, error.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
         /// Worker threads [default: the machine's cores; never more than
