@@ -46,16 +46,20 @@
 //! # Sims reused
 //!
 //! `mj_makeData` on a robosuite scene is expensive: its MJCF asks
-//! `njmax = nconmax = 5000`, which MuJoCo 2.2.2 turns into a 48 MB buffer
-//! and a 1 GB stack per `mjData`, allocated and paged in afresh by every
-//! new one. A worker therefore makes its sim once and, before each
-//! episode, resets it ([`StartState::apply`]: `mj_resetData` or
-//! `mj_resetDataKeyframe`, which clear the whole buffer: state, `time`,
-//! `act`, `ctrl`, warm start, contacts, MuJoCo's warning counters; then
-//! the sim's own warning log, and `mj_forward`) and builds a fresh
-//! [`ControlLoop`]. A trace is byte for byte the trace of the same episode
-//! on a fresh sim, whichever episodes ran on that sim before (failed ones
-//! included), in whatever order and on however many threads (tested).
+//! `njmax = nconmax = 5000`, which MuJoCo 2.2.2 turns into a 291 MB buffer
+//! (robosuite's PandaOmron Lift scene) and a 1 GB stack per `mjData`,
+//! allocated and paged in afresh by every new one, and `mj_resetData`
+//! clears that whole buffer. A worker therefore makes its sim once, and
+//! before each episode restores the snapshot ([`State`]) of the start
+//! state that [`StartState::apply`] made when the setup was checked
+//! (`time`, `qpos`, `qvel`, `act`, `ctrl`, warm start, mocap poses,
+//! `userdata`, applied forces; a poisoned sim is `mj_resetData`-ed first),
+//! clears the sim's warning log, runs `mj_forward` and builds a fresh
+//! [`ControlLoop`]. Everything else in `mjData` is what every step
+//! computes before it reads it. A trace is byte for byte the trace of the
+//! same episode on a fresh sim, whichever episodes ran on that sim before
+//! (failed ones included), in whatever order and on however many threads
+//! (tested).
 //!
 //! # The manifest
 //!
@@ -78,7 +82,7 @@ use sha2::{Digest, Sha256};
 use crate::config::ControllerConfig;
 use crate::control_loop::ControlLoop;
 use crate::error::{Error, Result};
-use crate::sim::{MjModel, MjSim};
+use crate::sim::{MjModel, MjSim, State};
 use crate::trace::{
     create_partial, read_actions, run_traced_with, Existing, Partial, TraceOptions, TraceRunError,
     TracedRun,
@@ -186,6 +190,9 @@ pub struct EpisodeSetup {
     /// The sim [`new`](Self::new) checked the setup on, for the first
     /// [`sim`](Self::sim) to take (one `mj_makeData` saved).
     spare: Mutex<Option<MjSim>>,
+    /// The start state as [`StartState::apply`] left it, which
+    /// [`prepare`](Self::prepare) restores.
+    start_state: Option<State>,
 }
 
 impl std::fmt::Debug for EpisodeSetup {
@@ -217,9 +224,11 @@ impl EpisodeSetup {
             action_dim: 0,
             skipped: Vec::new(),
             spare: Mutex::new(None),
+            start_state: None,
         };
         let mut sim = setup.new_sim()?;
         let control = setup.prepare(&mut sim)?;
+        setup.start_state = Some(sim.state());
         setup.substeps = control.substeps();
         setup.action_dim = control.action_dim();
         setup.skipped = (setup.config.absent_parts(&sim).into_iter())
@@ -276,11 +285,24 @@ impl EpisodeSetup {
         Ok(sim)
     }
 
-    /// Puts `sim` at the start state ([`StartState::apply`]) and builds
-    /// a fresh loop on it: an episode's beginning.
+    /// Puts `sim` at the start state and builds a fresh loop on it: an
+    /// episode's beginning. The state is the snapshot ([`State`]) of what
+    /// [`StartState::apply`] made when the setup was checked, restored
+    /// (then the sim's warning log cleared and `mj_forward`): the same
+    /// state, bit for bit, without clearing all of `mjData`'s buffer as
+    /// `mj_resetData` does (most of a robosuite scene's 291 MB go to
+    /// constraint and contact space that every step writes before it
+    /// reads).
     pub fn prepare(&self, sim: &mut MjSim) -> Result<ControlLoop> {
         sim.check_id(self.model.id())?;
-        self.start.state.apply(sim)?;
+        match &self.start_state {
+            Some(state) => {
+                sim.restore_state(state)?;
+                sim.clear_warnings();
+                sim.forward()?;
+            }
+            None => self.start.state.apply(sim)?,
+        }
         self.config.build_loop(sim, self.start.control_freq)
     }
 
