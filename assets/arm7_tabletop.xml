@@ -2,7 +2,7 @@
   arm7_tabletop: the arm of arm7_robot.xml beside a table with four 6 cm
   blocks resting on it: a scene whose physics has contacts to resolve on
   every step, as robosuite's tabletop tasks do (the arm itself does not
-  collide, as in arm7.xml). For benchmarks: the arm's
+  collide, as in arm7.xml). For benchmarks and examples/rl_loop.rs: the arm's
   joints, motors and keyframe "home" are those of arm7.xml; the keyframe
   also places the blocks.
 -->
@@ -38,6 +38,12 @@
     <body name="block3"><freejoint/><geom class="block"/></body>
     <body name="block4"><freejoint/><geom class="block"/></body>
   </worldbody>
+
+  <!-- Readings only (no effect on the physics): block 1's linear velocity,
+       for examples/rl_loop.rs. -->
+  <sensor>
+    <framelinvel name="block1_linvel" objtype="body" objname="block1"/>
+  </sensor>
 
   <keyframe>
     <!-- arm7's "home", then the blocks at x = 0.6, y = -0.225 .. 0.225. -->
