@@ -91,14 +91,14 @@ use std::any::Any;
 use std::num::NonZeroUsize;
 use std::ops::Range;
 use std::panic::{self, AssertUnwindSafe};
-use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard, OnceLock, PoisonError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::config::ControllerConfig;
 use crate::control_loop::ControlLoop;
 use crate::error::{ElementKind, Error};
-use crate::sim::{Keyframe, MjModel, MjSim};
+use crate::sim::{Keyframe, MjModel, MjSim, State};
 
 /// How an environment is set up after `mj_resetData` or the keyframe:
 /// `init(episode, sim)`. Shared by the threads that reset environments.
@@ -564,15 +564,26 @@ impl Drop for Worker {
 struct Start {
     keyframe: Option<usize>,
     init: Option<Init>,
+    /// What the first reset made, restored by the later ones.
+    reset_state: OnceLock<State>,
 }
 
 impl Start {
     /// `mj_resetData` or the keyframe, `init`, then `mj_forward`; the
-    /// warning log is cleared.
+    /// warning log is cleared. After the first, the reset is the restore of
+    /// the first one's snapshot: the same state, bit for bit, without
+    /// clearing all of `mjData`'s buffer (see [`crate::episodes`]).
     fn apply(&self, episode: EnvEpisode, sim: &mut MjSim) -> crate::Result<()> {
-        match self.keyframe {
-            Some(key) => sim.reset_to_keyframe(key)?,
-            None => sim.reset()?,
+        match (self.reset_state.get(), self.keyframe) {
+            (Some(state), _) => sim.restore_state(state)?,
+            (None, key) => {
+                match key {
+                    Some(key) => sim.reset_to_keyframe(key)?,
+                    None => sim.reset()?,
+                }
+                // Another thread may have set it meanwhile: the same state.
+                let _ = self.reset_state.set(sim.state());
+            }
         }
         sim.clear_warnings();
         if let Some(init) = &self.init {
@@ -769,6 +780,7 @@ impl<'a> BatchBuilder<'a> {
             start: Start {
                 keyframe,
                 init: self.init.take(),
+                reset_state: OnceLock::new(),
             },
             seed: self.seed,
             after_step,
