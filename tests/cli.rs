@@ -404,6 +404,16 @@ fn inspect_lists_the_names_a_config_needs() {
     ] {
         assert!(text.contains(name), "{name} missing from:\n{text}");
     }
+    // What --keyframe and --camera take, and the sensors.
+    assert!(
+        text.contains("\nkeyframes (--keyframe NAME)\n  home\n"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\ncameras (--camera NAME)\n  (none)\n"),
+        "{text}"
+    );
+    assert!(text.contains("\nsensors\n  (none)\n"), "{text}");
 }
 
 #[test]

@@ -1118,8 +1118,21 @@ fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<
             sim.actuator_gear(a)?
         );
     }
-    for (title, kind) in [("sites", ElementKind::Site), ("bodies", ElementKind::Body)] {
-        say!(out, "\n{title}\n  {}", sim.names(kind).join(", "));
+    let kinds = [
+        ("sites", ElementKind::Site),
+        ("bodies", ElementKind::Body),
+        ("sensors", ElementKind::Sensor),
+        ("keyframes (--keyframe NAME)", ElementKind::Keyframe),
+        ("cameras (--camera NAME)", ElementKind::Camera),
+    ];
+    for (title, kind) in kinds {
+        let names = sim.names(kind);
+        let list = if names.is_empty() {
+            "(none)".to_owned()
+        } else {
+            names.join(", ")
+        };
+        say!(out, "\n{title}\n  {list}");
     }
     if let Some((path, config, control)) = resolved {
         inspect_config(out, &sim, path, &config, &control)?;
