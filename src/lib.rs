@@ -64,6 +64,8 @@
 //! difference from robosuite (each a named FIX), is specified in
 //! `docs/behaviour.md` in the repository.
 #![warn(missing_docs)]
+// All unsafe code is in the sim layer and its render sibling (the FFI).
+#![deny(unsafe_code)]
 
 pub mod batch;
 pub mod config;
@@ -74,8 +76,10 @@ pub mod error;
 mod files;
 #[cfg(feature = "cli")]
 pub mod plot;
+#[allow(unsafe_code)]
 pub mod render;
 pub mod replay;
+#[allow(unsafe_code)]
 pub mod sim;
 pub mod trace;
 

@@ -17,6 +17,8 @@
 //! `DIR/manifest.jsonl` (a shard `DIR/manifest-I-of-N.jsonl`): a line per
 //! episode (docs/scale-out.md).
 
+#![deny(unsafe_code)]
+
 use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
