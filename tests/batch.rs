@@ -569,8 +569,13 @@ const JOINTS: [&str; 7] = [
     "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
 ];
 
-fn pull_loop(i: usize, sim: &MjSim) -> mjcontrol::Result<mjcontrol::ControlLoop> {
-    let joints = mjcontrol::controllers::JointSet::from_joint_names(sim, &JOINTS)?;
+/// A 20 Hz loop of [`PullTo`] on `joints` at gain `kp`.
+fn pull_loop_on(
+    sim: &MjSim,
+    joints: &[&str],
+    kp: f64,
+) -> mjcontrol::Result<mjcontrol::ControlLoop> {
+    let joints = mjcontrol::controllers::JointSet::from_joint_names(sim, joints)?;
     let n = joints.len();
     mjcontrol::ControlLoop::builder()
         .control_freq(20.0)
@@ -578,11 +583,16 @@ fn pull_loop(i: usize, sim: &MjSim) -> mjcontrol::Result<mjcontrol::ControlLoop>
             "arm",
             PullTo {
                 joints,
-                kp: 1.0 + i as f64,
+                kp,
                 target: vec![0.0; n],
             },
         )
         .build(sim)
+}
+
+/// Environment `i`'s loop: the arm's seven joints at gain `1 + i`.
+fn pull_loop(i: usize, sim: &MjSim) -> mjcontrol::Result<mjcontrol::ControlLoop> {
+    pull_loop_on(sim, &JOINTS, 1.0 + i as f64)
 }
 
 #[test]
@@ -645,19 +655,7 @@ fn factory_errors_are_the_batchs_and_name_the_environment() {
     .unwrap_err();
     assert!(chain(&err).contains("model"), "{}", chain(&err));
     let err = Batch::with_loops(Arc::clone(&model), |i, sim| {
-        let joints = mjcontrol::controllers::JointSet::from_joint_names(sim, &JOINTS[..7 - i])?;
-        let n = joints.len();
-        mjcontrol::ControlLoop::builder()
-            .control_freq(20.0)
-            .part(
-                "arm",
-                PullTo {
-                    joints,
-                    kp: 1.0,
-                    target: vec![0.0; n],
-                },
-            )
-            .build(sim)
+        pull_loop_on(sim, &JOINTS[..7 - i], 1.0)
     })
     .envs(2)
     .build()

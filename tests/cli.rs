@@ -1,5 +1,7 @@
 //! The `mjcontrol` binary end to end.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -182,16 +184,7 @@ fn replay_on_the_mobile_manipulator() {
 fn a_mujoco_fatal_error_keeps_the_partial_trace() {
     let dir = scratch("fatal");
     let model = dir.join("tiny_stack.xml");
-    std::fs::write(
-        &model,
-        r#"<mujoco><size nstack="200"/>
-          <worldbody><geom type="plane" size="5 5 0.1"/>
-            <body pos="0 0 0.5"><joint name="drop" type="slide" axis="0 0 1"/><geom type="box" size="0.1 0.1 0.1"/></body>
-            <body pos="0.05 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
-          </worldbody>
-          <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#,
-    )
-    .unwrap();
+    std::fs::write(&model, common::TINY_STACK_DROP).unwrap();
     let config = dir.join("c.json");
     std::fs::write(
         &config,
@@ -1515,16 +1508,7 @@ fn a_failed_episode_is_reported_and_the_others_finish() {
     // 0.28 s): a 2-step episode ends before, a 200-step one fails there.
     let dir = scratch("rollout-fail");
     let model = dir.join("tiny_stack.xml");
-    std::fs::write(
-        &model,
-        r#"<mujoco><size nstack="200"/>
-          <worldbody><geom type="plane" size="5 5 0.1"/>
-            <body pos="0 0 0.5"><joint name="drop" type="slide" axis="0 0 1"/><geom type="box" size="0.1 0.1 0.1"/></body>
-            <body pos="0.05 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
-          </worldbody>
-          <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#,
-    )
-    .unwrap();
+    std::fs::write(&model, common::TINY_STACK_DROP).unwrap();
     let config = dir.join("c.json");
     std::fs::write(
         &config,

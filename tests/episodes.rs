@@ -1,6 +1,8 @@
 //! The episode engine: sims reused between episodes write the bytes of
 //! fresh ones, and the pool's stop, progress, failures and manifest.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -144,15 +146,7 @@ fn a_sim_that_failed_writes_the_bytes_of_a_fresh_one_after_its_reset() {
     // The tiny stack overflows once the falling box lands (after about
     // 0.28 s): MuJoCo's error poisons the sim mid-episode.
     let dir = scratch("poisoned");
-    let model = MjModel::from_xml_str(
-        r#"<mujoco><size nstack="200"/>
-          <worldbody><geom type="plane" size="5 5 0.1"/>
-            <body pos="0 0 0.5"><joint name="drop" type="slide" axis="0 0 1"/><geom type="box" size="0.1 0.1 0.1"/></body>
-            <body pos="0.05 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
-          </worldbody>
-          <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#,
-    )
-    .unwrap();
+    let model = MjModel::from_xml_str(common::TINY_STACK_DROP).unwrap();
     let config = ControllerConfig::from_json_str(
         r#"{"type": "JOINT_VELOCITY", "actuators": ["lift"]}"#,
         "c",

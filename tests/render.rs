@@ -9,6 +9,8 @@
 //! projected with MuJoCo's pinhole camera; none is a number read off an
 //! earlier run.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -657,13 +659,7 @@ fn a_sim_of_another_model_is_refused() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Two free boxes in contact overflow a MuJoCo stack of 200 numbers: a step
-/// fails with MuJoCo's error and poisons the sim (as in tests/sim.rs).
-const TINY_STACK: &str = r#"<mujoco><size nstack="200"/>
-  <worldbody><geom type="plane" size="5 5 0.1"/>
-    <body pos="0 0 1"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
-    <body pos="0.05 0 1.5"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
-  </worldbody></mujoco>"#;
+use common::TINY_STACK;
 
 /// A sim that an earlier MuJoCo error left inconsistent is refused with
 /// `Poisoned` (naming that error) rather than drawn; after `reset` it draws.

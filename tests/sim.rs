@@ -1,5 +1,7 @@
 //! MjSim against real MuJoCo physics: loading, the guard, warnings, names.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::sync::Arc;
 
@@ -8,12 +10,7 @@ use mjcontrol::{ElementKind, Error};
 
 const PENDULUM_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/pendulum.xml");
 
-/// MuJoCo's stack is 200 mjtNums here: two free boxes in contact overflow it.
-const TINY_STACK: &str = r#"<mujoco><size nstack="200"/>
-  <worldbody><geom type="plane" size="5 5 0.1"/>
-    <body pos="0 0 1"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
-    <body pos="0.05 0 1.5"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
-  </worldbody></mujoco>"#;
+use common::TINY_STACK;
 
 /// A hinge driven by a motor without a ctrl range.
 const UNLIMITED_MOTOR: &str = r#"<mujoco><worldbody><body>

@@ -3,6 +3,8 @@
 //! applied forces, mocap bodies, kinematics refreshes, state snapshots and
 //! every error path.
 
+mod common;
+
 use mjcontrol::nalgebra::{Point3, UnitQuaternion, Vector3};
 use mjcontrol::sim::{sys, Frame, MjSim, State};
 use mjcontrol::{ElementKind, Error};
@@ -47,12 +49,7 @@ const SCENE: &str = r#"<mujoco><option timestep="0.002"/><size nuserdata="3"/>
     <accelerometer name="top_acc" site="top"/>
   </sensor></mujoco>"#;
 
-/// MuJoCo's stack is 200 mjtNums here: two free boxes in contact overflow it.
-const TINY_STACK: &str = r#"<mujoco><size nstack="200"/>
-  <worldbody><geom type="plane" size="5 5 0.1"/>
-    <body pos="0 0 1"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
-    <body pos="0.05 0 1.5"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
-  </worldbody></mujoco>"#;
+use common::TINY_STACK;
 
 fn mat_vec(jac: &[f64], v: &[f64]) -> Vector3<f64> {
     let n = v.len();

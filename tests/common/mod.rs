@@ -10,6 +10,24 @@ pub const ARM_JOINTS: [&str; 7] = [
     "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
 ];
 
+/// MuJoCo's stack is 200 numbers here: two free boxes in contact overflow
+/// it, so a step fails with MuJoCo's error and poisons the sim.
+pub const TINY_STACK: &str = r#"<mujoco><size nstack="200"/>
+  <worldbody><geom type="plane" size="5 5 0.1"/>
+    <body pos="0 0 1"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+    <body pos="0.05 0 1.5"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+  </worldbody></mujoco>"#;
+
+/// The same stack, one box on an actuated slide (motor "lift", joint
+/// "drop") and a free box falling onto it: the overflow comes once they
+/// touch, after about 0.28 s, so an episode fails part-way.
+pub const TINY_STACK_DROP: &str = r#"<mujoco><size nstack="200"/>
+  <worldbody><geom type="plane" size="5 5 0.1"/>
+    <body pos="0 0 0.5"><joint name="drop" type="slide" axis="0 0 1"/><geom type="box" size="0.1 0.1 0.1"/></body>
+    <body pos="0.05 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+  </worldbody>
+  <actuator><motor name="lift" joint="drop" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#;
+
 /// arm7 at its `home` keyframe, with positions processed.
 pub fn arm_at_home() -> MjSim {
     let mut sim = MjSim::from_xml_path(ARM7).expect("arm7 loads");
