@@ -2,8 +2,11 @@
 //! trajectory bit-identical to the same environment run alone through
 //! `ControllerConfig::build_loop` + `policy_step`, whatever the thread
 //! count; failures isolated by index; resets; the state buffers.
+
 // Reference trajectories read best indexed by (environment, step).
 #![allow(clippy::needless_range_loop)]
+
+mod common;
 
 use std::sync::Arc;
 
@@ -13,7 +16,7 @@ use mjcontrol::controllers::JointVelocityConfig;
 use mjcontrol::sim::{MjModel, MjSim};
 use mjcontrol::Error;
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+use common::ASSETS;
 
 fn arm_model() -> Arc<MjModel> {
     Arc::new(MjModel::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap())

@@ -10,7 +10,7 @@ use mjcontrol::controllers::Targets;
 use mjcontrol::sim::MjSim;
 use mjcontrol::trace::{trace_header, Trace};
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+use common::ASSETS;
 
 fn mjcontrol(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
@@ -21,10 +21,7 @@ fn mjcontrol(args: &[&str]) -> Output {
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mjcontrol-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_dir("cli", name)
 }
 
 fn s(p: &Path) -> &str {

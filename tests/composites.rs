@@ -3,6 +3,8 @@
 //! model lacks skipped, the action laid out as robosuite lays it out, and
 //! HYBRID_MOBILE_BASE's mode entry switching the arm's goal update mode.
 
+mod common;
+
 use mjcontrol::config::{Composite, ControllerConfig};
 use mjcontrol::controllers::{
     GoalUpdateMode, MobileBaseJointVelocityController, OperationalSpaceController,
@@ -11,7 +13,7 @@ use mjcontrol::controllers::{
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+use common::ASSETS;
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 
 fn gripper_robot() -> MjSim {

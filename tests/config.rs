@@ -9,7 +9,7 @@ use mjcontrol::controllers::{
 use mjcontrol::sim::MjSim;
 use mjcontrol::Error;
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+use common::ASSETS;
 
 /// robosuite's shipped `controllers/config/default/parts/joint_velocity.json`.
 const ROBOSUITE_JOINT_VELOCITY: &str = r#"{

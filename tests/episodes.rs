@@ -15,14 +15,10 @@ use mjcontrol::episodes::{
 use mjcontrol::trace::{partial_path, Existing, TraceOptions, TraceRunError};
 use mjcontrol::{Error, MjModel, MjSim};
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+use common::ASSETS;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("mjcontrol-episodes-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_dir("episodes", name)
 }
 
 /// `steps` rows of 7 joint velocities, different for each `seed`.

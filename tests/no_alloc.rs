@@ -7,6 +7,8 @@
 //! and the sim's per-step views and snapshots. (The OSC's other settings
 //! are covered in tests/osc.rs.)
 
+mod common;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -52,7 +54,7 @@ fn allocations() -> u64 {
     ALLOCATIONS.with(Cell::get)
 }
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+use common::ASSETS;
 
 /// Allocations during 100 policy steps (after one warm-up step).
 fn count_policy_steps(model: &str, config: &str, action: &[f64]) -> u64 {

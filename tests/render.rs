@@ -23,7 +23,7 @@ use mjcontrol::render::{Camera, Frame, Orbit, Renderer, MAX_SIDE};
 use mjcontrol::trace::{partial_path, run_traced, Existing, Trace};
 use mjcontrol::{ElementKind, Error, MjModel, MjSim};
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+use common::ASSETS;
 
 // ---- the box scene -------------------------------------------------------
 
@@ -258,10 +258,7 @@ fn arm_weight(p: [u8; 3]) -> f64 {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mjcontrol-render-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_dir("render", name)
 }
 
 /// Records a traced replay of the mobile manipulator from `home`: `steps`

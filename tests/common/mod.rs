@@ -5,7 +5,18 @@ use mjcontrol::controllers::Controller;
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
+/// The crate's shipped models and configs.
+pub const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
 pub const ARM7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml");
+
+/// A fresh, empty directory for one test's files: `mjcontrol-<group>-<pid>-<name>`
+/// in the temporary directory.
+pub fn scratch_dir(group: &str, name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("mjcontrol-{group}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
 pub const ARM_JOINTS: [&str; 7] = [
     "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
 ];
