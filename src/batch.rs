@@ -1121,12 +1121,9 @@ impl Batch {
     pub fn reset_env(&mut self, i: usize) -> Result<(), BatchError> {
         let num_envs = self.num_envs;
         let Some(shard) = self.shards.iter_mut().find(|s| s.range().contains(&i)) else {
-            return Err(Error::Incompatible {
-                element: format!("environment {i}"),
-                reason: format!(
-                    "the batch has {num_envs} environments, 0 to {}",
-                    num_envs - 1
-                ),
+            return Err(Error::NoSuchEnvironment {
+                index: i,
+                count: num_envs,
             }
             .into());
         };

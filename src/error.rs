@@ -90,6 +90,27 @@ pub enum Error {
         time: f64,
     },
 
+    /// A user's own code (a [`Controller`](crate::controllers::Controller)
+    /// of yours, a batch hook) failed with its own error type, kept as the
+    /// source: `Err(Error::user("my planner", e))`.
+    #[error("{what} failed")]
+    User {
+        /// What failed, e.g. `my planner`.
+        what: String,
+        /// Its error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+
+    /// There is no environment `index` in a batch of `count`.
+    #[error("no environment {index}: the batch has {count} (0 to {})", .count.saturating_sub(1))]
+    NoSuchEnvironment {
+        /// The index asked for.
+        index: usize,
+        /// The batch's number of environments.
+        count: usize,
+    },
+
     /// Code the crate called back (a controller in a batch) panicked; the
     /// panic was caught, and what it was running is failed.
     #[error("{what} panicked: {message}")]
@@ -313,6 +334,17 @@ pub enum Error {
 }
 
 impl Error {
+    /// [`Error::User`]: `what` failed with `source`, your own error.
+    pub fn user(
+        what: impl Into<String>,
+        source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> Error {
+        Error::User {
+            what: what.into(),
+            source: source.into(),
+        }
+    }
+
     /// `self` as the cause of an error in part `part`.
     pub fn in_part(self, part: &str) -> Error {
         Error::InPart {

@@ -405,7 +405,7 @@ fn builder_errors_name_what_is_wrong() {
         .reset_env(2)
         .unwrap_err()
         .to_string()
-        .contains("has 2 environments"));
+        .contains("no environment 2: the batch has 2 (0 to 1)"));
 }
 
 #[test]
@@ -822,10 +822,11 @@ fn a_failing_or_panicking_hook_fails_its_environment_only() {
         .envs(3)
         .keyframe("home")
         .after_step(0, |step| match (step.after_reset, step.episode.index) {
-            (false, 0) => Err(mjcontrol::Error::Config {
-                field: "observation".to_owned(),
-                reason: "my hook refused".to_owned(),
-            }),
+            // The user's own error type, kept as the source.
+            (false, 0) => Err(mjcontrol::Error::user(
+                "my observation",
+                std::io::Error::other("my hook refused"),
+            )),
             (false, 1) => panic!("my hook panicked"),
             _ => Ok(()),
         })
@@ -837,7 +838,7 @@ fn a_failing_or_panicking_hook_fails_its_environment_only() {
     };
     let indexes: Vec<usize> = failures.iter().map(|f| f.index).collect();
     assert_eq!(indexes, [0, 1]);
-    assert!(chain(&failures[0]).contains("my hook refused"));
+    assert!(chain(&failures[0]).contains("my observation failed: my hook refused"));
     assert!(chain(&failures[1]).contains("my hook panicked"));
     assert_eq!(batch.env(2).unwrap().control().policy_steps(), 1);
 }
