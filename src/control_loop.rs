@@ -202,7 +202,7 @@ impl ControlLoopBuilder {
 
 /// Most physics substeps a policy step may take (a policy step of 1000 s at
 /// MuJoCo's default 2 ms timestep is 500,000).
-pub const MAX_SUBSTEPS: usize = 1_000_000;
+pub(crate) const MAX_SUBSTEPS: usize = 1_000_000;
 
 /// robosuite's `int(control_timestep / model_timestep)`, computed in f64 as
 /// robosuite does; a rate that is not a whole number of substeps (robosuite

@@ -336,7 +336,7 @@ impl MjSim {
     /// (`mj_step2`, then `mj_step1`) in one guarded call: what the control
     /// loop runs between two substeps. Warnings of either half are
     /// reported as [`step`](Self::step) reports them.
-    pub fn step2_step1(&mut self) -> Result<()> {
+    pub(crate) fn step2_step1(&mut self) -> Result<()> {
         self.guarded_sim_call("mj_step2/mj_step1", guard::mjcg_step2_step1)
     }
 
