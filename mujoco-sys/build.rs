@@ -1,5 +1,6 @@
 //! Generates the raw bindings from the MuJoCo headers installed on this
-//! machine and links the system `libmujoco`.
+//! machine and mjcontrol's C shim (`csrc/`), compiles the shim, and links
+//! the system `libmujoco`.
 //!
 //! Search paths: `MUJOCO_INCLUDE_DIR` (the directory that holds `mujoco/`)
 //! and `MUJOCO_LIB_DIR`, else the system directories where Debian's
@@ -59,9 +60,20 @@ fn main() {
     if !has_lib(&lib_dir) {
         fail(&format!("libmujoco.so not found in {}", lib_dir.display()));
     }
+    // The C shim first: it needs libmujoco after it on the link line.
+    for file in SHIM {
+        println!("cargo:rerun-if-changed={file}");
+    }
+    let mut shim = cc::Build::new();
+    shim.files(SHIM.iter().copied().filter(|f| f.ends_with(".c")))
+        .include(&include_dir)
+        .std("c11")
+        .warnings(true)
+        .extra_warnings(true);
+    shim.try_compile("mjcontrol_shim")
+        .unwrap_or_else(|e| fail(&format!("the C shim (csrc/) did not compile: {e}")));
     println!("cargo:rustc-link-search=native={}", lib_dir.display());
     println!("cargo:rustc-link-lib=dylib=mujoco");
-    // For dependants (the top crate's C guard includes the same headers).
     println!("cargo:include={}", include_dir.display());
     println!("cargo:rerun-if-changed={}", header.display());
 
@@ -72,6 +84,9 @@ fn main() {
         .allowlist_type("mj.*")
         .allowlist_var("mj.*")
         .allowlist_function("_mjPRIVATE__.*")
+        .allowlist_function("mjcg_.*")
+        .allowlist_type("mjcg_.*")
+        .allowlist_var("MJCG_.*")
         .default_enum_style(bindgen::EnumVariation::Consts)
         .prepend_enum_name(false)
         .derive_default(false)
@@ -85,6 +100,14 @@ fn main() {
         .write_to_file(out.join("bindings.rs"))
         .unwrap_or_else(|e| fail(&format!("could not write the bindings: {e}")));
 }
+
+/// The guarded C shim, compiled here and declared to Rust by the bindings.
+const SHIM: [&str; 4] = [
+    "csrc/mjcontrol_shim.h",
+    "csrc/guard.h",
+    "csrc/guard.c",
+    "csrc/render.c",
+];
 
 fn has_lib(dir: &Path) -> bool {
     dir.join("libmujoco.so").exists()

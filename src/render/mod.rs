@@ -28,7 +28,7 @@ mod egl;
 #[cfg(feature = "cli")]
 pub mod files;
 
-use std::ffi::{c_char, c_int, c_uchar};
+use std::ffi::c_int;
 use std::marker::PhantomData;
 use std::ptr::NonNull;
 use std::sync::Arc;
@@ -156,35 +156,10 @@ impl Frame {
     }
 }
 
-/// The C side's renderer (`mjcg_renderer` in `csrc/render.c`): MuJoCo's
-/// scene, GPU context and visual options, never looked inside from Rust.
-#[repr(C)]
-struct RawRenderer {
-    _opaque: [u8; 0],
-}
-
-extern "C" {
-    fn mjcg_renderer_new(
-        m: *const sys::mjModel,
-        width: c_int,
-        height: c_int,
-        out: *mut *mut RawRenderer,
-        got_width: *mut c_int,
-        got_height: *mut c_int,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    fn mjcg_renderer_free(r: *mut RawRenderer);
-    fn mjcg_render(
-        r: *mut RawRenderer,
-        m: *const sys::mjModel,
-        d: *mut sys::mjData,
-        camera: *mut sys::mjvCamera,
-        rgb: *mut c_uchar,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-}
+/// The C side's renderer (`mjcg_renderer` in `mujoco-sys/csrc/render.c`):
+/// MuJoCo's scene, GPU context and visual options, never looked inside
+/// from Rust; its functions are declared by the generated bindings.
+type RawRenderer = sys::mjcg_renderer;
 
 /// Renders one model's sims offscreen (robosuite: `sim.render` with an
 /// offscreen `MjRenderContextOffscreen`).
@@ -232,7 +207,7 @@ impl Renderer {
         // needs; the out-pointers are valid locals. On failure the C side
         // frees what it made and leaves `raw` null.
         guard::run("mjr_makeContext", |err, len| unsafe {
-            mjcg_renderer_new(
+            sys::mjcg_renderer_new(
                 model.as_ptr(),
                 width as c_int,
                 height as c_int,
@@ -306,7 +281,7 @@ impl Renderer {
         // so no other thread is in it). `rgb` holds 3 * width * height
         // bytes, the offscreen buffer's size that mjr_readPixels fills.
         guard::run("mjv_updateScene/mjr_render", |err, len| unsafe {
-            mjcg_render(r, m, d, &mut camera, rgb, err, len)
+            sys::mjcg_render(r, m, d, &mut camera, rgb, err, len)
         })?;
         if let Some((_, text)) = guard::take_printed_warnings() {
             self.warning = Some(text);
@@ -404,7 +379,7 @@ impl Drop for Renderer {
         let _ = self.gl.make_current();
         // SAFETY: `raw` came from mjcg_renderer_new and is freed exactly
         // once, here, with its context current (or destroyed right after).
-        unsafe { mjcg_renderer_free(self.raw.as_ptr()) }
+        unsafe { sys::mjcg_renderer_free(self.raw.as_ptr()) }
     }
 }
 

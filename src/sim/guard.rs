@@ -1,104 +1,30 @@
-//! The Rust side of the C guard (`csrc/guard.c`): declarations of its
-//! functions and the helper that turns a failed guarded call into an error.
+//! The Rust side of the C guard (`mujoco-sys/csrc/guard.c`, declared by
+//! the generated bindings): the helper that turns a failed guarded call
+//! into an error.
 
 use std::ffi::{c_char, c_int, CStr};
 use std::mem::MaybeUninit;
 
-use mujoco_sys::{mjData, mjModel, mjVFS, mjtNum};
+use mujoco_sys as sys;
 
 use crate::error::{Error, Result};
 
 /// Size of the buffers the guard writes MuJoCo's messages into.
-pub(crate) const MSG_LEN: usize = 1024;
+pub(crate) const MSG_LEN: usize = sys::MJCG_MSG_LEN as usize;
 
-extern "C" {
-    pub(crate) fn mjcg_step(
-        m: *const mjModel,
-        d: *mut mjData,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_step1(
-        m: *const mjModel,
-        d: *mut mjData,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_step2(
-        m: *const mjModel,
-        d: *mut mjData,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_step2_step1(
-        m: *const mjModel,
-        d: *mut mjData,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_forward(
-        m: *const mjModel,
-        d: *mut mjData,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_kinematics(
-        m: *const mjModel,
-        d: *mut mjData,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_reset_data(
-        m: *const mjModel,
-        d: *mut mjData,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_reset_data_keyframe(
-        m: *const mjModel,
-        d: *mut mjData,
-        key: c_int,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_make_data(
-        m: *const mjModel,
-        out: *mut *mut mjData,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_load_xml(
-        filename: *const c_char,
-        vfs: *const mjVFS,
-        error: *mut c_char,
-        error_sz: c_int,
-        out: *mut *mut mjModel,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_full_m(
-        m: *const mjModel,
-        dst: *mut mjtNum,
-        src: *const mjtNum,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_open_loop(
-        m: *const mjModel,
-        d: *mut mjData,
-        ctrl: *const mjtNum,
-        steps: c_int,
-        err: *mut c_char,
-        len: c_int,
-    ) -> c_int;
-    pub(crate) fn mjcg_take_warnings(last: *mut c_char, len: c_int) -> c_int;
-}
+// The shim's functions, declared by the bindings generated from
+// `csrc/mjcontrol_shim.h` (mujoco-sys), so that Rust and C cannot disagree.
+pub(crate) use sys::{
+    mjcg_forward, mjcg_full_m, mjcg_kinematics, mjcg_load_xml, mjcg_make_data, mjcg_open_loop,
+    mjcg_reset_data, mjcg_reset_data_keyframe, mjcg_step, mjcg_step1, mjcg_step2, mjcg_step2_step1,
+    mjcg_take_warnings,
+};
 
 /// What a guarded call returns (`MJCG_OK`, `MJCG_ERROR`, `MJCG_WARNINGS`
-/// in `csrc/guard.c`).
-const MJCG_OK: c_int = 0;
-const MJCG_ERROR: c_int = 1;
-const MJCG_WARNINGS: c_int = 2;
+/// of the shim's header).
+const MJCG_OK: c_int = sys::MJCG_OK as c_int;
+const MJCG_ERROR: c_int = sys::MJCG_ERROR as c_int;
+const MJCG_WARNINGS: c_int = sys::MJCG_WARNINGS as c_int;
 
 /// How a guarded call that did not fail went.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -27,15 +27,6 @@
 
 #include "guard.h"
 
-/* Exported by libmujoco 2.2.2, not declared in its public headers. */
-typedef void (*mjcg_handler)(const char*);
-void _mjPRIVATE__set_tls_error_fn(mjcg_handler h);
-mjcg_handler _mjPRIVATE__get_tls_error_fn(void);
-void _mjPRIVATE__set_tls_warning_fn(mjcg_handler h);
-mjcg_handler _mjPRIVATE__get_tls_warning_fn(void);
-
-#define MJCG_MSG_LEN 1024
-
 static _Thread_local jmp_buf* guard_jmp = NULL;
 static _Thread_local char guard_error[MJCG_MSG_LEN];
 /* Warnings MuJoCo prints (mju_warning) during a guarded call. Physics

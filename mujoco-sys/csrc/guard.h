@@ -5,8 +5,7 @@
 #ifndef MJCONTROL_GUARD_H
 #define MJCONTROL_GUARD_H
 
-/* What a guarded call returns (Outcome and the constants in guard.rs). */
-enum { MJCG_OK = 0, MJCG_ERROR = 1, MJCG_WARNINGS = 2 };
+#include "mjcontrol_shim.h"
 
 /* Runs fn(ctx) with the guard's handlers; returns MJCG_OK, or MJCG_ERROR
  * with MuJoCo's message in err (NUL-terminated, truncated to err_len). The

@@ -14,11 +14,11 @@
 
 #include "guard.h"
 
-typedef struct {
+struct mjcg_renderer {
   mjvScene scene;
   mjrContext context;
   mjvOption option;
-} mjcg_renderer;
+};
 
 /* Room for this many geoms in the scene: MuJoCo's own samples use 2000;
  * mjv_updateScene warns (it does not fail) when a model needs more. */
