@@ -44,10 +44,9 @@
 //!   substep handed to a consumer as a [`SubstepRecord`](replay::SubstepRecord).
 //! - [`trace`]: the actions CSV reader, the trace writer and reader, and
 //!   traced runs.
-//! - `plot` (feature `cli`, on by default): SVG plots of a trace.
+//! - [`plot`]: SVG plots of a trace.
 //! - [`render`]: headless offscreen frames of a sim with MuJoCo's own
-//!   renderer (EGL, no display needed), and (feature `cli`) PNG and GIF
-//!   files of a trace.
+//!   renderer (EGL, no display needed), and PNG and GIF files of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.
 //! - [`episodes`]: one episode from a start state into a trace, and a
@@ -74,7 +73,6 @@ pub mod controllers;
 pub mod episodes;
 pub mod error;
 mod files;
-#[cfg(feature = "cli")]
 pub mod plot;
 #[allow(unsafe_code)]
 pub mod render;

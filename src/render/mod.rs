@@ -25,7 +25,6 @@
 //! renders.
 
 mod egl;
-#[cfg(feature = "cli")]
 pub mod files;
 
 use std::ffi::c_int;
