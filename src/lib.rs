@@ -53,6 +53,8 @@
 //! - [`episodes`]: one episode from a start state into a trace, and a
 //!   pool of threads running many, each keeping its sim between them
 //!   (what `mjcontrol rollout` runs), with a manifest of what each left.
+//! - [`adapt`]: MJCF of newer MuJoCo (robosuite 1.5's robots) rewritten
+//!   for 2.2.2, each change said to be exact or approximate.
 //! - [`batch`]: a [`Batch`](batch::Batch) of controlled sims sharing one
 //!   model, stepped in parallel, deterministically, without allocating.
 //!
@@ -65,6 +67,7 @@
 //! `docs/behaviour.md` in the repository.
 #![warn(missing_docs)]
 
+pub mod adapt;
 pub mod batch;
 pub mod config;
 pub mod control_loop;

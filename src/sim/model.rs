@@ -319,14 +319,14 @@ impl MjModel {
         }
         let text = guard::buffer_text(&error);
         match NonNull::new(out) {
-            None => Err(Error::Load {
+            None if text.is_empty() => Err(Error::Load {
                 origin,
-                message: if text.is_empty() {
-                    "MuJoCo returned no model".to_owned()
-                } else {
-                    text
-                },
+                message: "MuJoCo returned no model".to_owned(),
             }),
+            None => Err(with_adapt_hint(Error::Load {
+                origin,
+                message: text,
+            })),
             Some(ptr) => Ok(MjModel {
                 ptr,
                 id: next_model_id(),
@@ -715,6 +715,24 @@ impl MjModel {
             out.qvel.extend(dof..dof + ty.nv());
         }
         Ok(out)
+    }
+}
+
+/// A load error for an attribute `mjcontrol adapt` rewrites, wrapped in
+/// [`Error::NewerMjcf`] saying so (MuJoCo's error its source).
+fn with_adapt_hint(error: Error) -> Error {
+    let Error::Load { origin, message } = &error else {
+        return error;
+    };
+    match crate::adapt::newer_construct(message) {
+        None => error,
+        Some(found) => Error::NewerMjcf {
+            origin: origin.clone(),
+            element: found.element,
+            attribute: found.attribute,
+            since: found.since,
+            source: Box::new(error),
+        },
     }
 }
 
