@@ -99,6 +99,30 @@ impl fmt::Display for Change {
     }
 }
 
+/// What cannot be adapted, and where ([`Error::Adapt`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Unadaptable {
+    /// The file the element is in (the input or a file it includes), or
+    /// `<string>`.
+    pub file: String,
+    /// The element's 1-based line.
+    pub line: usize,
+    /// The element, e.g. `joint "knee"` (`XML` for a syntax error).
+    pub element: String,
+    /// Why it cannot be adapted.
+    pub reason: String,
+}
+
+impl fmt::Display for Unadaptable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: line {}: {}: {}",
+            self.file, self.line, self.element, self.reason
+        )
+    }
+}
+
 /// An adapted model: the 2.2.2 MJCF text and what was changed.
 #[derive(Debug, Clone)]
 pub struct Adapted {
@@ -107,6 +131,8 @@ pub struct Adapted {
     /// One entry per change, in document order; empty when the model
     /// needed none.
     pub changes: Vec<Change>,
+    /// The files `<include>`d (and inlined), in the order read.
+    pub included: Vec<PathBuf>,
 }
 
 impl Adapted {
@@ -188,7 +214,12 @@ fn adapt(xml: &str, origin: &str, dir: &Path) -> Result<Adapted> {
     let insert = cx.autolimits_on(&top, &mut edits, &mut changes)?;
     changes.sort_by_key(|c| (c.file != origin, c.file.clone(), c.line));
     let xml = doc.write(&top, &edits, insert)?;
-    Ok(Adapted { xml, changes })
+    let included = doc.files[1..].iter().map(PathBuf::from).collect();
+    Ok(Adapted {
+        xml,
+        changes,
+        included,
+    })
 }
 
 /// A parsed element; its text and comments stay as read.
@@ -243,12 +274,12 @@ struct Doc {
 
 impl Doc {
     fn error(&self, file: usize, line: usize, element: String, reason: String) -> Error {
-        Error::Adapt {
+        Error::Adapt(Box::new(Unadaptable {
             file: self.files[file].clone(),
             line,
             element,
             reason,
-        }
+        }))
     }
 
     /// Parses `text` (file number `file`) into nodes, `<include>`s
@@ -1149,33 +1180,40 @@ pub struct NewerConstruct {
     pub since: &'static str,
 }
 
-/// The attributes the adapter knows: (element, attribute, MuJoCo version).
-const KNOWN: &[(&str, &str, &str)] = &[
-    ("mesh", "inertia", "3.x"),
-    ("joint", "actuatorfrcrange", "3.0"),
-    ("joint", "actuatorfrclimited", "3.0"),
-    ("joint", "actuatorgravcomp", "3.0"),
-    ("position", "kv", "3.1"),
-    ("position", "dampratio", "3.1"),
-    ("position", "timeconst", "3.x"),
-    ("position", "inheritrange", "3.x"),
+/// The attributes the adapter knows, and the MuJoCo version of each.
+const KNOWN: &[NewerConstruct] = &[
+    known("mesh", "inertia", "3.x"),
+    known("joint", "actuatorfrcrange", "3.0"),
+    known("joint", "actuatorfrclimited", "3.0"),
+    known("joint", "actuatorgravcomp", "3.0"),
+    known("position", "kv", "3.1"),
+    known("position", "dampratio", "3.1"),
+    known("position", "timeconst", "3.x"),
+    known("position", "inheritrange", "3.x"),
 ];
+
+const fn known(
+    element: &'static str,
+    attribute: &'static str,
+    since: &'static str,
+) -> NewerConstruct {
+    NewerConstruct {
+        element,
+        attribute,
+        since,
+    }
+}
 
 /// The construct MuJoCo 2.2.2's load error `message` refuses, if the
 /// adapter knows it: its schema check says
 /// `unrecognized attribute: 'inertia'` and, on its next line, `Element
 /// 'mesh', line 39`.
-pub fn newer_construct(message: &str) -> Option<NewerConstruct> {
+pub fn newer_construct(message: &str) -> Option<&'static NewerConstruct> {
     let attribute = quoted_after(message, "unrecognized attribute: ")?;
     let element = quoted_after(message, "Element ");
     KNOWN
         .iter()
-        .find(|(e, a, _)| *a == attribute && element.is_none_or(|el| el == *e))
-        .map(|&(element, attribute, since)| NewerConstruct {
-            element,
-            attribute,
-            since,
-        })
+        .find(|k| k.attribute == attribute && element.is_none_or(|el| el == k.element))
 }
 
 /// The text between the quotes after `marker`: `'x'` -> `x`.
@@ -1363,14 +1401,9 @@ mod tests {
         );
         let err = adapt_str(&original).unwrap_err();
         match &err {
-            Error::Adapt {
-                line,
-                element,
-                reason,
-                ..
-            } => {
-                assert_eq!((*line, element.as_str()), (5, "joint \"j\""));
-                assert!(reason.contains("motor \"a\", motor \"b\""), "{reason}");
+            Error::Adapt(what) => {
+                assert_eq!((what.line, what.element.as_str()), (5, "joint \"j\""));
+                assert!(what.reason.contains("motor \"a\", motor \"b\""), "{what}");
             }
             other => panic!("{other:?}"),
         }
@@ -1449,7 +1482,7 @@ mod tests {
         )
         .unwrap();
         match adapt_file(&dir.join("bad.xml")).unwrap_err() {
-            Error::Adapt { line, .. } => assert_eq!(line, 3),
+            Error::Adapt(what) => assert_eq!(what.line, 3),
             other => panic!("{other:?}"),
         }
         std::fs::remove_dir_all(&dir).unwrap();

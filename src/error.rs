@@ -41,36 +41,24 @@ pub enum Error {
     /// `mjcontrol adapt` ([`crate::adapt`]) rewrites; MuJoCo's own error is
     /// the [`source`](std::error::Error::source).
     #[error(
-        "{origin} uses <{element} {attribute}>, which MuJoCo {since} introduced and MuJoCo \
-         2.2.2 does not read; `mjcontrol adapt IN.xml OUT.xml` rewrites it for 2.2.2"
+        "{origin} uses <{} {}>, which MuJoCo {} introduced and MuJoCo 2.2.2 does not read; \
+         `mjcontrol adapt IN.xml OUT.xml` rewrites it for 2.2.2",
+        .construct.element, .construct.attribute, .construct.since
     )]
     NewerMjcf {
         /// The model file, or `<string>`.
         origin: String,
-        /// The element, e.g. `mesh`.
-        element: &'static str,
-        /// The attribute, e.g. `inertia`.
-        attribute: &'static str,
-        /// The MuJoCo version that introduced it, e.g. `3.1`.
-        since: &'static str,
+        /// The element and attribute, and the version that introduced them.
+        construct: &'static crate::adapt::NewerConstruct,
         /// MuJoCo's load error ([`Error::Load`]).
         #[source]
         source: Box<Error>,
     },
 
-    /// A model cannot be adapted for MuJoCo 2.2.2 ([`crate::adapt`]).
-    #[error("{file}: line {line}: {element}: {reason}")]
-    Adapt {
-        /// The file the element is in (the input or a file it includes),
-        /// or `<string>`.
-        file: String,
-        /// The element's 1-based line.
-        line: usize,
-        /// The element, e.g. `joint "knee"`.
-        element: String,
-        /// Why it cannot be adapted.
-        reason: String,
-    },
+    /// A model cannot be adapted for MuJoCo 2.2.2 ([`crate::adapt`]): the
+    /// file, line, element and reason.
+    #[error("{0}")]
+    Adapt(Box<crate::adapt::Unadaptable>),
 
     /// MuJoCo raised an error (`mju_error`) inside a call; without the guard
     /// it would have exited the process.

@@ -416,6 +416,101 @@ fn inspect_lists_the_names_a_config_needs() {
     assert!(text.contains("\nsensors\n  (none)\n"), "{text}");
 }
 
+/// A model in MuJoCo 3's MJCF: a visual mesh with `inertia="shell"` in a
+/// body with an explicit inertial, a joint clamp `actuatorfrcrange` with
+/// its one motor, a position servo with `kv`.
+fn newer_mjcf(second_motor: &str) -> String {
+    format!(
+        r#"<mujoco>
+  <asset>
+    <mesh name="head" inertia="shell" vertex="0 0 0  0.1 0 0  0 0.1 0  0 0 0.1"/>
+  </asset>
+  <worldbody>
+    <body name="link" pos="0 0 1">
+      <joint name="shoulder" axis="0 1 0" actuatorfrcrange="-2 2"/>
+      <geom type="capsule" size="0.05" fromto="0 0 0 0.3 0 0" mass="1"/>
+      <body name="head" pos="0.3 0 0">
+        <joint name="tilt" axis="1 0 0" range="-1 1"/>
+        <inertial pos="0 0 0" mass="0.5" diaginertia="0.01 0.01 0.01"/>
+        <geom type="mesh" mesh="head" contype="0" conaffinity="0"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="shoulder_motor" joint="shoulder" ctrlrange="-5 5"/>{second_motor}
+    <position name="tilt_servo" joint="tilt" kp="20" kv="2" ctrlrange="-1 1"/>
+  </actuator>
+</mujoco>
+"#
+    )
+}
+
+#[test]
+fn adapt_rewrites_newer_mjcf_and_the_raw_file_gets_a_hint() {
+    let dir = scratch("adapt");
+    let raw = dir.join("robot.xml");
+    std::fs::write(&raw, newer_mjcf("")).unwrap();
+    // MuJoCo's own message, then what to do.
+    let out = mjcontrol(&["inspect", "--model", s(&raw)]);
+    assert_one_error(
+        &out,
+        &[
+            "<mesh inertia>, which MuJoCo 3.x introduced",
+            "mjcontrol adapt",
+            "unrecognized attribute: 'inertia'",
+            "line 3",
+        ],
+    );
+    let adapted = dir.join("robot_222.xml");
+    let out = mjcontrol(&["adapt", s(&raw), s(&adapted)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for line in [
+        "robot.xml:3: mesh \"head\": removed inertia=\"shell\" (exact: ",
+        "robot.xml:7: joint \"shoulder\": removed actuatorfrcrange=\"-2 2\"; motor \"shoulder_motor\" gets forcerange=\"-2 2\"",
+        "robot.xml:18: position \"tilt_servo\": <position kp=\"20\" kv=\"2\"> became <general",
+        "changes, all exact)",
+        "MuJoCo 2.2.2 loads it: nq 2, nv 2, nu 2",
+    ] {
+        assert!(text.contains(line), "{line} missing from:\n{text}");
+    }
+    // The clamp and the servo, by MuJoCo's definitions.
+    let mut sim = MjSim::from_xml_path(&adapted).unwrap();
+    sim.qpos_mut()[1] = 0.5;
+    sim.qvel_mut()[1] = 0.25;
+    sim.set_ctrl(&[5.0, -0.5]).unwrap();
+    sim.forward().unwrap();
+    assert_eq!(
+        sim.actuator_force(),
+        &[2.0, 20.0 * (-0.5 - 0.5) - 2.0 * 0.25]
+    );
+    // An existing output only with --force.
+    let again = mjcontrol(&["adapt", s(&raw), s(&adapted)]);
+    assert_one_error(&again, &["exists; pass --force"]);
+    let forced = mjcontrol(&["adapt", s(&raw), s(&adapted), "--force"]);
+    assert!(forced.status.success(), "{}", stderr(&forced));
+    let onto_input = mjcontrol(&["adapt", s(&raw), s(&raw), "--force"]);
+    assert_one_error(&onto_input, &["is the input"]);
+    // What cannot be adapted: element, line, reason; nothing written.
+    let two = dir.join("two.xml");
+    std::fs::write(
+        &two,
+        newer_mjcf("\n    <motor name=\"helper\" joint=\"shoulder\"/>"),
+    )
+    .unwrap();
+    let refused = dir.join("two_222.xml");
+    let out = mjcontrol(&["adapt", s(&two), s(&refused)]);
+    assert_one_error(
+        &out,
+        &[
+            "two.xml: line 7: joint \"shoulder\"",
+            "motor \"shoulder_motor\", motor \"helper\"",
+        ],
+    );
+    assert!(!refused.exists());
+    assert!(!mjcontrol::trace::partial_path(&refused).exists());
+}
+
 #[test]
 fn demo_then_plot() {
     let dir = scratch("demo");
@@ -582,7 +677,9 @@ fn a_failed_write_to_stdout_is_an_error_not_a_panic() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["demo", "replay", "rollout", "render", "inspect", "plot"] {
+    for sub in [
+        "demo", "replay", "rollout", "render", "inspect", "plot", "adapt",
+    ] {
         let out = mjcontrol(&[sub, "--help"]);
         assert!(out.status.success(), "{sub}");
         assert!(

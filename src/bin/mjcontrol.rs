@@ -221,6 +221,24 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+    /// Rewrite an MJCF model of newer MuJoCo (3.x: robosuite 1.5's robots)
+    /// for MuJoCo 2.2.2, where 2.2.2 has an equivalent, and check that 2.2.2
+    /// loads it. Prints a line per change: what it did, exact or
+    /// approximate, and why. Included files are inlined into OUT.
+    Adapt {
+        /// The MJCF model to adapt.
+        #[arg(value_name = "IN.xml")]
+        input: PathBuf,
+        /// The adapted model (written as OUT.partial and renamed). Write it
+        /// beside IN: relative mesh and texture paths resolve against its
+        /// directory.
+        #[arg(value_name = "OUT.xml")]
+        output: PathBuf,
+        /// Replace an existing output file (never a directory, link or
+        /// special file).
+        #[arg(long)]
+        force: bool,
+    },
     /// Plot a trace as SVG: measured and commanded joint velocities, the
     /// controls, the base's path. Draws only what the trace holds.
     Plot {
@@ -321,6 +339,11 @@ fn main() {
             render(&mut out, &model, &trace, &file, &options)
         }
         Command::Inspect { model, config } => inspect(&mut out, &model, config.as_deref()),
+        Command::Adapt {
+            input,
+            output,
+            force,
+        } => adapt(&mut out, &input, &output, force),
         Command::Plot {
             trace,
             out: svg,
@@ -1038,6 +1061,74 @@ fn check_out_dir(dir: &Path) -> Result<()> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         Err(e) => bail!("cannot use the output directory {}: {e}", dir.display()),
     }
+}
+
+/// `mjcontrol adapt`: the library's adapter, its changes, then MuJoCo's
+/// verdict on the written file (an error when 2.2.2 still refuses it).
+fn adapt(out: &mut impl Write, input: &Path, output: &Path, force: bool) -> Result<()> {
+    let existing = existing(force);
+    check_cli_output(output, existing, [input])?;
+    let adapted = mjcontrol::adapt::adapt_file(input)?;
+    check_cli_output(
+        output,
+        existing,
+        adapted.included.iter().map(PathBuf::as_path),
+    )?;
+    adapted.write(output, existing)?;
+    for change in &adapted.changes {
+        say!(out, "{change}");
+    }
+    let approximate = adapted.changes.iter().filter(|c| !c.exact).count();
+    say!(
+        out,
+        "wrote {} ({} changes, {})",
+        output.display(),
+        adapted.changes.len(),
+        if approximate == 0 {
+            "all exact".to_owned()
+        } else {
+            format!("{approximate} approximate")
+        }
+    );
+    let dir = |p: &Path| {
+        std::fs::canonicalize(
+            p.parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new(".")),
+        )
+    };
+    if dir(input).ok() != dir(output).ok() {
+        say!(
+            out,
+            "note: {} is not in {}'s directory: its relative mesh and texture paths now resolve against its own",
+            output.display(),
+            input.display()
+        );
+    }
+    let model = MjModel::from_xml_path(output)
+        .map_err(anyhow::Error::from)
+        .with_context(|| {
+            format!(
+                "MuJoCo {} refuses the adapted model {} (kept: not something adapt rewrites)",
+                version_text(),
+                output.display()
+            )
+        })?;
+    say!(
+        out,
+        "MuJoCo {} loads it: nq {}, nv {}, nu {}",
+        version_text(),
+        model.nq(),
+        model.nv(),
+        model.nu()
+    );
+    Ok(())
+}
+
+/// `mj_version()` as `2.2.2`.
+fn version_text() -> String {
+    let v = mujoco_version();
+    format!("{}.{}.{}", v / 100, v / 10 % 10, v % 10)
 }
 
 fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<()> {

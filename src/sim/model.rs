@@ -726,11 +726,9 @@ fn with_adapt_hint(error: Error) -> Error {
     };
     match crate::adapt::newer_construct(message) {
         None => error,
-        Some(found) => Error::NewerMjcf {
+        Some(construct) => Error::NewerMjcf {
             origin: origin.clone(),
-            element: found.element,
-            attribute: found.attribute,
-            since: found.since,
+            construct,
             source: Box::new(error),
         },
     }
