@@ -133,6 +133,10 @@ pub struct Adapted {
     pub changes: Vec<Change>,
     /// The files `<include>`d (and inlined), in the order read.
     pub included: Vec<PathBuf>,
+    /// Whether the model names a file (a mesh, texture, height field,
+    /// skin) by a relative path, which MuJoCo resolves against the
+    /// directory of the file it loads.
+    pub relative_paths: bool,
 }
 
 impl Adapted {
@@ -215,10 +219,15 @@ fn adapt(xml: &str, origin: &str, dir: &Path) -> Result<Adapted> {
     changes.sort_by_key(|c| (c.file != origin, c.file.clone(), c.line));
     let xml = doc.write(&top, &edits, insert)?;
     let included = doc.files[1..].iter().map(PathBuf::from).collect();
+    let relative_paths = order.iter().any(|&i| {
+        let e = &doc.elems[i];
+        e.name != "include" && e.attr("file").is_some_and(|f| Path::new(f).is_relative())
+    });
     Ok(Adapted {
         xml,
         changes,
         included,
+        relative_paths,
     })
 }
 
@@ -706,7 +715,7 @@ impl Context<'_> {
                 "the model's root element must be <mujoco>".into(),
             ));
         };
-        if self.compiler("autolimits").is_some() {
+        if self.compiler("autolimits").is_some() || !self.infers_limits() {
             return Ok(None);
         }
         let action = "set autolimits=\"true\"".to_owned();
@@ -730,6 +739,26 @@ impl Context<'_> {
                 Ok(Some(root))
             }
         }
+    }
+
+    /// Whether some joint, tendon or actuator gives a range without saying
+    /// whether it is limited (2.2.2 refuses that without `autolimits`).
+    fn infers_limits(&self) -> bool {
+        const PAIRS: [(&[&str], &str, &str); 5] = [
+            (&["joint"], "range", "limited"),
+            (&["spatial", "fixed"], "range", "limited"),
+            (ACTUATORS, "ctrlrange", "ctrllimited"),
+            (ACTUATORS, "forcerange", "forcelimited"),
+            (ACTUATORS, "actrange", "actlimited"),
+        ];
+        PAIRS.iter().any(|(kinds, range, limited)| {
+            self.instances(kinds).any(|i| {
+                self.effective(i, kinds, range).is_some()
+                    && self
+                        .effective(i, kinds, limited)
+                        .is_none_or(|v| v == "auto")
+            })
+        })
     }
 
     /// Mesh `inertia`: dropped; exact when no geom using the mesh has mass.
@@ -1471,9 +1500,9 @@ mod tests {
         );
         std::fs::write(dir.join("main.xml"), &main).unwrap();
         let adapted = adapt_file(&dir.join("main.xml")).unwrap();
-        assert_eq!(adapted.changes.len(), 3, "{:?}", adapted.changes);
-        assert!(adapted.changes[2].file.ends_with("assets.xml"));
-        assert_eq!(adapted.changes[2].line, 3);
+        assert_eq!(adapted.changes.len(), 2, "{:?}", adapted.changes);
+        assert!(adapted.changes[1].file.ends_with("assets.xml"));
+        assert_eq!(adapted.changes[1].line, 3);
         assert!(!adapted.xml.contains("<include"));
         same_physics(&adapted.xml, &arm("", INERTIAL));
         std::fs::write(
@@ -1486,6 +1515,26 @@ mod tests {
             other => panic!("{other:?}"),
         }
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_model_that_needs_nothing_comes_back_byte_for_byte() {
+        let model = arm("", INERTIAL).replace(
+            "<mujoco>",
+            "<?xml version=\"1.0\"?>\n<mujoco model=\"a &amp; b\">",
+        );
+        let adapted = adapt_str(&model).unwrap();
+        assert!(adapted.changes.is_empty(), "{:?}", adapted.changes);
+        assert_eq!(adapted.xml, model);
+        // A range without its limited flag: 2.2.2 needs autolimits, which
+        // MuJoCo 3 assumes.
+        let ranged = frc_model("", r#"<motor joint="j" ctrlrange="-1 1"/>"#);
+        assert!(MjSim::from_xml_str(&ranged).is_err());
+        let adapted = adapt_str(&ranged).unwrap();
+        assert_eq!(adapted.changes.len(), 1);
+        assert!(adapted.changes[0].exact && adapted.changes[0].action.contains("autolimits"));
+        let sim = MjSim::from_xml_str(&adapted.xml).unwrap();
+        assert_eq!(sim.actuator_ctrlrange(0).unwrap(), Some((-1.0, 1.0)));
     }
 
     #[test]

@@ -1097,7 +1097,7 @@ fn adapt(out: &mut impl Write, input: &Path, output: &Path, force: bool) -> Resu
                 .unwrap_or(Path::new(".")),
         )
     };
-    if dir(input).ok() != dir(output).ok() {
+    if adapted.relative_paths && dir(input).ok() != dir(output).ok() {
         say!(
             out,
             "note: {} is not in {}'s directory: its relative mesh and texture paths now resolve against its own",
