@@ -805,15 +805,35 @@ impl Context<'_> {
                     "\"legacy\" is how MuJoCo 2.2.2 computes a mesh's inertia".into(),
                 )
             } else {
-                match judged.iter().find_map(|&o| self.massive_geom(o)) {
-                    None => self.change(
-                        m,
-                        action,
-                        true,
-                        "no geom using it gives its body mass or inertia (each is massless, \
-                         outside inertiagrouprange, or in a body with an explicit <inertial>)"
-                            .into(),
-                    ),
+                let mut massless = Vec::new();
+                let mut massive = None;
+                for &o in &judged {
+                    match self.mesh_geoms(o) {
+                        Ok(found) => massless.extend(found),
+                        Err(found) => {
+                            massive = Some(found);
+                            break;
+                        }
+                    }
+                }
+                match massive {
+                    None => {
+                        let why = if massless.is_empty() {
+                            "no geom uses it".to_owned()
+                        } else {
+                            let more = massless.len().saturating_sub(3);
+                            massless.truncate(3);
+                            let mut why = format!(
+                                "no geom using it gives its body mass: {}",
+                                massless.join(", ")
+                            );
+                            if more > 0 {
+                                why.push_str(&format!(" and {more} more"));
+                            }
+                            why
+                        };
+                        self.change(m, action, true, why)
+                    }
                     Some((g, why)) => self.change(
                         m,
                         action,
@@ -831,15 +851,18 @@ impl Context<'_> {
         Ok(())
     }
 
-    /// A geom using mesh `m` whose mass or size depends on the mesh's
-    /// inertia, and how.
-    fn massive_geom(&self, m: usize) -> Option<(usize, &'static str)> {
+    /// The geoms using mesh `m`, each with why its body's mass does not
+    /// depend on the mesh; or the first whose mass or size does, and how.
+    fn mesh_geoms(&self, m: usize) -> std::result::Result<Vec<String>, (usize, &'static str)> {
+        let mut massless = Vec::new();
         let mesh = self.elem(m);
         let stem = mesh.attr("file").map(|f| {
             let name = Path::new(f).file_stem().unwrap_or_default();
             name.to_string_lossy().into_owned()
         });
-        let name = mesh.attr("name").map(str::to_owned).or(stem)?;
+        let Some(name) = mesh.attr("name").map(str::to_owned).or(stem) else {
+            return Ok(massless);
+        };
         let from_geom = self.compiler("inertiafromgeom").unwrap_or("auto");
         let groups = self
             .compiler("inertiagrouprange")
@@ -856,9 +879,11 @@ impl Context<'_> {
                 continue;
             }
             if self.effective(g, &["geom"], "type").unwrap_or("sphere") != "mesh" {
-                return Some((g, "is fitted to the mesh's inertia box"));
+                return Err((g, "is fitted to the mesh's inertia box"));
             }
+            let mut skip = |why: &str| massless.push(format!("{} ({why})", self.label(g)));
             if from_geom == "false" {
+                skip("inertiafromgeom=\"false\"");
                 continue;
             }
             let number = |attr| {
@@ -869,31 +894,37 @@ impl Context<'_> {
                 .effective(g, &["geom"], "group")
                 .and_then(|v| v.trim().parse::<i64>().ok())
                 .unwrap_or(0);
-            let massless = match number("mass") {
+            let is_massless = match number("mass") {
                 Some(mass) => mass == 0.0,
                 None => number("density") == Some(0.0),
             };
-            if massless || group < groups.0 || group > groups.1 {
+            if is_massless {
+                skip("mass 0");
+                continue;
+            }
+            if group < groups.0 || group > groups.1 {
+                skip("its group is outside inertiagrouprange");
                 continue;
             }
             let body = self.ancestors(g).find(|&a| {
                 let n = self.elem(a).name.as_str();
                 n == "body" || n == "worldbody"
             });
-            let Some(body) = body else { continue };
-            if self.elem(body).name == "worldbody" {
+            let Some(body) = body.filter(|&b| self.elem(b).name == "body") else {
+                skip("in the world body");
                 continue;
-            }
+            };
             let has_inertial = self
                 .elem(body)
                 .children
                 .iter()
                 .any(|n| matches!(n, Node::Elem(c) if self.elem(*c).name == "inertial"));
             if from_geom == "true" || !has_inertial {
-                return Some((g, "gives its body mass and inertia from the mesh"));
+                return Err((g, "gives its body mass and inertia from the mesh"));
             }
+            skip("its body has an explicit <inertial>");
         }
-        None
+        Ok(massless)
     }
 
     /// Joint `actuatorfrcrange`: the only actuator's `forcerange`.
@@ -908,11 +939,10 @@ impl Context<'_> {
             .iter()
             .copied()
             .filter(|&i| {
+                // Not a fixed tendon's or an equality's <joint>.
                 self.elem(i).name == "joint"
                     && self.elem(i).parent.is_some_and(|p| {
-                        self.elem(p).name != "tendon"
-                            && self.elem(p).name != "fixed"
-                            && self.elem(p).name != "equality"
+                        ["body", "default", "frame"].contains(&self.elem(p).name.as_str())
                     })
             })
             .collect();
