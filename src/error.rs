@@ -37,6 +37,29 @@ pub enum Error {
         message: String,
     },
 
+    /// MuJoCo 2.2.2 refused a model for an attribute of newer MuJoCo that
+    /// `mjcontrol adapt` ([`crate::adapt`]) rewrites; MuJoCo's own error is
+    /// the [`source`](std::error::Error::source).
+    #[error(
+        "{origin} uses <{} {}>, which MuJoCo {} introduced and MuJoCo 2.2.2 does not read; \
+         `mjcontrol adapt IN.xml OUT.xml` rewrites it for 2.2.2",
+        .construct.element, .construct.attribute, .construct.since
+    )]
+    NewerMjcf {
+        /// The model file, or `<string>`.
+        origin: String,
+        /// The element and attribute, and the version that introduced them.
+        construct: &'static crate::adapt::NewerConstruct,
+        /// MuJoCo's load error ([`Error::Load`]).
+        #[source]
+        source: Box<Error>,
+    },
+
+    /// A model cannot be adapted for MuJoCo 2.2.2 ([`crate::adapt`]): the
+    /// file, line, element and reason.
+    #[error("{0}")]
+    Adapt(Box<crate::adapt::Unadaptable>),
+
     /// MuJoCo raised an error (`mju_error`) inside a call; without the guard
     /// it would have exited the process.
     #[error("MuJoCo error in {call}: {message}")]

@@ -52,6 +52,8 @@
 //! - [`episodes`]: one episode from a start state into a trace, and a
 //!   pool of threads running many, each keeping its sim between them
 //!   (what `mjcontrol rollout` runs), with a manifest of what each left.
+//! - [`adapt`]: MJCF of newer MuJoCo (robosuite 1.5's robots) rewritten
+//!   for 2.2.2, each change said to be exact or approximate.
 //! - [`batch`]: a [`Batch`](batch::Batch) of controlled sims sharing one
 //!   model, stepped in parallel, deterministically, without allocating.
 //!
@@ -66,6 +68,7 @@
 // All unsafe code is in the sim layer and its render sibling (the FFI).
 #![deny(unsafe_code)]
 
+pub mod adapt;
 pub mod batch;
 pub mod config;
 pub mod control_loop;
