@@ -269,7 +269,12 @@ mod tests {
         let link = dir.join("link.csv");
         std::os::unix::fs::symlink(&file, &link).unwrap();
         let fifo = dir.join("fifo.csv");
-        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        let made = {
+            // A child process holds copies of this process's descriptors
+            // (locks included) until it execs: not while writers race.
+            let _alone = crate::trace::testing::SPAWNING.lock();
+            std::process::Command::new("mkfifo").arg(&fifo).status()
+        };
         assert!(made.unwrap().success());
         for (path, what) in [
             (&dir, "a directory"),
@@ -349,6 +354,8 @@ mod concurrent_writers {
         #![proptest_config(ProptestConfig::with_cases(200))]
         #[test]
         fn two_writers_never_mix(ops in proptest::collection::vec(op(), 1..40), force in any::<bool>()) {
+            // No child process may hold a copy of a lock meanwhile.
+            let _alone = crate::trace::testing::SPAWNING.lock();
             let existing = if force { Existing::ReplaceFile } else { Existing::Refuse };
             let dir = scratch("concurrent");
             let path = dir.join("out.csv");

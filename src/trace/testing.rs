@@ -36,3 +36,8 @@ pub(super) fn arm() -> (MjSim, ControlLoop) {
     let control = config.build_loop(&sim, None).unwrap();
     (sim, control)
 }
+
+/// Held by a test that starts a child process and by one that races file
+/// locks: between fork and exec a child holds copies of every descriptor,
+/// and so keeps a lock the parent has let go of.
+pub(crate) static SPAWNING: std::sync::Mutex<()> = std::sync::Mutex::new(());
