@@ -89,29 +89,6 @@ pub struct TracePanels {
     pub rows: usize,
 }
 
-/// A name for every dof of `model`: its joint's name, with `[k]` for the
-/// k-th dof of a ball or free joint (`joint <id>` for an unnamed joint).
-pub fn dof_names(model: &MjModel) -> Result<Vec<String>> {
-    let mut names = vec![String::new(); model.nv()];
-    for j in 0..model.njnt() {
-        let name = match model.joint_name(j)? {
-            n if n.is_empty() => format!("joint {j}"),
-            n => n,
-        };
-        let (addr, n) = (model.joint_dof_addr(j)?, model.joint_type(j)?.nv());
-        for k in 0..n {
-            if let Some(slot) = names.get_mut(addr + k) {
-                *slot = if n == 1 {
-                    name.clone()
-                } else {
-                    format!("{name}[{k}]")
-                };
-            }
-        }
-    }
-    Ok(names)
-}
-
 /// The charts for `trace`, from its columns alone:
 ///
 /// - for each commanded dof, `"<joint> velocity"`: `measured` (its
@@ -256,7 +233,7 @@ impl TracePlotter {
             None => None,
         };
         let dofs = match &sim {
-            Some(sim) => dof_names(sim)?,
+            Some(sim) => sim.dof_names()?,
             None => (0..nv).map(|d| format!("dof {d}")).collect(),
         };
         let actuator = |a: usize| match &sim {

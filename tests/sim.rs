@@ -499,3 +499,20 @@ fn open_loop_stepping_equals_stepping_by_hand() {
     ));
     assert_eq!(arm.time(), 0.0, "nothing ran");
 }
+
+#[test]
+fn every_dof_is_named_after_its_joint() {
+    // The arm's seven hinges, then four unnamed free joints of 6 dofs each.
+    let model = MjModel::from_xml_path(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/arm7_tabletop.xml"
+    ))
+    .unwrap();
+    let names = model.dof_names().unwrap();
+    assert_eq!(names.len(), 7 + 4 * 6);
+    assert_eq!(names[..2], ["joint1", "joint2"]);
+    assert_eq!(names[6], "joint7");
+    assert_eq!(names[7], "joint 7[0]");
+    assert_eq!(names[12], "joint 7[5]");
+    assert_eq!(names[30], "joint 10[5]");
+}

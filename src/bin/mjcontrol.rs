@@ -34,9 +34,7 @@ use mjcontrol::controllers::yaw_of;
 use mjcontrol::episodes::{
     run_pool, EpisodeSetup, EpisodeStart, Job, PoolError, PoolOptions, PoolProgress, StartState,
 };
-use mjcontrol::plot::{
-    dof_names, render_svg_with, trace_file_panels_until, trace_panels, PlotContext,
-};
+use mjcontrol::plot::{render_svg_with, trace_file_panels_until, trace_panels, PlotContext};
 use mjcontrol::render::files::{render_trace, RenderOptions};
 use mjcontrol::render::{Camera, Orbit};
 use mjcontrol::sim::{mujoco_version, Integrator, MjModel, MjSim};
@@ -1503,7 +1501,7 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
         run.summary.time
     );
     let trace = Trace::read(&run.path)?;
-    print_tracking(out, &trace, &dof_names(&model)?)?;
+    print_tracking(out, &trace, &model.dof_names()?)?;
     let site = sim.site_id("mobilebase0_center")?;
     let p = sim.site_xpos(site)?;
     say!(

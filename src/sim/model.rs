@@ -380,6 +380,30 @@ impl MjModel {
     pub fn nu(&self) -> usize {
         count(self.raw().nu)
     }
+    /// A name for every dof: its joint's name, with `[k]` for the k-th dof
+    /// of a ball or free joint (`joint <id>` for an unnamed joint), as
+    /// plots and tracking tables label `qvel_<dof>` columns.
+    pub fn dof_names(&self) -> Result<Vec<String>> {
+        let mut names = vec![String::new(); self.nv()];
+        for j in 0..self.njnt() {
+            let name = match self.joint_name(j)? {
+                n if n.is_empty() => format!("joint {j}"),
+                n => n,
+            };
+            let (addr, n) = (self.joint_dof_addr(j)?, self.joint_type(j)?.nv());
+            for k in 0..n {
+                if let Some(slot) = names.get_mut(addr + k) {
+                    *slot = if n == 1 {
+                        name.clone()
+                    } else {
+                        format!("{name}[{k}]")
+                    };
+                }
+            }
+        }
+        Ok(names)
+    }
+
     /// Number of tendons (`ntendon`).
     pub fn ntendon(&self) -> usize {
         count(self.raw().ntendon)
