@@ -628,9 +628,9 @@ fn a_factory_runs_a_users_own_controller_as_a_lone_loop_would() {
             "environment {i}"
         );
     }
-    // Each pulled its joints towards the action at its own gain.
-    let moved = |i: usize| (batch.env(i).unwrap().sim().qpos()[0] - 0.0).abs();
-    assert!(moved(2) != moved(0));
+    // Each pulled its joints at its own gain: the environments differ.
+    let q = |i: usize| batch.env(i).unwrap().sim().qpos()[0];
+    assert_ne!(q(2), q(0));
 }
 
 #[test]

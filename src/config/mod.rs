@@ -589,19 +589,12 @@ impl ControllerConfig {
         parts
             .into_iter()
             .map(|part| {
-                let by_class = part
-                    .settings::<OscConfig>()
-                    .is_some_and(|osc| osc.refresh_origin_at_goal.is_none());
-                let controller = if by_class {
-                    let mut part = part.clone();
-                    if let Some(osc) = part.settings_mut::<OscConfig>() {
-                        osc.refresh_origin_at_goal = Some(!wheeled);
-                    }
-                    part.build(sim)?
-                } else {
-                    part.build(sim)?
-                };
-                Ok((part.name.clone(), controller))
+                let mut part = part.clone();
+                if let Some(osc) = part.settings_mut::<OscConfig>() {
+                    // robosuite's robot class decides, unless the settings do.
+                    osc.refresh_origin_at_goal.get_or_insert(!wheeled);
+                }
+                Ok((part.name.clone(), part.build(sim)?))
             })
             .collect()
     }
