@@ -4,17 +4,23 @@
 //! gripper, joint position and torque controllers, and of the whole loop
 //! robosuite's own default_pandaomron.json builds (OSC_POSE, GRIP, the
 //! base, HYBRID_MOBILE_BASE's mode entry), bare and replayed into a trace;
-//! and the sim's per-step views and snapshots. (The OSC's other settings
-//! are covered in tests/osc.rs.)
+//! and the sim's per-step views and snapshots; the OSC alone with each of
+//! its settings.
 
-mod common;
+#[path = "it/support.rs"]
+mod support;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use mjcontrol::config::ControllerConfig;
+use mjcontrol::controllers::{
+    Controller, ImpedanceMode, InputType, Interpolation, JointSet, OperationalSpaceController,
+    OscConfig,
+};
 use mjcontrol::sim::MjSim;
+use mjcontrol::ControlLoop;
 
 struct Counting;
 
@@ -54,7 +60,7 @@ fn allocations() -> u64 {
     ALLOCATIONS.with(Cell::get)
 }
 
-use common::ASSETS;
+use support::ASSETS;
 
 /// Allocations during 100 policy steps (after one warm-up step).
 fn count_policy_steps(model: &str, config: &str, action: &[f64]) -> u64 {
@@ -385,7 +391,7 @@ fn robosuites_pandaomron_default_loop_does_not_allocate() {
     std::fs::remove_file(path).unwrap();
 }
 
-/// The views a user's own loop reads and writes every step (tests/sim_views.rs
+/// The views a user's own loop reads and writes every step (tests/it/sim_views.rs
 /// checks their values): none allocates, nor does saving a snapshot into
 /// one made before or restoring it.
 #[test]
@@ -438,4 +444,62 @@ fn per_step_sim_views_do_not_allocate() {
         "allocations in 100 steps of views"
     );
     assert!(sum.is_finite());
+}
+
+/// No allocation per policy step of the operational space controller
+/// alone (set_goal and 25 computes), with every code path: variable gains,
+/// absolute goals, both interpolators.
+#[test]
+fn osc_policy_steps_do_not_allocate_with_any_setting() {
+    let before = allocations();
+    let v = vec![1u8; 16];
+    assert_eq!(allocations() - before, 1);
+    drop(v);
+    let configs = [
+        OscConfig {
+            impedance_mode: ImpedanceMode::Variable,
+            ..OscConfig::robosuite_osc_pose_json()
+        },
+        OscConfig {
+            interpolation: Some(Interpolation::Linear),
+            ..OscConfig::robosuite_osc_pose_json()
+        },
+        OscConfig {
+            input_type: InputType::Absolute,
+            uncouple_pos_ori: false,
+            ..OscConfig::robosuite_osc_pose_json()
+        },
+    ];
+    for config in configs {
+        let mut sim = support::arm_at_home();
+        let p0 = sim
+            .site_xpos(sim.site_id("flange").unwrap())
+            .unwrap()
+            .coords;
+        let absolute = config.input_type == InputType::Absolute;
+        let joints = JointSet::from_joint_names(&sim, &support::ARM_JOINTS).unwrap();
+        let arm =
+            OperationalSpaceController::new(&sim, joints, "flange", Some("right_center"), config)
+                .unwrap();
+        let dim = arm.control_dim();
+        let mut control = ControlLoop::builder()
+            .part("right", arm)
+            .build(&sim)
+            .unwrap();
+        let mut action = [0.0; 18];
+        control.policy_step(&mut sim, &action[..dim]).unwrap();
+        let before = allocations();
+        for k in 0..20 {
+            for (i, a) in action.iter_mut().enumerate() {
+                *a = (0.3 * k as f64 + i as f64).sin();
+            }
+            if absolute {
+                for i in 0..3 {
+                    action[i] = p0[i] + 0.02 * action[i];
+                }
+            }
+            control.policy_step(&mut sim, &action[..dim]).unwrap();
+        }
+        assert_eq!(allocations() - before, 0);
+    }
 }

@@ -3,8 +3,6 @@
 //! applied forces, mocap bodies, kinematics refreshes, state snapshots and
 //! every error path.
 
-mod common;
-
 use mjcontrol::nalgebra::{Point3, UnitQuaternion, Vector3};
 use mjcontrol::sim::{sys, Frame, MjSim, State};
 use mjcontrol::{ElementKind, Error};
@@ -49,7 +47,7 @@ const SCENE: &str = r#"<mujoco><option timestep="0.002"/><size nuserdata="3"/>
     <accelerometer name="top_acc" site="top"/>
   </sensor></mujoco>"#;
 
-use common::TINY_STACK;
+use crate::support::TINY_STACK;
 
 fn mat_vec(jac: &[f64], v: &[f64]) -> Vector3<f64> {
     let n = v.len();

@@ -1,7 +1,6 @@
 //! robosuite-format configs and the controller factory.
 
-mod common;
-
+use crate::support;
 use mjcontrol::config::{ControllerConfig, Drives, Registry};
 use mjcontrol::controllers::{
     BaseFrame, ImpedanceMode, Interpolation, JointVelocityConfig, MobileBaseConfig,
@@ -9,7 +8,7 @@ use mjcontrol::controllers::{
 use mjcontrol::sim::MjSim;
 use mjcontrol::Error;
 
-use common::ASSETS;
+use crate::support::ASSETS;
 
 /// robosuite's shipped `controllers/config/default/parts/joint_velocity.json`.
 const ROBOSUITE_JOINT_VELOCITY: &str = r#"{
@@ -253,7 +252,7 @@ fn a_key_given_twice_is_an_error() {
 
 #[test]
 fn a_negative_kp_or_an_inverted_range_is_refused_when_built() {
-    let sim = common::arm_at_home();
+    let sim = support::arm_at_home();
     let build_error = |settings: &str| {
         let text = format!(
             r#"{{"type": "JOINT_VELOCITY", "actuators": ["torq_j1", "torq_j2", "torq_j3"], {settings}}}"#
@@ -464,7 +463,7 @@ fn base_settings_are_read() {
 
 #[test]
 fn the_factory_reports_missing_or_unknown_elements() {
-    let sim = MjSim::from_xml_path(common::ARM7).unwrap();
+    let sim = MjSim::from_xml_path(support::ARM7).unwrap();
     let err = parse(ROBOSUITE_JOINT_VELOCITY)
         .unwrap()
         .build(&sim)
@@ -505,7 +504,7 @@ fn a_byte_order_mark_is_skipped_and_plurals_read_right() {
         parse(&with_mark).unwrap(),
         parse(ROBOSUITE_JOINT_VELOCITY).unwrap()
     );
-    let sim = MjSim::from_xml_path(common::ARM7).unwrap();
+    let sim = MjSim::from_xml_path(support::ARM7).unwrap();
     let err = sim.body_id("hand").unwrap_err().to_string();
     assert!(err.contains("its bodies are: \"world\""), "{err}");
     let err = sim.keyframe_id("away").unwrap_err().to_string();

@@ -1,12 +1,12 @@
 //! examples/custom_controller.rs: a user's controller driving one part of
 //! the loop while robosuite's JointVelocityController drives another.
 
-#[path = "../examples/custom_controller.rs"]
-mod custom_controller;
+#[path = "../../examples/custom_controller.rs"]
+mod example;
 
 #[test]
 fn a_users_posture_hold_beside_robosuites_arm_controller() {
-    let outcome = custom_controller::run().unwrap();
+    let outcome = example::run().unwrap();
     // The PD holds the wrist while the arm beneath it swings.
     assert!(
         outcome.worst_hold_error < 0.02,

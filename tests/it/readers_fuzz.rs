@@ -309,7 +309,7 @@ fn good_files_read_back_and_files_on_disk_behave_as_in_memory() {
 
 /// robosuite's default PandaOmron config, the good file the config fuzz
 /// mutates.
-const ROBOSUITE_CONFIG: &str = include_str!("data/robosuite_default_pandaomron.json");
+const ROBOSUITE_CONFIG: &str = include_str!("../data/robosuite_default_pandaomron.json");
 
 /// The config reader on `text`: a config, or an error of the config kinds;
 /// never a panic. Returns whether it parsed.

@@ -1,8 +1,6 @@
 //! The mobile base controller (docs/behaviour.md sections 4-6) against real physics.
 #![allow(clippy::needless_range_loop)] // index-by-joint reads best in numeric checks
 
-mod common;
-
 use std::f64::consts::FRAC_PI_2;
 
 use mjcontrol::controllers::{

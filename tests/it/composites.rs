@@ -3,8 +3,6 @@
 //! model lacks skipped, the action laid out as robosuite lays it out, and
 //! HYBRID_MOBILE_BASE's mode entry switching the arm's goal update mode.
 
-mod common;
-
 use mjcontrol::config::{Composite, ControllerConfig};
 use mjcontrol::controllers::{
     GoalUpdateMode, MobileBaseJointVelocityController, OperationalSpaceController,
@@ -13,8 +11,7 @@ use mjcontrol::controllers::{
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
-use common::ASSETS;
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+use crate::support::{ASSETS, DATA};
 
 fn gripper_robot() -> MjSim {
     let mut sim = MjSim::from_xml_path(format!("{ASSETS}/mobile_manipulator_gripper.xml")).unwrap();

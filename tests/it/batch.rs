@@ -6,8 +6,6 @@
 // Reference trajectories read best indexed by (environment, step).
 #![allow(clippy::needless_range_loop)]
 
-mod common;
-
 use std::sync::Arc;
 
 use mjcontrol::batch::{episode_seed, Batch, BatchError, EnvEpisode, EnvStep};
@@ -16,7 +14,7 @@ use mjcontrol::controllers::JointVelocityConfig;
 use mjcontrol::sim::{MjModel, MjSim};
 use mjcontrol::Error;
 
-use common::ASSETS;
+use crate::support::ASSETS;
 
 fn arm_model() -> Arc<MjModel> {
     Arc::new(MjModel::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap())
@@ -222,7 +220,7 @@ fn a_divergence_fails_its_environment_only() {
     assert_eq!(state(batch.env(0).unwrap().sim()), reference[0][0]);
 }
 
-/// Two boxes and too small a stack (tests/control_loop.rs): mj_step fails
+/// Two boxes and too small a stack (tests/it/control_loop.rs): mj_step fails
 /// once a box touches something (the lower one lands on the plane in the
 /// sixth policy step). `init` lifts both boxes high in all environments
 /// but 1.

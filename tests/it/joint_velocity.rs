@@ -1,9 +1,7 @@
 //! JointVelocityController (docs/behaviour.md sections 1-3, 6) against real physics.
 #![allow(clippy::needless_range_loop)] // index-by-joint reads best in numeric checks
 
-mod common;
-
-use common::{arm_at_home, substep, ARM7, ARM_JOINTS};
+use crate::support::{arm_at_home, substep, ARM7, ARM_JOINTS};
 use mjcontrol::controllers::{
     Controller, Interpolation, JointSet, JointVelocityConfig, JointVelocityController,
     LinearInterpolator, PidGains, ScalarOrList, VelocityLimits,

@@ -1,7 +1,6 @@
 //! The `mjcontrol` binary end to end.
 
-mod common;
-
+use crate::support;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -10,7 +9,7 @@ use mjcontrol::controllers::Targets;
 use mjcontrol::sim::MjSim;
 use mjcontrol::trace::{trace_header, Trace};
 
-use common::ASSETS;
+use crate::support::{ASSETS, DATA};
 
 fn mjcontrol(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
@@ -21,7 +20,7 @@ fn mjcontrol(args: &[&str]) -> Output {
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    common::scratch_dir("cli", name)
+    support::scratch_dir("cli", name)
 }
 
 fn s(p: &Path) -> &str {
@@ -181,7 +180,7 @@ fn replay_on_the_mobile_manipulator() {
 fn a_mujoco_fatal_error_keeps_the_partial_trace() {
     let dir = scratch("fatal");
     let model = dir.join("tiny_stack.xml");
-    std::fs::write(&model, common::TINY_STACK_DROP).unwrap();
+    std::fs::write(&model, support::TINY_STACK_DROP).unwrap();
     let config = dir.join("c.json");
     std::fs::write(
         &config,
@@ -1602,7 +1601,7 @@ fn a_failed_episode_is_reported_and_the_others_finish() {
     // 0.28 s): a 2-step episode ends before, a 200-step one fails there.
     let dir = scratch("rollout-fail");
     let model = dir.join("tiny_stack.xml");
-    std::fs::write(&model, common::TINY_STACK_DROP).unwrap();
+    std::fs::write(&model, support::TINY_STACK_DROP).unwrap();
     let config = dir.join("c.json");
     std::fs::write(
         &config,
@@ -2095,10 +2094,7 @@ fn without_egl_render_fails_clearly_and_the_demo_still_succeeds() {
 fn robosuites_default_config_replays_and_inspects_on_a_robosuite_named_model() {
     let dir = scratch("robosuite-default");
     let model = format!("{ASSETS}/mobile_manipulator_gripper.xml");
-    let config = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/robosuite_default_pandaomron.json"
-    );
+    let config = &format!("{DATA}/robosuite_default_pandaomron.json");
     let out = mjcontrol(&["inspect", "--model", &model, "--config", config]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
@@ -2336,10 +2332,7 @@ fn rollout_progress_counts_failed_episodes_apart_from_done_ones() {
 
 #[test]
 fn inspect_with_a_config_that_does_not_resolve_prints_only_the_error() {
-    let config = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/robosuite_default_panda.json"
-    );
+    let config = &format!("{DATA}/robosuite_default_panda.json");
     // arm7 has no robosuite names: the arm's grip site is not there.
     let out = mjcontrol(&[
         "inspect",

@@ -2,12 +2,12 @@
 //! observations read on the worker threads, episodes cut short and
 //! restarted by the batch.
 
-#[path = "../examples/rl_loop.rs"]
-mod rl_loop;
+#[path = "../../examples/rl_loop.rs"]
+mod example;
 
 #[test]
 fn eight_environments_observe_on_the_workers_and_restart_their_episodes() {
-    let outcome = rl_loop::run().unwrap();
+    let outcome = example::run().unwrap();
     assert_eq!(outcome.observation_dim, 7);
     assert_eq!(outcome.action_names[0], "arm: joint1 target (rad)");
     // 120 policy steps of 40-step episodes: 3 ends in each of 8 envs.

@@ -19,11 +19,9 @@
 #![allow(clippy::needless_range_loop)] // index-by-joint reads best in numeric checks
 #![allow(clippy::approx_constant)] // HOME is arm7's keyframe as written, not pi/4 or pi/2
 
-mod common;
-
 use std::collections::HashMap;
 
-use common::{ARM7, ARM_JOINTS};
+use crate::support::{ARM7, ARM_JOINTS, DATA};
 use mjcontrol::controllers::{
     Controller, ImpedanceMode, InputType, Interpolation, JointPositionConfig,
     JointPositionController, JointSet, JointTorqueConfig, JointTorqueController, ScalarOrList,
@@ -48,10 +46,7 @@ struct Table {
 
 impl Table {
     fn read(name: &str) -> Table {
-        let path = format!(
-            "{}/tests/data/robosuite_{name}.csv",
-            env!("CARGO_MANIFEST_DIR")
-        );
+        let path = format!("{DATA}/robosuite_{name}.csv");
         let text = std::fs::read_to_string(&path).unwrap();
         let mut lines = text.lines();
         let columns = (lines.next().unwrap().split(','))

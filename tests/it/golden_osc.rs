@@ -18,8 +18,6 @@
 //!   matrix and the Coriolis part of the bias forces differ in the 8th
 //!   digit), which the tolerance allows for in proportion.
 
-mod common;
-
 use std::collections::HashMap;
 
 use mjcontrol::controllers::{
@@ -29,7 +27,7 @@ use mjcontrol::controllers::{
 use mjcontrol::sim::MjSim;
 use nalgebra::{Matrix3, Vector3};
 
-use common::{ARM7, ARM_JOINTS};
+use crate::support::{ARM7, ARM_JOINTS, DATA};
 
 const MOUNTED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/arm7_mounted.xml");
 
@@ -49,10 +47,7 @@ struct Table {
 
 impl Table {
     fn load(scenario: &str) -> Table {
-        let path = format!(
-            "{}/tests/data/robosuite_osc_{scenario}.csv",
-            env!("CARGO_MANIFEST_DIR")
-        );
+        let path = format!("{DATA}/robosuite_osc_{scenario}.csv");
         let text = std::fs::read_to_string(&path).unwrap();
         let mut lines = text.lines();
         let columns = lines

@@ -14,6 +14,7 @@
 //!   gripper class robosuite ships, its `dof`, `speed`, actuator count and
 //!   the outputs of its own `format_action` for a table of inputs.
 
+use crate::support::DATA;
 use mjcontrol::controllers::{
     Controller, GripConfig, GripperFormat, GripperKind, JointVelocityConfig,
     JointVelocityController, ScalarOrList, SimpleGripController,
@@ -38,7 +39,7 @@ const ARM_JOINTS: [&str; 7] = [
 ];
 
 fn data(name: &str) -> String {
-    let path = format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!("{DATA}/{name}");
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 

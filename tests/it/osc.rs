@@ -1,12 +1,7 @@
 //! The operational space controller in a control loop with real physics,
-//! its configuration and action errors, and no allocation per substep.
+//! its configuration and action errors (its allocations: tests/no_alloc.rs).
 
-mod common;
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-use common::{arm_at_home, ARM_JOINTS};
+use crate::support::{arm_at_home, ARM_JOINTS};
 use mjcontrol::controllers::{
     Bounds, Controller, GoalUpdateMode, ImpedanceMode, InputType, Interpolation, JointSet,
     OperationalSpaceController, OscConfig,
@@ -15,38 +10,6 @@ use mjcontrol::error::Error;
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 use nalgebra::{Matrix3, Rotation3, Vector3};
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-// SAFETY: defers every call to the system allocator; the counter is a
-// const-initialised thread-local Cell, which never allocates.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        // SAFETY: same contract as our caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as our caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        // SAFETY: same contract as our caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(Cell::get)
-}
 
 fn osc(sim: &MjSim, config: OscConfig) -> mjcontrol::Result<OperationalSpaceController> {
     let joints = JointSet::from_joint_names(sim, &ARM_JOINTS)?;
@@ -359,57 +322,6 @@ fn reset_takes_the_current_posture() {
     arm.reset(&sim).unwrap();
     assert_eq!(arm.initial_joint(), sim.qpos());
     assert_eq!(*arm.goal_pos(), flange(&sim).0);
-}
-
-/// No allocation per policy step (set_goal and 25 computes), with every
-/// code path: variable gains, absolute goals, both interpolators.
-#[test]
-fn policy_steps_do_not_allocate() {
-    let before = allocations();
-    let v = vec![1u8; 16];
-    assert_eq!(allocations() - before, 1);
-    drop(v);
-    let configs = [
-        OscConfig {
-            impedance_mode: ImpedanceMode::Variable,
-            ..OscConfig::robosuite_osc_pose_json()
-        },
-        OscConfig {
-            interpolation: Some(Interpolation::Linear),
-            ..OscConfig::robosuite_osc_pose_json()
-        },
-        OscConfig {
-            input_type: InputType::Absolute,
-            uncouple_pos_ori: false,
-            ..OscConfig::robosuite_osc_pose_json()
-        },
-    ];
-    for config in configs {
-        let mut sim = arm_at_home();
-        let (p0, _) = flange(&sim);
-        let absolute = config.input_type == InputType::Absolute;
-        let arm = osc(&sim, config).unwrap();
-        let dim = arm.control_dim();
-        let mut control = ControlLoop::builder()
-            .part("right", arm)
-            .build(&sim)
-            .unwrap();
-        let mut action = [0.0; 18];
-        control.policy_step(&mut sim, &action[..dim]).unwrap();
-        let before = allocations();
-        for k in 0..20 {
-            for (i, a) in action.iter_mut().enumerate() {
-                *a = (0.3 * k as f64 + i as f64).sin();
-            }
-            if absolute {
-                for i in 0..3 {
-                    action[i] = p0[i] + 0.02 * action[i];
-                }
-            }
-            control.policy_step(&mut sim, &action[..dim]).unwrap();
-        }
-        assert_eq!(allocations() - before, 0);
-    }
 }
 
 /// A robosuite-style part config, with the wiring keys.

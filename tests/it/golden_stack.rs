@@ -23,7 +23,7 @@
 //! - the arm's torques, to the two MuJoCo builds' physics: MuJoCo 2.2.2's
 //!   compiler diagonalises the links' full inertias slightly differently
 //!   from the recorder's mujoco, so the mass matrix and bias forces differ
-//!   in the 8th digit (`tests/golden_osc.rs` measures it: from the same
+//!   in the 8th digit (`tests/it/golden_osc.rs` measures it: from the same
 //!   recorded state, the OSC's arithmetic agrees to ~1e-13), which the
 //!   operational space inertia and 24 free substeps amplify.
 //!
@@ -47,6 +47,7 @@
 //!   a model without a mobile base gets); `panda_wheeled` (the same config
 //!   in WheeledRobot order) agrees as built.
 
+use crate::support::DATA;
 use std::collections::HashMap;
 
 use mjcontrol::config::ControllerConfig;
@@ -61,7 +62,6 @@ const MODEL: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/assets/mobile_manipulator_gripper.xml"
 );
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 
 const SUBSTEPS: usize = 25;
 const POLICY_STEPS: usize = 12;

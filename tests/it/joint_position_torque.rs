@@ -4,9 +4,7 @@
 #![allow(clippy::needless_range_loop)] // index-by-joint reads best in numeric checks
 #![allow(clippy::approx_constant)] // HOME is arm7's keyframe as written, not pi/4 or pi/2
 
-mod common;
-
-use common::{arm_at_home, ARM_JOINTS};
+use crate::support::{arm_at_home, ARM_JOINTS};
 use mjcontrol::controllers::{
     Controller, ImpedanceMode, InputType, Interpolation, JointPositionConfig,
     JointPositionController, JointSet, JointTorqueConfig, JointTorqueController, ScalarOrList,

@@ -1,8 +1,7 @@
 //! The episode engine: sims reused between episodes write the bytes of
 //! fresh ones, and the pool's stop, progress, failures and manifest.
 
-mod common;
-
+use crate::support;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -15,10 +14,10 @@ use mjcontrol::episodes::{
 use mjcontrol::trace::{partial_path, Existing, TraceOptions, TraceRunError};
 use mjcontrol::{Error, MjModel, MjSim};
 
-use common::ASSETS;
+use crate::support::ASSETS;
 
 fn scratch(name: &str) -> PathBuf {
-    common::scratch_dir("episodes", name)
+    support::scratch_dir("episodes", name)
 }
 
 /// `steps` rows of 7 joint velocities, different for each `seed`.
@@ -142,7 +141,7 @@ fn a_sim_that_failed_writes_the_bytes_of_a_fresh_one_after_its_reset() {
     // The tiny stack overflows once the falling box lands (after about
     // 0.28 s): MuJoCo's error poisons the sim mid-episode.
     let dir = scratch("poisoned");
-    let model = MjModel::from_xml_str(common::TINY_STACK_DROP).unwrap();
+    let model = MjModel::from_xml_str(support::TINY_STACK_DROP).unwrap();
     let config = ControllerConfig::from_json_str(
         r#"{"type": "JOINT_VELOCITY", "actuators": ["lift"]}"#,
         "c",

@@ -1,7 +1,5 @@
 //! MjSim against real MuJoCo physics: loading, the guard, warnings, names.
 
-mod common;
-
 use std::f64::consts::PI;
 use std::sync::Arc;
 
@@ -10,7 +8,7 @@ use mjcontrol::{ElementKind, Error};
 
 const PENDULUM_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/pendulum.xml");
 
-use common::TINY_STACK;
+use crate::support::TINY_STACK;
 
 /// A hinge driven by a motor without a ctrl range.
 const UNLIMITED_MOTOR: &str = r#"<mujoco><worldbody><body>

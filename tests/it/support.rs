@@ -7,6 +7,8 @@ use mjcontrol::ControlLoop;
 
 /// The crate's shipped models and configs.
 pub const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+/// The recordings of robosuite itself and other test inputs.
+pub const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 pub const ARM7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml");
 
 /// A fresh, empty directory for one test's files: `mjcontrol-<group>-<pid>-<name>`

@@ -9,8 +9,7 @@
 //! projected with MuJoCo's pinhole camera; none is a number read off an
 //! earlier run.
 
-mod common;
-
+use crate::support;
 use std::f64::consts::PI;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -23,7 +22,7 @@ use mjcontrol::render::{Camera, Frame, Orbit, Renderer, MAX_SIDE};
 use mjcontrol::trace::{partial_path, run_traced, Existing, Trace};
 use mjcontrol::{ElementKind, Error, MjModel, MjSim};
 
-use common::ASSETS;
+use crate::support::ASSETS;
 
 // ---- the box scene -------------------------------------------------------
 
@@ -258,7 +257,7 @@ fn arm_weight(p: [u8; 3]) -> f64 {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    common::scratch_dir("render", name)
+    support::scratch_dir("render", name)
 }
 
 /// Records a traced replay of the mobile manipulator from `home`: `steps`
@@ -656,7 +655,7 @@ fn a_sim_of_another_model_is_refused() -> anyhow::Result<()> {
     Ok(())
 }
 
-use common::TINY_STACK;
+use crate::support::TINY_STACK;
 
 /// A sim that an earlier MuJoCo error left inconsistent is refused with
 /// `Poisoned` (naming that error) rather than drawn; after `reset` it draws.
@@ -1177,7 +1176,7 @@ fn renderers_made_and_dropped_do_not_leak() -> anyhow::Result<()> {
     if std::env::var_os(LEAK_CHILD).is_none() {
         let out = std::process::Command::new(std::env::current_exe()?)
             .args([
-                "renderers_made_and_dropped_do_not_leak",
+                "render::renderers_made_and_dropped_do_not_leak",
                 "--exact",
                 "--test-threads=1",
                 "--nocapture",

@@ -4,9 +4,7 @@
 //! the state the controller read and the torque it returned; replaying the
 //! states into this crate's controller must give the same torques.
 
-mod common;
-
-use common::{ARM7, ARM_JOINTS};
+use crate::support::{ARM7, ARM_JOINTS, DATA};
 use mjcontrol::controllers::{
     Controller, Interpolation, JointVelocityConfig, JointVelocityController, ScalarOrList,
     VelocityLimits,
@@ -28,10 +26,7 @@ struct Row {
 }
 
 fn rows(scenario: &str) -> Vec<Row> {
-    let path = format!(
-        "{}/tests/data/robosuite_jv_{scenario}.csv",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    let path = format!("{DATA}/robosuite_jv_{scenario}.csv");
     let text = std::fs::read_to_string(&path).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

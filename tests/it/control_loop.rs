@@ -1,8 +1,6 @@
 //! The policy-step loop of docs/behaviour.md section 6.
 
-mod common;
-
-use common::{arm_at_home, one_part, ARM_JOINTS};
+use crate::support::{arm_at_home, one_part, ARM_JOINTS};
 use mjcontrol::controllers::{Controller, JointSet, JointVelocityConfig, JointVelocityController};
 use mjcontrol::sim::MjSim;
 use mjcontrol::{ControlLoop, Error, Result};

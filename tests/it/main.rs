@@ -1,0 +1,30 @@
+//! The integration tests, in one binary so that libmujoco is linked once:
+//! each module tests one part of the crate against real physics. The
+//! allocation tests (tests/no_alloc.rs) stay apart: they install their own
+//! global allocator.
+
+mod support;
+
+mod batch;
+#[cfg(feature = "cli")]
+mod cli;
+mod composites;
+mod config;
+mod control_loop;
+mod custom_controller;
+mod episodes;
+mod golden_gripper;
+mod golden_joint;
+mod golden_osc;
+mod golden_stack;
+mod joint_position_torque;
+mod joint_velocity;
+mod mobile_base;
+mod osc;
+mod properties;
+mod readers_fuzz;
+mod render;
+mod rl_loop;
+mod robosuite_golden;
+mod sim;
+mod sim_views;
