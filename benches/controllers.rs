@@ -89,7 +89,7 @@ fn policy_step_vs_physics(c: &mut Criterion, model: &str, config: &str, action: 
     let mut recorded = Vec::with_capacity(EPISODE * substeps * nu);
     for _ in 0..EPISODE {
         control
-            .policy_step_observed(&mut controlled, action, |_, sim| {
+            .policy_step_observed(&mut controlled, action, |_, sim, _| {
                 recorded.extend_from_slice(sim.ctrl())
             })
             .unwrap();

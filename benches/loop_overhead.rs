@@ -67,7 +67,9 @@ impl Pair {
         for _ in 0..EPISODE {
             let Rig { sim, control } = &mut rigs[0];
             control
-                .policy_step_observed(sim, action, |_, sim| recorded.extend_from_slice(sim.ctrl()))
+                .policy_step_observed(sim, action, |_, sim, _| {
+                    recorded.extend_from_slice(sim.ctrl())
+                })
                 .unwrap();
         }
         rigs[1].sim.step_open_loop(&recorded).unwrap();

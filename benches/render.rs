@@ -14,9 +14,9 @@
 use std::path::Path;
 use std::time::Instant;
 
+use mjcontrol::files::Existing;
 use mjcontrol::render::files::GifWriter;
 use mjcontrol::render::{Camera, Frame, Renderer};
-use mjcontrol::trace::Existing;
 use mjcontrol::MjSim;
 
 mod common;

@@ -45,7 +45,7 @@ fn main() -> Result<()> {
             })
             .collect();
         let goal: Vec<f64> = action.iter().map(|a| a * OUTPUT_MAX).collect();
-        control.policy_step_observed(&mut sim, &action, |_, sim| {
+        control.policy_step_observed(&mut sim, &action, |_, sim, _| {
             for i in 0..7 {
                 let e = goal[i] - sim.qvel()[i];
                 sq_err[i] += e * e;

@@ -26,7 +26,7 @@
 //!   the same actions; the run checks that it ends in the very state (bit
 //!   for bit) of the part-by-part run, so the two did the same work;
 //! - `replay_ns_per_substep`: `mjcontrol replay`'s own work past its
-//!   start, `trace::run_traced` (the loop, every substep's row written
+//!   start, `replay::run_traced` (the loop, every substep's row written
 //!   to a trace file: `--trace T`, default in the temporary directory),
 //!   whole, per substep;
 //! - `part_<name>_ns_per_substep`: each part's `compute` alone, and
@@ -41,7 +41,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use mjcontrol::config::ControllerConfig;
-use mjcontrol::controllers::{clip, Controller, GoalUpdateMode};
+use mjcontrol::controllers::{Controller, GoalUpdateMode};
 use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
@@ -260,7 +260,7 @@ impl ByParts<'_> {
             .controller_mut()
             .compute(sim, &mut out.ctrl)?;
         for (c, &(lo, hi)) in out.ctrl.iter_mut().zip(&out.ranges) {
-            *c = clip(*c, lo, hi);
+            *c = c.max(lo).min(hi); // numpy's clip, as the loop
             if !c.is_finite() {
                 bail!("a non-finite control");
             }
@@ -333,7 +333,7 @@ fn config_loop(args: &Args) -> Result<()> {
     sim.forward()?;
     let config = ControllerConfig::from_path(&args.config)?;
     let mut control = config.build_loop(&sim, None)?;
-    let actions = mjcontrol::trace::read_actions(&args.actions, control.action_dim())?;
+    let actions = mjcontrol::files::read_actions(&args.actions, control.action_dim())?;
     let mut outs = Vec::new();
     for part in control.parts() {
         let actuators = part.controller().actuators().to_vec();
@@ -408,7 +408,7 @@ fn config_loop(args: &Args) -> Result<()> {
         // What `mjcontrol replay` runs once started: the loop, traced.
         restart(&mut sim, &mut control, keyframe)?;
         let t = Instant::now();
-        mjcontrol::trace::run_traced(&mut sim, &mut control, &actions, &args.trace)?;
+        mjcontrol::replay::run_traced(&mut sim, &mut control, &actions, &args.trace)?;
         replay_ns.push(t.elapsed().as_nanos() as f64 / (actions.len() * substeps) as f64);
     }
     println!(

@@ -99,7 +99,7 @@ pub fn run() -> Result<Outcome> {
     let mut velocity_sum = [0.0; 4];
     let mut samples = 0.0;
     for step in 0..steps {
-        control.policy_step_observed(&mut sim, &action, |_, sim| {
+        control.policy_step_observed(&mut sim, &action, |_, sim, _| {
             for &(q, q0) in &held {
                 worst_hold_error = worst_hold_error.max((sim.qpos()[q] - q0).abs());
             }

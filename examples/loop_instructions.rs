@@ -66,7 +66,7 @@ fn main() -> Result<()> {
     let mut control = config.build_loop(&sim, None)?;
     let mut recorded = Vec::new();
     for _ in 0..POLICY_STEPS {
-        control.policy_step_observed(&mut sim, &action, |_, sim| {
+        control.policy_step_observed(&mut sim, &action, |_, sim, _| {
             recorded.extend_from_slice(sim.ctrl())
         })?;
     }

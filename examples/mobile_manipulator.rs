@@ -63,7 +63,7 @@ fn main() -> Result<()> {
         action[7] = 0.4;
         action[9] = 0.2;
         let goal: Vec<f64> = action[..7].iter().map(|a| 0.5 * a).collect();
-        control.policy_step_observed(&mut sim, &action, |_, sim| {
+        control.policy_step_observed(&mut sim, &action, |_, sim, _| {
             for (i, &d) in arm_dofs.iter().enumerate() {
                 let e = goal[i] - sim.qvel()[d];
                 sq_err += e * e;

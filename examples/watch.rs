@@ -10,9 +10,9 @@ use std::path::Path;
 
 use anyhow::Result;
 use mjcontrol::config::ControllerConfig;
+use mjcontrol::files::Existing;
 use mjcontrol::render::files::GifWriter;
 use mjcontrol::render::{Camera, Orbit, Renderer};
-use mjcontrol::trace::Existing;
 use mjcontrol::MjSim;
 
 const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");

@@ -52,7 +52,7 @@ use quick_xml::name::QName;
 use quick_xml::{Reader, Writer, XmlVersion};
 
 use crate::error::{Error, Result};
-use crate::trace::{create_partial, Existing};
+use crate::files::{create_partial, Existing};
 
 /// How deep `<include>`s are followed (as when a model is loaded).
 const INCLUDE_DEPTH: usize = 16;

@@ -432,26 +432,15 @@ impl ControlLoop {
     /// The action is checked (length, finite values) before anything runs;
     /// a bad action changes nothing.
     pub fn policy_step(&mut self, sim: &mut MjSim, action: &[f64]) -> Result<()> {
-        self.policy_step_observed(sim, action, |_, _| {})
+        self.policy_step_observed(sim, action, |_, _, _| {})
     }
 
     /// [`policy_step`](Self::policy_step), calling `observe` on every
     /// substep after `data.ctrl` is written and before `mj_step2`: the state
-    /// the controllers read and the controls they sent.
+    /// the controllers read and the controls they sent, and the parts as
+    /// they are after this substep's `compute` (their controllers' goals and
+    /// commanded velocities, their [`ctrl`](Part::ctrl)).
     pub fn policy_step_observed(
-        &mut self,
-        sim: &mut MjSim,
-        action: &[f64],
-        mut observe: impl FnMut(Substep, &MjSim),
-    ) -> Result<()> {
-        self.policy_step_inspected(sim, action, |at, sim, _| observe(at, sim))
-    }
-
-    /// [`policy_step_observed`](Self::policy_step_observed), the observer
-    /// also seeing the parts as they are after this substep's `compute`:
-    /// their controllers' goals and commanded velocities, their
-    /// [`ctrl`](Part::ctrl).
-    pub fn policy_step_inspected(
         &mut self,
         sim: &mut MjSim,
         action: &[f64],

@@ -32,7 +32,7 @@
 //! let options = PoolOptions {
 //!     threads: 2,
 //!     manifest: Some(dir.join("manifest.jsonl")),
-//!     existing: mjcontrol::trace::Existing::ReplaceFile,
+//!     existing: mjcontrol::files::Existing::ReplaceFile,
 //!     ..PoolOptions::default()
 //! };
 //! let run = run_pool(&setup, &jobs, &options, |_progress| {})?;
@@ -82,11 +82,9 @@ use sha2::{Digest, Sha256};
 use crate::config::ControllerConfig;
 use crate::control_loop::ControlLoop;
 use crate::error::{Error, Result};
+use crate::files::{create_partial, read_actions, Existing, Partial};
+use crate::replay::{run_traced_with, TraceOptions, TraceRunError, TracedRun};
 use crate::sim::{MjModel, MjSim, State};
-use crate::trace::{
-    create_partial, read_actions, run_traced_with, Existing, Partial, TraceOptions, TraceRunError,
-    TracedRun,
-};
 
 /// The state every episode starts from.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]

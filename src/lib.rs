@@ -75,13 +75,15 @@ pub mod control_loop;
 pub mod controllers;
 pub mod episodes;
 pub mod error;
-mod files;
+pub mod files;
 pub mod plot;
 #[allow(unsafe_code)]
 pub mod render;
 pub mod replay;
 #[allow(unsafe_code)]
 pub mod sim;
+#[cfg(test)]
+mod testing;
 pub mod trace;
 
 pub use control_loop::{ControlLoop, ControlLoopBuilder};

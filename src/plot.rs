@@ -33,8 +33,9 @@ use plotters::prelude::*;
 use crate::config::ControllerConfig;
 use crate::controllers::MobileBaseConfig;
 use crate::error::{Error, Result};
+use crate::files::{create_partial, Existing};
 use crate::sim::{MjModel, MjSim};
-use crate::trace::{create_partial, Existing, Trace, TraceReader, TraceRow};
+use crate::trace::{Trace, TraceReader, TraceRow};
 
 /// Buckets per series once a trace has more rows; at most twice as many.
 const BUCKETS: usize = 512;
@@ -677,7 +678,7 @@ pub fn render_svg_with(
     panels: &[Panel],
     existing: Existing,
 ) -> Result<()> {
-    crate::trace::check_output(path, existing)?;
+    crate::files::check_output(path, existing)?;
     let svg = draw_svg(title, panels).map_err(|source| Error::Io {
         action: "draw the plot",
         path: path.to_owned(),

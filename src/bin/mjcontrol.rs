@@ -38,10 +38,9 @@ use mjcontrol::plot::{render_svg_with, trace_file_panels_until, trace_panels, Pl
 use mjcontrol::render::files::{render_trace, RenderOptions};
 use mjcontrol::render::{Camera, Orbit};
 use mjcontrol::sim::{mujoco_version, Integrator, MjModel, MjSim};
-use mjcontrol::trace::{
-    check_output, partial_path, read_actions, run_traced_with, Existing, Trace, TraceOptions,
-    TraceRunError, TracedRun,
-};
+use mjcontrol::files::{check_output, partial_path, read_actions, Existing};
+use mjcontrol::replay::{run_traced_with, TraceOptions, TraceRunError, TracedRun};
+use mjcontrol::trace::Trace;
 use mjcontrol::ControlLoop;
 use mjcontrol::ElementKind;
 

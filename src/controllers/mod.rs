@@ -250,7 +250,7 @@ pub(crate) fn joint_label(joints: &JointSet, entry: usize, what: &str) -> String
 
 /// numpy's `clip(x, lo, hi)` = `minimum(maximum(x, lo), hi)`: `±inf` goes
 /// to the bound, NaN stays NaN.
-pub fn clip(x: f64, lo: f64, hi: f64) -> f64 {
+pub(crate) fn clip(x: f64, lo: f64, hi: f64) -> f64 {
     let x = if x < lo { lo } else { x };
     if x > hi {
         hi

@@ -14,8 +14,9 @@ use std::sync::Arc;
 
 use super::{Camera, Frame, Renderer};
 use crate::error::{short_number, Error, Result};
+use crate::files::{create_partial, Existing, Partial};
 use crate::sim::{MjModel, MjSim};
-use crate::trace::{create_partial, Existing, Partial, TraceReader, TraceRow};
+use crate::trace::{TraceReader, TraceRow};
 
 /// The GIF frame rates accepted: GIF delays are whole hundredths of a
 /// second, and viewers slow down delays under 2 of them.
@@ -402,7 +403,7 @@ pub fn render_trace(
             });
         }
     }
-    crate::trace::check_output(out, options.existing)?;
+    crate::files::check_output(out, options.existing)?;
     let span = trace_span(model, trace)?;
     let frame_time = match (kind, options.time) {
         (OutputKind::Png, Some(t)) => {

@@ -394,6 +394,9 @@ impl MjSim {
     /// [`set_ctrl`](Self::set_ctrl): a length that is not a multiple of
     /// `nu`, or a non-finite value, is an error and nothing runs. Warnings
     /// are examined once, after the last step.
+    ///
+    /// Hidden: the benchmarks' and tests' baseline, not part of the API.
+    #[doc(hidden)]
     pub fn step_open_loop(&mut self, ctrl: &[f64]) -> Result<()> {
         self.check_usable()?;
         let nu = self.model.nu();

@@ -1,4 +1,4 @@
-//! CSV in and out: the actions file a replay reads and the trace it writes.
+//! The trace a replay writes: its CSV format, writer and reader.
 //!
 //! Trace format: a header
 //! `policy_step,substep,time,qpos_0..,qvel_0..,ctrl_0..,cmd_..`
@@ -16,52 +16,28 @@
 //! written in Rust's shortest round-trip form, so the file holds the
 //! numbers exactly.
 //!
-//! # Reading
-//!
-//! Both readers take UTF-8 text, one row a line (`\n` or `\r\n`), and skip
-//! a UTF-8 byte-order mark and blank lines. Fields are separated by commas,
-//! with no quoting (the actions reader says so of a quoted number). Anything
-//! they cannot read is an [`Error::BadInput`] naming the line and the
-//! column (the field's number, from 1). A line longer than 16 MiB is
-//! refused rather than buffered, so a stream such as `/dev/zero` fails
-//! fast. The trace reader streams ([`TraceReader`]), so a trace of any
-//! length can be read in constant memory.
-//!
-//! # Writing
-//!
-//! Outputs ([`TraceWriter`], and the plots of `plot`) are written to
-//! `PATH.partial` and renamed to `PATH` when complete. What may sit at
-//! `PATH` is the caller's choice ([`Existing`]); a directory, symbolic
-//! link, FIFO, socket or device there is never replaced, nor written
-//! through. A regular `PATH.partial` is the writer's own (left by an
-//! earlier run that failed) and is replaced; anything else there is an
-//! error.
+//! The reader streams ([`TraceReader`]), so a trace of any length can be
+//! read in constant memory; what it takes, and how the writer puts its
+//! file in place, is the same for every input and output of the crate
+//! (see [`files`](crate::files)).
 //!
 //! [`Controller::targets`]: crate::controllers::Controller::targets
 //! [`SubstepRecord`]: crate::replay::SubstepRecord
-//! [`Error::BadInput`]: crate::Error::BadInput
 
-// The jobs, one a file: `input` reads lines and the actions file,
-// `output` says what an output may replace and puts it in place, `writer`
-// and `reader` write and read the trace format (its header is here), and
-// `run` is a replay traced to a file.
-mod input;
-mod output;
+// `writer` and `reader` write and read the format; its header is here.
 mod reader;
-mod run;
-#[cfg(test)]
-mod testing;
 mod writer;
 
-pub use input::{read_actions, read_actions_from};
-pub use output::{check_output, partial_path, Existing};
-pub(crate) use output::{create_partial, Partial};
 pub use reader::{Trace, TraceReader, TraceRow};
-pub use run::{run_traced, run_traced_with, TraceOptions, TraceRunError, TracedRun};
 pub use writer::{PartialTrace, TraceWriter};
 
 /// The trace header for a model with these sizes and target columns.
-pub fn trace_header<S: AsRef<str>>(nq: usize, nv: usize, nu: usize, cmd_columns: &[S]) -> String {
+pub(crate) fn trace_header<S: AsRef<str>>(
+    nq: usize,
+    nv: usize,
+    nu: usize,
+    cmd_columns: &[S],
+) -> String {
     let mut h = String::from("policy_step,substep,time");
     for (name, n) in [("qpos", nq), ("qvel", nv), ("ctrl", nu)] {
         for i in 0..n {
@@ -77,11 +53,12 @@ pub fn trace_header<S: AsRef<str>>(nq: usize, nv: usize, nu: usize, cmd_columns:
 
 #[cfg(test)]
 mod tests {
-    use super::testing::{scratch, ASSETS};
     use super::*;
     use crate::config::ControllerConfig;
+    use crate::files::partial_path;
     use crate::replay::Replay;
     use crate::sim::MjSim;
+    use crate::testing::{scratch, ASSETS};
 
     #[test]
     fn commanded_columns_follow_the_old_header() {

@@ -5,9 +5,9 @@ use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
-use super::input::{bad_input, open_input, Line, Lines};
 use super::trace_header;
 use crate::error::Result;
+use crate::files::{bad_input, open_input, Line, Lines};
 
 /// One row of a trace file.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -353,7 +353,7 @@ impl<R: BufRead> Iterator for TraceReader<R> {
 mod tests {
     use super::*;
     use crate::error::Error;
-    use crate::trace::testing::{bad_at, scratch};
+    use crate::testing::{bad_at, scratch};
 
     #[test]
     fn blank_lines_before_the_header_are_skipped_and_a_blank_file_is_empty() {

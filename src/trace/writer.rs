@@ -4,8 +4,9 @@ use std::fs::File;
 use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
-use super::{create_partial, trace_header, Existing, Partial};
+use super::trace_header;
 use crate::error::{Error, Result};
+use crate::files::{create_partial, Existing, Partial};
 use crate::replay::{SubstepRecord, TargetColumn};
 use crate::sim::MjSim;
 
@@ -79,7 +80,7 @@ impl TraceWriter {
     /// Errors: what [`check_output`] refuses, and the `.partial` file's
     /// I/O errors.
     ///
-    /// [`check_output`]: crate::trace::check_output
+    /// [`check_output`]: crate::files::check_output
     pub fn create_with(
         path: &Path,
         sim: &MjSim,
@@ -186,7 +187,7 @@ impl TraceWriter {
     }
 
     /// [`finish`](Self::finish), saying on error what was kept.
-    pub(super) fn finish_or_keep(mut self) -> std::result::Result<PathBuf, (Error, PartialTrace)> {
+    pub(crate) fn finish_or_keep(mut self) -> std::result::Result<PathBuf, (Error, PartialTrace)> {
         if let Err(e) = self.out.flush() {
             self.failed = true;
             let error = self.io_error(e);
@@ -257,9 +258,9 @@ fn count_lines(path: &Path) -> std::io::Result<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::files::partial_path;
     use crate::replay::Replay;
-    use crate::trace::partial_path;
-    use crate::trace::testing::{arm, scratch};
+    use crate::testing::{arm, scratch};
 
     #[test]
     fn what_a_partial_trace_holds_is_said_truly() {

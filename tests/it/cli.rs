@@ -7,9 +7,9 @@ use std::process::{Command, Output};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::Targets;
 use mjcontrol::sim::MjSim;
-use mjcontrol::trace::{trace_header, Trace};
+use mjcontrol::trace::Trace;
 
-use crate::support::{ASSETS, DATA};
+use crate::support::{trace_header, ASSETS, DATA};
 
 fn mjcontrol(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
@@ -497,7 +497,7 @@ fn adapt_rewrites_newer_mjcf_and_the_raw_file_gets_a_hint() {
         ],
     );
     assert!(!refused.exists());
-    assert!(!mjcontrol::trace::partial_path(&refused).exists());
+    assert!(!mjcontrol::files::partial_path(&refused).exists());
 }
 
 #[test]
@@ -2276,7 +2276,7 @@ fn fifos_are_refused_not_waited_on_included_or_read() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("part.xml") && err.contains("a FIFO"), "{err}");
     // The library's readers open without blocking too.
-    let error = mjcontrol::trace::read_actions(&fifo, 7).unwrap_err();
+    let error = mjcontrol::files::read_actions(&fifo, 7).unwrap_err();
     assert!(error.chain().contains("a FIFO"), "{}", error.chain());
     let error = mjcontrol::trace::Trace::read(&fifo).unwrap_err();
     assert!(error.chain().contains("a FIFO"), "{}", error.chain());

@@ -96,7 +96,7 @@ fn goals_once_per_policy_step_controls_every_substep_clipped() {
     assert_eq!(control.action_dim(), 2);
     let mut seen = Vec::new();
     control
-        .policy_step_observed(&mut sim, &[0.25, -0.5], |at, sim| {
+        .policy_step_observed(&mut sim, &[0.25, -0.5], |at, sim, _| {
             seen.push((at.substep, sim.ctrl()[0], sim.time()))
         })
         .unwrap();
@@ -379,7 +379,7 @@ fn dropped_contacts_or_constraints_stop_the_policy_step() {
             .unwrap();
         let mut runs = 0;
         let error = control
-            .policy_step_observed(&mut sim, &[0.0, 0.0], |_, _| runs += 1)
+            .policy_step_observed(&mut sim, &[0.0, 0.0], |_, _, _| runs += 1)
             .unwrap_err();
         match &error {
             Error::DroppedPhysics {
@@ -414,7 +414,7 @@ fn warnings_mid_step_are_tallied_and_the_step_goes_on() {
     let mut runs = 0;
     for _ in 0..2 {
         control
-            .policy_step_observed(&mut sim, &[0.0, 0.0], |_, _| runs += 1)
+            .policy_step_observed(&mut sim, &[0.0, 0.0], |_, _, _| runs += 1)
             .unwrap();
     }
     assert_eq!(runs, 50, "every substep ran");
@@ -468,7 +468,7 @@ fn joint_order_changes_only_the_order() {
         };
         let mut action_reversed = action;
         action_reversed.reverse();
-        a.policy_step_observed(&mut in_order, &action, |_, sim| {
+        a.policy_step_observed(&mut in_order, &action, |_, sim, _| {
             let at_limit = (sim.ctrl().iter()).any(|c| c.abs() == 87.0 || c.abs() == 12.0);
             *(if at_limit {
                 &mut clipped

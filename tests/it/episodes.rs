@@ -11,7 +11,8 @@ use mjcontrol::episodes::{
     check_start_state, run_pool, sha256_file, EpisodeSetup, EpisodeStart, Job, ManifestEntry,
     ManifestStatus, PoolOptions, PoolProgress, StartState,
 };
-use mjcontrol::trace::{partial_path, Existing, TraceOptions, TraceRunError};
+use mjcontrol::files::{partial_path, Existing};
+use mjcontrol::replay::{TraceOptions, TraceRunError};
 use mjcontrol::{Error, MjModel, MjSim};
 
 use crate::support::ASSETS;
@@ -51,7 +52,7 @@ fn fresh_bytes(setup: &EpisodeSetup, jobs: &[Job], dir: &Path) -> Vec<Vec<u8>> {
     jobs.iter()
         .map(|job| {
             let mut sim = MjSim::new(Arc::clone(setup.model())).unwrap();
-            let actions = mjcontrol::trace::read_actions(&job.actions, setup.action_dim()).unwrap();
+            let actions = mjcontrol::files::read_actions(&job.actions, setup.action_dim()).unwrap();
             let trace = dir.join(job.trace.file_name().unwrap());
             let options = TraceOptions {
                 existing: Existing::ReplaceFile,
@@ -121,7 +122,7 @@ fn reused_sims_write_the_bytes_of_fresh_ones_in_any_order() {
     // One sim for all the episodes, one after the other, by hand.
     let mut sim = setup.sim().unwrap();
     for &i in orders[2] {
-        let actions = mjcontrol::trace::read_actions(&jobs[i].actions, 7).unwrap();
+        let actions = mjcontrol::files::read_actions(&jobs[i].actions, 7).unwrap();
         let options = TraceOptions {
             existing: Existing::ReplaceFile,
             stop: None,

@@ -149,9 +149,9 @@ fn replay(scenario: &str, config: GripConfig, reset_goal_first: bool) -> f64 {
                 out[i],
                 row[output + i]
             );
-            // The loop's clip, as robosuite's Robot.control.
+            // The loop's clip, as robosuite's Robot.control (numpy's clip).
             let (lo, hi) = ranges[i];
-            let c = mjcontrol::controllers::clip(out[i], lo, hi);
+            let c = out[i].max(lo).min(hi);
             clipped += usize::from(c != out[i]);
             worst = worst.max((c - row[ctrl + i]).abs());
             assert!(
@@ -296,7 +296,7 @@ fn run(sim: &mut MjSim, control: &mut ControlLoop, g: f64, steps: usize) -> Vec<
     (0..steps)
         .map(|_| {
             control
-                .policy_step_observed(sim, &action, |_, sim| {
+                .policy_step_observed(sim, &action, |_, sim, _| {
                     let (q1, q2) = (sim.qpos()[10], sim.qpos()[11]);
                     // The joint limits are soft constraints: a hair beyond.
                     assert!((-1e-4..=0.04 + 1e-4).contains(&q1), "finger 1 at {q1}");

@@ -203,7 +203,7 @@ fn run_in_order(robot: &str, table: &Table, sync: bool, refresh: Option<bool>) -
         }
         let action = table.block(r0, "action", adim).to_vec();
         control
-            .policy_step_inspected(&mut sim, &action, |at, sim, parts| {
+            .policy_step_observed(&mut sim, &action, |at, sim, parts| {
                 assert_eq!((at.policy_step, at.substep), (k, ours.len() - r0));
                 let part = |name: &str| parts.iter().find(|p| p.name() == name);
                 let desired = part("right")

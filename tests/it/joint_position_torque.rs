@@ -72,7 +72,7 @@ fn joint_position_reaches_and_holds_an_absolute_target() {
     let mut largest: f64 = 0.0;
     for _ in 0..80 {
         control
-            .policy_step_observed(&mut sim, &target, |_, sim| {
+            .policy_step_observed(&mut sim, &target, |_, sim, _| {
                 largest = largest.max(sim.ctrl().iter().map(|c| c.abs()).fold(0.0, f64::max));
             })
             .unwrap();
@@ -322,7 +322,7 @@ fn joint_torque_ctrl_is_the_scaled_action_plus_compensation() {
     for k in 0..10 {
         let action: Vec<f64> = (0..N).map(|i| (0.7 * k as f64 + i as f64).sin()).collect();
         control
-            .policy_step_observed(&mut sim, &action, |_, sim| {
+            .policy_step_observed(&mut sim, &action, |_, sim, _| {
                 for i in 0..N {
                     let expected = (action[i] * 0.1 + sim.qfrc_bias()[i]).clamp(-87.0, 87.0);
                     assert_eq!(sim.ctrl()[i], expected, "joint {i}");

@@ -495,7 +495,7 @@ fn extreme_finite_actions_on_a_turned_base_drive_at_the_bounds() {
     action.extend([f64::MAX, f64::MAX, -f64::MAX]);
     let mut base_ctrl = Vec::new();
     control
-        .policy_step_observed(&mut sim, &action, |_, sim| {
+        .policy_step_observed(&mut sim, &action, |_, sim, _| {
             base_ctrl = sim.ctrl()[..3].to_vec(); // actuators 0-2 drive the base
         })
         .unwrap();

@@ -7,7 +7,10 @@ use std::io::Cursor;
 use std::sync::mpsc;
 use std::time::Duration;
 
-use mjcontrol::trace::{read_actions, read_actions_from, trace_header, TraceReader};
+use mjcontrol::files::{read_actions, read_actions_from};
+use mjcontrol::trace::TraceReader;
+
+use crate::support::trace_header;
 use mjcontrol::Error;
 
 /// A small seeded generator (xorshift64*).

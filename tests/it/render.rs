@@ -16,10 +16,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use mjcontrol::config::ControllerConfig;
+use mjcontrol::files::{partial_path, Existing};
 use mjcontrol::nalgebra::{Point3, Vector3};
 use mjcontrol::render::files::{render_trace, RenderOptions};
 use mjcontrol::render::{Camera, Frame, Orbit, Renderer, MAX_SIDE};
-use mjcontrol::trace::{partial_path, run_traced, Existing, Trace};
+use mjcontrol::replay::run_traced;
+use mjcontrol::trace::Trace;
 use mjcontrol::{ElementKind, Error, MjModel, MjSim};
 
 use crate::support::ASSETS;

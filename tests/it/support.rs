@@ -69,3 +69,14 @@ pub fn one_part(sim: &MjSim, name: &str, controller: impl Controller) -> Control
         .build(sim)
         .unwrap()
 }
+
+/// The trace header the trace format's docs (`mjcontrol::trace`) describe,
+/// written out here as the tests' own statement of the format.
+pub fn trace_header<S: AsRef<str>>(nq: usize, nv: usize, nu: usize, cmd_columns: &[S]) -> String {
+    let mut columns = vec!["policy_step".to_owned(), "substep".into(), "time".into()];
+    for (name, n) in [("qpos", nq), ("qvel", nv), ("ctrl", nu)] {
+        columns.extend((0..n).map(|i| format!("{name}_{i}")));
+    }
+    columns.extend(cmd_columns.iter().map(|c| c.as_ref().to_owned()));
+    columns.join(",")
+}

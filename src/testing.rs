@@ -1,4 +1,4 @@
-//! Helpers the unit tests of the trace module share.
+//! Helpers the crate's unit tests share.
 
 use std::path::PathBuf;
 
@@ -7,17 +7,17 @@ use crate::control_loop::ControlLoop;
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
 
-pub(super) const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+pub(crate) const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
 
-pub(super) fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mjcontrol-trace-{}-{name}", std::process::id()));
+pub(crate) fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mjcontrol-unit-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
 
 /// The (line, column) of a `BadInput`, and its reason.
-pub(super) fn bad_at(result: Result<impl std::fmt::Debug>) -> (usize, usize, String) {
+pub(crate) fn bad_at(result: Result<impl std::fmt::Debug>) -> (usize, usize, String) {
     match result {
         Err(Error::BadInput {
             line,
@@ -29,7 +29,7 @@ pub(super) fn bad_at(result: Result<impl std::fmt::Debug>) -> (usize, usize, Str
     }
 }
 
-pub(super) fn arm() -> (MjSim, ControlLoop) {
+pub(crate) fn arm() -> (MjSim, ControlLoop) {
     let mut sim = MjSim::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap();
     sim.reset_to_keyframe("home").unwrap();
     let config = ControllerConfig::from_path(format!("{ASSETS}/configs/arm.json")).unwrap();

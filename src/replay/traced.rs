@@ -2,11 +2,12 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{Existing, PartialTrace, TraceWriter};
+use super::{Replay, ReplaySummary};
 use crate::control_loop::ControlLoop;
 use crate::error::Error;
-use crate::replay::{Replay, ReplaySummary};
+use crate::files::Existing;
 use crate::sim::MjSim;
+use crate::trace::{PartialTrace, TraceWriter};
 
 /// The trace of a run that finished: where it is and what ran.
 #[derive(Debug, Clone, PartialEq)]
@@ -131,7 +132,7 @@ pub fn run_traced<A: AsRef<[f64]>>(
 /// ready to run: an error of [`Replay::new`] or of [`check_output`] leaves
 /// no file.
 ///
-/// [`check_output`]: crate::trace::check_output
+/// [`check_output`]: crate::files::check_output
 // A run fails once, at its end: the error's size costs nothing.
 #[allow(clippy::result_large_err)]
 pub fn run_traced_with<A: AsRef<[f64]>>(
@@ -173,7 +174,7 @@ pub fn run_traced_with<A: AsRef<[f64]>>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trace::testing::{arm, scratch};
+    use crate::testing::{arm, scratch};
     use crate::trace::Trace;
 
     #[test]

@@ -12,7 +12,8 @@
 //! Nothing is collected: each record borrows the simulator's state and the
 //! loop's parts for the length of one call to the consumer, so a run of any
 //! length takes the same memory, and no substep allocates. The trace writer
-//! ([`TraceWriter`](crate::trace::TraceWriter)) is one such consumer.
+//! ([`TraceWriter`](crate::trace::TraceWriter)) is one such consumer;
+//! [`run_traced`] runs a replay into a trace file.
 //!
 //! ```
 //! use mjcontrol::config::ControllerConfig;
@@ -45,6 +46,11 @@ use crate::control_loop::{ControlLoop, Part};
 use crate::controllers::Targets;
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
+
+// A replay run into a trace file, kept or put in place as it ends.
+mod traced;
+
+pub use traced::{run_traced, run_traced_with, TraceOptions, TraceRunError, TracedRun};
 
 /// What a target column holds ([`Targets`]), as its trace column's name.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -357,7 +363,7 @@ impl<'c> Replay<'c> {
             let action = action.as_ref();
             let (policy_step, time) = (control.policy_steps(), sim.time());
             let mut failed: Option<Error> = None;
-            let stepped = control.policy_step_inspected(sim, action, |at, sim, parts| {
+            let stepped = control.policy_step_observed(sim, action, |at, sim, parts| {
                 if failed.is_some() {
                     return;
                 }

@@ -250,7 +250,7 @@ pub fn partial_path(path: &Path) -> PathBuf {
 mod tests {
     use super::*;
     use crate::replay::Replay;
-    use crate::trace::testing::{arm, scratch};
+    use crate::testing::{arm, scratch};
     use crate::trace::{Trace, TraceWriter};
 
     #[test]
@@ -272,7 +272,7 @@ mod tests {
         let made = {
             // A child process holds copies of this process's descriptors
             // (locks included) until it execs: not while writers race.
-            let _alone = crate::trace::testing::SPAWNING.lock();
+            let _alone = crate::testing::SPAWNING.lock();
             std::process::Command::new("mkfifo").arg(&fifo).status()
         };
         assert!(made.unwrap().success());
@@ -323,7 +323,7 @@ mod concurrent_writers {
     use proptest::prelude::*;
 
     use super::*;
-    use crate::trace::testing::scratch;
+    use crate::testing::scratch;
 
     #[derive(Debug, Clone, Copy)]
     enum Op {
@@ -355,7 +355,7 @@ mod concurrent_writers {
         #[test]
         fn two_writers_never_mix(ops in proptest::collection::vec(op(), 1..40), force in any::<bool>()) {
             // No child process may hold a copy of a lock meanwhile.
-            let _alone = crate::trace::testing::SPAWNING.lock();
+            let _alone = crate::testing::SPAWNING.lock();
             let existing = if force { Existing::ReplaceFile } else { Existing::Refuse };
             let dir = scratch("concurrent");
             let path = dir.join("out.csv");

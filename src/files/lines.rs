@@ -1,4 +1,4 @@
-//! The line reader both readers share, and the actions CSV reader.
+//! The line reader every text input shares, and the actions CSV reader.
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
@@ -12,9 +12,9 @@ const MAX_LINE: usize = 16 << 20;
 /// Lines of a text input: numbered, without their `\n` or `\r\n`, the
 /// byte-order mark of the first one stripped, checked to be UTF-8 and not
 /// longer than [`MAX_LINE`].
-pub(super) struct Lines<R> {
+pub(crate) struct Lines<R> {
     reader: R,
-    pub(super) origin: String,
+    pub(crate) origin: String,
     buf: Vec<u8>,
     line_no: usize,
     /// Whether the last line read ended with a newline.
@@ -22,7 +22,7 @@ pub(super) struct Lines<R> {
 }
 
 impl<R: BufRead> Lines<R> {
-    pub(super) fn new(reader: R, origin: String) -> Self {
+    pub(crate) fn new(reader: R, origin: String) -> Self {
         Lines {
             reader,
             origin,
@@ -37,7 +37,7 @@ impl<R: BufRead> Lines<R> {
     }
 
     /// The next line, or `None` at the end of the input.
-    pub(super) fn next_line(&mut self, action: &'static str) -> Result<Option<Line<'_>>> {
+    pub(crate) fn next_line(&mut self, action: &'static str) -> Result<Option<Line<'_>>> {
         self.buf.clear();
         let limit = MAX_LINE as u64 + 1;
         let n = (&mut self.reader)
@@ -87,23 +87,23 @@ impl<R: BufRead> Lines<R> {
 }
 
 /// A line of an input, with what errors about it need.
-pub(super) struct Line<'a> {
-    pub(super) text: &'a str,
+pub(crate) struct Line<'a> {
+    pub(crate) text: &'a str,
     origin: &'a str,
     /// Its number, from 1.
     no: usize,
     /// Whether it ended with a newline (every line but a last one cut
     /// short does).
-    pub(super) ended: bool,
+    pub(crate) ended: bool,
 }
 
 impl Line<'_> {
-    pub(super) fn bad(&self, column: usize, reason: String) -> Error {
+    pub(crate) fn bad(&self, column: usize, reason: String) -> Error {
         bad_input(self.origin, self.no, column, reason)
     }
 }
 
-pub(super) fn bad_input(origin: &str, line: usize, column: usize, reason: String) -> Error {
+pub(crate) fn bad_input(origin: &str, line: usize, column: usize, reason: String) -> Error {
     Error::BadInput {
         path: origin.to_owned(),
         line,
@@ -112,7 +112,7 @@ pub(super) fn bad_input(origin: &str, line: usize, column: usize, reason: String
     }
 }
 
-pub(super) fn open_input(path: &Path, action: &'static str) -> Result<BufReader<File>> {
+pub(crate) fn open_input(path: &Path, action: &'static str) -> Result<BufReader<File>> {
     let file = crate::files::open_regular(path).map_err(|source| Error::Io {
         action,
         path: path.to_owned(),
@@ -122,7 +122,7 @@ pub(super) fn open_input(path: &Path, action: &'static str) -> Result<BufReader<
 }
 
 /// Reads an actions CSV: one row of `width` comma-separated numbers per
-/// policy step (see the [module docs](crate::trace) for what every reader takes).
+/// policy step (see the [module docs](crate::files) for what every reader takes).
 ///
 /// The first line that is not blank is a header, and skipped, when it is
 /// one: `width` fields, each a column name (letters, digits, `_`, `.`,
@@ -224,7 +224,7 @@ fn is_header(fields: &[&str]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trace::testing::bad_at;
+    use crate::testing::bad_at;
 
     fn actions(text: &[u8], width: usize) -> Result<Vec<Vec<f64>>> {
         read_actions_from(text, "a.csv", width)
