@@ -82,7 +82,7 @@ fn policy_step_vs_physics(c: &mut Criterion, model: &str, config: &str, action: 
     let mut controlled = sim(model);
     let mut control: ControlLoop = config.build_loop(&controlled, None).unwrap();
     let substeps = control.substeps();
-    let nu = controlled.nu();
+    let nu = controlled.model().nu();
     let name = model.trim_end_matches(".xml");
 
     // Record one episode's ctrl, substep by substep.

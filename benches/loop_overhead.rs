@@ -74,7 +74,7 @@ impl Pair {
         }
         rigs[1].sim.step_open_loop(&recorded).unwrap();
         assert_eq!(rigs[0].sim.qpos(), rigs[1].sim.qpos(), "same trajectory");
-        let per_step = rigs[0].control.substeps() * rigs[0].sim.nu();
+        let per_step = rigs[0].control.substeps() * rigs[0].sim.model().nu();
         Pair {
             rigs,
             recorded,

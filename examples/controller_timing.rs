@@ -341,6 +341,7 @@ fn config_loop(args: &Args) -> Result<()> {
             .iter()
             .map(|&a| {
                 Ok(sim
+                    .model()
                     .actuator_ctrlrange(a)?
                     .unwrap_or((f64::NEG_INFINITY, f64::INFINITY)))
             })

@@ -36,7 +36,7 @@ fn timed_bare(sim: &mut MjSim, recorded: &[f64]) -> Result<()> {
 }
 
 fn restart(sim: &mut MjSim) -> Result<()> {
-    if sim.nkey() > 0 {
+    if sim.model().nkey() > 0 {
         sim.reset_to_keyframe(0)?;
     } else {
         sim.reset()?;

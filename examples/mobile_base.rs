@@ -30,7 +30,7 @@ fn main() -> Result<()> {
     sim.forward()?;
     let base = MobileBaseJointVelocityController::new(&sim, &JOINTS, MobileBaseConfig::default())?;
     let mut control = ControlLoop::builder().part("base", base).build(&sim)?;
-    let site = sim.site_id("center")?;
+    let site = sim.model().site_id("center")?;
     let pose = |sim: &MjSim| -> Result<(f64, f64, f64)> {
         let p = sim.site_xpos(site)?;
         Ok((p[0], p[1], yaw_of(&sim.site_xmat(site)?)))

@@ -40,7 +40,7 @@ fn main() -> Result<()> {
         .part("right", arm)
         .part("base", base)
         .build(&sim)?;
-    let site = sim.site_id("mobilebase0_center")?;
+    let site = sim.model().site_id("mobilebase0_center")?;
     println!(
         "action layout: right 0..7, base 7..10 ({} values per policy step)",
         control.action_dim()

@@ -33,14 +33,14 @@ const CONFIG: &str = concat!(
 /// The grip site in the arm's base frame (robosuite's `input_ref_frame =
 /// "base"`), and the opening between the fingers.
 fn hand(sim: &MjSim) -> Result<(Vector3<f64>, f64)> {
-    let grip = sim.site_pose(sim.site_id("gripper0_right_grip_site")?)?;
-    let base = sim.site_pose(sim.site_id("robot0_right_center")?)?;
+    let grip = sim.site_pose(sim.model().site_id("gripper0_right_grip_site")?)?;
+    let base = sim.site_pose(sim.model().site_id("robot0_right_center")?)?;
     let fingers: f64 = [
         "gripper0_right_finger_joint1",
         "gripper0_right_finger_joint2",
     ]
     .iter()
-    .map(|j| Ok(sim.qpos()[sim.joint_qpos_addr(sim.joint_id(j)?)?].abs()))
+    .map(|j| Ok(sim.qpos()[sim.model().joint_qpos_addr(sim.model().joint_id(j)?)?].abs()))
     .sum::<Result<f64>>()?;
     Ok(((base.inverse() * grip).translation.vector, fingers))
 }
@@ -87,7 +87,7 @@ fn main() -> Result<()> {
             d.z
         );
     }
-    let base = sim.site_xpos(sim.site_id("mobilebase0_center")?)?;
+    let base = sim.site_xpos(sim.model().site_id("mobilebase0_center")?)?;
     println!(
         "\nbase at x = {:.3} m after driving 1 s at half speed",
         base.x

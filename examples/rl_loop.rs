@@ -120,8 +120,8 @@ fn observe(ids: Ids, step: &mut EnvStep<'_>) -> Result<()> {
     let mut normal_force = 0.0;
     for contact in sim.contacts()? {
         let bodies = [
-            sim.geom_body(contact.geom1())?,
-            sim.geom_body(contact.geom2())?,
+            sim.model().geom_body(contact.geom1())?,
+            sim.model().geom_body(contact.geom2())?,
         ];
         if bodies.contains(&ids.block_body)
             && (contact.geom1() == ids.table_geom || contact.geom2() == ids.table_geom)
@@ -228,7 +228,7 @@ pub fn run() -> anyhow::Result<Outcome> {
 /// Where each posture puts the flange: the arm set there, kinematics run.
 fn goal_positions(postures: &[Vec<f64>]) -> Result<Vec<[f64; 3]>> {
     let mut sim = MjSim::from_xml_path(MODEL)?;
-    let flange = sim.body_id("link7")?;
+    let flange = sim.model().body_id("link7")?;
     postures
         .iter()
         .map(|posture| {

@@ -1296,8 +1296,11 @@ mod tests {
         let reference =
             reference.replacen("<mujoco>", r#"<mujoco><compiler autolimits="true"/>"#, 1);
         let mut b = MjSim::from_xml_str(&reference).unwrap();
-        assert_eq!((a.nq(), a.nv(), a.nu()), (b.nq(), b.nv(), b.nu()));
-        let nv = a.nv();
+        assert_eq!(
+            (a.model().nq(), a.model().nv(), a.model().nu()),
+            (b.model().nq(), b.model().nv(), b.model().nu())
+        );
+        let nv = a.model().nv();
         for sim in [&mut a, &mut b] {
             for (k, q) in sim.qpos_mut().iter_mut().enumerate() {
                 *q = 0.3 + 0.1 * k as f64;
@@ -1305,7 +1308,7 @@ mod tests {
             for (k, v) in sim.qvel_mut().iter_mut().enumerate() {
                 *v = -0.5 + 0.2 * k as f64;
             }
-            let nu = sim.nu();
+            let nu = sim.model().nu();
             let ctrl: Vec<f64> = (0..nu).map(|k| 2.0 - 1.5 * k as f64).collect();
             sim.set_ctrl(&ctrl).unwrap();
             sim.forward().unwrap();
@@ -1564,7 +1567,10 @@ mod tests {
         assert_eq!(adapted.changes.len(), 1);
         assert!(adapted.changes[0].exact && adapted.changes[0].action.contains("autolimits"));
         let sim = MjSim::from_xml_str(&adapted.xml).unwrap();
-        assert_eq!(sim.actuator_ctrlrange(0).unwrap(), Some((-1.0, 1.0)));
+        assert_eq!(
+            sim.model().actuator_ctrlrange(0).unwrap(),
+            Some((-1.0, 1.0))
+        );
     }
 
     #[test]

@@ -827,7 +827,7 @@ impl<'a> BatchBuilder<'a> {
             }
             Loops::Factory(factory) => {
                 let control = catch_panic("the loop factory", || factory(index, &sim))?;
-                sim.check_id(control.model_id())?;
+                sim.model().check_id(control.model_id())?;
                 control
             }
         };
@@ -1232,7 +1232,7 @@ impl Batch {
         // found before anything is copied.
         if let Some(i) = self
             .envs()
-            .position(|env| env.sim.check_id(m.id()).is_err())
+            .position(|env| env.sim.model().check_id(m.id()).is_err())
         {
             return Err(Error::Incompatible {
                 element: format!("environment {i}'s sim"),

@@ -133,7 +133,7 @@ impl ControlLoopBuilder {
     /// using RK4 (`mj_step1` / `mj_step2` do not implement it).
     pub fn build(self, sim: &MjSim) -> Result<ControlLoop> {
         let invalid = |reason: String| Error::InvalidLoop { reason };
-        if sim.integrator() == Integrator::Rk4 {
+        if sim.model().integrator() == Integrator::Rk4 {
             return Err(Error::Incompatible {
                 element: "the model's integrator (RK4)".to_owned(),
                 reason:
@@ -149,7 +149,7 @@ impl ControlLoopBuilder {
             Some(hz) => hz,
             None => common_policy_freq(&self.parts)?,
         };
-        let substeps = substeps_per_policy_step(control_freq, sim.timestep())?;
+        let substeps = substeps_per_policy_step(control_freq, sim.model().timestep())?;
         let mut parts: Vec<Part> = Vec::with_capacity(self.parts.len());
         let mut offset = 0;
         for (name, controller) in self.parts {
@@ -157,11 +157,14 @@ impl ControlLoopBuilder {
                 return Err(invalid(format!("part {name:?} is listed twice")));
             }
             if let Some(id) = controller.model_id() {
-                sim.check_id(id).map_err(|e| e.in_part(&name))?;
+                sim.model().check_id(id).map_err(|e| e.in_part(&name))?;
             }
             let mut outputs = Vec::with_capacity(controller.actuators().len());
             for &actuator in controller.actuators() {
-                let actuator_name = sim.actuator_name(actuator).map_err(|e| e.in_part(&name))?;
+                let actuator_name = sim
+                    .model()
+                    .actuator_name(actuator)
+                    .map_err(|e| e.in_part(&name))?;
                 let other = parts
                     .iter()
                     .find(|p| p.outputs.iter().any(|o| o.actuator == actuator));
@@ -171,7 +174,7 @@ impl ControlLoopBuilder {
                         other.name
                     )));
                 }
-                let ctrl_range = (sim.actuator_ctrlrange(actuator)?)
+                let ctrl_range = (sim.model().actuator_ctrlrange(actuator)?)
                     .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
                 outputs.push(Output {
                     actuator,
@@ -190,7 +193,7 @@ impl ControlLoopBuilder {
         }
         Ok(ControlLoop {
             parts,
-            model_id: sim.id(),
+            model_id: sim.model().id(),
             control_freq,
             substeps,
             action_dim: offset + usize::from(self.mode_entry),
@@ -424,7 +427,7 @@ impl ControlLoop {
     }
 
     fn check_model(&self, sim: &MjSim) -> Result<()> {
-        sim.check_id(self.model_id)
+        sim.model().check_id(self.model_id)
     }
 
     /// Runs one policy step: all substeps, see [`ControlLoop`].

@@ -144,8 +144,8 @@ pub fn check_start_state(sim: &MjSim, start: &StartState) -> Result<()> {
         };
         let mut detail = String::new();
         if field == "ctrl" {
-            detail = format!(" (actuator {:?}", sim.actuator_name(index)?);
-            if let Some((lo, hi)) = sim.actuator_ctrlrange(index)? {
+            detail = format!(" (actuator {:?}", sim.model().actuator_name(index)?);
+            if let Some((lo, hi)) = sim.model().actuator_ctrlrange(index)? {
                 detail.push_str(&format!(", ctrlrange [{lo}, {hi}]"));
             }
             detail.push(')');
@@ -292,7 +292,7 @@ impl EpisodeSetup {
     /// constraint and contact space that every step writes before it
     /// reads).
     pub fn prepare(&self, sim: &mut MjSim) -> Result<ControlLoop> {
-        sim.check_id(self.model.id())?;
+        sim.model().check_id(self.model.id())?;
         match &self.start_state {
             Some(state) => {
                 sim.restore_state(state)?;

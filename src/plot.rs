@@ -221,7 +221,7 @@ impl TracePlotter {
         let sim = match &context {
             Some(context) => {
                 let sim = MjSim::new(context.model.clone())?;
-                let model_shape = (sim.nq(), sim.nv(), sim.nu());
+                let model_shape = (sim.model().nq(), sim.model().nv(), sim.model().nu());
                 if model_shape != shape {
                     return Err(Error::TraceShape {
                         path: origin.to_owned(),
@@ -234,11 +234,12 @@ impl TracePlotter {
             None => None,
         };
         let dofs = match &sim {
-            Some(sim) => sim.dof_names()?,
+            Some(sim) => sim.model().dof_names()?,
             None => (0..nv).map(|d| format!("dof {d}")).collect(),
         };
         let actuator = |a: usize| match &sim {
             Some(sim) => sim
+                .model()
                 .actuator_name(a)
                 .ok()
                 .filter(|n| !n.is_empty())
@@ -331,7 +332,7 @@ impl TracePlotter {
         });
         let base = match (base_site, sim) {
             (Some(site), Some(sim)) => {
-                let site = sim.site_id(&site)?;
+                let site = sim.model().site_id(&site)?;
                 Some((sim, site, Buckets::default()))
             }
             _ => None,
@@ -426,9 +427,10 @@ impl TracePlotter {
 
 /// The qpos index of the one-dof joint whose dof is `dof`.
 fn qpos_of_dof(sim: &MjSim, dof: usize) -> Option<usize> {
-    (0..sim.njnt()).find_map(|j| {
-        let one_dof = sim.joint_type(j).ok()?.nv() == 1;
-        (one_dof && sim.joint_dof_addr(j).ok()? == dof).then(|| sim.joint_qpos_addr(j).ok())?
+    (0..sim.model().njnt()).find_map(|j| {
+        let one_dof = sim.model().joint_type(j).ok()?.nv() == 1;
+        (one_dof && sim.model().joint_dof_addr(j).ok()? == dof)
+            .then(|| sim.model().joint_qpos_addr(j).ok())?
     })
 }
 

@@ -406,10 +406,13 @@ fn per_step_sim_views_do_not_allocate() {
         </worldbody><sensor><framepos name="top_pos" objtype="site" objname="top"/></sensor></mujoco>"#,
     )
     .unwrap();
-    let (body, site) = (sim.body_id("box").unwrap(), sim.site_id("top").unwrap());
-    let target = sim.body_id("target").unwrap();
-    let sensor = sim.sensor_id("top_pos").unwrap();
-    let nv = sim.nv();
+    let (body, site) = (
+        sim.model().body_id("box").unwrap(),
+        sim.model().site_id("top").unwrap(),
+    );
+    let target = sim.model().body_id("target").unwrap();
+    let sensor = sim.model().sensor_id("top_pos").unwrap();
+    let nv = sim.model().nv();
     let (mut jacp, mut jacr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
     let mut state = sim.state();
     let start = sim.state();
@@ -473,7 +476,7 @@ fn osc_policy_steps_do_not_allocate_with_any_setting() {
     for config in configs {
         let mut sim = support::arm_at_home();
         let p0 = sim
-            .site_xpos(sim.site_id("flange").unwrap())
+            .site_xpos(sim.model().site_id("flange").unwrap())
             .unwrap()
             .coords;
         let absolute = config.input_type == InputType::Absolute;

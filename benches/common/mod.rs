@@ -15,7 +15,7 @@ pub fn sim(model: &str) -> MjSim {
 
 /// Back to the first keyframe (or the model's defaults), positions processed.
 pub fn restart(sim: &mut MjSim) {
-    if sim.nkey() > 0 {
+    if sim.model().nkey() > 0 {
         sim.reset_to_keyframe(0).unwrap();
     } else {
         sim.reset().unwrap();

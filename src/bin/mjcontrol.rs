@@ -34,12 +34,12 @@ use mjcontrol::controllers::yaw_of;
 use mjcontrol::episodes::{
     run_pool, EpisodeSetup, EpisodeStart, Job, PoolError, PoolOptions, PoolProgress, StartState,
 };
+use mjcontrol::files::{check_output, partial_path, read_actions, Existing};
 use mjcontrol::plot::{render_svg_with, trace_file_panels_until, trace_panels, PlotContext};
 use mjcontrol::render::files::{render_trace, RenderOptions};
 use mjcontrol::render::{Camera, Orbit};
-use mjcontrol::sim::{mujoco_version, Integrator, MjModel, MjSim};
-use mjcontrol::files::{check_output, partial_path, read_actions, Existing};
 use mjcontrol::replay::{run_traced_with, TraceOptions, TraceRunError, TracedRun};
+use mjcontrol::sim::{mujoco_version, Integrator, MjModel, MjSim};
 use mjcontrol::trace::Trace;
 use mjcontrol::ControlLoop;
 use mjcontrol::ElementKind;
@@ -1142,7 +1142,7 @@ fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<
         }
         None => None,
     };
-    let integrator = match sim.integrator() {
+    let integrator = match sim.model().integrator() {
         Integrator::Euler => "Euler",
         Integrator::Rk4 => "RK4",
         Integrator::Implicit => "implicit",
@@ -1151,10 +1151,10 @@ fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<
         out,
         "{}: timestep {} s, integrator {integrator}, nq {}, nv {}, nu {}",
         model.display(),
-        sim.timestep(),
-        sim.nq(),
-        sim.nv(),
-        sim.nu()
+        sim.model().timestep(),
+        sim.model().nq(),
+        sim.model().nv(),
+        sim.model().nu()
     );
     let range =
         |r: Option<(f64, f64)>| r.map_or("-".to_owned(), |(lo, hi)| format!("[{lo}, {hi}]"));
@@ -1169,16 +1169,16 @@ fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<
         "dof",
         "range"
     );
-    for j in 0..sim.njnt() {
-        let a = sim.joint_axis(j)?;
+    for j in 0..sim.model().njnt() {
+        let a = sim.model().joint_axis(j)?;
         say!(
             out,
             "  {j:<4} {:<36} {:<6} {:>5} {:>5} {:<22} ({}, {}, {})",
-            sim.joint_name(j)?,
-            sim.joint_type(j)?.as_str(),
-            sim.joint_qpos_addr(j)?,
-            sim.joint_dof_addr(j)?,
-            range(sim.joint_range(j)?),
+            sim.model().joint_name(j)?,
+            sim.model().joint_type(j)?.as_str(),
+            sim.model().joint_qpos_addr(j)?,
+            sim.model().joint_dof_addr(j)?,
+            range(sim.model().joint_range(j)?),
             a[0],
             a[1],
             a[2]
@@ -1194,18 +1194,18 @@ fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<
         "joint",
         "ctrlrange"
     );
-    for a in 0..sim.nu() {
-        let joint = match sim.actuator_joint(a)? {
-            Some(j) => sim.joint_name(j)?,
+    for a in 0..sim.model().nu() {
+        let joint = match sim.model().actuator_joint(a)? {
+            Some(j) => sim.model().joint_name(j)?,
             None => "-".to_owned(),
         };
         say!(
             out,
             "  {a:<4} {:<40} {:<9} {joint:<36} {:<16} {}",
-            sim.actuator_name(a)?,
-            sim.actuator_kind(a)?,
-            range(sim.actuator_ctrlrange(a)?),
-            sim.actuator_gear(a)?
+            sim.model().actuator_name(a)?,
+            sim.model().actuator_kind(a)?,
+            range(sim.model().actuator_ctrlrange(a)?),
+            sim.model().actuator_gear(a)?
         );
     }
     let kinds = [
@@ -1216,7 +1216,7 @@ fn inspect(out: &mut impl Write, model: &Path, config: Option<&Path>) -> Result<
         ("cameras (--camera NAME)", ElementKind::Camera),
     ];
     for (title, kind) in kinds {
-        let names = sim.names(kind);
+        let names = sim.model().names(kind);
         let list = if names.is_empty() {
             "(none)".to_owned()
         } else {
@@ -1258,7 +1258,7 @@ fn inspect_config(
             .controller()
             .actuators()
             .iter()
-            .map(|&a| sim.actuator_name(a).map(|n| n.to_string()))
+            .map(|&a| sim.model().actuator_name(a).map(|n| n.to_string()))
             .collect::<mjcontrol::Result<_>>()?;
         say!(
             out,
@@ -1501,7 +1501,7 @@ fn demo(out: &mut impl Write, out_dir: &Path) -> Result<()> {
     );
     let trace = Trace::read(&run.path)?;
     print_tracking(out, &trace, &model.dof_names()?)?;
-    let site = sim.site_id("mobilebase0_center")?;
+    let site = sim.model().site_id("mobilebase0_center")?;
     let p = sim.site_xpos(site)?;
     say!(
         out,

@@ -233,7 +233,7 @@ impl PartConfig {
                 joints
                     .actuators()
                     .iter()
-                    .map(|&a| sim.actuator_name(a))
+                    .map(|&a| sim.model().actuator_name(a))
                     .collect()
             }
             Some(Drives::Actuators(names)) => Ok(names.clone()),

@@ -57,7 +57,7 @@ pub(crate) fn arm_center_site(arm: &str) -> String {
 /// The names of the actuators robosuite's naming gives `part` in `sim`'s
 /// model, in the model's order; empty when the model has no such part.
 pub(crate) fn part_actuators(sim: &MjSim, part: &str) -> Vec<String> {
-    let names = sim.names(ElementKind::Actuator);
+    let names = sim.model().names(ElementKind::Actuator);
     if let Some(arm) = part.strip_suffix("_gripper") {
         let prefix = gripper_prefix(arm);
         return names
@@ -72,7 +72,7 @@ pub(crate) fn part_actuators(sim: &MjSim, part: &str) -> Vec<String> {
     match part {
         "right" | "left" => {
             let arms: Vec<String> = robot.into_iter().filter(|n| part_of(n) == "arms").collect();
-            let two_arms = sim.site_id(&arm_center_site("left")).is_ok();
+            let two_arms = sim.model().site_id(&arm_center_site("left")).is_ok();
             let split = if two_arms { arms.len() / 2 } else { arms.len() };
             match (part, two_arms) {
                 ("right", _) => arms[..split].to_vec(),

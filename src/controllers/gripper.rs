@@ -39,7 +39,7 @@ impl GripperActuators {
     /// drive a hinge or slide joint or a tendon; none may come twice.
     pub fn from_names<S: AsRef<str>>(sim: &MjSim, names: &[S]) -> Result<Self> {
         let mut found = GripperActuators {
-            model_id: sim.id(),
+            model_id: sim.model().id(),
             ids: Vec::with_capacity(names.len()),
             names: Vec::with_capacity(names.len()),
             ctrl_ranges: Vec::with_capacity(names.len()),
@@ -47,7 +47,7 @@ impl GripperActuators {
         };
         for name in names {
             let name = name.as_ref();
-            let id = sim.actuator_id(name)?;
+            let id = sim.model().actuator_id(name)?;
             let element = || format!("actuator {name:?}");
             if found.ids.contains(&id) {
                 return Err(Error::Incompatible {
@@ -55,9 +55,14 @@ impl GripperActuators {
                     reason: "listed twice".to_owned(),
                 });
             }
-            let moves = match (sim.actuator_joint(id)?, sim.actuator_tendon(id)?) {
-                (Some(joint), _) => match sim.joint_type(joint)? {
-                    JointType::Hinge | JointType::Slide => Moves::Dof(sim.joint_dof_addr(joint)?),
+            let moves = match (
+                sim.model().actuator_joint(id)?,
+                sim.model().actuator_tendon(id)?,
+            ) {
+                (Some(joint), _) => match sim.model().joint_type(joint)? {
+                    JointType::Hinge | JointType::Slide => {
+                        Moves::Dof(sim.model().joint_dof_addr(joint)?)
+                    }
                     other => {
                         return Err(Error::Incompatible {
                             element: element(),
@@ -78,15 +83,18 @@ impl GripperActuators {
                 }
             };
             // FIX (actuator without ctrlrange), as for joints.
-            let ctrl_range = sim
-                .actuator_ctrlrange(id)?
-                .ok_or_else(|| Error::Incompatible {
+            let ctrl_range =
+                sim.model()
+                    .actuator_ctrlrange(id)?
+                    .ok_or_else(|| {
+                        Error::Incompatible {
                     element: element(),
                     reason:
                         "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the \
                          model"
                             .to_owned(),
-                })?;
+                }
+                    })?;
             found.ids.push(id);
             found.names.push(name.to_owned());
             found.ctrl_ranges.push(ctrl_range);
@@ -99,7 +107,7 @@ impl GripperActuators {
     pub fn of_joints(sim: &MjSim, joints: &JointSet) -> Result<Self> {
         joints.check_model(sim)?;
         let names: Vec<String> = (joints.actuators().iter())
-            .map(|&a| sim.actuator_name(a))
+            .map(|&a| sim.model().actuator_name(a))
             .collect::<Result<_>>()?;
         Self::from_names(sim, &names)
     }
@@ -789,7 +797,7 @@ impl SimpleGripController {
         kind: GripperKind,
         config: GripConfig,
     ) -> Result<Self> {
-        let all = sim.names(ElementKind::Actuator);
+        let all = sim.model().names(ElementKind::Actuator);
         let mine: Vec<&String> = all.iter().filter(|n| n.starts_with(prefix)).collect();
         if mine.is_empty() && kind.output_len() > 0 {
             return Err(Error::Config {
@@ -810,7 +818,7 @@ impl SimpleGripController {
         kind: GripperKind,
         config: GripConfig,
     ) -> Result<Self> {
-        sim.check_id(actuators.model_id())?;
+        sim.model().check_id(actuators.model_id())?;
         let n = actuators.len();
         if n != kind.output_len() {
             return Err(Error::Config {

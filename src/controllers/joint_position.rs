@@ -265,7 +265,7 @@ impl JointPositionController {
             None => None,
             Some(Interpolation::Linear) => Some(LinearInterpolator::new(
                 n,
-                1.0 / sim.timestep(),
+                1.0 / sim.model().timestep(),
                 config.policy_freq,
                 config.ramp_ratio,
             )?),

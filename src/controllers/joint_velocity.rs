@@ -222,7 +222,7 @@ impl JointVelocityController {
             None => None,
             Some(Interpolation::Linear) => Some(LinearInterpolator::new(
                 n,
-                1.0 / sim.timestep(),
+                1.0 / sim.model().timestep(),
                 config.policy_freq,
                 config.ramp_ratio,
             )?),

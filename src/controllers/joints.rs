@@ -54,22 +54,22 @@ impl JointSet {
         let mut pairs = Vec::with_capacity(joints.len());
         for name in joints {
             let name = name.as_ref();
-            let joint = sim.joint_id(name)?;
-            let actuator = match sim.actuators_of_joint(joint)?.as_slice() {
+            let joint = sim.model().joint_id(name)?;
+            let actuator = match sim.model().actuators_of_joint(joint)?.as_slice() {
                 [one] => *one,
                 [] => {
                     return Err(Error::Incompatible {
                         element: format!("joint {name:?}"),
                         reason: format!(
                             "no actuator drives it; the model's actuators are: {}",
-                            sim.names(ElementKind::Actuator).join(", ")
+                            sim.model().names(ElementKind::Actuator).join(", ")
                         ),
                     })
                 }
                 several => {
                     let names: Vec<String> = several
                         .iter()
-                        .map(|&a| sim.actuator_name(a).unwrap_or_default())
+                        .map(|&a| sim.model().actuator_name(a).unwrap_or_default())
                         .collect();
                     return Err(Error::Incompatible {
                         element: format!("joint {name:?}"),
@@ -90,13 +90,14 @@ impl JointSet {
     pub fn from_actuator_names<S: AsRef<str>>(sim: &MjSim, actuators: &[S]) -> Result<Self> {
         let mut pairs = Vec::with_capacity(actuators.len());
         for name in actuators {
-            let actuator = sim.actuator_id(name.as_ref())?;
-            let joint = sim
-                .actuator_joint(actuator)?
-                .ok_or_else(|| Error::Incompatible {
-                    element: format!("actuator {:?}", name.as_ref()),
-                    reason: "its transmission is not a joint".to_owned(),
-                })?;
+            let actuator = sim.model().actuator_id(name.as_ref())?;
+            let joint =
+                sim.model()
+                    .actuator_joint(actuator)?
+                    .ok_or_else(|| Error::Incompatible {
+                        element: format!("actuator {:?}", name.as_ref()),
+                        reason: "its transmission is not a joint".to_owned(),
+                    })?;
             pairs.push((joint, actuator));
         }
         Self::resolve(sim, &pairs)
@@ -105,14 +106,14 @@ impl JointSet {
     fn resolve(sim: &MjSim, pairs: &[(usize, usize)]) -> Result<Self> {
         let mut joints: Vec<ControlledJoint> = Vec::with_capacity(pairs.len());
         for &(id, actuator) in pairs {
-            let name = sim.joint_name(id)?;
+            let name = sim.model().joint_name(id)?;
             if joints.iter().any(|j| j.id == id) {
                 return Err(Error::Incompatible {
                     element: format!("joint {name:?}"),
                     reason: "listed twice".to_owned(),
                 });
             }
-            let ty = sim.joint_type(id)?;
+            let ty = sim.model().joint_type(id)?;
             if !matches!(ty, JointType::Hinge | JointType::Slide) {
                 return Err(Error::Incompatible {
                     element: format!("joint {name:?}"),
@@ -124,16 +125,16 @@ impl JointSet {
             }
             // FIX (actuator without ctrlrange): robosuite reads ctrlrange
             // regardless and gets (0, 0), hence kp = 0.
-            let ctrl_range = sim.actuator_ctrlrange(actuator)?.ok_or_else(|| Error::Incompatible {
-                element: format!("actuator {:?}", sim.actuator_name(actuator).unwrap_or_default()),
+            let ctrl_range = sim.model().actuator_ctrlrange(actuator)?.ok_or_else(|| Error::Incompatible {
+                element: format!("actuator {:?}", sim.model().actuator_name(actuator).unwrap_or_default()),
                 reason: "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the model"
                     .to_owned(),
             })?;
             joints.push(ControlledJoint {
                 name,
                 id,
-                dof: sim.joint_dof_addr(id)?,
-                qpos: sim.joint_qpos_addr(id)?,
+                dof: sim.model().joint_dof_addr(id)?,
+                qpos: sim.model().joint_qpos_addr(id)?,
                 actuator,
                 ctrl_range,
             });
@@ -141,7 +142,7 @@ impl JointSet {
         let actuators = joints.iter().map(|j| j.actuator).collect();
         let dofs = joints.iter().map(|j| j.dof).collect();
         Ok(JointSet {
-            model_id: sim.id(),
+            model_id: sim.model().id(),
             joints,
             actuators,
             dofs,
@@ -185,7 +186,7 @@ impl JointSet {
 
     /// Fails unless `sim` runs the model these joints were resolved against.
     pub fn check_model(&self, sim: &MjSim) -> Result<()> {
-        sim.check_id(self.model_id)
+        sim.model().check_id(self.model_id)
     }
 
     /// Copies each joint's entry of a per-dof array (for example

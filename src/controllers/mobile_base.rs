@@ -253,7 +253,7 @@ impl MobileBaseJointVelocityController {
                     .iter()
                     .find(|j| j.name.contains("joint_mobile_forward"));
                 match forward {
-                    Some(j) => sim.joint_axis(j.id)? == Vector3::y(),
+                    Some(j) => sim.model().joint_axis(j.id)? == Vector3::y(),
                     None => false,
                 }
             }
@@ -267,7 +267,7 @@ impl MobileBaseJointVelocityController {
             });
         }
         let site_name = config.center_site_name();
-        let site = sim.site_id(&site_name)?;
+        let site = sim.model().site_id(&site_name)?;
         let scaler = ActionScaler::new(
             n,
             &config.input_min,

@@ -348,7 +348,7 @@ const NULLSPACE_KP: f64 = 10.0;
 /// arm.set_goal(&sim, &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0])?; // 5 cm along the base's x
 /// let mut torques = [0.0; 7];
 /// arm.compute(&sim, &mut torques)?;
-/// assert!((arm.goal_pos()[0] - sim.site_xpos(sim.site_id("flange")?)?.x - 0.05).abs() < 1e-12);
+/// assert!((arm.goal_pos()[0] - sim.site_xpos(sim.model().site_id("flange")?)?.x - 0.05).abs() < 1e-12);
 /// # Ok::<(), mjcontrol::Error>(())
 /// ```
 #[derive(Debug, Clone)]
@@ -419,8 +419,8 @@ impl OperationalSpaceController {
         config: OscConfig,
     ) -> Result<Self> {
         let n = super::check_joints(sim, &joints)?;
-        let site = sim.site_id(ref_site)?;
-        let origin_site = origin_site.map(|o| sim.site_id(o)).transpose()?;
+        let site = sim.model().site_id(ref_site)?;
+        let origin_site = origin_site.map(|o| sim.model().site_id(o)).transpose()?;
         let scaler = ActionScaler::new(
             config.osc_type.goal_dim(),
             &config.input_min,
@@ -470,7 +470,7 @@ impl OperationalSpaceController {
             Some(Interpolation::Linear) => {
                 let pos = LinearInterpolator::new(
                     3,
-                    1.0 / sim.timestep(),
+                    1.0 / sim.model().timestep(),
                     config.policy_freq,
                     config.ramp_ratio,
                 )?;
@@ -490,7 +490,7 @@ impl OperationalSpaceController {
                 [&damping_max[..], &kp_max[..], in_hi].concat(),
             ),
         };
-        let nv = sim.nv();
+        let nv = sim.model().nv();
         let mut osc = OperationalSpaceController {
             joints,
             site,
@@ -542,7 +542,7 @@ impl OperationalSpaceController {
     /// `mj_forward`. A NaN or infinite value is an error, and then the
     /// previous state is partly overwritten but no goal or gain changes.
     pub fn update(&mut self, sim: &MjSim) -> Result<()> {
-        let nv = sim.nv();
+        let nv = sim.model().nv();
         let n = self.joints.len();
         let st = &mut self.state;
         // Reshaped through state_mut: back to the controller's shape (this
@@ -988,7 +988,7 @@ impl ControllerSettings for OscConfig {
             (None, InputRefFrame::World) => None,
             (None, InputRefFrame::Base) => {
                 let site = part.robosuite_center_site();
-                if sim.site_id(&site).is_err() {
+                if sim.model().site_id(&site).is_err() {
                     return Err(config_error(
                         "origin_site",
                         format!(

@@ -268,7 +268,7 @@ impl Renderer {
     /// [`Error::Poisoned`] for a sim left inconsistent by a MuJoCo error.
     pub fn render(&mut self, sim: &MjSim, camera: &Camera) -> Result<&Frame> {
         sim.check_usable()?;
-        sim.check_id(self.model.id())?;
+        sim.model().check_id(self.model.id())?;
         let mut camera = self.mjv_camera(sim, camera)?;
         self.gl.make_current()?;
         let (r, m, d) = (self.raw.as_ptr(), self.model.as_ptr(), sim.data_ptr());

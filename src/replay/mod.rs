@@ -467,13 +467,13 @@ fn check_targets(part: &Part, expected: usize, got: usize) -> Result<()> {
 /// The dof of the hinge or slide joint that `actuator` drives, if it
 /// drives one.
 fn actuator_dof(sim: &MjSim, actuator: usize) -> Result<Option<usize>> {
-    let Some(joint) = sim.actuator_joint(actuator)? else {
+    let Some(joint) = sim.model().actuator_joint(actuator)? else {
         return Ok(None);
     };
-    if sim.joint_type(joint)?.nv() != 1 {
+    if sim.model().joint_type(joint)?.nv() != 1 {
         return Ok(None);
     }
-    Ok(Some(sim.joint_dof_addr(joint)?))
+    Ok(Some(sim.model().joint_dof_addr(joint)?))
 }
 
 #[cfg(test)]

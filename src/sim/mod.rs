@@ -10,7 +10,6 @@ pub(crate) mod guard;
 mod model;
 mod warnings;
 
-use std::ops::Deref;
 use std::ptr::{self, NonNull};
 use std::sync::Arc;
 
@@ -51,8 +50,8 @@ impl From<usize> for Keyframe<'_> {
 /// A MuJoCo simulation: a shared compiled model and the data (`mjData`) it
 /// owns; robosuite's `MjSim` (`sim.model`, `sim.data`).
 ///
-/// `MjSim` dereferences to its [`MjModel`], so model queries
-/// (`sim.joint_id("joint1")`, `sim.nq()`, ...) read as in robosuite.
+/// Model queries go through [`model`](Self::model), as robosuite's
+/// `sim.model`: `sim.model().joint_id("joint1")`, `sim.model().nq()`.
 ///
 /// It is `Send` (it can move to another thread) but not `Sync`: one thread
 /// at a time steps it.
@@ -95,7 +94,7 @@ impl From<usize> for Keyframe<'_> {
 /// let mut sim = MjSim::from_xml_str(xml)?;
 /// sim.qvel_mut()[0] = 1.0;
 /// sim.step()?;
-/// assert_eq!(sim.joint_id("hinge")?, 0);
+/// assert_eq!(sim.model().joint_id("hinge")?, 0);
 /// assert!(sim.qpos()[0] > 0.0);
 /// # Ok::<(), mjcontrol::Error>(())
 /// ```
@@ -133,13 +132,6 @@ impl std::fmt::Debug for MjSim {
             .field("time", &self.time())
             .field("poisoned", &self.poisoned)
             .finish()
-    }
-}
-
-impl Deref for MjSim {
-    type Target = MjModel;
-    fn deref(&self) -> &MjModel {
-        &self.model
     }
 }
 
@@ -517,7 +509,7 @@ impl MjSim {
     /// laid out as in [`site_jacobian`](Self::site_jacobian).
     pub fn body_jacobian(&self, id: usize, jacp: &mut [f64], jacr: &mut [f64]) -> Result<()> {
         self.check_usable()?;
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         self.check_jacobian_buffers(jacp, jacr)?;
         // SAFETY: as in `site_jacobian`, with a body index in range;
         // mj_jacBody only forwards to mj_jac.
@@ -549,7 +541,7 @@ impl MjSim {
 
     /// World position of the origin of body `id`'s frame (`data.xpos`).
     pub fn body_xpos(&self, id: usize) -> Result<Point3<f64>> {
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         let p = &data_array!(self, xpos, nbody * 3)[3 * id..3 * id + 3];
         Ok(Point3::new(p[0], p[1], p[2]))
     }
@@ -557,7 +549,7 @@ impl MjSim {
     /// World orientation of body `id`'s frame (`data.xmat`, row-major in
     /// MuJoCo), as MuJoCo computed it.
     pub fn body_xmat(&self, id: usize) -> Result<Rotation3<f64>> {
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         let r = &data_array!(self, xmat, nbody * 9)[9 * id..9 * id + 9];
         Ok(Rotation3::from_matrix_unchecked(Matrix3::from_row_slice(r)))
     }
@@ -630,7 +622,7 @@ impl MjSim {
     /// coordinates (`data.subtree_com`; robosuite's tracking cameras look
     /// at it).
     pub fn subtree_com(&self, id: usize) -> Result<Point3<f64>> {
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         let p = &data_array!(self, subtree_com, nbody * 3)[3 * id..3 * id + 3];
         Ok(Point3::new(p[0], p[1], p[2]))
     }

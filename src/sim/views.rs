@@ -134,7 +134,7 @@ impl MjSim {
     /// ([when views are fresh](MjSim#when-views-are-fresh)), like every
     /// body view.
     pub fn body_xquat(&self, id: usize) -> Result<UnitQuaternion<f64>> {
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         let q = &data_array!(self, xquat, nbody * 4)[4 * id..4 * id + 4];
         Ok(UnitQuaternion::new_unchecked(Quaternion::new(
             q[0], q[1], q[2], q[3],
@@ -150,7 +150,7 @@ impl MjSim {
 
     /// World position of body `id`'s centre of mass (`data.xipos`).
     pub fn body_xipos(&self, id: usize) -> Result<Point3<f64>> {
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         Ok(Point3::from_slice(
             &data_array!(self, xipos, nbody * 3)[3 * id..3 * id + 3],
         ))
@@ -165,7 +165,7 @@ impl MjSim {
     /// of the `qvel` that was then.
     pub fn body_velocity(&self, id: usize, frame: Frame) -> Result<[f64; 6]> {
         self.check_usable()?;
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         Ok(self.object_velocity(sys::mjOBJ_XBODY, id, frame))
     }
 
@@ -175,7 +175,7 @@ impl MjSim {
     /// [`body_velocity`](Self::body_velocity) is.
     pub fn site_velocity(&self, id: usize, frame: Frame) -> Result<[f64; 6]> {
         self.check_usable()?;
-        let id = self.check_index(ElementKind::Site, id)?;
+        let id = self.model().check_index(ElementKind::Site, id)?;
         Ok(self.object_velocity(sys::mjOBJ_SITE, id, frame))
     }
 
@@ -206,7 +206,7 @@ impl MjSim {
     /// [`site_jacobian`](Self::site_jacobian).
     pub fn body_com_jacobian(&self, id: usize, jacp: &mut [f64], jacr: &mut [f64]) -> Result<()> {
         self.check_usable()?;
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         self.check_jacobian_buffers(jacp, jacr)?;
         // SAFETY: as in `site_jacobian`, with a body index in range;
         // mj_jacBodyCom only forwards to mj_jac.
@@ -262,7 +262,7 @@ impl MjSim {
     /// first), in world axes, acting at the body's centre of mass
     /// ([`body_xipos`](Self::body_xipos)).
     pub fn xfrc_applied(&self, id: usize) -> Result<[f64; 6]> {
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         let f = &data_array!(self, xfrc_applied, nbody * 6)[6 * id..6 * id + 6];
         Ok([f[0], f[1], f[2], f[3], f[4], f[5]])
     }
@@ -273,7 +273,7 @@ impl MjSim {
     /// written.
     pub fn set_xfrc_applied(&mut self, id: usize, wrench: [f64; 6]) -> Result<()> {
         self.check_usable()?;
-        let id = self.check_index(ElementKind::Body, id)?;
+        let id = self.model().check_index(ElementKind::Body, id)?;
         check_values("xfrc_applied", &wrench, 6)?;
         let nbody = self.model.nbody();
         let ptr = unsafe_field_ptr!(self, xfrc_applied);
@@ -387,7 +387,7 @@ impl MjSim {
     /// `mj_step1`/`forward`, velocity ones too, acceleration and force ones
     /// (accelerometer, force, touch) by `mj_step2`/`forward`; each as of
     /// the last such call ([when views are fresh](MjSim#when-views-are-fresh)).
-    /// By name: `sim.sensor_data(sim.sensor_id("ee_pos")?)`.
+    /// By name: `sim.sensor_data(sim.model().sensor_id("ee_pos")?)`.
     pub fn sensor_data(&self, id: usize) -> Result<&[f64]> {
         let span = self.model.sensor_span(id)?;
         Ok(&self.sensordata()[span])
@@ -407,7 +407,7 @@ impl MjSim {
     /// for _ in 0..500 {
     ///     sim.step()?;
     /// }
-    /// let floor = sim.geom_id("floor")?;
+    /// let floor = sim.model().geom_id("floor")?;
     /// // What the floor exerts on the box, summed over the contacts: its weight.
     /// let mut up = 0.0;
     /// for contact in sim.contacts()? {

@@ -88,7 +88,7 @@ impl TraceWriter {
         existing: Existing,
     ) -> Result<Self> {
         let (file, partial) = create_partial(path, existing)?;
-        let shape = (sim.nq(), sim.nv(), sim.nu());
+        let shape = (sim.model().nq(), sim.model().nv(), sim.model().nu());
         let mut writer = TraceWriter {
             out: BufWriter::new(file),
             row: Vec::with_capacity(32 * (3 + shape.0 + shape.1 + shape.2 + cmd_columns.len())),

@@ -33,7 +33,8 @@ fn stderr(out: &Output) -> String {
 
 /// The dof of the joint that actuator `a` drives.
 fn dof_of(sim: &MjSim, a: usize) -> usize {
-    sim.joint_dof_addr(sim.actuator_joint(a).unwrap().unwrap())
+    sim.model()
+        .joint_dof_addr(sim.model().actuator_joint(a).unwrap().unwrap())
         .unwrap()
 }
 
@@ -85,10 +86,18 @@ fn replay_and_check(model: &str, config: &str, keyframe: &str, actions: &[Vec<f6
         .collect();
     let text = std::fs::read_to_string(&trace_path).unwrap();
     let header = text.lines().next().unwrap();
-    let old = trace_header::<&str>(sim.nq(), sim.nv(), sim.nu(), &[]);
+    let old = trace_header::<&str>(sim.model().nq(), sim.model().nv(), sim.model().nu(), &[]);
     assert!(header.starts_with(&format!("{old},cmd_qvel_")), "{header}");
     let columns: Vec<String> = cmd_dofs.iter().map(|d| format!("cmd_qvel_{d}")).collect();
-    assert_eq!(header, trace_header(sim.nq(), sim.nv(), sim.nu(), &columns));
+    assert_eq!(
+        header,
+        trace_header(
+            sim.model().nq(),
+            sim.model().nv(),
+            sim.model().nu(),
+            &columns
+        )
+    );
     let trace = Trace::read(&trace_path).unwrap();
     assert_eq!(trace.cmd_dofs(), cmd_dofs);
     assert_eq!(
@@ -115,7 +124,7 @@ fn replay_and_check(model: &str, config: &str, keyframe: &str, actions: &[Vec<f6
                 panic!("{commanded:?}")
             };
             for (i, &a) in c.actuators().iter().enumerate() {
-                let (lo, hi) = sim.actuator_ctrlrange(a).unwrap().unwrap();
+                let (lo, hi) = sim.model().actuator_ctrlrange(a).unwrap().unwrap();
                 assert_eq!(
                     row.ctrl[a],
                     out[i].clamp(lo, hi),
@@ -168,7 +177,7 @@ fn replay_on_the_mobile_manipulator() {
         "mobilebase0_actuator_mobile_side",
         "mobilebase0_actuator_mobile_yaw",
     ] {
-        let a = sim.actuator_id(name).unwrap();
+        let a = sim.model().actuator_id(name).unwrap();
         let k = trace.cmd_column(dof_of(&sim, a)).unwrap();
         for row in &trace.rows {
             assert_eq!(row.cmd[k], row.ctrl[a], "{name}");
@@ -2147,10 +2156,10 @@ fn robosuites_default_config_replays_and_inspects_on_a_robosuite_named_model() {
     sim.qpos_mut().copy_from_slice(&data.rows[0].qpos);
     sim.forward().unwrap();
     let grip = sim
-        .site_xpos(sim.site_id("gripper0_right_grip_site").unwrap())
+        .site_xpos(sim.model().site_id("gripper0_right_grip_site").unwrap())
         .unwrap();
     let base = sim
-        .site_xmat(sim.site_id("robot0_right_center").unwrap())
+        .site_xmat(sim.model().site_id("robot0_right_center").unwrap())
         .unwrap();
     let expected = grip.coords + base * mjcontrol::nalgebra::Vector3::new(0.2 * 0.05, 0.0, 0.0);
     for i in 0..3 {

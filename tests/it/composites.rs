@@ -30,7 +30,7 @@ fn robosuite_config_file(name: &str) -> ControllerConfig {
 
 /// (part, action offset, control dim, actuator names) of each part.
 fn layout(sim: &MjSim, control: &ControlLoop) -> Vec<(String, usize, usize, Vec<String>)> {
-    let names = sim.names(mjcontrol::ElementKind::Actuator);
+    let names = sim.model().names(mjcontrol::ElementKind::Actuator);
     control
         .parts()
         .iter()
@@ -122,10 +122,10 @@ fn robosuites_pandaomron_default_skips_the_torso_and_ends_with_the_mode() {
 /// The flange in the arm's base frame (`robot0_right_center`).
 fn flange_in_base(sim: &MjSim) -> mjcontrol::nalgebra::Vector3<f64> {
     let flange = sim
-        .site_pose(sim.site_id("robot0_flange").unwrap())
+        .site_pose(sim.model().site_id("robot0_flange").unwrap())
         .unwrap();
     let base = sim
-        .site_pose(sim.site_id("robot0_right_center").unwrap())
+        .site_pose(sim.model().site_id("robot0_right_center").unwrap())
         .unwrap();
     (base.inverse() * flange).translation.vector
 }
@@ -162,7 +162,7 @@ fn the_mode_entry_sets_the_arms_goal_update_mode_each_policy_step() {
     }
     // The base moved about 0.5 m (1 s at 0.5 m/s, less the start)...
     let base = sim
-        .site_xpos(sim.site_id("mobilebase0_center").unwrap())
+        .site_xpos(sim.model().site_id("mobilebase0_center").unwrap())
         .unwrap();
     assert!(base.x > 0.3, "{base:?}");
     // ...and the arm held its goal in the base frame: the OSC's stiffness

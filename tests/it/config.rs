@@ -505,8 +505,8 @@ fn a_byte_order_mark_is_skipped_and_plurals_read_right() {
         parse(ROBOSUITE_JOINT_VELOCITY).unwrap()
     );
     let sim = MjSim::from_xml_path(support::ARM7).unwrap();
-    let err = sim.body_id("hand").unwrap_err().to_string();
+    let err = sim.model().body_id("hand").unwrap_err().to_string();
     assert!(err.contains("its bodies are: \"world\""), "{err}");
-    let err = sim.keyframe_id("away").unwrap_err().to_string();
+    let err = sim.model().keyframe_id("away").unwrap_err().to_string();
     assert!(err.contains("its keyframes are: \"home\""), "{err}");
 }

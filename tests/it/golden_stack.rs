@@ -137,7 +137,10 @@ struct Actuators {
 
 fn actuators(sim: &MjSim) -> Actuators {
     let ids = |names: Vec<String>| -> Vec<usize> {
-        names.iter().map(|n| sim.actuator_id(n).unwrap()).collect()
+        names
+            .iter()
+            .map(|n| sim.model().actuator_id(n).unwrap())
+            .collect()
     };
     Actuators {
         base: ids(["forward", "side", "yaw"]

@@ -614,7 +614,7 @@ fn a_loop_refuses_a_controller_of_another_model() {
     let arm_sim = arm_at_home();
     let arm = JointVelocityController::new(&arm_sim, &ARM_JOINTS, JointVelocityConfig::default())
         .unwrap();
-    assert_eq!(arm.model_id(), Some(arm_sim.id()));
+    assert_eq!(arm.model_id(), Some(arm_sim.model().id()));
     // Same file, another load: another model.
     let other = MjSim::from_xml_path(ARM7).unwrap();
     let err = ControlLoop::builder()

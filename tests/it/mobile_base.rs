@@ -44,19 +44,25 @@ fn legacy(sim: &MjSim) -> MobileBaseJointVelocityController {
 /// Puts the base at yaw `theta` (rad) directly through qpos.
 fn set_yaw(sim: &mut MjSim, theta: f64) {
     let yaw = sim
-        .joint_qpos_addr(sim.joint_id("joint_mobile_yaw").unwrap())
+        .model()
+        .joint_qpos_addr(sim.model().joint_id("joint_mobile_yaw").unwrap())
         .unwrap();
     sim.qpos_mut()[yaw] = theta;
     sim.forward().unwrap();
 }
 
 fn center_xy(sim: &MjSim) -> (f64, f64) {
-    let p = sim.site_xpos(sim.site_id("center").unwrap()).unwrap();
+    let p = sim
+        .site_xpos(sim.model().site_id("center").unwrap())
+        .unwrap();
     (p[0], p[1])
 }
 
 fn center_yaw(sim: &MjSim) -> f64 {
-    yaw_of(&sim.site_xmat(sim.site_id("center").unwrap()).unwrap())
+    yaw_of(
+        &sim.site_xmat(sim.model().site_id("center").unwrap())
+            .unwrap(),
+    )
 }
 
 #[test]
@@ -432,10 +438,11 @@ fn the_mobile_manipulator_runs_base_and_arm_from_one_action() {
         .build(&sim)
         .unwrap();
     assert_eq!(control.action_dim(), 9);
-    let j7 = sim.actuator_id("robot0_torq_j7").unwrap();
+    let j7 = sim.model().actuator_id("robot0_torq_j7").unwrap();
     sim.ctrl_mut()[j7] = 0.75;
     let q1 = sim
-        .joint_qpos_addr(sim.joint_id("robot0_joint1").unwrap())
+        .model()
+        .joint_qpos_addr(sim.model().joint_id("robot0_joint1").unwrap())
         .unwrap();
     let q1_start = sim.qpos()[q1];
     // Arm: joint 1 at 0.5 * 0.4 rad/s; base: forward at 0.3 m/s.
@@ -444,7 +451,7 @@ fn the_mobile_manipulator_runs_base_and_arm_from_one_action() {
         control.policy_step(&mut sim, &action).unwrap();
     }
     let center = sim
-        .site_xpos(sim.site_id("mobilebase0_center").unwrap())
+        .site_xpos(sim.model().site_id("mobilebase0_center").unwrap())
         .unwrap();
     assert!(center[0] > 0.2, "the base drove forward: {center:?}");
     let turned = sim.qpos()[q1] - q1_start;
@@ -486,8 +493,8 @@ fn extreme_finite_actions_on_a_turned_base_drive_at_the_bounds() {
     .unwrap();
     let mut control = config.build_loop(&sim, None).unwrap();
     // Turned after the controller took its initial frame.
-    let yaw = (sim.joint_id("mobilebase0_joint_mobile_yaw"))
-        .and_then(|j| sim.joint_qpos_addr(j))
+    let yaw = (sim.model().joint_id("mobilebase0_joint_mobile_yaw"))
+        .and_then(|j| sim.model().joint_qpos_addr(j))
         .unwrap();
     sim.qpos_mut()[yaw] = std::f64::consts::FRAC_PI_4;
     sim.forward().unwrap();
@@ -507,7 +514,7 @@ fn extreme_finite_actions_on_a_turned_base_drive_at_the_bounds() {
     assert_eq!(goal[1], f64::INFINITY, "the rotation overflowed: {goal:?}");
     assert!(goal.iter().all(|g| !g.is_nan()));
     let limits: Vec<(f64, f64)> = (0..3)
-        .map(|a| sim.actuator_ctrlrange(a).unwrap().unwrap())
+        .map(|a| sim.model().actuator_ctrlrange(a).unwrap().unwrap())
         .collect();
     assert_eq!(base_ctrl[1], limits[1].1, "side at its upper bound");
     assert_eq!(base_ctrl[2], limits[2].0, "yaw at its lower bound");

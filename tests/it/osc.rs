@@ -17,7 +17,7 @@ fn osc(sim: &MjSim, config: OscConfig) -> mjcontrol::Result<OperationalSpaceCont
 }
 
 fn flange(sim: &MjSim) -> (Vector3<f64>, Matrix3<f64>) {
-    let id = sim.site_id("flange").unwrap();
+    let id = sim.model().site_id("flange").unwrap();
     (
         sim.site_xpos(id).unwrap().coords,
         *sim.site_xmat(id).unwrap().matrix(),

@@ -137,7 +137,7 @@ proptest! {
             return Ok(());
         };
         let limits: Vec<Option<(f64, f64)>> =
-            (0..sim.nu()).map(|a| sim.actuator_ctrlrange(a).unwrap()).collect();
+            (0..sim.model().nu()).map(|a| sim.model().actuator_ctrlrange(a).unwrap()).collect();
         for row in &steps {
             let action = &row[..control.action_dim().min(row.len())];
             let before = snapshot(&sim, &control);

@@ -320,10 +320,10 @@ fn a_box_is_drawn_in_its_colour_where_the_pinhole_camera_puts_it() -> anyhow::Re
     let camera = Camera::Model("front".into());
     let pinhole = Pinhole::model(BOX_CAMERA, BOX_XYAXES, BOX_FOVY, width, height);
     let rgb = box_rgb();
-    let body = sim.body_id("box")?;
+    let body = sim.model().body_id("box")?;
     let (jx, jz) = (
-        sim.joint_qpos_addr(sim.joint_id("x")?)?,
-        sim.joint_qpos_addr(sim.joint_id("z")?)?,
+        sim.model().joint_qpos_addr(sim.model().joint_id("x")?)?,
+        sim.model().joint_qpos_addr(sim.model().joint_id("z")?)?,
     );
     // The front face's centre: the box's centre (its centre of mass) moved
     // half its thickness towards the camera.
@@ -418,9 +418,9 @@ fn a_replayed_arm_motion_changes_the_frame_where_the_arm_is() -> anyhow::Result<
     let mut sim = at_home(&model);
     let config = ControllerConfig::from_path(format!("{ASSETS}/configs/mobile_manipulator.json"))?;
     let mut control = config.build_loop(&sim, None)?;
-    let base = sim.body_id("mobilebase0_base")?;
-    let flange = sim.site_id("robot0_flange")?;
-    let centre = sim.site_id("mobilebase0_center")?;
+    let base = sim.model().body_id("mobilebase0_base")?;
+    let flange = sim.model().site_id("robot0_flange")?;
+    let centre = sim.model().site_id("mobilebase0_center")?;
     let lookat = sim.subtree_com(base)?;
     let (distance, azimuth, elevation) = (2.5, 150.0, -20.0);
     let camera = free_camera(lookat, distance, azimuth, elevation);
@@ -715,7 +715,10 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
                 model: shape,
             } => {
                 assert_eq!(path, &arm_trace.display().to_string());
-                assert_eq!(*trace, (arm.nq(), arm.nv(), arm.nu()));
+                assert_eq!(
+                    *trace,
+                    (arm.model().nq(), arm.model().nv(), arm.model().nu())
+                );
                 assert_eq!(*shape, (model.nq(), model.nv(), model.nu()));
                 assert_ne!(trace, shape);
             }
@@ -1028,8 +1031,10 @@ fn a_tracking_camera_keeps_the_moved_base_in_view() -> anyhow::Result<()> {
     let (width, height) = (160, 120);
     let model = mobile_manipulator_model();
     let mut sim = at_home(&model);
-    let base = sim.body_id("mobilebase0_base")?;
-    let forward = sim.joint_qpos_addr(sim.joint_id("mobilebase0_joint_mobile_forward")?)?;
+    let base = sim.model().body_id("mobilebase0_base")?;
+    let forward = sim
+        .model()
+        .joint_qpos_addr(sim.model().joint_id("mobilebase0_joint_mobile_forward")?)?;
     // Seen from -y (azimuth 90 looks along +y), so +x is the frame's right.
     let orbit = Orbit {
         distance: Some(3.0),
@@ -1092,7 +1097,7 @@ fn a_tracking_camera_keeps_the_moved_base_in_view() -> anyhow::Result<()> {
         (x1 - x0).abs() < 1.0 && (y1 - y0).abs() < 1.0,
         "tracking: the arm moved from ({x0:.1}, {y0:.1}) to ({x1:.1}, {y1:.1})"
     );
-    let arm = sim.body_id("robot0_link0")?;
+    let arm = sim.model().body_id("robot0_link0")?;
     let arm_after = sim.subtree_com(arm)?;
     let arm_before = arm_after - Vector3::x() * slide;
     let predicted = fixed_pinhole.project(arm_after).0 - fixed_pinhole.project(arm_before).0;

@@ -30,13 +30,19 @@ fn loads_from_path_and_from_string_identically() {
     let text = std::fs::read_to_string(PENDULUM_PATH).unwrap();
     let from_str = MjSim::from_xml_str(&text).unwrap();
     for sim in [&from_path, &from_str] {
-        assert_eq!((sim.nq(), sim.nv(), sim.nu()), (1, 1, 1));
-        assert_eq!(sim.timestep(), 0.001);
-        assert_eq!(sim.joint_type(0).unwrap(), JointType::Hinge);
-        assert_eq!(sim.actuator_ctrlrange(0).unwrap(), Some((-20.0, 20.0)));
-        assert_eq!(sim.actuator_joint(0).unwrap(), Some(0));
         assert_eq!(
-            sim.joint_axis(0).unwrap(),
+            (sim.model().nq(), sim.model().nv(), sim.model().nu()),
+            (1, 1, 1)
+        );
+        assert_eq!(sim.model().timestep(), 0.001);
+        assert_eq!(sim.model().joint_type(0).unwrap(), JointType::Hinge);
+        assert_eq!(
+            sim.model().actuator_ctrlrange(0).unwrap(),
+            Some((-20.0, 20.0))
+        );
+        assert_eq!(sim.model().actuator_joint(0).unwrap(), Some(0));
+        assert_eq!(
+            sim.model().joint_axis(0).unwrap(),
             mjcontrol::nalgebra::Vector3::y()
         );
     }
@@ -171,7 +177,7 @@ fn a_mujoco_error_on_one_thread_leaves_another_alone() {
 fn pendulum_small_oscillation_period_matches_theory() {
     let mut sim = pendulum();
     sim.reset_to_keyframe("tilted").unwrap();
-    let dt = sim.timestep();
+    let dt = sim.model().timestep();
     let mut crossings = Vec::new();
     let mut prev = sim.qpos()[0];
     while crossings.len() < 6 {
@@ -195,24 +201,24 @@ fn pendulum_small_oscillation_period_matches_theory() {
 #[test]
 fn unknown_names_list_what_exists() {
     let sim = pendulum();
-    let err = sim.joint_id("elbow").unwrap_err();
+    let err = sim.model().joint_id("elbow").unwrap_err();
     assert!(matches!(
         &err,
         Error::NotFound { kind: ElementKind::Joint, name, available }
             if name == "elbow" && available == &["hinge"]
     ));
     assert!(err.to_string().contains("\"hinge\""), "{err}");
-    let err = sim.actuator_id("motor").unwrap_err().to_string();
+    let err = sim.model().actuator_id("motor").unwrap_err().to_string();
     assert!(
         err.contains("actuator") && err.contains("\"torque\""),
         "{err}"
     );
-    let err = sim.site_id("center").unwrap_err().to_string();
+    let err = sim.model().site_id("center").unwrap_err().to_string();
     assert!(err.contains("\"tip\""), "{err}");
-    let err = sim.body_id("base").unwrap_err().to_string();
+    let err = sim.model().body_id("base").unwrap_err().to_string();
     assert!(err.contains("\"pole\""), "{err}");
     assert!(matches!(
-        sim.joint_type(3),
+        sim.model().joint_type(3),
         Err(Error::IndexOutOfRange {
             index: 3,
             count: 1,
@@ -224,11 +230,11 @@ fn unknown_names_list_what_exists() {
 #[test]
 fn names_indexes_and_keyframes() {
     let mut sim = pendulum();
-    assert_eq!(sim.joint_name(0).unwrap(), "hinge");
-    assert_eq!(sim.actuator_name(0).unwrap(), "torque");
-    assert_eq!(sim.actuator_id("torque").unwrap(), 0);
-    assert_eq!(sim.body_id("pole").unwrap(), 1);
-    let idx = sim.joint_indexes(&["hinge"]).unwrap();
+    assert_eq!(sim.model().joint_name(0).unwrap(), "hinge");
+    assert_eq!(sim.model().actuator_name(0).unwrap(), "torque");
+    assert_eq!(sim.model().actuator_id("torque").unwrap(), 0);
+    assert_eq!(sim.model().body_id("pole").unwrap(), 1);
+    let idx = sim.model().joint_indexes(&["hinge"]).unwrap();
     assert_eq!(
         (idx.joints, idx.qpos, idx.qvel),
         (vec![0], vec![0], vec![0])
@@ -247,13 +253,13 @@ fn names_indexes_and_keyframes() {
     // The bob hangs 1 m below the hinge at 1.5 m: tip at z = 0.5 at rest.
     sim.reset().unwrap();
     sim.forward().unwrap();
-    let tip = sim.site_xpos(sim.site_id("tip").unwrap()).unwrap();
+    let tip = sim.site_xpos(sim.model().site_id("tip").unwrap()).unwrap();
     assert!((tip[2] - 0.5).abs() < 1e-12, "{tip:?}");
     assert_eq!(
         sim.site_xmat(0).unwrap(),
         mjcontrol::nalgebra::Rotation3::identity()
     );
-    let pose = sim.site_pose(sim.site_id("tip").unwrap()).unwrap();
+    let pose = sim.site_pose(sim.model().site_id("tip").unwrap()).unwrap();
     assert!((pose.translation.vector - tip.coords).norm() < 1e-15);
     assert!(sim.site_xpos(1).is_err());
 }
@@ -266,18 +272,21 @@ fn multi_dof_joint_indexes_cover_every_coordinate() {
       <body><freejoint name="free"/><geom size="0.1" mass="1"/></body>
     </worldbody></mujoco>"#;
     let sim = MjSim::from_xml_str(xml).unwrap();
-    let idx = sim.joint_indexes(&["free", "slide", "ball"]).unwrap();
+    let idx = sim
+        .model()
+        .joint_indexes(&["free", "slide", "ball"])
+        .unwrap();
     assert_eq!(idx.joints, vec![2, 0, 1]);
     assert_eq!(idx.qpos, vec![5, 6, 7, 8, 9, 10, 11, 0, 1, 2, 3, 4]);
     assert_eq!(idx.qvel, vec![4, 5, 6, 7, 8, 9, 0, 1, 2, 3]);
-    assert_eq!(sim.joint_type(1).unwrap(), JointType::Ball);
-    assert_eq!(sim.joint_type(2).unwrap(), JointType::Free);
+    assert_eq!(sim.model().joint_type(1).unwrap(), JointType::Ball);
+    assert_eq!(sim.model().joint_type(2).unwrap(), JointType::Free);
 }
 
 #[test]
 fn unlimited_actuator_has_no_ctrlrange() {
     let sim = MjSim::from_xml_str(UNLIMITED_MOTOR).unwrap();
-    assert_eq!(sim.actuator_ctrlrange(0).unwrap(), None);
+    assert_eq!(sim.model().actuator_ctrlrange(0).unwrap(), None);
 }
 
 #[test]
@@ -437,7 +446,7 @@ fn a_mass_matrix_block_is_mj_fullms_entries_bit_for_bit() {
     .unwrap();
     sim.reset_to_keyframe("home").unwrap();
     sim.forward().unwrap();
-    let nv = sim.nv();
+    let nv = sim.model().nv();
     let mut full = vec![0.0; nv * nv];
     sim.full_mass_matrix(&mut full).unwrap();
     let all: Vec<usize> = (0..nv).collect();

@@ -72,7 +72,7 @@ fn bits(v: &[f64]) -> Vec<u64> {
 #[test]
 fn a_falling_body_has_velocity_g_t_one_step_behind_until_refreshed() {
     let mut sim = MjSim::from_xml_str(BALL).unwrap();
-    let ball = sim.body_id("ball").unwrap();
+    let ball = sim.model().body_id("ball").unwrap();
     for _ in 0..250 {
         sim.step().unwrap();
     }
@@ -91,7 +91,7 @@ fn a_falling_body_has_velocity_g_t_one_step_behind_until_refreshed() {
 
     // After a step the views are of its start: one timestep behind.
     let (_, lin) = split(sim.body_velocity(ball, Frame::World).unwrap());
-    let dt = sim.timestep();
+    let dt = sim.model().timestep();
     assert!((lin.z + G * (t - dt)).abs() < 1e-9, "{lin}");
     sim.refresh_kinematics().unwrap();
     let (ang, lin) = split(sim.body_velocity(ball, Frame::World).unwrap());
@@ -110,17 +110,23 @@ fn jacobians_times_qvel_are_mujocos_object_velocities() {
     }
     sim.forward().unwrap();
     let mut arm = MjSim::from_xml_str(SCENE).unwrap();
-    let hinge = arm.joint_dof_addr(arm.joint_id("hinge").unwrap()).unwrap();
-    let elbow = arm.joint_dof_addr(arm.joint_id("elbow").unwrap()).unwrap();
+    let hinge = arm
+        .model()
+        .joint_dof_addr(arm.model().joint_id("hinge").unwrap())
+        .unwrap();
+    let elbow = arm
+        .model()
+        .joint_dof_addr(arm.model().joint_id("elbow").unwrap())
+        .unwrap();
     arm.qvel_mut()[hinge] = 1.5;
     arm.qvel_mut()[elbow] = -2.5;
     arm.forward().unwrap();
 
     for (sim, body, site) in [(&sim, "ball", "rim"), (&arm, "forearm", "hand")] {
-        let nv = sim.nv();
+        let nv = sim.model().nv();
         let (mut jacp, mut jacr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
-        let b = sim.body_id(body).unwrap();
-        let s = sim.site_id(site).unwrap();
+        let b = sim.model().body_id(body).unwrap();
+        let s = sim.model().site_id(site).unwrap();
 
         sim.body_jacobian(b, &mut jacp, &mut jacr).unwrap();
         let (ang, lin) = split(sim.body_velocity(b, Frame::World).unwrap());
@@ -163,7 +169,7 @@ fn jacobians_times_qvel_are_mujocos_object_velocities() {
         assert!(close(&com_lin, &(lin + ang.cross(&com_offset)), 1e-12));
         assert!(close(&mat_vec(&jacr, sim.qvel()), &ang, 1e-12));
     }
-    let b = arm.body_id("forearm").unwrap();
+    let b = arm.model().body_id("forearm").unwrap();
     let mut mujoco = [0.0; 6];
     // SAFETY: valid pointers of a live sim; mj_objectVelocity with a
     // valid object type and id only reads the data and writes 6 values.
@@ -177,9 +183,9 @@ fn jacobians_times_qvel_are_mujocos_object_velocities() {
             mujoco.as_mut_ptr(),
             0,
         );
-        assert_eq!((*m).nv as usize, arm.nv());
+        assert_eq!((*m).nv as usize, arm.model().nv());
     }
-    let nv = arm.nv();
+    let nv = arm.model().nv();
     let (mut jacp, mut jacr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
     arm.body_com_jacobian(b, &mut jacp, &mut jacr).unwrap();
     let (_, lin) = split(mujoco);
@@ -191,7 +197,7 @@ fn jacobians_times_qvel_are_mujocos_object_velocities() {
 fn settled_scene() -> MjSim {
     let mut sim = MjSim::from_xml_str(SCENE).unwrap();
     // The second box (joint 1) starts aside, out of the first one's way.
-    let x = sim.joint_qpos_addr(1).unwrap();
+    let x = sim.model().joint_qpos_addr(1).unwrap();
     sim.qpos_mut()[x] = -1.0;
     for _ in 0..500 {
         sim.step().unwrap();
@@ -203,11 +209,11 @@ fn settled_scene() -> MjSim {
 #[test]
 fn a_box_at_rest_is_held_by_its_weight_and_its_accelerometer_reads_g() {
     let sim = settled_scene();
-    let floor = sim.geom_id("floor").unwrap();
-    let box_geom = sim.geom_id("box_geom").unwrap();
-    let box_body = sim.body_id("box").unwrap();
-    assert_eq!(sim.geom_body(box_geom).unwrap(), box_body);
-    assert_eq!(sim.geom_body(floor).unwrap(), 0, "the world body");
+    let floor = sim.model().geom_id("floor").unwrap();
+    let box_geom = sim.model().geom_id("box_geom").unwrap();
+    let box_body = sim.model().body_id("box").unwrap();
+    assert_eq!(sim.model().geom_body(box_geom).unwrap(), box_body);
+    assert_eq!(sim.model().geom_body(floor).unwrap(), 0, "the world body");
 
     // What the floor exerts on the box, summed over the contacts, in world
     // coordinates: its weight, straight up.
@@ -246,11 +252,15 @@ fn a_box_at_rest_is_held_by_its_weight_and_its_accelerometer_reads_g() {
 
     // A framepos sensor is the site's position; an accelerometer at rest
     // reads the opposite of gravity, in the site's (unrotated) axes.
-    let top = sim.site_id("top").unwrap();
-    let pos = sim.sensor_data(sim.sensor_id("top_pos").unwrap()).unwrap();
+    let top = sim.model().site_id("top").unwrap();
+    let pos = sim
+        .sensor_data(sim.model().sensor_id("top_pos").unwrap())
+        .unwrap();
     assert_eq!(pos, sim.site_xpos(top).unwrap().coords.as_slice());
     assert!((pos[2] - 0.2).abs() < 1e-3, "{pos:?}");
-    let acc = sim.sensor_data(sim.sensor_id("top_acc").unwrap()).unwrap();
+    let acc = sim
+        .sensor_data(sim.model().sensor_id("top_acc").unwrap())
+        .unwrap();
     assert!(
         close(
             &Vector3::from_row_slice(acc),
@@ -260,7 +270,7 @@ fn a_box_at_rest_is_held_by_its_weight_and_its_accelerometer_reads_g() {
         "{acc:?}"
     );
     assert_eq!(sim.sensordata().len(), 6);
-    assert_eq!(sim.sensor_span(1).unwrap(), 3..6);
+    assert_eq!(sim.model().sensor_span(1).unwrap(), 3..6);
 }
 
 #[test]
@@ -269,7 +279,7 @@ fn an_upward_force_of_m_g_holds_a_free_body_still() {
     // joint's z dof.
     for through_joint in [false, true] {
         let mut sim = MjSim::from_xml_str(BALL).unwrap();
-        let ball = sim.body_id("ball").unwrap();
+        let ball = sim.model().body_id("ball").unwrap();
         if through_joint {
             sim.qfrc_applied_mut()[2] = 1.5 * G;
         } else {
@@ -293,7 +303,7 @@ fn an_upward_force_of_m_g_holds_a_free_body_still() {
 #[test]
 fn a_mocap_body_moves_when_its_pose_is_written_and_forward_runs() {
     let mut sim = MjSim::from_xml_str(BALL).unwrap();
-    let target = sim.body_id("target").unwrap();
+    let target = sim.model().body_id("target").unwrap();
     sim.forward().unwrap();
     assert_eq!(sim.mocap_pos(target).unwrap(), Point3::new(1.0, 0.0, 0.5));
     let pos = Point3::new(0.3, -0.2, 0.7);
@@ -315,16 +325,19 @@ fn a_mocap_body_moves_when_its_pose_is_written_and_forward_runs() {
 fn refresh_kinematics_gives_forwards_poses_and_velocities_bit_for_bit() {
     let mut sim = settled_scene();
     sim.qvel_mut()[0] = 0.5; // the box slides
-    let arm_dof = sim.joint_dof_addr(sim.joint_id("hinge").unwrap()).unwrap();
+    let arm_dof = sim
+        .model()
+        .joint_dof_addr(sim.model().joint_id("hinge").unwrap())
+        .unwrap();
     sim.qvel_mut()[arm_dof] = 2.0;
     for _ in 0..20 {
         sim.step().unwrap();
     }
     let views = |sim: &MjSim| -> Vec<u64> {
         let mut out = Vec::new();
-        let nv = sim.nv();
+        let nv = sim.model().nv();
         let (mut jacp, mut jacr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
-        for b in 0..sim.nbody() {
+        for b in 0..sim.model().nbody() {
             out.extend(bits(sim.body_xpos(b).unwrap().coords.as_slice()));
             out.extend(bits(sim.body_xquat(b).unwrap().coords.as_slice()));
             out.extend(bits(sim.body_xipos(b).unwrap().coords.as_slice()));
@@ -333,7 +346,7 @@ fn refresh_kinematics_gives_forwards_poses_and_velocities_bit_for_bit() {
             out.extend(bits(&jacp));
             out.extend(bits(&jacr));
         }
-        for s in 0..sim.nsite() {
+        for s in 0..sim.model().nsite() {
             out.extend(bits(sim.site_xpos(s).unwrap().coords.as_slice()));
             out.extend(bits(&sim.site_velocity(s, Frame::World).unwrap()));
         }
@@ -353,22 +366,22 @@ fn refresh_kinematics_gives_forwards_poses_and_velocities_bit_for_bit() {
 #[test]
 fn act_and_time_are_settable() {
     let mut sim = MjSim::from_xml_str(SCENE).unwrap();
-    assert_eq!(sim.na(), 1);
+    assert_eq!(sim.model().na(), 1);
     // An integrator actuator of gain 1: its force is its activation.
     sim.act_mut()[0] = 0.7;
     sim.forward().unwrap();
-    let slow = sim.actuator_id("slow_elbow").unwrap();
+    let slow = sim.model().actuator_id("slow_elbow").unwrap();
     assert_eq!(sim.actuator_force()[slow], 0.7);
     sim.set_time(5.0).unwrap();
     sim.step().unwrap();
-    assert_eq!(sim.time(), 5.0 + sim.timestep());
+    assert_eq!(sim.time(), 5.0 + sim.model().timestep());
     for bad in [f64::NAN, f64::INFINITY] {
         assert!(matches!(
             sim.set_time(bad),
             Err(Error::NonFinite { ref what, .. }) if what == "time"
         ));
     }
-    assert_eq!(sim.time(), 5.0 + sim.timestep());
+    assert_eq!(sim.time(), 5.0 + sim.model().timestep());
 }
 
 /// Runs `steps` steps of SCENE with controls, forces and user data that
@@ -376,7 +389,7 @@ fn act_and_time_are_settable() {
 fn run_scene(sim: &mut MjSim, steps: usize) -> Vec<Vec<u64>> {
     let mut record = Vec::new();
     for _ in 0..steps {
-        let k = (sim.time() / sim.timestep()).round();
+        let k = (sim.time() / sim.model().timestep()).round();
         sim.set_ctrl(&[(k * 0.1).sin(), (k * 0.07).cos()]).unwrap();
         sim.step().unwrap();
         let mut row = bits(sim.qpos());
@@ -390,10 +403,13 @@ fn run_scene(sim: &mut MjSim, steps: usize) -> Vec<Vec<u64>> {
 #[test]
 fn a_restored_snapshot_replays_bit_for_bit() {
     let mut sim = MjSim::from_xml_str(SCENE).unwrap();
-    let target = sim.body_id("box").unwrap();
+    let target = sim.model().body_id("box").unwrap();
     sim.set_xfrc_applied(target, [0.0, 3.0, 0.0, 0.0, 0.0, 0.1])
         .unwrap();
-    let hinge = sim.joint_dof_addr(sim.joint_id("hinge").unwrap()).unwrap();
+    let hinge = sim
+        .model()
+        .joint_dof_addr(sim.model().joint_id("hinge").unwrap())
+        .unwrap();
     sim.qfrc_applied_mut()[hinge] = 0.2;
     run_scene(&mut sim, 150); // the dropped box lands on the other
     let ncon = sim.contacts().unwrap().len();
@@ -401,7 +417,7 @@ fn a_restored_snapshot_replays_bit_for_bit() {
     let saved = sim.state();
     assert_eq!(saved.qpos(), sim.qpos());
     assert_eq!(saved.time(), sim.time());
-    assert_eq!(saved.model_id(), sim.id());
+    assert_eq!(saved.model_id(), sim.model().id());
     let first = run_scene(&mut sim, 200);
     assert_ne!(bits(sim.qpos()), bits(saved.qpos()), "the sim moved on");
 
@@ -460,7 +476,7 @@ fn a_snapshot_of_another_model_is_refused_and_nothing_is_written() {
     let (qpos, time) = (scene.qpos().to_vec(), scene.time());
     let err = scene.restore_state(&ball_state).unwrap_err();
     assert!(
-        matches!(err, Error::ModelMismatch { built_for, got } if built_for == ball.id() && got == scene.id()),
+        matches!(err, Error::ModelMismatch { built_for, got } if built_for == ball.model().id() && got == scene.model().id()),
         "{err:?}"
     );
     assert_eq!((scene.qpos(), scene.time()), (&qpos[..], time));
@@ -478,13 +494,13 @@ fn a_snapshot_of_another_model_is_refused_and_nothing_is_written() {
     assert_eq!(into, ball_state);
     ball.step().unwrap();
     ball.save_state(&mut into).unwrap();
-    assert_eq!(into.time(), ball.timestep());
+    assert_eq!(into.time(), ball.model().timestep());
 }
 
 #[test]
 fn bad_names_indexes_buffers_and_values_are_errors_that_change_nothing() {
     let mut sim = MjSim::from_xml_str(SCENE).unwrap();
-    let err = sim.sensor_id("force").unwrap_err();
+    let err = sim.model().sensor_id("force").unwrap_err();
     assert!(matches!(
         &err,
         Error::NotFound { kind: ElementKind::Sensor, name, available }
@@ -494,7 +510,7 @@ fn bad_names_indexes_buffers_and_values_are_errors_that_change_nothing() {
         err.to_string(),
         "the model has no sensor named \"force\"; its sensors are: \"top_pos\", \"top_acc\""
     );
-    let err = sim.geom_id("table").unwrap_err().to_string();
+    let err = sim.model().geom_id("table").unwrap_err().to_string();
     assert_eq!(
         err,
         "the model has no geom named \"table\"; its geoms are: \"floor\", \"box_geom\", \"dropped_geom\""
@@ -504,14 +520,14 @@ fn bad_names_indexes_buffers_and_values_are_errors_that_change_nothing() {
         "sensor index 2 is out of range: the model has 2 sensors"
     );
     assert!(matches!(
-        sim.geom_body(7),
+        sim.model().geom_body(7),
         Err(Error::IndexOutOfRange {
             kind: ElementKind::Geom,
             index: 7,
             count: 5
         })
     ));
-    let nbody = sim.nbody();
+    let nbody = sim.model().nbody();
     for result in [
         sim.body_velocity(nbody, Frame::World),
         sim.xfrc_applied(nbody),
@@ -534,7 +550,7 @@ fn bad_names_indexes_buffers_and_values_are_errors_that_change_nothing() {
     ));
 
     // Jacobian buffers of the wrong length.
-    let nv = sim.nv();
+    let nv = sim.model().nv();
     let (mut good, mut short) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv - 1]);
     let err = sim.body_com_jacobian(1, &mut short, &mut good).unwrap_err();
     assert_eq!(
@@ -551,7 +567,7 @@ fn bad_names_indexes_buffers_and_values_are_errors_that_change_nothing() {
     ));
 
     // Not a mocap body: named, with the ones that are (none here).
-    let box_body = sim.body_id("box").unwrap();
+    let box_body = sim.model().body_id("box").unwrap();
     let err = sim.set_mocap_pos(box_body, Point3::origin()).unwrap_err();
     assert_eq!(
         err.to_string(),
@@ -562,7 +578,7 @@ fn bad_names_indexes_buffers_and_values_are_errors_that_change_nothing() {
     assert!(err.ends_with("mocap bodies are: \"target\""), "{err}");
 
     // Non-finite values write nothing.
-    let target = ball.body_id("target").unwrap();
+    let target = ball.model().body_id("target").unwrap();
     let before = ball.mocap_pos(target).unwrap();
     let err = ball
         .set_mocap_pos(target, Point3::new(0.0, f64::NAN, 0.0))
