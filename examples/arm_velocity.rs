@@ -11,7 +11,6 @@ use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
-const ARM7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml");
 const JOINTS: [&str; 7] = [
     "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
 ];
@@ -22,7 +21,7 @@ const OUTPUT_MAX: f64 = 0.5;
 const BROKEN_RMS: f64 = 0.05;
 
 fn main() -> Result<()> {
-    let mut sim = MjSim::from_xml_path(ARM7)?;
+    let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
     sim.reset_to_keyframe("home")?;
     let config = JointVelocityConfig::robosuite_default_json();
     let arm = JointVelocityController::new(&sim, &JOINTS, config)?;

@@ -46,7 +46,6 @@ use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
-const ARM7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml");
 const JOINTS: [&str; 7] = [
     "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
 ];
@@ -110,7 +109,7 @@ fn main() -> Result<()> {
 }
 
 fn arm7() -> Result<()> {
-    let mut sim = MjSim::from_xml_path(ARM7)?;
+    let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
     let mut arm =
         JointVelocityController::new(&sim, &JOINTS, JointVelocityConfig::robosuite_default_json())?;
     let actuators = arm.actuators().to_vec();

@@ -71,7 +71,7 @@ pub struct Outcome {
 
 /// Runs 3 s: the shoulder and elbow turn at constant commanded velocities.
 pub fn run() -> Result<Outcome> {
-    let mut sim = MjSim::from_xml_path(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml"))?;
+    let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
     sim.reset_to_keyframe("home")?;
     sim.forward()?;
     let arm_joints = ["joint1", "joint2", "joint3", "joint4"];

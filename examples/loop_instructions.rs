@@ -18,8 +18,8 @@ use anyhow::{bail, Result};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
+use mjcontrol::ASSETS;
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
 const POLICY_STEPS: usize = 100;
 
 #[inline(never)]

@@ -12,7 +12,6 @@ use mjcontrol::controllers::{yaw_of, MobileBaseConfig, MobileBaseJointVelocityCo
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
-const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/mobile_base.xml");
 const JOINTS: [&str; 3] = [
     "joint_mobile_forward",
     "joint_mobile_side",
@@ -26,7 +25,7 @@ fn wrap(angle: f64) -> f64 {
 }
 
 fn main() -> Result<()> {
-    let mut sim = MjSim::from_xml_path(MODEL)?;
+    let mut sim = MjSim::from_xml_path(mjcontrol::asset("mobile_base.xml"))?;
     sim.forward()?;
     let base = MobileBaseJointVelocityController::new(&sim, &JOINTS, MobileBaseConfig::default())?;
     let mut control = ControlLoop::builder().part("base", base).build(&sim)?;

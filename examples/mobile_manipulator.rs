@@ -14,10 +14,8 @@ use mjcontrol::controllers::{
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
-const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/mobile_manipulator.xml");
-
 fn main() -> Result<()> {
-    let mut sim = MjSim::from_xml_path(MODEL)?;
+    let mut sim = MjSim::from_xml_path(mjcontrol::asset("mobile_manipulator.xml"))?;
     sim.reset_to_keyframe("home")?;
     sim.forward()?;
     let arm_joints: Vec<String> = (1..=7).map(|i| format!("robot0_joint{i}")).collect();

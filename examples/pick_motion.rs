@@ -21,15 +21,6 @@ use mjcontrol::nalgebra::Vector3;
 use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
-const MODEL: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/assets/mobile_manipulator_gripper.xml"
-);
-const CONFIG: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/assets/configs/mobile_manipulator_gripper.json"
-);
-
 /// The grip site in the arm's base frame (robosuite's `input_ref_frame =
 /// "base"`), and the opening between the fingers.
 fn hand(sim: &MjSim) -> Result<(Vector3<f64>, f64)> {
@@ -46,10 +37,12 @@ fn hand(sim: &MjSim) -> Result<(Vector3<f64>, f64)> {
 }
 
 fn main() -> Result<()> {
-    let mut sim = MjSim::from_xml_path(MODEL)?;
+    let mut sim = MjSim::from_xml_path(mjcontrol::asset("mobile_manipulator_gripper.xml"))?;
     sim.reset_to_keyframe("home")?;
     sim.forward()?;
-    let mut control: ControlLoop = ControllerConfig::from_path(CONFIG)?.build_loop(&sim, None)?;
+    let mut control: ControlLoop =
+        ControllerConfig::from_path(mjcontrol::asset("configs/mobile_manipulator_gripper.json"))?
+            .build_loop(&sim, None)?;
     for part in control.parts() {
         println!(
             "part {:<14} action [{}, {})",

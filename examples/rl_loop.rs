@@ -23,7 +23,6 @@ use mjcontrol::batch::{Batch, EnvEpisode, EnvStep};
 use mjcontrol::controllers::{Controller, JointSet};
 use mjcontrol::{ControlLoop, MjModel, MjSim, Result};
 
-const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7_tabletop.xml");
 const ENVS: usize = 8;
 const STEPS: usize = 120;
 const EPISODE: usize = 40;
@@ -157,7 +156,7 @@ pub struct Outcome {
 }
 
 pub fn run() -> anyhow::Result<Outcome> {
-    let model = MjModel::from_xml_path(MODEL)?;
+    let model = MjModel::from_xml_path(mjcontrol::asset("arm7_tabletop.xml"))?;
     let ids = Ids {
         flange_body: model.body_id("link7")?,
         block_sensor: model.sensor_id("block1_linvel")?,
@@ -227,7 +226,7 @@ pub fn run() -> anyhow::Result<Outcome> {
 
 /// Where each posture puts the flange: the arm set there, kinematics run.
 fn goal_positions(postures: &[Vec<f64>]) -> Result<Vec<[f64; 3]>> {
-    let mut sim = MjSim::from_xml_path(MODEL)?;
+    let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7_tabletop.xml"))?;
     let flange = sim.model().body_id("link7")?;
     postures
         .iter()

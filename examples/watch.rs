@@ -14,8 +14,8 @@ use mjcontrol::files::Existing;
 use mjcontrol::render::files::GifWriter;
 use mjcontrol::render::{Camera, Orbit, Renderer};
 use mjcontrol::MjSim;
+use mjcontrol::ASSETS;
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
 const SECONDS: f64 = 4.0;
 
 fn main() -> Result<()> {

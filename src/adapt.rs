@@ -40,6 +40,7 @@
 //! element and reason; nothing is returned or written then. Everything the
 //! adapter does not change is written back as it was read (text, comments,
 //! attribute values as escaped in the file).
+#![forbid(unsafe_code)]
 
 use std::borrow::Cow;
 use std::collections::HashMap;

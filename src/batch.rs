@@ -86,6 +86,7 @@
 //! [`Error::Panicked`] (the environment needs a reset) and the others step
 //! on; a panic elsewhere on a worker is resumed on the calling thread once
 //! every shard is back.
+#![forbid(unsafe_code)]
 
 use std::any::Any;
 use std::num::NonZeroUsize;

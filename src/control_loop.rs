@@ -1,5 +1,6 @@
 //! The policy-step loop (`docs/behaviour.md` section 6): robosuite's
 //! `Robot.control` inside `MujocoEnv.step`, with `lite_physics=True`.
+#![forbid(unsafe_code)]
 
 use std::any::Any;
 

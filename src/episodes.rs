@@ -68,6 +68,7 @@
 //! order they end), each line with one write, to `MANIFEST.partial`,
 //! renamed to `MANIFEST` when the pool ends. A process killed meanwhile
 //! leaves the `.partial` with whole lines, one per episode that ended.
+#![forbid(unsafe_code)]
 
 use std::fs::File;
 use std::io::{Read, Write};

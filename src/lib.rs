@@ -65,8 +65,11 @@
 //! difference from robosuite (each a named FIX), is specified in
 //! `docs/behaviour.md` in the repository.
 #![warn(missing_docs)]
-// All unsafe code is in the sim layer and its render sibling (the FFI).
+// All unsafe code is in the sim layer and its render sibling (the FFI);
+// every other module forbids it, and each unsafe block says why it holds.
 #![deny(unsafe_code)]
+#![deny(unsafe_op_in_unsafe_fn)]
+#![deny(clippy::undocumented_unsafe_blocks)]
 
 pub mod adapt;
 pub mod batch;
@@ -91,6 +94,25 @@ pub use error::{ElementKind, Error, Result};
 /// The nalgebra this crate's geometry (site poses, joint axes) is in.
 pub use nalgebra;
 pub use sim::{MjModel, MjSim};
+
+/// The directory of the MJCF models shipped with the crate (`assets/` in
+/// its source; their controller configs are in `configs/` under it), as
+/// an absolute path fixed when the crate is built: a dependent crate, or a
+/// program run from any directory on the machine that built it, finds
+/// them here. See [`asset`].
+pub const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+
+/// A shipped model or config by its path under [`ASSETS`].
+///
+/// ```
+/// let sim = mjcontrol::MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
+/// let config = mjcontrol::config::ControllerConfig::from_path(mjcontrol::asset("configs/arm.json"))?;
+/// assert_eq!(config.build_loop(&sim, None)?.action_dim(), 7);
+/// # Ok::<(), mjcontrol::Error>(())
+/// ```
+pub fn asset(relative: impl AsRef<std::path::Path>) -> std::path::PathBuf {
+    std::path::Path::new(ASSETS).join(relative)
+}
 
 /// The README's examples, compiled and run as doctests.
 #[cfg(doctest)]

@@ -21,6 +21,7 @@
 //! in the series' legend (`"measured (3 not drawn: NaN, inf or beyond
 //! ±1e300)"`), and axis ranges come from the drawn values alone, with a
 //! fallback for an empty or zero-width range.
+#![forbid(unsafe_code)]
 
 use std::io::Write;
 use std::path::Path;

@@ -1,4 +1,5 @@
 //! Helpers the crate's unit tests share.
+#![forbid(unsafe_code)]
 
 use std::path::PathBuf;
 
@@ -7,7 +8,7 @@ use crate::control_loop::ControlLoop;
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
 
-pub(crate) const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+pub(crate) use crate::ASSETS;
 
 pub(crate) fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("mjcontrol-unit-{}-{name}", std::process::id()));

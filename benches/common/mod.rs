@@ -4,7 +4,7 @@
 use mjcontrol::sim::MjSim;
 
 /// The crate's models and configs.
-pub const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+pub use mjcontrol::ASSETS;
 
 /// A sim of `assets/<model>`, restarted.
 pub fn sim(model: &str) -> MjSim {

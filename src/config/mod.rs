@@ -36,6 +36,7 @@
 //! checked by the controllers' constructors, which
 //! [`ControllerConfig::build`] runs, and which check configs built in code
 //! alike.
+#![forbid(unsafe_code)]
 
 mod json;
 mod naming;

@@ -26,6 +26,7 @@
 //!   own controllers as for these.
 //!
 //! Controllers never own the simulator: each call takes the [`MjSim`].
+#![forbid(unsafe_code)]
 
 mod gripper;
 mod interpolator;

@@ -29,6 +29,7 @@
 //! error.
 //!
 //! [`Error::BadInput`]: crate::Error::BadInput
+#![forbid(unsafe_code)]
 
 // The jobs, one a file: `lines` reads text a line at a time and the
 // actions file, `output` says what an output may replace and puts it in

@@ -271,17 +271,10 @@ impl Renderer {
         sim.model().check_id(self.model.id())?;
         let mut camera = self.mjv_camera(sim, camera)?;
         self.gl.make_current()?;
-        let (r, m, d) = (self.raw.as_ptr(), self.model.as_ptr(), sim.data_ptr());
-        let rgb = self.frame.rgb.as_mut_ptr();
-        // SAFETY: `r` was made for this model and `gl` is current; `d` is
-        // the sim's data, of this model (checked above) and not poisoned.
-        // mjv_updateScene reads the state and uses only the data's scratch
-        // stack, which no Rust reference points into (MjSim is not Sync,
-        // so no other thread is in it). `rgb` holds 3 * width * height
-        // bytes, the offscreen buffer's size that mjr_readPixels fills.
-        guard::run("mjv_updateScene/mjr_render", |err, len| unsafe {
-            sys::mjcg_render(r, m, d, &mut camera, rgb, err, len)
-        })?;
+        // SAFETY: `raw` was made for this model (the sim's, checked above)
+        // and is freed only on drop; `gl` is current; the frame's `rgb`
+        // holds 3 * width * height bytes, the offscreen buffer's size.
+        unsafe { sim.render_into(self.raw, &mut camera, &mut self.frame.rgb)? };
         if let Some((_, text)) = guard::take_printed_warnings() {
             self.warning = Some(text);
         }

@@ -39,6 +39,7 @@
 //! println!("RMS velocity tracking error: {rms:.4} rad/s");
 //! # Ok::<(), mjcontrol::Error>(())
 //! ```
+#![forbid(unsafe_code)]
 
 use std::ops::Range;
 
@@ -481,7 +482,7 @@ mod tests {
     use super::*;
     use crate::config::ControllerConfig;
 
-    const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+    use crate::ASSETS;
 
     fn mobile_manipulator() -> (MjSim, ControlLoop) {
         let mut sim = MjSim::from_xml_path(format!("{ASSETS}/mobile_manipulator.xml")).unwrap();

@@ -214,9 +214,33 @@ impl MjSim {
         self.poisoned.as_deref()
     }
 
-    /// The raw data, for the render layer's MuJoCo calls.
-    pub(crate) fn data_ptr(&self) -> *mut sys::mjData {
-        self.data.as_ptr()
+    /// Draws the current state with a MuJoCo renderer (`mjv_updateScene`,
+    /// `mjr_render`, `mjr_readPixels`) from `camera` into `rgb`: the render
+    /// layer's one use of the data, here with the rest of the code that
+    /// touches it.
+    ///
+    /// # Safety
+    /// `renderer` came from `mjcg_renderer_new` for this sim's model, is
+    /// not freed, and its OpenGL context is current on this thread; `rgb`
+    /// holds the 3 * width * height bytes of its offscreen buffer.
+    pub(crate) unsafe fn render_into(
+        &self,
+        renderer: NonNull<sys::mjcg_renderer>,
+        camera: &mut sys::mjvCamera,
+        rgb: &mut [u8],
+    ) -> Result<()> {
+        self.check_usable()?;
+        let (r, m, d) = (renderer.as_ptr(), self.model.as_ptr(), self.data.as_ptr());
+        let rgb = rgb.as_mut_ptr();
+        // SAFETY: `r` and `rgb` as the caller promises; `d` is this sim's
+        // data, of model `m`, not poisoned (checked above). mjv_updateScene
+        // reads the state and uses only the data's scratch stack, which no
+        // Rust reference points into (`&self`, and MjSim is not Sync, so no
+        // other thread is in it).
+        guard::run("mjv_updateScene/mjr_render", |err, len| unsafe {
+            sys::mjcg_render(r, m, d, camera, rgb, err, len)
+        })?;
+        Ok(())
     }
 
     pub(crate) fn check_usable(&self) -> Result<()> {

@@ -23,6 +23,7 @@
 //!
 //! [`Controller::targets`]: crate::controllers::Controller::targets
 //! [`SubstepRecord`]: crate::replay::SubstepRecord
+#![forbid(unsafe_code)]
 
 // `writer` and `reader` write and read the format; its header is here.
 mod reader;

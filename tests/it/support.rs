@@ -6,7 +6,7 @@ use mjcontrol::sim::MjSim;
 use mjcontrol::ControlLoop;
 
 /// The crate's shipped models and configs.
-pub const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets");
+pub use mjcontrol::ASSETS;
 /// The recordings of robosuite itself and other test inputs.
 pub const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 pub const ARM7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml");
