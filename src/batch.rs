@@ -14,8 +14,8 @@
 //! use mjcontrol::controllers::JointVelocityConfig;
 //! use mjcontrol::MjModel;
 //!
-//! let model = MjModel::from_xml_path("assets/arm7.xml")?;
-//! let config = ControllerConfig::from_path("assets/configs/arm.json")?;
+//! let model = MjModel::from_xml_path(mjcontrol::asset("arm7.xml"))?;
+//! let config = ControllerConfig::from_path(mjcontrol::asset("configs/arm.json"))?;
 //! // Four arms from the `home` keyframe, the i-th with kp = 1 + i.
 //! let mut batch = Batch::builder(model, config)
 //!     .envs(4)
@@ -911,7 +911,7 @@ impl Batch {
     /// use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
     /// use mjcontrol::{ControlLoop, MjModel};
     ///
-    /// let model = MjModel::from_xml_path("assets/arm7.xml")?;
+    /// let model = MjModel::from_xml_path(mjcontrol::asset("arm7.xml"))?;
     /// let joints = ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"];
     /// let mut batch = Batch::with_loops(model, |i, sim| {
     ///     let mut config = JointVelocityConfig::robosuite_default_json();

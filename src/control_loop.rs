@@ -285,7 +285,7 @@ fn common_policy_freq(parts: &[(String, Box<dyn Controller>)]) -> Result<f64> {
 /// use mjcontrol::controllers::{JointVelocityConfig, JointVelocityController};
 /// use mjcontrol::{ControlLoop, MjSim};
 ///
-/// let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 /// sim.reset_to_keyframe("home")?;
 /// let joints = ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"];
 /// let arm = JointVelocityController::new(&sim, &joints, JointVelocityConfig::robosuite_default_json())?;

@@ -15,8 +15,8 @@
 //!
 //! let dir = std::env::temp_dir().join(format!("mjcontrol-episodes-doc-{}", std::process::id()));
 //! std::fs::create_dir_all(&dir)?;
-//! let model = MjModel::from_xml_path("assets/arm7.xml")?;
-//! let config = ControllerConfig::from_path("assets/configs/arm.json")?;
+//! let model = MjModel::from_xml_path(mjcontrol::asset("arm7.xml"))?;
+//! let config = ControllerConfig::from_path(mjcontrol::asset("configs/arm.json"))?;
 //! let start = EpisodeStart {
 //!     state: StartState::Keyframe("home".into()),
 //!     ..EpisodeStart::default()

@@ -12,10 +12,10 @@
 //! use mjcontrol::config::ControllerConfig;
 //! use mjcontrol::MjSim;
 //!
-//! let mut sim = MjSim::from_xml_path("assets/mobile_manipulator.xml")?;
+//! let mut sim = MjSim::from_xml_path(mjcontrol::asset("mobile_manipulator.xml"))?;
 //! sim.reset_to_keyframe("home")?;
 //! sim.forward()?;
-//! let config = ControllerConfig::from_path("assets/configs/mobile_manipulator.json")?;
+//! let config = ControllerConfig::from_path(mjcontrol::asset("configs/mobile_manipulator.json"))?;
 //! let mut control = config.build_loop(&sim, None)?;
 //! // The arm's 7 joint velocities, then the base's forward, side and yaw.
 //! let action = [0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0];

@@ -79,7 +79,7 @@ pub const GRIPPER_PARTS: &[&str] = &["right_gripper", "left_gripper"];
 /// let text = r#"{"type": "HOLD", "kp": 150, "joints": ["joint1", "joint2"]}"#;
 /// let config = ControllerConfig::from_json_str_with(text, "hold.json", &registry)?;
 /// assert_eq!(config.parts[0].settings::<Hold>(), Some(&Hold { kp: 150.0 }));
-/// let sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// let sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 /// let control = config.build_loop(&sim, Some(20.0))?;
 /// assert_eq!(control.action_dim(), 0);
 /// # Ok::<(), mjcontrol::Error>(())

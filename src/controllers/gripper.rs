@@ -735,7 +735,7 @@ impl GripConfig {
 /// use mjcontrol::controllers::{Controller, GripConfig, GripperKind, SimpleGripController};
 /// use mjcontrol::MjSim;
 ///
-/// let mut sim = MjSim::from_xml_path("assets/mobile_manipulator_gripper.xml")?;
+/// let mut sim = MjSim::from_xml_path(mjcontrol::asset("mobile_manipulator_gripper.xml"))?;
 /// sim.reset_to_keyframe("home")?;
 /// let mut grip = SimpleGripController::for_gripper(
 ///     &sim, "gripper0_right_", GripperKind::PandaGripper, GripConfig::default())?;

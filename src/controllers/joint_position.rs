@@ -148,7 +148,7 @@ impl JointPositionConfig {
 /// use mjcontrol::controllers::{Controller, JointPositionConfig, JointPositionController, JointSet};
 /// use mjcontrol::MjSim;
 ///
-/// let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 /// sim.reset_to_keyframe("home")?;
 /// sim.forward()?;
 /// let joints = ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"];

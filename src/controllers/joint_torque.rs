@@ -91,7 +91,7 @@ impl JointTorqueConfig {
 /// use mjcontrol::controllers::{Controller, JointSet, JointTorqueConfig, JointTorqueController};
 /// use mjcontrol::MjSim;
 ///
-/// let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 /// sim.reset_to_keyframe("home")?;
 /// sim.forward()?;
 /// let joints = JointSet::from_joint_names(&sim, &["joint1", "joint2"])?;

@@ -119,7 +119,7 @@ impl JointVelocityConfig {
 /// use mjcontrol::controllers::{Controller, JointVelocityConfig, JointVelocityController};
 /// use mjcontrol::MjSim;
 ///
-/// let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 /// sim.reset_to_keyframe("home")?;
 /// sim.forward()?;
 /// let joints = ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"];

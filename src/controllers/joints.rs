@@ -31,7 +31,7 @@ pub struct ControlledJoint {
 ///
 /// ```
 /// # use mjcontrol::{MjSim, controllers::JointSet};
-/// let sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// let sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 /// let joints = JointSet::from_joint_names(&sim, &["joint1", "joint2"])?;
 /// assert_eq!(joints.actuators(), &[0, 1]);
 /// assert_eq!(joints.get(1).map(|j| j.name.as_str()), Some("joint2"));

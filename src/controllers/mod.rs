@@ -97,7 +97,7 @@ use crate::sim::MjSim;
 ///     fn reset(&mut self, _: &MjSim) -> Result<()> { Ok(()) }
 /// }
 ///
-/// let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 /// sim.reset_to_keyframe("home")?;
 /// let joints = JointSet::from_joint_names(&sim, &["joint2", "joint4"])?;
 /// let posture = joints.iter().map(|j| sim.qpos()[j.qpos]).collect();

@@ -338,7 +338,7 @@ const NULLSPACE_KP: f64 = 10.0;
 /// use mjcontrol::controllers::{Controller, JointSet, OperationalSpaceController, OscConfig};
 /// use mjcontrol::MjSim;
 ///
-/// let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+/// let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 /// sim.reset_to_keyframe("home")?;
 /// sim.forward()?;
 /// let joints = JointSet::from_joint_names(

@@ -11,7 +11,7 @@
 //! use mjcontrol::render::{Camera, Renderer};
 //! use mjcontrol::MjSim;
 //!
-//! let mut sim = MjSim::from_xml_path("assets/mobile_manipulator.xml")?;
+//! let mut sim = MjSim::from_xml_path(mjcontrol::asset("mobile_manipulator.xml"))?;
 //! sim.reset_to_keyframe("home")?;
 //! sim.forward()?;
 //! let mut renderer = Renderer::new(sim.model(), 480, 360)?;

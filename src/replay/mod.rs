@@ -20,9 +20,9 @@
 //! use mjcontrol::replay::replay;
 //! use mjcontrol::MjSim;
 //!
-//! let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
+//! let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 //! sim.reset_to_keyframe("home")?;
-//! let mut control = ControllerConfig::from_path("assets/configs/arm.json")?.build_loop(&sim, None)?;
+//! let mut control = ControllerConfig::from_path(mjcontrol::asset("configs/arm.json"))?.build_loop(&sim, None)?;
 //! let actions = vec![vec![0.2, 0.0, 0.0, -0.4, 0.0, 0.0, 0.0]; 4];
 //! let mut squared_error = 0.0;
 //! let summary = replay(&mut sim, &mut control, &actions, |r| {
@@ -231,8 +231,8 @@ struct PartLayout {
 ///
 /// ```no_run
 /// # use mjcontrol::{config::ControllerConfig, replay::Replay, trace::TraceWriter, MjSim};
-/// # let mut sim = MjSim::from_xml_path("assets/arm7.xml")?;
-/// # let mut control = ControllerConfig::from_path("assets/configs/arm.json")?.build_loop(&sim, None)?;
+/// # let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
+/// # let mut control = ControllerConfig::from_path(mjcontrol::asset("configs/arm.json"))?.build_loop(&sim, None)?;
 /// # let actions = vec![vec![0.0; 7]; 10];
 /// let mut replay = Replay::new(&sim, &mut control)?;
 /// let mut trace = TraceWriter::create("trace.csv".as_ref(), &sim, replay.cmd_columns())?;

@@ -21,7 +21,7 @@ use crate::error::Result;
 ///
 /// ```
 /// use mjcontrol::MjSim;
-/// let mut sim = MjSim::from_xml_path("assets/pendulum.xml")?;
+/// let mut sim = MjSim::from_xml_path(mjcontrol::asset("pendulum.xml"))?;
 /// sim.reset_to_keyframe("tilted")?;
 /// let start = sim.state();
 /// for _ in 0..100 {
