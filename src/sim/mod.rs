@@ -1,10 +1,11 @@
 //! The simulator: a compiled model ([`MjModel`]) and its state ([`MjSim`]).
 //!
-//! This module holds all of the crate's `unsafe` code (with the C guard).
-//! Every MuJoCo call that can raise a MuJoCo error runs through the guard,
-//! so MuJoCo never exits the process: the error comes back as
-//! [`Error::Mujoco`] and the simulation is marked poisoned until
-//! [`MjSim::reset`].
+//! This module is the only code that touches `mjData` and holds the
+//! crate's `unsafe` code, but for the renderer's own context and EGL
+//! calls (`render`); every other module forbids `unsafe`. Every MuJoCo
+//! call that can raise a MuJoCo error runs through the guard, so MuJoCo
+//! never exits the process: the error comes back as [`Error::Mujoco`] and
+//! the simulation is marked poisoned until [`MjSim::reset`].
 
 pub(crate) mod guard;
 mod model;
