@@ -69,6 +69,8 @@
 //! renamed to `MANIFEST` when the pool ends. A process killed meanwhile
 //! leaves the `.partial` with whole lines, one per episode that ended.
 
+use std::collections::HashMap;
+use std::ffi::OsString;
 use std::fs::File;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -331,6 +333,163 @@ pub struct Job {
     pub actions: PathBuf,
     /// The trace to write (as `TRACE.partial` until it succeeds).
     pub trace: PathBuf,
+}
+
+impl Job {
+    /// The job of the actions file `actions` (`STEM.csv`) with its trace in
+    /// `dir`: `dir/STEM.csv`, as `mjcontrol rollout --out DIR` names it.
+    /// robosuite has no counterpart (it writes no traces).
+    pub fn in_dir(actions: &Path, dir: &Path) -> Job {
+        let mut name = actions.file_stem().unwrap_or_default().to_owned();
+        name.push(".csv");
+        Job {
+            actions: actions.to_owned(),
+            trace: dir.join(name),
+        }
+    }
+}
+
+/// The jobs of a rollout into one directory, added an actions file at a
+/// time: each trace named by [`Job::in_dir`], and no two of them the same
+/// file (`mjcontrol rollout --actions ... --out DIR`).
+#[derive(Debug, Clone)]
+pub struct RolloutJobs {
+    dir: PathBuf,
+    jobs: Vec<Job>,
+    /// Each actions file's stem, and its job's index: the stem names the
+    /// trace.
+    by_stem: HashMap<OsString, usize>,
+}
+
+impl RolloutJobs {
+    /// No jobs yet; their traces will be in `dir`.
+    pub fn new(dir: impl Into<PathBuf>) -> RolloutJobs {
+        RolloutJobs {
+            dir: dir.into(),
+            jobs: Vec::new(),
+            by_stem: HashMap::new(),
+        }
+    }
+
+    /// Adds the job of `actions`, unless its trace would be the trace of
+    /// an actions file added before (the same path again, or another with
+    /// the same stem): then nothing is added.
+    pub fn push(&mut self, actions: PathBuf) -> std::result::Result<(), TraceClash> {
+        let stem = actions
+            .file_stem()
+            .unwrap_or(actions.as_os_str())
+            .to_owned();
+        match self.by_stem.get(&stem) {
+            Some(&k) if self.jobs[k].actions == actions => Err(TraceClash::GivenTwice(actions)),
+            Some(&k) => Err(TraceClash::SameStem {
+                first: self.jobs[k].actions.clone(),
+                second: actions,
+            }),
+            None => {
+                self.by_stem.insert(stem, self.jobs.len());
+                self.jobs.push(Job::in_dir(&actions, &self.dir));
+                Ok(())
+            }
+        }
+    }
+
+    /// The jobs, in the order they were added.
+    pub fn jobs(&self) -> &[Job] {
+        &self.jobs
+    }
+
+    /// The jobs, in the order they were added.
+    pub fn into_jobs(self) -> Vec<Job> {
+        self.jobs
+    }
+}
+
+/// Why [`RolloutJobs::push`] refused an actions file: its trace would be
+/// another's.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum TraceClash {
+    /// The same actions file given twice.
+    GivenTwice(PathBuf),
+    /// Two actions files with one stem (`a/ep.csv`, `b/ep.csv`): both
+    /// traces would be `DIR/STEM.csv`.
+    SameStem {
+        /// The one added first.
+        first: PathBuf,
+        /// The one refused.
+        second: PathBuf,
+    },
+}
+
+impl std::fmt::Display for TraceClash {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TraceClash::GivenTwice(actions) => {
+                write!(f, "the actions file {} is given twice", actions.display())
+            }
+            TraceClash::SameStem { first, second } => write!(
+                f,
+                "the actions files {} and {} have the same stem: their traces would both be \
+                 {}.csv; rename one",
+                first.display(),
+                second.display(),
+                Path::new(second.file_stem().unwrap_or_default()).display()
+            ),
+        }
+    }
+}
+
+impl std::error::Error for TraceClash {}
+
+/// One shard of a rollout split `count` ways: the episodes at positions
+/// `index`, `index + count`, `index + 2 count`, ... of the sorted list, so
+/// that the tasks of a job array, each running the same command with its
+/// own index, run every episode once (`mjcontrol rollout --shard I/N`;
+/// robosuite has no counterpart).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    index: usize,
+    count: usize,
+}
+
+impl Shard {
+    /// Shard `index` of `count`; `None` unless `index < count`.
+    pub fn new(index: usize, count: usize) -> Option<Shard> {
+        (index < count).then_some(Shard { index, count })
+    }
+
+    /// Which shard, from 0.
+    pub fn index(self) -> usize {
+        self.index
+    }
+
+    /// How many shards there are.
+    pub fn count(self) -> usize {
+        self.count
+    }
+
+    /// This shard's items of `all` (every episode, in the sorted order all
+    /// shards share).
+    pub fn select<T>(self, all: &[T]) -> impl Iterator<Item = &T> {
+        all.iter().skip(self.index).step_by(self.count)
+    }
+}
+
+/// `I/N`, as `--shard` takes it.
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// The manifest of a rollout into `dir`: `dir/manifest.jsonl`, or for
+/// shard I of N `dir/manifest-I-of-N.jsonl`, so that shards may share
+/// `dir` (`mjcontrol rollout`'s [`PoolOptions::manifest`]).
+pub fn manifest_path(dir: &Path, shard: Option<Shard>) -> PathBuf {
+    match shard {
+        None => dir.join("manifest.jsonl"),
+        Some(Shard { index, count }) => dir.join(format!("manifest-{index}-of-{count}.jsonl")),
+    }
 }
 
 /// How [`run_pool`] runs.
@@ -783,4 +942,90 @@ fn episode(
         stop: Some(&stop_or_count),
     };
     setup.run(sim, &actions, &job.trace, options)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_shard_takes_every_nth_episode_from_its_index() {
+        let all: Vec<usize> = (0..10).collect();
+        let shard = Shard::new(1, 4).unwrap();
+        assert_eq!(shard.select(&all).copied().collect::<Vec<_>>(), [1, 5, 9]);
+        assert_eq!(shard.to_string(), "1/4");
+        assert_eq!((shard.index(), shard.count()), (1, 4));
+        // More shards than episodes: the last ones are empty.
+        let empty = Shard::new(7, 8).unwrap();
+        assert_eq!(empty.select(&all[..3]).count(), 0);
+    }
+
+    #[test]
+    fn a_shard_index_is_below_the_count() {
+        assert_eq!(Shard::new(4, 4), None);
+        assert_eq!(Shard::new(0, 0), None);
+        assert!(Shard::new(0, 1).is_some());
+    }
+
+    #[test]
+    fn the_shards_of_a_list_cover_it_once() {
+        let all: Vec<usize> = (0..23).collect();
+        let mut seen: Vec<usize> = (0..5)
+            .flat_map(|i| {
+                Shard::new(i, 5)
+                    .unwrap()
+                    .select(&all)
+                    .copied()
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        seen.sort();
+        assert_eq!(seen, all);
+    }
+
+    #[test]
+    fn a_manifest_is_named_by_its_shard() {
+        let dir = Path::new("out");
+        assert_eq!(manifest_path(dir, None), dir.join("manifest.jsonl"));
+        let shard = Shard::new(2, 16);
+        assert_eq!(
+            manifest_path(dir, shard),
+            dir.join("manifest-2-of-16.jsonl")
+        );
+    }
+
+    #[test]
+    fn a_trace_is_named_by_its_actions_file_stem() {
+        let job = Job::in_dir(Path::new("episodes/ep7.csv"), Path::new("traces"));
+        assert_eq!(job.actions, Path::new("episodes/ep7.csv"));
+        assert_eq!(job.trace, Path::new("traces/ep7.csv"));
+        let job = Job::in_dir(Path::new("ep.actions.txt"), Path::new("t"));
+        assert_eq!(job.trace, Path::new("t/ep.actions.csv"));
+    }
+
+    #[test]
+    fn rollout_jobs_refuse_two_actions_files_with_one_trace() {
+        let mut jobs = RolloutJobs::new("traces");
+        jobs.push("a/ep1.csv".into()).unwrap();
+        jobs.push("a/ep2.csv".into()).unwrap();
+        let twice = jobs.push("a/ep1.csv".into()).unwrap_err();
+        assert_eq!(twice, TraceClash::GivenTwice("a/ep1.csv".into()));
+        assert_eq!(
+            twice.to_string(),
+            "the actions file a/ep1.csv is given twice"
+        );
+        let same_stem = jobs.push("b/ep2.csv".into()).unwrap_err();
+        assert_eq!(
+            same_stem.to_string(),
+            "the actions files a/ep2.csv and b/ep2.csv have the same stem: their traces \
+             would both be ep2.csv; rename one"
+        );
+        // A refused file is not added.
+        let traces: Vec<&Path> = jobs.jobs().iter().map(|j| j.trace.as_path()).collect();
+        assert_eq!(
+            traces,
+            [Path::new("traces/ep1.csv"), Path::new("traces/ep2.csv")]
+        );
+        assert_eq!(jobs.into_jobs().len(), 2);
+    }
 }
