@@ -1,0 +1,186 @@
+//! `mjcontrol inspect`: a model's names, and a config resolved on it.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use mjcontrol::config::ControllerConfig;
+use mjcontrol::control_loop::MODE_LABEL;
+use mjcontrol::sim::{Integrator, MjSim};
+use mjcontrol::{ControlLoop, ElementKind};
+
+use super::SKIPPED_BECAUSE;
+
+/// List a model's joints, actuators, sites and bodies: the names a
+/// config needs.
+#[derive(clap::Args)]
+pub struct Args {
+    /// MJCF model.
+    #[arg(long)]
+    model: PathBuf,
+    /// Also resolve this controller config on the model: each part's
+    /// actuators, the parts skipped, and what each action entry means.
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
+    let model = &args.model;
+    let mut sim = MjSim::from_xml_path(model)?;
+    // A config that does not resolve fails before anything is printed.
+    let resolved = match &args.config {
+        Some(path) => {
+            sim.forward()?;
+            let config = ControllerConfig::from_path(path)?;
+            let control = config.build_loop(&sim, None)?;
+            Some((path, config, control))
+        }
+        None => None,
+    };
+    let integrator = match sim.integrator() {
+        Integrator::Euler => "Euler",
+        Integrator::Rk4 => "RK4",
+        Integrator::Implicit => "implicit",
+    };
+    say!(
+        out,
+        "{}: timestep {} s, integrator {integrator}, nq {}, nv {}, nu {}",
+        model.display(),
+        sim.timestep(),
+        sim.nq(),
+        sim.nv(),
+        sim.nu()
+    );
+    let range =
+        |r: Option<(f64, f64)>| r.map_or("-".to_owned(), |(lo, hi)| format!("[{lo}, {hi}]"));
+    say!(out, "\njoints");
+    say!(
+        out,
+        "  {:<4} {:<36} {:<6} {:>5} {:>5} {:<22} axis",
+        "id",
+        "name",
+        "type",
+        "qpos",
+        "dof",
+        "range"
+    );
+    for j in 0..sim.njnt() {
+        let a = sim.joint_axis(j)?;
+        say!(
+            out,
+            "  {j:<4} {:<36} {:<6} {:>5} {:>5} {:<22} ({}, {}, {})",
+            sim.joint_name(j)?,
+            sim.joint_type(j)?.as_str(),
+            sim.joint_qpos_addr(j)?,
+            sim.joint_dof_addr(j)?,
+            range(sim.joint_range(j)?),
+            a[0],
+            a[1],
+            a[2]
+        );
+    }
+    say!(out, "\nactuators");
+    say!(
+        out,
+        "  {:<4} {:<40} {:<9} {:<36} {:<16} gear",
+        "id",
+        "name",
+        "type",
+        "joint",
+        "ctrlrange"
+    );
+    for a in 0..sim.nu() {
+        let joint = match sim.actuator_joint(a)? {
+            Some(j) => sim.joint_name(j)?,
+            None => "-".to_owned(),
+        };
+        say!(
+            out,
+            "  {a:<4} {:<40} {:<9} {joint:<36} {:<16} {}",
+            sim.actuator_name(a)?,
+            sim.actuator_kind(a)?,
+            range(sim.actuator_ctrlrange(a)?),
+            sim.actuator_gear(a)?
+        );
+    }
+    let kinds = [
+        ("sites", ElementKind::Site),
+        ("bodies", ElementKind::Body),
+        ("sensors", ElementKind::Sensor),
+        ("keyframes (--keyframe NAME)", ElementKind::Keyframe),
+        ("cameras (--camera NAME)", ElementKind::Camera),
+    ];
+    for (title, kind) in kinds {
+        let names = sim.names(kind);
+        let list = if names.is_empty() {
+            "(none)".to_owned()
+        } else {
+            names.join(", ")
+        };
+        say!(out, "\n{title}\n  {list}");
+    }
+    if let Some((path, config, control)) = resolved {
+        inspect_config(out, &sim, path, &config, &control)?;
+    }
+    Ok(())
+}
+
+/// The config resolved on the model: the parts, their actuators, the
+/// action entries.
+fn inspect_config(
+    out: &mut impl Write,
+    sim: &MjSim,
+    path: &Path,
+    config: &ControllerConfig,
+    control: &ControlLoop,
+) -> Result<()> {
+    let types: std::collections::HashMap<&str, &str> = config
+        .parts
+        .iter()
+        .map(|p| (p.name.as_str(), p.type_name.as_str()))
+        .collect();
+    say!(
+        out,
+        "\ncontrollers ({}: {}, {} action entries, {} Hz, {} substeps a policy step)",
+        path.display(),
+        config.composite.type_name(),
+        control.action_dim(),
+        control.control_freq(),
+        control.substeps()
+    );
+    for part in control.parts() {
+        let names: Vec<String> = part
+            .controller()
+            .actuators()
+            .iter()
+            .map(|&a| sim.actuator_name(a).map(|n| n.to_string()))
+            .collect::<mjcontrol::Result<_>>()?;
+        say!(
+            out,
+            "  {:<14} {:<22} {}",
+            part.name(),
+            types.get(part.name()).copied().unwrap_or("?"),
+            names.join(", ")
+        );
+    }
+    for name in config.absent_parts(sim) {
+        say!(out, "  {name:<14} skipped: {SKIPPED_BECAUSE}");
+    }
+    say!(out, "\naction");
+    let (low, high) = control.action_bounds();
+    let parts = control.parts().iter().flat_map(|p| {
+        let dim = p.controller().control_dim();
+        (0..dim).map(move |i| (p.name(), p.controller().action_label(i)))
+    });
+    let mode = control
+        .has_mode_entry()
+        .then(|| ("mode", MODE_LABEL.to_owned()));
+    for (entry, (part, label)) in parts.chain(mode).enumerate() {
+        let range = match (low[entry], high[entry]) {
+            (lo, hi) if lo.is_finite() || hi.is_finite() => format!("[{lo}, {hi}]"),
+            _ => String::new(),
+        };
+        say!(out, "  {entry:<4} {part:<14} {label:<40} {range}");
+    }
+    Ok(())
+}

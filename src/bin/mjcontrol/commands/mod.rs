@@ -1,0 +1,35 @@
+//! The subcommands, one module each: its `Args` (whose doc comment is the
+//! subcommand's help) and `run`, which checks the paths, calls the
+//! library and says what it did.
+
+use std::io::Write;
+
+use anyhow::{Context, Result};
+use mjcontrol::episodes::EpisodeSetup;
+use mjcontrol::sim::mujoco_version;
+
+pub mod adapt;
+pub mod demo;
+pub mod inspect;
+pub mod plot;
+pub mod render;
+pub mod replay;
+pub mod rollout;
+
+/// Why a part of the config is skipped, as robosuite warns of it.
+const SKIPPED_BECAUSE: &str = "the config names no joints or actuators for it and robosuite's \
+                               naming finds none in this model";
+
+/// One line per skipped part (`replay`, `rollout`).
+fn say_skipped(out: &mut impl Write, setup: &EpisodeSetup) -> Result<()> {
+    for part in setup.skipped_parts() {
+        say!(out, "skipped part {part:?}: {SKIPPED_BECAUSE}");
+    }
+    Ok(())
+}
+
+/// `mj_version()` as `2.2.2`.
+fn mujoco_version_text() -> String {
+    let v = mujoco_version();
+    format!("{}.{}.{}", v / 100, v / 10 % 10, v % 10)
+}

@@ -1,0 +1,70 @@
+//! `mjcontrol plot`: a trace as SVG.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use mjcontrol::config::ControllerConfig;
+use mjcontrol::plot::{render_svg_with, trace_file_panels_until, PlotContext};
+use mjcontrol::sim::MjModel;
+
+use crate::args::ForceArgs;
+use crate::output::{check_cli_output, check_input};
+use crate::signals::Signals;
+
+/// Plot a trace as SVG: measured and commanded joint velocities, the
+/// controls, the base's path. Draws only what the trace holds.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Trace written by `replay` or `demo`.
+    #[arg(long)]
+    trace: PathBuf,
+    /// SVG output (a regular file: written as OUT.partial and renamed).
+    #[arg(long = "out", value_name = "OUT")]
+    svg: PathBuf,
+    #[command(flatten)]
+    force: ForceArgs,
+    /// The model of the run: names the joints and actuators.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// The controller config of the run (with --model): a controls chart
+    /// per part and the base's path.
+    #[arg(long, requires = "model")]
+    config: Option<PathBuf>,
+}
+
+pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
+    let (trace, svg) = (args.trace.as_path(), args.svg.as_path());
+    let (model, config) = (args.model.as_deref(), args.config.as_deref());
+    check_input(trace, "trace")?;
+    if let Some(model) = model {
+        check_input(model, "model file")?;
+    }
+    if let Some(config) = config {
+        check_input(config, "config")?;
+    }
+    let existing = args.force.existing();
+    let inputs = [Some(trace), model, config].into_iter().flatten();
+    check_cli_output(svg, existing, inputs)?;
+    let config = config.map(ControllerConfig::from_path).transpose()?;
+    let context = match model {
+        Some(model) => Some(PlotContext {
+            model: Arc::new(MjModel::from_xml_path(model)?),
+            config: config.as_ref(),
+        }),
+        None => None,
+    };
+    let signals = Signals::catch()?;
+    let plot = signals.stopped(trace_file_panels_until(trace, context, || {
+        signals.caught().is_some()
+    }))?;
+    render_svg_with(
+        svg,
+        &format!("mjcontrol trace {}", trace.display()),
+        &plot.panels,
+        existing,
+    )?;
+    say!(out, "plot of {} rows: {}", plot.rows, svg.display());
+    Ok(())
+}

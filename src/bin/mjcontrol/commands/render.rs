@@ -1,0 +1,148 @@
+//! `mjcontrol render`: a trace's states, offscreen, as a GIF or a PNG.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use mjcontrol::render::files::{render_trace, RenderOptions, RenderSummary};
+use mjcontrol::render::{Camera, Orbit};
+use mjcontrol::sim::MjModel;
+
+use crate::args::ForceArgs;
+use crate::output::{check_cli_output, check_input};
+use crate::progress::FrameBar;
+use crate::signals::Signals;
+
+/// Render a trace's states offscreen (no display needed): an animated
+/// GIF of the whole run, or a PNG of one moment. No controller runs:
+/// each frame is a row's qpos, positioned by mj_forward.
+#[derive(clap::Args)]
+pub struct Args {
+    /// MJCF model the trace was recorded on.
+    #[arg(long)]
+    model: PathBuf,
+    /// Trace written by `replay`, `rollout` or `demo`.
+    #[arg(long)]
+    trace: PathBuf,
+    /// Output: OUT.gif (an animation, looping) or OUT.png (one frame);
+    /// written as OUT.partial and renamed.
+    #[arg(long = "out", value_name = "OUT")]
+    output: PathBuf,
+    /// GIF frames per simulated second (1 to 50), sampled from the
+    /// trace's time.
+    #[arg(long, default_value_t = 10.0)]
+    fps: f64,
+    /// Frame width in pixels.
+    #[arg(long, default_value_t = 480)]
+    width: u32,
+    /// Frame height in pixels.
+    #[arg(long, default_value_t = 360)]
+    height: u32,
+    /// A camera of the model, by name [default: a free camera framed
+    /// on the model, from its front right].
+    #[arg(long, conflicts_with_all = ["track", "distance", "azimuth", "elevation"])]
+    camera: Option<String>,
+    /// Follow this body with the free camera (a mobile base stays in
+    /// view), looking at its subtree's centre of mass.
+    #[arg(long, value_name = "BODY")]
+    track: Option<String>,
+    /// Free camera: metres from the point looked at [default: 1.2 x
+    /// the model's extent].
+    #[arg(long, allow_hyphen_values = true)]
+    distance: Option<f64>,
+    /// Free camera: degrees about the vertical (0 looks along +x).
+    #[arg(long, default_value_t = mjcontrol::render::DEFAULT_AZIMUTH, allow_hyphen_values = true)]
+    azimuth: f64,
+    /// Free camera: degrees above (+) or below (-) the horizontal.
+    #[arg(long, default_value_t = mjcontrol::render::DEFAULT_ELEVATION, allow_hyphen_values = true)]
+    elevation: f64,
+    /// PNG only: the moment shown, in trace time (the last row at or
+    /// before it) [default: the trace's last row].
+    #[arg(long, value_name = "T")]
+    time: Option<f64>,
+    #[command(flatten)]
+    force: ForceArgs,
+}
+
+impl Args {
+    /// The camera the options ask for: a model's, or the free one,
+    /// tracking a body or not.
+    fn camera(&self) -> Camera {
+        let orbit = Orbit {
+            distance: self.distance,
+            azimuth: self.azimuth,
+            elevation: self.elevation,
+        };
+        match (&self.camera, &self.track) {
+            (Some(name), _) => Camera::Model(name.clone()),
+            (None, Some(body)) => Camera::Tracking {
+                body: body.clone(),
+                orbit,
+            },
+            (None, None) => Camera::Free {
+                lookat: None,
+                orbit,
+            },
+        }
+    }
+
+    fn options(&self) -> RenderOptions {
+        RenderOptions {
+            width: self.width,
+            height: self.height,
+            camera: self.camera(),
+            fps: self.fps,
+            time: self.time,
+            existing: self.force.existing(),
+        }
+    }
+}
+
+pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
+    let (trace, file) = (args.trace.as_path(), args.output.as_path());
+    let options = args.options();
+    check_input(&args.model, "model file")?;
+    check_input(trace, "trace")?;
+    check_cli_output(file, options.existing, [args.model.as_path(), trace])?;
+    let model = Arc::new(MjModel::from_xml_path(&args.model)?);
+    let signals = Signals::catch()?;
+    let start = Instant::now();
+    let summary = signals.stopped(render_with_bar(&model, trace, file, &options, &signals))?;
+    if let Some(warning) = &summary.warning {
+        say!(out, "note: MuJoCo warned while rendering: {warning}");
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    say!(
+        out,
+        "rendered {} frame{} of {} ({}x{}, t = {:.3} to {:.3} s) in {seconds:.1} s: {}",
+        summary.frames,
+        if summary.frames == 1 { "" } else { "s" },
+        trace.display(),
+        options.width,
+        options.height,
+        summary.times.0,
+        summary.times.1,
+        summary.path.display()
+    );
+    Ok(())
+}
+
+/// The library's [`render_trace`] with the frame bar on a terminal,
+/// stopping at a frame on a signal (`render`, and the demo's animation).
+pub fn render_with_bar(
+    model: &Arc<MjModel>,
+    trace: &Path,
+    file: &Path,
+    options: &RenderOptions,
+    signals: &Signals,
+) -> mjcontrol::Result<RenderSummary> {
+    let bar = FrameBar::new();
+    let result = render_trace(model, trace, file, options, |done, total| {
+        bar.update(done, total);
+        signals.at_boundary()
+    });
+    bar.finish();
+    result
+}

@@ -1,0 +1,259 @@
+//! `mjcontrol rollout`: many actions files, one episode each, on a pool
+//! of threads (the library's `episodes::run_pool`), and the report of
+//! what each became.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use mjcontrol::episodes::{
+    manifest_path, run_pool, Job, PoolError, PoolOptions, RolloutJobs, Shard,
+};
+use mjcontrol::trace::{partial_path, TraceRunError};
+
+use super::say_skipped;
+use crate::args::{reword, ForceArgs, SetupArgs, StartArgs};
+use crate::output::{check_cli_output, check_input, check_out_dir, InputIds};
+use crate::progress::RolloutReport;
+use crate::signals::{Interrupted, Signals};
+use crate::Reported;
+
+/// Replay many actions CSVs, one episode each, on a pool of threads:
+/// each trace is what `replay` writes for that file alone.
+#[derive(clap::Args)]
+#[command(
+    mut_args(reword("model", "MJCF model (loaded once, shared by all episodes)")),
+    mut_args(reword(
+        "force",
+        "Replace existing traces in DIR (never a directory, link or special file)"
+    ))
+)]
+pub struct Args {
+    #[command(flatten)]
+    setup: SetupArgs,
+    /// Actions CSVs, one episode each, in the format of `replay
+    /// --actions`; a directory stands for every *.csv file in it.
+    /// Episodes are taken in the sorted order of their paths.
+    #[arg(long, required = true, num_args = 1.., value_name = "ACTIONS")]
+    actions: Vec<PathBuf>,
+    /// Directory for the traces (created if missing): DIR/STEM.csv for
+    /// each actions file STEM.csv, written as DIR/STEM.csv.partial
+    /// until its episode succeeds; and DIR/manifest.jsonl (with
+    /// --shard I/N: DIR/manifest-I-of-N.jsonl), a JSON line per
+    /// episode: its status, trace, sha256, policy steps, error.
+    #[arg(long = "out", value_name = "DIR")]
+    dir: PathBuf,
+    /// Worker threads [default: the machine's cores; never more than
+    /// the episodes].
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Run only shard I of N (0 <= I < N): the episodes at positions
+    /// I, I+N, I+2N, ... of the sorted list, e.g. one shard per task of
+    /// a job array.
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
+    shard: Option<String>,
+    #[command(flatten)]
+    force: ForceArgs,
+    #[command(flatten)]
+    start: StartArgs,
+}
+
+pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
+    let started = Instant::now();
+    args.setup.check_inputs()?;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    if args.threads == Some(0) {
+        bail!("--threads 0: a rollout needs at least 1 worker thread");
+    }
+    let all = list_jobs(&args.actions, &args.dir)?;
+    check_out_dir(&args.dir)?;
+    let jobs: Vec<Job> = match shard {
+        Some(shard) => shard.select(&all).cloned().collect(),
+        None => all.clone(),
+    };
+    let existing = args.force.existing();
+    let mut inputs: Vec<&Path> = vec![&args.setup.model, &args.setup.config];
+    inputs.extend(all.iter().map(|job| job.actions.as_path()));
+    let inputs = InputIds::new(&inputs);
+    let manifest = manifest_path(&args.dir, shard);
+    for output in jobs.iter().map(|job| &job.trace).chain([&manifest]) {
+        let suspects = inputs.suspects(output);
+        check_cli_output(output, existing, suspects.iter().copied())?;
+    }
+    let setup = args.setup.load(&args.start)?;
+    say_skipped(out, &setup)?;
+    std::fs::create_dir_all(&args.dir)
+        .with_context(|| format!("cannot create the directory {}", args.dir.display()))?;
+    let signals = Signals::catch()?;
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut report = RolloutReport::new(jobs.len());
+    let stop = || signals.caught().is_some();
+    let options = PoolOptions {
+        threads,
+        existing,
+        stop: Some(&stop),
+        manifest: Some(manifest),
+        report_every: report.every,
+    };
+    let run = match run_pool(&setup, &jobs, &options, |p| report.update(p)) {
+        Ok(run) => run,
+        Err(e @ PoolError::Thread { .. }) => {
+            bail!("{e}: try fewer --threads, or raise the process or memory limit")
+        }
+        Err(e) => return Err(e.into()),
+    };
+    report.finish();
+    let threads = run.threads;
+
+    // Report: the failures in episode order, then the stop or the total.
+    let mut stderr = std::io::stderr().lock();
+    let (mut failed, mut stopped, mut done, mut substeps) = (0, Vec::new(), 0, 0);
+    for (job, result) in jobs.iter().zip(run.results) {
+        match result {
+            None => {}
+            Some(Ok(run)) => {
+                done += 1;
+                substeps += run.summary.substeps;
+            }
+            Some(Err(TraceRunError::Interrupted { .. })) => {
+                // Only a .partial that is there is named as kept.
+                let partial = partial_path(&job.trace);
+                stopped.push(partial.is_file().then_some(partial));
+            }
+            Some(Err(e)) => {
+                failed += 1;
+                substeps += e.kept().map_or(0, |kept| kept.rows);
+                // An error of the actions reader names the file already.
+                let cause = format!("{:#}", anyhow::Error::new(e));
+                let file = job.actions.display().to_string();
+                let line = match cause.strip_prefix(&file) {
+                    Some(rest) if rest.starts_with(':') => cause,
+                    _ => format!("{file}: {cause}"),
+                };
+                let _ = writeln!(stderr, "error: {line}");
+            }
+        }
+    }
+    let shard = shard.map_or(String::new(), |shard| {
+        format!(" (shard {shard} of {})", all.len())
+    });
+    if let Some((signal, code)) = signals.caught() {
+        let kept: Vec<String> = stopped
+            .iter()
+            .flatten()
+            .map(|p| p.display().to_string())
+            .collect();
+        let kept = match (stopped.len(), kept.len()) {
+            (0, _) => "no episode was running".to_owned(),
+            (_, 0) => "the episodes that were running had written no rows".to_owned(),
+            _ => format!(
+                "the rows so far of the episodes that were running are in {}",
+                kept.join(", ")
+            ),
+        };
+        let not_started = jobs.len() - done - failed - stopped.len();
+        return Err(Interrupted {
+            signal,
+            code,
+            what: format!(
+                "{done} of {}{shard} complete, {failed} failed, {} stopped at a policy step, {not_started} not started; {kept}",
+                episodes(jobs.len()),
+                stopped.len(),
+            ),
+        }
+        .into());
+    }
+    let manifest = match run.manifest {
+        Some(Ok(path)) => format!(", manifest {}", path.display()),
+        Some(Err(e)) => {
+            failed += 1;
+            let _ = writeln!(stderr, "error: {:#}", anyhow::Error::new(e));
+            ", no manifest".to_owned()
+        }
+        None => String::new(),
+    };
+    say!(
+        out,
+        "rollout: {}{shard}, {failed} failed, {substeps} substeps in {:.2} s ({threads} thread{}); traces in {}{manifest}",
+        episodes(jobs.len()),
+        started.elapsed().as_secs_f64(),
+        if threads == 1 { "" } else { "s" },
+        args.dir.display()
+    );
+    if failed > 0 {
+        out.flush().context("cannot write to standard output")?;
+        return Err(Reported.into());
+    }
+    Ok(())
+}
+
+/// `1 episode`, `2 episodes`.
+fn episodes(n: usize) -> String {
+    format!("{n} episode{}", if n == 1 { "" } else { "s" })
+}
+
+/// `--shard I/N` with integers 0 <= I < N.
+fn parse_shard(text: &str) -> Result<Shard> {
+    let parsed = text
+        .split_once('/')
+        .and_then(|(i, n)| Shard::new(i.trim().parse().ok()?, n.trim().parse().ok()?));
+    match parsed {
+        Some(shard) => Ok(shard),
+        None => bail!("--shard {text:?}: give I/N with integers 0 <= I < N, e.g. --shard 0/4"),
+    }
+}
+
+/// The jobs of the actions files that `--actions` names, a directory
+/// standing for its `*.csv` files: in sorted order, each checked to be a
+/// regular file, its trace in `dir`, no two traces the same file.
+fn list_jobs(given: &[PathBuf], dir: &Path) -> Result<Vec<Job>> {
+    let mut files = Vec::new();
+    for path in given {
+        if !std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+            files.push(path.clone());
+            continue;
+        }
+        let entries = std::fs::read_dir(path)
+            .with_context(|| format!("cannot read the actions directory {}", path.display()))?;
+        let before = files.len();
+        for entry in entries {
+            let entry = entry
+                .with_context(|| format!("cannot read the actions directory {}", path.display()))?;
+            let name = entry.file_name();
+            if Path::new(&name).extension().is_some_and(|e| e == "csv") {
+                files.push(path.join(name));
+            }
+        }
+        if files.len() == before {
+            bail!(
+                "the actions directory {} holds no *.csv file",
+                path.display()
+            );
+        }
+    }
+    files.sort();
+    let mut jobs = RolloutJobs::new(dir);
+    for file in files {
+        check_input(&file, "actions")?;
+        jobs.push(file)?;
+    }
+    Ok(jobs.into_jobs())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_shard_is_i_of_n_with_i_below_n() {
+        assert_eq!(parse_shard("1/4").unwrap(), Shard::new(1, 4).unwrap());
+        assert_eq!(parse_shard(" 0 / 2 ").unwrap(), Shard::new(0, 2).unwrap());
+        for bad in ["4/4", "0/0", "-1/4", "1", "a/b", "1/4/2"] {
+            let error = parse_shard(bad).unwrap_err().to_string();
+            assert!(error.starts_with(&format!("--shard {bad:?}: ")), "{error}");
+        }
+    }
+}
