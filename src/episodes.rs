@@ -7,6 +7,9 @@
 //! compiled model, the config, the start state, the rate), checked once,
 //! and [`run_pool`] runs [`Job`]s (an actions file and a trace each) on
 //! worker threads that each keep one [`MjSim`] for all their episodes.
+//! As `mjcontrol rollout` does, [`RolloutJobs`] names each job's trace
+//! after its actions file (refusing two with one trace), [`Shard`] picks
+//! a shard's episodes and [`manifest_path`] names its manifest.
 //!
 //! ```
 //! use mjcontrol::config::ControllerConfig;
