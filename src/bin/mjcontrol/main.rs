@@ -1,4 +1,4 @@
-//! `mjcontrol`: robosuite's joint velocity controllers on MuJoCo, from the
+//! `mjcontrol`: robosuite's control stack on MuJoCo, from the
 //! command line. `mjcontrol` alone runs the demo.
 //!
 //! Errors are one line on stderr, `error: ` and the error with its causes,
@@ -51,7 +51,7 @@ use signals::Interrupted;
 #[command(
     name = "mjcontrol",
     version,
-    about = "robosuite's joint velocity controllers on the MuJoCo physics engine"
+    about = "robosuite's control stack (joint, operational space, gripper and mobile base controllers) on the MuJoCo physics engine"
 )]
 struct Cli {
     #[command(subcommand)]
