@@ -18,7 +18,7 @@ use std::sync::Arc;
 
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::nalgebra::{Point3, Vector3};
-use mjcontrol::render::files::{render_trace, RenderOptions};
+use mjcontrol::render::files::{render_trace, GifWriter, RenderOptions};
 use mjcontrol::render::{Camera, Frame, Orbit, Renderer, MAX_SIDE};
 use mjcontrol::trace::{partial_path, run_traced, Existing, Trace};
 use mjcontrol::{ElementKind, Error, MjModel, MjSim};
@@ -294,6 +294,112 @@ fn decode_png(path: &Path) -> anyhow::Result<(u32, u32, Vec<u8>)> {
     assert_eq!(info.bit_depth, png::BitDepth::Eight);
     buf.truncate(info.buffer_size());
     Ok((info.width, info.height, buf))
+}
+
+/// A GIF as a viewer shows it.
+struct DecodedGif {
+    /// The logical screen's width and height.
+    size: (u32, u32),
+    /// The picture after each frame is drawn over the ones before (RGB).
+    pictures: Vec<Vec<u8>>,
+    /// Each frame's delay, hundredths of a second.
+    delays: Vec<u16>,
+    /// Each frame's rectangle: left, top, width, height.
+    rects: Vec<(u16, u16, u16, u16)>,
+    /// The global palette (RGB triples).
+    palette: Vec<u8>,
+    repeat: gif::Repeat,
+}
+
+/// Decodes a GIF and draws its frames one over another as a viewer does
+/// (transparent pixels leave the picture as it was; every frame here keeps
+/// its pixels for the next).
+fn decode_gif(path: &Path) -> anyhow::Result<DecodedGif> {
+    let mut o = gif::DecodeOptions::new();
+    o.set_color_output(gif::ColorOutput::Indexed);
+    let mut decoder = o.read_info(std::fs::File::open(path)?)?;
+    let (w, h) = (usize::from(decoder.width()), usize::from(decoder.height()));
+    let palette = decoder.global_palette().unwrap_or(&[]).to_vec();
+    let mut picture = vec![0; 3 * w * h];
+    let mut gif = DecodedGif {
+        size: (w as u32, h as u32),
+        pictures: Vec::new(),
+        delays: Vec::new(),
+        rects: Vec::new(),
+        palette: palette.clone(),
+        repeat: gif::Repeat::Finite(0),
+    };
+    while let Some(frame) = decoder.read_next_frame()? {
+        assert!(frame.palette.is_none(), "a frame has its own palette");
+        assert!(
+            frame.dispose == gif::DisposalMethod::Keep || gif.pictures.is_empty(),
+            "{:?}",
+            frame.dispose
+        );
+        let (fw, fh) = (usize::from(frame.width), usize::from(frame.height));
+        let (left, top) = (usize::from(frame.left), usize::from(frame.top));
+        assert!(left + fw <= w && top + fh <= h);
+        for y in 0..fh {
+            for x in 0..fw {
+                let index = frame.buffer[y * fw + x];
+                if Some(index) == frame.transparent {
+                    continue;
+                }
+                let at = 3 * ((top + y) * w + left + x);
+                let colour = 3 * usize::from(index);
+                picture[at..at + 3].copy_from_slice(&palette[colour..colour + 3]);
+            }
+        }
+        gif.pictures.push(picture.clone());
+        gif.delays.push(frame.delay);
+        gif.rects
+            .push((frame.left, frame.top, frame.width, frame.height));
+    }
+    gif.repeat = decoder.repeat();
+    Ok(gif)
+}
+
+/// The squared RGB distance of two colours.
+fn distance2(a: &[u8], b: &[u8]) -> u32 {
+    a.iter()
+        .zip(b)
+        .map(|(&x, &y)| u32::from(x.abs_diff(y)).pow(2))
+        .sum()
+}
+
+/// The entry of `palette` nearest `rgb`, the first of equals (the entries
+/// after the opaque ones are black, as the first corner is).
+fn nearest_entry<'a>(palette: &'a [u8], rgb: &[u8]) -> &'a [u8] {
+    palette
+        .chunks_exact(3)
+        .min_by_key(|c| distance2(c, rgb))
+        .unwrap_or(&[0, 0, 0])
+}
+
+/// How near a GIF's picture keeps a pixel it did not redraw (RGB
+/// distance): `GifWriter`'s rule.
+const KEEP_WITHIN: u32 = 8;
+
+/// Checks that each pixel of `picture` is its pixel of `input` in the
+/// palette: the nearest entry, or an entry within [`KEEP_WITHIN`] of it
+/// (kept from an earlier frame).
+fn check_picture(picture: &[u8], input: &[u8], palette: &[u8]) -> Result<(), String> {
+    assert_eq!(picture.len(), input.len());
+    for (at, (shown, pixel)) in picture
+        .chunks_exact(3)
+        .zip(input.chunks_exact(3))
+        .enumerate()
+    {
+        let nearest = nearest_entry(palette, pixel);
+        let in_palette = palette.chunks_exact(3).any(|c| c == shown);
+        if !in_palette || (shown != nearest && distance2(shown, pixel) > KEEP_WITHIN * KEEP_WITHIN)
+        {
+            return Err(format!(
+                "pixel {at} shows {shown:?} for {pixel:?}; its nearest entry is {nearest:?}"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Asserts that a failed output left nothing: neither the file nor its
@@ -973,33 +1079,31 @@ fn render_trace_writes_the_chosen_rows_to_png_and_gif() -> anyhow::Result<()> {
     );
     assert!(!partial_path(&out).exists());
 
-    let mut decoder = {
-        let mut o = gif::DecodeOptions::new();
-        o.set_color_output(gif::ColorOutput::RGBA);
-        o.read_info(std::fs::File::open(&out)?)?
-    };
-    assert_eq!(
-        (u32::from(decoder.width()), u32::from(decoder.height())),
-        (width, height)
-    );
-    let mut decoded: Vec<Vec<u8>> = Vec::new();
-    while let Some(frame) = decoder.read_next_frame()? {
-        assert_eq!(
-            (u32::from(frame.width), u32::from(frame.height)),
-            (width, height)
-        );
-        // Delays are whole hundredths of a second: 100 / fps.
-        assert_eq!(f64::from(frame.delay), (100.0 / options.fps).round());
-        let rgb = frame
-            .buffer
-            .chunks_exact(4)
-            .flat_map(|p| [p[0], p[1], p[2]])
-            .collect();
-        decoded.push(rgb);
-    }
+    let gif = decode_gif(&out)?;
+    assert_eq!(gif.size, (width, height));
+    // Delays are whole hundredths of a second: 100 / fps.
+    assert!(gif
+        .delays
+        .iter()
+        .all(|&d| f64::from(d) == (100.0 / options.fps).round()));
+    let decoded = gif.pictures;
     assert_eq!(decoded.len(), frames);
-    assert_eq!(decoder.repeat(), gif::Repeat::Infinite);
-    // 256-colour frames: each is nearer the state of its own time than the
+    assert_eq!(gif.repeat, gif::Repeat::Infinite);
+    // Each picture is its frame's render in the GIF's colours.
+    let mut k = 0;
+    for row in rows {
+        let due = first + k as f64 / options.fps;
+        if k == frames || row.time + 1e-6 / options.fps < due {
+            continue;
+        }
+        let input = render_row(&mut renderer, &mut sim, &row.qpos, &camera)?;
+        if let Err(e) = check_picture(&decoded[k], input.rgb(), &gif.palette) {
+            panic!("frame {k}: {e}");
+        }
+        k += 1;
+    }
+    assert_eq!(k, frames);
+    // 32-colour frames: each is nearer the state of its own time than the
     // other end's.
     let start = render_row(&mut renderer, &mut sim, &rows[0].qpos, &camera)?;
     let end_row = rows.iter().position(|r| r.time == summary.times.1).unwrap();
@@ -1015,6 +1119,130 @@ fn render_trace_writes_the_chosen_rows_to_png_and_gif() -> anyhow::Result<()> {
     assert!(distance(gif_last, &end) < distance(gif_last, &start));
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())
+}
+
+/// A frame of `size`: four horizontal bands of grey and, if `square` is
+/// given, an 8 x 8 orange square with its top left corner there.
+fn banded(size: (u32, u32), square: Option<(u32, u32)>) -> Frame {
+    let mut rgb = Vec::new();
+    for y in 0..size.1 {
+        for x in 0..size.0 {
+            let inside = square
+                .is_some_and(|(sx, sy)| (sx..sx + 8).contains(&x) && (sy..sy + 8).contains(&y));
+            let grey = 40 + 50 * (4 * y / size.1) as u8;
+            rgb.extend(if inside {
+                [230, 120, 20]
+            } else {
+                [grey, grey, grey + 10]
+            });
+        }
+    }
+    Frame::from_rgb(size.0, size.1, rgb).unwrap()
+}
+
+/// GifWriter's frames through a decoder: a picture of few colours is shown
+/// exactly, each frame after the first holds only the rectangle that
+/// changed (a still scene's frames are one transparent pixel, a few bytes
+/// each), and a many-coloured picture is its nearest entries or within 8
+/// of them; frame count, delay, size and looping are as asked.
+#[test]
+fn gif_frames_hold_what_changed_and_show_the_input_in_the_palette() -> anyhow::Result<()> {
+    let dir = scratch("gif_frames");
+    let size = (64, 48);
+    let fps = 20.0;
+    let moving: Vec<Frame> = (0..6)
+        .map(|k| banded(size, Some((4 + 6 * k, 10 + 2 * k))))
+        .collect();
+    let mut inputs = moving.clone();
+    // Then a still scene: the last frame five times more.
+    inputs.extend(std::iter::repeat_n(moving[5].clone(), 5));
+    let out = dir.join("square.gif");
+    let mut writer = GifWriter::create(&out, size.0, size.1, fps, Existing::Refuse)?;
+    for frame in &inputs {
+        writer.add(frame)?;
+    }
+    assert_eq!(writer.frames(), inputs.len());
+    assert_eq!(writer.finish()?, out);
+    assert!(!partial_path(&out).exists());
+    let gif = decode_gif(&out)?;
+    assert_eq!(gif.size, size);
+    assert_eq!(gif.repeat, gif::Repeat::Infinite);
+    assert_eq!(gif.pictures.len(), inputs.len());
+    assert!(gif.delays.iter().all(|&d| d == 5), "{:?}", gif.delays);
+    for (k, (picture, input)) in gif.pictures.iter().zip(&inputs).enumerate() {
+        assert!(picture == input.rgb(), "frame {k} differs from its input");
+    }
+    // The first frame is whole; the next ones span the square's old and
+    // new places (it moves 6 right and 2 down a frame); still frames are
+    // one pixel.
+    assert_eq!(gif.rects[0], (0, 0, 64, 48));
+    for k in 1..6 {
+        let (x, y) = (4 + 6 * (k as u16 - 1), 10 + 2 * (k as u16 - 1));
+        assert_eq!(gif.rects[k], (x, y, 14, 10), "frame {k}");
+    }
+    assert!(
+        gif.rects[6..].iter().all(|&r| r.2 * r.3 == 1),
+        "{:?}",
+        gif.rects
+    );
+
+    // The still frames cost a few bytes each.
+    let short = dir.join("short.gif");
+    let mut writer = GifWriter::create(&short, size.0, size.1, fps, Existing::Refuse)?;
+    for frame in &moving {
+        writer.add(frame)?;
+    }
+    writer.finish()?;
+    let grown = std::fs::metadata(&out)?.len() - std::fs::metadata(&short)?.len();
+    assert!(grown <= 5 * 30, "5 still frames took {grown} bytes");
+
+    // Many colours (a gradient that brightens): nearest entries, or within
+    // 8 of the pixel where a frame kept what was shown.
+    let gradient = |k: u32| {
+        let rgb = (0..size.0 * size.1)
+            .flat_map(|i| {
+                let (x, y) = (i % size.0, i / size.0);
+                [(2 * x + k) as u8, (3 * y) as u8, 100]
+            })
+            .collect();
+        Frame::from_rgb(size.0, size.1, rgb).unwrap()
+    };
+    let inputs: Vec<Frame> = (0..8).map(gradient).collect();
+    let out = dir.join("gradient.gif");
+    let mut writer = GifWriter::create(&out, size.0, size.1, fps, Existing::Refuse)?;
+    for frame in &inputs {
+        writer.add(frame)?;
+    }
+    writer.finish()?;
+    let gif = decode_gif(&out)?;
+    assert_eq!(gif.palette.len(), 32 * 3);
+    for (k, (picture, input)) in gif.pictures.iter().zip(&inputs).enumerate() {
+        if let Err(e) = check_picture(picture, input.rgb(), &gif.palette) {
+            panic!("frame {k}: {e}");
+        }
+    }
+    // A frame of another size is refused, and the file is not written.
+    let wrong = dir.join("wrong.gif");
+    let mut writer = GifWriter::create(&wrong, size.0, size.1, fps, Existing::Refuse)?;
+    let err = writer.add(&banded((32, 48), None)).unwrap_err();
+    assert!(
+        err.to_string().contains("this GIF's frames are 64x48"),
+        "{err}"
+    );
+    drop(writer);
+    assert_nothing_at(&wrong);
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
+
+/// `Frame::from_rgb` refuses data of the wrong length and empty sides.
+#[test]
+fn frames_from_rgb_are_checked() {
+    assert!(Frame::from_rgb(2, 1, vec![0; 6]).is_ok());
+    let err = Frame::from_rgb(2, 1, vec![0; 5]).unwrap_err().to_string();
+    assert!(err.contains("must be 6 bytes"), "{err}");
+    let err = Frame::from_rgb(0, 1, Vec::new()).unwrap_err().to_string();
+    assert!(err.contains("1 to 4096"), "{err}");
 }
 
 // ---- 5. the tracking camera ---------------------------------------------

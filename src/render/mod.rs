@@ -26,6 +26,7 @@
 
 mod egl;
 pub mod files;
+mod palette;
 
 use std::ffi::c_int;
 use std::marker::PhantomData;
@@ -120,6 +121,34 @@ pub struct Frame {
 }
 
 impl Frame {
+    /// A frame of `width` x `height` pixels from `rgb` (rows top-down,
+    /// `width * 3` bytes a row), e.g. a picture made elsewhere to write
+    /// with [`files::GifWriter`] or [`files::Mp4Writer`].
+    ///
+    /// Errors: [`Error::FrameSize`] for a side of 0 or over [`MAX_SIDE`],
+    /// or `rgb` of another length than `width * height * 3`.
+    pub fn from_rgb(width: u32, height: u32, rgb: Vec<u8>) -> Result<Frame> {
+        let size_error = |reason: String| Error::FrameSize {
+            width,
+            height,
+            reason,
+        };
+        if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
+            return Err(size_error(format!(
+                "width and height must each be 1 to {MAX_SIDE} pixels"
+            )));
+        }
+        // Both sides are at most MAX_SIDE: no overflow.
+        let expected = 3 * width as usize * height as usize;
+        if rgb.len() != expected {
+            return Err(size_error(format!(
+                "its RGB data must be {expected} bytes (3 a pixel), not {}",
+                rgb.len()
+            )));
+        }
+        Ok(Frame { width, height, rgb })
+    }
+
     /// Width in pixels.
     pub fn width(&self) -> u32 {
         self.width
