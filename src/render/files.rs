@@ -1,19 +1,21 @@
-//! Frames to files: a PNG of one frame, an animated GIF of many, and a
-//! trace rendered to either ([`render_trace`], what `mjcontrol render`
-//! runs). Feature `cli`.
+//! Frames to files: a PNG of one frame, an animated GIF of many, an MP4
+//! video of many (through an installed `ffmpeg`), and a trace rendered to
+//! any of them ([`render_trace`], what `mjcontrol render` runs).
 //!
 //! Outputs are written to `PATH.partial` and renamed to `PATH` when
 //! complete, as the trace writer does (see [`Existing`]); a failed or
 //! abandoned output leaves nothing at `PATH`.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Read, Write};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::Arc;
+use std::thread::JoinHandle;
 
 use super::palette::Palette;
-use super::{Camera, Frame, Renderer};
+use super::{Camera, Frame, Renderer, MAX_SIDE};
 use crate::error::{short_number, Error, Result};
 use crate::sim::{MjModel, MjSim};
 use crate::trace::{create_partial, Existing, Partial, TraceReader, TraceRow};
@@ -306,6 +308,311 @@ fn check_fps(fps: f64) -> Result<()> {
     }
 }
 
+/// The MP4 frame rates accepted.
+pub const MP4_FPS: std::ops::RangeInclusive<f64> = 1.0..=240.0;
+
+/// How `.mp4` files are encoded: by an `ffmpeg` program, run as a child
+/// process that is given the frames as raw RGB on its standard input and
+/// writes H.264 (`libx264`, `yuv420p`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Mp4Options {
+    /// The program: a name looked up on `PATH`, or a path (with a `/`).
+    pub ffmpeg: PathBuf,
+}
+
+impl Default for Mp4Options {
+    /// `ffmpeg`, from `PATH`.
+    fn default() -> Mp4Options {
+        Mp4Options {
+            ffmpeg: PathBuf::from("ffmpeg"),
+        }
+    }
+}
+
+/// The most of ffmpeg's standard error kept for an error message.
+const FFMPEG_STDERR_KEPT: usize = 4096;
+
+/// An MP4 video being written by an `ffmpeg` child process: frames are
+/// piped to it one at a time and the file appears at its path on
+/// [`finish`](Mp4Writer::finish), once ffmpeg has exited successfully.
+/// ffmpeg writes `PATH.partial`; dropped unfinished, the writer stops
+/// ffmpeg and removes it.
+///
+/// H.264 in `yuv420p` (what players expect) halves the colour resolution,
+/// so a frame of an odd width or height is padded to even sides with one
+/// black column or row.
+pub struct Mp4Writer {
+    /// ffmpeg and its standard input, until finished.
+    child: Option<(Child, ChildStdin)>,
+    /// The thread that reads ffmpeg's standard error (so that it never
+    /// blocks on a full pipe), and returns its end.
+    stderr: Option<JoinHandle<Vec<u8>>>,
+    program: PathBuf,
+    path: PathBuf,
+    partial: Partial,
+    existing: Existing,
+    size: (u32, u32),
+    frames: usize,
+    /// Whether the partial file was dealt with (put in place or removed).
+    finished: bool,
+}
+
+impl Mp4Writer {
+    /// Starts an MP4 of `width` x `height` frames shown at `fps` frames a
+    /// second (within [`MP4_FPS`]), encoded by `options.ffmpeg`.
+    ///
+    /// Errors: [`Error::Incompatible`] when the program is not found
+    /// (before any file is created) or `fps` is outside [`MP4_FPS`],
+    /// [`Error::FrameSize`] for a side of 0 or over [`MAX_SIDE`], and
+    /// [`Error::Io`] for the output or a program that cannot be started.
+    pub fn create(
+        path: &Path,
+        width: u32,
+        height: u32,
+        fps: f64,
+        existing: Existing,
+        options: &Mp4Options,
+    ) -> Result<Mp4Writer> {
+        check_mp4_fps(fps)?;
+        if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
+            return Err(Error::FrameSize {
+                width,
+                height,
+                reason: format!("width and height must each be 1 to {MAX_SIDE} pixels"),
+            });
+        }
+        let program = find_ffmpeg(path, &options.ffmpeg)?;
+        let (file, partial) = create_partial(path, existing)?;
+        // ffmpeg opens the partial by its name; the lock stays with
+        // `partial`.
+        drop(file);
+        let mut command = Command::new(&program);
+        command
+            .args(["-hide_banner", "-loglevel", "error", "-nostdin"])
+            .args(["-f", "rawvideo", "-pix_fmt", "rgb24"])
+            .arg("-s")
+            .arg(format!("{width}x{height}"))
+            .arg("-r")
+            .arg(format!("{fps}"))
+            .args(["-i", "-"]);
+        if width % 2 == 1 || height % 2 == 1 {
+            command.args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"]);
+        }
+        command
+            .args(["-c:v", "libx264", "-pix_fmt", "yuv420p"])
+            .args(["-movflags", "+faststart", "-f", "mp4", "-y"])
+            .arg(partial.path())
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        let mut child = match command.spawn() {
+            Ok(child) => child,
+            Err(e) => {
+                let error = Error::Io {
+                    action: "start ffmpeg to write",
+                    path: path.to_owned(),
+                    source: std::io::Error::new(e.kind(), format!("{}: {e}", program.display())),
+                };
+                partial.remove();
+                return Err(error);
+            }
+        };
+        let stderr = child.stderr.take().map(|mut pipe| {
+            std::thread::spawn(move || {
+                let mut text = Vec::new();
+                let _ = pipe.read_to_end(&mut text);
+                text
+            })
+        });
+        let child = match child.stdin.take() {
+            Some(stdin) => Some((child, stdin)),
+            None => {
+                // Not reached: stdin was asked piped.
+                let _ = child.kill();
+                let _ = child.wait();
+                partial.remove();
+                return Err(Error::Io {
+                    action: "start ffmpeg to write",
+                    path: path.to_owned(),
+                    source: std::io::Error::other("ffmpeg has no standard input"),
+                });
+            }
+        };
+        Ok(Mp4Writer {
+            child,
+            stderr,
+            program,
+            path: path.to_owned(),
+            partial,
+            existing,
+            size: (width, height),
+            frames: 0,
+            finished: false,
+        })
+    }
+
+    /// Pipes one frame (of the size the video was created with) to ffmpeg.
+    ///
+    /// Errors: [`Error::FrameSize`] for a frame of another size;
+    /// [`Error::Io`] with ffmpeg's own message when it stopped early (the
+    /// writer is then finished and nothing is left at its path).
+    pub fn add(&mut self, frame: &Frame) -> Result<()> {
+        let size = (frame.width(), frame.height());
+        if size != self.size {
+            return Err(Error::FrameSize {
+                width: size.0,
+                height: size.1,
+                reason: format!("this video's frames are {}x{}", self.size.0, self.size.1),
+            });
+        }
+        let Some((_, stdin)) = self.child.as_mut() else {
+            return Err(write_error(
+                self.partial.path(),
+                "the video was already finished",
+            ));
+        };
+        if let Err(e) = stdin.write_all(frame.rgb()) {
+            // ffmpeg stopped reading: its exit says why.
+            let error = match self.end() {
+                Err(error) => error,
+                Ok(()) => write_error(self.partial.path(), e),
+            };
+            self.abandon();
+            return Err(error);
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Frames added so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Ends the input, waits for ffmpeg, and puts the video at its path.
+    ///
+    /// Errors: [`Error::Io`] with ffmpeg's exit status and standard error
+    /// when it fails; nothing is left at the path then.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        let result = self.end();
+        self.finished = true;
+        finish_or_remove(result, &self.partial, &self.path, self.existing)?;
+        Ok(self.path.clone())
+    }
+
+    /// Closes ffmpeg's input and waits for it: `Ok` if it succeeded.
+    fn end(&mut self) -> Result<()> {
+        let Some((mut child, stdin)) = self.child.take() else {
+            return Err(write_error(
+                self.partial.path(),
+                "the video was already finished",
+            ));
+        };
+        // EOF: ffmpeg writes the rest and exits.
+        drop(stdin);
+        let status = child.wait();
+        let stderr = self
+            .stderr
+            .take()
+            .and_then(|thread| thread.join().ok())
+            .unwrap_or_default();
+        let status = status.map_err(|e| write_error(self.partial.path(), e))?;
+        if status.success() {
+            return Ok(());
+        }
+        let text = String::from_utf8_lossy(&stderr);
+        let text = text.trim();
+        // The end of a long message: ffmpeg says what failed last.
+        let start = text
+            .char_indices()
+            .map(|(i, _)| i)
+            .find(|&i| text.len() - i <= FFMPEG_STDERR_KEPT)
+            .unwrap_or(text.len());
+        let said = if text.is_empty() {
+            "and said nothing".to_owned()
+        } else {
+            format!("saying: {}", &text[start..])
+        };
+        Err(write_error(
+            self.partial.path(),
+            format!("{} exited with {status}, {said}", self.program.display()),
+        ))
+    }
+
+    /// Stops ffmpeg if it runs and removes the partial file.
+    fn abandon(&mut self) {
+        if let Some((mut child, stdin)) = self.child.take() {
+            drop(stdin);
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        if let Some(thread) = self.stderr.take() {
+            let _ = thread.join();
+        }
+        if !self.finished {
+            let _ = std::fs::remove_file(self.partial.path());
+            self.finished = true;
+        }
+    }
+}
+
+impl Drop for Mp4Writer {
+    fn drop(&mut self) {
+        self.abandon();
+    }
+}
+
+/// The ffmpeg `program` to run for `out`: a path as given, or a name found
+/// on `PATH`.
+fn find_ffmpeg(out: &Path, program: &Path) -> Result<PathBuf> {
+    use std::os::unix::ffi::OsStrExt;
+    use std::os::unix::fs::PermissionsExt;
+    let runnable = |p: &Path| {
+        p.metadata()
+            .is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+    };
+    let is_path = program.as_os_str().as_bytes().contains(&b'/');
+    let found = if is_path {
+        runnable(program).then(|| program.to_owned())
+    } else if program.as_os_str().is_empty() {
+        None
+    } else {
+        std::env::var_os("PATH").and_then(|dirs| {
+            std::env::split_paths(&dirs)
+                .map(|dir| dir.join(program))
+                .find(|p| runnable(p))
+        })
+    };
+    found.ok_or_else(|| Error::Incompatible {
+        element: format!("output {}", out.display()),
+        reason: format!(
+            "an .mp4 is encoded by ffmpeg, and {} {}: install ffmpeg (Debian: \
+             apt-get install ffmpeg), or write a .gif (an animation) or a .png (one frame)",
+            program.display(),
+            if is_path {
+                "is not an executable file"
+            } else {
+                "was not found on PATH"
+            }
+        ),
+    })
+}
+
+fn check_mp4_fps(fps: f64) -> Result<()> {
+    if MP4_FPS.contains(&fps) {
+        Ok(())
+    } else {
+        Err(Error::Incompatible {
+            element: format!("frame rate {fps}"),
+            reason: format!(
+                "an MP4 here plays {} to {} frames a second",
+                MP4_FPS.start(),
+                MP4_FPS.end()
+            ),
+        })
+    }
+}
+
 /// What [`render_trace`] draws and writes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderOptions {
@@ -315,7 +622,7 @@ pub struct RenderOptions {
     pub height: u32,
     /// Where the frames are seen from.
     pub camera: Camera,
-    /// GIF frames per simulated second.
+    /// GIF or MP4 frames per simulated second.
     pub fps: f64,
     /// The time of a PNG's frame (default: the trace's last row).
     pub time: Option<f64>,
@@ -343,6 +650,8 @@ impl Default for RenderOptions {
 pub enum OutputKind {
     /// `.gif`: an animation of the whole trace.
     Gif,
+    /// `.mp4`: a video of the whole trace (H.264, through ffmpeg).
+    Mp4,
     /// `.png`: one frame.
     Png,
 }
@@ -356,10 +665,13 @@ impl OutputKind {
             .map(str::to_ascii_lowercase);
         match ext.as_deref() {
             Some("gif") => Ok(OutputKind::Gif),
+            Some("mp4") => Ok(OutputKind::Mp4),
             Some("png") => Ok(OutputKind::Png),
             _ => Err(Error::Incompatible {
                 element: format!("output {}", path.display()),
-                reason: "the output must end in .gif (an animation) or .png (one frame)".into(),
+                reason: "the output must end in .gif (an animation), .mp4 (a video, \
+                         through ffmpeg) or .png (one frame)"
+                    .into(),
             }),
         }
     }
@@ -444,17 +756,21 @@ fn open_for(model: &MjModel, trace: &Path) -> Result<TraceReader> {
     Ok(reader)
 }
 
-/// The number of GIF frames for a trace spanning `span` at `fps`: one at
-/// the first row's time and one every `1/fps` seconds after it, up to the
-/// last row's.
+/// The number of animation frames for a trace spanning `span` at `fps`:
+/// one at the first row's time and one every `1/fps` seconds after it, up
+/// to the last row's.
 fn gif_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usize> {
     let frames = ((span.last - span.first) * fps + FRAME_SLACK).floor() + 1.0;
     if frames > MAX_GIF_FRAMES as f64 {
         return Err(Error::Incompatible {
-            element: format!("a GIF of {} at {fps} frames a second", trace.display()),
+            element: format!(
+                "an animation of {} at {fps} frames a second",
+                trace.display()
+            ),
             reason: format!(
-                "the trace spans {} s, which would be {} frames; a GIF here has at most \
-                 {MAX_GIF_FRAMES}: lower the frame rate or render a shorter trace",
+                "the trace spans {} s, which would be {} frames; an animation (.gif or .mp4) \
+                 here has at most {MAX_GIF_FRAMES}: lower the frame rate or render a shorter \
+                 trace",
                 short_number(span.last - span.first),
                 short_number(frames)
             ),
@@ -463,44 +779,66 @@ fn gif_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usize> {
     Ok(frames as usize)
 }
 
-/// The most frames a GIF is given (an hour at 25 frames a second).
+/// The most frames a GIF or MP4 is given (an hour at 25 frames a second).
 pub const MAX_GIF_FRAMES: usize = 90_000;
 
 /// How early, in frames, a row may come and still be a frame's: keeps a
 /// frame whose time is a row's despite rounding in the sum of timesteps.
 const FRAME_SLACK: f64 = 1e-6;
 
-/// Renders the states of a trace recorded on `model` to `out`: a GIF of
-/// the whole trace at `options.fps` frames per simulated second (each
-/// frame is the first row at or after its time), or a PNG of the row at
-/// `options.time` (the last row at or before it; default the last row).
-/// No controller runs: each chosen row's `qpos` is set and `mj_forward`
-/// computes the positions drawn.
+/// Renders the states of a trace recorded on `model` to `out`: a GIF or
+/// MP4 of the whole trace at `options.fps` frames per simulated second
+/// (each frame is the first row at or after its time), or a PNG of the
+/// row at `options.time` (the last row at or before it; default the last
+/// row). No controller runs: each chosen row's `qpos` is set and
+/// `mj_forward` computes the positions drawn. An MP4 is encoded by the
+/// `ffmpeg` on `PATH` ([`render_trace_with`] chooses another).
 ///
 /// `progress(done, total)` is called after each frame; returning
-/// [`ControlFlow::Break`] stops a GIF there with [`Error::Stopped`], and
-/// no file is written.
+/// [`ControlFlow::Break`] stops a GIF or MP4 there with
+/// [`Error::Stopped`], and no file is written.
 ///
 /// Errors: those of [`Renderer::new`] and [`Renderer::render`], the
 /// trace reader's, [`Error::TraceShape`] for a trace of another model,
-/// [`Error::Incompatible`] for an output that is neither `.gif` nor
-/// `.png`, a frame rate outside [`GIF_FPS`], a time outside the trace or
-/// a time given for a GIF,
-/// and [`Error::Io`] for the output. Nothing is left at `out` on error.
+/// [`Error::Incompatible`] for an output that is not `.gif`, `.mp4` or
+/// `.png`, a frame rate outside [`GIF_FPS`] (or [`MP4_FPS`]), a time
+/// outside the trace or a time given for an animation, no ffmpeg for an
+/// MP4, and [`Error::Io`] for the output (with ffmpeg's message when it
+/// fails). Nothing is left at `out` on error.
 pub fn render_trace(
     model: &Arc<MjModel>,
     trace: &Path,
     out: &Path,
     options: &RenderOptions,
+    progress: impl FnMut(usize, usize) -> ControlFlow<()>,
+) -> Result<RenderSummary> {
+    render_trace_with(model, trace, out, options, &Mp4Options::default(), progress)
+}
+
+/// [`render_trace`], with an MP4 encoded as `mp4` says (e.g. by an ffmpeg
+/// that is not on `PATH`).
+pub fn render_trace_with(
+    model: &Arc<MjModel>,
+    trace: &Path,
+    out: &Path,
+    options: &RenderOptions,
+    mp4: &Mp4Options,
     mut progress: impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<RenderSummary> {
     let kind = OutputKind::of(out)?;
-    if kind == OutputKind::Gif {
-        check_fps(options.fps)?;
+    if kind != OutputKind::Png {
+        if kind == OutputKind::Gif {
+            check_fps(options.fps)?;
+        } else {
+            check_mp4_fps(options.fps)?;
+            // Before anything is rendered.
+            find_ffmpeg(out, &mp4.ffmpeg)?;
+        }
         if let Some(t) = options.time {
             return Err(Error::Incompatible {
                 element: format!("time {t} (--time)"),
-                reason: "a time picks the frame of a .png; a .gif shows the whole trace".into(),
+                reason: "a time picks the frame of a .png; a .gif or .mp4 shows the whole trace"
+                    .into(),
             });
         }
     }
@@ -570,47 +908,88 @@ pub fn render_trace(
                 warning: renderer.warning().map(str::to_owned),
             })
         }
-        OutputKind::Gif => {
+        OutputKind::Gif | OutputKind::Mp4 => {
             let total = gif_frame_count(trace, span, options.fps)?;
-            let mut gif = GifWriter::create(
-                out,
-                options.width,
-                options.height,
-                options.fps,
-                options.existing,
-            )?;
+            let (width, height, fps) = (options.width, options.height, options.fps);
+            let mut animation = if kind == OutputKind::Gif {
+                Animation::Gif(GifWriter::create(
+                    out,
+                    width,
+                    height,
+                    fps,
+                    options.existing,
+                )?)
+            } else {
+                Animation::Mp4(Mp4Writer::create(
+                    out,
+                    width,
+                    height,
+                    fps,
+                    options.existing,
+                    mp4,
+                )?)
+            };
             let mut times = (f64::NAN, f64::NAN);
-            while gif.frames() < total && reader.read_row(&mut row)? {
-                let due = span.first + gif.frames() as f64 / options.fps;
+            while animation.frames() < total && reader.read_row(&mut row)? {
+                let due = span.first + animation.frames() as f64 / options.fps;
                 if row.time + FRAME_SLACK / options.fps < due {
                     continue;
                 }
                 pose(&mut sim, &row)?;
                 let frame = renderer.render(&sim, &options.camera)?;
-                gif.add(frame)?;
-                if gif.frames() == 1 {
+                animation.add(frame)?;
+                if animation.frames() == 1 {
                     times.0 = row.time;
                 }
                 times.1 = row.time;
-                if progress(gif.frames(), total).is_break() {
-                    // Dropped unfinished, the GIF removes its partial file.
+                if progress(animation.frames(), total).is_break() {
+                    // Dropped unfinished, the writer removes its partial file.
                     return Err(Error::Stopped {
                         what: format!(
                             "rendering {} after {} of {total} frames; no file was written",
                             out.display(),
-                            gif.frames()
+                            animation.frames()
                         ),
                     });
                 }
             }
-            let frames = gif.frames();
-            let path = gif.finish()?;
+            let frames = animation.frames();
+            let path = animation.finish()?;
             Ok(RenderSummary {
                 path,
                 frames,
                 times,
                 warning: renderer.warning().map(str::to_owned),
             })
+        }
+    }
+}
+
+/// The writer of a GIF or an MP4.
+enum Animation {
+    Gif(GifWriter),
+    Mp4(Mp4Writer),
+}
+
+impl Animation {
+    fn add(&mut self, frame: &Frame) -> Result<()> {
+        match self {
+            Animation::Gif(gif) => gif.add(frame),
+            Animation::Mp4(mp4) => mp4.add(frame),
+        }
+    }
+
+    fn frames(&self) -> usize {
+        match self {
+            Animation::Gif(gif) => gif.frames(),
+            Animation::Mp4(mp4) => mp4.frames(),
+        }
+    }
+
+    fn finish(self) -> Result<PathBuf> {
+        match self {
+            Animation::Gif(gif) => gif.finish(),
+            Animation::Mp4(mp4) => mp4.finish(),
         }
     }
 }
@@ -660,7 +1039,11 @@ mod tests {
             OutputKind::Gif
         );
         assert_eq!(OutputKind::of(Path::new("b.png")).unwrap(), OutputKind::Png);
+        assert_eq!(OutputKind::of(Path::new("b.Mp4")).unwrap(), OutputKind::Mp4);
         let err = OutputKind::of(Path::new("b.jpg")).unwrap_err().to_string();
-        assert!(err.contains(".gif") && err.contains(".png"), "{err}");
+        assert!(
+            err.contains(".gif") && err.contains(".mp4") && err.contains(".png"),
+            "{err}"
+        );
     }
 }
