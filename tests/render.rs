@@ -18,7 +18,9 @@ use std::sync::Arc;
 
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::nalgebra::{Point3, Vector3};
-use mjcontrol::render::files::{render_trace, GifWriter, RenderOptions};
+use mjcontrol::render::files::{
+    render_trace, render_trace_with, GifWriter, Mp4Options, Mp4Writer, RenderOptions,
+};
 use mjcontrol::render::{Camera, Frame, Orbit, Renderer, MAX_SIDE};
 use mjcontrol::trace::{partial_path, run_traced, Existing, Trace};
 use mjcontrol::{ElementKind, Error, MjModel, MjSim};
@@ -845,7 +847,7 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
         assert_nothing_at(out);
     };
     for name in ["a.jpg", "a", "a.gif.tmp", "a.pn"] {
-        incompatible(&dir.join(name), &small, &[".gif", ".png"]);
+        incompatible(&dir.join(name), &small, &[".gif", ".mp4", ".png"]);
     }
     for fps in [0.0, 100.0, f64::NAN, -10.0] {
         let options = RenderOptions {
@@ -1243,6 +1245,302 @@ fn frames_from_rgb_are_checked() {
     assert!(err.contains("must be 6 bytes"), "{err}");
     let err = Frame::from_rgb(0, 1, Vec::new()).unwrap_err().to_string();
     assert!(err.contains("1 to 4096"), "{err}");
+}
+
+/// Writes an executable sh script of `body` at `path`.
+fn script(path: &Path, body: &str) -> anyhow::Result<PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::write(path, format!("#!/bin/sh\n{body}"))?;
+    std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o755))?;
+    Ok(path.to_owned())
+}
+
+/// The error of a writer that was to fail.
+fn mp4_error(result: Result<Mp4Writer, Error>) -> Error {
+    match result {
+        Ok(_) => panic!("the MP4 writer was made"),
+        Err(e) => e,
+    }
+}
+
+/// A program of that name on PATH, as `ffmpeg` would be found.
+fn on_path(name: &str) -> Option<PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH")?)
+        .map(|dir| dir.join(name))
+        .find(|p| p.is_file())
+}
+
+/// The frame count and size of a video's stream, from ffprobe.
+fn probe(ffprobe: &Path, video: &Path) -> anyhow::Result<String> {
+    let out = std::process::Command::new(ffprobe)
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args([
+            "-show_entries",
+            "stream=codec_name,width,height,nb_read_frames",
+        ])
+        .args(["-of", "csv=p=0"])
+        .arg(video)
+        .output()?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(String::from_utf8(out.stdout)?.trim().to_owned())
+}
+
+/// MP4s through ffmpeg, in one test so that its scripts are all written
+/// before any is run (a script open for writing in a child forked
+/// meanwhile cannot be executed):
+/// (a) no ffmpeg: an error naming the output and what to do, before any
+/// file is made; (b) a stand-in ffmpeg that records its arguments and
+/// copies its input to its output gets every frame's RGB, the size and
+/// rate asked, writes the `.partial`, and the file is put in place (an
+/// odd size asks ffmpeg to pad); (c) an ffmpeg that fails, early or at the
+/// end: its message and status in the error, nothing left; (d) the real
+/// ffmpeg when it is on PATH: a video of the frames.
+#[test]
+fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()> {
+    let dir = scratch("mp4");
+    let size = (64, 48);
+    let frames: Vec<Frame> = (0..3)
+        .map(|k| banded(size, Some((4 + 6 * k, 10))))
+        .collect();
+    let args_file = dir.join("args.txt");
+    let fake = script(
+        &dir.join("fake-ffmpeg"),
+        &format!(
+            "printf '%s\\n' \"$@\" > '{}'\nfor last; do :; done\ncat > \"$last\"\n",
+            args_file.display()
+        ),
+    )?;
+    let early = script(
+        &dir.join("early-ffmpeg"),
+        "echo 'Unknown encoder libx264' >&2\nexit 3\n",
+    )?;
+    let late = script(
+        &dir.join("late-ffmpeg"),
+        "cat > /dev/null\necho 'Conversion failed!' >&2\nexit 1\n",
+    )?;
+    let with = |program: &Path| Mp4Options {
+        ffmpeg: program.to_owned(),
+    };
+    let model = mobile_manipulator_model();
+    let trace = dir.join("mm.csv");
+    mobile_manipulator_trace(&model, &trace, 8);
+    let no_progress = |_: usize, _: usize| ControlFlow::Continue(());
+
+    // (a) No ffmpeg, by path or by name.
+    for program in [
+        dir.join("no-such-ffmpeg"),
+        PathBuf::from("mjcontrol-no-such-ffmpeg"),
+    ] {
+        let out = dir.join("absent.mp4");
+        let err = mp4_error(Mp4Writer::create(
+            &out,
+            64,
+            48,
+            10.0,
+            Existing::Refuse,
+            &with(&program),
+        ));
+        let options = RenderOptions {
+            width: 32,
+            height: 24,
+            ..RenderOptions::default()
+        };
+        let rendered =
+            render_trace_with(&model, &trace, &out, &options, &with(&program), no_progress)
+                .unwrap_err();
+        for err in [err, rendered] {
+            assert!(matches!(err, Error::Incompatible { .. }), "{err:?}");
+            let text = err.to_string();
+            for words in [
+                &out.display().to_string(),
+                &program.display().to_string(),
+                "install ffmpeg",
+                ".gif",
+                ".png",
+            ] {
+                assert!(text.contains(words), "{text:?} lacks {words:?}");
+            }
+            assert_nothing_at(&out);
+        }
+    }
+
+    // (b) The stand-in: every frame's bytes, the size and rate asked.
+    let out = dir.join("fake.mp4");
+    let mut writer = Mp4Writer::create(&out, 64, 48, 12.5, Existing::Refuse, &with(&fake))?;
+    for frame in &frames {
+        writer.add(frame)?;
+    }
+    assert_eq!(writer.frames(), 3);
+    let err = writer.add(&banded((32, 48), None)).unwrap_err();
+    assert!(err.to_string().contains("frames are 64x48"), "{err}");
+    assert_eq!(writer.finish()?, out);
+    let written = std::fs::read(&out)?;
+    assert_eq!(written.len(), 3 * 64 * 48 * 3);
+    assert!(
+        written
+            == frames
+                .iter()
+                .flat_map(|f| f.rgb().to_vec())
+                .collect::<Vec<u8>>()
+    );
+    assert!(!partial_path(&out).exists());
+    let args = std::fs::read_to_string(&args_file)?;
+    let args: Vec<&str> = args.lines().collect();
+    let after = |flag: &str| {
+        let at = args.iter().position(|a| *a == flag)?;
+        args.get(at + 1).copied()
+    };
+    assert_eq!(after("-f"), Some("rawvideo"), "{args:?}");
+    assert_eq!(after("-pix_fmt"), Some("rgb24"), "{args:?}");
+    assert_eq!(after("-s"), Some("64x48"), "{args:?}");
+    assert_eq!(after("-r"), Some("12.5"), "{args:?}");
+    assert_eq!(after("-i"), Some("-"), "{args:?}");
+    assert_eq!(after("-c:v"), Some("libx264"), "{args:?}");
+    assert!(!args.contains(&"-vf"), "{args:?}");
+    let partial = partial_path(&out).display().to_string();
+    assert_eq!(args.last(), Some(&partial.as_str()));
+    // The file is not replaced unless asked.
+    let err = mp4_error(Mp4Writer::create(
+        &out,
+        64,
+        48,
+        10.0,
+        Existing::Refuse,
+        &with(&fake),
+    ));
+    assert!(err.chain().contains("exists"), "{}", err.chain());
+    // Dropped unfinished, the writer leaves nothing.
+    let dropped = dir.join("dropped.mp4");
+    let mut writer = Mp4Writer::create(&dropped, 64, 48, 10.0, Existing::Refuse, &with(&fake))?;
+    writer.add(&frames[0])?;
+    drop(writer);
+    assert_nothing_at(&dropped);
+
+    // Through render_trace, an odd size: W x H x 3 bytes a frame, padded
+    // to even sides by ffmpeg.
+    let out = dir.join("trace.mp4");
+    let options = RenderOptions {
+        width: 33,
+        height: 25,
+        fps: 25.0,
+        ..RenderOptions::default()
+    };
+    let summary = render_trace_with(&model, &trace, &out, &options, &with(&fake), no_progress)?;
+    assert!(summary.frames > 2, "{}", summary.frames);
+    assert_eq!(
+        std::fs::metadata(&out)?.len(),
+        (summary.frames * 33 * 25 * 3) as u64
+    );
+    let args = std::fs::read_to_string(&args_file)?;
+    let args: Vec<&str> = args.lines().collect();
+    let after = |flag: &str| {
+        let at = args.iter().position(|a| *a == flag)?;
+        args.get(at + 1).copied()
+    };
+    assert_eq!(after("-s"), Some("33x25"), "{args:?}");
+    assert_eq!(after("-r"), Some("25"), "{args:?}");
+    assert_eq!(
+        after("-vf"),
+        Some("pad=ceil(iw/2)*2:ceil(ih/2)*2"),
+        "{args:?}"
+    );
+    // A time is a PNG's; an MP4's rate is 1 to 240.
+    for (options, words) in [
+        (
+            RenderOptions {
+                time: Some(0.0),
+                ..options.clone()
+            },
+            "a .gif or .mp4 shows the whole trace",
+        ),
+        (
+            RenderOptions {
+                fps: 500.0,
+                ..options.clone()
+            },
+            "1 to 240",
+        ),
+    ] {
+        let out = dir.join("refused.mp4");
+        let err = render_trace_with(&model, &trace, &out, &options, &with(&fake), no_progress)
+            .unwrap_err();
+        assert!(err.to_string().contains(words), "{err}");
+        assert_nothing_at(&out);
+    }
+
+    // (c) An ffmpeg that fails: early (while frames are piped, or at the
+    // end if they all fit in the pipe) or after reading them all.
+    let out = dir.join("failed.mp4");
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &with(&early))?;
+    let mut failed = None;
+    for _ in 0..200 {
+        if let Err(e) = writer.add(&frames[0]) {
+            failed = Some(e);
+            break;
+        }
+    }
+    let err = match failed {
+        Some(e) => {
+            // The writer is done; finishing says so.
+            assert!(writer.finish().is_err());
+            e
+        }
+        None => writer.finish().unwrap_err(),
+    };
+    let chain = err.chain();
+    assert!(
+        chain.contains("Unknown encoder libx264") && chain.contains("exit status: 3"),
+        "{chain}"
+    );
+    assert_nothing_at(&out);
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &with(&late))?;
+    for frame in &frames {
+        writer.add(frame)?;
+    }
+    let chain = writer.finish().unwrap_err().chain();
+    assert!(
+        chain.contains("Conversion failed!") && chain.contains("exit status: 1"),
+        "{chain}"
+    );
+    assert_nothing_at(&out);
+
+    // (d) The real ffmpeg.
+    let Some(ffmpeg) = on_path("ffmpeg") else {
+        println!("note: no ffmpeg on PATH: a real MP4 encode is not tested");
+        let _ = std::fs::remove_dir_all(&dir);
+        return Ok(());
+    };
+    for (w, h) in [(64, 48), (33, 25)] {
+        let out = dir.join(format!("real-{w}x{h}.mp4"));
+        let mut writer =
+            Mp4Writer::create(&out, w, h, 10.0, Existing::Refuse, &Mp4Options::default())?;
+        for k in 0..10 {
+            let rgb = (0..w * h)
+                .flat_map(|i| [(i % w * 4) as u8, (i / w * 8) as u8, (20 * k) as u8])
+                .collect();
+            writer.add(&Frame::from_rgb(w, h, rgb)?)?;
+        }
+        writer.finish()?;
+        let bytes = std::fs::read(&out)?;
+        assert_eq!(&bytes[4..8], b"ftyp", "{} is not an MP4", ffmpeg.display());
+        assert!(!partial_path(&out).exists());
+        match on_path("ffprobe") {
+            Some(ffprobe) => {
+                let even = (w + w % 2, h + h % 2);
+                assert_eq!(
+                    probe(&ffprobe, &out)?,
+                    format!("h264,{},{},10", even.0, even.1)
+                );
+            }
+            None => println!("note: no ffprobe on PATH: the MP4's frames are not counted"),
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
 }
 
 // ---- 5. the tracking camera ---------------------------------------------
