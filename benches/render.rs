@@ -1,8 +1,11 @@
 //! Offscreen rendering: frames per second of `Renderer::render` on the
 //! mobile manipulator at 480x360 (`mjcontrol render`'s default) and
 //! 640x480, and beside it the cost of adding each frame to a GIF
-//! (`GifWriter::add`: 256-colour quantisation and LZW), which must not
-//! cost more than the rendering.
+//! (`GifWriter::add`: mapping to the GIF's one palette, frame
+//! differencing and LZW), which must not cost more than the rendering.
+//! The arm moves against a still floor here, so few pixels change a
+//! frame; the demo's camera follows the base and the floor moves in every
+//! frame, which costs about twice as much.
 //!
 //!     cargo bench --bench render
 //!
