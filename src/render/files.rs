@@ -82,15 +82,16 @@ fn finish_or_remove(
 /// unfinished, it removes its partial file.
 ///
 /// The GIF has one palette of 32 entries, learned from the first frame
-/// (its colours exactly when it has at most 23, NeuQuant's 23 otherwise)
+/// (its colours exactly when it has at most 23, otherwise 23 by NeuQuant
+/// and a few k-means steps)
 /// with the 8 corners of the RGB cube added for colours first seen later;
 /// each pixel is its nearest entry, without dithering. Each later frame
 /// holds only the rectangle that changed from the picture shown so far,
 /// its unchanged pixels transparent, and a pixel keeps its shown colour
 /// while that is within an RGB distance of 8 of its own (so slow shading
 /// does not flicker between neighbouring entries): a still scene costs a
-/// few bytes a frame, and the demo's 80 frames of a moving floor about
-/// 1 MB where 256 colours a frame made 3.5 MB.
+/// few bytes a frame, and the demo's 80 frames of a moving floor 0.95 MB
+/// where 256 colours a frame made 3.5 MB.
 pub struct GifWriter {
     stage: Option<GifStage>,
     path: PathBuf,

@@ -11,8 +11,9 @@
 //! demo (80 frames of 480x360 from a camera that follows the base, so the
 //! floor moves in every frame), 228 colours and exact frame differencing
 //! made 3.4 MB, 31 colours 1.2 MB, and 31 colours with pixels kept while
-//! within [`KEEP_WITHIN`] of the picture 0.96 MB (39.5 dB PSNR against
-//! the rendered frames).
+//! within [`KEEP_WITHIN`] of the picture 0.95 MB (40 dB PSNR against the
+//! rendered frames; 15 colours and exact differencing made 0.87 MB at
+//! 36.7 dB, with heavier banding). Ordered dithering made it larger.
 
 use std::collections::HashSet;
 
@@ -29,6 +30,10 @@ const NEUQUANT_SPEED: i32 = 3;
 /// changes a level or two a frame, and would otherwise flip between
 /// neighbouring entries everywhere.
 pub(crate) const KEEP_WITHIN: u32 = 8;
+/// Lloyd's steps after NeuQuant: on the demo's first frame, 3 take the
+/// mean error from 39.5 to 40.0 dB PSNR (more change nothing), at about
+/// 1 ms each.
+const KMEANS_STEPS: usize = 3;
 /// log2 of the colour cache's slots (4 bytes each).
 const CACHE_BITS: u32 = 16;
 /// A cache slot that holds no colour: its index part is never an opaque
@@ -54,11 +59,12 @@ impl Palette {
                 .flat_map(|p| [p[0], p[1], p[2], 255])
                 .collect();
             let quant = color_quant::NeuQuant::new(NEUQUANT_SPEED, LEARNED, &rgba);
-            quant
+            let learned = quant
                 .color_map_rgb()
                 .chunks_exact(3)
                 .map(|c| [c[0], c[1], c[2]])
-                .collect()
+                .collect();
+            refine(learned, rgb)
         });
         for r in CUBE_LEVELS {
             for g in CUBE_LEVELS {
@@ -127,6 +133,32 @@ impl Palette {
             }
         }
     }
+}
+
+/// Moves each colour to the mean of the pixels of `rgb` nearest it (Lloyd's
+/// k-means steps from NeuQuant's start), which lowers the error of few
+/// colours.
+fn refine(mut colours: Vec<[u8; 3]>, rgb: &[u8]) -> Vec<[u8; 3]> {
+    let mut indices = vec![0; rgb.len() / 3];
+    for _ in 0..KMEANS_STEPS {
+        let mut palette = Palette::of(colours.clone());
+        palette.map(rgb, &mut indices);
+        let mut sums = vec![[0u64; 4]; colours.len()];
+        for (p, &i) in rgb.chunks_exact(3).zip(&indices) {
+            let sum = &mut sums[usize::from(i)];
+            for k in 0..3 {
+                sum[k] += u64::from(p[k]);
+            }
+            sum[3] += 1;
+        }
+        for (colour, sum) in colours.iter_mut().zip(&sums) {
+            if sum[3] > 0 {
+                // A mean of u8 values fits in u8.
+                *colour = [0, 1, 2].map(|k| ((sum[k] + sum[3] / 2) / sum[3]) as u8);
+            }
+        }
+    }
+    colours
 }
 
 /// The distinct colours of `rgb`, sorted, if they fit in the learned
