@@ -18,7 +18,9 @@ use std::sync::Arc;
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::files::{partial_path, Existing};
 use mjcontrol::nalgebra::{Point3, Vector3};
-use mjcontrol::render::files::{render_trace, RenderOptions};
+use mjcontrol::render::files::{
+    render_trace, render_trace_with, GifWriter, Mp4Options, Mp4Writer, RenderOptions,
+};
 use mjcontrol::render::{Camera, Frame, Orbit, Renderer, MAX_SIDE};
 use mjcontrol::replay::run_traced;
 use mjcontrol::trace::Trace;
@@ -295,6 +297,112 @@ fn decode_png(path: &Path) -> anyhow::Result<(u32, u32, Vec<u8>)> {
     assert_eq!(info.bit_depth, png::BitDepth::Eight);
     buf.truncate(info.buffer_size());
     Ok((info.width, info.height, buf))
+}
+
+/// A GIF as a viewer shows it.
+struct DecodedGif {
+    /// The logical screen's width and height.
+    size: (u32, u32),
+    /// The picture after each frame is drawn over the ones before (RGB).
+    pictures: Vec<Vec<u8>>,
+    /// Each frame's delay, hundredths of a second.
+    delays: Vec<u16>,
+    /// Each frame's rectangle: left, top, width, height.
+    rects: Vec<(u16, u16, u16, u16)>,
+    /// The global palette (RGB triples).
+    palette: Vec<u8>,
+    repeat: gif::Repeat,
+}
+
+/// Decodes a GIF and draws its frames one over another as a viewer does
+/// (transparent pixels leave the picture as it was; every frame here keeps
+/// its pixels for the next).
+fn decode_gif(path: &Path) -> anyhow::Result<DecodedGif> {
+    let mut o = gif::DecodeOptions::new();
+    o.set_color_output(gif::ColorOutput::Indexed);
+    let mut decoder = o.read_info(std::fs::File::open(path)?)?;
+    let (w, h) = (usize::from(decoder.width()), usize::from(decoder.height()));
+    let palette = decoder.global_palette().unwrap_or(&[]).to_vec();
+    let mut picture = vec![0; 3 * w * h];
+    let mut gif = DecodedGif {
+        size: (w as u32, h as u32),
+        pictures: Vec::new(),
+        delays: Vec::new(),
+        rects: Vec::new(),
+        palette: palette.clone(),
+        repeat: gif::Repeat::Finite(0),
+    };
+    while let Some(frame) = decoder.read_next_frame()? {
+        assert!(frame.palette.is_none(), "a frame has its own palette");
+        assert!(
+            frame.dispose == gif::DisposalMethod::Keep || gif.pictures.is_empty(),
+            "{:?}",
+            frame.dispose
+        );
+        let (fw, fh) = (usize::from(frame.width), usize::from(frame.height));
+        let (left, top) = (usize::from(frame.left), usize::from(frame.top));
+        assert!(left + fw <= w && top + fh <= h);
+        for y in 0..fh {
+            for x in 0..fw {
+                let index = frame.buffer[y * fw + x];
+                if Some(index) == frame.transparent {
+                    continue;
+                }
+                let at = 3 * ((top + y) * w + left + x);
+                let colour = 3 * usize::from(index);
+                picture[at..at + 3].copy_from_slice(&palette[colour..colour + 3]);
+            }
+        }
+        gif.pictures.push(picture.clone());
+        gif.delays.push(frame.delay);
+        gif.rects
+            .push((frame.left, frame.top, frame.width, frame.height));
+    }
+    gif.repeat = decoder.repeat();
+    Ok(gif)
+}
+
+/// The squared RGB distance of two colours.
+fn distance2(a: &[u8], b: &[u8]) -> u32 {
+    a.iter()
+        .zip(b)
+        .map(|(&x, &y)| u32::from(x.abs_diff(y)).pow(2))
+        .sum()
+}
+
+/// The entry of `palette` nearest `rgb`, the first of equals (the entries
+/// after the opaque ones are black, as the first corner is).
+fn nearest_entry<'a>(palette: &'a [u8], rgb: &[u8]) -> &'a [u8] {
+    palette
+        .chunks_exact(3)
+        .min_by_key(|c| distance2(c, rgb))
+        .unwrap_or(&[0, 0, 0])
+}
+
+/// How near a GIF's picture keeps a pixel it did not redraw (RGB
+/// distance): `GifWriter`'s rule.
+const KEEP_WITHIN: u32 = 8;
+
+/// Checks that each pixel of `picture` is its pixel of `input` in the
+/// palette: the nearest entry, or an entry within [`KEEP_WITHIN`] of it
+/// (kept from an earlier frame).
+fn check_picture(picture: &[u8], input: &[u8], palette: &[u8]) -> Result<(), String> {
+    assert_eq!(picture.len(), input.len());
+    for (at, (shown, pixel)) in picture
+        .chunks_exact(3)
+        .zip(input.chunks_exact(3))
+        .enumerate()
+    {
+        let nearest = nearest_entry(palette, pixel);
+        let in_palette = palette.chunks_exact(3).any(|c| c == shown);
+        if !in_palette || (shown != nearest && distance2(shown, pixel) > KEEP_WITHIN * KEEP_WITHIN)
+        {
+            return Err(format!(
+                "pixel {at} shows {shown:?} for {pixel:?}; its nearest entry is {nearest:?}"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Asserts that a failed output left nothing: neither the file nor its
@@ -743,7 +851,7 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
         assert_nothing_at(out);
     };
     for name in ["a.jpg", "a", "a.gif.tmp", "a.pn"] {
-        incompatible(&dir.join(name), &small, &[".gif", ".png"]);
+        incompatible(&dir.join(name), &small, &[".gif", ".mp4", ".png"]);
     }
     for fps in [0.0, 100.0, f64::NAN, -10.0] {
         let options = RenderOptions {
@@ -977,33 +1085,31 @@ fn render_trace_writes_the_chosen_rows_to_png_and_gif() -> anyhow::Result<()> {
     );
     assert!(!partial_path(&out).exists());
 
-    let mut decoder = {
-        let mut o = gif::DecodeOptions::new();
-        o.set_color_output(gif::ColorOutput::RGBA);
-        o.read_info(std::fs::File::open(&out)?)?
-    };
-    assert_eq!(
-        (u32::from(decoder.width()), u32::from(decoder.height())),
-        (width, height)
-    );
-    let mut decoded: Vec<Vec<u8>> = Vec::new();
-    while let Some(frame) = decoder.read_next_frame()? {
-        assert_eq!(
-            (u32::from(frame.width), u32::from(frame.height)),
-            (width, height)
-        );
-        // Delays are whole hundredths of a second: 100 / fps.
-        assert_eq!(f64::from(frame.delay), (100.0 / options.fps).round());
-        let rgb = frame
-            .buffer
-            .chunks_exact(4)
-            .flat_map(|p| [p[0], p[1], p[2]])
-            .collect();
-        decoded.push(rgb);
-    }
+    let gif = decode_gif(&out)?;
+    assert_eq!(gif.size, (width, height));
+    // Delays are whole hundredths of a second: 100 / fps.
+    assert!(gif
+        .delays
+        .iter()
+        .all(|&d| f64::from(d) == (100.0 / options.fps).round()));
+    let decoded = gif.pictures;
     assert_eq!(decoded.len(), frames);
-    assert_eq!(decoder.repeat(), gif::Repeat::Infinite);
-    // 256-colour frames: each is nearer the state of its own time than the
+    assert_eq!(gif.repeat, gif::Repeat::Infinite);
+    // Each picture is its frame's render in the GIF's colours.
+    let mut k = 0;
+    for row in rows {
+        let due = first + k as f64 / options.fps;
+        if k == frames || row.time + 1e-6 / options.fps < due {
+            continue;
+        }
+        let input = render_row(&mut renderer, &mut sim, &row.qpos, &camera)?;
+        if let Err(e) = check_picture(&decoded[k], input.rgb(), &gif.palette) {
+            panic!("frame {k}: {e}");
+        }
+        k += 1;
+    }
+    assert_eq!(k, frames);
+    // 32-colour frames: each is nearer the state of its own time than the
     // other end's.
     let start = render_row(&mut renderer, &mut sim, &rows[0].qpos, &camera)?;
     let end_row = rows.iter().position(|r| r.time == summary.times.1).unwrap();
@@ -1017,6 +1123,426 @@ fn render_trace_writes_the_chosen_rows_to_png_and_gif() -> anyhow::Result<()> {
     let (gif_first, gif_last) = (&decoded[0], &decoded[frames - 1]);
     assert!(distance(gif_first, &start) < distance(gif_first, &end));
     assert!(distance(gif_last, &end) < distance(gif_last, &start));
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
+
+/// A frame of `size`: four horizontal bands of grey and, if `square` is
+/// given, an 8 x 8 orange square with its top left corner there.
+fn banded(size: (u32, u32), square: Option<(u32, u32)>) -> Frame {
+    let mut rgb = Vec::new();
+    for y in 0..size.1 {
+        for x in 0..size.0 {
+            let inside = square
+                .is_some_and(|(sx, sy)| (sx..sx + 8).contains(&x) && (sy..sy + 8).contains(&y));
+            let grey = 40 + 50 * (4 * y / size.1) as u8;
+            rgb.extend(if inside {
+                [230, 120, 20]
+            } else {
+                [grey, grey, grey + 10]
+            });
+        }
+    }
+    Frame::from_rgb(size.0, size.1, rgb).unwrap()
+}
+
+/// GifWriter's frames through a decoder: a picture of few colours is shown
+/// exactly, each frame after the first holds only the rectangle that
+/// changed (a still scene's frames are one transparent pixel, a few bytes
+/// each), and a many-coloured picture is its nearest entries or within 8
+/// of them; frame count, delay, size and looping are as asked.
+#[test]
+fn gif_frames_hold_what_changed_and_show_the_input_in_the_palette() -> anyhow::Result<()> {
+    let dir = scratch("gif_frames");
+    let size = (64, 48);
+    let fps = 20.0;
+    let moving: Vec<Frame> = (0..6)
+        .map(|k| banded(size, Some((4 + 6 * k, 10 + 2 * k))))
+        .collect();
+    let mut inputs = moving.clone();
+    // Then a still scene: the last frame five times more.
+    inputs.extend(std::iter::repeat_n(moving[5].clone(), 5));
+    let out = dir.join("square.gif");
+    let mut writer = GifWriter::create(&out, size.0, size.1, fps, Existing::Refuse)?;
+    for frame in &inputs {
+        writer.add(frame)?;
+    }
+    assert_eq!(writer.frames(), inputs.len());
+    assert_eq!(writer.finish()?, out);
+    assert!(!partial_path(&out).exists());
+    let gif = decode_gif(&out)?;
+    assert_eq!(gif.size, size);
+    assert_eq!(gif.repeat, gif::Repeat::Infinite);
+    assert_eq!(gif.pictures.len(), inputs.len());
+    assert!(gif.delays.iter().all(|&d| d == 5), "{:?}", gif.delays);
+    for (k, (picture, input)) in gif.pictures.iter().zip(&inputs).enumerate() {
+        assert!(picture == input.rgb(), "frame {k} differs from its input");
+    }
+    // The first frame is whole; the next ones span the square's old and
+    // new places (it moves 6 right and 2 down a frame); still frames are
+    // one pixel.
+    assert_eq!(gif.rects[0], (0, 0, 64, 48));
+    for k in 1..6 {
+        let (x, y) = (4 + 6 * (k as u16 - 1), 10 + 2 * (k as u16 - 1));
+        assert_eq!(gif.rects[k], (x, y, 14, 10), "frame {k}");
+    }
+    assert!(
+        gif.rects[6..].iter().all(|&r| r.2 * r.3 == 1),
+        "{:?}",
+        gif.rects
+    );
+
+    // The still frames cost a few bytes each.
+    let short = dir.join("short.gif");
+    let mut writer = GifWriter::create(&short, size.0, size.1, fps, Existing::Refuse)?;
+    for frame in &moving {
+        writer.add(frame)?;
+    }
+    writer.finish()?;
+    let grown = std::fs::metadata(&out)?.len() - std::fs::metadata(&short)?.len();
+    assert!(grown <= 5 * 30, "5 still frames took {grown} bytes");
+
+    // Many colours (a gradient that brightens): nearest entries, or within
+    // 8 of the pixel where a frame kept what was shown.
+    let gradient = |k: u32| {
+        let rgb = (0..size.0 * size.1)
+            .flat_map(|i| {
+                let (x, y) = (i % size.0, i / size.0);
+                [(2 * x + k) as u8, (3 * y) as u8, 100]
+            })
+            .collect();
+        Frame::from_rgb(size.0, size.1, rgb).unwrap()
+    };
+    let inputs: Vec<Frame> = (0..8).map(gradient).collect();
+    let out = dir.join("gradient.gif");
+    let mut writer = GifWriter::create(&out, size.0, size.1, fps, Existing::Refuse)?;
+    for frame in &inputs {
+        writer.add(frame)?;
+    }
+    writer.finish()?;
+    let gif = decode_gif(&out)?;
+    assert_eq!(gif.palette.len(), 32 * 3);
+    for (k, (picture, input)) in gif.pictures.iter().zip(&inputs).enumerate() {
+        if let Err(e) = check_picture(picture, input.rgb(), &gif.palette) {
+            panic!("frame {k}: {e}");
+        }
+    }
+    // A frame of another size is refused, and the file is not written.
+    let wrong = dir.join("wrong.gif");
+    let mut writer = GifWriter::create(&wrong, size.0, size.1, fps, Existing::Refuse)?;
+    let err = writer.add(&banded((32, 48), None)).unwrap_err();
+    assert!(
+        err.to_string().contains("this GIF's frames are 64x48"),
+        "{err}"
+    );
+    drop(writer);
+    assert_nothing_at(&wrong);
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
+
+/// `Frame::from_rgb` refuses data of the wrong length and empty sides.
+#[test]
+fn frames_from_rgb_are_checked() {
+    assert!(Frame::from_rgb(2, 1, vec![0; 6]).is_ok());
+    let err = Frame::from_rgb(2, 1, vec![0; 5]).unwrap_err().to_string();
+    assert!(err.contains("must be 6 bytes"), "{err}");
+    let err = Frame::from_rgb(0, 1, Vec::new()).unwrap_err().to_string();
+    assert!(err.contains("1 to 4096"), "{err}");
+}
+
+/// Writes an executable sh script of `body` at `path`.
+fn script(path: &Path, body: &str) -> anyhow::Result<PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::write(path, format!("#!/bin/sh\n{body}"))?;
+    std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o755))?;
+    Ok(path.to_owned())
+}
+
+/// The error of a writer that was to fail.
+fn mp4_error(result: Result<Mp4Writer, Error>) -> Error {
+    match result {
+        Ok(_) => panic!("the MP4 writer was made"),
+        Err(e) => e,
+    }
+}
+
+/// A program of that name on PATH, as `ffmpeg` would be found.
+fn on_path(name: &str) -> Option<PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH")?)
+        .map(|dir| dir.join(name))
+        .find(|p| p.is_file())
+}
+
+/// The frame count and size of a video's stream, from ffprobe.
+fn probe(ffprobe: &Path, video: &Path) -> anyhow::Result<String> {
+    let out = std::process::Command::new(ffprobe)
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args([
+            "-show_entries",
+            "stream=codec_name,width,height,nb_read_frames",
+        ])
+        .args(["-of", "csv=p=0"])
+        .arg(video)
+        .output()?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(String::from_utf8(out.stdout)?.trim().to_owned())
+}
+
+/// MP4s through ffmpeg, in one test so that its scripts are all written
+/// before any is run (a script open for writing in a child forked
+/// meanwhile cannot be executed):
+/// (a) no ffmpeg: an error naming the output and what to do, before any
+/// file is made; (b) a stand-in ffmpeg that records its arguments and
+/// copies its input to its output gets every frame's RGB, the size and
+/// rate asked, writes the `.partial`, and the file is put in place (an
+/// odd size asks ffmpeg to pad); (c) an ffmpeg that fails, early or at the
+/// end: its message and status in the error, nothing left; (d) the real
+/// ffmpeg when it is on PATH: a video of the frames.
+#[test]
+fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()> {
+    let dir = scratch("mp4");
+    let size = (64, 48);
+    let frames: Vec<Frame> = (0..3)
+        .map(|k| banded(size, Some((4 + 6 * k, 10))))
+        .collect();
+    let args_file = dir.join("args.txt");
+    let fake = script(
+        &dir.join("fake-ffmpeg"),
+        &format!(
+            "printf '%s\\n' \"$@\" > '{}'\nfor last; do :; done\ncat > \"$last\"\n",
+            args_file.display()
+        ),
+    )?;
+    let early = script(
+        &dir.join("early-ffmpeg"),
+        "echo 'Unknown encoder libx264' >&2\nexit 3\n",
+    )?;
+    let late = script(
+        &dir.join("late-ffmpeg"),
+        "cat > /dev/null\necho 'Conversion failed!' >&2\nexit 1\n",
+    )?;
+    let with = |program: &Path| Mp4Options {
+        ffmpeg: program.to_owned(),
+    };
+    let model = mobile_manipulator_model();
+    let trace = dir.join("mm.csv");
+    mobile_manipulator_trace(&model, &trace, 8);
+    let no_progress = |_: usize, _: usize| ControlFlow::Continue(());
+
+    // (a) No ffmpeg, by path or by name.
+    for program in [
+        dir.join("no-such-ffmpeg"),
+        PathBuf::from("mjcontrol-no-such-ffmpeg"),
+    ] {
+        let out = dir.join("absent.mp4");
+        let err = mp4_error(Mp4Writer::create(
+            &out,
+            64,
+            48,
+            10.0,
+            Existing::Refuse,
+            &with(&program),
+        ));
+        let options = RenderOptions {
+            width: 32,
+            height: 24,
+            ..RenderOptions::default()
+        };
+        let rendered =
+            render_trace_with(&model, &trace, &out, &options, &with(&program), no_progress)
+                .unwrap_err();
+        for err in [err, rendered] {
+            assert!(matches!(err, Error::Incompatible { .. }), "{err:?}");
+            let text = err.to_string();
+            for words in [
+                &out.display().to_string(),
+                &program.display().to_string(),
+                "install ffmpeg",
+                ".gif",
+                ".png",
+            ] {
+                assert!(text.contains(words), "{text:?} lacks {words:?}");
+            }
+            assert_nothing_at(&out);
+        }
+    }
+
+    // (b) The stand-in: every frame's bytes, the size and rate asked.
+    let out = dir.join("fake.mp4");
+    let mut writer = Mp4Writer::create(&out, 64, 48, 12.5, Existing::Refuse, &with(&fake))?;
+    for frame in &frames {
+        writer.add(frame)?;
+    }
+    assert_eq!(writer.frames(), 3);
+    let err = writer.add(&banded((32, 48), None)).unwrap_err();
+    assert!(err.to_string().contains("frames are 64x48"), "{err}");
+    assert_eq!(writer.finish()?, out);
+    let written = std::fs::read(&out)?;
+    assert_eq!(written.len(), 3 * 64 * 48 * 3);
+    assert!(
+        written
+            == frames
+                .iter()
+                .flat_map(|f| f.rgb().to_vec())
+                .collect::<Vec<u8>>()
+    );
+    assert!(!partial_path(&out).exists());
+    let args = std::fs::read_to_string(&args_file)?;
+    let args: Vec<&str> = args.lines().collect();
+    let after = |flag: &str| {
+        let at = args.iter().position(|a| *a == flag)?;
+        args.get(at + 1).copied()
+    };
+    assert_eq!(after("-f"), Some("rawvideo"), "{args:?}");
+    assert_eq!(after("-pix_fmt"), Some("rgb24"), "{args:?}");
+    assert_eq!(after("-s"), Some("64x48"), "{args:?}");
+    assert_eq!(after("-r"), Some("12.5"), "{args:?}");
+    assert_eq!(after("-i"), Some("-"), "{args:?}");
+    assert_eq!(after("-c:v"), Some("libx264"), "{args:?}");
+    assert!(!args.contains(&"-vf"), "{args:?}");
+    let partial = partial_path(&out).display().to_string();
+    assert_eq!(args.last(), Some(&partial.as_str()));
+    // The file is not replaced unless asked.
+    let err = mp4_error(Mp4Writer::create(
+        &out,
+        64,
+        48,
+        10.0,
+        Existing::Refuse,
+        &with(&fake),
+    ));
+    assert!(err.chain().contains("exists"), "{}", err.chain());
+    // Dropped unfinished, the writer leaves nothing.
+    let dropped = dir.join("dropped.mp4");
+    let mut writer = Mp4Writer::create(&dropped, 64, 48, 10.0, Existing::Refuse, &with(&fake))?;
+    writer.add(&frames[0])?;
+    drop(writer);
+    assert_nothing_at(&dropped);
+
+    // Through render_trace, an odd size: W x H x 3 bytes a frame, padded
+    // to even sides by ffmpeg.
+    let out = dir.join("trace.mp4");
+    let options = RenderOptions {
+        width: 33,
+        height: 25,
+        fps: 25.0,
+        ..RenderOptions::default()
+    };
+    let summary = render_trace_with(&model, &trace, &out, &options, &with(&fake), no_progress)?;
+    assert!(summary.frames > 2, "{}", summary.frames);
+    assert_eq!(
+        std::fs::metadata(&out)?.len(),
+        (summary.frames * 33 * 25 * 3) as u64
+    );
+    let args = std::fs::read_to_string(&args_file)?;
+    let args: Vec<&str> = args.lines().collect();
+    let after = |flag: &str| {
+        let at = args.iter().position(|a| *a == flag)?;
+        args.get(at + 1).copied()
+    };
+    assert_eq!(after("-s"), Some("33x25"), "{args:?}");
+    assert_eq!(after("-r"), Some("25"), "{args:?}");
+    assert_eq!(
+        after("-vf"),
+        Some("pad=ceil(iw/2)*2:ceil(ih/2)*2"),
+        "{args:?}"
+    );
+    // A time is a PNG's; an MP4's rate is 1 to 240.
+    for (options, words) in [
+        (
+            RenderOptions {
+                time: Some(0.0),
+                ..options.clone()
+            },
+            "a .gif or .mp4 shows the whole trace",
+        ),
+        (
+            RenderOptions {
+                fps: 500.0,
+                ..options.clone()
+            },
+            "1 to 240",
+        ),
+    ] {
+        let out = dir.join("refused.mp4");
+        let err = render_trace_with(&model, &trace, &out, &options, &with(&fake), no_progress)
+            .unwrap_err();
+        assert!(err.to_string().contains(words), "{err}");
+        assert_nothing_at(&out);
+    }
+
+    // (c) An ffmpeg that fails: early (while frames are piped, or at the
+    // end if they all fit in the pipe) or after reading them all.
+    let out = dir.join("failed.mp4");
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &with(&early))?;
+    let mut failed = None;
+    for _ in 0..200 {
+        if let Err(e) = writer.add(&frames[0]) {
+            failed = Some(e);
+            break;
+        }
+    }
+    let err = match failed {
+        Some(e) => {
+            // The writer is done; finishing says so.
+            assert!(writer.finish().is_err());
+            e
+        }
+        None => writer.finish().unwrap_err(),
+    };
+    let chain = err.chain();
+    assert!(
+        chain.contains("Unknown encoder libx264") && chain.contains("exit status: 3"),
+        "{chain}"
+    );
+    assert_nothing_at(&out);
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &with(&late))?;
+    for frame in &frames {
+        writer.add(frame)?;
+    }
+    let chain = writer.finish().unwrap_err().chain();
+    assert!(
+        chain.contains("Conversion failed!") && chain.contains("exit status: 1"),
+        "{chain}"
+    );
+    assert_nothing_at(&out);
+
+    // (d) The real ffmpeg.
+    let Some(ffmpeg) = on_path("ffmpeg") else {
+        println!("note: no ffmpeg on PATH: a real MP4 encode is not tested");
+        let _ = std::fs::remove_dir_all(&dir);
+        return Ok(());
+    };
+    for (w, h) in [(64, 48), (33, 25)] {
+        let out = dir.join(format!("real-{w}x{h}.mp4"));
+        let mut writer =
+            Mp4Writer::create(&out, w, h, 10.0, Existing::Refuse, &Mp4Options::default())?;
+        for k in 0..10 {
+            let rgb = (0..w * h)
+                .flat_map(|i| [(i % w * 4) as u8, (i / w * 8) as u8, (20 * k) as u8])
+                .collect();
+            writer.add(&Frame::from_rgb(w, h, rgb)?)?;
+        }
+        writer.finish()?;
+        let bytes = std::fs::read(&out)?;
+        assert_eq!(&bytes[4..8], b"ftyp", "{} is not an MP4", ffmpeg.display());
+        assert!(!partial_path(&out).exists());
+        match on_path("ffprobe") {
+            Some(ffprobe) => {
+                let even = (w + w % 2, h + h % 2);
+                assert_eq!(
+                    probe(&ffprobe, &out)?,
+                    format!("h264,{},{},10", even.0, even.1)
+                );
+            }
+            None => println!("note: no ffprobe on PATH: the MP4's frames are not counted"),
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }
