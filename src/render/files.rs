@@ -313,24 +313,6 @@ fn check_fps(fps: f64) -> Result<()> {
 /// The MP4 frame rates accepted.
 pub const MP4_FPS: std::ops::RangeInclusive<f64> = 1.0..=240.0;
 
-/// How `.mp4` files are encoded: by an `ffmpeg` program, run as a child
-/// process that is given the frames as raw RGB on its standard input and
-/// writes H.264 (`libx264`, `yuv420p`).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Mp4Options {
-    /// The program: a name looked up on `PATH`, or a path (with a `/`).
-    pub ffmpeg: PathBuf,
-}
-
-impl Default for Mp4Options {
-    /// `ffmpeg`, from `PATH`.
-    fn default() -> Mp4Options {
-        Mp4Options {
-            ffmpeg: PathBuf::from("ffmpeg"),
-        }
-    }
-}
-
 /// The most of ffmpeg's standard error kept for an error message.
 const FFMPEG_STDERR_KEPT: usize = 4096;
 
@@ -361,7 +343,8 @@ pub struct Mp4Writer {
 
 impl Mp4Writer {
     /// Starts an MP4 of `width` x `height` frames shown at `fps` frames a
-    /// second (within [`MP4_FPS`]), encoded by `options.ffmpeg`.
+    /// second (within [`MP4_FPS`]), encoded by the program `ffmpeg` (a
+    /// name looked up on `PATH`, or a path with a `/`).
     ///
     /// Errors: [`Error::Incompatible`] when the program is not found
     /// (before any file is created) or `fps` is outside [`MP4_FPS`],
@@ -373,7 +356,7 @@ impl Mp4Writer {
         height: u32,
         fps: f64,
         existing: Existing,
-        options: &Mp4Options,
+        ffmpeg: &Path,
     ) -> Result<Mp4Writer> {
         check_mp4_fps(fps)?;
         if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
@@ -383,7 +366,7 @@ impl Mp4Writer {
                 reason: format!("width and height must each be 1 to {MAX_SIDE} pixels"),
             });
         }
-        let program = find_ffmpeg(path, &options.ffmpeg)?;
+        let program = find_ffmpeg(path, ffmpeg)?;
         let (file, partial) = create_partial(path, existing)?;
         // ffmpeg opens the partial by its name; the lock stays with
         // `partial`.
@@ -630,6 +613,11 @@ pub struct RenderOptions {
     pub time: Option<f64>,
     /// What the output may replace.
     pub existing: Existing,
+    /// The program that encodes an `.mp4`: a name looked up on `PATH`
+    /// (default `ffmpeg`), or a path (with a `/`). It is given the frames
+    /// as raw RGB on its standard input and writes H.264 (`libx264`,
+    /// `yuv420p`).
+    pub ffmpeg: PathBuf,
 }
 
 impl Default for RenderOptions {
@@ -643,6 +631,7 @@ impl Default for RenderOptions {
             fps: 10.0,
             time: None,
             existing: Existing::Refuse,
+            ffmpeg: PathBuf::from("ffmpeg"),
         }
     }
 }
@@ -793,8 +782,8 @@ const FRAME_SLACK: f64 = 1e-6;
 /// (each frame is the first row at or after its time), or a PNG of the
 /// row at `options.time` (the last row at or before it; default the last
 /// row). No controller runs: each chosen row's `qpos` is set and
-/// `mj_forward` computes the positions drawn. An MP4 is encoded by the
-/// `ffmpeg` on `PATH` ([`render_trace_with`] chooses another).
+/// `mj_forward` computes the positions drawn. An MP4 is encoded by
+/// `options.ffmpeg`.
 ///
 /// `progress(done, total)` is called after each frame; returning
 /// [`ControlFlow::Break`] stops a GIF or MP4 there with
@@ -812,19 +801,6 @@ pub fn render_trace(
     trace: &Path,
     out: &Path,
     options: &RenderOptions,
-    progress: impl FnMut(usize, usize) -> ControlFlow<()>,
-) -> Result<RenderSummary> {
-    render_trace_with(model, trace, out, options, &Mp4Options::default(), progress)
-}
-
-/// [`render_trace`], with an MP4 encoded as `mp4` says (e.g. by an ffmpeg
-/// that is not on `PATH`).
-pub fn render_trace_with(
-    model: &Arc<MjModel>,
-    trace: &Path,
-    out: &Path,
-    options: &RenderOptions,
-    mp4: &Mp4Options,
     mut progress: impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<RenderSummary> {
     let kind = OutputKind::of(out)?;
@@ -834,7 +810,7 @@ pub fn render_trace_with(
         } else {
             check_mp4_fps(options.fps)?;
             // Before anything is rendered.
-            find_ffmpeg(out, &mp4.ffmpeg)?;
+            find_ffmpeg(out, &options.ffmpeg)?;
         }
         if let Some(t) = options.time {
             return Err(Error::Incompatible {
@@ -928,7 +904,7 @@ pub fn render_trace_with(
                     height,
                     fps,
                     options.existing,
-                    mp4,
+                    &options.ffmpeg,
                 )?)
             };
             let mut times = (f64::NAN, f64::NAN);

@@ -19,7 +19,7 @@ use mjcontrol::config::ControllerConfig;
 use mjcontrol::files::{partial_path, Existing};
 use mjcontrol::nalgebra::{Point3, Vector3};
 use mjcontrol::render::files::{
-    render_trace, render_trace_with, GifWriter, Mp4Options, Mp4Writer, RenderOptions,
+    render_trace, GifWriter, Mp4Writer, RenderOptions,
 };
 use mjcontrol::render::{Camera, Frame, Orbit, Renderer, MAX_SIDE};
 use mjcontrol::replay::run_traced;
@@ -1011,8 +1011,7 @@ fn render_trace_writes_the_chosen_rows_to_png_and_gif() -> anyhow::Result<()> {
         height,
         camera: camera.clone(),
         fps: 25.0,
-        time: None,
-        existing: Existing::Refuse,
+        ..RenderOptions::default()
     };
     let mut renderer = Renderer::new(&model, width, height)?;
     let mut sim = MjSim::new(Arc::clone(&model))?;
@@ -1326,8 +1325,9 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         &dir.join("late-ffmpeg"),
         "cat > /dev/null\necho 'Conversion failed!' >&2\nexit 1\n",
     )?;
-    let with = |program: &Path| Mp4Options {
+    let with = |program: &Path, options: &RenderOptions| RenderOptions {
         ffmpeg: program.to_owned(),
+        ..options.clone()
     };
     let model = mobile_manipulator_model();
     let trace = dir.join("mm.csv");
@@ -1346,7 +1346,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
             48,
             10.0,
             Existing::Refuse,
-            &with(&program),
+            &program,
         ));
         let options = RenderOptions {
             width: 32,
@@ -1354,7 +1354,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
             ..RenderOptions::default()
         };
         let rendered =
-            render_trace_with(&model, &trace, &out, &options, &with(&program), no_progress)
+            render_trace(&model, &trace, &out, &with(&program, &options), no_progress)
                 .unwrap_err();
         for err in [err, rendered] {
             assert!(matches!(err, Error::Incompatible { .. }), "{err:?}");
@@ -1374,7 +1374,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
 
     // (b) The stand-in: every frame's bytes, the size and rate asked.
     let out = dir.join("fake.mp4");
-    let mut writer = Mp4Writer::create(&out, 64, 48, 12.5, Existing::Refuse, &with(&fake))?;
+    let mut writer = Mp4Writer::create(&out, 64, 48, 12.5, Existing::Refuse, &fake)?;
     for frame in &frames {
         writer.add(frame)?;
     }
@@ -1414,12 +1414,12 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         48,
         10.0,
         Existing::Refuse,
-        &with(&fake),
+        &fake,
     ));
     assert!(err.chain().contains("exists"), "{}", err.chain());
     // Dropped unfinished, the writer leaves nothing.
     let dropped = dir.join("dropped.mp4");
-    let mut writer = Mp4Writer::create(&dropped, 64, 48, 10.0, Existing::Refuse, &with(&fake))?;
+    let mut writer = Mp4Writer::create(&dropped, 64, 48, 10.0, Existing::Refuse, &fake)?;
     writer.add(&frames[0])?;
     drop(writer);
     assert_nothing_at(&dropped);
@@ -1433,7 +1433,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         fps: 25.0,
         ..RenderOptions::default()
     };
-    let summary = render_trace_with(&model, &trace, &out, &options, &with(&fake), no_progress)?;
+    let summary = render_trace(&model, &trace, &out, &with(&fake, &options), no_progress)?;
     assert!(summary.frames > 2, "{}", summary.frames);
     assert_eq!(
         std::fs::metadata(&out)?.len(),
@@ -1470,7 +1470,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         ),
     ] {
         let out = dir.join("refused.mp4");
-        let err = render_trace_with(&model, &trace, &out, &options, &with(&fake), no_progress)
+        let err = render_trace(&model, &trace, &out, &with(&fake, &options), no_progress)
             .unwrap_err();
         assert!(err.to_string().contains(words), "{err}");
         assert_nothing_at(&out);
@@ -1479,7 +1479,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
     // (c) An ffmpeg that fails: early (while frames are piped, or at the
     // end if they all fit in the pipe) or after reading them all.
     let out = dir.join("failed.mp4");
-    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &with(&early))?;
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &early)?;
     let mut failed = None;
     for _ in 0..200 {
         if let Err(e) = writer.add(&frames[0]) {
@@ -1501,7 +1501,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         "{chain}"
     );
     assert_nothing_at(&out);
-    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &with(&late))?;
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &late)?;
     for frame in &frames {
         writer.add(frame)?;
     }
@@ -1521,7 +1521,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
     for (w, h) in [(64, 48), (33, 25)] {
         let out = dir.join(format!("real-{w}x{h}.mp4"));
         let mut writer =
-            Mp4Writer::create(&out, w, h, 10.0, Existing::Refuse, &Mp4Options::default())?;
+            Mp4Writer::create(&out, w, h, 10.0, Existing::Refuse, Path::new("ffmpeg"))?;
         for k in 0..10 {
             let rgb = (0..w * h)
                 .flat_map(|i| [(i % w * 4) as u8, (i / w * 8) as u8, (20 * k) as u8])

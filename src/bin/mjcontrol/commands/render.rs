@@ -16,7 +16,7 @@ use crate::progress::FrameBar;
 use crate::signals::Signals;
 
 /// Render a trace's states offscreen (no display needed): an animated
-/// GIF of the whole run, or a PNG of one moment. No controller runs:
+/// GIF or an MP4 video of the whole run, or a PNG of one moment. No controller runs:
 /// each frame is a row's qpos, positioned by mj_forward.
 #[derive(clap::Args)]
 pub struct Args {
@@ -26,12 +26,13 @@ pub struct Args {
     /// Trace written by `replay`, `rollout` or `demo`.
     #[arg(long)]
     trace: PathBuf,
-    /// Output: OUT.gif (an animation, looping) or OUT.png (one frame);
-    /// written as OUT.partial and renamed.
+    /// Output: OUT.gif (an animation, looping), OUT.mp4 (a video, encoded
+    /// by an installed ffmpeg) or OUT.png (one frame); written as
+    /// OUT.partial and renamed.
     #[arg(long = "out", value_name = "OUT")]
     output: PathBuf,
-    /// GIF frames per simulated second (1 to 50), sampled from the
-    /// trace's time.
+    /// Frames per simulated second of a GIF (1 to 50) or MP4 (1 to 240),
+    /// sampled from the trace's time.
     #[arg(long, default_value_t = 10.0)]
     fps: f64,
     /// Frame width in pixels.
@@ -96,6 +97,7 @@ impl Args {
             fps: self.fps,
             time: self.time,
             existing: self.force.existing(),
+            ..RenderOptions::default()
         }
     }
 }
