@@ -26,7 +26,6 @@
 
 mod egl;
 pub mod files;
-mod palette;
 
 use std::ffi::c_int;
 use std::marker::PhantomData;

@@ -18,9 +18,7 @@ use std::sync::Arc;
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::files::{partial_path, Existing};
 use mjcontrol::nalgebra::{Point3, Vector3};
-use mjcontrol::render::files::{
-    render_trace, GifWriter, Mp4Writer, RenderOptions,
-};
+use mjcontrol::render::files::{render_trace, GifWriter, Mp4Writer, RenderOptions};
 use mjcontrol::render::{Camera, Frame, Orbit, Renderer, MAX_SIDE};
 use mjcontrol::replay::run_traced;
 use mjcontrol::trace::Trace;
@@ -1354,8 +1352,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
             ..RenderOptions::default()
         };
         let rendered =
-            render_trace(&model, &trace, &out, &with(&program, &options), no_progress)
-                .unwrap_err();
+            render_trace(&model, &trace, &out, &with(&program, &options), no_progress).unwrap_err();
         for err in [err, rendered] {
             assert!(matches!(err, Error::Incompatible { .. }), "{err:?}");
             let text = err.to_string();
@@ -1470,8 +1467,8 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         ),
     ] {
         let out = dir.join("refused.mp4");
-        let err = render_trace(&model, &trace, &out, &with(&fake, &options), no_progress)
-            .unwrap_err();
+        let err =
+            render_trace(&model, &trace, &out, &with(&fake, &options), no_progress).unwrap_err();
         assert!(err.to_string().contains(words), "{err}");
         assert_nothing_at(&out);
     }

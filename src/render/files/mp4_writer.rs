@@ -1,0 +1,284 @@
+//! MP4 videos, encoded by an installed `ffmpeg` fed raw frames.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::thread::JoinHandle;
+
+use super::{check_rate, finish_or_remove, write_error};
+use crate::error::{Error, Result};
+use crate::files::{create_partial, Existing, Partial};
+use crate::render::{Frame, MAX_SIDE};
+
+/// The MP4 frame rates accepted.
+pub const MP4_FPS: std::ops::RangeInclusive<f64> = 1.0..=240.0;
+
+/// The most of ffmpeg's standard error kept for an error message.
+const FFMPEG_STDERR_KEPT: usize = 4096;
+
+/// An MP4 video being written by an `ffmpeg` child process: frames are
+/// piped to it one at a time and the file appears at its path on
+/// [`finish`](Mp4Writer::finish), once ffmpeg has exited successfully.
+/// ffmpeg writes `PATH.partial`; dropped unfinished, the writer stops
+/// ffmpeg and removes it.
+///
+/// H.264 in `yuv420p` (what players expect) halves the colour resolution,
+/// so a frame of an odd width or height is padded to even sides with one
+/// black column or row.
+pub struct Mp4Writer {
+    /// ffmpeg and its standard input, until finished.
+    child: Option<(Child, ChildStdin)>,
+    /// The thread that reads ffmpeg's standard error (so that it never
+    /// blocks on a full pipe), and returns its end.
+    stderr: Option<JoinHandle<Vec<u8>>>,
+    program: PathBuf,
+    path: PathBuf,
+    partial: Partial,
+    existing: Existing,
+    size: (u32, u32),
+    frames: usize,
+    /// Whether the partial file was dealt with (put in place or removed).
+    finished: bool,
+}
+
+impl Mp4Writer {
+    /// Starts an MP4 of `width` x `height` frames shown at `fps` frames a
+    /// second (within [`MP4_FPS`]), encoded by the program `ffmpeg` (a
+    /// name looked up on `PATH`, or a path with a `/`).
+    ///
+    /// Errors: [`Error::Incompatible`] when the program is not found
+    /// (before any file is created) or `fps` is outside [`MP4_FPS`],
+    /// [`Error::FrameSize`] for a side of 0 or over [`MAX_SIDE`], and
+    /// [`Error::Io`] for the output or a program that cannot be started.
+    pub fn create(
+        path: &Path,
+        width: u32,
+        height: u32,
+        fps: f64,
+        existing: Existing,
+        ffmpeg: &Path,
+    ) -> Result<Mp4Writer> {
+        check_rate(fps, &MP4_FPS, "an MP4 here")?;
+        if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
+            return Err(Error::FrameSize {
+                width,
+                height,
+                reason: format!("width and height must each be 1 to {MAX_SIDE} pixels"),
+            });
+        }
+        let program = find_ffmpeg(path, ffmpeg)?;
+        let (file, partial) = create_partial(path, existing)?;
+        // ffmpeg opens the partial by its name; the lock stays with
+        // `partial`.
+        drop(file);
+        let mut command = Command::new(&program);
+        command
+            .args(["-hide_banner", "-loglevel", "error", "-nostdin"])
+            .args(["-f", "rawvideo", "-pix_fmt", "rgb24"])
+            .arg("-s")
+            .arg(format!("{width}x{height}"))
+            .arg("-r")
+            .arg(format!("{fps}"))
+            .args(["-i", "-"]);
+        if width % 2 == 1 || height % 2 == 1 {
+            command.args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"]);
+        }
+        command
+            .args(["-c:v", "libx264", "-pix_fmt", "yuv420p"])
+            .args(["-movflags", "+faststart", "-f", "mp4", "-y"])
+            .arg(partial.path())
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        let mut child = match command.spawn() {
+            Ok(child) => child,
+            Err(e) => {
+                let error = Error::Io {
+                    action: "start ffmpeg to write",
+                    path: path.to_owned(),
+                    source: std::io::Error::new(e.kind(), format!("{}: {e}", program.display())),
+                };
+                partial.remove();
+                return Err(error);
+            }
+        };
+        let stderr = child.stderr.take().map(|mut pipe| {
+            std::thread::spawn(move || {
+                let mut text = Vec::new();
+                let _ = pipe.read_to_end(&mut text);
+                text
+            })
+        });
+        let child = match child.stdin.take() {
+            Some(stdin) => Some((child, stdin)),
+            None => {
+                // Not reached: stdin was asked piped.
+                let _ = child.kill();
+                let _ = child.wait();
+                partial.remove();
+                return Err(Error::Io {
+                    action: "start ffmpeg to write",
+                    path: path.to_owned(),
+                    source: std::io::Error::other("ffmpeg has no standard input"),
+                });
+            }
+        };
+        Ok(Mp4Writer {
+            child,
+            stderr,
+            program,
+            path: path.to_owned(),
+            partial,
+            existing,
+            size: (width, height),
+            frames: 0,
+            finished: false,
+        })
+    }
+
+    /// Pipes one frame (of the size the video was created with) to ffmpeg.
+    ///
+    /// Errors: [`Error::FrameSize`] for a frame of another size;
+    /// [`Error::Io`] with ffmpeg's own message when it stopped early (the
+    /// writer is then finished and nothing is left at its path).
+    pub fn add(&mut self, frame: &Frame) -> Result<()> {
+        let size = (frame.width(), frame.height());
+        if size != self.size {
+            return Err(Error::FrameSize {
+                width: size.0,
+                height: size.1,
+                reason: format!("this video's frames are {}x{}", self.size.0, self.size.1),
+            });
+        }
+        let Some((_, stdin)) = self.child.as_mut() else {
+            return Err(write_error(
+                self.partial.path(),
+                "the video was already finished",
+            ));
+        };
+        if let Err(e) = stdin.write_all(frame.rgb()) {
+            // ffmpeg stopped reading: its exit says why.
+            let error = match self.end() {
+                Err(error) => error,
+                Ok(()) => write_error(self.partial.path(), e),
+            };
+            self.abandon();
+            return Err(error);
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Frames added so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Ends the input, waits for ffmpeg, and puts the video at its path.
+    ///
+    /// Errors: [`Error::Io`] with ffmpeg's exit status and standard error
+    /// when it fails; nothing is left at the path then.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        let result = self.end();
+        self.finished = true;
+        finish_or_remove(result, &self.partial, &self.path, self.existing)?;
+        Ok(self.path.clone())
+    }
+
+    /// Closes ffmpeg's input and waits for it: `Ok` if it succeeded.
+    fn end(&mut self) -> Result<()> {
+        let Some((mut child, stdin)) = self.child.take() else {
+            return Err(write_error(
+                self.partial.path(),
+                "the video was already finished",
+            ));
+        };
+        // EOF: ffmpeg writes the rest and exits.
+        drop(stdin);
+        let status = child.wait();
+        let stderr = self
+            .stderr
+            .take()
+            .and_then(|thread| thread.join().ok())
+            .unwrap_or_default();
+        let status = status.map_err(|e| write_error(self.partial.path(), e))?;
+        if status.success() {
+            return Ok(());
+        }
+        let text = String::from_utf8_lossy(&stderr);
+        let text = text.trim();
+        // The end of a long message: ffmpeg says what failed last.
+        let start = text
+            .char_indices()
+            .map(|(i, _)| i)
+            .find(|&i| text.len() - i <= FFMPEG_STDERR_KEPT)
+            .unwrap_or(text.len());
+        let said = if text.is_empty() {
+            "and said nothing".to_owned()
+        } else {
+            format!("saying: {}", &text[start..])
+        };
+        Err(write_error(
+            self.partial.path(),
+            format!("{} exited with {status}, {said}", self.program.display()),
+        ))
+    }
+
+    /// Stops ffmpeg if it runs and removes the partial file.
+    fn abandon(&mut self) {
+        if let Some((mut child, stdin)) = self.child.take() {
+            drop(stdin);
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        if let Some(thread) = self.stderr.take() {
+            let _ = thread.join();
+        }
+        if !self.finished {
+            let _ = std::fs::remove_file(self.partial.path());
+            self.finished = true;
+        }
+    }
+}
+
+impl Drop for Mp4Writer {
+    fn drop(&mut self) {
+        self.abandon();
+    }
+}
+
+/// The ffmpeg `program` to run for `out`: a path as given, or a name found
+/// on `PATH`.
+pub(super) fn find_ffmpeg(out: &Path, program: &Path) -> Result<PathBuf> {
+    use std::os::unix::ffi::OsStrExt;
+    use std::os::unix::fs::PermissionsExt;
+    let runnable = |p: &Path| {
+        p.metadata()
+            .is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+    };
+    let is_path = program.as_os_str().as_bytes().contains(&b'/');
+    let found = if is_path {
+        runnable(program).then(|| program.to_owned())
+    } else if program.as_os_str().is_empty() {
+        None
+    } else {
+        std::env::var_os("PATH").and_then(|dirs| {
+            std::env::split_paths(&dirs)
+                .map(|dir| dir.join(program))
+                .find(|p| runnable(p))
+        })
+    };
+    found.ok_or_else(|| Error::Incompatible {
+        element: format!("output {}", out.display()),
+        reason: format!(
+            "an .mp4 is encoded by ffmpeg, and {} {}: install ffmpeg (Debian: \
+             apt-get install ffmpeg), or write a .gif (an animation) or a .png (one frame)",
+            program.display(),
+            if is_path {
+                "is not an executable file"
+            } else {
+                "was not found on PATH"
+            }
+        ),
+    })
+}
