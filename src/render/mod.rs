@@ -42,6 +42,19 @@ use egl::GlContext;
 /// RGB at 4096 x 4096).
 pub const MAX_SIDE: u32 = 4096;
 
+/// Fails unless both sides are 1 to [`MAX_SIDE`] pixels.
+pub(crate) fn check_frame_size(width: u32, height: u32) -> Result<()> {
+    if (1..=MAX_SIDE).contains(&width) && (1..=MAX_SIDE).contains(&height) {
+        Ok(())
+    } else {
+        Err(Error::FrameSize {
+            width,
+            height,
+            reason: format!("width and height must each be 1 to {MAX_SIDE} pixels"),
+        })
+    }
+}
+
 /// The free camera's default azimuth, degrees: looking at the model from
 /// its front right (robots face +x), a three-quarter view.
 pub const DEFAULT_AZIMUTH: f64 = 150.0;
@@ -132,11 +145,7 @@ impl Frame {
             height,
             reason,
         };
-        if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
-            return Err(size_error(format!(
-                "width and height must each be 1 to {MAX_SIDE} pixels"
-            )));
-        }
+        check_frame_size(width, height)?;
         // Both sides are at most MAX_SIDE: no overflow.
         let expected = 3 * width as usize * height as usize;
         if rgb.len() != expected {
@@ -221,11 +230,7 @@ impl Renderer {
             height,
             reason,
         };
-        if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
-            return Err(size_error(format!(
-                "width and height must each be 1 to {MAX_SIDE} pixels"
-            )));
-        }
+        check_frame_size(width, height)?;
         let gl = GlContext::new()?;
         let mut raw = std::ptr::null_mut();
         let (mut got_width, mut got_height) = (0, 0);

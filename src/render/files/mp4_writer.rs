@@ -8,7 +8,7 @@ use std::thread::JoinHandle;
 use super::{check_rate, finish_or_remove, write_error};
 use crate::error::{Error, Result};
 use crate::files::{create_partial, Existing, Partial};
-use crate::render::{Frame, MAX_SIDE};
+use crate::render::{check_frame_size, Frame};
 
 /// The MP4 frame rates accepted.
 pub const MP4_FPS: std::ops::RangeInclusive<f64> = 1.0..=240.0;
@@ -48,7 +48,7 @@ impl Mp4Writer {
     ///
     /// Errors: [`Error::Incompatible`] when the program is not found
     /// (before any file is created) or `fps` is outside [`MP4_FPS`],
-    /// [`Error::FrameSize`] for a side of 0 or over [`MAX_SIDE`], and
+    /// [`Error::FrameSize`] for a side of 0 or over [`MAX_SIDE`](crate::render::MAX_SIDE), and
     /// [`Error::Io`] for the output or a program that cannot be started.
     pub fn create(
         path: &Path,
@@ -59,13 +59,7 @@ impl Mp4Writer {
         ffmpeg: &Path,
     ) -> Result<Mp4Writer> {
         check_rate(fps, &MP4_FPS, "an MP4 here")?;
-        if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
-            return Err(Error::FrameSize {
-                width,
-                height,
-                reason: format!("width and height must each be 1 to {MAX_SIDE} pixels"),
-            });
-        }
+        check_frame_size(width, height)?;
         let program = find_ffmpeg(path, ffmpeg)?;
         let (file, partial) = create_partial(path, existing)?;
         // ffmpeg opens the partial by its name; the lock stays with
