@@ -794,19 +794,13 @@ mod tests {
         }
     }
 
-    /// A small seeded generator (xorshift64*).
-    struct Rng(u64);
-
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-        }
-
-        fn value(&mut self) -> f64 {
-            const SPECIAL: [f64; 12] = [
+    /// Any number a trace may hold, the awkward ones often: NaN, the
+    /// infinities, the extremes, subnormals, signed zeros, numbers too
+    /// close for a tick step, any bit pattern.
+    fn any_value() -> impl proptest::strategy::Strategy<Value = f64> {
+        use proptest::prelude::*;
+        prop_oneof![
+            prop::sample::select(vec![
                 f64::NAN,
                 f64::INFINITY,
                 f64::NEG_INFINITY,
@@ -819,14 +813,11 @@ mod tests {
                 1e300,
                 -1e300,
                 1e15,
-            ];
-            match self.next() % 4 {
-                0 => SPECIAL[(self.next() % SPECIAL.len() as u64) as usize],
-                1 => f64::from_bits(self.next()),
-                2 => 1e15 + (self.next() % 7) as f64 * 0.125,
-                _ => (self.next() % 2001) as f64 / 1000.0 - 1.0,
-            }
-        }
+            ]),
+            any::<u64>().prop_map(f64::from_bits),
+            (0..7u8).prop_map(|k| 1e15 + f64::from(k) * 0.125),
+            -1.0..=1.0,
+        ]
     }
 
     #[test]
@@ -874,14 +865,14 @@ mod tests {
         }
     }
 
-    #[test]
-    fn any_numbers_draw_without_hanging() {
-        let mut rng = Rng(0x005E_ED0F);
-        for _ in 0..300 {
-            let n = (rng.next() % 6) as usize;
-            let points: Vec<(f64, f64)> = (0..n).map(|_| (rng.value(), rng.value())).collect();
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+        #[test]
+        fn any_numbers_draw_without_hanging(
+            points in proptest::collection::vec((any_value(), any_value()), 0..6)
+        ) {
             let svg = draw_svg("t", &[panel_of(points)]).unwrap();
-            assert!(svg.starts_with("<svg"));
+            proptest::prop_assert!(svg.starts_with("<svg"));
         }
     }
 
