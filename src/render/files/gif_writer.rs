@@ -6,7 +6,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use super::palette::Palette;
-use super::{check_rate, finish_or_remove, write_error};
+use super::{check_rate, check_same_size, finish_or_remove, write_error};
 use crate::error::{Error, Result};
 use crate::files::{create_partial, Existing, Partial};
 use crate::render::Frame;
@@ -95,14 +95,8 @@ impl GifWriter {
 
     /// Appends one frame (of the size the GIF was created with).
     pub fn add(&mut self, frame: &Frame) -> Result<()> {
-        let size = (frame.width(), frame.height());
-        if size != (u32::from(self.size.0), u32::from(self.size.1)) {
-            return Err(Error::FrameSize {
-                width: size.0,
-                height: size.1,
-                reason: format!("this GIF's frames are {}x{}", self.size.0, self.size.1),
-            });
-        }
+        let size = (u32::from(self.size.0), u32::from(self.size.1));
+        check_same_size(frame, size, "this GIF's")?;
         let (mut palette, mut encoder) = match self.stage.take() {
             Some(GifStage::Encoding(palette, encoder)) => (palette, encoder),
             Some(GifStage::Waiting(out)) => {

@@ -95,6 +95,20 @@ fn check_rate(fps: f64, rates: &std::ops::RangeInclusive<f64>, what: &str) -> Re
     }
 }
 
+/// Fails unless `frame` is `size` (width, height), the size of `whose`
+/// frames.
+fn check_same_size(frame: &Frame, size: (u32, u32), whose: &str) -> Result<()> {
+    if (frame.width(), frame.height()) == size {
+        Ok(())
+    } else {
+        Err(Error::FrameSize {
+            width: frame.width(),
+            height: frame.height(),
+            reason: format!("{whose} frames are {}x{}", size.0, size.1),
+        })
+    }
+}
+
 /// What [`render_trace`] draws and writes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderOptions {
@@ -247,9 +261,9 @@ fn open_for(model: &MjModel, trace: &Path) -> Result<TraceReader> {
 /// The number of animation frames for a trace spanning `span` at `fps`:
 /// one at the first row's time and one every `1/fps` seconds after it, up
 /// to the last row's.
-fn gif_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usize> {
+fn animation_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usize> {
     let frames = ((span.last - span.first) * fps + FRAME_SLACK).floor() + 1.0;
-    if frames > MAX_GIF_FRAMES as f64 {
+    if frames > MAX_ANIMATION_FRAMES as f64 {
         return Err(Error::Incompatible {
             element: format!(
                 "an animation of {} at {fps} frames a second",
@@ -257,7 +271,7 @@ fn gif_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usize> {
             ),
             reason: format!(
                 "the trace spans {} s, which would be {} frames; an animation (.gif or .mp4) \
-                 here has at most {MAX_GIF_FRAMES}: lower the frame rate or render a shorter \
+                 here has at most {MAX_ANIMATION_FRAMES}: lower the frame rate or render a shorter \
                  trace",
                 short_number(span.last - span.first),
                 short_number(frames)
@@ -268,7 +282,7 @@ fn gif_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usize> {
 }
 
 /// The most frames a GIF or MP4 is given (an hour at 25 frames a second).
-pub const MAX_GIF_FRAMES: usize = 90_000;
+pub const MAX_ANIMATION_FRAMES: usize = 90_000;
 
 /// How early, in frames, a row may come and still be a frame's: keeps a
 /// frame whose time is a row's despite rounding in the sum of timesteps.
@@ -301,14 +315,16 @@ pub fn render_trace(
     mut progress: impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<RenderSummary> {
     let kind = OutputKind::of(out)?;
-    if kind != OutputKind::Png {
-        if kind == OutputKind::Gif {
-            check_rate(options.fps, &GIF_FPS, "a GIF")?;
-        } else {
+    match kind {
+        OutputKind::Png => {}
+        OutputKind::Gif => check_rate(options.fps, &GIF_FPS, "a GIF")?,
+        OutputKind::Mp4 => {
             check_rate(options.fps, &MP4_FPS, "an MP4 here")?;
             // Before anything is rendered.
             mp4_writer::find_ffmpeg(out, &options.ffmpeg)?;
         }
+    }
+    if kind != OutputKind::Png {
         if let Some(t) = options.time {
             return Err(Error::Incompatible {
                 element: format!("time {t} (--time)"),
@@ -384,7 +400,7 @@ pub fn render_trace(
             })
         }
         OutputKind::Gif | OutputKind::Mp4 => {
-            let total = gif_frame_count(trace, span, options.fps)?;
+            let total = animation_frame_count(trace, span, options.fps)?;
             let (width, height, fps) = (options.width, options.height, options.fps);
             let mut animation = if kind == OutputKind::Gif {
                 Animation::Gif(GifWriter::create(
@@ -478,7 +494,8 @@ mod tests {
         let span = |first, last| TraceSpan { first, last };
         // 8 s recorded at 2 ms substeps ends at 7.998 s: frames at 0, 0.1,
         // ... 7.9 s.
-        let count = |first, last, fps| gif_frame_count(Path::new("t.csv"), span(first, last), fps);
+        let count =
+            |first, last, fps| animation_frame_count(Path::new("t.csv"), span(first, last), fps);
         assert_eq!(count(0.0, 7.998, 10.0).unwrap(), 80);
         // A last row exactly on a frame time (a sum of timesteps) keeps it.
         assert_eq!(count(0.0, 0.1 + 0.2, 10.0).unwrap(), 4);

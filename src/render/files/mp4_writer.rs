@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
 use std::thread::JoinHandle;
 
-use super::{check_rate, finish_or_remove, write_error};
+use super::{check_rate, check_same_size, finish_or_remove, write_error};
 use crate::error::{Error, Result};
 use crate::files::{create_partial, Existing, Partial};
 use crate::render::{check_frame_size, Frame};
@@ -136,14 +136,7 @@ impl Mp4Writer {
     /// [`Error::Io`] with ffmpeg's own message when it stopped early (the
     /// writer is then finished and nothing is left at its path).
     pub fn add(&mut self, frame: &Frame) -> Result<()> {
-        let size = (frame.width(), frame.height());
-        if size != self.size {
-            return Err(Error::FrameSize {
-                width: size.0,
-                height: size.1,
-                reason: format!("this video's frames are {}x{}", self.size.0, self.size.1),
-            });
-        }
+        check_same_size(frame, self.size, "this video's")?;
         let Some((_, stdin)) = self.child.as_mut() else {
             return Err(write_error(
                 self.partial.path(),
