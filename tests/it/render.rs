@@ -1323,6 +1323,17 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         &dir.join("late-ffmpeg"),
         "cat > /dev/null\necho 'Conversion failed!' >&2\nexit 1\n",
     )?;
+    // 64 MiB of noise on stderr, then its last words.
+    let flood = script(
+        &dir.join("flood-ffmpeg"),
+        "cat > /dev/null\nhead -c 67108864 /dev/zero | tr '\\0' x >&2\n\
+         echo 'Last words' >&2\nexit 1\n",
+    )?;
+    // Leaves a process behind that holds its stderr open for 60 s.
+    let parent = script(
+        &dir.join("parent-ffmpeg"),
+        "cat > /dev/null\nsleep 60 &\necho 'Left a child' >&2\nexit 1\n",
+    )?;
     let with = |program: &Path, options: &RenderOptions| RenderOptions {
         ffmpeg: program.to_owned(),
         ..options.clone()
@@ -1506,6 +1517,30 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
     assert!(
         chain.contains("Conversion failed!") && chain.contains("exit status: 1"),
         "{chain}"
+    );
+    assert_nothing_at(&out);
+    // A flood is kept to its end: the message holds the last words and
+    // at most FFMPEG_STDERR_KEPT (4 KiB) of the rest.
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &flood)?;
+    writer.add(&frames[0])?;
+    let chain = writer.finish().unwrap_err().chain();
+    assert!(
+        chain.contains("Last words"),
+        "{}",
+        &chain[chain.len() - 200..]
+    );
+    assert!(chain.len() < 8192, "{} bytes of error", chain.len());
+    assert_nothing_at(&out);
+    // A child left holding stderr does not hold up the error.
+    let started = std::time::Instant::now();
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &parent)?;
+    writer.add(&frames[0])?;
+    let chain = writer.finish().unwrap_err().chain();
+    assert!(chain.contains("Left a child"), "{chain}");
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(30),
+        "waited {:?} for the grandchild",
+        started.elapsed()
     );
     assert_nothing_at(&out);
 

@@ -1,9 +1,11 @@
 //! MP4 videos, encoded by an installed `ffmpeg` fed raw frames.
 
+use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
-use std::thread::JoinHandle;
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::Duration;
 
 use super::{check_rate, check_same_size, finish_or_remove, write_error};
 use crate::error::{Error, Result};
@@ -13,8 +15,13 @@ use crate::render::{check_frame_size, Frame};
 /// The MP4 frame rates accepted.
 pub const MP4_FPS: std::ops::RangeInclusive<f64> = 1.0..=240.0;
 
-/// The most of ffmpeg's standard error kept for an error message.
+/// The most of ffmpeg's standard error kept for an error message (its
+/// end: ffmpeg says what failed last); the rest is read and dropped.
 const FFMPEG_STDERR_KEPT: usize = 4096;
+
+/// How long, once ffmpeg has exited, its standard error may stay open (held
+/// by a process it started) before the error message goes without the rest.
+const FFMPEG_STDERR_GRACE: Duration = Duration::from_millis(500);
 
 /// An MP4 video being written by an `ffmpeg` child process: frames are
 /// piped to it one at a time and the file appears at its path on
@@ -28,9 +35,9 @@ const FFMPEG_STDERR_KEPT: usize = 4096;
 pub struct Mp4Writer {
     /// ffmpeg and its standard input, until finished.
     child: Option<(Child, ChildStdin)>,
-    /// The thread that reads ffmpeg's standard error (so that it never
-    /// blocks on a full pipe), and returns its end.
-    stderr: Option<JoinHandle<Vec<u8>>>,
+    /// The end of ffmpeg's standard error, read by a thread of its own
+    /// (so that ffmpeg never blocks on a full pipe).
+    stderr: Option<StderrTail>,
     program: PathBuf,
     path: PathBuf,
     partial: Partial,
@@ -96,13 +103,7 @@ impl Mp4Writer {
                 return Err(error);
             }
         };
-        let stderr = child.stderr.take().map(|mut pipe| {
-            std::thread::spawn(move || {
-                let mut text = Vec::new();
-                let _ = pipe.read_to_end(&mut text);
-                text
-            })
-        });
+        let stderr = child.stderr.take().map(StderrTail::read);
         let child = match child.stdin.take() {
             Some(stdin) => Some((child, stdin)),
             None => {
@@ -183,11 +184,7 @@ impl Mp4Writer {
         // EOF: ffmpeg writes the rest and exits.
         drop(stdin);
         let status = child.wait();
-        let stderr = self
-            .stderr
-            .take()
-            .and_then(|thread| thread.join().ok())
-            .unwrap_or_default();
+        let stderr = self.stderr.take().map(StderrTail::end).unwrap_or_default();
         let status = status.map_err(|e| write_error(self.partial.path(), e))?;
         if status.success() {
             return Ok(());
@@ -218,9 +215,7 @@ impl Mp4Writer {
             let _ = child.kill();
             let _ = child.wait();
         }
-        if let Some(thread) = self.stderr.take() {
-            let _ = thread.join();
-        }
+        self.stderr = None;
         if !self.finished {
             let _ = std::fs::remove_file(self.partial.path());
             self.finished = true;
@@ -231,6 +226,52 @@ impl Mp4Writer {
 impl Drop for Mp4Writer {
     fn drop(&mut self) {
         self.abandon();
+    }
+}
+
+/// The last [`FFMPEG_STDERR_KEPT`] bytes of a child's standard error, read
+/// to its end by a thread, so that a child writing without end costs no
+/// more memory than that.
+struct StderrTail {
+    tail: Arc<Mutex<VecDeque<u8>>>,
+    /// Disconnected when the reading thread has seen the end.
+    done: mpsc::Receiver<()>,
+}
+
+impl StderrTail {
+    fn read(mut pipe: impl Read + Send + 'static) -> StderrTail {
+        let tail = Arc::new(Mutex::new(VecDeque::with_capacity(FFMPEG_STDERR_KEPT)));
+        let (sender, done) = mpsc::channel::<()>();
+        let kept = Arc::clone(&tail);
+        std::thread::spawn(move || {
+            let _sender = sender;
+            let mut chunk = [0u8; 8192];
+            loop {
+                let n = match pipe.read(&mut chunk) {
+                    Ok(0) => break,
+                    Ok(n) => n,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                    Err(_) => break,
+                };
+                let mut tail = kept.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+                tail.extend(&chunk[..n]);
+                let over = tail.len().saturating_sub(FFMPEG_STDERR_KEPT);
+                tail.drain(..over);
+            }
+        });
+        StderrTail { tail, done }
+    }
+
+    /// What was read once the child's standard error closed, or once
+    /// [`FFMPEG_STDERR_GRACE`] has passed (a process the child started may
+    /// hold it open; the thread then reads on, detached, until it closes).
+    fn end(self) -> Vec<u8> {
+        let _ = self.done.recv_timeout(FFMPEG_STDERR_GRACE);
+        let tail = self
+            .tail
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        tail.iter().copied().collect()
     }
 }
 
@@ -268,4 +309,44 @@ pub(super) fn find_ffmpeg(out: &Path, program: &Path) -> Result<PathBuf> {
             }
         ),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `len` bytes counting up from 0 (mod 251), a chunk at a time.
+    struct Flood {
+        len: usize,
+        at: usize,
+    }
+
+    impl Read for Flood {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            let n = buf.len().min(self.len - self.at);
+            for (i, b) in buf[..n].iter_mut().enumerate() {
+                *b = ((self.at + i) % 251) as u8;
+            }
+            self.at += n;
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn a_flood_of_stderr_keeps_only_its_end() {
+        let len = 16 << 20;
+        let tail = StderrTail::read(Flood { len, at: 0 });
+        // Read to the end (the sender is dropped then) ...
+        assert!(tail.done.recv().is_err());
+        // ... in a buffer that never grew past a few chunks.
+        let capacity = tail.tail.lock().unwrap().capacity();
+        assert!(capacity < 64 << 10, "{capacity} bytes");
+        let got = tail.end();
+        let want: Vec<u8> = (len - FFMPEG_STDERR_KEPT..len)
+            .map(|i| (i % 251) as u8)
+            .collect();
+        assert_eq!(got, want);
+        let short = StderrTail::read(Flood { len: 10, at: 0 }).end();
+        assert_eq!(short, (0..10).collect::<Vec<u8>>());
+    }
 }
