@@ -583,6 +583,18 @@ pub enum PoolError {
     /// The manifest could not be created.
     #[error(transparent)]
     Manifest(Error),
+    /// A manifest was asked for and a job's actions file or trace has a
+    /// name that is not UTF-8: the manifest (JSON, which is UTF-8) could
+    /// not name it exactly.
+    #[error(
+        "the file name {} is not UTF-8, so the manifest cannot name it exactly; rename it \
+         (no episode ran)",
+        path.display()
+    )]
+    NotUtf8 {
+        /// The actions file or trace.
+        path: PathBuf,
+    },
     /// A worker thread could not be started (a process or memory limit).
     #[error("cannot start worker thread {worker} of {threads} ({source}); no episode ran")]
     Thread {
@@ -807,7 +819,9 @@ type Ended = (
 /// that cannot be written) is its result; the others go on.
 ///
 /// Errors, before any episode runs: 0 threads, a manifest that cannot be
-/// created, a worker thread that cannot be started.
+/// created or asked with a file name that is not UTF-8 (it names every
+/// file exactly, so such names are refused), a worker thread that cannot
+/// be started.
 pub fn run_pool(
     setup: &EpisodeSetup,
     jobs: &[Job],
@@ -819,6 +833,12 @@ pub fn run_pool(
             element: "the episode pool".to_owned(),
             reason: "0 threads cannot run it; ask for at least one".to_owned(),
         }));
+    }
+    if options.manifest.is_some() {
+        let paths = jobs.iter().flat_map(|job| [&job.actions, &job.trace]);
+        if let Some(path) = paths.into_iter().find(|p| p.to_str().is_none()) {
+            return Err(PoolError::NotUtf8 { path: path.clone() });
+        }
     }
     let threads = options.threads.min(jobs.len()).max(1);
     let mut manifest = match &options.manifest {

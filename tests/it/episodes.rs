@@ -9,7 +9,7 @@ use std::sync::Arc;
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::episodes::{
     check_start_state, run_pool, sha256_file, EpisodeSetup, EpisodeStart, Job, ManifestEntry,
-    ManifestStatus, PoolOptions, PoolProgress, StartState,
+    ManifestStatus, PoolError, PoolOptions, PoolProgress, StartState,
 };
 use mjcontrol::files::{partial_path, Existing};
 use mjcontrol::replay::{TraceOptions, TraceRunError};
@@ -306,6 +306,44 @@ fn the_pool_counts_reports_fails_and_stops() {
         ..PoolOptions::default()
     };
     assert!(run_pool(&setup, &jobs, &zero, |_| {}).is_err());
+}
+
+/// Two actions files whose names differ only in bytes that are not UTF-8
+/// (`bad\xff.csv`, `bad\xfe.csv`) would be named alike in a manifest:
+/// with a manifest, the pool refuses them before anything runs (without
+/// one they run, their traces named by their own bytes).
+#[test]
+fn a_manifest_refuses_names_that_are_not_utf8() {
+    use std::ffi::OsStr;
+    use std::os::unix::ffi::OsStrExt;
+    let dir = scratch("not-utf8");
+    let setup = tabletop();
+    let jobs: Vec<Job> = [&b"bad\xff"[..], &b"bad\xfe"[..]]
+        .iter()
+        .map(|stem| {
+            let mut name = stem.to_vec();
+            name.extend_from_slice(b".csv");
+            let actions = dir.join(OsStr::from_bytes(&name));
+            arm_actions(&actions, 2, 0);
+            Job::in_dir(&actions, &dir.join("out"))
+        })
+        .collect();
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    let manifest = dir.join("out/manifest.jsonl");
+    let options = PoolOptions {
+        threads: 1,
+        manifest: Some(manifest.clone()),
+        ..PoolOptions::default()
+    };
+    let error = run_pool(&setup, &jobs, &options, |_| {}).unwrap_err();
+    assert!(matches!(&error, PoolError::NotUtf8 { path } if *path == jobs[0].actions));
+    assert!(error.to_string().contains("not UTF-8"), "{error}");
+    assert!(!manifest.exists() && !partial_path(&manifest).exists());
+    assert!(!jobs[0].trace.exists() && !jobs[1].trace.exists());
+    // Without a manifest the names are only paths: both run.
+    let run = run_pool(&setup, &jobs, &PoolOptions::default(), |_| {}).unwrap();
+    assert!(run.results.iter().all(|r| matches!(r, Some(Ok(_)))));
+    assert!(jobs[0].trace.is_file() && jobs[1].trace.is_file());
 }
 
 #[test]
