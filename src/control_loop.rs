@@ -450,6 +450,21 @@ impl ControlLoop {
         action: &[f64],
         mut observe: impl FnMut(Substep, &MjSim, &[Part]),
     ) -> Result<()> {
+        self.policy_step_or_stop(sim, action, |at, sim, parts| {
+            observe(at, sim, parts);
+            Ok(())
+        })
+    }
+
+    /// [`policy_step_observed`](Self::policy_step_observed) with an
+    /// observer that can fail: its error stops the policy step at that
+    /// substep (before its `mj_step2`) and is returned.
+    pub(crate) fn policy_step_or_stop(
+        &mut self,
+        sim: &mut MjSim,
+        action: &[f64],
+        mut observe: impl FnMut(Substep, &MjSim, &[Part]) -> Result<()>,
+    ) -> Result<()> {
         self.check_model(sim)?;
         check_values("action", action, self.action_dim)?;
         sim.step1()?;
@@ -462,7 +477,7 @@ impl ControlLoop {
                 policy_step: self.policy_steps,
                 substep,
             };
-            observe(at, sim, &self.parts);
+            observe(at, sim, &self.parts)?;
             if substep + 1 < self.substeps {
                 sim.step2_step1()?;
             } else {

@@ -85,6 +85,7 @@ pub mod render;
 pub mod replay;
 #[allow(unsafe_code)]
 pub mod sim;
+pub mod sink;
 #[cfg(test)]
 mod testing;
 pub mod trace;

@@ -126,13 +126,9 @@ fn replay_into_a_trace_does_not_allocate() {
     let path = std::env::temp_dir().join(format!("mjcontrol-alloc-{}.csv", std::process::id()));
     let mut replay = Replay::new(&sim, &mut control).unwrap();
     let mut trace = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
-    replay
-        .run(&mut sim, &actions[..1], |r| trace.record(r))
-        .unwrap();
+    replay.run(&mut sim, &actions[..1], &mut trace).unwrap();
     let before = allocations();
-    replay
-        .run(&mut sim, &actions[1..], |r| trace.record(r))
-        .unwrap();
+    replay.run(&mut sim, &actions[1..], &mut trace).unwrap();
     assert_eq!(allocations() - before, 0);
     trace.finish().unwrap();
     std::fs::remove_file(path).unwrap();
@@ -375,13 +371,9 @@ fn robosuites_pandaomron_default_loop_does_not_allocate() {
     control.reset(&sim).unwrap();
     let mut replay = Replay::new(&sim, &mut control).unwrap();
     let mut trace = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
-    replay
-        .run(&mut sim, &actions[..1], |r| trace.record(r))
-        .unwrap();
+    replay.run(&mut sim, &actions[..1], &mut trace).unwrap();
     let before = allocations();
-    replay
-        .run(&mut sim, &actions[1..], |r| trace.record(r))
-        .unwrap();
+    replay.run(&mut sim, &actions[1..], &mut trace).unwrap();
     assert_eq!(
         allocations() - before,
         0,

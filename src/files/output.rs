@@ -299,9 +299,7 @@ mod tests {
         let mut replay = Replay::new(&sim, &mut control).unwrap();
         let mut writer =
             TraceWriter::create_with(&path, &sim, replay.cmd_columns(), Existing::Refuse).unwrap();
-        replay
-            .run(&mut sim, [[0.0; 7]], |r| writer.record(r))
-            .unwrap();
+        replay.run(&mut sim, [[0.0; 7]], &mut writer).unwrap();
         std::fs::write(&path, "appeared\n").unwrap();
         let error = writer.finish().unwrap_err();
         assert!(error.chain().contains("exists"), "{}", error.chain());

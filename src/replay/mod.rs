@@ -10,10 +10,12 @@
 //! [`Controller::targets`]: crate::controllers::Controller::targets
 //!
 //! Nothing is collected: each record borrows the simulator's state and the
-//! loop's parts for the length of one call to the consumer, so a run of any
-//! length takes the same memory, and no substep allocates. The trace writer
-//! ([`TraceWriter`](crate::trace::TraceWriter)) is one such consumer;
-//! [`run_traced`] runs a replay into a trace file.
+//! loop's parts for the length of one call to the consumer, a
+//! [`Sink`](crate::sink::Sink), so a run of any length takes the same
+//! memory, and no substep allocates. The CSV trace
+//! ([`TraceFile`](crate::sink::TraceFile)) is one such sink; [`run_traced`]
+//! runs a replay into a trace file, [`run_into`] into any
+//! [`Output`](crate::sink::Output).
 //!
 //! ```
 //! use mjcontrol::config::ControllerConfig;
@@ -47,11 +49,12 @@ use crate::control_loop::{ControlLoop, Part};
 use crate::controllers::Targets;
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
+use crate::sink::{EpisodeEnd, EpisodeStartRecord, OnSubstep, PolicyStepRecord, Sink};
 
 // A replay run into a trace file, kept or put in place as it ends.
 mod traced;
 
-pub use traced::{run_traced, run_traced_with, TraceOptions, TraceRunError, TracedRun};
+pub use traced::{run_into, run_traced, run_traced_with, TraceOptions, TraceRunError, TracedRun};
 
 /// What a target column holds ([`Targets`]), as its trace column's name.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -191,9 +194,10 @@ pub struct ReplaySummary {
 
 /// A replay that stopped: where, and why (the [`source`](std::error::Error::source)).
 ///
-/// The steps before `policy_step` ran and were recorded. When the consumer
-/// failed, the physics has finished the policy step in which it did (the
-/// loop cannot stop between substeps) but no later record was passed on.
+/// The steps before `policy_step` ran and were recorded. When the sink
+/// failed on a substep, the physics stopped there (before that substep's
+/// `mj_step2`, the loop's step count not advanced); when it failed at a
+/// policy step's end, that step ran whole. No later record was passed on.
 #[derive(Debug, thiserror::Error)]
 #[error("replay failed at policy step {policy_step} (time {time:.4} s)")]
 pub struct ReplayFailure {
@@ -202,7 +206,7 @@ pub struct ReplayFailure {
     pub policy_step: usize,
     /// Simulation time at the start of that policy step.
     pub time: f64,
-    /// What went wrong: the loop's error, or the consumer's.
+    /// What went wrong: the loop's error, or the sink's.
     #[source]
     pub error: Error,
 }
@@ -226,19 +230,28 @@ struct PartLayout {
 /// A loop prepared for replay: which targets go where, resolved once
 /// (actuator -> joint -> dof). See [`replay`] for the one-call form.
 ///
-/// The target columns are known before the first step, so a consumer can
-/// write its header first, as the trace writer does:
+/// The target columns are known before the first step
+/// ([`cmd_columns`](Replay::cmd_columns), and a sink's
+/// [`episode_start`](Sink::episode_start)), so a sink can write its header
+/// first, as the trace does:
 ///
 /// ```no_run
-/// # use mjcontrol::{config::ControllerConfig, replay::Replay, trace::TraceWriter, MjSim};
+/// # use mjcontrol::{config::ControllerConfig, replay::Replay, MjSim};
+/// use mjcontrol::files::Existing;
+/// use mjcontrol::sink::{Output, TraceFile};
 /// # let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
 /// # let mut control = ControllerConfig::from_path(mjcontrol::asset("configs/arm.json"))?.build_loop(&sim, None)?;
 /// # let actions = vec![vec![0.0; 7]; 10];
 /// let mut replay = Replay::new(&sim, &mut control)?;
-/// let mut trace = TraceWriter::create("trace.csv".as_ref(), &sim, replay.cmd_columns())?;
-/// match replay.run(&mut sim, &actions, |r| trace.record(r)) {
-///     Ok(_) => { trace.finish()?; }
-///     Err(failure) => { trace.abandon(); return Err(failure.error); }
+/// let mut trace = TraceFile::new("trace.csv", Existing::ReplaceFile);
+/// match replay.run(&mut sim, &actions, &mut trace) {
+///     Ok(_) => {
+///         trace.finish().map_err(|(error, _kept)| error)?;
+///     }
+///     Err(failure) => {
+///         trace.abandon();
+///         return Err(failure.error);
+///     }
 /// }
 /// # Ok::<(), mjcontrol::Error>(())
 /// ```
@@ -338,70 +351,113 @@ impl<'c> Replay<'c> {
         self.control
     }
 
-    /// Runs one policy step per action row, calling `on_substep` on every
-    /// physics substep (see [`SubstepRecord`]).
+    /// Runs one episode: one policy step per action row, feeding `sink`
+    /// (see [`Sink`]): its episode start, every physics substep (a
+    /// [`SubstepRecord`]), every policy step's end, and the episode's end.
     ///
     /// Stops at the first error, of the loop (a bad action row, a MuJoCo
-    /// error, a divergence) or of `on_substep`, returning where it stopped.
+    /// error, a divergence) or of the sink, returning where it stopped. A
+    /// sink's error in a substep stops the physics there, before that
+    /// substep's `mj_step2`; the records before it were passed on.
     pub fn run<A: AsRef<[f64]>>(
         &mut self,
         sim: &mut MjSim,
         actions: impl IntoIterator<Item = A>,
-        mut on_substep: impl FnMut(&SubstepRecord) -> Result<()>,
+        mut sink: impl Sink,
     ) -> Result<ReplaySummary, ReplayFailure> {
+        let mut summary = ReplaySummary {
+            policy_steps: 0,
+            substeps: 0,
+            time: sim.time(),
+        };
+        let (policy_step, time) = (self.control.policy_steps(), sim.time());
+        let start = EpisodeStartRecord {
+            sim: &*sim,
+            control: &*self.control,
+            cmd_columns: &self.cmd_columns,
+        };
+        if let Err(error) = sink.episode_start(&start) {
+            return Err(ReplayFailure {
+                policy_step,
+                time,
+                error,
+            });
+        }
+        let result = self.run_steps(sim, actions, &mut sink, &mut summary);
+        summary.time = sim.time();
+        let end = match &result {
+            Ok(()) => EpisodeEnd::Completed(&summary),
+            Err(failure) => EpisodeEnd::Failed {
+                summary: &summary,
+                error: &failure.error,
+            },
+        };
+        let ended = sink.episode_end(&end);
+        match (result, ended) {
+            (Err(failure), _) => Err(failure),
+            (Ok(()), Err(error)) => Err(ReplayFailure {
+                policy_step: self.control.policy_steps(),
+                time: sim.time(),
+                error,
+            }),
+            (Ok(()), Ok(())) => Ok(summary),
+        }
+    }
+
+    /// The policy steps of [`run`](Self::run).
+    fn run_steps<A: AsRef<[f64]>>(
+        &mut self,
+        sim: &mut MjSim,
+        actions: impl IntoIterator<Item = A>,
+        sink: &mut impl Sink,
+        summary: &mut ReplaySummary,
+    ) -> Result<(), ReplayFailure> {
         let Replay {
             control,
             layout,
             cmd_columns,
             cmd,
         } = self;
-        let mut summary = ReplaySummary {
-            policy_steps: 0,
-            substeps: 0,
-            time: sim.time(),
-        };
         for action in actions {
             let action = action.as_ref();
             let (policy_step, time) = (control.policy_steps(), sim.time());
-            let mut failed: Option<Error> = None;
-            let stepped = control.policy_step_observed(sim, action, |at, sim, parts| {
-                if failed.is_some() {
-                    return;
-                }
-                if let Err(e) = copy_targets(parts, layout, cmd) {
-                    failed = Some(e);
-                    return;
-                }
-                let record = SubstepRecord {
-                    policy_step: at.policy_step,
-                    substep: at.substep,
-                    time: sim.time(),
-                    qpos: sim.qpos(),
-                    qvel: sim.qvel(),
-                    ctrl: sim.ctrl(),
-                    action,
-                    cmd: cmd.as_slice(),
-                    cmd_columns: cmd_columns.as_slice(),
-                    sim,
-                    parts,
-                    layout: layout.as_slice(),
-                };
-                match on_substep(&record) {
-                    Ok(()) => summary.substeps += 1,
-                    Err(e) => failed = Some(e),
-                }
-            });
-            if let Some(error) = failed.or(stepped.err()) {
-                return Err(ReplayFailure {
-                    policy_step,
-                    time,
-                    error,
-                });
-            }
+            let fail = |error| ReplayFailure {
+                policy_step,
+                time,
+                error,
+            };
+            control
+                .policy_step_or_stop(sim, action, |at, sim, parts| {
+                    copy_targets(parts, layout, cmd)?;
+                    let record = SubstepRecord {
+                        policy_step: at.policy_step,
+                        substep: at.substep,
+                        time: sim.time(),
+                        qpos: sim.qpos(),
+                        qvel: sim.qvel(),
+                        ctrl: sim.ctrl(),
+                        action,
+                        cmd: cmd.as_slice(),
+                        cmd_columns: cmd_columns.as_slice(),
+                        sim,
+                        parts,
+                        layout: layout.as_slice(),
+                    };
+                    sink.substep(&record)?;
+                    summary.substeps += 1;
+                    Ok(())
+                })
+                .map_err(fail)?;
             summary.policy_steps += 1;
+            let step = PolicyStepRecord {
+                policy_step,
+                action,
+                sim: &*sim,
+                control,
+            };
+            sink.policy_step(&step).map_err(fail)?;
         }
-        summary.time = sim.time();
-        Ok(summary)
+        Ok(())
     }
 }
 
@@ -421,7 +477,7 @@ pub fn replay<A: AsRef<[f64]>>(
         time,
         error,
     })?;
-    replay.run(sim, actions, on_substep)
+    replay.run(sim, actions, OnSubstep(on_substep))
 }
 
 /// Copies each part's targets into `cmd`, by `layout`.

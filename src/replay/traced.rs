@@ -1,4 +1,6 @@
-//! A replay traced to a file: [`run_traced`] and [`run_traced_with`].
+//! A replay run into an [`Output`] (a trace file, by [`run_traced`] and
+//! [`run_traced_with`]; any output by [`run_into`]), which is put in place
+//! or kept as its `.partial` as the run ends.
 
 use std::path::{Path, PathBuf};
 
@@ -7,7 +9,7 @@ use crate::control_loop::ControlLoop;
 use crate::error::Error;
 use crate::files::Existing;
 use crate::sim::MjSim;
-use crate::trace::{PartialTrace, TraceWriter};
+use crate::sink::{Output, PartialOutput, TraceFile};
 
 /// The trace of a run that finished: where it is and what ran.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,8 +24,8 @@ pub struct TracedRun {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum TraceRunError {
-    /// The trace could not be started: nothing ran, and no `.partial` file
-    /// is left. The cause is the error's own.
+    /// The loop could not be prepared or the output started: nothing ran,
+    /// and no `.partial` file is left. The cause is the error's own.
     #[error(transparent)]
     Trace(Error),
     /// A policy step failed; the rows before it are kept.
@@ -35,17 +37,17 @@ pub enum TraceRunError {
         /// Simulation time at its start.
         time: f64,
         /// What the `.partial` file holds.
-        kept: PartialTrace,
+        kept: PartialOutput,
         /// What went wrong.
         #[source]
         error: Error,
     },
-    /// Every step ran, but the trace could not be flushed or put in place;
-    /// its rows are kept.
+    /// Every step ran, but the output could not be flushed or put in
+    /// place; its rows are kept.
     #[error("the replay ran to its end but its trace could not be finished; {kept}")]
     Finish {
         /// What the `.partial` file holds.
-        kept: PartialTrace,
+        kept: PartialOutput,
         /// What went wrong.
         #[source]
         error: Error,
@@ -59,7 +61,7 @@ pub enum TraceRunError {
         /// Simulation time when it stopped.
         time: f64,
         /// What the `.partial` file holds.
-        kept: PartialTrace,
+        kept: PartialOutput,
     },
 }
 
@@ -76,7 +78,7 @@ impl TraceRunError {
     }
 
     /// What the `.partial` file holds, when the run left one.
-    pub fn kept(&self) -> Option<&PartialTrace> {
+    pub fn kept(&self) -> Option<&PartialOutput> {
         match self {
             TraceRunError::Trace(_) => None,
             TraceRunError::Replay { kept, .. }
@@ -142,32 +144,75 @@ pub fn run_traced_with<A: AsRef<[f64]>>(
     trace_path: &Path,
     options: TraceOptions,
 ) -> std::result::Result<TracedRun, TraceRunError> {
+    let output = TraceFile::new(trace_path, options.existing);
+    run_into(sim, control, actions, output, options.stop)
+}
+
+/// Replays one policy step per action row through `control` into
+/// `output` (see [`Replay::run`]): on success the output is put in place,
+/// on failure what it holds so far is kept in its `.partial`
+/// ([`Output::abandon`]). `stop` is asked before every policy step, as
+/// [`TraceOptions::stop`]. An error of [`Replay::new`] or of the output's
+/// start leaves no file.
+// A run fails once, at its end: the error's size costs nothing.
+#[allow(clippy::result_large_err)]
+pub fn run_into<A: AsRef<[f64]>, O: Output>(
+    sim: &mut MjSim,
+    control: &mut ControlLoop,
+    actions: impl IntoIterator<Item = A>,
+    mut output: O,
+    stop: Option<&dyn Fn() -> bool>,
+) -> std::result::Result<TracedRun, TraceRunError> {
     let mut replay = Replay::new(sim, control).map_err(TraceRunError::Trace)?;
-    let mut writer =
-        TraceWriter::create_with(trace_path, sim, replay.cmd_columns(), options.existing)
-            .map_err(TraceRunError::Trace)?;
     let stopped = std::cell::Cell::new(false);
     let actions = actions.into_iter().take_while(|_| {
-        let stop = options.stop.is_some_and(|stop| stop());
+        let stop = stop.is_some_and(|stop| stop());
         stopped.set(stop);
         !stop
     });
-    match replay.run(sim, actions, |r| writer.record(r)) {
+    let started = std::cell::Cell::new(false);
+    let result = replay.run(sim, actions, Started(&mut output, &started));
+    match result {
+        Err(failure) if !started.get() => {
+            // Nothing was created.
+            drop(output.abandon());
+            Err(TraceRunError::Trace(failure.error))
+        }
         Ok(summary) if stopped.get() => Err(TraceRunError::Interrupted {
             policy_steps: summary.policy_steps,
             time: summary.time,
-            kept: writer.abandon(),
+            kept: output.abandon(),
         }),
-        Ok(summary) => match writer.finish_or_keep() {
+        Ok(summary) => match output.finish() {
             Ok(path) => Ok(TracedRun { path, summary }),
             Err((error, kept)) => Err(TraceRunError::Finish { kept, error }),
         },
         Err(failure) => Err(TraceRunError::Replay {
             policy_step: failure.policy_step,
             time: failure.time,
-            kept: writer.abandon(),
+            kept: output.abandon(),
             error: failure.error,
         }),
+    }
+}
+
+/// An output, noting whether its episode started.
+struct Started<'a, O>(&'a mut O, &'a std::cell::Cell<bool>);
+
+impl<O: Output> crate::sink::Sink for Started<'_, O> {
+    fn episode_start(&mut self, start: &crate::sink::EpisodeStartRecord<'_>) -> crate::Result<()> {
+        self.0.episode_start(start)?;
+        self.1.set(true);
+        Ok(())
+    }
+    fn substep(&mut self, record: &super::SubstepRecord<'_>) -> crate::Result<()> {
+        self.0.substep(record)
+    }
+    fn policy_step(&mut self, step: &crate::sink::PolicyStepRecord<'_>) -> crate::Result<()> {
+        self.0.policy_step(step)
+    }
+    fn episode_end(&mut self, end: &crate::sink::EpisodeEnd<'_>) -> crate::Result<()> {
+        self.0.episode_end(end)
     }
 }
 

@@ -30,7 +30,7 @@ mod reader;
 mod writer;
 
 pub use reader::{Trace, TraceReader, TraceRow};
-pub use writer::{PartialTrace, TraceWriter};
+pub use writer::TraceWriter;
 
 /// The trace header for a model with these sizes and target columns.
 pub(crate) fn trace_header<S: AsRef<str>>(
@@ -85,10 +85,14 @@ mod tests {
         let mut recorded = Vec::new();
         let actions = [[0.3, -0.1, 0.0, 0.2, 0.0, 0.0, 0.1]; 2];
         replay
-            .run(&mut sim, actions, |r| {
-                recorded.push((r.qvel.to_vec(), r.cmd.to_vec()));
-                writer.record(r)
-            })
+            .run(
+                &mut sim,
+                actions,
+                crate::sink::OnSubstep(|r: &crate::replay::SubstepRecord| {
+                    recorded.push((r.qvel.to_vec(), r.cmd.to_vec()));
+                    writer.record(r)
+                }),
+            )
             .unwrap();
         assert_eq!(writer.rows(), recorded.len());
         assert_eq!(writer.finish().unwrap(), path);

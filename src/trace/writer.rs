@@ -1,4 +1,4 @@
-//! The trace writer, and what an abandoned trace leaves.
+//! The trace writer.
 
 use std::fs::File;
 use std::io::{BufWriter, Read, Write};
@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::files::{create_partial, Existing, Partial};
 use crate::replay::{SubstepRecord, TargetColumn};
 use crate::sim::MjSim;
+use crate::sink::PartialOutput;
 
 /// Writes a trace to `T.csv.partial` and renames it to `T.csv` when
 /// [`finish`](Self::finish)ed; an abandoned trace keeps its rows in the
@@ -35,32 +36,6 @@ pub struct TraceWriter {
     complete: u64,
     /// A write failed: no more rows.
     failed: bool,
-}
-
-/// What an abandoned trace left: its `.partial` file and the whole rows in
-/// it. Its `Display` says so in words, e.g. "the 75 rows so far are in
-/// t.csv.partial".
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct PartialTrace {
-    /// The `.partial` file.
-    pub path: PathBuf,
-    /// Whole rows in it, after the header.
-    pub rows: usize,
-    /// Whether the file is there (it is gone if it was removed during the
-    /// run).
-    pub exists: bool,
-}
-
-impl std::fmt::Display for PartialTrace {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let path = self.path.display();
-        match (self.exists, self.rows) {
-            (false, _) => write!(f, "no rows were kept ({path} is gone)"),
-            (true, 0) => write!(f, "{path} holds no rows"),
-            (true, 1) => write!(f, "the 1 row so far is in {path}"),
-            (true, n) => write!(f, "the {n} rows so far are in {path}"),
-        }
-    }
 }
 
 impl TraceWriter {
@@ -187,7 +162,7 @@ impl TraceWriter {
     }
 
     /// [`finish`](Self::finish), saying on error what was kept.
-    pub(crate) fn finish_or_keep(mut self) -> std::result::Result<PathBuf, (Error, PartialTrace)> {
+    pub(crate) fn finish_or_keep(mut self) -> std::result::Result<PathBuf, (Error, PartialOutput)> {
         if let Err(e) = self.out.flush() {
             self.failed = true;
             let error = self.io_error(e);
@@ -202,7 +177,7 @@ impl TraceWriter {
     /// Flushes what was written and leaves it in the `.partial` file, cut
     /// back to the last whole row if a write failed in the middle of one.
     /// Returns what is kept.
-    pub fn abandon(mut self) -> PartialTrace {
+    pub fn abandon(mut self) -> PartialOutput {
         let flushed = self.out.flush();
         // Drop what could not be written rather than flush it again later.
         let (file, _unwritten) = self.out.into_parts();
@@ -213,11 +188,18 @@ impl TraceWriter {
         }
         let path = self.partial.path().to_owned();
         let exists = std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_file());
-        PartialTrace {
+        PartialOutput {
             path,
             rows: if exists { rows } else { 0 },
             exists,
         }
+    }
+}
+
+/// Each substep is a row ([`TraceWriter::record`]).
+impl crate::sink::Sink for TraceWriter {
+    fn substep(&mut self, record: &SubstepRecord<'_>) -> Result<()> {
+        self.record(record)
     }
 }
 
@@ -265,7 +247,7 @@ mod tests {
     #[test]
     fn what_a_partial_trace_holds_is_said_truly() {
         let shown = |exists, rows| {
-            PartialTrace {
+            PartialOutput {
                 path: "t.csv.partial".into(),
                 rows,
                 exists,
