@@ -98,6 +98,7 @@ use std::time::{Duration, Instant};
 
 use crate::config::ControllerConfig;
 use crate::control_loop::ControlLoop;
+use crate::engine::{catch_panic, panic_message};
 use crate::error::{ElementKind, Error};
 use crate::sim::{Keyframe, MjModel, MjSim, State};
 
@@ -375,16 +376,6 @@ impl Hooks {
     }
 }
 
-/// Runs `f`, a panic in it becoming [`Error::Panicked`] naming `what`.
-fn catch_panic<T>(what: &str, f: impl FnOnce() -> crate::Result<T>) -> crate::Result<T> {
-    panic::catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|payload| {
-        Err(Error::Panicked {
-            what: what.to_owned(),
-            message: panic_message(payload.as_ref()),
-        })
-    })
-}
-
 impl Shard {
     fn range(&self) -> Range<usize> {
         let first = self.envs.first().map_or(0, |e| e.index);
@@ -452,18 +443,6 @@ fn check_rows(what: &str, n: usize, width: usize, len: usize) -> crate::Result<(
         expected: n * width,
         got: len,
     })
-}
-
-/// The text of a panic's payload (a `&str` or `String` message).
-fn panic_message(payload: &(dyn Any + Send)) -> String {
-    match (
-        payload.downcast_ref::<&str>(),
-        payload.downcast_ref::<String>(),
-    ) {
-        (Some(s), _) => (*s).to_owned(),
-        (_, Some(s)) => s.clone(),
-        _ => "(no message)".to_owned(),
-    }
 }
 
 /// Where a shard is between the calling thread and its worker.

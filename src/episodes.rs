@@ -87,6 +87,7 @@ use sha2::{Digest, Sha256};
 
 use crate::config::ControllerConfig;
 use crate::control_loop::ControlLoop;
+use crate::engine::catch_panic;
 use crate::error::{Error, Result};
 use crate::files::{create_partial, read_actions, Existing, Partial};
 use crate::replay::{run_traced_with, TraceOptions, TraceRunError, TracedRun};
@@ -323,7 +324,10 @@ impl EpisodeSetup {
         trace: &Path,
         options: TraceOptions,
     ) -> std::result::Result<TracedRun, TraceRunError> {
-        let mut control = self.prepare(sim).map_err(TraceRunError::Trace)?;
+        // A panic in a user's controller fails this episode only, here or
+        // in the run (see the engine's panic policy).
+        let mut control = catch_panic("building the controllers", || self.prepare(sim))
+            .map_err(TraceRunError::Trace)?;
         run_traced_with(sim, &mut control, actions, trace, options)
     }
 }
@@ -816,7 +820,8 @@ type Ended = (
 /// and every [`PoolOptions::report_every`].
 ///
 /// A failed episode (its actions file unreadable, a MuJoCo error, a trace
-/// that cannot be written) is its result; the others go on.
+/// that cannot be written, a panic in a controller: [`Error::Panicked`])
+/// is its result; the others go on.
 ///
 /// Errors, before any episode runs: 0 threads, a manifest that cannot be
 /// created or asked with a file name that is not UTF-8 (it names every

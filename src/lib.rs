@@ -76,6 +76,7 @@ pub mod batch;
 pub mod config;
 pub mod control_loop;
 pub mod controllers;
+mod engine;
 pub mod episodes;
 pub mod error;
 pub mod files;

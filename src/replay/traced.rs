@@ -4,8 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{Replay, ReplaySummary};
+use super::{Replay, ReplayFailure, ReplaySummary};
 use crate::control_loop::ControlLoop;
+use crate::engine::panic_message;
 use crate::error::Error;
 use crate::files::Existing;
 use crate::sim::MjSim;
@@ -171,7 +172,20 @@ pub fn run_into<A: AsRef<[f64]>, O: Output>(
         !stop
     });
     let started = std::cell::Cell::new(false);
-    let result = replay.run(sim, actions, Started(&mut output, &started));
+    // A panic (in a controller, say) fails this run, its rows kept.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        replay.run(&mut *sim, actions, Started(&mut output, &started))
+    }))
+    .unwrap_or_else(|payload| {
+        Err(ReplayFailure {
+            policy_step: replay.control().policy_steps(),
+            time: sim.time(),
+            error: Error::Panicked {
+                what: "a controller or sink".to_owned(),
+                message: panic_message(payload.as_ref()),
+            },
+        })
+    });
     match result {
         Err(failure) if !started.get() => {
             // Nothing was created.

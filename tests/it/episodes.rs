@@ -394,3 +394,100 @@ fn a_start_state_with_an_infinite_ctrl_is_refused() {
         .unwrap_err();
     assert!(unknown.to_string().contains("\"k\""), "{unknown}");
 }
+
+/// `{"type": "PICKY"}` on joint1: one action value, a zero torque; it
+/// panics in `set_goal` when the value is negative.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Picky {}
+
+struct PickyController {
+    joints: mjcontrol::controllers::JointSet,
+}
+
+impl mjcontrol::controllers::Controller for PickyController {
+    fn actuators(&self) -> &[usize] {
+        self.joints.actuators()
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn set_goal(&mut self, _: &MjSim, action: &[f64]) -> mjcontrol::Result<()> {
+        assert!(action[0] >= 0.0, "a negative action");
+        Ok(())
+    }
+    fn compute(&mut self, _: &MjSim, ctrl: &mut [f64]) -> mjcontrol::Result<()> {
+        ctrl.fill(0.0);
+        Ok(())
+    }
+    fn reset(&mut self, _: &MjSim) -> mjcontrol::Result<()> {
+        Ok(())
+    }
+}
+
+impl mjcontrol::config::ControllerSettings for Picky {
+    const TYPES: &'static [&'static str] = &["PICKY"];
+    const PARTS: &'static [&'static str] = &["right"];
+    fn build(
+        &self,
+        sim: &MjSim,
+        part: &mjcontrol::config::PartConfig,
+    ) -> mjcontrol::Result<Box<dyn mjcontrol::controllers::Controller>> {
+        Ok(Box::new(PickyController {
+            joints: part.joint_set(sim)?,
+        }))
+    }
+}
+
+/// A controller that panics fails its own episode, its rows so far kept,
+/// and the worker runs the next episode (as a batch fails only the
+/// environment whose controller panicked).
+#[test]
+fn a_panicking_controller_fails_its_episode_and_the_pool_runs_on() {
+    let dir = scratch("panic");
+    let model = MjModel::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap();
+    let part = mjcontrol::config::PartConfig::new(
+        "right",
+        "PICKY",
+        Some(mjcontrol::config::Drives::Joints(vec!["joint1".into()])),
+        Picky::default(),
+    )
+    .unwrap();
+    let config = ControllerConfig {
+        parts: vec![part],
+        composite: mjcontrol::config::Composite::Basic,
+    };
+    let start = EpisodeStart {
+        state: StartState::Keyframe("home".into()),
+        control_freq: Some(20.0),
+        ..EpisodeStart::default()
+    };
+    let setup = EpisodeSetup::new(model, config, start).unwrap();
+    let jobs: Vec<Job> = ["0.1\n0.1\n0.1\n", "0.1\n0.1\n-1\n0.1\n", "0.2\n0.2\n"]
+        .iter()
+        .enumerate()
+        .map(|(k, text)| {
+            let actions = dir.join(format!("ep{k}.csv"));
+            std::fs::write(&actions, text).unwrap();
+            Job::in_dir(&actions, &dir.join("out"))
+        })
+        .collect();
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    let run = pool(&setup, &jobs, 1);
+    let failed = run.results[1].as_ref().unwrap().as_ref().unwrap_err();
+    let TraceRunError::Replay {
+        policy_step, kept, ..
+    } = failed
+    else {
+        panic!("{failed}")
+    };
+    assert_eq!(*policy_step, 2);
+    assert!(
+        matches!(failed.error().map(Error::root), Some(Error::Panicked { message, .. }) if message == "a negative action"),
+        "{failed:?}"
+    );
+    assert_eq!(kept.rows, 2 * setup.substeps(), "the two steps before it");
+    for k in [0, 2] {
+        let ok = run.results[k].as_ref().unwrap().as_ref().unwrap();
+        assert_eq!(ok.summary.policy_steps, [3, 4, 2][k]);
+    }
+}
