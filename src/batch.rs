@@ -98,7 +98,7 @@ use std::time::{Duration, Instant};
 
 use crate::config::ControllerConfig;
 use crate::control_loop::ControlLoop;
-use crate::engine::{catch_panic, panic_message};
+use crate::engine::catch_panic;
 use crate::error::{ElementKind, Error};
 use crate::sim::{Keyframe, MjModel, MjSim, State};
 
