@@ -2360,3 +2360,52 @@ fn inspect_with_a_config_that_does_not_resolve_prints_only_the_error() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("part \"right\""), "{err}");
 }
+
+/// A file name holding a newline and an escape sequence reaches the
+/// terminal escaped: it cannot forge an `error:` line of its own, nor
+/// colour the terminal, on stderr or stdout.
+#[test]
+fn file_names_reach_the_terminal_with_control_characters_escaped() {
+    let dir = scratch("escaped-names");
+    let config = dir.join("c.json");
+    std::fs::write(
+        &config,
+        r#"{"type": "JOINT_VELOCITY", "actuators": ["lift"]}"#,
+    )
+    .unwrap();
+    let model = dir.join("m.xml");
+    std::fs::write(&model, support::TINY_STACK_DROP).unwrap();
+    let actions = dir.join("actions");
+    std::fs::create_dir(&actions).unwrap();
+    let name = "ok\nerror: forged\x1b[31m.csv";
+    std::fs::write(actions.join(name), "0,0\n").unwrap();
+    std::fs::write(actions.join("fine.csv"), "0.1\n").unwrap();
+    let out_dir = dir.join("out\x1b[0m");
+    let out = mjcontrol(&[
+        "rollout",
+        "--model",
+        s(&model),
+        "--config",
+        s(&config),
+        "--actions",
+        s(&actions),
+        "--out",
+        s(&out_dir),
+    ]);
+    let (err, stdout) = (
+        stderr(&out),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+    );
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        !err.contains('\x1b') && !stdout.contains('\x1b'),
+        "{err}{stdout}"
+    );
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(
+        lines[0].contains("ok\\nerror: forged\\u{1b}[31m.csv"),
+        "{err}"
+    );
+    assert!(stdout.contains("out\\u{1b}[0m"), "{stdout}");
+}

@@ -88,7 +88,12 @@ fn main() {
     if let Err(e) = result {
         if e.downcast_ref::<Reported>().is_none() {
             // `{:#}`: the error and its causes, each once, on one line.
-            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+            // Control characters (of a file name, say) escaped.
+            let _ = writeln!(
+                std::io::stderr(),
+                "error: {}",
+                output::one_line(&format!("{e:#}"))
+            );
         }
         let code = e.downcast_ref::<Interrupted>().map_or(1, |i| i.code);
         std::process::exit(code);

@@ -1,12 +1,34 @@
 //! The paths of a command: inputs must be regular files; an output is
 //! never an input (nor is its `.partial`), never a directory, link or
 //! special file, and an existing file only with `--force`
-//! ([`ForceArgs`](crate::args::ForceArgs)).
+//! ([`ForceArgs`](crate::args::ForceArgs)). And what the terminal is
+//! shown of them: control characters escaped.
 
 use std::path::Path;
 
 use anyhow::{bail, Result};
 use mjcontrol::files::{check_output, partial_path, Existing};
+
+/// `text` with every control character escaped (`\n`, `\u{1b}`), so that
+/// a file name cannot move the cursor, colour the terminal or forge a
+/// line of its own: for the one-line errors on stderr.
+pub fn one_line(text: &str) -> String {
+    let mut shown = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() {
+            shown.extend(c.escape_debug());
+        } else {
+            shown.push(c);
+        }
+    }
+    shown
+}
+
+/// A path as the terminal is shown it: [`Path::display`] with control
+/// characters escaped ([`one_line`]).
+pub fn shown(path: &Path) -> String {
+    one_line(&path.display().to_string())
+}
 
 /// Fails unless `path` names a regular file that can be opened: an input.
 pub fn check_input(path: &Path, what: &str) -> Result<()> {
@@ -152,4 +174,18 @@ impl<'a> InputIds<'a> {
 fn file_id(path: &Path) -> Option<(u64, u64)> {
     use std::os::unix::fs::MetadataExt;
     std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_are_escaped_and_the_rest_kept() {
+        assert_eq!(
+            one_line("a\nerror: b\x1b[31mc\r\td é"),
+            "a\\nerror: b\\u{1b}[31mc\\r\\td é"
+        );
+        assert_eq!(shown(Path::new("ep\n1.csv")), "ep\\n1.csv");
+    }
 }

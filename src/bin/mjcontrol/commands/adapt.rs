@@ -9,6 +9,7 @@ use mjcontrol::sim::MjModel;
 use super::mujoco_version_text;
 use crate::args::ForceArgs;
 use crate::output::check_cli_output;
+use crate::output::{one_line, shown};
 
 /// Rewrite an MJCF model of newer MuJoCo (3.x: robosuite 1.5's robots)
 /// for MuJoCo 2.2.2, where 2.2.2 has an equivalent, and check that 2.2.2
@@ -42,13 +43,13 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     )?;
     adapted.write(output, existing)?;
     for change in &adapted.changes {
-        say!(out, "{change}");
+        say!(out, "{}", one_line(&change.to_string()));
     }
     let approximate = adapted.changes.iter().filter(|c| !c.exact).count();
     say!(
         out,
         "wrote {} ({} changes, {})",
-        output.display(),
+        shown(output),
         adapted.changes.len(),
         if approximate == 0 {
             "all exact".to_owned()
@@ -67,8 +68,8 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         say!(
             out,
             "note: {} is not in {}'s directory: its relative mesh and texture paths now resolve against its own",
-            output.display(),
-            input.display()
+            shown(output),
+            shown(input)
         );
     }
     let model = MjModel::from_xml_path(output)

@@ -18,6 +18,7 @@ use mjcontrol::sim::{MjModel, MjSim};
 use mjcontrol::trace::Trace;
 
 use super::mujoco_version_text;
+use crate::output::shown;
 use crate::signals::Signals;
 
 const DEMO_MODEL: &str = include_str!("../../../../assets/mobile_manipulator.xml");
@@ -138,9 +139,9 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     say!(
         out,
         "\nwrote {} (trace, {} rows) and {} (plot)",
-        run.path.display(),
+        shown(&run.path),
         trace.rows.len(),
-        svg_path.display()
+        shown(&svg_path)
     );
     demo_animation(out, &model, &run.path, &gif_path, &signals)?;
     if sim.warnings().iter().any(|w| w.kind.is_divergence()) {
@@ -180,7 +181,7 @@ fn demo_animation(
         Ok(summary) => say!(
             out,
             "wrote {} (animation, {} frames of {}x{}, rendered in {:.1} s)",
-            summary.path.display(),
+            shown(&summary.path),
             summary.frames,
             options.width,
             options.height,

@@ -3,6 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::output::shown;
 use anyhow::{Context, Result};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::control_loop::MODE_LABEL;
@@ -45,7 +46,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     say!(
         out,
         "{}: timestep {} s, integrator {integrator}, nq {}, nv {}, nu {}",
-        model.display(),
+        shown(model),
         sim.model().timestep(),
         sim.model().nq(),
         sim.model().nv(),
@@ -142,7 +143,7 @@ fn inspect_config(
     say!(
         out,
         "\ncontrollers ({}: {}, {} action entries, {} Hz, {} substeps a policy step)",
-        path.display(),
+        shown(path),
         config.composite.type_name(),
         control.action_dim(),
         control.control_freq(),

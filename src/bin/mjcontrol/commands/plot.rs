@@ -10,6 +10,7 @@ use mjcontrol::plot::{render_svg_with, trace_file_panels_until, PlotContext};
 use mjcontrol::sim::MjModel;
 
 use crate::args::ForceArgs;
+use crate::output::shown;
 use crate::output::{check_cli_output, check_input};
 use crate::signals::Signals;
 
@@ -65,6 +66,6 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         &plot.panels,
         existing,
     )?;
-    say!(out, "plot of {} rows: {}", plot.rows, svg.display());
+    say!(out, "plot of {} rows: {}", plot.rows, shown(svg));
     Ok(())
 }

@@ -9,6 +9,7 @@ use mjcontrol::replay::TraceOptions;
 
 use super::say_skipped;
 use crate::args::{reword, ForceArgs, SetupArgs, StartArgs};
+use crate::output::shown;
 use crate::output::{check_cli_output, check_input};
 use crate::signals::Signals;
 
@@ -60,7 +61,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         run.summary.policy_steps,
         setup.substeps(),
         run.summary.time,
-        run.path.display()
+        shown(&run.path)
     );
     Ok(())
 }

@@ -15,7 +15,7 @@ use mjcontrol::replay::TraceRunError;
 
 use super::say_skipped;
 use crate::args::{reword, ForceArgs, SetupArgs, StartArgs};
-use crate::output::{check_cli_output, check_input, check_out_dir, InputIds};
+use crate::output::{check_cli_output, check_input, check_out_dir, one_line, shown, InputIds};
 use crate::progress::RolloutReport;
 use crate::signals::{Interrupted, Signals};
 use crate::Reported;
@@ -134,7 +134,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
                     Some(rest) if rest.starts_with(':') => cause,
                     _ => format!("{file}: {cause}"),
                 };
-                let _ = writeln!(stderr, "error: {line}");
+                let _ = writeln!(stderr, "error: {}", one_line(&line));
             }
         }
     }
@@ -142,11 +142,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         format!(" (shard {shard} of {})", all.len())
     });
     if let Some((signal, code)) = signals.caught() {
-        let kept: Vec<String> = stopped
-            .iter()
-            .flatten()
-            .map(|p| p.display().to_string())
-            .collect();
+        let kept: Vec<String> = stopped.iter().flatten().map(|p| shown(p)).collect();
         let kept = match (stopped.len(), kept.len()) {
             (0, _) => "no episode was running".to_owned(),
             (_, 0) => "the episodes that were running had written no rows".to_owned(),
@@ -167,11 +163,18 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         }
         .into());
     }
+    // A manifest that could not be written fails the run, but it is not
+    // an episode: it is not counted among the failed ones.
+    let mut manifest_failed = false;
     let manifest = match run.manifest {
-        Some(Ok(path)) => format!(", manifest {}", path.display()),
+        Some(Ok(path)) => format!(", manifest {}", shown(&path)),
         Some(Err(e)) => {
-            failed += 1;
-            let _ = writeln!(stderr, "error: {:#}", anyhow::Error::new(e));
+            manifest_failed = true;
+            let _ = writeln!(
+                stderr,
+                "error: {}",
+                one_line(&format!("{:#}", anyhow::Error::new(e)))
+            );
             ", no manifest".to_owned()
         }
         None => String::new(),
@@ -182,9 +185,9 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         episodes(jobs.len()),
         started.elapsed().as_secs_f64(),
         if threads == 1 { "" } else { "s" },
-        args.dir.display()
+        shown(&args.dir)
     );
-    if failed > 0 {
+    if failed > 0 || manifest_failed {
         out.flush().context("cannot write to standard output")?;
         return Err(Reported.into());
     }
