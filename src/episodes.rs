@@ -822,6 +822,9 @@ type Ended = (
 /// A failed episode (its actions file unreadable, a MuJoCo error, a trace
 /// that cannot be written, a panic in a controller: [`Error::Panicked`])
 /// is its result; the others go on.
+/// A worker that cannot make its sim (out of memory, say) fails the
+/// episode it took with that error and takes no more; if none can, the
+/// episodes no worker took have no result (`None`, as after a stop).
 ///
 /// Errors, before any episode runs: 0 threads, a manifest that cannot be
 /// created or asked with a file name that is not UTF-8 (it names every
@@ -880,9 +883,18 @@ pub fn run_pool(
                 while !stop() {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = jobs.get(i) else { break };
-                    let result = episode(setup, &mut sim, job, options.existing, stop, counters);
+                    // A worker that cannot make its sim (memory, say) fails
+                    // the episode it took and takes no more: the others
+                    // run the rest.
+                    let (result, lost) = match worker_sim(setup, &mut sim) {
+                        Ok(sim) => {
+                            let run = episode(setup, sim, job, options.existing, stop, counters);
+                            (run, false)
+                        }
+                        Err(error) => (Err(TraceRunError::Trace(error)), true),
+                    };
                     let entry = dir.map(|dir| manifest_entry(job, &result, dir, setup.substeps));
-                    if sender.send((i, result, entry)).is_err() {
+                    if sender.send((i, result, entry)).is_err() || lost {
                         break;
                     }
                 }
@@ -936,12 +948,19 @@ pub fn run_pool(
     })
 }
 
-/// One job on a worker: its actions read, then run on the worker's sim
-/// (made on its first episode, and again after one could not be made).
+/// The worker's sim, made on its first episode.
+fn worker_sim<'s>(setup: &EpisodeSetup, sim: &'s mut Option<MjSim>) -> Result<&'s mut MjSim> {
+    match sim {
+        Some(sim) => Ok(sim),
+        None => Ok(sim.insert(setup.sim()?)),
+    }
+}
+
+/// One job on a worker's sim: its actions read, then run.
 #[allow(clippy::result_large_err)]
 fn episode(
     setup: &EpisodeSetup,
-    sim: &mut Option<MjSim>,
+    sim: &mut MjSim,
     job: &Job,
     existing: Existing,
     stop: &(dyn Fn() -> bool + Sync),
@@ -953,10 +972,6 @@ fn episode(
         .planned
         .fetch_add(actions.len() as u64 * substeps, Ordering::Relaxed);
     counters.read.fetch_add(1, Ordering::Relaxed);
-    let sim = match sim {
-        Some(sim) => sim,
-        None => sim.insert(setup.sim().map_err(TraceRunError::Trace)?),
-    };
     let stop_or_count = || {
         if stop() {
             return true;

@@ -2409,3 +2409,56 @@ fn file_names_reach_the_terminal_with_control_characters_escaped() {
     );
     assert!(stdout.contains("out\\u{1b}[0m"), "{stdout}");
 }
+
+/// Under a memory limit that leaves room for one sim of an 800 MB arena
+/// but not two, the second worker cannot make its sim: it fails the one
+/// episode it took and stops, and the first worker runs all the others
+/// (before, it failed every episode it took, about half of them).
+#[test]
+fn a_worker_that_cannot_make_its_sim_takes_no_more_episodes() {
+    let dir = scratch("worker-no-sim");
+    let model = dir.join("m.xml");
+    std::fs::write(
+        &model,
+        r#"<mujoco>
+  <size nstack="100000000"/>
+  <worldbody>
+    <body><joint name="j" type="slide" axis="0 0 1"/><geom size="0.1"/></body>
+  </worldbody>
+  <actuator><velocity name="lift" joint="j" kv="10" ctrllimited="true" ctrlrange="-1 1"/></actuator>
+</mujoco>"#,
+    )
+    .unwrap();
+    let config = dir.join("c.json");
+    std::fs::write(
+        &config,
+        r#"{"type": "JOINT_VELOCITY", "actuators": ["lift"]}"#,
+    )
+    .unwrap();
+    let actions = dir.join("actions");
+    std::fs::create_dir(&actions).unwrap();
+    // Enough that the first worker cannot end them all before the second
+    // has tried to make its sim.
+    for k in 0..32 {
+        std::fs::write(actions.join(format!("ep{k:02}.csv")), "0.1\n0.1\n").unwrap();
+    }
+    let script = format!(
+        "ulimit -v 1150000 && exec '{}' rollout --model '{}' --config '{}' --actions '{}' \
+         --out '{}' --threads 2 --control-freq 20",
+        env!("CARGO_BIN_EXE_mjcontrol"),
+        s(&model),
+        s(&config),
+        s(&actions),
+        s(&dir.join("out"))
+    );
+    let out = Command::new("sh").args(["-c", &script]).output().unwrap();
+    let (err, stdout) = (
+        stderr(&out),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+    );
+    assert_eq!(out.status.code(), Some(1), "{err}{stdout}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(lines[0].contains("Could not allocate memory"), "{err}");
+    assert!(stdout.contains("32 episodes, 1 failed"), "{stdout}");
+}

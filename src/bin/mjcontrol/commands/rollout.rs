@@ -112,9 +112,10 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     // Report: the failures in episode order, then the stop or the total.
     let mut stderr = std::io::stderr().lock();
     let (mut failed, mut stopped, mut done, mut substeps) = (0, Vec::new(), 0, 0);
+    let mut not_started = 0;
     for (job, result) in jobs.iter().zip(run.results) {
         match result {
-            None => {}
+            None => not_started += 1,
             Some(Ok(run)) => {
                 done += 1;
                 substeps += run.summary.substeps;
@@ -151,7 +152,6 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
                 kept.join(", ")
             ),
         };
-        let not_started = jobs.len() - done - failed - stopped.len();
         return Err(Interrupted {
             signal,
             code,
@@ -162,6 +162,15 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
             ),
         }
         .into());
+    }
+    if not_started > 0 {
+        // No signal: every worker stopped, for want of a sim.
+        failed += not_started;
+        let _ = writeln!(
+            stderr,
+            "error: {} not started: no worker could make a sim for them (the error above)",
+            episodes(not_started)
+        );
     }
     // A manifest that could not be written fails the run, but it is not
     // an episode: it is not counted among the failed ones.
