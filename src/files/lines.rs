@@ -130,7 +130,8 @@ pub(crate) fn open_input(path: &Path, action: &'static str) -> Result<BufReader<
 /// none a number. Any other line is a row: a field that is not a number
 /// (a quoted number included), a NaN or an infinity, or a row of another
 /// width is an error naming line and column, and so is a file without
-/// rows.
+/// rows, and a last row without a newline at its end (it may have been
+/// cut short).
 pub fn read_actions(path: &Path, width: usize) -> Result<Vec<Vec<f64>>> {
     let reader = open_input(path, "read the actions")?;
     read_actions_from(reader, &path.display().to_string(), width)
@@ -178,6 +179,16 @@ pub fn read_actions_from(
         let mut row = Vec::with_capacity(width);
         for (c, field) in fields.iter().enumerate() {
             row.push(action_value(field).map_err(|reason| bad(c + 1, reason))?);
+        }
+        if !line.ended {
+            // `...,0.` may be `...,0.25` cut short by a copy still being
+            // written: every CSV writer ends its last row with a newline.
+            return Err(bad(
+                width,
+                "the last row has no newline at its end, so the file may be cut short \
+                 (still being written?); end the row with a newline"
+                    .to_owned(),
+            ));
         }
         rows.push(row);
     }
@@ -275,6 +286,16 @@ mod tests {
         // A header is only ever the first line.
         let (line, column, _) = bad_at(actions(b"a,b\n0,0\na,b\n", 2));
         assert_eq!((line, column), (3, 1));
+    }
+
+    #[test]
+    fn a_last_row_without_its_newline_may_be_cut_short_and_is_refused() {
+        let (line, column, reason) = bad_at(actions(b"0.1,0.2\n0.3,0.", 2));
+        assert_eq!((line, column), (2, 2));
+        assert!(reason.contains("may be cut short"), "{reason}");
+        assert_eq!(actions(b"0.1,0.2\n0.3,0.4\r\n", 2).unwrap().len(), 2);
+        // Blank lines after the last row change nothing.
+        assert_eq!(actions(b"0.1,0.2\n\n", 2).unwrap().len(), 1);
     }
 
     #[test]

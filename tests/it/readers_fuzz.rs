@@ -257,9 +257,10 @@ fn the_actions_reader_takes_any_bytes() {
             };
             read += usize::from(check_actions(&bytes, width));
         }
-        // Both ways out are exercised.
+        // Both ways out are exercised (fewer read since a last row
+        // without its newline, as most cuts leave, is refused: about 6 %).
         assert!(
-            read > CASES / 10 && read < CASES * 9 / 10,
+            read > CASES / 25 && read < CASES * 9 / 10,
             "{read} of {CASES} read"
         );
     });
