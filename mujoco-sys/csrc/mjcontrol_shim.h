@@ -87,4 +87,10 @@ void mjcg_renderer_free(mjcg_renderer* r);
 int mjcg_render(mjcg_renderer* r, const mjModel* m, mjData* d, mjvCamera* camera,
                 unsigned char* rgb, char* err, int err_len);
 
+/* Which geom and site groups the renderer's next renders draw: bit g of
+ * geom_groups (site_groups) set draws the geoms (sites) of group g
+ * (mjvOption's geomgroup[g] and sitegroup[g], g < mjNGROUP); higher bits
+ * are ignored. A new renderer draws mjv_defaultOption's groups, 0 to 2. */
+void mjcg_renderer_set_groups(mjcg_renderer* r, int geom_groups, int site_groups);
+
 #endif

@@ -133,3 +133,19 @@ int mjcg_render(mjcg_renderer* r, const mjModel* m, mjData* d, mjvCamera* camera
   render_call c = {m, d, camera, r, rgb};
   return mjcg_guarded(do_render, &c, err, err_len);
 }
+
+/* Bit g of a mask: group g of mjNGROUP. */
+static void set_groups(mjtByte groups[mjNGROUP], int mask) {
+  for (int g = 0; g < mjNGROUP; g++) {
+    groups[g] = (mjtByte)((mask >> g) & 1);
+  }
+}
+
+/* Which geom and site groups the next renders draw: bit g of geom_groups
+ * (site_groups) set draws the geoms (sites) of group g, as mjvOption's
+ * geomgroup[g] (sitegroup[g]); higher bits are ignored. No MuJoCo call:
+ * nothing to guard. */
+void mjcg_renderer_set_groups(mjcg_renderer* r, int geom_groups, int site_groups) {
+  set_groups(r->option.geomgroup, geom_groups);
+  set_groups(r->option.sitegroup, site_groups);
+}

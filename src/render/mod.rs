@@ -123,6 +123,155 @@ impl Default for Orbit {
     }
 }
 
+/// MuJoCo's number of geom and site groups (`mjNGROUP`): groups 0 to 5,
+/// as in `<geom group="1">`.
+pub const GROUP_COUNT: u32 = 6;
+
+/// A set of MuJoCo's geom or site groups (0 to [`GROUP_COUNT`] - 1): the
+/// ones a frame draws. Written (and parsed, as `--geom-groups` takes it)
+/// as a comma-separated list such as `1,2`, or `none` or `all`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Groups(u8);
+
+impl Groups {
+    /// No group.
+    pub const NONE: Groups = Groups(0);
+    /// All six groups.
+    pub const ALL: Groups = Groups((1 << GROUP_COUNT) - 1);
+
+    /// The set of `groups`.
+    ///
+    /// Errors: [`Error::Incompatible`] for a group over 5, naming the
+    /// groups there are.
+    pub fn of(groups: &[u32]) -> Result<Groups> {
+        let mut set = Groups::NONE;
+        for &g in groups {
+            if g >= GROUP_COUNT {
+                return Err(bad_group(&g.to_string()));
+            }
+            set.0 |= 1 << g;
+        }
+        Ok(set)
+    }
+
+    /// Whether `group` is in the set.
+    pub fn contains(self, group: u32) -> bool {
+        group < GROUP_COUNT && self.0 & (1 << group) != 0
+    }
+
+    /// The groups in the set, in increasing order.
+    pub fn iter(self) -> impl Iterator<Item = u32> {
+        (0..GROUP_COUNT).filter(move |&g| self.contains(g))
+    }
+
+    /// The set as MuJoCo's flags a bit a group (bit g: group g), as the C
+    /// shim takes it.
+    fn mask(self) -> c_int {
+        c_int::from(self.0)
+    }
+}
+
+fn bad_group(given: &str) -> Error {
+    Error::Incompatible {
+        element: format!("group {given:?}"),
+        reason: format!(
+            "MuJoCo's geom and site groups are 0 to {}: give a comma-separated list of them \
+             (e.g. 1,2), all or none",
+            GROUP_COUNT - 1
+        ),
+    }
+}
+
+/// `1,2`; `none` for the empty set.
+impl std::fmt::Display for Groups {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if *self == Groups::NONE {
+            return f.write_str("none");
+        }
+        let list: Vec<String> = self.iter().map(|g| g.to_string()).collect();
+        f.write_str(&list.join(","))
+    }
+}
+
+impl std::fmt::Debug for Groups {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Groups({self})")
+    }
+}
+
+/// A comma-separated list of groups (`1,2`; spaces around each are
+/// allowed, a group twice is once), `all` or `none`.
+impl std::str::FromStr for Groups {
+    type Err = Error;
+
+    fn from_str(text: &str) -> Result<Groups> {
+        match text.trim() {
+            "all" => return Ok(Groups::ALL),
+            "none" => return Ok(Groups::NONE),
+            _ => {}
+        }
+        let mut groups = Vec::new();
+        for item in text.split(',') {
+            let item = item.trim();
+            match item.parse::<u32>() {
+                Ok(g) if g < GROUP_COUNT => groups.push(g),
+                _ => return Err(bad_group(item)),
+            }
+        }
+        Groups::of(&groups)
+    }
+}
+
+/// Which geoms and sites a frame draws, by group (MuJoCo's `mjvOption`
+/// `geomgroup` and `sitegroup`; robosuite: its offscreen render context's
+/// `vopt`). MuJoCo itself never draws a geom or site whose colour has
+/// alpha 0, whatever its group.
+///
+/// A renderer starts with [`Visibility::for_model`]: robosuite's view of a
+/// model that follows robosuite's convention, MuJoCo's default otherwise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Visibility {
+    /// The geom groups drawn.
+    pub geom_groups: Groups,
+    /// The site groups drawn.
+    pub site_groups: Groups,
+}
+
+impl Visibility {
+    /// What robosuite's environments draw offscreen: geom groups 1 and 2
+    /// (robosuite's visual geoms are group 1; its collision geoms, group
+    /// 0, are hidden by its default `render_collision_mesh=False`; 2 is
+    /// MuJoCo's default), and no site: robosuite hides every site of its
+    /// robots, grippers and objects at each reset (`visualize` with all
+    /// settings off negates their alpha) and its arenas' sites have
+    /// alpha 0.
+    pub const ROBOSUITE: Visibility = Visibility {
+        geom_groups: Groups(0b110),
+        site_groups: Groups::NONE,
+    };
+
+    /// What MuJoCo's own default option draws (`mjv_defaultOption`): geom
+    /// and site groups 0 to 2.
+    pub const MUJOCO_DEFAULT: Visibility = Visibility {
+        geom_groups: Groups(0b111),
+        site_groups: Groups(0b111),
+    };
+
+    /// [`ROBOSUITE`](Visibility::ROBOSUITE) for a model that follows
+    /// robosuite's convention (some geom in its visual group, 1), else
+    /// [`MUJOCO_DEFAULT`](Visibility::MUJOCO_DEFAULT): a model whose geoms
+    /// are all in group 0, as MuJoCo's default puts them, draws them.
+    pub fn for_model(model: &MjModel) -> Visibility {
+        let robosuite =
+            (0..model.ngeom()).any(|g| model.geom_group(g).is_ok_and(|group| group == 1));
+        if robosuite {
+            Visibility::ROBOSUITE
+        } else {
+            Visibility::MUJOCO_DEFAULT
+        }
+    }
+}
+
 /// One rendered image: RGB, 8 bits a channel, rows top-down (the first row
 /// is the top of the picture), `width * 3` bytes a row.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -207,12 +356,15 @@ pub struct Renderer {
     raw: NonNull<RawRenderer>,
     gl: GlContext,
     frame: Frame,
+    visibility: Visibility,
     warning: Option<String>,
     _one_thread: PhantomData<*const ()>,
 }
 
 impl Renderer {
-    /// A renderer of `width` x `height` frames for `model`.
+    /// A renderer of `width` x `height` frames for `model`, drawing the
+    /// geom and site groups of [`Visibility::for_model`] (robosuite's for
+    /// a robosuite model; see [`set_visibility`](Renderer::set_visibility)).
     ///
     /// The model's `<visual><quality>` settings are used up to ceilings
     /// beyond which a frame shows nothing more and MuJoCo would allocate
@@ -253,7 +405,7 @@ impl Renderer {
         let raw = NonNull::new(raw).ok_or_else(|| Error::RenderUnavailable {
             reason: "MuJoCo made no renderer".into(),
         })?;
-        let renderer = Renderer {
+        let mut renderer = Renderer {
             model: Arc::clone(model),
             raw,
             gl,
@@ -262,9 +414,11 @@ impl Renderer {
                 height,
                 rgb: vec![0; 3 * width as usize * height as usize],
             },
+            visibility: Visibility::MUJOCO_DEFAULT,
             warning: None,
             _one_thread: PhantomData,
         };
+        renderer.set_visibility(Visibility::for_model(model));
         if (got_width, got_height) != (width as c_int, height as c_int) {
             // Dropping `renderer` frees what was made.
             return Err(size_error(format!(
@@ -282,6 +436,27 @@ impl Renderer {
     /// The frame size, (width, height) in pixels.
     pub fn size(&self) -> (u32, u32) {
         (self.frame.width, self.frame.height)
+    }
+
+    /// Which geom and site groups the frames draw (at first
+    /// [`Visibility::for_model`]).
+    pub fn visibility(&self) -> Visibility {
+        self.visibility
+    }
+
+    /// Draws the groups of `visibility` from the next frame on.
+    pub fn set_visibility(&mut self, visibility: Visibility) {
+        // SAFETY: `raw` is a live renderer (freed only on drop); the call
+        // writes two arrays of its visual options and touches no OpenGL
+        // state, so no context need be current.
+        unsafe {
+            sys::mjcg_renderer_set_groups(
+                self.raw.as_ptr(),
+                visibility.geom_groups.mask(),
+                visibility.site_groups.mask(),
+            )
+        };
+        self.visibility = visibility;
     }
 
     /// The last warning MuJoCo gave while rendering, if any (for example a

@@ -616,6 +616,13 @@ impl MjModel {
         Ok(count(model_array!(self, geom_bodyid, ngeom)[id]))
     }
 
+    /// The group of geom `id` (`geom_group`, `<geom group="...">`; robosuite
+    /// puts collision geoms in 0 and visual ones in 1).
+    pub fn geom_group(&self, id: usize) -> Result<i32> {
+        let id = self.check_index(ElementKind::Geom, id)?;
+        Ok(model_array!(self, geom_group, ngeom)[id])
+    }
+
     /// Where sensor `id`'s values start in `sensordata` (`sensor_adr`) and
     /// how many there are (`sensor_dim`): 3 for a `framepos`, 1 for a
     /// `jointpos`.

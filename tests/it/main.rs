@@ -24,6 +24,7 @@ mod osc;
 mod properties;
 mod readers_fuzz;
 mod render;
+mod render_groups;
 mod rl_loop;
 mod robosuite_golden;
 mod sim;

@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::{Camera, Frame, Renderer};
+use super::{Camera, Frame, Renderer, Visibility};
 use crate::error::{short_number, Error, Result};
 use crate::files::{create_partial, Existing, Partial};
 use crate::sim::{MjModel, MjSim};
@@ -118,6 +118,9 @@ pub struct RenderOptions {
     pub height: u32,
     /// Where the frames are seen from.
     pub camera: Camera,
+    /// Which geom and site groups are drawn; `None` (the default):
+    /// [`Visibility::for_model`], robosuite's for a robosuite model.
+    pub visibility: Option<Visibility>,
     /// GIF or MP4 frames per simulated second.
     pub fps: f64,
     /// The time of a PNG's frame (default: the trace's last row).
@@ -132,13 +135,14 @@ pub struct RenderOptions {
 }
 
 impl Default for RenderOptions {
-    /// 480 x 360 at 10 frames a second from the free camera, the
-    /// command line's defaults.
+    /// 480 x 360 at 10 frames a second from the free camera, the model's
+    /// groups drawn: the command line's defaults.
     fn default() -> RenderOptions {
         RenderOptions {
             width: 480,
             height: 360,
             camera: Camera::default(),
+            visibility: None,
             fps: 10.0,
             time: None,
             existing: Existing::Refuse,
@@ -357,6 +361,9 @@ pub fn render_trace(
     // room for change no picture.
     sim.set_allow_dropped_contacts(true);
     let mut renderer = Renderer::new(model, options.width, options.height)?;
+    if let Some(visibility) = options.visibility {
+        renderer.set_visibility(visibility);
+    }
     let mut reader = open_for(model, trace)?;
     let mut row = TraceRow::default();
     let pose = |sim: &mut MjSim, row: &TraceRow| -> Result<()> {

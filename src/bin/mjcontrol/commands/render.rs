@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use mjcontrol::render::files::{render_trace, RenderOptions, RenderSummary};
-use mjcontrol::render::{Camera, Orbit};
+use mjcontrol::render::{Camera, Groups, Orbit, Visibility};
 use mjcontrol::sim::MjModel;
 
 use crate::args::ForceArgs;
@@ -33,14 +33,25 @@ pub struct Args {
     output: PathBuf,
     /// Frames per simulated second of a GIF (1 to 50) or MP4 (1 to 240),
     /// sampled from the trace's time.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
     fps: f64,
     /// Frame width in pixels.
-    #[arg(long, default_value_t = 480)]
+    #[arg(long, default_value_t = 480, allow_hyphen_values = true)]
     width: u32,
     /// Frame height in pixels.
-    #[arg(long, default_value_t = 360)]
+    #[arg(long, default_value_t = 360, allow_hyphen_values = true)]
     height: u32,
+    /// The geom groups drawn (MuJoCo's 0 to 5): a comma-separated list,
+    /// all or none [default: robosuite's 1,2 (its visual meshes, not its
+    /// collision geoms, group 0) for a model with geoms in group 1, else
+    /// MuJoCo's 0,1,2].
+    #[arg(long, value_name = "GROUPS")]
+    geom_groups: Option<String>,
+    /// The site groups drawn (0 to 5), as --geom-groups [default: none,
+    /// as robosuite (which hides its sites), for a model with geoms in
+    /// group 1, else 0,1,2; MuJoCo never draws a site of alpha 0].
+    #[arg(long, value_name = "GROUPS")]
+    site_groups: Option<String>,
     /// A camera of the model, by name [default: a free camera framed
     /// on the model, from its front right].
     #[arg(long, conflicts_with_all = ["track", "distance", "azimuth", "elevation"])]
@@ -61,7 +72,7 @@ pub struct Args {
     elevation: f64,
     /// PNG only: the moment shown, in trace time (the last row at or
     /// before it) [default: the trace's last row].
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
     time: Option<f64>,
     #[command(flatten)]
     force: ForceArgs,
@@ -89,6 +100,21 @@ impl Args {
         }
     }
 
+    /// The groups --geom-groups and --site-groups ask for (`None` for one
+    /// not given).
+    fn groups(&self) -> Result<[Option<Groups>; 2]> {
+        let parse = |option: &str, given: &Option<String>| -> Result<Option<Groups>> {
+            given
+                .as_deref()
+                .map(|text| text.parse().with_context(|| option.to_owned()))
+                .transpose()
+        };
+        Ok([
+            parse("--geom-groups", &self.geom_groups)?,
+            parse("--site-groups", &self.site_groups)?,
+        ])
+    }
+
     fn options(&self) -> RenderOptions {
         RenderOptions {
             width: self.width,
@@ -102,13 +128,28 @@ impl Args {
     }
 }
 
+/// The model's groups ([`Visibility::for_model`]) with those given in
+/// their place; `None` when none is given.
+fn visibility(model: &MjModel, [geoms, sites]: [Option<Groups>; 2]) -> Option<Visibility> {
+    if geoms.is_none() && sites.is_none() {
+        return None;
+    }
+    let default = Visibility::for_model(model);
+    Some(Visibility {
+        geom_groups: geoms.unwrap_or(default.geom_groups),
+        site_groups: sites.unwrap_or(default.site_groups),
+    })
+}
+
 pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let (trace, file) = (args.trace.as_path(), args.output.as_path());
-    let options = args.options();
+    let mut options = args.options();
+    let groups = args.groups()?;
     check_input(&args.model, "model file")?;
     check_input(trace, "trace")?;
     check_cli_output(file, options.existing, [args.model.as_path(), trace])?;
     let model = Arc::new(MjModel::from_xml_path(&args.model)?);
+    options.visibility = visibility(&model, groups);
     let signals = Signals::catch()?;
     let start = Instant::now();
     let summary = signals.stopped(render_with_bar(&model, trace, file, &options, &signals))?;
