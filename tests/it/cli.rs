@@ -1989,6 +1989,19 @@ fn bad_render_inputs_give_one_line_and_write_nothing() {
             vec!["time 3", "covers times 0 to 0.998"],
         ),
         (vec!["--elevation", "NaN"], vec!["elevation NaN", "finite"]),
+        // Negative numbers reach the checks without the `=` form.
+        (
+            vec!["--time", "-1"],
+            vec!["time -1", "covers times 0 to 0.998"],
+        ),
+        (
+            vec!["--geom-groups", "1,7"],
+            vec!["--geom-groups", "group \"7\"", "0 to 5", "all or none"],
+        ),
+        (
+            vec!["--site-groups", "x"],
+            vec!["--site-groups", "group \"x\"", "0 to 5"],
+        ),
     ];
     for (extra, expected) in cases {
         let out = render_arm(&trace, &png, &extra);
@@ -1997,6 +2010,8 @@ fn bad_render_inputs_give_one_line_and_write_nothing() {
     }
     let out = render_arm(&trace, &dir.join("out.gif"), &["--fps", "100"]);
     assert_one_error(&out, &["frame rate 100", "1 to 50"]);
+    let out = render_arm(&trace, &dir.join("out.gif"), &["--fps", "-5"]);
+    assert_one_error(&out, &["frame rate -5", "1 to 50"]);
     let out = render_arm(&trace, &dir.join("out.gif"), &["--time", "0.5"]);
     assert_one_error(&out, &["--time", ".png"]);
     let out = render_arm(&trace, &dir.join("out.jpg"), &[]);
@@ -2034,6 +2049,28 @@ fn bad_render_inputs_give_one_line_and_write_nothing() {
     assert_one_error(
         &out,
         &["nan.csv: the qpos of the row at time 0", "entry 2 is NaN"],
+    );
+    assert!(!png.exists() && !partial_of(&png).exists());
+    // So is one beyond MuJoCo's bound on a state (it drew an empty floor).
+    let huge = dir.join("huge.csv");
+    values[3 + 2] = "1e300".into();
+    std::fs::write(
+        &huge,
+        format!(
+            "{}\n{}\n",
+            trace_header::<&str>(7, 7, 7, &[]),
+            values.join(",")
+        ),
+    )
+    .unwrap();
+    let out = render_arm(&huge, &png, &[]);
+    assert_one_error(
+        &out,
+        &[
+            "huge.csv: the qpos of the row at time 0",
+            "entry 2 is 1e300",
+            "1e10",
+        ],
     );
     assert!(!png.exists() && !partial_of(&png).exists());
 

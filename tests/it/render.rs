@@ -1256,6 +1256,10 @@ fn script(path: &Path, body: &str) -> anyhow::Result<PathBuf> {
     Ok(path.to_owned())
 }
 
+/// The 8 bytes the stand-in ffmpeg starts its output with: an empty
+/// `ftyp` box, as an MP4 starts.
+const FTYP: &[u8] = b"\0\0\0\x08ftyp";
+
 /// The error of a writer that was to fail.
 fn mp4_error(result: Result<Mp4Writer, Error>) -> Error {
     match result {
@@ -1295,7 +1299,7 @@ fn probe(ffprobe: &Path, video: &Path) -> anyhow::Result<String> {
 /// meanwhile cannot be executed):
 /// (a) no ffmpeg: an error naming the output and what to do, before any
 /// file is made; (b) a stand-in ffmpeg that records its arguments and
-/// copies its input to its output gets every frame's RGB, the size and
+/// writes an ftyp box and then its input gets every frame's RGB, the size and
 /// rate asked, writes the `.partial`, and the file is put in place (an
 /// odd size asks ffmpeg to pad); (c) an ffmpeg that fails, early or at the
 /// end: its message and status in the error, nothing left; (d) the real
@@ -1308,12 +1312,23 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         .map(|k| banded(size, Some((4 + 6 * k, 10))))
         .collect();
     let args_file = dir.join("args.txt");
+    // It starts its output with an 8-byte ftyp box, as an MP4 starts.
     let fake = script(
         &dir.join("fake-ffmpeg"),
         &format!(
-            "printf '%s\\n' \"$@\" > '{}'\nfor last; do :; done\ncat > \"$last\"\n",
+            "printf '%s\\n' \"$@\" > '{}'\nfor last; do :; done\n\
+             {{ printf '\\000\\000\\000\\010ftyp'; cat; }} > \"$last\"\n",
             args_file.display()
         ),
+    )?;
+    // Exit 0 having written nothing, or 8 bytes that are not an MP4.
+    let empty = script(
+        &dir.join("empty-ffmpeg"),
+        "for last; do :; done\ncat > /dev/null\n: > \"$last\"\n",
+    )?;
+    let short = script(
+        &dir.join("short-ffmpeg"),
+        "for last; do :; done\ncat > /dev/null\nprintf 12345678 > \"$last\"\n",
     )?;
     let early = script(
         &dir.join("early-ffmpeg"),
@@ -1380,6 +1395,8 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
     assert!(err.to_string().contains("frames are 64x48"), "{err}");
     assert_eq!(writer.finish()?, out);
     let written = std::fs::read(&out)?;
+    assert_eq!(&written[..8], FTYP);
+    let written = &written[8..];
     assert_eq!(written.len(), 3 * 64 * 48 * 3);
     assert!(
         written
@@ -1434,7 +1451,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
     assert!(summary.frames > 2, "{}", summary.frames);
     assert_eq!(
         std::fs::metadata(&out)?.len(),
-        (summary.frames * 33 * 25 * 3) as u64
+        (8 + summary.frames * 33 * 25 * 3) as u64
     );
     let args = std::fs::read_to_string(&args_file)?;
     let args: Vec<&str> = args.lines().collect();
@@ -1508,6 +1525,20 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         "{chain}"
     );
     assert_nothing_at(&out);
+
+    // An ffmpeg that exits 0 without writing an MP4 (nothing, or 8 bytes
+    // with no ftyp box) fails, saying so; nothing is left.
+    for (program, size) in [(&empty, 0), (&short, 8)] {
+        let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, program)?;
+        writer.add(&frames[0])?;
+        let chain = writer.finish().unwrap_err().chain();
+        assert!(
+            chain.contains(&format!("exited successfully but wrote {size} bytes"))
+                && chain.contains("not an MP4"),
+            "{chain}"
+        );
+        assert_nothing_at(&out);
+    }
 
     // (d) The real ffmpeg.
     let Some(ffmpeg) = on_path("ffmpeg") else {

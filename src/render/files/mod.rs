@@ -285,6 +285,10 @@ fn animation_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usiz
     Ok(frames as usize)
 }
 
+/// MuJoCo's bound on a state's values (`mjMAXVAL`): `mj_step` takes a
+/// `qpos` entry beyond it for a diverged simulation and resets it.
+const MAX_STATE_VALUE: f64 = 1e10;
+
 /// The most frames a GIF or MP4 is given (an hour at 25 frames a second).
 pub const MAX_ANIMATION_FRAMES: usize = 90_000;
 
@@ -307,7 +311,8 @@ const FRAME_SLACK: f64 = 1e-6;
 /// Errors: those of [`Renderer::new`] and [`Renderer::render`], the
 /// trace reader's, [`Error::TraceShape`] for a trace of another model,
 /// [`Error::Incompatible`] for an output that is not `.gif`, `.mp4` or
-/// `.png`, a frame rate outside [`GIF_FPS`] (or [`MP4_FPS`]), a time
+/// `.png`, a row's `qpos` entry beyond 1e10 (MuJoCo's bound on a state:
+/// nothing drawn would be in view), a frame rate outside [`GIF_FPS`] (or [`MP4_FPS`]), a time
 /// outside the trace or a time given for an animation, no ffmpeg for an
 /// MP4, and [`Error::Io`] for the output (with ffmpeg's message when it
 /// fails). Nothing is left at `out` on error.
@@ -376,6 +381,26 @@ pub fn render_trace(
                 ),
                 index,
                 value,
+            });
+        }
+        if let Some((index, &value)) = row
+            .qpos
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.abs() > MAX_STATE_VALUE)
+        {
+            return Err(Error::Incompatible {
+                element: format!(
+                    "{}: the qpos of the row at time {}",
+                    trace.display(),
+                    row.time
+                ),
+                reason: format!(
+                    "entry {index} is {}, beyond MuJoCo's bound on a state \
+                     ({MAX_STATE_VALUE:e}; mj_step resets a state beyond it as a bad qpos), so \
+                     nothing drawn would be in view",
+                    short_number(value)
+                ),
             });
         }
         sim.qpos_mut().copy_from_slice(&row.qpos);

@@ -164,9 +164,11 @@ impl Mp4Writer {
     /// Ends the input, waits for ffmpeg, and puts the video at its path.
     ///
     /// Errors: [`Error::Io`] with ffmpeg's exit status and standard error
-    /// when it fails; nothing is left at the path then.
+    /// when it fails, or when it exits successfully without writing an MP4
+    /// (a file that does not start with an `ftyp` box); nothing is left at
+    /// the path then.
     pub fn finish(mut self) -> Result<PathBuf> {
-        let result = self.end();
+        let result = self.end().and_then(|()| self.check_is_mp4());
         self.finished = true;
         finish_or_remove(result, &self.partial, &self.path, self.existing)?;
         Ok(self.path.clone())
@@ -208,6 +210,30 @@ impl Mp4Writer {
         Err(write_error(
             self.partial.path(),
             format!("{} exited with {status}, {said}", self.program.display()),
+        ))
+    }
+
+    /// Fails unless what ffmpeg wrote starts as an MP4 does, with an
+    /// `ftyp` box (a size, then `ftyp`): an ffmpeg that exits 0 having
+    /// written nothing or a few bytes made no video.
+    fn check_is_mp4(&self) -> Result<()> {
+        let path = self.partial.path();
+        let file = std::fs::File::open(path).map_err(|e| write_error(path, e))?;
+        let size = file.metadata().map_err(|e| write_error(path, e))?.len();
+        let mut start = Vec::with_capacity(8);
+        file.take(8)
+            .read_to_end(&mut start)
+            .map_err(|e| write_error(path, e))?;
+        if start.get(4..8) == Some(&b"ftyp"[..]) {
+            return Ok(());
+        }
+        Err(write_error(
+            path,
+            format!(
+                "{} exited successfully but wrote {size} bytes that are not an MP4 (one starts \
+                 with an ftyp box)",
+                self.program.display()
+            ),
         ))
     }
 
