@@ -4,9 +4,23 @@
 # headless rendering EGL with Mesa's drivers (software llvmpipe when there
 # is no GPU; libEGL is opened at run time, so only `render` needs them).
 # Idempotent: prints nothing and changes nothing when all are present.
+#
+# `scripts/setup.sh --mp4` installs ffmpeg as well, which `render --out
+# X.mp4` runs to encode a video: 94 packages, 57 MB to fetch and 168 MB on
+# disk, about a minute (measured on Debian 12), for one output format
+# that nothing else needs (GIF and PNG are written by the crate itself),
+# so it is not installed unless asked.
 set -euo pipefail
 
 packages=(libmujoco-dev libclang-dev gcc libegl-dev libegl-mesa0 libgl1-mesa-dri)
+case "${1:-}" in
+  "") ;;
+  --mp4) packages+=(ffmpeg) ;;
+  *)
+    echo "scripts/setup.sh: unknown option $1; the one option is --mp4 (also install ffmpeg, for render --out X.mp4)" >&2
+    exit 2
+    ;;
+esac
 
 missing=()
 for p in "${packages[@]}"; do
