@@ -2397,3 +2397,82 @@ fn inspect_with_a_config_that_does_not_resolve_prints_only_the_error() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("part \"right\""), "{err}");
 }
+
+#[test]
+fn one_sigint_stops_a_render_whose_ffmpeg_hangs_and_leaves_it_not_running() {
+    use std::time::{Duration, Instant};
+    let dir = scratch("render-hung-ffmpeg");
+    let trace = arm_trace(&dir);
+    // An "ffmpeg" found on PATH that ignores SIGINT and SIGTERM and reads
+    // nothing.
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let pid_file = dir.join("ffmpeg.pid");
+    let ffmpeg = bin.join("ffmpeg");
+    std::fs::write(
+        &ffmpeg,
+        format!(
+            "#!/bin/sh\ntrap '' INT TERM\necho $$ > '{}'\nexec sleep 1000\n",
+            pid_file.display()
+        ),
+    )
+    .unwrap();
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&ffmpeg, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let video = dir.join("run.mp4");
+    let model = format!("{ASSETS}/arm7.xml");
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        .args(["render", "--model", &model, "--trace", s(&trace)])
+        .args(["--out", s(&video), "--width", "96", "--height", "72"])
+        .env("PATH", path)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let pid = loop {
+        match std::fs::read_to_string(&pid_file) {
+            Ok(pid) if pid.ends_with('\n') => break pid.trim().to_owned(),
+            _ => {
+                assert!(Instant::now() < deadline, "ffmpeg never started");
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+    };
+    // Ten frames of 96x72 (20 KB each) are more than the pipe holds: the
+    // render waits on ffmpeg when the signal comes.
+    std::thread::sleep(Duration::from_millis(500));
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    assert!(sent.unwrap().success());
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = Command::new("kill").args(["-KILL", &pid]).status();
+            panic!("one SIGINT did not stop render");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: interrupted by SIGINT") && err.contains("no file was written"),
+        "{err}"
+    );
+    assert!(
+        !Path::new(&format!("/proc/{pid}")).exists(),
+        "ffmpeg {pid} is still running"
+    );
+    assert!(!video.exists() && !partial_of(&video).exists());
+}

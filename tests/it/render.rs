@@ -14,6 +14,7 @@ use std::f64::consts::PI;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::files::{partial_path, Existing};
@@ -1303,7 +1304,8 @@ fn probe(ffprobe: &Path, video: &Path) -> anyhow::Result<String> {
 /// rate asked, writes the `.partial`, and the file is put in place (an
 /// odd size asks ffmpeg to pad); (c) an ffmpeg that fails, early or at the
 /// end: its message and status in the error, nothing left; (d) the real
-/// ffmpeg when it is on PATH: a video of the frames.
+/// ffmpeg when it is on PATH: a video of the frames; (e) a hung ffmpeg
+/// stopped and killed; (f) one that leaves a process holding its stderr.
 #[test]
 fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()> {
     let dir = scratch("mp4");
@@ -1329,6 +1331,32 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
     let short = script(
         &dir.join("short-ffmpeg"),
         "for last; do :; done\ncat > /dev/null\nprintf 12345678 > \"$last\"\n",
+    )?;
+    // One that hangs, reading nothing; one that reads everything and then
+    // hangs; one that succeeds but leaves a process holding its stderr.
+    let (hung_pid, hung_at_end_pid, left_pid) = (
+        dir.join("hung.pid"),
+        dir.join("hung-at-end.pid"),
+        dir.join("left.pid"),
+    );
+    let hung = script(
+        &dir.join("hung-ffmpeg"),
+        &format!("echo $$ > '{}'\nexec sleep 1000\n", hung_pid.display()),
+    )?;
+    let hung_at_end = script(
+        &dir.join("hung-at-end-ffmpeg"),
+        &format!(
+            "cat > /dev/null\necho $$ > '{}'\nexec sleep 1000\n",
+            hung_at_end_pid.display()
+        ),
+    )?;
+    let leaves_a_process = script(
+        &dir.join("forking-ffmpeg"),
+        &format!(
+            "for last; do :; done\n{{ printf '\\000\\000\\000\\010ftyp'; cat; }} > \"$last\"\n\
+             sleep 30 &\necho $! > '{}'\n",
+            left_pid.display()
+        ),
     )?;
     let early = script(
         &dir.join("early-ffmpeg"),
@@ -1539,6 +1567,76 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         );
         assert_nothing_at(&out);
     }
+
+    // (e) A hung ffmpeg stops the video when the stop check says so,
+    // while frames are piped or at the end, and is killed: none is left
+    // running (it once needed a second Ctrl-C and was left orphaned).
+    let pid_of = |file: &Path| -> anyhow::Result<String> {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            if let Ok(pid) = std::fs::read_to_string(file) {
+                if pid.ends_with('\n') {
+                    return Ok(pid.trim().to_owned());
+                }
+            }
+            anyhow::ensure!(
+                Instant::now() < deadline,
+                "{} never started",
+                file.display()
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    };
+    let running = |pid: &str| Path::new(&format!("/proc/{pid}")).exists();
+    let out = dir.join("hung.mp4");
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &hung)?;
+    let pid = pid_of(&hung_pid)?;
+    let (started, mut asked) = (Instant::now(), 0);
+    let mut stop = || {
+        asked += 1;
+        started.elapsed() > Duration::from_millis(300)
+    };
+    // 64 KB of pipe hold 7 frames; the 8th waits for ffmpeg.
+    let mut result = Ok(());
+    for _ in 0..100 {
+        result = writer.add_until(&frames[0], &mut stop);
+        if result.is_err() {
+            break;
+        }
+    }
+    let err = result.unwrap_err();
+    assert!(matches!(err, Error::Stopped { .. }), "{err:?}");
+    assert!(err.to_string().contains("took no input"), "{err}");
+    assert!(asked > 1, "asked {asked} times");
+    assert!(!running(&pid), "ffmpeg {pid} still runs");
+    drop(writer);
+    assert_nothing_at(&out);
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &hung_at_end)?;
+    for frame in &frames {
+        writer.add(frame)?;
+    }
+    let started = Instant::now();
+    let err = writer
+        .finish_until(|| started.elapsed() > Duration::from_millis(300))
+        .unwrap_err();
+    assert!(matches!(err, Error::Stopped { .. }), "{err:?}");
+    assert!(err.to_string().contains("while ffmpeg finished"), "{err}");
+    let pid = pid_of(&hung_at_end_pid)?;
+    assert!(!running(&pid), "ffmpeg {pid} still runs");
+    assert_nothing_at(&out);
+
+    // (f) A process ffmpeg leaves behind with its stderr open is not
+    // waited for (render once waited for it to close the pipe).
+    let out = dir.join("left.mp4");
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &leaves_a_process)?;
+    writer.add(&frames[0])?;
+    let started = Instant::now();
+    writer.finish()?;
+    let took = started.elapsed();
+    let left = pid_of(&left_pid)?;
+    let _ = std::process::Command::new("kill").arg(&left).status();
+    assert!(took < Duration::from_secs(10), "finish took {took:?}");
+    assert!(std::fs::read(&out)?.starts_with(FTYP));
 
     // (d) The real ffmpeg.
     let Some(ffmpeg) = on_path("ffmpeg") else {

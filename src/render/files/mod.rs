@@ -304,9 +304,10 @@ const FRAME_SLACK: f64 = 1e-6;
 /// `mj_forward` computes the positions drawn. An MP4 is encoded by
 /// `options.ffmpeg`.
 ///
-/// `progress(done, total)` is called after each frame; returning
-/// [`ControlFlow::Break`] stops a GIF or MP4 there with
-/// [`Error::Stopped`], and no file is written.
+/// `progress(done, total)` is called after each frame, and for an MP4
+/// again every 50 ms while ffmpeg takes no frame or has not finished;
+/// returning [`ControlFlow::Break`] stops a GIF or MP4 there with
+/// [`Error::Stopped`] (ffmpeg is killed), and no file is written.
 ///
 /// Errors: those of [`Renderer::new`] and [`Renderer::render`], the
 /// trace reader's, [`Error::TraceShape`] for a trace of another model,
@@ -460,7 +461,8 @@ pub fn render_trace(
                 }
                 pose(&mut sim, &row)?;
                 let frame = renderer.render(&sim, &options.camera)?;
-                animation.add(frame)?;
+                let done = animation.frames();
+                animation.add(frame, &mut || progress(done, total).is_break())?;
                 if animation.frames() == 1 {
                     times.0 = row.time;
                 }
@@ -477,7 +479,7 @@ pub fn render_trace(
                 }
             }
             let frames = animation.frames();
-            let path = animation.finish()?;
+            let path = animation.finish(&mut || progress(frames, total).is_break())?;
             Ok(RenderSummary {
                 path,
                 frames,
@@ -495,10 +497,11 @@ enum Animation {
 }
 
 impl Animation {
-    fn add(&mut self, frame: &Frame) -> Result<()> {
+    /// Adds `frame`; an MP4 asks `stop` while ffmpeg takes nothing.
+    fn add(&mut self, frame: &Frame, stop: &mut dyn FnMut() -> bool) -> Result<()> {
         match self {
             Animation::Gif(gif) => gif.add(frame),
-            Animation::Mp4(mp4) => mp4.add(frame),
+            Animation::Mp4(mp4) => mp4.add_until(frame, stop),
         }
     }
 
@@ -509,10 +512,11 @@ impl Animation {
         }
     }
 
-    fn finish(self) -> Result<PathBuf> {
+    /// Finishes the file; an MP4 asks `stop` until ffmpeg has exited.
+    fn finish(self, stop: &mut dyn FnMut() -> bool) -> Result<PathBuf> {
         match self {
             Animation::Gif(gif) => gif.finish(),
-            Animation::Mp4(mp4) => mp4.finish(),
+            Animation::Mp4(mp4) => mp4.finish_until(stop),
         }
     }
 }

@@ -1,9 +1,11 @@
 //! MP4 videos, encoded by an installed `ffmpeg` fed raw frames.
 
 use std::io::{Read, Write};
+use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use super::{check_rate, check_same_size, finish_or_remove, write_error};
 use crate::error::{Error, Result};
@@ -15,6 +17,14 @@ pub const MP4_FPS: std::ops::RangeInclusive<f64> = 1.0..=240.0;
 
 /// The most of ffmpeg's standard error kept for an error message.
 const FFMPEG_STDERR_KEPT: usize = 4096;
+
+/// How often a stop check is asked while ffmpeg takes no input or has not
+/// exited yet.
+const STOP_CHECK_EVERY: Duration = Duration::from_millis(50);
+
+/// How long ffmpeg's standard error is waited for once ffmpeg has exited:
+/// a process it started that outlives it may hold the pipe open for ever.
+const STDERR_GRACE: Duration = Duration::from_secs(1);
 
 /// An MP4 video being written by an `ffmpeg` child process: frames are
 /// piped to it one at a time and the file appears at its path on
@@ -104,7 +114,12 @@ impl Mp4Writer {
             })
         });
         let child = match child.stdin.take() {
-            Some(stdin) => Some((child, stdin)),
+            Some(stdin) => {
+                // Frames are written without blocking, so that a stop can
+                // be asked for while ffmpeg takes nothing (`add_until`).
+                set_nonblocking(&stdin);
+                Some((child, stdin))
+            }
             None => {
                 // Not reached: stdin was asked piped.
                 let _ = child.kill();
@@ -130,12 +145,21 @@ impl Mp4Writer {
         })
     }
 
-    /// Pipes one frame (of the size the video was created with) to ffmpeg.
+    /// Pipes one frame (of the size the video was created with) to ffmpeg,
+    /// waiting as long as ffmpeg takes to read it.
     ///
     /// Errors: [`Error::FrameSize`] for a frame of another size;
     /// [`Error::Io`] with ffmpeg's own message when it stopped early (the
     /// writer is then finished and nothing is left at its path).
     pub fn add(&mut self, frame: &Frame) -> Result<()> {
+        self.add_until(frame, || false)
+    }
+
+    /// [`add`](Mp4Writer::add), asking `stop` every 50 ms while ffmpeg
+    /// takes none of the frame: when it returns `true`, ffmpeg is killed
+    /// and waited for, nothing is left at the path, and the error is
+    /// [`Error::Stopped`]; so a hung ffmpeg stops with the run.
+    pub fn add_until(&mut self, frame: &Frame, mut stop: impl FnMut() -> bool) -> Result<()> {
         check_same_size(frame, self.size, "this video's")?;
         let Some((_, stdin)) = self.child.as_mut() else {
             return Err(write_error(
@@ -143,14 +167,21 @@ impl Mp4Writer {
                 "the video was already finished",
             ));
         };
-        if let Err(e) = stdin.write_all(frame.rgb()) {
-            // ffmpeg stopped reading: its exit says why.
-            let error = match self.end() {
-                Err(error) => error,
-                Ok(()) => write_error(self.partial.path(), e),
-            };
-            self.abandon();
-            return Err(error);
+        match write_until(stdin, frame.rgb(), &mut stop) {
+            Ok(true) => {}
+            Ok(false) => {
+                self.abandon();
+                return Err(self.stopped("while ffmpeg took no input"));
+            }
+            Err(e) => {
+                // ffmpeg stopped reading: its exit says why.
+                let error = match self.end(&mut stop) {
+                    Err(error) => error,
+                    Ok(()) => write_error(self.partial.path(), e),
+                };
+                self.abandon();
+                return Err(error);
+            }
         }
         self.frames += 1;
         Ok(())
@@ -167,15 +198,35 @@ impl Mp4Writer {
     /// when it fails, or when it exits successfully without writing an MP4
     /// (a file that does not start with an `ftyp` box); nothing is left at
     /// the path then.
-    pub fn finish(mut self) -> Result<PathBuf> {
-        let result = self.end().and_then(|()| self.check_is_mp4());
+    pub fn finish(self) -> Result<PathBuf> {
+        self.finish_until(|| false)
+    }
+
+    /// [`finish`](Mp4Writer::finish), asking `stop` every 50 ms until
+    /// ffmpeg has exited: when it returns `true`, ffmpeg is killed and
+    /// waited for, nothing is left at the path, and the error is
+    /// [`Error::Stopped`].
+    pub fn finish_until(mut self, mut stop: impl FnMut() -> bool) -> Result<PathBuf> {
+        let result = self.end(&mut stop).and_then(|()| self.check_is_mp4());
         self.finished = true;
         finish_or_remove(result, &self.partial, &self.path, self.existing)?;
         Ok(self.path.clone())
     }
 
-    /// Closes ffmpeg's input and waits for it: `Ok` if it succeeded.
-    fn end(&mut self) -> Result<()> {
+    /// The error of a video stopped on request.
+    fn stopped(&self, when: &str) -> Error {
+        Error::Stopped {
+            what: format!(
+                "writing {} after {} frames, {when}; ffmpeg was stopped and no file was written",
+                self.path.display(),
+                self.frames
+            ),
+        }
+    }
+
+    /// Closes ffmpeg's input and waits for it, asking `stop` meanwhile:
+    /// `Ok` if it succeeded.
+    fn end(&mut self, stop: &mut dyn FnMut() -> bool) -> Result<()> {
         let Some((mut child, stdin)) = self.child.take() else {
             return Err(write_error(
                 self.partial.path(),
@@ -184,12 +235,16 @@ impl Mp4Writer {
         };
         // EOF: ffmpeg writes the rest and exits.
         drop(stdin);
-        let status = child.wait();
-        let stderr = self
-            .stderr
-            .take()
-            .and_then(|thread| thread.join().ok())
-            .unwrap_or_default();
+        let status = match wait_until(&mut child, stop) {
+            Ok(None) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(self.stopped("while ffmpeg finished"));
+            }
+            Ok(Some(status)) => Ok(status),
+            Err(e) => Err(e),
+        };
+        let stderr = self.stderr_text();
         let status = status.map_err(|e| write_error(self.partial.path(), e))?;
         if status.success() {
             return Ok(());
@@ -244,13 +299,100 @@ impl Mp4Writer {
             let _ = child.kill();
             let _ = child.wait();
         }
-        if let Some(thread) = self.stderr.take() {
-            let _ = thread.join();
-        }
+        self.stderr_text();
         if !self.finished {
             let _ = std::fs::remove_file(self.partial.path());
             self.finished = true;
         }
+    }
+}
+
+impl Mp4Writer {
+    /// What ffmpeg wrote on its standard error, once it has exited: not
+    /// waited for past [`STDERR_GRACE`], since a process ffmpeg started
+    /// may keep the pipe open (the reading thread is then left to end
+    /// with that process, and nothing is said).
+    fn stderr_text(&mut self) -> Vec<u8> {
+        let Some(thread) = self.stderr.take() else {
+            return Vec::new();
+        };
+        let deadline = Instant::now() + STDERR_GRACE;
+        while !thread.is_finished() && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if thread.is_finished() {
+            thread.join().unwrap_or_default()
+        } else {
+            Vec::new()
+        }
+    }
+}
+
+/// Makes writes to `stdin` return at once when the pipe is full.
+fn set_nonblocking(stdin: &ChildStdin) {
+    let fd = stdin.as_raw_fd();
+    // SAFETY: fcntl on a descriptor this process owns (the pipe to the
+    // child), reading and setting its status flags only. Should it fail
+    // the pipe stays blocking: writes then wait, as they did before.
+    unsafe {
+        let flags = libc::fcntl(fd, libc::F_GETFL);
+        if flags >= 0 {
+            libc::fcntl(fd, libc::F_SETFL, flags | libc::O_NONBLOCK);
+        }
+    }
+}
+
+/// Writes all of `bytes` to `stdin`, asking `stop` every
+/// [`STOP_CHECK_EVERY`] while the pipe takes nothing: `Ok(true)` when all
+/// is written, `Ok(false)` when `stop` said to stop.
+fn write_until(
+    mut stdin: &ChildStdin,
+    mut bytes: &[u8],
+    stop: &mut dyn FnMut() -> bool,
+) -> std::io::Result<bool> {
+    use std::io::ErrorKind;
+    while !bytes.is_empty() {
+        match stdin.write(bytes) {
+            Ok(0) => return Err(ErrorKind::WriteZero.into()),
+            Ok(n) => bytes = &bytes[n..],
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
+            Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                let mut ready = libc::pollfd {
+                    fd: stdin.as_raw_fd(),
+                    events: libc::POLLOUT,
+                    revents: 0,
+                };
+                let timeout = STOP_CHECK_EVERY.as_millis() as libc::c_int;
+                // SAFETY: one valid pollfd, on the stack for the call.
+                let n = unsafe { libc::poll(&mut ready, 1, timeout) };
+                if n == 0 && stop() {
+                    return Ok(false);
+                }
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(true)
+}
+
+/// Waits for `child` to exit, asking `stop` every [`STOP_CHECK_EVERY`]:
+/// `None` when `stop` said to stop first.
+fn wait_until(
+    child: &mut Child,
+    stop: &mut dyn FnMut() -> bool,
+) -> std::io::Result<Option<ExitStatus>> {
+    let mut next_check = Instant::now() + STOP_CHECK_EVERY;
+    loop {
+        if let Some(status) = child.try_wait()? {
+            return Ok(Some(status));
+        }
+        if Instant::now() >= next_check {
+            if stop() {
+                return Ok(None);
+            }
+            next_check = Instant::now() + STOP_CHECK_EVERY;
+        }
+        std::thread::sleep(Duration::from_millis(5));
     }
 }
 
