@@ -1989,6 +1989,19 @@ fn bad_render_inputs_give_one_line_and_write_nothing() {
             vec!["time 3", "covers times 0 to 0.998"],
         ),
         (vec!["--elevation", "NaN"], vec!["elevation NaN", "finite"]),
+        // Negative numbers reach the checks without the `=` form.
+        (
+            vec!["--time", "-1"],
+            vec!["time -1", "covers times 0 to 0.998"],
+        ),
+        (
+            vec!["--geom-groups", "1,7"],
+            vec!["--geom-groups", "group \"7\"", "0 to 5", "all or none"],
+        ),
+        (
+            vec!["--site-groups", "x"],
+            vec!["--site-groups", "group \"x\"", "0 to 5"],
+        ),
     ];
     for (extra, expected) in cases {
         let out = render_arm(&trace, &png, &extra);
@@ -1997,6 +2010,8 @@ fn bad_render_inputs_give_one_line_and_write_nothing() {
     }
     let out = render_arm(&trace, &dir.join("out.gif"), &["--fps", "100"]);
     assert_one_error(&out, &["frame rate 100", "1 to 50"]);
+    let out = render_arm(&trace, &dir.join("out.gif"), &["--fps", "-5"]);
+    assert_one_error(&out, &["frame rate -5", "1 to 50"]);
     let out = render_arm(&trace, &dir.join("out.gif"), &["--time", "0.5"]);
     assert_one_error(&out, &["--time", ".png"]);
     let out = render_arm(&trace, &dir.join("out.jpg"), &[]);
@@ -2034,6 +2049,28 @@ fn bad_render_inputs_give_one_line_and_write_nothing() {
     assert_one_error(
         &out,
         &["nan.csv: the qpos of the row at time 0", "entry 2 is NaN"],
+    );
+    assert!(!png.exists() && !partial_of(&png).exists());
+    // So is one beyond MuJoCo's bound on a state (it drew an empty floor).
+    let huge = dir.join("huge.csv");
+    values[3 + 2] = "1e300".into();
+    std::fs::write(
+        &huge,
+        format!(
+            "{}\n{}\n",
+            trace_header::<&str>(7, 7, 7, &[]),
+            values.join(",")
+        ),
+    )
+    .unwrap();
+    let out = render_arm(&huge, &png, &[]);
+    assert_one_error(
+        &out,
+        &[
+            "huge.csv: the qpos of the row at time 0",
+            "entry 2 is 1e300",
+            "1e10",
+        ],
     );
     assert!(!png.exists() && !partial_of(&png).exists());
 
@@ -2461,4 +2498,83 @@ fn a_worker_that_cannot_make_its_sim_takes_no_more_episodes() {
     assert_eq!(lines.len(), 1, "{err}");
     assert!(lines[0].contains("Could not allocate memory"), "{err}");
     assert!(stdout.contains("32 episodes, 1 failed"), "{stdout}");
+}
+
+#[test]
+fn one_sigint_stops_a_render_whose_ffmpeg_hangs_and_leaves_it_not_running() {
+    use std::time::{Duration, Instant};
+    let dir = scratch("render-hung-ffmpeg");
+    let trace = arm_trace(&dir);
+    // An "ffmpeg" found on PATH that ignores SIGINT and SIGTERM and reads
+    // nothing.
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let pid_file = dir.join("ffmpeg.pid");
+    let ffmpeg = bin.join("ffmpeg");
+    std::fs::write(
+        &ffmpeg,
+        format!(
+            "#!/bin/sh\ntrap '' INT TERM\necho $$ > '{}'\nexec sleep 1000\n",
+            pid_file.display()
+        ),
+    )
+    .unwrap();
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&ffmpeg, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let video = dir.join("run.mp4");
+    let model = format!("{ASSETS}/arm7.xml");
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        .args(["render", "--model", &model, "--trace", s(&trace)])
+        .args(["--out", s(&video), "--width", "96", "--height", "72"])
+        .env("PATH", path)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let pid = loop {
+        match std::fs::read_to_string(&pid_file) {
+            Ok(pid) if pid.ends_with('\n') => break pid.trim().to_owned(),
+            _ => {
+                assert!(Instant::now() < deadline, "ffmpeg never started");
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+    };
+    // Ten frames of 96x72 (20 KB each) are more than the pipe holds: the
+    // render waits on ffmpeg when the signal comes.
+    std::thread::sleep(Duration::from_millis(500));
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    assert!(sent.unwrap().success());
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = Command::new("kill").args(["-KILL", &pid]).status();
+            panic!("one SIGINT did not stop render");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: interrupted by SIGINT") && err.contains("no file was written"),
+        "{err}"
+    );
+    assert!(
+        !Path::new(&format!("/proc/{pid}")).exists(),
+        "ffmpeg {pid} is still running"
+    );
+    assert!(!video.exists() && !partial_of(&video).exists());
 }

@@ -14,6 +14,7 @@ use std::f64::consts::PI;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::files::{partial_path, Existing};
@@ -1256,6 +1257,10 @@ fn script(path: &Path, body: &str) -> anyhow::Result<PathBuf> {
     Ok(path.to_owned())
 }
 
+/// The 8 bytes the stand-in ffmpeg starts its output with: an empty
+/// `ftyp` box, as an MP4 starts.
+const FTYP: &[u8] = b"\0\0\0\x08ftyp";
+
 /// The error of a writer that was to fail.
 fn mp4_error(result: Result<Mp4Writer, Error>) -> Error {
     match result {
@@ -1295,11 +1300,12 @@ fn probe(ffprobe: &Path, video: &Path) -> anyhow::Result<String> {
 /// meanwhile cannot be executed):
 /// (a) no ffmpeg: an error naming the output and what to do, before any
 /// file is made; (b) a stand-in ffmpeg that records its arguments and
-/// copies its input to its output gets every frame's RGB, the size and
+/// writes an ftyp box and then its input gets every frame's RGB, the size and
 /// rate asked, writes the `.partial`, and the file is put in place (an
 /// odd size asks ffmpeg to pad); (c) an ffmpeg that fails, early or at the
 /// end: its message and status in the error, nothing left; (d) the real
-/// ffmpeg when it is on PATH: a video of the frames.
+/// ffmpeg when it is on PATH: a video of the frames; (e) a hung ffmpeg
+/// stopped and killed; (f) one that leaves a process holding its stderr.
 #[test]
 fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()> {
     let dir = scratch("mp4");
@@ -1308,11 +1314,48 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         .map(|k| banded(size, Some((4 + 6 * k, 10))))
         .collect();
     let args_file = dir.join("args.txt");
+    // It starts its output with an 8-byte ftyp box, as an MP4 starts.
     let fake = script(
         &dir.join("fake-ffmpeg"),
         &format!(
-            "printf '%s\\n' \"$@\" > '{}'\nfor last; do :; done\ncat > \"$last\"\n",
+            "printf '%s\\n' \"$@\" > '{}'\nfor last; do :; done\n\
+             {{ printf '\\000\\000\\000\\010ftyp'; cat; }} > \"$last\"\n",
             args_file.display()
+        ),
+    )?;
+    // Exit 0 having written nothing, or 8 bytes that are not an MP4.
+    let empty = script(
+        &dir.join("empty-ffmpeg"),
+        "for last; do :; done\ncat > /dev/null\n: > \"$last\"\n",
+    )?;
+    let short = script(
+        &dir.join("short-ffmpeg"),
+        "for last; do :; done\ncat > /dev/null\nprintf 12345678 > \"$last\"\n",
+    )?;
+    // One that hangs, reading nothing; one that reads everything and then
+    // hangs; one that succeeds but leaves a process holding its stderr.
+    let (hung_pid, hung_at_end_pid, left_pid) = (
+        dir.join("hung.pid"),
+        dir.join("hung-at-end.pid"),
+        dir.join("left.pid"),
+    );
+    let hung = script(
+        &dir.join("hung-ffmpeg"),
+        &format!("echo $$ > '{}'\nexec sleep 1000\n", hung_pid.display()),
+    )?;
+    let hung_at_end = script(
+        &dir.join("hung-at-end-ffmpeg"),
+        &format!(
+            "cat > /dev/null\necho $$ > '{}'\nexec sleep 1000\n",
+            hung_at_end_pid.display()
+        ),
+    )?;
+    let leaves_a_process = script(
+        &dir.join("forking-ffmpeg"),
+        &format!(
+            "for last; do :; done\n{{ printf '\\000\\000\\000\\010ftyp'; cat; }} > \"$last\"\n\
+             sleep 30 &\necho $! > '{}'\n",
+            left_pid.display()
         ),
     )?;
     let early = script(
@@ -1391,6 +1434,8 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
     assert!(err.to_string().contains("frames are 64x48"), "{err}");
     assert_eq!(writer.finish()?, out);
     let written = std::fs::read(&out)?;
+    assert_eq!(&written[..8], FTYP);
+    let written = &written[8..];
     assert_eq!(written.len(), 3 * 64 * 48 * 3);
     assert!(
         written
@@ -1445,7 +1490,7 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
     assert!(summary.frames > 2, "{}", summary.frames);
     assert_eq!(
         std::fs::metadata(&out)?.len(),
-        (summary.frames * 33 * 25 * 3) as u64
+        (8 + summary.frames * 33 * 25 * 3) as u64
     );
     let args = std::fs::read_to_string(&args_file)?;
     let args: Vec<&str> = args.lines().collect();
@@ -1543,6 +1588,90 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         started.elapsed()
     );
     assert_nothing_at(&out);
+
+    // An ffmpeg that exits 0 without writing an MP4 (nothing, or 8 bytes
+    // with no ftyp box) fails, saying so; nothing is left.
+    for (program, size) in [(&empty, 0), (&short, 8)] {
+        let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, program)?;
+        writer.add(&frames[0])?;
+        let chain = writer.finish().unwrap_err().chain();
+        assert!(
+            chain.contains(&format!("exited successfully but wrote {size} bytes"))
+                && chain.contains("not an MP4"),
+            "{chain}"
+        );
+        assert_nothing_at(&out);
+    }
+
+    // (e) A hung ffmpeg stops the video when the stop check says so,
+    // while frames are piped or at the end, and is killed: none is left
+    // running (it once needed a second Ctrl-C and was left orphaned).
+    let pid_of = |file: &Path| -> anyhow::Result<String> {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            if let Ok(pid) = std::fs::read_to_string(file) {
+                if pid.ends_with('\n') {
+                    return Ok(pid.trim().to_owned());
+                }
+            }
+            anyhow::ensure!(
+                Instant::now() < deadline,
+                "{} never started",
+                file.display()
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    };
+    let running = |pid: &str| Path::new(&format!("/proc/{pid}")).exists();
+    let out = dir.join("hung.mp4");
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &hung)?;
+    let pid = pid_of(&hung_pid)?;
+    let (started, mut asked) = (Instant::now(), 0);
+    let mut stop = || {
+        asked += 1;
+        started.elapsed() > Duration::from_millis(300)
+    };
+    // 64 KB of pipe hold 7 frames; the 8th waits for ffmpeg.
+    let mut result = Ok(());
+    for _ in 0..100 {
+        result = writer.add_until(&frames[0], &mut stop);
+        if result.is_err() {
+            break;
+        }
+    }
+    let err = result.unwrap_err();
+    assert!(matches!(err, Error::Stopped { .. }), "{err:?}");
+    assert!(err.to_string().contains("took no input"), "{err}");
+    assert!(asked > 1, "asked {asked} times");
+    assert!(!running(&pid), "ffmpeg {pid} still runs");
+    drop(writer);
+    assert_nothing_at(&out);
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &hung_at_end)?;
+    for frame in &frames {
+        writer.add(frame)?;
+    }
+    let started = Instant::now();
+    let err = writer
+        .finish_until(|| started.elapsed() > Duration::from_millis(300))
+        .unwrap_err();
+    assert!(matches!(err, Error::Stopped { .. }), "{err:?}");
+    assert!(err.to_string().contains("while ffmpeg finished"), "{err}");
+    let pid = pid_of(&hung_at_end_pid)?;
+    assert!(!running(&pid), "ffmpeg {pid} still runs");
+    assert_nothing_at(&out);
+
+    // (f) A process ffmpeg leaves behind with its stderr open is not
+    // waited for (render once waited for it to close the pipe).
+    let out = dir.join("left.mp4");
+    let mut writer = Mp4Writer::create(&out, 64, 48, 10.0, Existing::Refuse, &leaves_a_process)?;
+    writer.add(&frames[0])?;
+    let started = Instant::now();
+    writer.finish()?;
+    let took = started.elapsed();
+    let left = pid_of(&left_pid)?;
+    let _ = std::process::Command::new("kill").arg(&left).status();
+    assert!(took < Duration::from_secs(10), "finish took {took:?}");
+    assert!(std::fs::read(&out)?.starts_with(FTYP));
 
     // (d) The real ffmpeg.
     let Some(ffmpeg) = on_path("ffmpeg") else {

@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::{Camera, Frame, Renderer};
+use super::{Camera, Frame, Renderer, Visibility};
 use crate::error::{short_number, Error, Result};
 use crate::files::{create_partial, Existing, Partial};
 use crate::sim::{MjModel, MjSim};
@@ -118,6 +118,9 @@ pub struct RenderOptions {
     pub height: u32,
     /// Where the frames are seen from.
     pub camera: Camera,
+    /// Which geom and site groups are drawn; `None` (the default):
+    /// [`Visibility::for_model`], robosuite's for a robosuite model.
+    pub visibility: Option<Visibility>,
     /// GIF or MP4 frames per simulated second.
     pub fps: f64,
     /// The time of a PNG's frame (default: the trace's last row).
@@ -132,13 +135,14 @@ pub struct RenderOptions {
 }
 
 impl Default for RenderOptions {
-    /// 480 x 360 at 10 frames a second from the free camera, the
-    /// command line's defaults.
+    /// 480 x 360 at 10 frames a second from the free camera, the model's
+    /// groups drawn: the command line's defaults.
     fn default() -> RenderOptions {
         RenderOptions {
             width: 480,
             height: 360,
             camera: Camera::default(),
+            visibility: None,
             fps: 10.0,
             time: None,
             existing: Existing::Refuse,
@@ -281,6 +285,10 @@ fn animation_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usiz
     Ok(frames as usize)
 }
 
+/// MuJoCo's bound on a state's values (`mjMAXVAL`): `mj_step` takes a
+/// `qpos` entry beyond it for a diverged simulation and resets it.
+const MAX_STATE_VALUE: f64 = 1e10;
+
 /// The most frames a GIF or MP4 is given (an hour at 25 frames a second).
 pub const MAX_ANIMATION_FRAMES: usize = 90_000;
 
@@ -296,14 +304,16 @@ const FRAME_SLACK: f64 = 1e-6;
 /// `mj_forward` computes the positions drawn. An MP4 is encoded by
 /// `options.ffmpeg`.
 ///
-/// `progress(done, total)` is called after each frame; returning
-/// [`ControlFlow::Break`] stops a GIF or MP4 there with
-/// [`Error::Stopped`], and no file is written.
+/// `progress(done, total)` is called after each frame, and for an MP4
+/// again every 50 ms while ffmpeg takes no frame or has not finished;
+/// returning [`ControlFlow::Break`] stops a GIF or MP4 there with
+/// [`Error::Stopped`] (ffmpeg is killed), and no file is written.
 ///
 /// Errors: those of [`Renderer::new`] and [`Renderer::render`], the
 /// trace reader's, [`Error::TraceShape`] for a trace of another model,
 /// [`Error::Incompatible`] for an output that is not `.gif`, `.mp4` or
-/// `.png`, a frame rate outside [`GIF_FPS`] (or [`MP4_FPS`]), a time
+/// `.png`, a row's `qpos` entry beyond 1e10 (MuJoCo's bound on a state:
+/// nothing drawn would be in view), a frame rate outside [`GIF_FPS`] (or [`MP4_FPS`]), a time
 /// outside the trace or a time given for an animation, no ffmpeg for an
 /// MP4, and [`Error::Io`] for the output (with ffmpeg's message when it
 /// fails). Nothing is left at `out` on error.
@@ -357,6 +367,9 @@ pub fn render_trace(
     // room for change no picture.
     sim.set_allow_dropped_contacts(true);
     let mut renderer = Renderer::new(model, options.width, options.height)?;
+    if let Some(visibility) = options.visibility {
+        renderer.set_visibility(visibility);
+    }
     let mut reader = open_for(model, trace)?;
     let mut row = TraceRow::default();
     let pose = |sim: &mut MjSim, row: &TraceRow| -> Result<()> {
@@ -369,6 +382,26 @@ pub fn render_trace(
                 ),
                 index,
                 value,
+            });
+        }
+        if let Some((index, &value)) = row
+            .qpos
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.abs() > MAX_STATE_VALUE)
+        {
+            return Err(Error::Incompatible {
+                element: format!(
+                    "{}: the qpos of the row at time {}",
+                    trace.display(),
+                    row.time
+                ),
+                reason: format!(
+                    "entry {index} is {}, beyond MuJoCo's bound on a state \
+                     ({MAX_STATE_VALUE:e}; mj_step resets a state beyond it as a bad qpos), so \
+                     nothing drawn would be in view",
+                    short_number(value)
+                ),
             });
         }
         sim.qpos_mut().copy_from_slice(&row.qpos);
@@ -428,7 +461,8 @@ pub fn render_trace(
                 }
                 pose(&mut sim, &row)?;
                 let frame = renderer.render(&sim, &options.camera)?;
-                animation.add(frame)?;
+                let done = animation.frames();
+                animation.add(frame, &mut || progress(done, total).is_break())?;
                 if animation.frames() == 1 {
                     times.0 = row.time;
                 }
@@ -445,7 +479,7 @@ pub fn render_trace(
                 }
             }
             let frames = animation.frames();
-            let path = animation.finish()?;
+            let path = animation.finish(&mut || progress(frames, total).is_break())?;
             Ok(RenderSummary {
                 path,
                 frames,
@@ -463,10 +497,11 @@ enum Animation {
 }
 
 impl Animation {
-    fn add(&mut self, frame: &Frame) -> Result<()> {
+    /// Adds `frame`; an MP4 asks `stop` while ffmpeg takes nothing.
+    fn add(&mut self, frame: &Frame, stop: &mut dyn FnMut() -> bool) -> Result<()> {
         match self {
             Animation::Gif(gif) => gif.add(frame),
-            Animation::Mp4(mp4) => mp4.add(frame),
+            Animation::Mp4(mp4) => mp4.add_until(frame, stop),
         }
     }
 
@@ -477,10 +512,11 @@ impl Animation {
         }
     }
 
-    fn finish(self) -> Result<PathBuf> {
+    /// Finishes the file; an MP4 asks `stop` until ffmpeg has exited.
+    fn finish(self, stop: &mut dyn FnMut() -> bool) -> Result<PathBuf> {
         match self {
             Animation::Gif(gif) => gif.finish(),
-            Animation::Mp4(mp4) => mp4.finish(),
+            Animation::Mp4(mp4) => mp4.finish_until(stop),
         }
     }
 }
