@@ -4,9 +4,9 @@
 
 use std::any::Any;
 
-use crate::controllers::{clip, Controller, GoalUpdateMode};
+use crate::controllers::{clip, Controller, ControllerState, GoalUpdateMode};
 use crate::error::{check_values, Error, Result};
-use crate::sim::{Integrator, MjSim};
+use crate::sim::{Integrator, MjSim, State};
 
 /// One body part of the robot: a named controller, where its slice of the
 /// action starts, and where its controls go.
@@ -69,6 +69,61 @@ impl std::fmt::Debug for Part {
             .field("offset", &self.offset)
             .field("control_dim", &self.controller.control_dim())
             .finish()
+    }
+}
+
+/// A snapshot of a sim and its [`ControlLoop`]
+/// ([`ControlLoop::snapshot`], [`ControlLoop::restore`]): **the physics and
+/// the controllers**. It holds
+///
+/// - the sim's [`State`] (time, `qpos`, `qvel`, `act`, `ctrl`, the warm
+///   start, mocap, user data and applied forces), with its model's content
+///   digest;
+/// - for each part, by name and in order, its controller's
+///   [`ControllerState`] (whatever its next `set_goal` and `compute` read:
+///   goals, interpolators, PID histories and saturation flags, the gains
+///   of the variable impedance modes, the OSC's posture and base pose, a
+///   gripper's running value) and its last controls;
+/// - the loop's policy step count.
+///
+/// Not in it: the loop's configuration (parts, gains as configured,
+/// frequencies; restore into a loop built the same way), the sim's
+/// derived quantities (recomputed by the next step), its warnings log.
+///
+/// It implements serde's `Serialize` and `Deserialize`, so it can be
+/// written to disk and restored in another process onto the same model
+/// file loaded again. Numbers round-trip exactly in binary formats and in
+/// JSON with `serde_json`'s `float_roundtrip` feature (on in every build
+/// with this crate: see [`State`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopSnapshot {
+    state: State,
+    policy_steps: usize,
+    parts: Vec<PartSnapshot>,
+}
+
+/// One part of a [`LoopSnapshot`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartSnapshot {
+    name: String,
+    controller: ControllerState,
+    ctrl: Vec<f64>,
+}
+
+impl LoopSnapshot {
+    /// The sim's state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+    /// The loop's policy step count.
+    pub fn policy_steps(&self) -> usize {
+        self.policy_steps
+    }
+    /// Each part's name and controller state, in action order.
+    pub fn parts(&self) -> impl Iterator<Item = (&str, &ControllerState)> + '_ {
+        self.parts.iter().map(|p| (p.name.as_str(), &p.controller))
     }
 }
 
@@ -429,6 +484,141 @@ impl ControlLoop {
 
     fn check_model(&self, sim: &MjSim) -> Result<()> {
         sim.model().check_id(self.model_id)
+    }
+
+    /// A snapshot of the sim and of the loop: the sim's [`State`] (the
+    /// physics), every part's [`ControllerState`]
+    /// ([`Controller::save_state`]: goals, interpolators, PID histories, a
+    /// gripper's running value), each part's last controls and the policy
+    /// step count. [`restore`](Self::restore) puts it all back, so the
+    /// loop reruns from there bit for bit. It allocates; the per-step path
+    /// does not.
+    ///
+    /// Take it between policy steps. Errors: a sim of another model than
+    /// the loop's.
+    ///
+    /// ```
+    /// use mjcontrol::config::ControllerConfig;
+    /// use mjcontrol::MjSim;
+    ///
+    /// let mut sim = MjSim::from_xml_path(mjcontrol::asset("mobile_manipulator_gripper.xml"))?;
+    /// sim.reset_to_keyframe("home")?;
+    /// let config = ControllerConfig::from_path(mjcontrol::asset("configs/mobile_manipulator_gripper.json"))?;
+    /// let mut control = config.build_loop(&sim, None)?;
+    /// let action = vec![0.1; control.action_dim()];
+    /// control.policy_step(&mut sim, &action)?;
+    /// let snapshot = control.snapshot(&sim)?;
+    /// control.policy_step(&mut sim, &action)?;
+    /// let after = sim.qpos().to_vec();
+    /// control.restore(&mut sim, &snapshot)?;
+    /// control.policy_step(&mut sim, &action)?;
+    /// assert_eq!(sim.qpos(), &after[..]); // the same step again, bit for bit
+    /// # Ok::<(), mjcontrol::Error>(())
+    /// ```
+    pub fn snapshot(&self, sim: &MjSim) -> Result<LoopSnapshot> {
+        self.check_model(sim)?;
+        Ok(LoopSnapshot {
+            state: sim.state(),
+            policy_steps: self.policy_steps,
+            parts: (self.parts.iter())
+                .map(|part| PartSnapshot {
+                    name: part.name.clone(),
+                    controller: part.controller.save_state(),
+                    ctrl: part.ctrl.clone(),
+                })
+                .collect(),
+        })
+    }
+
+    /// Puts a [`snapshot`](Self::snapshot) back: the sim's state, every
+    /// part's controller state, the parts' last controls and the policy
+    /// step count. The next policy step then runs exactly as the one after
+    /// the snapshot did.
+    ///
+    /// The snapshot may come from another loop (built the same way) and
+    /// another process, through serde, onto the same model loaded again:
+    /// the model is checked by content ([`ModelDigest`](crate::sim::ModelDigest)).
+    ///
+    /// All or nothing: the model, the parts (names, order, controller
+    /// types) and every array's length are checked before anything is
+    /// written, and a controller that refuses its state has the parts
+    /// restored before it put back as they were. Errors: a sim of another
+    /// model than the loop's ([`Error::ModelMismatch`]), a snapshot of
+    /// another model ([`Error::SnapshotModel`]), one of another loop or a
+    /// damaged one ([`Error::Snapshot`], or a controller's own error, in
+    /// [`Error::InPart`]).
+    pub fn restore(&mut self, sim: &mut MjSim, snapshot: &LoopSnapshot) -> Result<()> {
+        self.check_model(sim)?;
+        sim.check_state(&snapshot.state)?;
+        self.check_snapshot_parts(snapshot)?;
+        let backup: Vec<ControllerState> =
+            self.parts.iter().map(|p| p.controller.save_state()).collect();
+        let restored = self.restore_controllers(&snapshot.parts);
+        let restored = restored.and_then(|()| sim.restore_state(&snapshot.state));
+        if let Err(error) = restored {
+            // Put back what was restored before the failure (a state the
+            // controllers saved themselves).
+            for (part, saved) in self.parts.iter_mut().zip(&backup) {
+                let _ = part.controller.restore_state(saved);
+            }
+            return Err(error);
+        }
+        for (part, saved) in self.parts.iter_mut().zip(&snapshot.parts) {
+            part.ctrl.copy_from_slice(&saved.ctrl);
+        }
+        self.policy_steps = snapshot.policy_steps;
+        Ok(())
+    }
+
+    /// The snapshot's parts are this loop's: the same names in the same
+    /// order, the same controller types, controls of the same lengths.
+    fn check_snapshot_parts(&self, snapshot: &LoopSnapshot) -> Result<()> {
+        let names = |names: &mut dyn Iterator<Item = &str>| names.collect::<Vec<_>>().join(", ");
+        let ours = || names(&mut self.parts.iter().map(|p| p.name.as_str()));
+        let theirs = || names(&mut snapshot.parts.iter().map(|p| p.name.as_str()));
+        if self.parts.len() != snapshot.parts.len()
+            || self.parts.iter().zip(&snapshot.parts).any(|(p, s)| p.name != s.name)
+        {
+            return Err(Error::Snapshot {
+                reason: format!(
+                    "it is of a loop with parts [{}], this loop has [{}]",
+                    theirs(),
+                    ours()
+                ),
+            });
+        }
+        for (part, saved) in self.parts.iter().zip(&snapshot.parts) {
+            let (ours, theirs) = (part.controller.name(), saved.controller.controller());
+            if ours != theirs {
+                return Err(Error::Snapshot {
+                    reason: format!(
+                        "part {:?} was a {theirs:?} controller, this loop's is a {ours:?} one",
+                        part.name
+                    ),
+                });
+            }
+            if part.ctrl.len() != saved.ctrl.len() {
+                return Err(Error::Snapshot {
+                    reason: format!(
+                        "part {:?} had {} controls, this loop's has {}",
+                        part.name,
+                        saved.ctrl.len(),
+                        part.ctrl.len()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Each part's controller state, in order; stops at the first error.
+    fn restore_controllers(&mut self, saved: &[PartSnapshot]) -> Result<()> {
+        for (part, saved) in self.parts.iter_mut().zip(saved) {
+            part.controller
+                .restore_state(&saved.controller)
+                .map_err(|e| e.in_part(&part.name))?;
+        }
+        Ok(())
     }
 
     /// Runs one policy step: all substeps, see [`ControlLoop`].

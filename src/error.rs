@@ -316,17 +316,43 @@ pub enum Error {
     },
 
     /// A controller, control loop or renderer was given a sim of another
-    /// model than the one it was built for, or a state snapshot was
-    /// restored into (or saved into from) a sim of another model.
+    /// loaded model than the one it was built for (snapshots are checked
+    /// by content instead: [`Error::SnapshotModel`]).
     #[error(
-        "built for model #{built_for} but given a sim of model #{got}; \
-         build one for each model"
+        "built for model #{built_for} but given a sim of model #{got} (numbers count \
+         loads in this process, not contents); build one for each loaded model"
     )]
     ModelMismatch {
         /// The id of the model the controller was built for.
         built_for: u64,
         /// The id of the model of the sim passed in.
         got: u64,
+    },
+
+    /// A snapshot ([`State`](crate::sim::State) or
+    /// [`LoopSnapshot`](crate::LoopSnapshot)) was taken from another model
+    /// than the sim's: their content digests
+    /// ([`ModelDigest`](crate::sim::ModelDigest)) differ.
+    #[error(
+        "{what} is a snapshot of another model (digest {snapshot}...), not of this sim's \
+         model (digest {model}...); restore it into a sim of the model it was saved from"
+    )]
+    SnapshotModel {
+        /// What was restored, e.g. `"the state"`.
+        what: String,
+        /// The first digits of the snapshot's model digest.
+        snapshot: String,
+        /// The first digits of the sim's model digest.
+        model: String,
+    },
+
+    /// A snapshot that does not fit what it is restored into: another
+    /// loop's parts, a controller's state of the wrong shape, arrays of the
+    /// wrong length. Nothing was restored.
+    #[error("cannot restore the snapshot: {reason}")]
+    Snapshot {
+        /// What does not fit, and what was expected.
+        reason: String,
     },
 
     /// Offscreen rendering cannot work on this machine: no EGL library, no

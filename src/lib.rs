@@ -89,7 +89,7 @@ pub mod sim;
 mod testing;
 pub mod trace;
 
-pub use control_loop::{ControlLoop, ControlLoopBuilder};
+pub use control_loop::{ControlLoop, ControlLoopBuilder, LoopSnapshot};
 pub use error::{ElementKind, Error, Result};
 /// The nalgebra this crate's geometry (site poses, joint axes) is in.
 pub use nalgebra;

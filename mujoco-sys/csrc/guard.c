@@ -183,6 +183,22 @@ int mjcg_load_xml(const char* filename, const mjVFS* vfs, char* error, int error
 
 typedef struct {
   const mjModel* m;
+  void* buffer;
+  int buffer_sz;
+} save_model_call;
+
+static void do_save_model(void* p) {
+  save_model_call* c = p;
+  mj_saveModel(c->m, NULL, c->buffer, c->buffer_sz);
+}
+
+int mjcg_save_model(const mjModel* m, void* buffer, int buffer_sz, char* err, int err_len) {
+  save_model_call c = {m, buffer, buffer_sz};
+  return mjcg_guarded(do_save_model, &c, err, err_len);
+}
+
+typedef struct {
+  const mjModel* m;
   mjtNum* dst;
   const mjtNum* M;
 } full_m_call;

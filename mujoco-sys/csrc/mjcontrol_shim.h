@@ -54,6 +54,10 @@ int mjcg_make_data(const mjModel* m, mjData** out, char* err, int err_len);
 int mjcg_load_xml(const char* filename, const mjVFS* vfs, char* error, int error_sz,
                   mjModel** out, char* err, int err_len);
 
+/* mj_saveModel into buffer (MuJoCo's binary model, MJB), of buffer_sz
+ * bytes (mj_sizeModel). */
+int mjcg_save_model(const mjModel* m, void* buffer, int buffer_sz, char* err, int err_len);
+
 /* mj_fullM of M into dst. */
 int mjcg_full_m(const mjModel* m, mjtNum* dst, const mjtNum* M, char* err, int err_len);
 

@@ -5,7 +5,9 @@
 //! `CompositeController.set_goal` applies to a gripper's slice of the
 //! action before the controller sees it.
 
-use super::{clip, ActionScaler, Controller, Interpolation, JointSet, ScalarOrList};
+use super::{
+    clip, ActionScaler, Controller, ControllerState, Interpolation, JointSet, ScalarOrList,
+};
 use crate::config::{ControllerSettings, PartConfig, GRIPPER_PARTS};
 use crate::error::{check_values, ElementKind, Error, Result};
 use crate::sim::JointType;
@@ -970,6 +972,29 @@ impl SimpleGripController {
 }
 
 impl Controller for SimpleGripController {
+    /// The gripper's running value (robosuite's `current_action`) and
+    /// formatted action, the goal and the output.
+    fn save_state(&self) -> ControllerState {
+        let mut state = ControllerState::new(self.name());
+        state.insert("current_action", &self.format.current);
+        state.insert("formatted", &self.format.out);
+        state.insert("goal", &self.goal);
+        state.insert_flag("has_goal", self.has_goal);
+        state.insert("output", &self.output);
+        state
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
+        const NAMES: [&str; 5] = ["current_action", "formatted", "goal", "has_goal", "output"];
+        state.expect(self.name(), &NAMES)?;
+        let mut next = self.clone();
+        state.read_into("current_action", &mut next.format.current)?;
+        state.read_into("formatted", &mut next.format.out)?;
+        state.read_into("goal", &mut next.goal)?;
+        next.has_goal = state.get_flag("has_goal")?;
+        state.read_into("output", &mut next.output)?;
+        *self = next;
+        Ok(())
+    }
     fn actuators(&self) -> &[usize] {
         self.actuators.ids()
     }

@@ -1,5 +1,6 @@
 //! robosuite's `LinearInterpolator` (`docs/behaviour.md` section 3).
 
+use super::ControllerState;
 use crate::error::{Error, Result};
 
 /// Ramps the controller's target from the previous goal to the new one over
@@ -109,5 +110,31 @@ impl LinearInterpolator {
         self.start.fill(0.0);
         self.goal.fill(0.0);
         self.step = 0.0;
+    }
+
+    /// The names of the arrays [`save`](Self::save) writes under `prefix`.
+    pub(crate) fn fields(prefix: &str) -> [String; 3] {
+        ["step", "start", "goal"].map(|f| format!("{prefix}.{f}"))
+    }
+
+    /// Saves the ramp (step, start, goal) into `into` under `prefix`.
+    pub(crate) fn save(&self, into: &mut ControllerState, prefix: &str) {
+        let [step, start, goal] = Self::fields(prefix);
+        into.insert(&step, &[self.step]);
+        into.insert(&start, &self.start);
+        into.insert(&goal, &self.goal);
+    }
+
+    /// This interpolator with the ramp [`save`](Self::save) saved under
+    /// `prefix`, checked (its dimension, a step within the ramp).
+    pub(crate) fn restored(&self, from: &ControllerState, prefix: &str) -> Result<Self> {
+        let [step, start, goal] = Self::fields(prefix);
+        let steps = self.total_steps.max(1.0) as usize;
+        Ok(LinearInterpolator {
+            total_steps: self.total_steps,
+            step: from.get_index(&step, steps)? as f64,
+            start: from.get(&start, self.dim())?.to_vec(),
+            goal: from.get(&goal, self.dim())?.to_vec(),
+        })
     }
 }

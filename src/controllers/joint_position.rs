@@ -1,6 +1,7 @@
 //! robosuite's `JointPositionController` (`docs/behaviour.md`, "Joint
 //! position controller").
 
+use super::ControllerState;
 use super::{
     clip, ActionScaler, Controller, ImpedanceMode, Interpolation, JointSet, LinearInterpolator,
     ScalarOrList, Targets,
@@ -541,6 +542,42 @@ impl ControllerSettings for JointPositionConfig {
 }
 
 impl Controller for JointPositionController {
+    /// The gains, the goal, the target, the PD torques, the torques and
+    /// the interpolator's ramp.
+    fn save_state(&self) -> ControllerState {
+        let mut state = ControllerState::new(self.name());
+        state.insert("kp", &self.kp);
+        state.insert("kd", &self.kd);
+        state.insert("goal", &self.goal);
+        state.insert("target", &self.target);
+        state.insert("desired_torque", &self.desired_torque);
+        state.insert("torques", &self.torques);
+        if let Some(interp) = &self.interpolator {
+            interp.save(&mut state, "interpolator");
+        }
+        state
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
+        let mut names: Vec<String> = ["kp", "kd", "goal", "target", "desired_torque", "torques"]
+            .map(str::to_owned)
+            .to_vec();
+        if self.interpolator.is_some() {
+            names.extend(LinearInterpolator::fields("interpolator"));
+        }
+        state.expect(self.name(), &names)?;
+        let mut next = self.clone();
+        state.read_into("kp", &mut next.kp)?;
+        state.read_into("kd", &mut next.kd)?;
+        state.read_into("goal", &mut next.goal)?;
+        state.read_into("target", &mut next.target)?;
+        state.read_into("desired_torque", &mut next.desired_torque)?;
+        state.read_into("torques", &mut next.torques)?;
+        if let Some(interp) = &mut next.interpolator {
+            *interp = interp.restored(state, "interpolator")?;
+        }
+        *self = next;
+        Ok(())
+    }
     fn actuators(&self) -> &[usize] {
         self.joints.actuators()
     }

@@ -2,6 +2,7 @@
 //! controller").
 
 use super::joint_position::min_max;
+use super::ControllerState;
 use super::{
     clip, ActionScaler, Controller, Interpolation, JointSet, LinearInterpolator, ScalarOrList,
     Targets,
@@ -259,6 +260,38 @@ impl ControllerSettings for JointTorqueConfig {
 }
 
 impl Controller for JointTorqueController {
+    /// The goal, the torque before compensation, the torques and the
+    /// interpolator's ramp.
+    fn save_state(&self) -> ControllerState {
+        let mut state = ControllerState::new(self.name());
+        state.insert("goal", &self.goal);
+        state.insert_flag("has_goal", self.has_goal);
+        state.insert("current", &self.current);
+        state.insert("torques", &self.torques);
+        if let Some(interp) = &self.interpolator {
+            interp.save(&mut state, "interpolator");
+        }
+        state
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
+        let mut names: Vec<String> = ["goal", "has_goal", "current", "torques"]
+            .map(str::to_owned)
+            .to_vec();
+        if self.interpolator.is_some() {
+            names.extend(LinearInterpolator::fields("interpolator"));
+        }
+        state.expect(self.name(), &names)?;
+        let mut next = self.clone();
+        state.read_into("goal", &mut next.goal)?;
+        next.has_goal = state.get_flag("has_goal")?;
+        state.read_into("current", &mut next.current)?;
+        state.read_into("torques", &mut next.torques)?;
+        if let Some(interp) = &mut next.interpolator {
+            *interp = interp.restored(state, "interpolator")?;
+        }
+        *self = next;
+        Ok(())
+    }
     fn actuators(&self) -> &[usize] {
         self.joints.actuators()
     }

@@ -1,5 +1,7 @@
 //! robosuite's `JointVelocityController` (`docs/behaviour.md` section 2).
 
+use super::pid::{load_pid_states, save_pid_states, PID_FIELDS};
+use super::ControllerState;
 use super::{
     clip, joint_label, ActionScaler, Controller, JointSet, LinearInterpolator, Pid, PidGains,
     ScalarOrList, Targets,
@@ -379,6 +381,47 @@ impl ControllerSettings for JointVelocityConfig {
 }
 
 impl Controller for JointVelocityController {
+    /// The goal, the velocity target, the saturation flag, the torques,
+    /// every joint's PID state and the interpolator's ramp.
+    fn save_state(&self) -> ControllerState {
+        let mut state = ControllerState::new(self.name());
+        state.insert("goal", &self.goal);
+        state.insert_flag("has_goal", self.has_goal);
+        state.insert("target", &self.target);
+        state.insert_flag("saturated", self.saturated);
+        state.insert("torques", &self.torques);
+        save_pid_states(&self.pids, &mut state);
+        if let Some(interp) = &self.interpolator {
+            interp.save(&mut state, "interpolator");
+        }
+        state
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
+        let mut names: Vec<String> = ["goal", "has_goal", "target", "saturated", "torques"]
+            .into_iter()
+            .chain(PID_FIELDS)
+            .map(str::to_owned)
+            .collect();
+        if self.interpolator.is_some() {
+            names.extend(LinearInterpolator::fields("interpolator"));
+        }
+        state.expect(self.name(), &names)?;
+        let mut next = self.clone();
+        state.read_into("goal", &mut next.goal)?;
+        next.has_goal = state.get_flag("has_goal")?;
+        state.read_into("target", &mut next.target)?;
+        next.saturated = state.get_flag("saturated")?;
+        state.read_into("torques", &mut next.torques)?;
+        let pids = load_pid_states(next.pids.len(), state)?;
+        for (pid, saved) in next.pids.iter_mut().zip(pids) {
+            pid.set_state(saved);
+        }
+        if let Some(interp) = &mut next.interpolator {
+            *interp = interp.restored(state, "interpolator")?;
+        }
+        *self = next;
+        Ok(())
+    }
     fn actuators(&self) -> &[usize] {
         self.joints.actuators()
     }

@@ -3,7 +3,9 @@
 
 use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
 
-use super::{clip, ActionScaler, Controller, JointSet, ScalarOrList, Targets};
+use super::{
+    clip, ActionScaler, Controller, ControllerState, JointSet, ScalarOrList, Targets,
+};
 use crate::config::{ControllerSettings, PartConfig, ROBOSUITE_BASE_PREFIX};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
@@ -499,6 +501,40 @@ impl ControllerSettings for MobileBaseConfig {
 }
 
 impl Controller for MobileBaseJointVelocityController {
+    /// The gains, the goal, the start and current yaw, the controls.
+    fn save_state(&self) -> ControllerState {
+        let mut state = ControllerState::new(self.name());
+        state.insert("kp", &self.kp);
+        state.insert("kd", &self.kd);
+        state.insert("goal", &self.goal);
+        state.insert_flag("has_goal", self.has_goal);
+        state.insert("initial_yaw", &[self.initial_yaw]);
+        state.insert("current_yaw", &[self.current_yaw]);
+        state.insert("ctrl", &self.ctrl);
+        state
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
+        const NAMES: [&str; 7] = [
+            "kp",
+            "kd",
+            "goal",
+            "has_goal",
+            "initial_yaw",
+            "current_yaw",
+            "ctrl",
+        ];
+        state.expect(self.name(), &NAMES)?;
+        let mut next = self.clone();
+        state.read_into("kp", &mut next.kp)?;
+        state.read_into("kd", &mut next.kd)?;
+        state.read_into("goal", &mut next.goal)?;
+        next.has_goal = state.get_flag("has_goal")?;
+        next.initial_yaw = state.get_scalar("initial_yaw")?;
+        next.current_yaw = state.get_scalar("current_yaw")?;
+        state.read_into("ctrl", &mut next.ctrl)?;
+        *self = next;
+        Ok(())
+    }
     fn actuators(&self) -> &[usize] {
         self.joints.actuators()
     }

@@ -24,6 +24,10 @@
 //!   `scale_action` and `LinearInterpolator`.
 //! - [`JointSet`]: joints and their actuators resolved by name, for your
 //!   own controllers as for these.
+//! - [`ControllerState`]: what a controller remembers between calls, saved
+//!   and restored by [`Controller::save_state`] and
+//!   [`Controller::restore_state`] (the parts of a
+//!   [`LoopSnapshot`](crate::LoopSnapshot)).
 //!
 //! Controllers never own the simulator: each call takes the [`MjSim`].
 #![forbid(unsafe_code)]
@@ -39,6 +43,7 @@ pub mod orientation;
 mod osc;
 mod pid;
 mod ring_buffer;
+mod saved;
 mod scaling;
 
 pub use gripper::{GripConfig, GripperActuators, GripperFormat, GripperKind, SimpleGripController};
@@ -57,6 +62,7 @@ pub use osc::{
 };
 pub use pid::{Pid, PidGains, PidState, DERIVATIVE_WINDOW};
 pub use ring_buffer::RingBuffer;
+pub use saved::ControllerState;
 pub use scaling::{ActionScaler, ScalarOrList};
 
 use crate::error::Result;
@@ -183,6 +189,34 @@ pub trait Controller: Send + std::any::Any {
     /// one (default: [`reset`](Self::reset)).
     fn reset_goal(&mut self, sim: &MjSim) -> Result<()> {
         self.reset(sim)
+    }
+
+    /// Everything the next [`set_goal`](Self::set_goal) and
+    /// [`compute`](Self::compute) read that the sim does not hold: goals,
+    /// interpolators, filters, integrals, counters, the last output.
+    /// [`ControlLoop::snapshot`](crate::ControlLoop::snapshot) saves it for
+    /// each part; [`restore_state`](Self::restore_state) puts it back, so
+    /// that a rerun from a restored sim gives the same controls bit for
+    /// bit.
+    ///
+    /// Default: a stateless controller's, an empty
+    /// [`ControllerState`] named after [`name`](Self::name). **A
+    /// controller that keeps anything between calls must implement both
+    /// methods**, or a restored loop reruns with whatever it holds now.
+    fn save_state(&self) -> ControllerState {
+        ControllerState::new(self.name())
+    }
+
+    /// Puts back what [`save_state`](Self::save_state) saved. A state that
+    /// does not fit (another controller's, an array of the wrong length,
+    /// a non-finite value) is an error that changes nothing: check it
+    /// whole before writing anything (the [`ControllerState`] getters
+    /// check names, lengths and values).
+    ///
+    /// Default: a stateless controller's, which accepts only an empty
+    /// state of its own [`name`](Self::name).
+    fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
+        state.expect::<&str>(self.name(), &[])
     }
 }
 

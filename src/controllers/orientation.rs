@@ -307,6 +307,39 @@ impl EulerSlerpInterpolator {
     pub fn reset(&mut self) {
         *self = Self::new(self.total_steps as usize);
     }
+
+    /// The names of the arrays [`save`](Self::save) writes under `prefix`.
+    pub(crate) fn fields(prefix: &str) -> [String; 3] {
+        ["step", "start", "goal"].map(|f| format!("{prefix}.{f}"))
+    }
+
+    /// Saves the ramp (step, start, goal) into `into` under `prefix`.
+    pub(crate) fn save(&self, into: &mut super::ControllerState, prefix: &str) {
+        let [step, start, goal] = Self::fields(prefix);
+        into.insert(&step, &[self.step]);
+        into.insert(&start, &self.start);
+        into.insert(&goal, &self.goal);
+    }
+
+    /// This interpolator with the ramp [`save`](Self::save) saved under
+    /// `prefix`, checked.
+    pub(crate) fn restored(
+        &self,
+        from: &super::ControllerState,
+        prefix: &str,
+    ) -> crate::Result<Self> {
+        let [step, start, goal] = Self::fields(prefix);
+        let three = |name: &str| -> crate::Result<[f64; 3]> {
+            let v = from.get(name, 3)?;
+            Ok([v[0], v[1], v[2]])
+        };
+        Ok(EulerSlerpInterpolator {
+            total_steps: self.total_steps,
+            step: from.get_index(&step, self.total_steps.max(1.0) as usize)? as f64,
+            start: three(&start)?,
+            goal: three(&goal)?,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ use nalgebra::{
 use super::orientation::{
     axis_angle_to_quat, orientation_error, quat_to_matrix, rotvec_to_matrix, EulerSlerpInterpolator,
 };
-use super::{clip, ScalarOrList, Targets};
+use super::{clip, ControllerState, ScalarOrList, Targets};
 use super::{
     ActionScaler, Controller, ImpedanceMode, InputType, Interpolation, JointSet, LinearInterpolator,
 };
@@ -1013,6 +1013,82 @@ impl ControllerSettings for OscConfig {
 }
 
 impl Controller for OperationalSpaceController {
+    /// The gains, the goal (position, orientation, update mode), both
+    /// interpolators' ramps and their reference orientation, the last
+    /// target, the base pose of the last update, the nullspace posture and
+    /// the torques. (Its [`state`](OperationalSpaceController::state) is
+    /// read from the sim afresh by every `set_goal` and `compute`.)
+    fn save_state(&self) -> ControllerState {
+        let mut state = ControllerState::new(self.name());
+        state.insert("kp", &self.kp);
+        state.insert("kd", &self.kd);
+        state.insert("goal_pos", self.goal_pos.as_slice());
+        state.insert("goal_ori", self.goal_ori.as_slice());
+        state.insert_flag(
+            "goal_update_desired",
+            self.goal_update_mode == GoalUpdateMode::Desired,
+        );
+        state.insert("ori_ref", self.ori_ref.as_slice());
+        state.insert("target_pose", &self.target_pose);
+        state.insert("origin_pos", self.origin_pos.as_slice());
+        state.insert("origin_ori", self.origin_ori.as_slice());
+        state.insert("initial_joint", &self.initial_joint);
+        state.insert("torques", self.torques.as_slice());
+        if let Some(interp) = &self.interp_pos {
+            interp.save(&mut state, "interp_pos");
+        }
+        if let Some(interp) = &self.interp_ori {
+            interp.save(&mut state, "interp_ori");
+        }
+        state
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
+        let mut names: Vec<String> = [
+            "kp",
+            "kd",
+            "goal_pos",
+            "goal_ori",
+            "goal_update_desired",
+            "ori_ref",
+            "target_pose",
+            "origin_pos",
+            "origin_ori",
+            "initial_joint",
+            "torques",
+        ]
+        .map(str::to_owned)
+        .to_vec();
+        if self.interp_pos.is_some() {
+            names.extend(LinearInterpolator::fields("interp_pos"));
+        }
+        if self.interp_ori.is_some() {
+            names.extend(EulerSlerpInterpolator::fields("interp_ori"));
+        }
+        state.expect(self.name(), &names)?;
+        let mut next = self.clone();
+        state.read_into("kp", &mut next.kp)?;
+        state.read_into("kd", &mut next.kd)?;
+        state.read_into("goal_pos", next.goal_pos.as_mut_slice())?;
+        state.read_into("goal_ori", next.goal_ori.as_mut_slice())?;
+        next.goal_update_mode = match state.get_flag("goal_update_desired")? {
+            true => GoalUpdateMode::Desired,
+            false => GoalUpdateMode::Achieved,
+        };
+        state.read_into("ori_ref", next.ori_ref.as_mut_slice())?;
+        state.read_into("target_pose", &mut next.target_pose)?;
+        state.read_into("origin_pos", next.origin_pos.as_mut_slice())?;
+        state.read_into("origin_ori", next.origin_ori.as_mut_slice())?;
+        state.read_into("initial_joint", &mut next.initial_joint)?;
+        state.read_into("torques", next.torques.as_mut_slice())?;
+        if let Some(interp) = &mut next.interp_pos {
+            *interp = interp.restored(state, "interp_pos")?;
+        }
+        if let Some(interp) = &mut next.interp_ori {
+            *interp = interp.restored(state, "interp_ori")?;
+        }
+        *self = next;
+        Ok(())
+    }
     /// robosuite's `set_goal_update_mode` (which its `HYBRID_MOBILE_BASE`
     /// composite sets before each goal: [`Desired`](GoalUpdateMode::Desired)
     /// while the base moves).

@@ -1,7 +1,8 @@
 //! The velocity PID of one joint: gains, state and the command apart, in
 //! the shape of ros2 control_toolbox's `Pid`, with robosuite's arithmetic.
 
-use super::RingBuffer;
+use super::{ControllerState, RingBuffer};
+use crate::error::{Error, Result};
 
 /// How many substeps the derivative term averages over (robosuite:
 /// `RingBuffer(dim, length=5)`).
@@ -96,6 +97,77 @@ impl Pid {
     /// Clears the state; the gains stay.
     pub fn reset(&mut self) {
         self.state = PidState::default();
+    }
+}
+
+/// The arrays [`save_pid_states`] writes.
+pub(crate) const PID_FIELDS: [&str; 6] = [
+    "pid.last_error",
+    "pid.summed_error",
+    "pid.terms",
+    "pid.window",
+    "pid.window_next",
+    "pid.window_len",
+];
+
+/// Saves the states of `pids` (one per joint) into `into`, under
+/// [`PID_FIELDS`]: per joint its last error, integral, terms (3 each) and
+/// derivative window (its slots, next slot and count).
+pub(crate) fn save_pid_states(pids: &[Pid], into: &mut ControllerState) {
+    let column = |f: &dyn Fn(&PidState) -> Vec<f64>| -> Vec<f64> {
+        pids.iter().flat_map(|p| f(&p.state)).collect()
+    };
+    let values = [
+        column(&|s| vec![s.last_error]),
+        column(&|s| vec![s.summed_error]),
+        column(&|s| s.terms.to_vec()),
+        column(&|s| s.error_changes.raw().0.to_vec()),
+        column(&|s| vec![s.error_changes.raw().1 as f64]),
+        column(&|s| vec![s.error_changes.raw().2 as f64]),
+    ];
+    for (name, values) in PID_FIELDS.iter().zip(values) {
+        into.insert(name, &values);
+    }
+}
+
+/// The states [`save_pid_states`] saved for `n` joints, checked.
+pub(crate) fn load_pid_states(n: usize, from: &ControllerState) -> Result<Vec<PidState>> {
+    const W: usize = DERIVATIVE_WINDOW;
+    let last = from.get(PID_FIELDS[0], n)?;
+    let summed = from.get(PID_FIELDS[1], n)?;
+    let terms = from.get(PID_FIELDS[2], 3 * n)?;
+    let window = from.get(PID_FIELDS[3], W * n)?;
+    let next = from.get(PID_FIELDS[4], n)?;
+    let len = from.get(PID_FIELDS[5], n)?;
+    (0..n)
+        .map(|j| {
+            let mut slots = [0.0; W];
+            slots.copy_from_slice(&window[W * j..W * (j + 1)]);
+            let whole = |v: f64| (v >= 0.0 && v.fract() == 0.0).then_some(v as usize);
+            let error_changes = whole(next[j])
+                .zip(whole(len[j]))
+                .and_then(|(next, len)| RingBuffer::from_raw(slots, next, len))
+                .ok_or_else(|| Error::Snapshot {
+                    reason: format!(
+                        "the PID state of joint {j}: window_next {} and window_len {} are not \
+                         those of a window of {W}",
+                        next[j], len[j]
+                    ),
+                })?;
+            Ok(PidState {
+                last_error: last[j],
+                summed_error: summed[j],
+                error_changes,
+                terms: [terms[3 * j], terms[3 * j + 1], terms[3 * j + 2]],
+            })
+        })
+        .collect()
+}
+
+impl Pid {
+    /// Replaces the state (a restored snapshot's); the gains stay.
+    pub(crate) fn set_state(&mut self, state: PidState) {
+        self.state = state;
     }
 }
 

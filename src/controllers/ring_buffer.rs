@@ -73,6 +73,20 @@ impl<const LENGTH: usize> RingBuffer<LENGTH> {
     pub fn clear(&mut self) {
         *self = Self::default();
     }
+
+    /// Every slot (held or not), the next slot to write and how many are
+    /// held: what a snapshot saves.
+    pub(crate) fn raw(&self) -> (&[f64; LENGTH], usize, usize) {
+        (&self.slots, self.next, self.len)
+    }
+
+    /// A buffer from [`raw`](Self::raw)'s parts, if they are of one that
+    /// pushes can reach (`next < LENGTH`, `len <= LENGTH`, and until full
+    /// `next == len`).
+    pub(crate) fn from_raw(slots: [f64; LENGTH], next: usize, len: usize) -> Option<Self> {
+        let reachable = next < LENGTH && len <= LENGTH && (len == LENGTH || next == len);
+        reachable.then_some(RingBuffer { slots, next, len })
+    }
 }
 
 #[cfg(test)]

@@ -16,7 +16,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, UnitQuaternion};
 
-pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel};
+pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel, ModelDigest};
 /// The raw MuJoCo 2.2.2 bindings (`mujoco-sys`), for the pointers of
 /// [`MjSim::raw`].
 pub use mujoco_sys as sys;

@@ -25,7 +25,82 @@ const LOAD_ERROR_LEN: usize = 1000;
 pub struct MjModel {
     ptr: NonNull<sys::mjModel>,
     id: u64,
+    digest: ModelDigest,
     load_warning: Option<String>,
+}
+
+/// What a compiled model is, by content: the SHA-256 of the model as
+/// MuJoCo's binary model file (MJB, `mj_saveModel`) holds it: every size,
+/// option and array of the compiled model (meshes, names and visual
+/// settings included).
+///
+/// The same model file loaded twice, in one process or in two, has the
+/// same digest (so does the same text loaded from a string, or the same
+/// compiled model saved and loaded as MJB); any change to the compiled
+/// model (a mass, a timestep, a mesh vertex, a name) gives another.
+/// [`State`](super::State) snapshots carry it, so that a snapshot saved to
+/// disk restores into the model it was taken from, loaded again, and is
+/// refused by any other. Written (serde) as 64 hexadecimal digits.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ModelDigest([u8; 32]);
+
+impl ModelDigest {
+    /// The 32 bytes of the SHA-256.
+    pub fn as_bytes(&self) -> &[u8; 32] {
+        &self.0
+    }
+
+    /// The first 12 hexadecimal digits, enough to tell models apart in a
+    /// message.
+    pub fn short(&self) -> String {
+        self.to_string()[..12].to_owned()
+    }
+}
+
+impl std::fmt::Display for ModelDigest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.iter().try_for_each(|b| write!(f, "{b:02x}"))
+    }
+}
+
+impl std::fmt::Debug for ModelDigest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ModelDigest({self})")
+    }
+}
+
+impl std::str::FromStr for ModelDigest {
+    type Err = Error;
+    /// 64 hexadecimal digits (either case).
+    fn from_str(text: &str) -> Result<ModelDigest> {
+        let bad = || Error::Snapshot {
+            reason: format!(
+                "model digest {text:?} is not 64 hexadecimal digits (a SHA-256)"
+            ),
+        };
+        if text.len() != 64 || !text.is_ascii() {
+            return Err(bad());
+        }
+        let mut bytes = [0u8; 32];
+        for (byte, pair) in bytes.iter_mut().zip(text.as_bytes().chunks(2)) {
+            let pair = std::str::from_utf8(pair).map_err(|_| bad())?;
+            *byte = u8::from_str_radix(pair, 16).map_err(|_| bad())?;
+        }
+        Ok(ModelDigest(bytes))
+    }
+}
+
+impl serde::Serialize for ModelDigest {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for ModelDigest {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        text.parse().map_err(serde::de::Error::custom)
+    }
 }
 
 // SAFETY: the model is owned by this struct alone and never written after
@@ -148,6 +223,27 @@ macro_rules! model_array {
         // the borrow of `self`.
         unsafe { raw_slice(m.$field, len) }
     }};
+}
+
+/// The SHA-256 of the model's MJB bytes (`mj_sizeModel`, `mj_saveModel`).
+fn digest_of(ptr: NonNull<sys::mjModel>) -> Result<ModelDigest> {
+    use sha2::Digest as _;
+    let m = ptr.as_ptr().cast_const();
+    // SAFETY: `m` is a valid compiled model; mj_sizeModel only reads its
+    // sizes and raises no error.
+    let size = unsafe { sys::mj_sizeModel(m) };
+    let len = usize::try_from(size).map_err(|_| Error::Mujoco {
+        call: "mj_sizeModel",
+        message: format!("negative model size {size}"),
+    })?;
+    let mut bytes = vec![0u8; len];
+    let buffer = bytes.as_mut_ptr().cast::<std::ffi::c_void>();
+    // SAFETY: `buffer` holds `size` bytes, what mj_saveModel writes for
+    // this model; the model is valid and only read.
+    guard::run("mj_saveModel", |err, err_len| unsafe {
+        guard::mjcg_save_model(m, buffer, size, err, err_len)
+    })?;
+    Ok(ModelDigest(sha2::Sha256::digest(&bytes).into()))
 }
 
 fn next_model_id() -> u64 {
@@ -327,11 +423,26 @@ impl MjModel {
                 origin,
                 message: text,
             })),
-            Some(ptr) => Ok(MjModel {
-                ptr,
-                id: next_model_id(),
-                load_warning: (!text.is_empty()).then_some(text),
-            }),
+            Some(ptr) => {
+                let digest = match digest_of(ptr) {
+                    Ok(digest) => digest,
+                    Err(e) => {
+                        // SAFETY: `ptr` came from mj_loadXML and is owned
+                        // here only; it is freed once, and not used after.
+                        unsafe { sys::mj_deleteModel(ptr.as_ptr()) };
+                        return Err(Error::Load {
+                            origin,
+                            message: e.to_string(),
+                        });
+                    }
+                };
+                Ok(MjModel {
+                    ptr,
+                    id: next_model_id(),
+                    digest,
+                    load_warning: (!text.is_empty()).then_some(text),
+                })
+            }
         }
     }
 
@@ -348,6 +459,26 @@ impl MjModel {
     /// controller built for one model can refuse another.
     pub fn id(&self) -> u64 {
         self.id
+    }
+
+    /// The model's content digest (computed once, when it was loaded): what
+    /// a [`State`](super::State) snapshot is checked against.
+    pub fn digest(&self) -> ModelDigest {
+        self.digest
+    }
+
+    /// Fails with [`Error::SnapshotModel`] unless `digest` is this model's
+    /// (a snapshot saved from `what` is of this model's content).
+    pub(crate) fn check_digest(&self, digest: &ModelDigest, what: &str) -> Result<()> {
+        if *digest == self.digest {
+            Ok(())
+        } else {
+            Err(Error::SnapshotModel {
+                what: what.to_owned(),
+                snapshot: digest.short(),
+                model: self.digest.short(),
+            })
+        }
     }
 
     /// Fails with [`Error::ModelMismatch`] unless this is the model with id

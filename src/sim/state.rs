@@ -1,12 +1,13 @@
-//! [`State`]: a snapshot of everything a step depends on, saved and
-//! restored bit for bit.
+//! [`State`]: a snapshot of the physics state, saved and restored bit for
+//! bit, in this process or (through serde) in another.
 
 use super::model::raw_slice;
-use super::MjSim;
-use crate::error::Result;
+use super::{MjSim, ModelDigest};
+use crate::error::{Error, Result};
 
-/// A snapshot of a sim's state: what the next step depends on, so that
-/// restoring it and stepping again gives the same numbers, bit for bit.
+/// A snapshot of a sim's physics state: what the next MuJoCo step depends
+/// on, so that restoring it and stepping again gives the same numbers, bit
+/// for bit.
 ///
 /// It holds `time`, `qpos`, `qvel`, `act`, `ctrl`, `qacc_warmstart` (the
 /// constraint solver's warm start), `mocap_pos`, `mocap_quat`, `userdata`,
@@ -15,9 +16,28 @@ use crate::error::Result;
 /// contacts, sensors) are not saved: they are recomputed by the next step
 /// or [`forward`](MjSim::forward).
 ///
-/// A snapshot belongs to the model it was saved from (by its
-/// [`id`](super::MjModel::id)): restoring it into a sim of another model
-/// is an [`Error::ModelMismatch`](crate::Error::ModelMismatch).
+/// **The physics only**: a controller's goals, interpolators, PID
+/// histories or a gripper's running value are not in it, so a
+/// [`ControlLoop`](crate::ControlLoop) stepped again after
+/// [`restore_state`](MjSim::restore_state) continues from where *it* was,
+/// not from where it was when the state was saved. To rerun a controlled
+/// trajectory, snapshot the loop with it:
+/// [`ControlLoop::snapshot`](crate::ControlLoop::snapshot) (a
+/// [`LoopSnapshot`](crate::LoopSnapshot): this state and every part's
+/// controller state).
+///
+/// A snapshot belongs to the model it was saved from, by content (its
+/// [`ModelDigest`]): it restores into any sim of that model, loaded again
+/// in this process or another; a snapshot of another model is an
+/// [`Error::SnapshotModel`](crate::Error::SnapshotModel). It implements
+/// serde's `Serialize` and `Deserialize` (fields `model`, the digest as
+/// hex, `time` and one array per field above): write it with any serde
+/// format and read it back to restore it elsewhere. Numbers round-trip
+/// exactly in binary formats, and in JSON with `serde_json`'s
+/// `float_roundtrip` feature, which this crate turns on (cargo unifies
+/// features, so every `serde_json` in a build with this crate has it). JSON
+/// has no NaN or infinity: a state holding one writes `null` there and
+/// fails to read back.
 ///
 /// ```
 /// use mjcontrol::MjSim;
@@ -35,9 +55,15 @@ use crate::error::Result;
 /// assert_eq!(sim.qpos()[0].to_bits(), after.to_bits());
 /// # Ok::<(), mjcontrol::Error>(())
 /// ```
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct State {
+    /// The id of the model loaded in this process it was saved from (0
+    /// when read from elsewhere): restoring into that very model needs no
+    /// digest comparison.
+    #[serde(skip)]
     model_id: u64,
+    model: ModelDigest,
     time: f64,
     qpos: Vec<f64>,
     qvel: Vec<f64>,
@@ -54,10 +80,24 @@ pub struct State {
 /// How many arrays a [`State`] holds (besides the time).
 const ARRAYS: usize = 10;
 
+/// The arrays' names, in [`State`]'s order.
+const NAMES: [&str; ARRAYS] = [
+    "qpos",
+    "qvel",
+    "act",
+    "ctrl",
+    "qacc_warmstart",
+    "mocap_pos",
+    "mocap_quat",
+    "userdata",
+    "qfrc_applied",
+    "xfrc_applied",
+];
+
 impl State {
-    /// The id of the model it was saved from.
-    pub fn model_id(&self) -> u64 {
-        self.model_id
+    /// The content digest of the model it was saved from.
+    pub fn model_digest(&self) -> ModelDigest {
+        self.model
     }
     /// Simulation time (`data.time`).
     pub fn time(&self) -> f64 {
@@ -148,6 +188,7 @@ impl MjSim {
             self.state_arrays().map(<[f64]>::to_vec);
         State {
             model_id: self.model.id(),
+            model: self.model.digest(),
             time: self.time(),
             qpos,
             qvel,
@@ -164,10 +205,11 @@ impl MjSim {
 
     /// Saves the state into `into`, a snapshot of this sim's model, without
     /// allocating. A snapshot of another model is an
-    /// [`Error::ModelMismatch`](crate::Error::ModelMismatch) and is left
+    /// [`Error::SnapshotModel`](crate::Error::SnapshotModel) and is left
     /// as it was.
     pub fn save_state(&self, into: &mut State) -> Result<()> {
-        self.model.check_id(into.model_id)?;
+        self.check_state(into)?;
+        into.model_id = self.model.id();
         into.time = self.time();
         for (dst, src) in into.arrays_mut().into_iter().zip(self.state_arrays()) {
             dst.copy_from_slice(src);
@@ -184,10 +226,12 @@ impl MjSim {
     /// sim usable again: a poisoned sim's data is first reset
     /// (`mj_resetData`, which also clears what the failed call left half
     /// done), then the snapshot written. A snapshot of another model is an
-    /// [`Error::ModelMismatch`](crate::Error::ModelMismatch) and nothing
+    /// [`Error::SnapshotModel`](crate::Error::SnapshotModel), one whose
+    /// arrays do not have this model's lengths (read from a damaged file)
+    /// an [`Error::Snapshot`](crate::Error::Snapshot); either way nothing
     /// is written.
     pub fn restore_state(&mut self, state: &State) -> Result<()> {
-        self.model.check_id(state.model_id)?;
+        self.check_state(state)?;
         if self.poisoned.is_some() {
             self.reset()?;
         }
@@ -197,13 +241,31 @@ impl MjSim {
             if len == 0 || dst.is_null() {
                 continue;
             }
-            debug_assert_eq!(len, src.len());
             // SAFETY: `dst` is one of the data's arrays, `len` values long,
-            // and so is `src` (a snapshot of the same model, checked above,
-            // made only by `state`); the arrays are distinct, the snapshot
-            // is not part of the data, and `&mut self` makes the write
-            // exclusive.
+            // and so is `src` (checked by `check_state`); the arrays are
+            // distinct, the snapshot is not part of the data, and
+            // `&mut self` makes the write exclusive.
             unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), dst, len) };
+        }
+        Ok(())
+    }
+
+    /// Fails unless `state` is a snapshot of this sim's model (the same
+    /// load, or the same content) with arrays of this model's lengths.
+    pub(crate) fn check_state(&self, state: &State) -> Result<()> {
+        if state.model_id != self.model.id() {
+            self.model.check_digest(&state.model, "the state")?;
+        }
+        let fields = self.state_fields();
+        for ((name, (_, len)), values) in NAMES.iter().zip(fields).zip(state.arrays()) {
+            if values.len() != len {
+                return Err(Error::Snapshot {
+                    reason: format!(
+                        "the state's {name} has {} values, the model's {len}",
+                        values.len()
+                    ),
+                });
+            }
         }
         Ok(())
     }

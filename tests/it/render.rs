@@ -757,7 +757,7 @@ fn a_sim_of_another_model_is_refused() -> anyhow::Result<()> {
             (renderer.model().id(), other.model().id())
         );
         let text = err.to_string();
-        assert!(text.contains("build one for each model"), "{text}");
+        assert!(text.contains("build one for each loaded model"), "{text}");
     }
     renderer.render(&sim, &Camera::Model("front".into()))?;
     Ok(())

@@ -1,0 +1,173 @@
+//! [`ControllerState`]: what a controller remembers between calls, as a
+//! value that can be kept, serialised and put back
+//! ([`Controller::save_state`](super::Controller::save_state)).
+
+use std::collections::BTreeMap;
+
+use crate::error::{Error, Result};
+
+/// A controller's state, saved by
+/// [`Controller::save_state`](super::Controller::save_state) and put back
+/// by [`Controller::restore_state`](super::Controller::restore_state):
+/// everything its next [`set_goal`](super::Controller::set_goal) and
+/// [`compute`](super::Controller::compute) read that the sim does not hold
+/// (goals, interpolators, PID histories, a gripper's running value).
+///
+/// It is opaque to the loop: the name of the controller that saved it
+/// ([`Controller::name`](super::Controller::name)) and named arrays of
+/// numbers, whose meaning is the controller's own (flags and counters are
+/// stored as numbers too: 0 or 1, whole numbers). It implements serde's
+/// `Serialize` and `Deserialize` (as `{"controller": ..., "values": {name:
+/// [numbers]}}`); numbers round-trip exactly in binary formats and in JSON
+/// with `serde_json`'s `float_roundtrip` feature, which this crate turns
+/// on. Plain numbers rather than opaque bytes, so the file stays readable
+/// and any serde format carries it; JSON cannot hold NaN or infinities,
+/// which no state of this crate's controllers holds ([`get`](Self::get)
+/// refuses them).
+///
+/// ```
+/// use mjcontrol::controllers::ControllerState;
+///
+/// let mut state = ControllerState::new("MY_PD");
+/// state.insert("goal", &[0.5, -0.25]);
+/// state.insert("has_goal", &[1.0]);
+/// assert_eq!(state.get("goal", 2)?, &[0.5, -0.25]);
+/// assert!(state.get_flag("has_goal")?);
+/// assert!(state.get("goal", 3).is_err()); // the wrong length
+/// # Ok::<(), mjcontrol::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerState {
+    controller: String,
+    values: BTreeMap<String, Vec<f64>>,
+}
+
+impl ControllerState {
+    /// An empty state of the controller called `controller` (what a
+    /// controller without state saves).
+    pub fn new(controller: impl Into<String>) -> Self {
+        ControllerState {
+            controller: controller.into(),
+            values: BTreeMap::new(),
+        }
+    }
+
+    /// The name of the controller that saved it.
+    pub fn controller(&self) -> &str {
+        &self.controller
+    }
+
+    /// Whether it holds nothing (a controller without state).
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// The names of the arrays it holds, in order.
+    pub fn names(&self) -> impl Iterator<Item = &str> + '_ {
+        self.values.keys().map(String::as_str)
+    }
+
+    /// Stores `values` under `name` (replacing what was there).
+    pub fn insert(&mut self, name: &str, values: &[f64]) {
+        self.values.insert(name.to_owned(), values.to_vec());
+    }
+
+    /// Stores a flag under `name`, as 0 or 1.
+    pub fn insert_flag(&mut self, name: &str, flag: bool) {
+        self.insert(name, &[f64::from(u8::from(flag))]);
+    }
+
+    /// The `len` values stored under `name`. Missing, of another length,
+    /// or holding a NaN or infinity: an [`Error::Snapshot`] that names the
+    /// controller and the array.
+    pub fn get(&self, name: &str, len: usize) -> Result<&[f64]> {
+        let values = self.values.get(name).ok_or_else(|| {
+            self.error(format!(
+                "it has no {name:?}; it has: {}",
+                self.names().collect::<Vec<_>>().join(", ")
+            ))
+        })?;
+        if values.len() != len {
+            return Err(self.error(format!(
+                "{name:?} has {} values, this controller's {len}",
+                values.len()
+            )));
+        }
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(self.error(format!("{name:?} holds {v}, not a finite number")));
+        }
+        Ok(values)
+    }
+
+    /// Copies the values stored under `name` into `into` (as
+    /// [`get`](Self::get), with `into`'s length).
+    pub fn read_into(&self, name: &str, into: &mut [f64]) -> Result<()> {
+        into.copy_from_slice(self.get(name, into.len())?);
+        Ok(())
+    }
+
+    /// The one value stored under `name` (as [`get`](Self::get)).
+    pub fn get_scalar(&self, name: &str) -> Result<f64> {
+        Ok(self.get(name, 1)?[0])
+    }
+
+    /// The flag stored under `name`: 0 or 1, anything else is an error.
+    pub fn get_flag(&self, name: &str) -> Result<bool> {
+        match self.get_scalar(name)? {
+            0.0 => Ok(false),
+            1.0 => Ok(true),
+            other => Err(self.error(format!("{name:?} is {other}, not a flag (0 or 1)"))),
+        }
+    }
+
+    /// The whole number stored under `name`, below `limit`.
+    pub fn get_index(&self, name: &str, limit: usize) -> Result<usize> {
+        let v = self.get_scalar(name)?;
+        if v >= 0.0 && v.fract() == 0.0 && v < limit as f64 {
+            Ok(v as usize)
+        } else {
+            Err(self.error(format!(
+                "{name:?} is {v}, not a whole number from 0 to {}",
+                limit.saturating_sub(1)
+            )))
+        }
+    }
+
+    /// Fails unless it was saved by a controller called `controller` and
+    /// holds exactly the arrays `names` (any order): the first check of a
+    /// [`restore_state`](super::Controller::restore_state).
+    pub fn expect<S: AsRef<str>>(&self, controller: &str, names: &[S]) -> Result<()> {
+        let names: Vec<&str> = names.iter().map(AsRef::as_ref).collect();
+        if self.controller != controller {
+            return Err(Error::Snapshot {
+                reason: format!(
+                    "the state is of a {:?} controller, not of this {controller:?} one",
+                    self.controller
+                ),
+            });
+        }
+        if let Some(extra) = self.names().find(|n| !names.contains(n)) {
+            return Err(self.error(match names.is_empty() {
+                true => format!(
+                    "it holds {extra:?}, but this controller keeps no state (one that does \
+                     implements save_state and restore_state)"
+                ),
+                false => format!(
+                    "it holds {extra:?}, which this controller does not keep; it keeps: {}",
+                    names.join(", ")
+                ),
+            }));
+        }
+        if let Some(missing) = names.iter().find(|n| !self.values.contains_key(**n)) {
+            return Err(self.error(format!("it has no {missing:?}")));
+        }
+        Ok(())
+    }
+
+    fn error(&self, what: String) -> Error {
+        Error::Snapshot {
+            reason: format!("the {:?} controller's state: {what}", self.controller),
+        }
+    }
+}
