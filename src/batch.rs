@@ -97,7 +97,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::config::ControllerConfig;
-use crate::control_loop::ControlLoop;
+use crate::control_loop::{ControlLoop, LoopSnapshot};
 use crate::error::{ElementKind, Error};
 use crate::sim::{Keyframe, MjModel, MjSim, State};
 
@@ -1145,6 +1145,40 @@ impl Batch {
                 }])))
             }
         }
+    }
+
+    /// A snapshot of environment `i`: its sim and its loop
+    /// ([`ControlLoop::snapshot`]: the physics state and every part's
+    /// controller state). Its observation, episode count and episode-end
+    /// flags are the batch's and are not in it.
+    ///
+    /// Errors: no environment `i` ([`BatchError::Batch`]).
+    pub fn snapshot_env(&self, i: usize) -> Result<LoopSnapshot, BatchError> {
+        let env = self.env(i).ok_or(Error::NoSuchEnvironment {
+            index: i,
+            count: self.num_envs,
+        })?;
+        Ok(env.control.snapshot(&env.sim)?)
+    }
+
+    /// Puts a [`snapshot_env`](Self::snapshot_env) (of this environment,
+    /// another of the batch, or any [`LoopSnapshot`] of a loop built the
+    /// same way on this model) back into environment `i`
+    /// ([`ControlLoop::restore`]): its next step continues from there bit
+    /// for bit. A failed environment is whole again and steps on (its
+    /// failure is cleared); its observation, episode count and flags stay
+    /// as they are.
+    ///
+    /// Errors ([`BatchError::Batch`]; nothing changed): no environment
+    /// `i`, a snapshot of another model or of another loop.
+    pub fn restore_env(&mut self, i: usize, snapshot: &LoopSnapshot) -> Result<(), BatchError> {
+        let count = self.num_envs;
+        let env = self
+            .env_mut(i)
+            .ok_or(Error::NoSuchEnvironment { index: i, count })?;
+        env.control.restore(&mut env.sim, snapshot)?;
+        env.failure = None;
+        Ok(())
     }
 
     /// [`reset_env`](Self::reset_env) on every environment.

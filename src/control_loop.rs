@@ -551,8 +551,11 @@ impl ControlLoop {
         self.check_model(sim)?;
         sim.check_state(&snapshot.state)?;
         self.check_snapshot_parts(snapshot)?;
-        let backup: Vec<ControllerState> =
-            self.parts.iter().map(|p| p.controller.save_state()).collect();
+        let backup: Vec<ControllerState> = self
+            .parts
+            .iter()
+            .map(|p| p.controller.save_state())
+            .collect();
         let restored = self.restore_controllers(&snapshot.parts);
         let restored = restored.and_then(|()| sim.restore_state(&snapshot.state));
         if let Err(error) = restored {
@@ -577,7 +580,11 @@ impl ControlLoop {
         let ours = || names(&mut self.parts.iter().map(|p| p.name.as_str()));
         let theirs = || names(&mut snapshot.parts.iter().map(|p| p.name.as_str()));
         if self.parts.len() != snapshot.parts.len()
-            || self.parts.iter().zip(&snapshot.parts).any(|(p, s)| p.name != s.name)
+            || self
+                .parts
+                .iter()
+                .zip(&snapshot.parts)
+                .any(|(p, s)| p.name != s.name)
         {
             return Err(Error::Snapshot {
                 reason: format!(

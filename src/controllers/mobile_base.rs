@@ -3,9 +3,7 @@
 
 use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
 
-use super::{
-    clip, ActionScaler, Controller, ControllerState, JointSet, ScalarOrList, Targets,
-};
+use super::{clip, ActionScaler, Controller, ControllerState, JointSet, ScalarOrList, Targets};
 use crate::config::{ControllerSettings, PartConfig, ROBOSUITE_BASE_PREFIX};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;

@@ -74,9 +74,7 @@ impl std::str::FromStr for ModelDigest {
     /// 64 hexadecimal digits (either case).
     fn from_str(text: &str) -> Result<ModelDigest> {
         let bad = || Error::Snapshot {
-            reason: format!(
-                "model digest {text:?} is not 64 hexadecimal digits (a SHA-256)"
-            ),
+            reason: format!("model digest {text:?} is not 64 hexadecimal digits (a SHA-256)"),
         };
         if text.len() != 64 || !text.is_ascii() {
             return Err(bad());
@@ -91,13 +89,18 @@ impl std::str::FromStr for ModelDigest {
 }
 
 impl serde::Serialize for ModelDigest {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    fn serialize<S: serde::Serializer>(
+        &self,
+        serializer: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
         serializer.collect_str(self)
     }
 }
 
 impl<'de> serde::Deserialize<'de> for ModelDigest {
-    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+    fn deserialize<D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
         let text = String::deserialize(deserializer)?;
         text.parse().map_err(serde::de::Error::custom)
     }

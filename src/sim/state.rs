@@ -55,7 +55,7 @@ use crate::error::{Error, Result};
 /// assert_eq!(sim.qpos()[0].to_bits(), after.to_bits());
 /// # Ok::<(), mjcontrol::Error>(())
 /// ```
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct State {
     /// The id of the model loaded in this process it was saved from (0
@@ -75,6 +75,14 @@ pub struct State {
     userdata: Vec<f64>,
     qfrc_applied: Vec<f64>,
     xfrc_applied: Vec<f64>,
+}
+
+/// Equal when of the same model content with the same numbers (whichever
+/// load or process saved them).
+impl PartialEq for State {
+    fn eq(&self, other: &State) -> bool {
+        self.model == other.model && self.time == other.time && self.arrays() == other.arrays()
+    }
 }
 
 /// How many arrays a [`State`] holds (besides the time).

@@ -28,3 +28,4 @@ mod rl_loop;
 mod robosuite_golden;
 mod sim;
 mod sim_views;
+mod snapshot;

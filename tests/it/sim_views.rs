@@ -417,7 +417,7 @@ fn a_restored_snapshot_replays_bit_for_bit() {
     let saved = sim.state();
     assert_eq!(saved.qpos(), sim.qpos());
     assert_eq!(saved.time(), sim.time());
-    assert_eq!(saved.model_id(), sim.model().id());
+    assert_eq!(saved.model_digest(), sim.model().digest());
     let first = run_scene(&mut sim, 200);
     assert_ne!(bits(sim.qpos()), bits(saved.qpos()), "the sim moved on");
 
@@ -476,20 +476,18 @@ fn a_snapshot_of_another_model_is_refused_and_nothing_is_written() {
     let (qpos, time) = (scene.qpos().to_vec(), scene.time());
     let err = scene.restore_state(&ball_state).unwrap_err();
     assert!(
-        matches!(err, Error::ModelMismatch { built_for, got } if built_for == ball.model().id() && got == scene.model().id()),
+        matches!(&err, Error::SnapshotModel { snapshot, model, .. }
+            if *snapshot == ball.model().digest().short() && *model == scene.model().digest().short()),
         "{err:?}"
     );
     assert_eq!((scene.qpos(), scene.time()), (&qpos[..], time));
-    // The same text loaded twice is two models.
+    // The same text loaded twice is the same model (by content).
     let mut twin = MjSim::from_xml_str(BALL).unwrap();
-    assert!(matches!(
-        twin.restore_state(&ball_state),
-        Err(Error::ModelMismatch { .. })
-    ));
+    twin.restore_state(&ball_state).unwrap();
     let mut into: State = ball_state.clone();
     assert!(matches!(
         scene.save_state(&mut into),
-        Err(Error::ModelMismatch { .. })
+        Err(Error::SnapshotModel { .. })
     ));
     assert_eq!(into, ball_state);
     ball.step().unwrap();
