@@ -29,7 +29,7 @@ use crate::error::{Error, Result};
 /// A snapshot belongs to the model it was saved from, by content (its
 /// [`ModelDigest`]): it restores into any sim of that model, loaded again
 /// in this process or another; a snapshot of another model is an
-/// [`Error::SnapshotModel`](crate::Error::SnapshotModel). It implements
+/// [`Error::SnapshotModel`]. It implements
 /// serde's `Serialize` and `Deserialize` (fields `model`, the digest as
 /// hex, `time` and one array per field above): write it with any serde
 /// format and read it back to restore it elsewhere. Numbers round-trip
@@ -213,7 +213,7 @@ impl MjSim {
 
     /// Saves the state into `into`, a snapshot of this sim's model, without
     /// allocating. A snapshot of another model is an
-    /// [`Error::SnapshotModel`](crate::Error::SnapshotModel) and is left
+    /// [`Error::SnapshotModel`] and is left
     /// as it was.
     pub fn save_state(&self, into: &mut State) -> Result<()> {
         self.check_state(into)?;
@@ -234,9 +234,9 @@ impl MjSim {
     /// sim usable again: a poisoned sim's data is first reset
     /// (`mj_resetData`, which also clears what the failed call left half
     /// done), then the snapshot written. A snapshot of another model is an
-    /// [`Error::SnapshotModel`](crate::Error::SnapshotModel), one whose
+    /// [`Error::SnapshotModel`], one whose
     /// arrays do not have this model's lengths (read from a damaged file)
-    /// an [`Error::Snapshot`](crate::Error::Snapshot); either way nothing
+    /// an [`Error::Snapshot`]; either way nothing
     /// is written.
     pub fn restore_state(&mut self, state: &State) -> Result<()> {
         self.check_state(state)?;
