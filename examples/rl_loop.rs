@@ -20,7 +20,7 @@
 //! it.
 
 use mjcontrol::batch::{Batch, EnvEpisode, EnvStep};
-use mjcontrol::controllers::{Controller, JointSet};
+use mjcontrol::controllers::{Controller, ControllerState, JointSet};
 use mjcontrol::{ControlLoop, MjModel, MjSim, Result};
 
 const ENVS: usize = 8;
@@ -70,10 +70,21 @@ impl Controller for PullTo {
         let name = self.joints.get(entry).map_or("?", |j| j.name.as_str());
         format!("{name} target (rad)")
     }
+    /// The targets are what it keeps between calls: a loop snapshot holds
+    /// them (`ControlLoop::snapshot`, `Batch::snapshot_env`).
+    fn save_state(&self) -> ControllerState {
+        let mut state = ControllerState::new(self.name());
+        state.insert("targets", &self.targets);
+        state
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
+        state.expect(self.name(), &["targets"])?;
+        state.read_into("targets", &mut self.targets)
+    }
 }
 
 /// Environment `i`'s loop: the user's controller on the arm, 20 Hz.
-fn build_loop(_i: usize, sim: &MjSim) -> Result<ControlLoop> {
+pub fn build_loop(_i: usize, sim: &MjSim) -> Result<ControlLoop> {
     let joints = JointSet::from_joint_names(sim, &JOINTS)?;
     let mut arm = PullTo {
         kp: 200.0,

@@ -81,7 +81,10 @@ use crate::sim::MjSim;
 /// entries, so an implementation need not.
 ///
 /// Five methods are required; the rest describe the controller for plots,
-/// traces and the loop's checks, and have defaults. A joint-space PD that
+/// traces and the loop's checks, and have defaults. A controller that keeps
+/// anything between calls (a goal, a filter, a counter) also implements
+/// [`save_state`](Self::save_state) and
+/// [`restore_state`](Self::restore_state), so that loop snapshots hold it. A joint-space PD that
 /// holds a posture:
 ///
 /// ```
