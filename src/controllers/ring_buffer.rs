@@ -110,6 +110,19 @@ mod tests {
     }
 
     #[test]
+    fn from_raw_takes_only_what_pushes_reach() {
+        let mut rb = RingBuffer::<3>::new();
+        rb.push(1.0);
+        rb.push(2.0);
+        let (slots, next, len) = rb.raw();
+        assert_eq!(RingBuffer::from_raw(*slots, next, len), Some(rb));
+        assert_eq!(RingBuffer::<3>::from_raw([0.0; 3], 1, 2), None);
+        assert_eq!(RingBuffer::<3>::from_raw([0.0; 3], 3, 3), None);
+        assert_eq!(RingBuffer::<3>::from_raw([0.0; 3], 0, 4), None);
+        assert!(RingBuffer::<3>::from_raw([0.0; 3], 1, 3).is_some());
+    }
+
+    #[test]
     fn sums_in_storage_order_as_numpy_does() {
         // (a + b) + c differs from a + (b + c) here; numpy adds the rows of
         // robosuite's buffer first to last.

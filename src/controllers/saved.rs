@@ -171,3 +171,44 @@ impl ControllerState {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn getters_check_names_lengths_values_and_kinds() {
+        let mut state = ControllerState::new("PD");
+        state.insert("goal", &[1.0, 2.0]);
+        state.insert("bad", &[f64::NAN]);
+        state.insert("flag", &[0.5]);
+        state.insert("step", &[3.0]);
+        let err = |r: Result<()>| r.unwrap_err().to_string();
+        assert!(err(state.get("nope", 1).map(drop))
+            .contains("no \"nope\"; it has: bad, flag, goal, step"));
+        assert!(err(state.get("goal", 3).map(drop))
+            .contains("\"goal\" has 2 values, this controller's 3"));
+        assert!(err(state.get("bad", 1).map(drop)).contains("holds NaN"));
+        assert!(err(state.get_flag("flag").map(drop)).contains("not a flag"));
+        assert_eq!(state.get_index("step", 4).unwrap(), 3);
+        assert!(err(state.get_index("step", 3).map(drop)).contains("from 0 to 2"));
+        let mut goal = [0.0; 2];
+        state.read_into("goal", &mut goal).unwrap();
+        assert_eq!(goal, [1.0, 2.0]);
+        let mut short = [9.0; 1];
+        assert!(state.read_into("goal", &mut short).is_err());
+        assert_eq!(short, [9.0]);
+    }
+
+    #[test]
+    fn expect_wants_the_controller_and_exactly_its_arrays() {
+        let mut state = ControllerState::new("PD");
+        state.insert("goal", &[1.0]);
+        assert!(state.expect("PD", &["goal"]).is_ok());
+        let err = |r: Result<()>| r.unwrap_err().to_string();
+        assert!(err(state.expect("OSC_POSE", &["goal"])).contains("is of a \"PD\" controller"));
+        assert!(err(state.expect("PD", &["goal", "kp"])).contains("it has no \"kp\""));
+        assert!(err(state.expect::<&str>("PD", &[])).contains("keeps no state"));
+        assert!(err(state.expect("PD", &["kp"])).contains("it keeps: kp"));
+    }
+}

@@ -76,7 +76,7 @@ impl std::str::FromStr for ModelDigest {
         let bad = || Error::Snapshot {
             reason: format!("model digest {text:?} is not 64 hexadecimal digits (a SHA-256)"),
         };
-        if text.len() != 64 || !text.is_ascii() {
+        if text.len() != 64 || !text.bytes().all(|b| b.is_ascii_hexdigit()) {
             return Err(bad());
         }
         let mut bytes = [0u8; 32];
@@ -907,4 +907,29 @@ fn obj_type(kind: ElementKind) -> c_int {
         ElementKind::Sensor => sys::mjOBJ_SENSOR,
         ElementKind::Geom => sys::mjOBJ_GEOM,
     }) as c_int
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_digest_reads_back_from_its_hex_and_refuses_other_text() {
+        let digest = ModelDigest(std::array::from_fn(|i| i as u8 * 7));
+        let text = digest.to_string();
+        assert_eq!(text.len(), 64);
+        assert_eq!(text.parse::<ModelDigest>().unwrap(), digest);
+        assert_eq!(text.to_uppercase().parse::<ModelDigest>().unwrap(), digest);
+        assert_eq!(digest.short(), text[..12]);
+        for bad in [
+            "",
+            "00",
+            &text[1..],
+            &format!("{}g", &text[1..]),
+            &format!("é{}", &text[2..]),
+        ] {
+            let err = bad.parse::<ModelDigest>().unwrap_err().to_string();
+            assert!(err.contains("not 64 hexadecimal digits"), "{bad:?}: {err}");
+        }
+    }
 }
