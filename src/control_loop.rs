@@ -94,7 +94,10 @@ impl std::fmt::Debug for Part {
 /// written to disk and restored in another process onto the same model
 /// file loaded again. Numbers round-trip exactly in binary formats and in
 /// JSON with `serde_json`'s `float_roundtrip` feature (on in every build
-/// with this crate: see [`State`]).
+/// with this crate: see [`State`]). The arrays each controller saves are
+/// its own and may change with this crate's version: a snapshot of
+/// another version that no longer fits is refused with an error naming
+/// the array, never restored halfway.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoopSnapshot {
