@@ -29,17 +29,16 @@ use crate::error::{Error, Result};
 /// A snapshot belongs to the model it was saved from, by content (its
 /// [`ModelDigest`]): it restores into any sim of that model, loaded again
 /// in this process or another; a snapshot of another model is an
-/// [`Error::SnapshotModel`]. It implements
-/// serde's `Serialize` and `Deserialize` (fields `model`, the digest as
-/// hex, `time` and one array per field above): write it with any serde
-/// format and read it back to restore it elsewhere (a `State` comes from
-/// [`MjSim::state`] or from a deserialiser: there is no other
-/// constructor). Numbers round-trip exactly in binary formats, and in
-/// JSON with `serde_json`'s
+/// [`Error::SnapshotModel`]. It implements serde's `Serialize` and
+/// `Deserialize` (fields `model`, the digest as hex, `time` and one array
+/// per field above): write it with any serde format and read it back to
+/// restore it elsewhere (a `State` comes from [`MjSim::state`] or from a
+/// deserialiser: there is no other constructor). Numbers round-trip
+/// exactly in binary formats, and in JSON with `serde_json`'s
 /// `float_roundtrip` feature, which this crate turns on (cargo unifies
-/// features, so every `serde_json` in a build with this crate has it). JSON
-/// has no NaN or infinity: a state holding one writes `null` there and
-/// fails to read back.
+/// features, so every `serde_json` in a build with this crate has it).
+/// JSON has no NaN or infinity: a state holding one writes `null` there
+/// and fails to read back.
 ///
 /// ```
 /// use mjcontrol::MjSim;
