@@ -73,6 +73,20 @@ impl<const LENGTH: usize> RingBuffer<LENGTH> {
     pub fn clear(&mut self) {
         *self = Self::default();
     }
+
+    /// Every slot (held or not), the next slot to write and how many are
+    /// held: what a snapshot saves.
+    pub(crate) fn raw(&self) -> (&[f64; LENGTH], usize, usize) {
+        (&self.slots, self.next, self.len)
+    }
+
+    /// A buffer from [`raw`](Self::raw)'s parts, if they are of one that
+    /// pushes can reach (`next < LENGTH`, `len <= LENGTH`, and until full
+    /// `next == len`).
+    pub(crate) fn from_raw(slots: [f64; LENGTH], next: usize, len: usize) -> Option<Self> {
+        let reachable = next < LENGTH && len <= LENGTH && (len == LENGTH || next == len);
+        reachable.then_some(RingBuffer { slots, next, len })
+    }
 }
 
 #[cfg(test)]
@@ -93,6 +107,19 @@ mod tests {
         assert_eq!(rb.mean(), 3.0);
         rb.clear();
         assert!(rb.is_empty());
+    }
+
+    #[test]
+    fn from_raw_takes_only_what_pushes_reach() {
+        let mut rb = RingBuffer::<3>::new();
+        rb.push(1.0);
+        rb.push(2.0);
+        let (slots, next, len) = rb.raw();
+        assert_eq!(RingBuffer::from_raw(*slots, next, len), Some(rb));
+        assert_eq!(RingBuffer::<3>::from_raw([0.0; 3], 1, 2), None);
+        assert_eq!(RingBuffer::<3>::from_raw([0.0; 3], 3, 3), None);
+        assert_eq!(RingBuffer::<3>::from_raw([0.0; 3], 0, 4), None);
+        assert!(RingBuffer::<3>::from_raw([0.0; 3], 1, 3).is_some());
     }
 
     #[test]

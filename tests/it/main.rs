@@ -29,3 +29,4 @@ mod rl_loop;
 mod robosuite_golden;
 mod sim;
 mod sim_views;
+mod snapshot;
