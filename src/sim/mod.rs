@@ -361,7 +361,21 @@ impl MjSim {
     /// (`mj_forward`): the way to make every view fresh, e.g. after a step
     /// or a policy step, or after writing `qpos` or a mocap pose
     /// ([when views are fresh](MjSim#when-views-are-fresh)).
+    ///
+    /// A state with a NaN or infinite `qpos`, `qvel`, `act` or `ctrl` entry
+    /// is an [`Error::NonFinite`] naming it, and nothing is computed: a
+    /// step reports such a state as a divergence, but `mj_forward` would
+    /// turn it into NaN poses without a word (and a frame of nothing).
     pub fn forward(&mut self) -> Result<()> {
+        let arrays = [
+            ("qpos before mj_forward", self.qpos()),
+            ("qvel before mj_forward", self.qvel()),
+            ("act before mj_forward", self.act()),
+            ("ctrl before mj_forward", self.ctrl()),
+        ];
+        for (what, values) in arrays {
+            check_values(what, values, values.len())?;
+        }
         self.guarded_sim_call("mj_forward", guard::mjcg_forward)
     }
 

@@ -523,3 +523,25 @@ fn every_dof_is_named_after_its_joint() {
     assert_eq!(names[12], "joint 7[5]");
     assert_eq!(names[30], "joint 10[5]");
 }
+
+/// `forward` refuses a state that is not finite, naming the array and the
+/// entry, and leaves the derived quantities as they were (a step reports
+/// the same state as a divergence).
+#[test]
+fn forward_refuses_a_state_that_is_not_finite() {
+    let mut sim = pendulum();
+    sim.forward().unwrap();
+    let before = sim.qpos().to_vec();
+    sim.qpos_mut()[0] = f64::NAN;
+    let err = sim.forward().unwrap_err();
+    assert!(
+        matches!(&err, mjcontrol::Error::NonFinite { what, index: 0, .. } if what.starts_with("qpos")),
+        "{err}"
+    );
+    sim.qpos_mut().copy_from_slice(&before);
+    sim.qvel_mut()[0] = f64::INFINITY;
+    let err = sim.forward().unwrap_err().to_string();
+    assert!(err.contains("qvel") && err.contains("inf"), "{err}");
+    sim.qvel_mut()[0] = 0.0;
+    sim.forward().unwrap();
+}
