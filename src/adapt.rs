@@ -50,13 +50,12 @@ use std::path::{Path, PathBuf};
 use quick_xml::events::attributes::Attribute;
 use quick_xml::events::{BytesEnd, BytesStart, Event};
 use quick_xml::name::QName;
-use quick_xml::{Reader, Writer, XmlVersion};
+use quick_xml::Writer;
 
 use crate::error::{Error, Result};
 use crate::files::{create_partial, Existing};
-
-/// How deep `<include>`s are followed (as when a model is loaded).
-const INCLUDE_DEPTH: usize = 16;
+pub use crate::mjcf::Encoding;
+use crate::mjcf::{Doc, Elem, Node, Refusal, MAX_NESTING};
 
 /// The elements of MJCF's `<actuator>` section (and of a default class:
 /// they all set the class's one actuator default).
@@ -85,7 +84,8 @@ pub struct Change {
     pub action: String,
     /// Whether the 2.2.2 model has the same physics as the original.
     pub exact: bool,
-    /// Why it is exact, or what differs.
+    /// Why it is exact, or what differs; `rendering only` when the change
+    /// touches only how the model looks.
     pub why: String,
 }
 
@@ -127,8 +127,12 @@ impl fmt::Display for Unadaptable {
 /// An adapted model: the 2.2.2 MJCF text and what was changed.
 #[derive(Debug, Clone)]
 pub struct Adapted {
-    /// The model for MuJoCo 2.2.2, included files inlined.
+    /// The model for MuJoCo 2.2.2, included files inlined (the input's
+    /// byte-order mark, if it had one, included).
     pub xml: String,
+    /// The input's encoding, which [`write`](Self::write) writes `xml` in:
+    /// a Latin-1 input comes back byte for byte.
+    pub encoding: Encoding,
     /// One entry per change, in document order; empty when the model
     /// needed none.
     pub changes: Vec<Change>,
@@ -146,11 +150,22 @@ impl Adapted {
         self.changes.iter().all(|c| c.exact)
     }
 
+    /// The bytes [`write`](Self::write) writes: `xml` in the input's
+    /// encoding.
+    pub fn bytes(&self) -> Vec<u8> {
+        match self.encoding {
+            Encoding::Utf8 => self.xml.as_bytes().to_vec(),
+            // Every character came from a Latin-1 byte or is ASCII: the
+            // adapter checked (a char above U+00FF cannot be here).
+            Encoding::Latin1 => self.xml.chars().map(|c| c as u8).collect(),
+        }
+    }
+
     /// Writes the model to `path` (as `path.partial`, then renamed),
     /// replacing only what `existing` allows.
     pub fn write(&self, path: &Path, existing: Existing) -> Result<()> {
         let (mut file, partial) = create_partial(path, existing)?;
-        let written = std::io::Write::write_all(&mut file, self.xml.as_bytes())
+        let written = std::io::Write::write_all(&mut file, &self.bytes())
             .and_then(|()| file.sync_all())
             .map_err(|source| Error::Io {
                 action: "write",
@@ -173,91 +188,128 @@ impl Adapted {
 ///
 /// [`MjModel::from_xml_str`]: crate::MjModel::from_xml_str
 pub fn adapt_str(xml: &str) -> Result<Adapted> {
-    adapt(xml, "<string>", Path::new(""))
+    adapt(Doc::read_str(xml).map_err(refused)?)
 }
 
 /// Adapts the MJCF file at `path` and the files it includes.
 pub fn adapt_file(path: &Path) -> Result<Adapted> {
-    let text = read_text(path, "read the model file")?;
-    let dir = path.parent().unwrap_or(Path::new(""));
-    adapt(&text, &path.display().to_string(), dir)
+    adapt(Doc::read_file(path).map_err(refused)?)
 }
 
-fn read_text(path: &Path, action: &'static str) -> Result<String> {
-    let io = |source| Error::Io {
-        action,
-        path: path.to_owned(),
-        source,
-    };
-    let mut file = crate::files::open_regular(path).map_err(io)?;
-    let mut text = String::new();
-    std::io::Read::read_to_string(&mut file, &mut text).map_err(io)?;
-    Ok(text)
+/// What the MJCF walker refuses, as the adapter's error.
+fn refused(refusal: Refusal) -> Error {
+    match refusal {
+        Refusal::Io(e) => e,
+        Refusal::Text {
+            file,
+            line,
+            element,
+            reason,
+            ..
+        } => Error::Adapt(Box::new(Unadaptable {
+            file,
+            line,
+            element,
+            reason,
+        })),
+    }
 }
 
-fn adapt(xml: &str, origin: &str, dir: &Path) -> Result<Adapted> {
-    let mut doc = Doc {
-        elems: Vec::new(),
-        files: vec![origin.to_owned()],
-        changes: Vec::new(),
-        dir: dir.to_owned(),
-    };
-    let mut chain = Vec::new();
-    let top = doc.parse(xml, 0, None, &mut chain, 0)?;
-    let mut changes = std::mem::take(&mut doc.changes);
-    let order = doc.walk(&top);
+fn adapt(doc: Doc) -> Result<Adapted> {
+    let order = doc.order();
+    check_nesting(&doc, &order)?;
     let defaults = Defaults::new(&doc, &order);
-    let cx = Context {
-        doc: &doc,
-        order: &order,
-        defaults: &defaults,
-    };
+    let cx = Context::new(&doc, &order, &defaults);
+    let mut changes: Vec<Change> = doc
+        .included
+        .iter()
+        .map(|inc| Change {
+            file: doc.files[inc.file].clone(),
+            line: inc.line,
+            element: format!("<include file=\"{}\">", inc.name),
+            action: format!("inlined {}", inc.path.display()),
+            exact: true,
+            why: "MuJoCo puts the included file's children in its place".to_owned(),
+        })
+        .collect();
     let mut edits: HashMap<usize, Edit> = HashMap::new();
     cx.mesh_inertia(&mut edits, &mut changes)?;
     cx.joint_force_range(&mut edits, &mut changes)?;
     cx.position_kv(&mut edits, &mut changes)?;
-    let insert = cx.autolimits_on(&top, &mut edits, &mut changes)?;
-    changes.sort_by_key(|c| (c.file != origin, c.file.clone(), c.line));
-    let xml = doc.write(&top, &edits, insert)?;
-    let included = doc.files[1..].iter().map(PathBuf::from).collect();
-    let relative_paths = order.iter().any(|&i| {
-        let e = &doc.elems[i];
-        e.name != "include" && e.attr("file").is_some_and(|f| Path::new(f).is_relative())
+    cx.rendering_attributes(&mut edits, &mut changes)?;
+    cx.bound_mass(&mut edits, &mut changes)?;
+    let insert = cx.autolimits_on(&mut edits, &mut changes)?;
+    let origin = &doc.files[0];
+    changes.sort_by_key(|c| (&c.file != origin, c.file.clone(), c.line));
+    let mut xml = if doc.bom {
+        "\u{feff}".to_owned()
+    } else {
+        String::new()
+    };
+    xml.push_str(&write(&doc, &edits, insert)?);
+    if doc.encoding == Encoding::Latin1 {
+        if let Some(c) = xml.chars().find(|&c| u32::from(c) > 0xff) {
+            return Err(doc_error(
+                &doc,
+                0,
+                1,
+                "XML".into(),
+                format!(
+                    "the model is in a single-byte encoding (its XML declaration says so) and an \
+                     included file holds {c:?}, which that encoding cannot hold"
+                ),
+            ));
+        }
+    }
+    let included = doc.included.iter().map(|inc| inc.path.clone()).collect();
+    let relative_paths = doc.asset_files().iter().any(|(i, attr, _)| {
+        doc.elems[*i]
+            .attr(attr)
+            .is_some_and(|f| Path::new(f).is_relative())
     });
     Ok(Adapted {
         xml,
+        encoding: doc.encoding,
         changes,
         included,
         relative_paths,
     })
 }
 
-/// A parsed element; its text and comments stay as read.
-struct Elem {
-    name: String,
-    /// Attributes with their values unescaped, for reading.
-    attrs: Vec<(String, String)>,
-    /// The start tag as read, written back when nothing is edited.
-    start: BytesStart<'static>,
-    empty: bool,
-    children: Vec<Node>,
-    parent: Option<usize>,
-    file: usize,
-    line: usize,
-}
-
-impl Elem {
-    fn attr(&self, name: &str) -> Option<&str> {
-        self.attrs
-            .iter()
-            .find(|(k, _)| k == name)
-            .map(|(_, v)| v.as_str())
+/// The output is one file, which MuJoCo reads at most [`MAX_NESTING`]
+/// elements deep: included files inlined must fit too.
+fn check_nesting(doc: &Doc, order: &[usize]) -> Result<()> {
+    let mut depth = vec![0usize; doc.elems.len()];
+    for &i in order {
+        let e = &doc.elems[i];
+        if e.empty {
+            continue;
+        }
+        depth[i] = 1 + e.parent.map_or(0, |p| depth[p]);
+        if depth[i] > MAX_NESTING {
+            return Err(doc_error(
+                doc,
+                e.file,
+                e.line,
+                format!("<{}>", e.name),
+                format!(
+                    "XML parse error 18: Element nesting is too deep once the included files are \
+                     inlined (MuJoCo 2.2.2's parser reads at most {MAX_NESTING} elements inside \
+                     one another in a file, and the adapted model is one file)"
+                ),
+            ));
+        }
     }
+    Ok(())
 }
 
-enum Node {
-    Elem(usize),
-    Other(Event<'static>),
+fn doc_error(doc: &Doc, file: usize, line: usize, element: String, reason: String) -> Error {
+    Error::Adapt(Box::new(Unadaptable {
+        file: doc.files[file].clone(),
+        line,
+        element,
+        reason,
+    }))
 }
 
 /// What the adapter changes in one start tag.
@@ -275,273 +327,72 @@ impl Edit {
     }
 }
 
-struct Doc {
-    elems: Vec<Elem>,
-    files: Vec<String>,
-    changes: Vec<Change>,
-    dir: PathBuf,
+/// The document with `edits` applied and, if `insert` names an element,
+/// `<compiler autolimits="true"/>` as its first child. A stack of open
+/// elements, not recursion: depth costs no stack.
+fn write(doc: &Doc, edits: &HashMap<usize, Edit>, insert: Option<usize>) -> Result<String> {
+    let in_memory = |source| Error::Io {
+        action: "write the adapted model to memory",
+        path: PathBuf::from("<memory>"),
+        source,
+    };
+    let mut w = Writer::new(Vec::new());
+    // Each open element: its remaining children and the name to close.
+    let mut open: Vec<(std::slice::Iter<'_, Node>, Option<&str>)> = vec![(doc.top.iter(), None)];
+    while let Some((children, _)) = open.last_mut() {
+        let Some(node) = children.next() else {
+            if let Some((_, Some(name))) = open.pop() {
+                w.write_event(Event::End(BytesEnd::new(name)))
+                    .map_err(in_memory)?;
+            }
+            continue;
+        };
+        let i = match node {
+            Node::Other(event) => {
+                w.write_event(event.borrow()).map_err(in_memory)?;
+                continue;
+            }
+            Node::Elem(i) => *i,
+        };
+        let e = &doc.elems[i];
+        let (start, name) = match edits.get(&i) {
+            None => (e.start.borrow(), e.name.as_str()),
+            Some(edit) => (edited_start(e, edit), edit.rename.unwrap_or(&e.name)),
+        };
+        if e.empty {
+            w.write_event(Event::Empty(start)).map_err(in_memory)?;
+            continue;
+        }
+        w.write_event(Event::Start(start)).map_err(in_memory)?;
+        if insert == Some(i) {
+            let compiler = BytesStart::new("compiler").with_attributes([("autolimits", "true")]);
+            w.write_event(Event::Empty(compiler)).map_err(in_memory)?;
+        }
+        open.push((e.children.iter(), Some(name)));
+    }
+    String::from_utf8(w.into_inner()).map_err(|e| in_memory(std::io::Error::other(e)))
 }
 
-impl Doc {
-    fn error(&self, file: usize, line: usize, element: String, reason: String) -> Error {
-        Error::Adapt(Box::new(Unadaptable {
-            file: self.files[file].clone(),
-            line,
-            element,
-            reason,
-        }))
-    }
-
-    /// Parses `text` (file number `file`) into nodes, `<include>`s
-    /// inlined.
-    fn parse(
-        &mut self,
-        text: &str,
-        file: usize,
-        parent: Option<usize>,
-        chain: &mut Vec<PathBuf>,
-        depth: usize,
-    ) -> Result<Vec<Node>> {
-        let mut reader = Reader::from_str(text);
-        let mut open: Vec<usize> = Vec::new();
-        let mut top = Vec::new();
-        let line_at = |pos: u64| {
-            1 + text.as_bytes()[..(pos as usize).min(text.len())]
-                .iter()
-                .filter(|&&b| b == b'\n')
-                .count()
-        };
-        loop {
-            let line = line_at(reader.buffer_position());
-            let event = reader.read_event().map_err(|e| {
-                self.error(
-                    file,
-                    line_at(reader.error_position()),
-                    "XML".to_owned(),
-                    e.to_string(),
-                )
-            })?;
-            let current = open.last().copied().or(parent);
-            let empty = matches!(event, Event::Empty(_));
-            let (nodes, opened) = match event {
-                Event::Eof => break,
-                Event::End(_) => {
-                    open.pop();
-                    continue;
-                }
-                Event::Start(start) | Event::Empty(start) if start.name().0 == "include" => {
-                    let at = self.new_elem(&start, empty, current, file, line)?;
-                    (self.include(at, chain, depth)?, None)
-                }
-                Event::Start(start) => {
-                    let at = self.new_elem(&start, false, current, file, line)?;
-                    (vec![Node::Elem(at)], Some(at))
-                }
-                Event::Empty(start) => {
-                    let at = self.new_elem(&start, true, current, file, line)?;
-                    (vec![Node::Elem(at)], None)
-                }
-                other => (vec![Node::Other(other.into_owned())], None),
-            };
-            match open.last() {
-                Some(&p) => self.elems[p].children.extend(nodes),
-                None => top.extend(nodes),
-            }
-            open.extend(opened);
+/// Element `e`'s start tag with `edit` applied; the attributes kept are as
+/// written in the file (not escaped again).
+fn edited_start<'a>(e: &'a Elem, edit: &Edit) -> BytesStart<'a> {
+    let name = edit.rename.unwrap_or(&e.name);
+    let mut start = BytesStart::new(name.to_owned());
+    for attr in e.start.attributes().flatten() {
+        let key = attr.key.0;
+        let named = |k: &&str| *k == key;
+        if edit.remove.iter().any(named) || edit.set.iter().any(|(k, _)| named(k)) {
+            continue;
         }
-        Ok(top)
-    }
-
-    fn new_elem(
-        &mut self,
-        start: &BytesStart<'_>,
-        empty: bool,
-        parent: Option<usize>,
-        file: usize,
-        line: usize,
-    ) -> Result<usize> {
-        let name = start.name().0.to_owned();
-        let mut attrs = Vec::new();
-        for attr in start.attributes() {
-            let bad = |e: String| self.error(file, line, format!("<{name}>"), e);
-            let attr = attr.map_err(|e| bad(e.to_string()))?;
-            let value = attr
-                .normalized_value(XmlVersion::Implicit1_0)
-                .map_err(|e| bad(e.to_string()))?;
-            attrs.push((attr.key.0.to_owned(), value.into_owned()));
-        }
-        self.elems.push(Elem {
-            name,
-            attrs,
-            start: start.clone().into_owned(),
-            empty,
-            children: Vec::new(),
-            parent,
-            file,
-            line,
+        start.push_attribute(Attribute {
+            key: QName(key),
+            value: Cow::Owned(attr.value.into_owned()),
         });
-        Ok(self.elems.len() - 1)
     }
-
-    /// The children of the included file's `<mujoco>`, in place of the
-    /// `<include>` element `at`.
-    fn include(&mut self, at: usize, chain: &mut Vec<PathBuf>, depth: usize) -> Result<Vec<Node>> {
-        let (file, line) = (self.elems[at].file, self.elems[at].line);
-        let bad = |doc: &Doc, reason: String| doc.error(file, line, "<include>".to_owned(), reason);
-        if !self.elems[at].empty {
-            return Err(bad(
-                self,
-                "an <include> has no content; write <include file=\"...\"/>".into(),
-            ));
-        }
-        let Some(name) = self.elems[at].attr("file").map(str::to_owned) else {
-            return Err(bad(self, "it has no file attribute".into()));
-        };
-        if depth >= INCLUDE_DEPTH {
-            return Err(bad(
-                self,
-                format!("includes nest deeper than {INCLUDE_DEPTH}"),
-            ));
-        }
-        let path = self.dir.join(&name);
-        let text = read_text(&path, "read the model's included file")?;
-        let key = std::fs::canonicalize(&path).unwrap_or(path.clone());
-        if chain.contains(&key) {
-            return Err(bad(
-                self,
-                format!("{name} includes itself (through its includes)"),
-            ));
-        }
-        chain.push(key);
-        self.files.push(path.display().to_string());
-        let number = self.files.len() - 1;
-        let parent = self.elems[at].parent;
-        let top = self.parse(&text, number, parent, chain, depth + 1)?;
-        chain.pop();
-        let mut roots = top.iter().filter_map(|n| match n {
-            Node::Elem(i) => Some(*i),
-            Node::Other(_) => None,
-        });
-        let root = match (roots.next(), roots.next()) {
-            (Some(root), None) if self.elems[root].name == "mujoco" => root,
-            _ => {
-                return Err(bad(
-                    self,
-                    format!("{name} must hold one <mujoco> element, whose children are included"),
-                ))
-            }
-        };
-        let children = std::mem::take(&mut self.elems[root].children);
-        for child in &children {
-            if let Node::Elem(i) = child {
-                self.elems[*i].parent = parent;
-            }
-        }
-        self.changes.push(Change {
-            file: self.files[file].clone(),
-            line,
-            element: format!("<include file=\"{name}\">"),
-            action: format!("inlined {}", path.display()),
-            exact: true,
-            why: "MuJoCo puts the included file's children in its place".to_owned(),
-        });
-        Ok(children)
+    for (key, value) in &edit.set {
+        start.push_attribute((*key, value.as_str()));
     }
-
-    /// The elements under `nodes`, in document order.
-    fn walk(&self, nodes: &[Node]) -> Vec<usize> {
-        let mut order = Vec::new();
-        let mut pending: Vec<std::slice::Iter<'_, Node>> = vec![nodes.iter()];
-        while let Some(iter) = pending.last_mut() {
-            match iter.next() {
-                Some(Node::Elem(i)) => {
-                    order.push(*i);
-                    pending.push(self.elems[*i].children.iter());
-                }
-                Some(Node::Other(_)) => {}
-                None => {
-                    pending.pop();
-                }
-            }
-        }
-        order
-    }
-
-    /// The document with `edits` applied and, if `insert` names an
-    /// element, `<compiler autolimits="true"/>` as its first child.
-    fn write(
-        &self,
-        top: &[Node],
-        edits: &HashMap<usize, Edit>,
-        insert: Option<usize>,
-    ) -> Result<String> {
-        let mut writer = Writer::new(Vec::new());
-        self.write_nodes(&mut writer, top, edits, insert)
-            .map_err(|e| Error::Io {
-                action: "write the adapted model to memory",
-                path: PathBuf::from("<memory>"),
-                source: e,
-            })?;
-        String::from_utf8(writer.into_inner()).map_err(|e| Error::Io {
-            action: "write the adapted model to memory",
-            path: PathBuf::from("<memory>"),
-            source: std::io::Error::other(e),
-        })
-    }
-
-    fn write_nodes(
-        &self,
-        w: &mut Writer<Vec<u8>>,
-        nodes: &[Node],
-        edits: &HashMap<usize, Edit>,
-        insert: Option<usize>,
-    ) -> std::io::Result<()> {
-        for node in nodes {
-            let i = match node {
-                Node::Other(event) => {
-                    w.write_event(event.borrow())?;
-                    continue;
-                }
-                Node::Elem(i) => *i,
-            };
-            let e = &self.elems[i];
-            let (start, name) = match edits.get(&i) {
-                None => (e.start.borrow(), e.name.as_str()),
-                Some(edit) => {
-                    let name = edit.rename.unwrap_or(&e.name);
-                    let mut start = BytesStart::new(name.to_owned());
-                    for attr in e.start.attributes().flatten() {
-                        let key = attr.key.0;
-                        if edit.remove.contains(&key) || edit.set.iter().any(|(k, _)| *k == key) {
-                            continue;
-                        }
-                        // As written in the file: not escaped again.
-                        start.push_attribute(Attribute {
-                            key: QName(key),
-                            value: Cow::Borrowed(&attr.value),
-                        });
-                    }
-                    for (key, value) in &edit.set {
-                        start.push_attribute((*key, value.as_str()));
-                    }
-                    (start, name)
-                }
-            };
-            if e.empty {
-                w.write_event(Event::Empty(start))?;
-            } else {
-                w.write_event(Event::Start(start))?;
-                if insert == Some(i) {
-                    let compiler =
-                        BytesStart::new("compiler").with_attributes([("autolimits", "true")]);
-                    w.write_event(Event::Empty(compiler))?;
-                }
-                self.write_nodes(w, &e.children, edits, insert)?;
-                w.write_event(Event::End(BytesEnd::new(name)))?;
-            }
-        }
-        Ok(())
-    }
+    start
 }
 
 /// The default classes: name to `<default>` element.
@@ -569,23 +420,73 @@ impl Defaults {
     }
 }
 
+/// The parsed model with what the rewrites ask of every element worked out
+/// once, in one pass in document order (a parent before its children).
 struct Context<'a> {
     doc: &'a Doc,
     order: &'a [usize],
     defaults: &'a Defaults,
+    /// Per element: inside a `<default>`.
+    in_default: Vec<bool>,
+    /// Per element: inside an `<actuator>` section.
+    in_actuator: Vec<bool>,
+    /// Per element: the nearest `childclass` above it.
+    childclass: Vec<Option<&'a str>>,
+    /// Per element: the nearest `<body>` or `<worldbody>` above it.
+    body: Vec<Option<usize>>,
+    /// The `<compiler>` elements, in document order.
+    compilers: Vec<usize>,
+    /// The geoms (outside defaults) by the mesh they name.
+    geoms_by_mesh: HashMap<&'a str, Vec<usize>>,
 }
 
-impl Context<'_> {
-    fn elem(&self, i: usize) -> &Elem {
+impl<'a> Context<'a> {
+    fn new(doc: &'a Doc, order: &'a [usize], defaults: &'a Defaults) -> Context<'a> {
+        let n = doc.elems.len();
+        let mut cx = Context {
+            doc,
+            order,
+            defaults,
+            in_default: vec![false; n],
+            in_actuator: vec![false; n],
+            childclass: vec![None; n],
+            body: vec![None; n],
+            compilers: Vec::new(),
+            geoms_by_mesh: HashMap::new(),
+        };
+        for &i in order {
+            let e = &doc.elems[i];
+            if e.name == "compiler" {
+                cx.compilers.push(i);
+            }
+            let Some(p) = e.parent else { continue };
+            let parent = &doc.elems[p];
+            cx.in_default[i] = cx.in_default[p] || parent.name == "default";
+            cx.in_actuator[i] = cx.in_actuator[p] || parent.name == "actuator";
+            cx.childclass[i] = parent.attr("childclass").or(cx.childclass[p]);
+            cx.body[i] = match parent.name.as_str() {
+                "body" | "worldbody" => Some(p),
+                _ => cx.body[p],
+            };
+        }
+        let mut by_mesh: HashMap<&'a str, Vec<usize>> = HashMap::new();
+        for g in cx.instances(&["geom"]) {
+            if let Some(mesh) = cx.effective(g, &["geom"], "mesh") {
+                by_mesh.entry(mesh).or_default().push(g);
+            }
+        }
+        cx.geoms_by_mesh = by_mesh;
+        cx
+    }
+}
+
+impl<'a> Context<'a> {
+    fn elem(&self, i: usize) -> &'a Elem {
         &self.doc.elems[i]
     }
 
-    fn ancestors(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
-        std::iter::successors(self.elem(i).parent, |&p| self.elem(p).parent)
-    }
-
     fn in_default(&self, i: usize) -> bool {
-        self.ancestors(i).any(|a| self.elem(a).name == "default")
+        self.in_default[i]
     }
 
     /// The elements named one of `names`, outside default classes.
@@ -607,7 +508,7 @@ impl Context<'_> {
 
     fn error(&self, i: usize, reason: String) -> Error {
         let e = self.elem(i);
-        self.doc.error(e.file, e.line, self.label(i), reason)
+        doc_error(self.doc, e.file, e.line, self.label(i), reason)
     }
 
     fn change(&self, i: usize, action: String, exact: bool, why: String) -> Change {
@@ -623,11 +524,10 @@ impl Context<'_> {
     }
 
     /// The last `<compiler>`'s value of `attr`.
-    fn compiler(&self, attr: &str) -> Option<&str> {
-        self.order
+    fn compiler(&self, attr: &str) -> Option<&'a str> {
+        self.compilers
             .iter()
             .rev()
-            .filter(|&&i| self.elem(i).name == "compiler")
             .find_map(|&i| self.elem(i).attr(attr))
     }
 
@@ -640,18 +540,12 @@ impl Context<'_> {
     /// (the element's `class`, the nearest `childclass` above it, or
     /// `main`), else the classes above that one. `kinds` are the default
     /// elements that set it (all actuator elements set one default).
-    fn effective(&self, i: usize, kinds: &[&str], attr: &str) -> Option<&str> {
+    fn effective(&self, i: usize, kinds: &[&str], attr: &str) -> Option<&'a str> {
         let e = self.elem(i);
         if let Some(v) = e.attr(attr) {
             return Some(v);
         }
-        let class = e
-            .attr("class")
-            .or_else(|| {
-                self.ancestors(i)
-                    .find_map(|a| self.elem(a).attr("childclass"))
-            })
-            .unwrap_or("main");
+        let class = e.attr("class").or(self.childclass[i]).unwrap_or("main");
         let mut default = self
             .defaults
             .classes
@@ -675,10 +569,21 @@ impl Context<'_> {
         }
         None
     }
-
+    /// `count` numbers (any number of them, at least one, for 0) read as
+    /// MuJoCo 2.2.2 reads them: decimal, or `inf`, `-inf` (no bound: the
+    /// same in 2.2.2 and 3.x). NaN, which 2.2.2 takes with a warning and
+    /// then computes nothing meaningful with, is refused, as is a number
+    /// MuJoCo cannot read (`1e999`, `infinity`).
     fn numbers(&self, i: usize, attr: &str, value: &str, count: usize) -> Result<Vec<f64>> {
-        let parsed: Option<Vec<f64>> = value.split_whitespace().map(|v| v.parse().ok()).collect();
+        let parsed: Option<Vec<f64>> = value.split_whitespace().map(mujoco_number).collect();
         match parsed {
+            Some(v) if v.iter().any(|x| x.is_nan()) => Err(self.error(
+                i,
+                format!(
+                    "{attr}=\"{value}\" holds a NaN: MuJoCo 2.2.2 loads it with a warning, and the \
+                     adapter cannot say what 3.x did with it; give a number"
+                ),
+            )),
             Some(v) if v.len() == count || (count == 0 && !v.is_empty()) => Ok(v),
             _ => Err(self.error(
                 i,
@@ -700,16 +605,16 @@ impl Context<'_> {
     /// model has none.
     fn autolimits_on(
         &self,
-        top: &[Node],
         edits: &mut HashMap<usize, Edit>,
         changes: &mut Vec<Change>,
     ) -> Result<Option<usize>> {
-        let root = top.iter().find_map(|n| match n {
+        let root = self.doc.top.iter().find_map(|n| match n {
             Node::Elem(i) => Some(*i),
             Node::Other(_) => None,
         });
         let Some(root) = root.filter(|&r| self.elem(r).name == "mujoco") else {
-            return Err(self.doc.error(
+            return Err(doc_error(
+                self.doc,
                 0,
                 1,
                 "<mujoco>".into(),
@@ -875,10 +780,8 @@ impl Context<'_> {
                 (g.len() == 2).then(|| (g[0], g[1]))
             })
             .unwrap_or((0, 5));
-        for g in self.instances(&["geom"]) {
-            if self.effective(g, &["geom"], "mesh") != Some(name.as_str()) {
-                continue;
-            }
+        let geoms = self.geoms_by_mesh.get(name.as_str());
+        for &g in geoms.into_iter().flatten() {
             if self.effective(g, &["geom"], "type").unwrap_or("sphere") != "mesh" {
                 return Err((g, "is fitted to the mesh's inertia box"));
             }
@@ -907,10 +810,7 @@ impl Context<'_> {
                 skip("its group is outside inertiagrouprange");
                 continue;
             }
-            let body = self.ancestors(g).find(|&a| {
-                let n = self.elem(a).name.as_str();
-                n == "body" || n == "worldbody"
-            });
+            let body = self.body[g];
             let Some(body) = body.filter(|&b| self.elem(b).name == "body") else {
                 skip("in the world body");
                 continue;
@@ -949,8 +849,24 @@ impl Context<'_> {
             .collect();
         let actuators: Vec<usize> = self
             .instances(ACTUATORS)
-            .filter(|&a| self.ancestors(a).any(|p| self.elem(p).name == "actuator"))
+            .filter(|&a| self.in_actuator[a])
             .collect();
+        let mut by_joint: HashMap<&str, Vec<usize>> = HashMap::new();
+        for &a in &actuators {
+            let joint = self.effective(a, ACTUATORS, "joint");
+            let in_parent = self.effective(a, ACTUATORS, "jointinparent");
+            for name in joint
+                .into_iter()
+                .chain(in_parent.filter(|p| Some(*p) != joint))
+            {
+                by_joint.entry(name).or_default().push(a);
+            }
+        }
+        let elsewhere = actuators.iter().copied().find(|&a| {
+            ["tendon", "site", "body", "cranksite"]
+                .iter()
+                .any(|t| self.effective(a, ACTUATORS, t).is_some())
+        });
         for &j in &joints {
             let own: Vec<&'static str> = ATTRS
                 .into_iter()
@@ -1019,20 +935,9 @@ impl Context<'_> {
                 ));
             }
             let name = self.elem(j).attr("name");
-            let driving: Vec<usize> = actuators
-                .iter()
-                .copied()
-                .filter(|&a| {
-                    name.is_some()
-                        && (self.effective(a, ACTUATORS, "joint") == name
-                            || self.effective(a, ACTUATORS, "jointinparent") == name)
-                })
-                .collect();
-            let elsewhere = actuators.iter().copied().find(|&a| {
-                ["tendon", "site", "body", "cranksite"]
-                    .iter()
-                    .any(|t| self.effective(a, ACTUATORS, t).is_some())
-            });
+            let driving = name
+                .and_then(|n| by_joint.get(n))
+                .map_or(&[][..], Vec::as_slice);
             let action = format!("removed actuatorfrcrange=\"{range}\"");
             if let Some(other) = elsewhere {
                 return Err(self.error(
@@ -1045,7 +950,7 @@ impl Context<'_> {
                     ),
                 ));
             }
-            let a = match driving.as_slice() {
+            let a = match driving {
                 [] => {
                     changes.push(self.change(
                         j,
@@ -1226,6 +1131,45 @@ impl Context<'_> {
         }
         Ok(())
     }
+
+    /// Attributes of MuJoCo 3.x that change only how the model looks.
+    fn rendering_attributes(
+        &self,
+        _edits: &mut HashMap<usize, Edit>,
+        _changes: &mut Vec<Change>,
+    ) -> Result<()> {
+        Ok(())
+    }
+
+    /// A massless moving body: MuJoCo 3's saved XML sets `boundmass`.
+    fn bound_mass(
+        &self,
+        _edits: &mut HashMap<usize, Edit>,
+        _changes: &mut Vec<Change>,
+    ) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// A number as MuJoCo 2.2.2 reads one: C++'s stream parse of a finite
+/// number, else `inf`, `nan` with an optional `-`, in any case.
+fn mujoco_number(token: &str) -> Option<f64> {
+    let unsigned = token.strip_prefix('-').unwrap_or(token);
+    let sign = if unsigned.len() < token.len() {
+        -1.0
+    } else {
+        1.0
+    };
+    if unsigned.eq_ignore_ascii_case("inf") {
+        return Some(sign * f64::INFINITY);
+    }
+    if unsigned.eq_ignore_ascii_case("nan") {
+        return Some(f64::NAN);
+    }
+    let ok = token
+        .bytes()
+        .all(|b| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.' | b'e' | b'E'));
+    token.parse::<f64>().ok().filter(|x| ok && x.is_finite())
 }
 
 /// A construct of newer MuJoCo that [`adapt_str`] rewrites, recognised in
@@ -1587,5 +1531,226 @@ mod tests {
             newer_construct("XML Error: Schema violation: unrecognized attribute: 'foo'"),
             None
         );
+    }
+
+    /// `<body>`s nested `depth` deep in `<mujoco><worldbody>`.
+    fn nested(depth: usize) -> String {
+        format!(
+            "<mujoco><worldbody>{}<geom size=\"0.1\"/>{}</worldbody></mujoco>",
+            "<body>\n".repeat(depth),
+            "</body>".repeat(depth)
+        )
+    }
+
+    /// `f` on a thread with a 256 KiB stack: what depth may not need.
+    fn on_small_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+        std::thread::Builder::new()
+            .stack_size(256 * 1024)
+            .spawn(f)
+            .unwrap()
+            .join()
+            .unwrap()
+    }
+
+    #[test]
+    fn nesting_is_refused_where_mujoco_refuses_it_with_its_message() {
+        // MuJoCo 2.2.2 reads 96 bodies inside <mujoco><worldbody>, not 97.
+        for depth in [96, 97] {
+            let loads = MjSim::from_xml_str(&nested(depth)).is_ok();
+            let adapted = adapt_str(&nested(depth));
+            assert_eq!(adapted.is_ok(), loads, "depth {depth}");
+        }
+        let mujoco = MjSim::from_xml_str(&nested(97)).unwrap_err().to_string();
+        assert!(mujoco.contains("Element nesting is too deep"), "{mujoco}");
+        // Before, 20,000 overflowed the stack (6,000 on a 2 MiB thread).
+        let err = on_small_stack(|| adapt_str(&nested(20_000)).unwrap_err());
+        match &err {
+            Error::Adapt(what) => {
+                // The 97th body, on line 97, as MuJoCo reports it.
+                assert_eq!((what.line, what.element.as_str()), (97, "<body>"));
+                assert!(
+                    what.reason.contains("Element nesting is too deep"),
+                    "{what}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn includes_nest_as_deep_as_one_file_may() {
+        // The output is one file, which MuJoCo reads only 98 elements deep:
+        // 12 files of 8 bodies inside one another fit, 13 do not.
+        let dir = std::env::temp_dir().join(format!("mjcontrol-adapt-deep-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let files = |n: usize| {
+            for k in 0..n {
+                let inner = if k + 1 < n {
+                    format!("<include file=\"d{}.xml\"/>", k + 1)
+                } else {
+                    "<geom size=\"0.1\" mass=\"1\"/>".to_owned()
+                };
+                let text = format!(
+                    "<mujoco>{}{inner}{}</mujoco>",
+                    "<body><joint/><geom size=\"0.1\"/>".repeat(8),
+                    "</body>".repeat(8)
+                );
+                std::fs::write(dir.join(format!("d{k}.xml")), text).unwrap();
+            }
+            std::fs::write(
+                dir.join("main.xml"),
+                "<mujoco><worldbody><include file=\"d0.xml\"/></worldbody></mujoco>",
+            )
+            .unwrap();
+            let main = dir.join("main.xml");
+            on_small_stack(move || adapt_file(&main))
+        };
+        let adapted = files(12).unwrap();
+        assert_eq!(adapted.included.len(), 12);
+        let sim = MjSim::from_xml_str(&adapted.xml).unwrap();
+        assert_eq!(sim.model().nv(), 12 * 8);
+        let err = files(13).unwrap_err().to_string();
+        assert!(
+            err.contains("Element nesting is too deep") && err.contains("d12.xml"),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_file_included_twice_is_refused_as_mujoco_refuses_it() {
+        let dir =
+            std::env::temp_dir().join(format!("mjcontrol-adapt-twice-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let part = "<mujoco><worldbody><geom size=\"0.1\"/></worldbody></mujoco>";
+        std::fs::write(dir.join("part.xml"), part).unwrap();
+        let reason = |main: &str| {
+            std::fs::write(dir.join("main.xml"), main).unwrap();
+            match adapt_file(&dir.join("main.xml")).unwrap_err() {
+                Error::Adapt(what) => (what.line, what.reason),
+                other => panic!("{other:?}"),
+            }
+        };
+        // Before, this was inlined twice and labelled exact.
+        let (line, why) = reason(
+            "<mujoco>\n<include file=\"part.xml\"/>\n<include file=\"PART.xml\"/>\n</mujoco>",
+        );
+        assert_eq!(line, 3);
+        let path = dir.join("PART.xml");
+        let mujoco = format!("File '{}' already included", path.display());
+        assert!(why.contains(&mujoco), "{why}");
+        // The same file by another name, and the model including itself.
+        let (_, why) =
+            reason("<mujoco><include file=\"part.xml\"/><include file=\"./part.xml\"/></mujoco>");
+        assert!(why.contains("already included under another name"), "{why}");
+        let (_, why) = reason("<mujoco><include file=\"main.xml\"/></mujoco>");
+        assert!(why.contains("already included"), "{why}");
+        // An include bomb: ten files each including the next ten times.
+        for k in 0..10 {
+            let next = format!("<include file=\"b{}.xml\"/>", k + 1).repeat(10);
+            let body = if k < 9 { next.as_str() } else { "<worldbody/>" };
+            std::fs::write(
+                dir.join(format!("b{k}.xml")),
+                format!("<mujoco>{body}</mujoco>"),
+            )
+            .unwrap();
+        }
+        let started = std::time::Instant::now();
+        let err = adapt_file(&dir.join("b0.xml")).unwrap_err();
+        assert!(
+            err.to_string().contains("b9.xml' already included"),
+            "{err}"
+        );
+        assert!(started.elapsed().as_secs_f64() < 1.0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_latin1_file_and_a_bom_come_back_byte_for_byte() {
+        let dir =
+            std::env::temp_dir().join(format!("mjcontrol-adapt-latin1-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // "caf\xe9" in ISO-8859-1: not UTF-8, which MuJoCo reads as bytes.
+        let mut latin1 =
+            b"<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n<mujoco model=\"caf\xe9\">\n"
+                .to_vec();
+        latin1.extend_from_slice(
+            b"<worldbody><body name=\"t\xeate\"><joint name=\"j\" range=\"-1 1\"/>\
+              <geom size=\"0.1\"/></body></worldbody></mujoco>",
+        );
+        let path = dir.join("latin1.xml");
+        std::fs::write(&path, &latin1).unwrap();
+        assert!(
+            crate::MjModel::from_xml_path(&path).is_err(),
+            "2.2.2 needs autolimits here"
+        );
+        // Before, refused as not UTF-8.
+        let adapted = adapt_file(&path).unwrap();
+        assert_eq!(adapted.encoding, Encoding::Latin1);
+        assert!(adapted.xml.contains("t\u{ea}te"));
+        let out = dir.join("out.xml");
+        adapted.write(&out, Existing::Refuse).unwrap();
+        let written = std::fs::read(&out).unwrap();
+        assert!(
+            written.windows(3).any(|w| w == b"t\xeat"),
+            "the byte stays: {written:?}"
+        );
+        assert!(
+            written.starts_with(&latin1[..63]),
+            "the declaration and root as read"
+        );
+        let model = crate::MjModel::from_xml_path(&out).unwrap();
+        assert_eq!(model.nq(), 1);
+        // Unchanged, with a BOM: byte for byte (before, the BOM was dropped).
+        let bommed = "\u{feff}<mujoco><worldbody><geom size=\"0.1\"/></worldbody></mujoco>";
+        let path = dir.join("bom.xml");
+        std::fs::write(&path, bommed).unwrap();
+        let adapted = adapt_file(&path).unwrap();
+        assert!(adapted.changes.is_empty());
+        assert_eq!(adapted.bytes(), bommed.as_bytes());
+        // Unchanged Latin-1: the same bytes.
+        let plain = b"<?xml version=\"1.0\" encoding=\"latin1\"?><mujoco model=\"\xe9\"/>";
+        std::fs::write(&path, plain).unwrap();
+        assert_eq!(adapt_file(&path).unwrap().bytes(), plain);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn nan_is_refused_and_infinite_bounds_are_kept() {
+        // MuJoCo 2.2.2 reads inf and nan; an infinite range clamps nothing
+        // in 2.2.2 and 3.x alike, a NaN one is no range at all.
+        let inf = frc_model(
+            r#"actuatorfrcrange="-inf inf""#,
+            r#"<motor name="m" joint="j" ctrlrange="-100 100"/>"#,
+        );
+        let adapted = adapt_str(&inf).unwrap();
+        assert!(
+            adapted.xml.contains(r#"forcerange="-inf inf""#),
+            "{}",
+            adapted.xml
+        );
+        let mut sim = MjSim::from_xml_str(&adapted.xml).unwrap();
+        sim.set_ctrl(&[90.0]).unwrap();
+        sim.forward().unwrap();
+        assert_eq!(sim.actuator_force(), &[90.0]);
+        // Before, NaN passed through labelled exact.
+        let nan = frc_model(
+            r#"actuatorfrcrange="nan 1""#,
+            r#"<motor name="m" joint="j" ctrlrange="-100 100"/>"#,
+        );
+        let err = adapt_str(&nan).unwrap_err().to_string();
+        assert!(
+            err.contains("NaN") && err.contains("actuatorfrcrange"),
+            "{err}"
+        );
+        // What MuJoCo cannot read is refused too, not made infinite.
+        let huge = frc_model(r#"actuatorfrcrange="-1e999 1""#, r#"<motor joint="j"/>"#);
+        assert!(adapt_str(&huge)
+            .unwrap_err()
+            .to_string()
+            .contains("is not 2 numbers"));
+        assert_eq!(mujoco_number("-INF"), Some(f64::NEG_INFINITY));
+        assert_eq!(mujoco_number("+inf"), None);
+        assert_eq!(mujoco_number("1e-3"), Some(1e-3));
     }
 }

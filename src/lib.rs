@@ -79,6 +79,7 @@ pub mod controllers;
 pub mod episodes;
 pub mod error;
 pub mod files;
+mod mjcf;
 pub mod plot;
 #[allow(unsafe_code)]
 pub mod render;

@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 
 use super::guard;
 use crate::error::{ElementKind, Error, Result};
+use crate::mjcf::{Doc, Refusal};
 
 /// The size of `mj_loadXML`'s error buffer (MuJoCo's messages are shorter).
 const LOAD_ERROR_LEN: usize = 1000;
@@ -226,41 +227,49 @@ impl Drop for Vfs {
     }
 }
 
-/// How deep `<include>`s are followed when checking a model's files.
-const INCLUDE_DEPTH: usize = 16;
-
-/// Fails unless the model file and the files it includes (as far as they
-/// exist: MuJoCo reports missing ones) are regular files that can be read.
-/// MuJoCo resolves an include against the main model's directory.
-fn check_model_files(path: &Path) -> Result<()> {
-    let dir = path.parent().unwrap_or(Path::new(""));
-    let mut pending = vec![(path.to_owned(), 0, "read the model file")];
-    let mut seen = Vec::new();
-    while let Some((file, depth, action)) = pending.pop() {
-        if seen.contains(&file) || depth > INCLUDE_DEPTH {
-            continue;
+/// Fails unless every file MuJoCo will open for the model (the model
+/// file, its includes, meshes, skins, height fields and textures, found as
+/// MuJoCo finds them) is a regular file, where it exists: MuJoCo waits for
+/// ever in `fopen` on a FIFO, and says "file not found" for a file it
+/// cannot read. Missing files, and XML the walker cannot read, are
+/// MuJoCo's to report; what MuJoCo itself refuses before it opens
+/// anything (a repeated include, too deep a nesting) is refused here in
+/// its words.
+fn check_model_files(doc: std::result::Result<Doc, Refusal>, origin: &str) -> Result<()> {
+    let doc = match doc {
+        Ok(doc) => doc,
+        Err(Refusal::Io(Error::Io { source, .. }))
+            if source.kind() == std::io::ErrorKind::NotFound =>
+        {
+            return Ok(())
         }
-        let io = |source| Error::Io {
-            action,
-            path: file.clone(),
-            source,
-        };
-        let mut opened = match crate::files::open_regular(&file) {
-            Ok(opened) => opened,
-            Err(e) if depth > 0 && e.kind() == std::io::ErrorKind::NotFound => continue,
-            Err(e) => return Err(io(e)),
-        };
-        let mut text = String::new();
-        // A file that is not text is MuJoCo's to report.
-        let _ = std::io::Read::read_to_string(&mut opened, &mut text);
-        for include in crate::files::mjcf_includes(&text) {
-            pending.push((
-                dir.join(include),
-                depth + 1,
-                "read the model's included file",
-            ));
+        Err(Refusal::Io(e)) => return Err(e),
+        Err(Refusal::Text { syntax: true, .. }) => return Ok(()),
+        Err(Refusal::Text {
+            file,
+            line,
+            element,
+            reason,
+            ..
+        }) => {
+            return Err(Error::Load {
+                origin: origin.to_owned(),
+                message: format!("{file}: line {line}: {element}: {reason}"),
+            })
         }
-        seen.push(file);
+    };
+    for (_, _, path) in doc.asset_files() {
+        match crate::files::open_regular(&path) {
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(source) => {
+                return Err(Error::Io {
+                    action: "read the model's asset file",
+                    path,
+                    source,
+                })
+            }
+        }
     }
     Ok(())
 }
@@ -272,8 +281,8 @@ impl MjModel {
         let path = path.as_ref();
         // MuJoCo says "file not found" for any file it cannot read, and
         // waits for ever on a FIFO, included ones too: find out first.
-        check_model_files(path)?;
         let origin = path.display().to_string();
+        check_model_files(Doc::read_file(path), &origin)?;
         let c_path = CString::new(path.as_os_str().as_bytes()).map_err(|_| Error::Load {
             origin: origin.clone(),
             message: "the path contains a NUL byte".to_owned(),
@@ -285,6 +294,7 @@ impl MjModel {
     /// system. Relative file references resolve against the current
     /// directory.
     pub fn from_xml_str(xml: &str) -> Result<MjModel> {
+        check_model_files(Doc::read_str(xml), "<string>")?;
         let name = c"mjcontrol-model.xml";
         let vfs = Vfs::with_file(name, xml.as_bytes())?;
         Self::load(name, Some(&vfs), "<string>".to_owned())
