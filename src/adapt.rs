@@ -237,8 +237,15 @@ fn adapt(doc: Doc) -> Result<Adapted> {
     cx.joint_force_range(&mut edits, &mut changes)?;
     cx.position_kv(&mut edits, &mut changes)?;
     cx.rendering_attributes(&mut edits, &mut changes)?;
-    cx.bound_mass(&mut edits, &mut changes)?;
-    let insert = cx.autolimits_on(&mut edits, &mut changes)?;
+    cx.actuator_input(&mut edits, &mut changes)?;
+    cx.uncounted_mesh_geoms(&mut edits, &mut changes)?;
+    let mut added = Vec::new();
+    cx.bound_mass(&mut edits, &mut added, &mut changes)?;
+    cx.autolimits_on(&mut edits, &mut added, &mut changes)?;
+    let insert = match added.is_empty() {
+        true => None,
+        false => Some((cx.root()?, added)),
+    };
     let origin = &doc.files[0];
     changes.sort_by_key(|c| (&c.file != origin, c.file.clone(), c.line));
     let mut xml = if doc.bom {
@@ -246,7 +253,7 @@ fn adapt(doc: Doc) -> Result<Adapted> {
     } else {
         String::new()
     };
-    xml.push_str(&write(&doc, &edits, insert)?);
+    xml.push_str(&write(&doc, &edits, insert.as_ref())?);
     if doc.encoding == Encoding::Latin1 {
         if let Some(c) = xml.chars().find(|&c| u32::from(c) > 0xff) {
             return Err(doc_error(
@@ -328,9 +335,13 @@ impl Edit {
 }
 
 /// The document with `edits` applied and, if `insert` names an element,
-/// `<compiler autolimits="true"/>` as its first child. A stack of open
-/// elements, not recursion: depth costs no stack.
-fn write(doc: &Doc, edits: &HashMap<usize, Edit>, insert: Option<usize>) -> Result<String> {
+/// a `<compiler>` with the attributes given as its first child. A stack of
+/// open elements, not recursion: depth costs no stack.
+fn write(
+    doc: &Doc,
+    edits: &HashMap<usize, Edit>,
+    insert: Option<&(usize, Vec<(&'static str, String)>)>,
+) -> Result<String> {
     let in_memory = |source| Error::Io {
         action: "write the adapted model to memory",
         path: PathBuf::from("<memory>"),
@@ -364,8 +375,9 @@ fn write(doc: &Doc, edits: &HashMap<usize, Edit>, insert: Option<usize>) -> Resu
             continue;
         }
         w.write_event(Event::Start(start)).map_err(in_memory)?;
-        if insert == Some(i) {
-            let compiler = BytesStart::new("compiler").with_attributes([("autolimits", "true")]);
+        if let Some((_, attrs)) = insert.filter(|(at, _)| *at == i) {
+            let compiler = BytesStart::new("compiler")
+                .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())));
             w.write_event(Event::Empty(compiler)).map_err(in_memory)?;
         }
         open.push((e.children.iter(), Some(name)));
@@ -599,52 +611,88 @@ impl<'a> Context<'a> {
         }
     }
 
-    /// MuJoCo 3 infers `limited`, `ctrllimited`, ... from a range given
-    /// (`autolimits`, on by default); 2.2.2 has the same option, off by
-    /// default. Returns the root to insert a `<compiler>` into, if the
-    /// model has none.
-    fn autolimits_on(
-        &self,
-        edits: &mut HashMap<usize, Edit>,
-        changes: &mut Vec<Change>,
-    ) -> Result<Option<usize>> {
+    /// The model's root, `<mujoco>`.
+    fn root(&self) -> Result<usize> {
         let root = self.doc.top.iter().find_map(|n| match n {
             Node::Elem(i) => Some(*i),
             Node::Other(_) => None,
         });
-        let Some(root) = root.filter(|&r| self.elem(r).name == "mujoco") else {
-            return Err(doc_error(
-                self.doc,
-                0,
-                1,
-                "<mujoco>".into(),
-                "the model's root element must be <mujoco>".into(),
-            ));
-        };
-        if self.compiler("autolimits").is_some() || !self.infers_limits() {
-            return Ok(None);
-        }
-        let action = "set autolimits=\"true\"".to_owned();
-        let why =
-            "MuJoCo 3's default (a range given means limited); 2.2.2's default is false".to_owned();
-        let first = self
-            .order
-            .iter()
-            .copied()
-            .find(|&i| self.elem(i).name == "compiler");
-        match first {
-            Some(c) => {
-                edits.entry(c).or_default().set("autolimits", "true".into());
-                changes.push(self.change(c, action, true, why));
-                Ok(None)
+        root.filter(|&r| self.elem(r).name == "mujoco")
+            .ok_or_else(|| {
+                doc_error(
+                    self.doc,
+                    0,
+                    1,
+                    "<mujoco>".into(),
+                    "the model's root element must be <mujoco>".into(),
+                )
+            })
+    }
+
+    /// Sets `attr` on the model's first `<compiler>` or, when it has none,
+    /// on one added as the root's first child (`added`). The change is
+    /// reported on element `at`, else on the compiler.
+    #[allow(clippy::too_many_arguments)]
+    fn set_compiler(
+        &self,
+        attr: &'static str,
+        value: String,
+        exact: bool,
+        why: String,
+        at: Option<usize>,
+        edits: &mut HashMap<usize, Edit>,
+        added: &mut Vec<(&'static str, String)>,
+        changes: &mut Vec<Change>,
+    ) -> Result<()> {
+        let action = format!("set <compiler {attr}=\"{value}\">");
+        let mut change = match self.compilers.first() {
+            Some(&c) => {
+                edits.entry(c).or_default().set(attr, value);
+                self.change(c, action, exact, why)
             }
             None => {
-                let mut change = self.change(root, action, true, why);
+                let mut change = self.change(self.root()?, action, exact, why);
                 change.element = "<compiler> (added)".into();
-                changes.push(change);
-                Ok(Some(root))
+                added.retain(|(k, _)| *k != attr);
+                added.push((attr, value));
+                change
             }
+        };
+        if let Some(i) = at {
+            let e = self.elem(i);
+            change.file = self.doc.files[e.file].clone();
+            change.line = e.line;
+            change.element = self.label(i);
         }
+        changes.push(change);
+        Ok(())
+    }
+
+    /// MuJoCo 3 infers `limited`, `ctrllimited`, ... from a range given
+    /// (`autolimits`, on by default); 2.2.2 has the same option, off by
+    /// default.
+    fn autolimits_on(
+        &self,
+        edits: &mut HashMap<usize, Edit>,
+        added: &mut Vec<(&'static str, String)>,
+        changes: &mut Vec<Change>,
+    ) -> Result<()> {
+        self.root()?;
+        if self.compiler("autolimits").is_some() || !self.infers_limits() {
+            return Ok(());
+        }
+        let why =
+            "MuJoCo 3's default (a range given means limited); 2.2.2's default is false".to_owned();
+        self.set_compiler(
+            "autolimits",
+            "true".into(),
+            true,
+            why,
+            None,
+            edits,
+            added,
+            changes,
+        )
     }
 
     /// Whether some joint, tendon or actuator gives a range without saying
@@ -1132,21 +1180,389 @@ impl<'a> Context<'a> {
         Ok(())
     }
 
-    /// Attributes of MuJoCo 3.x that change only how the model looks.
+    /// Attributes of MuJoCo 3.x that change only how the model looks
+    /// (texture `colorspace` and `content_type`, light `type`), and mesh
+    /// `content_type`, which says what the file's extension says.
     fn rendering_attributes(
         &self,
-        _edits: &mut HashMap<usize, Edit>,
-        _changes: &mut Vec<Change>,
+        edits: &mut HashMap<usize, Edit>,
+        changes: &mut Vec<Change>,
     ) -> Result<()> {
+        const RENDERING: &str = "rendering only";
+        for &i in self.order {
+            let e = self.elem(i);
+            match e.name.as_str() {
+                "texture" => {
+                    if let Some(space) = e.attr("colorspace") {
+                        let why = match space {
+                            "auto" | "linear" => format!(
+                                "{RENDERING}: MuJoCo 2.2.2 uses a texture's colours as they are, \
+                                 what 3.x does for \"linear\" (and \"auto\" on a file that names \
+                                 no colour space)"
+                            ),
+                            "sRGB" => format!(
+                                "{RENDERING}: MuJoCo 2.2.2 uses a texture's colours as they are; \
+                                 3.x decodes an sRGB texture first, so it looks a little different"
+                            ),
+                            other => {
+                                return Err(self.error(
+                                    i,
+                                    format!("colorspace=\"{other}\" is none of auto, linear, sRGB"),
+                                ))
+                            }
+                        };
+                        edits.entry(i).or_default().remove.push("colorspace");
+                        changes.push(self.change(
+                            i,
+                            format!("removed colorspace=\"{space}\""),
+                            true,
+                            why,
+                        ));
+                    }
+                    self.content_type(i, &[("image/png", "png")], true, edits, changes)?;
+                }
+                "mesh" => self.content_type(
+                    i,
+                    &[
+                        ("model/stl", "stl"),
+                        ("model/obj", "obj"),
+                        ("model/vnd.mujoco.msh", "msh"),
+                    ],
+                    false,
+                    edits,
+                    changes,
+                )?,
+                "light" => {
+                    let Some(kind) = e.attr("type") else {
+                        continue;
+                    };
+                    let edit = edits.entry(i).or_default();
+                    edit.remove.push("type");
+                    let (action, why) = match kind {
+                        "directional" => {
+                            edit.set("directional", "true".into());
+                            (
+                                "type=\"directional\" became directional=\"true\"".to_owned(),
+                                format!("{RENDERING}: MuJoCo 2.2.2's way of saying it"),
+                            )
+                        }
+                        "spot" => {
+                            edit.set("directional", "false".into());
+                            (
+                                "type=\"spot\" became directional=\"false\"".to_owned(),
+                                format!("{RENDERING}: a spotlight is 2.2.2's light"),
+                            )
+                        }
+                        "point" | "image" => (
+                            format!("removed type=\"{kind}\""),
+                            format!(
+                                "{RENDERING}: MuJoCo 2.2.2 has no {kind} light; it is a spotlight \
+                                 there, lit differently"
+                            ),
+                        ),
+                        other => {
+                            return Err(self.error(
+                                i,
+                                format!(
+                                    "type=\"{other}\" is none of spot, directional, point, image"
+                                ),
+                            ))
+                        }
+                    };
+                    changes.push(self.change(i, action, true, why));
+                }
+                _ => {}
+            }
+        }
         Ok(())
     }
 
-    /// A massless moving body: MuJoCo 3's saved XML sets `boundmass`.
+    /// A file's `content_type` (MuJoCo 3.x): dropped when the file's
+    /// extension names the same format, which is how 2.2.2 chooses; else
+    /// an error.
+    fn content_type(
+        &self,
+        i: usize,
+        types: &[(&str, &str)],
+        rendering: bool,
+        edits: &mut HashMap<usize, Edit>,
+        changes: &mut Vec<Change>,
+    ) -> Result<()> {
+        let e = self.elem(i);
+        let Some(given) = e.attr("content_type") else {
+            return Ok(());
+        };
+        let extension = e
+            .attr("file")
+            .and_then(|f| Path::new(f).extension())
+            .map(|x| x.to_string_lossy().to_ascii_lowercase());
+        let matches = types
+            .iter()
+            .any(|(t, x)| *t == given && extension.as_deref() == Some(*x));
+        if !matches {
+            let known: Vec<String> = types.iter().map(|(t, x)| format!("{t} (.{x})")).collect();
+            return Err(self.error(
+                i,
+                format!(
+                    "content_type=\"{given}\" (MuJoCo 3.x) and the file's extension ({}) do not \
+                     agree: MuJoCo 2.2.2 reads a file by its extension; the types it reads here: {}",
+                    extension.as_deref().unwrap_or("none"),
+                    known.join(", ")
+                ),
+            ));
+        }
+        edits.entry(i).or_default().remove.push("content_type");
+        let mut why =
+            "MuJoCo 2.2.2 reads the file by its extension, which names the same format".to_owned();
+        if rendering {
+            why = format!("rendering only: {why}");
+        }
+        changes.push(self.change(i, format!("removed content_type=\"{given}\""), true, why));
+        Ok(())
+    }
+
+    /// Actuator `input` (MuJoCo 4's `actuator_ctrlspec`, which MuJoCo 3's
+    /// saved XML writes as `input="pos"` on a position servo): a record of
+    /// what the control means. For 2.2.2's gain types the force comes from
+    /// `gainprm` and `biasprm` alone, so it is dropped.
+    fn actuator_input(
+        &self,
+        edits: &mut HashMap<usize, Edit>,
+        changes: &mut Vec<Change>,
+    ) -> Result<()> {
+        for &i in self.order {
+            let e = self.elem(i);
+            let Some(input) = e.attr("input") else {
+                continue;
+            };
+            if !ACTUATORS.contains(&e.name.as_str()) {
+                continue;
+            }
+            let gain = match e.name.as_str() {
+                "general" => self.effective(i, ACTUATORS, "gaintype").unwrap_or("fixed"),
+                _ => "fixed",
+            };
+            if !["fixed", "affine", "muscle", "user"].contains(&gain) {
+                return Err(self.error(
+                    i,
+                    format!(
+                        "input=\"{input}\" with gaintype=\"{gain}\" (MuJoCo 4) has no MuJoCo \
+                         2.2.2 equivalent"
+                    ),
+                ));
+            }
+            edits.entry(i).or_default().remove.push("input");
+            changes.push(self.change(
+                i,
+                format!("removed input=\"{input}\""),
+                true,
+                format!(
+                    "a label of what the control is (MuJoCo 4's actuator_ctrlspec); with \
+                     gaintype \"{gain}\" the force is gainprm's and biasprm's alone, in 2.2.2 too"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Mesh geoms that give their body no mass (outside
+    /// `inertiagrouprange`) in a body whose inertia MuJoCo takes from its
+    /// geoms: 2.2.2 still computes each one's mesh volume, and with it
+    /// checks the mesh, refusing one with inconsistently oriented faces
+    /// (SpotWithArm's gripper) that 3.x never looks at. `mass="0"` skips
+    /// that computation and changes no mass.
+    fn uncounted_mesh_geoms(
+        &self,
+        edits: &mut HashMap<usize, Edit>,
+        changes: &mut Vec<Change>,
+    ) -> Result<()> {
+        let from_geom = self.compiler("inertiafromgeom").unwrap_or("auto");
+        let groups = self.inertia_groups();
+        for g in self.instances(&["geom"]) {
+            let Some(body) = self.body[g].filter(|&b| self.elem(b).name == "body") else {
+                continue;
+            };
+            if self.effective(g, &["geom"], "type") != Some("mesh")
+                || (self.has_inertial(body) && from_geom != "true")
+            {
+                continue;
+            }
+            let group = self
+                .effective(g, &["geom"], "group")
+                .and_then(|v| v.trim().parse::<i64>().ok())
+                .unwrap_or(0);
+            let uncounted = from_geom == "false" || group < groups.0 || group > groups.1;
+            let mass = self.effective(g, &["geom"], "mass").and_then(mujoco_number);
+            let fluid = self
+                .effective(g, &["geom"], "fluidshape")
+                .is_some_and(|f| f != "none");
+            if !uncounted || mass == Some(0.0) || fluid {
+                continue;
+            }
+            edits.entry(g).or_default().set("mass", "0".into());
+            let why = if from_geom == "false" {
+                "inertiafromgeom=\"false\""
+            } else {
+                "its group is outside inertiagrouprange"
+            };
+            changes.push(self.change(
+                g,
+                "set mass=\"0\"".into(),
+                true,
+                format!(
+                    "{why}, so it gives its body no mass in either version; with mass 0 MuJoCo \
+                     2.2.2 skips computing its mesh's volume, where it checks the mesh (and \
+                     refuses one whose faces are inconsistently oriented)"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// `inertiagrouprange`: the geom groups that give bodies mass.
+    fn inertia_groups(&self) -> (i64, i64) {
+        self.compiler("inertiagrouprange")
+            .and_then(|v| {
+                let g: Vec<i64> = v
+                    .split_whitespace()
+                    .filter_map(|x| x.parse().ok())
+                    .collect();
+                (g.len() == 2).then(|| (g[0], g[1]))
+            })
+            .unwrap_or((0, 5))
+    }
+
+    fn has_inertial(&self, body: usize) -> bool {
+        self.elem(body)
+            .children
+            .iter()
+            .any(|n| matches!(n, Node::Elem(c) if self.elem(*c).name == "inertial"))
+    }
+
+    /// Whether `body` may have mass of its own (`true` when in doubt): an
+    /// `<inertial>` with mass, or a geom that counts.
+    fn may_have_mass(&self, body: usize) -> bool {
+        let from_geom = self.compiler("inertiafromgeom").unwrap_or("auto");
+        let kids = || {
+            self.elem(body).children.iter().filter_map(|n| match n {
+                Node::Elem(c) => Some(*c),
+                Node::Other(_) => None,
+            })
+        };
+        if self.has_inertial(body) && from_geom != "true" {
+            return kids().any(|c| {
+                self.elem(c).name == "inertial"
+                    && self
+                        .elem(c)
+                        .attr("mass")
+                        .and_then(mujoco_number)
+                        .is_none_or(|m| m > 0.0)
+            });
+        }
+        if from_geom == "false" {
+            return false;
+        }
+        let groups = self.inertia_groups();
+        kids().any(|g| {
+            if self.elem(g).name != "geom" {
+                return false;
+            }
+            let number = |attr| self.effective(g, &["geom"], attr).map(mujoco_number);
+            let group = number("group").flatten().unwrap_or(0.0);
+            let counted = group >= groups.0 as f64 && group <= groups.1 as f64;
+            let massless = match number("mass") {
+                Some(mass) => mass == Some(0.0),
+                None => number("density") == Some(Some(0.0)),
+            };
+            counted && !massless
+        })
+    }
+
+    /// MuJoCo 2.2.2 refuses a body with joints and no mass unless a direct
+    /// child without joints has mass; 3.x looks through all its jointless
+    /// descendants (Tiago's `mobilebase0_support`, whose mass is two static
+    /// bodies down). Such a body gets `<compiler boundmass boundinertia>`,
+    /// the smallest mass and inertia 2.2.2 gives any body: approximate, as
+    /// every lighter body in the model gets them too.
     fn bound_mass(
         &self,
-        _edits: &mut HashMap<usize, Edit>,
-        _changes: &mut Vec<Change>,
+        edits: &mut HashMap<usize, Edit>,
+        added: &mut Vec<(&'static str, String)>,
+        changes: &mut Vec<Change>,
     ) -> Result<()> {
+        const BOUND: f64 = 1e-10;
+        const BOUND_TEXT: &str = "1e-10";
+        let mut bodies: HashMap<usize, Vec<usize>> = HashMap::new();
+        for i in self.instances(&["body"]) {
+            if let Some(p) = self.elem(i).parent {
+                bodies.entry(p).or_default().push(i);
+            }
+        }
+        let moves = |b: usize| {
+            self.elem(b).children.iter().any(|n| {
+                matches!(n, Node::Elem(c) if ["joint", "freejoint"].contains(&self.elem(*c).name.as_str()))
+            })
+        };
+        let children = |b: usize| bodies.get(&b).map_or(&[][..], Vec::as_slice);
+        let mut needing = Vec::new();
+        for b in self.instances(&["body"]) {
+            if !moves(b) || self.may_have_mass(b) {
+                continue;
+            }
+            let static_kids = || children(b).iter().copied().filter(|&c| !moves(c));
+            if static_kids().any(|c| self.may_have_mass(c)) {
+                continue;
+            }
+            // 3.x: any jointless descendant through jointless bodies.
+            let mut pending: Vec<usize> = static_kids().collect();
+            let mut carrier = None;
+            while let Some(c) = pending.pop() {
+                if self.may_have_mass(c) {
+                    carrier = Some(c);
+                    break;
+                }
+                pending.extend(children(c).iter().copied().filter(|&d| !moves(d)));
+            }
+            if let Some(c) = carrier {
+                needing.push((b, c));
+            }
+        }
+        let Some(&(body, carrier)) = needing.first() else {
+            return Ok(());
+        };
+        let mut set = Vec::new();
+        for attr in ["boundmass", "boundinertia"] {
+            let given = self.compiler(attr).and_then(mujoco_number).unwrap_or(0.0);
+            if given < BOUND {
+                set.push(attr);
+            }
+        }
+        let mut names: Vec<String> = needing.iter().map(|&(b, _)| self.label(b)).collect();
+        let more = names.len().saturating_sub(3);
+        names.truncate(3);
+        let mut who = names.join(", ");
+        if more > 0 {
+            who.push_str(&format!(" and {more} more"));
+        }
+        let why = format!(
+            "{who} has joints and no mass of its own: MuJoCo 3.x takes the mass of jointless \
+             bodies below it ({} here), 2.2.2 only of its direct children, and refuses it; with \
+             the bound every body lighter than {BOUND_TEXT} kg, or with a principal inertia below \
+             {BOUND_TEXT} kg m^2, gets that much, in 2.2.2 only",
+            self.label(carrier)
+        );
+        for attr in set {
+            self.set_compiler(
+                attr,
+                BOUND_TEXT.to_owned(),
+                false,
+                why.clone(),
+                Some(body),
+                edits,
+                added,
+                changes,
+            )?;
+        }
         Ok(())
     }
 }
@@ -1752,5 +2168,151 @@ mod tests {
         assert_eq!(mujoco_number("-INF"), Some(f64::NEG_INFINITY));
         assert_eq!(mujoco_number("+inf"), None);
         assert_eq!(mujoco_number("1e-3"), Some(1e-3));
+    }
+
+    /// What MuJoCo 3's saved XML (`mj_saveLastXML`, robosuite's
+    /// `env.sim.model.get_xml()`) carries that 2.2.2 lacks, in a model of
+    /// our own: texture `colorspace` and `content_type`, light `type`, mesh
+    /// `content_type`, actuator `input`, and SpotWithArm's visual mesh
+    /// whose faces 2.2.2 finds inconsistently oriented.
+    fn saved_xml(dir: &Path, newer: bool) -> String {
+        let png = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/render.png");
+        let attr = |a: &str| if newer { a.to_owned() } else { String::new() };
+        format!(
+            r#"<mujoco>
+  <compiler angle="radian" inertiagrouprange="0 0" meshdir="{dir}"/>
+  <asset>
+    <texture type="skybox" {} builtin="gradient" rgb1="1 1 1" rgb2="0 0 0" width="8" height="48"/>
+    <texture type="2d" name="floor" {} file="{png}"/>
+    <material name="floor" texture="floor"/>
+    <mesh name="flipped" {} file="flipped.obj"/>
+  </asset>
+  <worldbody>
+    <light pos="0 0 3" dir="0 0 -1" {}/>
+    <light pos="1 0 3" dir="0 0 -1" {}/>
+    <geom type="plane" size="2 2 0.1" material="floor"/>
+    <body name="link" pos="0 0 1">
+      <joint name="slide" type="slide" axis="1 0 0" range="-1 1"/>
+      <geom name="look" type="mesh" mesh="flipped" group="1" contype="0" conaffinity="0"/>
+      <geom name="body" size="0.05" mass="1"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <general name="servo" joint="slide" {} gainprm="50" biasprm="0 -50" biastype="affine" ctrlrange="-1 1"/>
+  </actuator>
+</mujoco>"#,
+            attr(r#"colorspace="auto""#),
+            attr(r#"colorspace="sRGB" content_type="image/png""#),
+            attr(r#"content_type="model/obj""#),
+            attr(r#"type="directional""#),
+            attr(r#"type="spot""#),
+            attr(r#"input="pos""#),
+            dir = dir.display(),
+        )
+    }
+
+    #[test]
+    fn mujoco3_saved_xml_loads_after_adapt() {
+        let dir =
+            std::env::temp_dir().join(format!("mjcontrol-adapt-saved-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // A tetrahedron with one face turned: 3.x never checks a mesh that
+        // gives no mass; 2.2.2 computes its volume and refuses it.
+        std::fs::write(
+            dir.join("flipped.obj"),
+            "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 4 3\n",
+        )
+        .unwrap();
+        let newer = saved_xml(&dir, true);
+        let before = MjSim::from_xml_str(&newer).unwrap_err().to_string();
+        assert!(before.contains("colorspace"), "{before}");
+        // Before, adapt said "0 changes, all exact" and MuJoCo refused it.
+        let adapted = adapt_str(&newer).unwrap();
+        assert!(adapted.is_exact(), "{:?}", adapted.changes);
+        let said: Vec<String> = adapted.changes.iter().map(|c| c.to_string()).collect();
+        let said = said.join("\n");
+        for line in [
+            "removed colorspace=\"auto\" (exact: rendering only",
+            "removed colorspace=\"sRGB\" (exact: rendering only",
+            "removed content_type=\"image/png\" (exact: rendering only",
+            "mesh \"flipped\": removed content_type=\"model/obj\" (exact: MuJoCo 2.2.2 reads",
+            "type=\"directional\" became directional=\"true\" (exact: rendering only",
+            "type=\"spot\" became directional=\"false\" (exact: rendering only",
+            "general \"servo\": removed input=\"pos\" (exact:",
+            "geom \"look\": set mass=\"0\" (exact: its group is outside inertiagrouprange",
+        ] {
+            assert!(said.contains(line), "{line} missing from\n{said}");
+        }
+        // The physics of the model without the look, which gives no mass.
+        let mut sim = MjSim::from_xml_str(&adapted.xml).unwrap();
+        let mut reference = saved_xml(&dir, false).replace(
+            r#"<geom name="look" type="mesh" mesh="flipped" group="1" contype="0" conaffinity="0"/>"#,
+            "",
+        );
+        reference = reference.replace(r#"<mesh name="flipped"  file="flipped.obj"/>"#, "");
+        same_physics(&adapted.xml, &reference);
+        assert_eq!(sim.model().nu(), 1);
+        sim.set_ctrl(&[0.5]).unwrap();
+        sim.forward().unwrap();
+        assert_eq!(sim.actuator_force(), &[25.0]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Tiago's base: a body with joints and no mass, whose mass is two
+    /// jointless bodies down (3.x accepts it, 2.2.2 only looks one down).
+    fn massless_base(bound: &str) -> String {
+        format!(
+            r#"<mujoco>
+  <compiler autolimits="true"/>
+  <worldbody>
+    <body name="support" pos="0 0 0.5">
+      <joint name="forward" type="slide" axis="1 0 0"/>
+      <joint name="yaw" axis="0 0 1"/>
+      {bound}
+      <body name="mount">
+        {bound}
+        <body name="base" pos="0 0 0.1">
+          <inertial pos="0.01 0 0" mass="28" diaginertia="0.4 0.5 0.6"/>
+          <geom size="0.1" group="1" contype="0" conaffinity="0"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator><motor joint="forward" ctrlrange="-10 10"/></actuator>
+</mujoco>"#
+        )
+    }
+
+    #[test]
+    fn a_massless_moving_body_gets_a_bound_mass_named_in_the_change() {
+        let original = massless_base("");
+        let refused = MjSim::from_xml_str(&original).unwrap_err().to_string();
+        assert!(
+            refused.contains("mass and inertia of moving bodies"),
+            "{refused}"
+        );
+        let adapted = adapt_str(&original).unwrap();
+        assert_eq!(adapted.changes.len(), 2, "{:?}", adapted.changes);
+        for (change, attr) in adapted.changes.iter().zip(["boundmass", "boundinertia"]) {
+            assert!(!change.exact, "{change}");
+            assert_eq!(
+                (change.element.as_str(), change.line),
+                ("body \"support\"", 4)
+            );
+            assert!(
+                change.action.contains(&format!("{attr}=\"1e-10\"")),
+                "{change}"
+            );
+            assert!(change.why.contains("body \"base\""), "{change}");
+        }
+        // What the bound gives: each massless body 1e-10 kg, nothing else.
+        let tiny = r#"<inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>"#;
+        same_physics(&adapted.xml, &massless_base(tiny));
+        // A body with mass of its own, or a massive direct child, needs none.
+        let fine = massless_base("").replace(
+            r#"<body name="mount">"#,
+            r#"<body name="mount"><geom size="0.01"/>"#,
+        );
+        assert!(adapt_str(&fine).unwrap().changes.is_empty());
     }
 }
