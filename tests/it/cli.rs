@@ -1227,6 +1227,32 @@ fn a_file_size_limit_is_a_write_error_and_the_rows_stay_whole() {
 }
 
 #[test]
+fn adapt_under_a_file_size_limit_is_a_write_error_and_leaves_nothing() {
+    let dir = scratch("fsize-adapt");
+    // 200 KB of comments: past a 64 KiB limit.
+    let model = dir.join("m.xml");
+    let comments = "<!-- padding padding padding padding padding padding -->\n".repeat(4000);
+    std::fs::write(&model, format!("<mujoco>{comments}<worldbody/></mujoco>")).unwrap();
+    let out_path = dir.join("o.xml");
+    let script = format!(
+        "ulimit -f 64; exec '{}' adapt '{}' '{}'",
+        env!("CARGO_BIN_EXE_mjcontrol"),
+        s(&model),
+        s(&out_path)
+    );
+    // Before, SIGXFSZ killed adapt and left a 64 KiB o.xml.partial.
+    let out = Command::new("sh").args(["-c", &script]).output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("too large") && err.contains("o.xml.partial"),
+        "{err}"
+    );
+    assert!(!out_path.exists() && !partial_of(&out_path).exists());
+}
+
+#[test]
 fn signals_stop_a_render_and_leave_no_file() {
     let dir = scratch("render-signal");
     let actions = dir.join("actions.csv");
@@ -2289,6 +2315,76 @@ fn fifos_are_refused_not_waited_on_included_or_read() {
     assert!(error.chain().contains("a FIFO"), "{}", error.chain());
     let error = mjcontrol::trace::Trace::read(&fifo).unwrap_err();
     assert!(error.chain().contains("a FIFO"), "{}", error.chain());
+}
+
+#[test]
+fn fifo_asset_files_are_refused_not_waited_on() {
+    let dir = scratch("fifo-assets");
+    for sub in ["meshes", "textures"] {
+        std::fs::create_dir(dir.join(sub)).unwrap();
+        assert!(Command::new("mkfifo")
+            .arg(dir.join(sub).join("fifo"))
+            .status()
+            .unwrap()
+            .success());
+    }
+    let png = format!("{}/docs/render.png", env!("CARGO_MANIFEST_DIR"));
+    // Each file MuJoCo opens, found as MuJoCo finds it: meshdir for meshes,
+    // skins and height fields, texturedir for textures and cube faces.
+    let assets = [
+        ("meshes", r#"<mesh name="m" file="fifo"/>"#.to_owned()),
+        ("meshes", r#"<hfield name="h" file="fifo"/>"#.to_owned()),
+        ("meshes", r#"<skin file="fifo"/>"#.to_owned()),
+        (
+            "textures",
+            r#"<texture name="t" type="2d" file="fifo"/>"#.to_owned(),
+        ),
+        (
+            "textures",
+            format!(
+                r#"<texture name="c" type="cube" fileleft="{png}" fileright="fifo" fileup="{png}" filedown="{png}" filefront="{png}" fileback="{png}"/>"#
+            ),
+        ),
+    ];
+    for (k, (sub, asset)) in assets.iter().enumerate() {
+        let model = dir.join(format!("m{k}.xml"));
+        let text = format!(
+            r#"<mujoco><compiler meshdir="meshes" texturedir="textures/"/><asset>{asset}</asset><worldbody/></mujoco>"#
+        );
+        std::fs::write(&model, &text).unwrap();
+        // Before, MuJoCo's fopen of the FIFO waited for ever.
+        for args in [
+            vec!["inspect", "--model", s(&model)],
+            vec!["adapt", s(&model), s(&dir.join("out.xml")), "--force"],
+        ] {
+            let out = mjcontrol_within(20, &args);
+            let err = stderr(&out);
+            assert_eq!(out.status.code(), Some(1), "{asset}: {err}");
+            let fifo = format!("{sub}/fifo");
+            assert!(
+                err.contains(&fifo) && err.contains("a FIFO"),
+                "{asset}: {err}"
+            );
+        }
+        // From a string too, files resolving against the current
+        // directory: give the directory absolutely.
+        let absolute = text.replace(
+            r#"meshdir="meshes" texturedir="textures/""#,
+            &format!(
+                r#"meshdir="{0}/meshes" texturedir="{0}/textures""#,
+                dir.display()
+            ),
+        );
+        let (done, wait) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = done.send(mjcontrol::MjModel::from_xml_str(&absolute).map(|_| ()));
+        });
+        let result = wait
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("from_xml_str returns, not waiting on the FIFO");
+        let err = result.unwrap_err().chain();
+        assert!(err.contains("a FIFO"), "{asset}: {err}");
+    }
 }
 
 #[test]

@@ -24,6 +24,19 @@ impl std::fmt::Display for Interrupted {
 
 impl std::error::Error for Interrupted {}
 
+/// SIGXFSZ (a file-size limit, `ulimit -f`) caught, so that a write past
+/// the limit fails as an ordinary write error (EFBIG) instead of killing
+/// the process and leaving its `.partial` file; for commands that catch no
+/// other signal (adapt).
+pub fn catch_file_size_limit() -> Result<()> {
+    signal_hook::flag::register(
+        signal_hook::consts::SIGXFSZ,
+        Arc::new(AtomicBool::new(false)),
+    )
+    .context("cannot catch SIGXFSZ")?;
+    Ok(())
+}
+
 /// SIGINT, SIGTERM and SIGHUP, caught for a run: the first sets a flag
 /// that the run checks at each boundary (a policy step, a frame); a second
 /// one ends the process at once with the same status. A signal the process
@@ -37,7 +50,7 @@ pub struct Signals {
 
 impl Signals {
     pub fn catch() -> Result<Signals> {
-        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM, SIGXFSZ};
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
         let ignored = inherited_ignored_signals();
         let mut signals = Signals { caught: Vec::new() };
         for (signal, name, code) in [
@@ -55,8 +68,7 @@ impl Signals {
                 .with_context(|| format!("cannot catch {name}"))?;
             signals.caught.push((name, code, flag));
         }
-        signal_hook::flag::register(SIGXFSZ, Arc::new(AtomicBool::new(false)))
-            .context("cannot catch SIGXFSZ")?;
+        catch_file_size_limit()?;
         Ok(signals)
     }
 

@@ -34,6 +34,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let (input, output) = (args.input.as_path(), args.output.as_path());
     let existing = args.force.existing();
     check_cli_output(output, existing, [input])?;
+    crate::signals::catch_file_size_limit()?;
     let adapted = mjcontrol::adapt::adapt_file(input)?;
     check_cli_output(
         output,
