@@ -5,6 +5,7 @@
 
 mod support;
 
+mod adapt_fuzz;
 mod batch;
 #[cfg(feature = "cli")]
 mod cli;
