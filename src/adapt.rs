@@ -30,11 +30,39 @@
 //!   `dampratio`, a nonzero `timeconst` or `inheritrange`, and `kv` in a
 //!   default class are errors naming them.
 //!
-//! `<include>`d files (resolved, as MuJoCo does, against the main file's
-//! directory) are inlined: the output is one file, and nothing is written
-//! beside it. Relative mesh and texture paths resolve against the output's
-//! directory, so write it beside the input (the command line says so when
-//! it is not).
+//! - MuJoCo 3's saved XML (`mj_saveLastXML`, robosuite's
+//!   `env.sim.model.get_xml()`) carries more. Texture `colorspace` and light
+//!   `type` are dropped (`type="directional"` becomes `directional="true"`):
+//!   exact, the change saying **rendering only**. A texture's or mesh's
+//!   `content_type` is dropped when the file's extension names the same
+//!   format (2.2.2 goes by the extension), else an error. An actuator's
+//!   `input` (MuJoCo 4's record of what the control is) is dropped for
+//!   2.2.2's gain types, whose force is `gainprm`'s and `biasprm`'s alone.
+//! - A mesh geom outside `inertiagrouprange` in a body whose inertia comes
+//!   from its geoms gets `mass="0"`: exact, it gives no mass in either
+//!   version, and 2.2.2 then does not compute its mesh's volume, where it
+//!   refuses a mesh with inconsistently oriented faces (SpotWithArm).
+//! - A body with joints and no mass of its own, whose mass is in jointless
+//!   bodies below its direct children (3.x looks through them, 2.2.2 does
+//!   not: Tiago's base), gets `<compiler boundmass boundinertia>` of 1e-10:
+//!   approximate, as every lighter body gets that much; the change names
+//!   the body.
+//! - A NaN in a number the adapter computes with is an error (2.2.2 reads
+//!   it with a warning); `inf` is kept, an infinite bound being none in
+//!   both versions.
+//!
+//! The files are read by the crate's MJCF walker, as MuJoCo 2.2.2 reads
+//! them: `<include>`d files (resolved, as MuJoCo does, against the main
+//! file's directory) are inlined, so the output is one file and nothing
+//! is written beside it; a file included twice (also under another name)
+//! is refused, as MuJoCo refuses it; more than 98 elements inside one
+//! another in a file, or in the output once inlined, are refused with
+//! MuJoCo's message. Depth costs no stack and time is about linear in the
+//! model's size. UTF-8 (with or without a byte-order mark, which is kept)
+//! and, when the XML declaration names it, ISO-8859-1 or windows-1252 are
+//! read and written back byte for byte ([`Adapted::encoding`]). Relative
+//! mesh and texture paths resolve against the output's directory, so write
+//! it beside the input (the command line says so when it is not).
 //!
 //! What cannot be adapted is an [`Error::Adapt`] naming the file, line,
 //! element and reason; nothing is returned or written then. Everything the
@@ -1610,6 +1638,11 @@ const KNOWN: &[NewerConstruct] = &[
     known("position", "dampratio", "3.1"),
     known("position", "timeconst", "3.x"),
     known("position", "inheritrange", "3.x"),
+    known("texture", "colorspace", "3.3.3"),
+    known("light", "type", "3.3.3"),
+    known("mesh", "content_type", "2.3.7"),
+    known("texture", "content_type", "3.x"),
+    known("general", "input", "3.11"),
 ];
 
 const fn known(
@@ -2225,7 +2258,10 @@ mod tests {
         .unwrap();
         let newer = saved_xml(&dir, true);
         let before = MjSim::from_xml_str(&newer).unwrap_err().to_string();
-        assert!(before.contains("colorspace"), "{before}");
+        assert!(
+            before.contains("<texture colorspace>, which MuJoCo 3.3.3 introduced"),
+            "{before}"
+        );
         // Before, adapt said "0 changes, all exact" and MuJoCo refused it.
         let adapted = adapt_str(&newer).unwrap();
         assert!(adapted.is_exact(), "{:?}", adapted.changes);
