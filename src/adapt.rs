@@ -2351,4 +2351,43 @@ mod tests {
         );
         assert!(adapt_str(&fine).unwrap().changes.is_empty());
     }
+
+    #[test]
+    fn time_grows_about_linearly_with_the_model() {
+        // 4,000 bodies, each with a mesh to adapt, a joint range and an
+        // actuator: before, every element counted the lines from the top
+        // and searched every geom and actuator (10,000 bodies: 5 minutes).
+        let model = |n: usize| {
+            let mut text = String::from("<mujoco>\n<worldbody>\n");
+            for i in 0..n {
+                text.push_str(&format!(
+                    "<body name=\"b{i}\"><joint name=\"j{i}\" range=\"-1 1\" actuatorfrcrange=\"-1 1\"/>\
+                     <geom type=\"mesh\" mesh=\"m{i}\"/></body>\n"
+                ));
+            }
+            text.push_str("</worldbody>\n<asset>\n");
+            for i in 0..n {
+                text.push_str(&format!(
+                    "<mesh name=\"m{i}\" inertia=\"shell\" vertex=\"0 0 0 1 0 0 0 1 0 0 0 1\"/>\n"
+                ));
+            }
+            text.push_str("</asset>\n<actuator>\n");
+            for i in 0..n {
+                text.push_str(&format!("<motor joint=\"j{i}\" forcerange=\"-5 5\"/>\n"));
+            }
+            text + "</actuator>\n</mujoco>\n"
+        };
+        let timed = |n: usize| {
+            let text = model(n);
+            let started = std::time::Instant::now();
+            let adapted = adapt_str(&text).unwrap();
+            assert_eq!(adapted.changes.len(), 2 * n + 1);
+            started.elapsed().as_secs_f64()
+        };
+        let (small, large) = (timed(1000), timed(4000));
+        assert!(large < 3.0, "4,000 bodies took {large} s");
+        // Four times the model, at most about four times the time (and
+        // some slack for a busy machine).
+        assert!(large < 8.0 * small.max(0.01), "{small} s, then {large} s");
+    }
 }

@@ -36,6 +36,9 @@ use quick_xml::{Reader, XmlVersion};
 
 use crate::error::Error;
 
+/// What reading an included file is called in its error.
+pub(crate) const READ_INCLUDED: &str = "read the model's included file";
+
 /// How deep `<include>`s are followed (the walker's limit, not MuJoCo's).
 pub(crate) const INCLUDE_DEPTH: usize = 16;
 
@@ -352,7 +355,7 @@ impl Doc {
                 format!("includes nest deeper than {INCLUDE_DEPTH} (mjcontrol's limit)"),
             ));
         }
-        let bytes = read_bytes(&path, "read the model's included file")?;
+        let bytes = read_bytes(&path, READ_INCLUDED)?;
         if let Ok(canonical) = std::fs::canonicalize(&path) {
             if !self.seen_files.insert(canonical) {
                 return Err(bad(

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 
 use super::guard;
 use crate::error::{ElementKind, Error, Result};
-use crate::mjcf::{Doc, Refusal};
+use crate::mjcf::{Doc, Refusal, READ_INCLUDED};
 
 /// The size of `mj_loadXML`'s error buffer (MuJoCo's messages are shorter).
 const LOAD_ERROR_LEN: usize = 1000;
@@ -231,15 +231,15 @@ impl Drop for Vfs {
 /// file, its includes, meshes, skins, height fields and textures, found as
 /// MuJoCo finds them) is a regular file, where it exists: MuJoCo waits for
 /// ever in `fopen` on a FIFO, and says "file not found" for a file it
-/// cannot read. Missing files, and XML the walker cannot read, are
-/// MuJoCo's to report; what MuJoCo itself refuses before it opens
+/// cannot read. Missing files other than the model's own, and XML the
+/// walker cannot read, are MuJoCo's to report; what MuJoCo itself refuses before it opens
 /// anything (a repeated include, too deep a nesting) is refused here in
 /// its words.
 fn check_model_files(doc: std::result::Result<Doc, Refusal>, origin: &str) -> Result<()> {
     let doc = match doc {
         Ok(doc) => doc,
-        Err(Refusal::Io(Error::Io { source, .. }))
-            if source.kind() == std::io::ErrorKind::NotFound =>
+        Err(Refusal::Io(Error::Io { source, action, .. }))
+            if source.kind() == std::io::ErrorKind::NotFound && action == READ_INCLUDED =>
         {
             return Ok(())
         }
