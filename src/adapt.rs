@@ -38,6 +38,8 @@
 //!   format (2.2.2 goes by the extension), else an error. An actuator's
 //!   `input` (MuJoCo 4's record of what the control is) is dropped for
 //!   2.2.2's gain types, whose force is `gainprm`'s and `biasprm`'s alone.
+//!   `<compiler assetdir>` becomes the `meshdir` and `texturedir` the model
+//!   does not give (exact).
 //! - A mesh geom outside `inertiagrouprange` in a body whose inertia comes
 //!   from its geoms gets `mass="0"`: exact, it gives no mass in either
 //!   version, and 2.2.2 then does not compute its mesh's volume, where it
@@ -266,6 +268,7 @@ fn adapt(doc: Doc) -> Result<Adapted> {
     cx.position_kv(&mut edits, &mut changes)?;
     cx.rendering_attributes(&mut edits, &mut changes)?;
     cx.actuator_input(&mut edits, &mut changes)?;
+    cx.asset_dir(&mut edits, &mut changes);
     cx.uncounted_mesh_geoms(&mut edits, &mut changes)?;
     let mut added = Vec::new();
     cx.bound_mass(&mut edits, &mut added, &mut changes)?;
@@ -1349,6 +1352,35 @@ impl<'a> Context<'a> {
         Ok(())
     }
 
+    /// `<compiler assetdir>` (MuJoCo 3.x): `meshdir` and `texturedir`
+    /// where the model gives neither.
+    fn asset_dir(&self, edits: &mut HashMap<usize, Edit>, changes: &mut Vec<Change>) {
+        for &c in &self.compilers {
+            let Some(dir) = self.elem(c).attr("assetdir") else {
+                continue;
+            };
+            let edit = edits.entry(c).or_default();
+            edit.remove.push("assetdir");
+            let mut set = Vec::new();
+            for attr in ["meshdir", "texturedir"] {
+                if self.compiler(attr).is_none() {
+                    edit.set(attr, dir.to_owned());
+                    set.push(format!("{attr}=\"{dir}\""));
+                }
+            }
+            let action = match set.is_empty() {
+                true => format!("removed assetdir=\"{dir}\""),
+                false => format!("assetdir=\"{dir}\" became {}", set.join(" ")),
+            };
+            changes.push(self.change(
+                c,
+                action,
+                true,
+                "MuJoCo 3's assetdir is the meshdir and texturedir the model does not give".into(),
+            ));
+        }
+    }
+
     /// Actuator `input` (MuJoCo 4's `actuator_ctrlspec`, which MuJoCo 3's
     /// saved XML writes as `input="pos"` on a position servo): a record of
     /// what the control means. For 2.2.2's gain types the force comes from
@@ -1643,6 +1675,7 @@ const KNOWN: &[NewerConstruct] = &[
     known("mesh", "content_type", "2.3.7"),
     known("texture", "content_type", "3.x"),
     known("general", "input", "3.11"),
+    known("compiler", "assetdir", "3.x"),
 ];
 
 const fn known(
@@ -2213,7 +2246,7 @@ mod tests {
         let attr = |a: &str| if newer { a.to_owned() } else { String::new() };
         format!(
             r#"<mujoco>
-  <compiler angle="radian" inertiagrouprange="0 0" meshdir="{dir}"/>
+  <compiler angle="radian" inertiagrouprange="0 0" {}/>
   <asset>
     <texture type="skybox" {} builtin="gradient" rgb1="1 1 1" rgb2="0 0 0" width="8" height="48"/>
     <texture type="2d" name="floor" {} file="{png}"/>
@@ -2234,13 +2267,16 @@ mod tests {
     <general name="servo" joint="slide" {} gainprm="50" biasprm="0 -50" biastype="affine" ctrlrange="-1 1"/>
   </actuator>
 </mujoco>"#,
+            match newer {
+                true => format!(r#"assetdir="{}""#, dir.display()),
+                false => format!(r#"meshdir="{0}" texturedir="{0}""#, dir.display()),
+            },
             attr(r#"colorspace="auto""#),
             attr(r#"colorspace="sRGB" content_type="image/png""#),
             attr(r#"content_type="model/obj""#),
             attr(r#"type="directional""#),
             attr(r#"type="spot""#),
             attr(r#"input="pos""#),
-            dir = dir.display(),
         )
     }
 
@@ -2259,9 +2295,11 @@ mod tests {
         let newer = saved_xml(&dir, true);
         let before = MjSim::from_xml_str(&newer).unwrap_err().to_string();
         assert!(
-            before.contains("<texture colorspace>, which MuJoCo 3.3.3 introduced"),
+            before.contains("<compiler assetdir>, which MuJoCo 3.x"),
             "{before}"
         );
+        let colorspace = "unrecognized attribute: 'colorspace'\nElement 'texture', line 4";
+        assert_eq!(newer_construct(colorspace).map(|c| c.since), Some("3.3.3"));
         // Before, adapt said "0 changes, all exact" and MuJoCo refused it.
         let adapted = adapt_str(&newer).unwrap();
         assert!(adapted.is_exact(), "{:?}", adapted.changes);
@@ -2276,6 +2314,7 @@ mod tests {
             "type=\"spot\" became directional=\"false\" (exact: rendering only",
             "general \"servo\": removed input=\"pos\" (exact:",
             "geom \"look\": set mass=\"0\" (exact: its group is outside inertiagrouprange",
+            "became meshdir=",
         ] {
             assert!(said.contains(line), "{line} missing from\n{said}");
         }
