@@ -80,6 +80,7 @@ mod engine;
 pub mod episodes;
 pub mod error;
 pub mod files;
+mod mjcf;
 pub mod plot;
 #[allow(unsafe_code)]
 pub mod render;
