@@ -766,7 +766,25 @@ impl<'a> BatchBuilder<'a> {
             after_step,
             auto_reset: self.auto_reset,
         };
-        let mut envs = Vec::with_capacity(self.envs);
+        // Sizes that cannot be held are errors, not a "capacity overflow"
+        // panic or an abort.
+        let mut envs = Vec::new();
+        if envs.try_reserve_exact(self.envs).is_err() {
+            let n = self.envs;
+            return Err(invalid(&format!("{n} environments cannot be held in memory")).into());
+        }
+        let observations = self
+            .envs
+            .checked_mul(observation_dim)
+            .and_then(|n| n.checked_mul(2));
+        if observations.is_none_or(|n| Vec::<f64>::new().try_reserve_exact(n).is_err()) {
+            return Err(invalid(&format!(
+                "{} environments of {observation_dim} observation values (and as many for \
+                 final observations) cannot be held in memory",
+                self.envs
+            ))
+            .into());
+        }
         for index in 0..self.envs {
             let env = self
                 .make_env(index, &hooks, observation_dim)

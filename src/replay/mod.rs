@@ -11,7 +11,7 @@
 //!
 //! Nothing is collected: each record borrows the simulator's state and the
 //! loop's parts for the length of one call to the consumer, a
-//! [`Sink`](crate::sink::Sink), so a run of any length takes the same
+//! [`Sink`], so a run of any length takes the same
 //! memory, and no substep allocates. The CSV trace
 //! ([`TraceFile`](crate::sink::TraceFile)) is one such sink; [`run_traced`]
 //! runs a replay into a trace file, [`run_into`] into any

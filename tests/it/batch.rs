@@ -864,3 +864,28 @@ fn action_bounds_and_names_come_from_the_parts() {
         .all(|v| *v == f64::NEG_INFINITY));
     assert_eq!(batch.action_names()[6], "arm: entry 6");
 }
+
+/// Sizes that no memory holds are an error naming them, not a "capacity
+/// overflow" panic.
+#[test]
+fn impossible_sizes_are_errors_not_panics() {
+    let config = ControllerConfig::from_path(format!("{ASSETS}/configs/arm.json")).unwrap();
+    let err = Batch::builder(arm_model(), config.clone())
+        .envs(usize::MAX)
+        .threads(1)
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("cannot be held in memory"), "{err}");
+    let err = Batch::builder(arm_model(), config)
+        .envs(2)
+        .after_step(usize::MAX, |_| Ok(()))
+        .threads(1)
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("observation values") && err.contains("cannot be held"),
+        "{err}"
+    );
+}
