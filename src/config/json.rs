@@ -76,9 +76,24 @@ impl At<'_> {
     pub(crate) fn below(&self, inner: &serde_path_to_error::Path) -> At<'_> {
         use serde_path_to_error::Segment;
         let mut path = self.path.clone();
-        for segment in inner {
+        // A run of one index (a deep nesting, up to serde_json's 128
+        // levels) is written once, with its count: `[0]×128`.
+        let mut segments = inner.iter().peekable();
+        while let Some(segment) = segments.next() {
             match segment {
-                Segment::Seq { index } => path.push_str(&format!("[{index}]")),
+                Segment::Seq { index } => {
+                    let mut run = 1;
+                    while segments
+                        .next_if(|s| matches!(s, Segment::Seq { index: i } if i == index))
+                        .is_some()
+                    {
+                        run += 1;
+                    }
+                    match run {
+                        1..=3 => path.push_str(&format!("[{index}]").repeat(run)),
+                        _ => path.push_str(&format!("[{index}]×{run}")),
+                    }
+                }
                 Segment::Map { key } | Segment::Enum { variant: key } => {
                     if !path.is_empty() {
                         path.push('.');

@@ -349,6 +349,11 @@ fn the_config_reader_takes_any_text_and_limits_size_and_depth() {
             "]".repeat(100_000)
         );
         assert!(!check_config(&deep));
+        // ... whose path is written once with its count, not 128 times.
+        let err = mjcontrol::config::ControllerConfig::from_json_str(&deep, "deep.json")
+            .unwrap_err()
+            .chain();
+        assert!(err.contains("kp[0]×12") && !err.contains("[0][0]"), "{err}");
     });
     // A file over the limit is refused before it is read: a 100 MB array
     // took 3.6 GB to reach its error.
