@@ -673,10 +673,12 @@ fn a_tendon_driven_gripper_is_robosuites_xarm7_and_closes_on_physics() {
     grip.reset_goal(&sim).unwrap();
     let expected = 0.5 * 0.4 + 0.5 * 0.2;
     assert_eq!(grip.goal(), Some(&[expected][..]));
+    // A NaN velocity no longer reaches the tendon: forward refuses it, so
+    // the tendon's velocity (and the goal taken from it) stays finite.
     sim.qvel_mut()[0] = f64::NAN;
-    sim.forward().ok();
-    let err = grip.reset_goal(&sim).unwrap_err().to_string();
-    assert!(err.contains("ten_velocity"), "{err}");
+    let err = sim.forward().unwrap_err().to_string();
+    assert!(err.contains("qvel"), "{err}");
+    grip.reset_goal(&sim).unwrap();
     assert_eq!(grip.goal(), Some(&[expected][..]));
 }
 
