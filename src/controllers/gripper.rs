@@ -984,8 +984,8 @@ impl Controller for SimpleGripController {
         state
     }
     fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
-        const NAMES: [&str; 5] = ["current_action", "formatted", "goal", "has_goal", "output"];
-        state.expect(self.name(), &NAMES)?;
+        // The arrays this controller saves, as it is built now.
+        state.expect_like(&self.save_state())?;
         let mut next = self.clone();
         state.read_into("current_action", &mut next.format.current)?;
         state.read_into("formatted", &mut next.format.out)?;

@@ -558,13 +558,8 @@ impl Controller for JointPositionController {
         state
     }
     fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
-        let mut names: Vec<String> = ["kp", "kd", "goal", "target", "desired_torque", "torques"]
-            .map(str::to_owned)
-            .to_vec();
-        if self.interpolator.is_some() {
-            names.extend(LinearInterpolator::fields("interpolator"));
-        }
-        state.expect(self.name(), &names)?;
+        // The arrays this controller saves, as it is built now.
+        state.expect_like(&self.save_state())?;
         let mut next = self.clone();
         state.read_into("kp", &mut next.kp)?;
         state.read_into("kd", &mut next.kd)?;

@@ -274,13 +274,8 @@ impl Controller for JointTorqueController {
         state
     }
     fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
-        let mut names: Vec<String> = ["goal", "has_goal", "current", "torques"]
-            .map(str::to_owned)
-            .to_vec();
-        if self.interpolator.is_some() {
-            names.extend(LinearInterpolator::fields("interpolator"));
-        }
-        state.expect(self.name(), &names)?;
+        // The arrays this controller saves, as it is built now.
+        state.expect_like(&self.save_state())?;
         let mut next = self.clone();
         state.read_into("goal", &mut next.goal)?;
         next.has_goal = state.get_flag("has_goal")?;

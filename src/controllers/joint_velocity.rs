@@ -1,6 +1,6 @@
 //! robosuite's `JointVelocityController` (`docs/behaviour.md` section 2).
 
-use super::pid::{load_pid_states, save_pid_states, PID_FIELDS};
+use super::pid::{load_pid_states, save_pid_states};
 use super::ControllerState;
 use super::{
     clip, joint_label, ActionScaler, Controller, JointSet, LinearInterpolator, Pid, PidGains,
@@ -397,15 +397,8 @@ impl Controller for JointVelocityController {
         state
     }
     fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
-        let mut names: Vec<String> = ["goal", "has_goal", "target", "saturated", "torques"]
-            .into_iter()
-            .chain(PID_FIELDS)
-            .map(str::to_owned)
-            .collect();
-        if self.interpolator.is_some() {
-            names.extend(LinearInterpolator::fields("interpolator"));
-        }
-        state.expect(self.name(), &names)?;
+        // The arrays this controller saves, as it is built now.
+        state.expect_like(&self.save_state())?;
         let mut next = self.clone();
         state.read_into("goal", &mut next.goal)?;
         next.has_goal = state.get_flag("has_goal")?;

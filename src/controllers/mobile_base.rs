@@ -512,16 +512,8 @@ impl Controller for MobileBaseJointVelocityController {
         state
     }
     fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
-        const NAMES: [&str; 7] = [
-            "kp",
-            "kd",
-            "goal",
-            "has_goal",
-            "initial_yaw",
-            "current_yaw",
-            "ctrl",
-        ];
-        state.expect(self.name(), &NAMES)?;
+        // The arrays this controller saves, as it is built now.
+        state.expect_like(&self.save_state())?;
         let mut next = self.clone();
         state.read_into("kp", &mut next.kp)?;
         state.read_into("kd", &mut next.kd)?;

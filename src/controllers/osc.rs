@@ -1043,28 +1043,8 @@ impl Controller for OperationalSpaceController {
         state
     }
     fn restore_state(&mut self, state: &ControllerState) -> Result<()> {
-        let mut names: Vec<String> = [
-            "kp",
-            "kd",
-            "goal_pos",
-            "goal_ori",
-            "goal_update_desired",
-            "ori_ref",
-            "target_pose",
-            "origin_pos",
-            "origin_ori",
-            "initial_joint",
-            "torques",
-        ]
-        .map(str::to_owned)
-        .to_vec();
-        if self.interp_pos.is_some() {
-            names.extend(LinearInterpolator::fields("interp_pos"));
-        }
-        if self.interp_ori.is_some() {
-            names.extend(EulerSlerpInterpolator::fields("interp_ori"));
-        }
-        state.expect(self.name(), &names)?;
+        // The arrays this controller saves, as it is built now.
+        state.expect_like(&self.save_state())?;
         let mut next = self.clone();
         state.read_into("kp", &mut next.kp)?;
         state.read_into("kd", &mut next.kd)?;

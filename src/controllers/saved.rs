@@ -165,6 +165,15 @@ impl ControllerState {
         Ok(())
     }
 
+    /// [`expect`](Self::expect) with the controller's name and arrays of
+    /// `own`, what the restoring controller saves itself
+    /// ([`save_state`](super::Controller::save_state)): a restore takes
+    /// exactly what a save of the same controller gives.
+    pub fn expect_like(&self, own: &ControllerState) -> Result<()> {
+        let names: Vec<&str> = own.names().collect();
+        self.expect(own.controller(), &names)
+    }
+
     fn error(&self, what: String) -> Error {
         Error::Snapshot {
             reason: format!("the {:?} controller's state: {what}", self.controller),
