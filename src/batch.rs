@@ -92,6 +92,7 @@ use std::any::Any;
 use std::num::NonZeroUsize;
 use std::ops::Range;
 use std::panic::{self, AssertUnwindSafe};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, OnceLock, PoisonError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -169,6 +170,9 @@ pub struct EnvStep<'e> {
     /// Set when the episode was cut short, e.g. by a time limit (cleared
     /// before each step).
     pub truncated: bool,
+    /// The step's reward (0 before each step; ignored after a reset), read
+    /// back with [`Batch::fill_rewards`] or [`Env::reward`].
+    pub reward: f64,
 }
 
 /// What went wrong in a batch.
@@ -246,6 +250,7 @@ pub struct Env {
     final_observation: Vec<f64>,
     terminated: bool,
     truncated: bool,
+    reward: f64,
 }
 
 impl std::fmt::Debug for Env {
@@ -309,6 +314,11 @@ impl Env {
     pub fn truncated(&self) -> bool {
         self.truncated
     }
+    /// The reward the hook gave the last step (0 before the first and
+    /// after a failed step).
+    pub fn reward(&self) -> f64 {
+        self.reward
+    }
 
     /// Calls the hook on this environment; `after_reset` as for
     /// [`EnvStep::after_reset`].
@@ -325,10 +335,12 @@ impl Env {
             observation: &mut self.observation,
             terminated: false,
             truncated: false,
+            reward: 0.0,
         };
         catch_panic("the after_step hook", || hook(&mut step))?;
         if !after_reset {
             (self.terminated, self.truncated) = (step.terminated, step.truncated);
+            self.reward = step.reward;
         }
         Ok(())
     }
@@ -341,7 +353,7 @@ impl Env {
             .apply(hooks.env_episode(self.index, self.episode), &mut self.sim)?;
         self.control.reset(&self.sim)?;
         match &hooks.after_step {
-            Some(hook) => self.run_hook(hook, hooks.seed, true),
+            Some(hook) => self.run_hook(hook, hooks.seed(), true),
             None => Ok(()),
         }
     }
@@ -361,17 +373,24 @@ struct Shard {
 /// by the threads.
 struct Hooks {
     start: Start,
-    seed: u64,
+    /// The batch's seed: changed only by [`Batch::reset_with_seed`], between
+    /// steps, when the workers are waiting for work (the mailbox's mutex
+    /// orders the store before their next loads).
+    seed: AtomicU64,
     after_step: Option<AfterStep>,
     auto_reset: bool,
 }
 
 impl Hooks {
+    fn seed(&self) -> u64 {
+        self.seed.load(Ordering::Relaxed)
+    }
+
     fn env_episode(&self, index: usize, episode: u64) -> EnvEpisode {
         EnvEpisode {
             index,
             episode,
-            seed: episode_seed(self.seed, index, episode),
+            seed: episode_seed(self.seed(), index, episode),
         }
     }
 }
@@ -396,7 +415,7 @@ impl Shard {
             if env.failure.is_some() {
                 continue;
             }
-            (env.terminated, env.truncated) = (false, false);
+            (env.terminated, env.truncated, env.reward) = (false, false, 0.0);
             let action = &actions[k * dim..(k + 1) * dim];
             // A panicking controller fails its own environment (left mid-
             // step, it needs a reset), not the step of the others.
@@ -404,7 +423,7 @@ impl Shard {
                 env.control.policy_step(&mut env.sim, action)
             });
             if let (Ok(()), Some(hook)) = (&stepped, &hooks.after_step) {
-                stepped = env.run_hook(hook, hooks.seed, false);
+                stepped = env.run_hook(hook, hooks.seed(), false);
             }
             if stepped.is_ok() && hooks.auto_reset && (env.terminated || env.truncated) {
                 env.final_observation.copy_from_slice(&env.observation);
@@ -762,7 +781,7 @@ impl<'a> BatchBuilder<'a> {
                 init: self.init.take(),
                 reset_state: OnceLock::new(),
             },
-            seed: self.seed,
+            seed: AtomicU64::new(self.seed),
             after_step,
             auto_reset: self.auto_reset,
         };
@@ -839,9 +858,10 @@ impl<'a> BatchBuilder<'a> {
             final_observation: vec![0.0; observation_dim],
             terminated: false,
             truncated: false,
+            reward: 0.0,
         };
         if let Some(hook) = &hooks.after_step {
-            env.run_hook(hook, hooks.seed, true)?;
+            env.run_hook(hook, hooks.seed(), true)?;
         }
         Ok(env)
     }
@@ -1117,6 +1137,11 @@ impl Batch {
     /// Errors: no environment `i` ([`BatchError::Batch`]); a setup that
     /// fails ([`BatchError::Envs`]; the environment stays failed).
     pub fn reset_env(&mut self, i: usize) -> Result<(), BatchError> {
+        self.restart_env(i, None)
+    }
+
+    /// Resets environment `i` into its episode `episode`, or the next one.
+    fn restart_env(&mut self, i: usize, episode: Option<u64>) -> Result<(), BatchError> {
         let num_envs = self.num_envs;
         let Some(shard) = self.shards.iter_mut().find(|s| s.range().contains(&i)) else {
             return Err(Error::NoSuchEnvironment {
@@ -1127,8 +1152,8 @@ impl Batch {
         };
         let first = shard.range().start;
         let env = &mut shard.envs[i - first];
-        env.episode += 1;
-        (env.terminated, env.truncated) = (false, false);
+        env.episode = episode.unwrap_or(env.episode + 1);
+        (env.terminated, env.truncated, env.reward) = (false, false, 0.0);
         match env.restart(&self.hooks) {
             Ok(()) => {
                 env.failure = None;
@@ -1180,9 +1205,23 @@ impl Batch {
 
     /// [`reset_env`](Self::reset_env) on every environment.
     pub fn reset(&mut self) -> Result<(), BatchError> {
+        self.reset_all(None)
+    }
+
+    /// Resets every environment as a batch built with
+    /// [`seed(seed)`](BatchBuilder::seed) starts: the batch's seed becomes
+    /// `seed` and every episode count goes back to 0, so that the same seed
+    /// gives the same episodes whatever ran before (Gymnasium's
+    /// `reset(seed=...)`). Errors as [`reset`](Self::reset).
+    pub fn reset_with_seed(&mut self, seed: u64) -> Result<(), BatchError> {
+        self.hooks.seed.store(seed, Ordering::Relaxed);
+        self.reset_all(Some(0))
+    }
+
+    fn reset_all(&mut self, episode: Option<u64>) -> Result<(), BatchError> {
         let mut failures = Vec::new();
         for i in 0..self.num_envs {
-            match self.reset_env(i) {
+            match self.restart_env(i, episode) {
                 Ok(()) => {}
                 Err(BatchError::Envs(mut f)) => failures.append(&mut f.0),
                 Err(other) => return Err(other),
@@ -1228,6 +1267,18 @@ impl Batch {
             .zip(self.envs())
         {
             (*te, *tr) = (env.terminated, env.truncated);
+        }
+        Ok(())
+    }
+
+    /// Copies every environment's reward of the last step ([`Env::reward`],
+    /// as the [`after_step`](BatchBuilder::after_step) hook set
+    /// [`EnvStep::reward`]), one per environment. A buffer of the wrong
+    /// length is an error that writes nothing.
+    pub fn fill_rewards(&self, out: &mut [f64]) -> crate::Result<()> {
+        check_rows("batch rewards buffer", self.num_envs, 1, out.len())?;
+        for (reward, env) in out.iter_mut().zip(self.envs()) {
+            *reward = env.reward;
         }
         Ok(())
     }

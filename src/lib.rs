@@ -56,6 +56,9 @@
 //!   for 2.2.2, each change said to be exact or approximate.
 //! - [`batch`]: a [`Batch`](batch::Batch) of controlled sims sharing one
 //!   model, stepped in parallel, deterministically, without allocating.
+//! - [`observation`]: observation rows declared by name (`qpos`,
+//!   `site_pos:NAME`, `contact_force:A:B`, ...), as the Python
+//!   `VectorEnv` and datasets take them.
 //!
 //! Your own controller implements [`controllers::Controller`] (five
 //! methods) and joins robosuite's in the same loop; see the trait's docs
@@ -81,6 +84,7 @@ pub mod episodes;
 pub mod error;
 pub mod files;
 mod mjcf;
+pub mod observation;
 pub mod plot;
 #[allow(unsafe_code)]
 pub mod render;
