@@ -3,7 +3,12 @@
 # headers), libclang for bindgen, a C compiler for the guard, and for
 # headless rendering EGL with Mesa's drivers (software llvmpipe when there
 # is no GPU; libEGL is opened at run time, so only `render` needs them).
-# Idempotent: prints nothing and changes nothing when all are present.
+# Then the Python package (python/, built by maturin) into the virtual
+# environment .venv at the repository's root, with what its tests use
+# (pytest, h5py, gymnasium): every run reinstalls it from the sources, so
+# that the tests test them (cargo rebuilds only what changed).
+# Idempotent: the Debian part prints nothing and changes nothing when all
+# are present.
 #
 # `scripts/setup.sh --mp4` installs ffmpeg as well, which `render --out
 # X.mp4` runs to encode a video: 94 packages, 57 MB to fetch and 168 MB on
@@ -28,7 +33,37 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
+root="$(cd "$(dirname "$0")/.." && pwd)"
+
+# The Python package in .venv: pip's registry for maturin, numpy,
+# gymnasium, pytest and h5py the first time; then only the package itself.
+install_python_package() {
+  local venv="$root/.venv"
+  if [ ! -x "$venv/bin/python" ]; then
+    if ! python3 -m venv "$venv" >/tmp/mjcontrol-setup-python.log 2>&1; then
+      echo "scripts/setup.sh: python3 -m venv failed (Debian: apt-get install python3-venv); see /tmp/mjcontrol-setup-python.log" >&2
+      exit 1
+    fi
+  fi
+  if ! "$venv/bin/python" -c "import maturin, numpy, gymnasium, pytest, h5py" 2>/dev/null; then
+    echo "scripts/setup.sh: installing maturin, numpy, gymnasium, pytest and h5py into .venv"
+    "$venv/bin/pip" install -q -r "$root/python/requirements-dev.txt" >>/tmp/mjcontrol-setup-python.log 2>&1 || {
+      echo "scripts/setup.sh: pip could not install python/requirements-dev.txt; see /tmp/mjcontrol-setup-python.log" >&2
+      exit 1
+    }
+  fi
+  # maturin is found on PATH by pip's build of the package.
+  if ! PATH="$venv/bin:$PATH" "$venv/bin/pip" install -q --no-build-isolation "$root/python" >/tmp/mjcontrol-setup-python.log 2>&1; then
+    echo "scripts/setup.sh: building the Python package failed; see /tmp/mjcontrol-setup-python.log" >&2
+    tail -n 20 /tmp/mjcontrol-setup-python.log >&2
+    exit 1
+  fi
+}
+
+if [ ${#missing[@]} -eq 0 ]; then
+  install_python_package
+  exit 0
+fi
 
 sudo=""
 if [ "$(id -u)" -ne 0 ]; then
@@ -50,4 +85,5 @@ if ! $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/tmp/
     exit 1
   fi
 fi
+install_python_package
 echo "scripts/setup.sh: done"

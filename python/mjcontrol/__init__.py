@@ -46,6 +46,7 @@ from ._core import (
     ShapeError,
     State,
     observation_kinds,
+    write_png,
 )
 from .env import Env
 from .vector import VectorEnv
@@ -69,6 +70,7 @@ __all__ = [
     "VectorEnv",
     "asset",
     "observation_kinds",
+    "write_png",
 ]
 
 _ASSETS = Path(__file__).resolve().parent / "assets"

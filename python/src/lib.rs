@@ -30,7 +30,46 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ASSETS_AT_BUILD", mjcontrol::ASSETS)?;
     m.add_function(wrap_pyfunction!(observation_kinds, m)?)?;
     m.add_function(wrap_pyfunction!(adapt_xml, m)?)?;
+    m.add_function(wrap_pyfunction!(write_png, m)?)?;
     Ok(())
+}
+
+/// Writes an image (`height × width × 3` `uint8`, as `render` returns) as
+/// a PNG file; an existing file is replaced only with `overwrite=True`.
+#[pyfunction]
+#[pyo3(signature = (path, image, overwrite = false))]
+fn write_png(
+    path: std::path::PathBuf,
+    image: numpy::PyReadonlyArray3<'_, u8>,
+    overwrite: bool,
+) -> PyResult<()> {
+    use errors::IntoPy;
+    use mjcontrol::files::Existing;
+    use numpy::PyUntypedArrayMethods;
+    let &[height, width, 3] = image.shape() else {
+        return Err(errors::shape(format!(
+            "the image has shape {:?}; it is height × width × 3 (RGB)",
+            image.shape()
+        )));
+    };
+    let rgb = image.as_array().iter().copied().collect();
+    let too_big = |_| {
+        errors::shape(format!(
+            "an image of {width} × {height} pixels is too large"
+        ))
+    };
+    let frame = mjcontrol::render::Frame::from_rgb(
+        u32::try_from(width).map_err(too_big)?,
+        u32::try_from(height).map_err(too_big)?,
+        rgb,
+    )
+    .py_err()?;
+    let existing = if overwrite {
+        Existing::ReplaceFile
+    } else {
+        Existing::Refuse
+    };
+    mjcontrol::render::files::write_png(&path, &frame, existing).py_err()
 }
 
 /// MJCF of a newer MuJoCo (robosuite 1.5's scenes) rewritten for 2.2.2, as
