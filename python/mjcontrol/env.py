@@ -58,6 +58,7 @@ class Env(gymnasium.Env):
         )
         core = self._core
         self.render_mode = render_mode
+        self.metadata = {**type(self).metadata, "render_fps": core.control_freq}
         self.render_size = render_size
         self.max_episode_steps = max_episode_steps
         self.reward_fn = reward_fn

@@ -103,6 +103,7 @@ class VectorEnv(_GymVectorEnv):
         core = self._core
         self.num_envs = core.num_envs
         self.render_mode = render_mode
+        self.metadata = {**type(self).metadata, "render_fps": core.control_freq}
         self.render_size = render_size
         self.max_episode_steps = max_episode_steps
         self.reward_fn = reward_fn

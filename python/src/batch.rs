@@ -31,6 +31,7 @@ pub struct PyBatch {
     spec: Arc<ObservationSpec>,
     num_envs: usize,
     action_dim: usize,
+    control_freq: f64,
     threads: usize,
     action_bounds: (Vec<f64>, Vec<f64>),
     action_names: Vec<String>,
@@ -168,6 +169,7 @@ impl PyBatch {
             spec,
             num_envs: batch.num_envs(),
             action_dim: batch.action_dim(),
+            control_freq: batch.env(0).map_or(0.0, |e| e.control().control_freq()),
             threads: batch.threads(),
             action_bounds: (low.to_vec(), high.to_vec()),
             action_names: batch.action_names().to_vec(),
@@ -325,6 +327,11 @@ impl PyBatch {
     #[getter]
     fn action_dim(&self) -> usize {
         self.action_dim
+    }
+    /// Policy steps per second.
+    #[getter]
+    fn control_freq(&self) -> f64 {
+        self.control_freq
     }
     #[getter]
     fn obs_dim(&self) -> usize {

@@ -40,12 +40,18 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
 #[pyo3(signature = (path, image, overwrite = false))]
 fn write_png(
     path: std::path::PathBuf,
-    image: numpy::PyReadonlyArray3<'_, u8>,
+    image: &Bound<'_, PyAny>,
     overwrite: bool,
 ) -> PyResult<()> {
     use errors::IntoPy;
     use mjcontrol::files::Existing;
-    use numpy::PyUntypedArrayMethods;
+    use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+    let image = image
+        .cast::<PyArrayDyn<u8>>()
+        .map_err(|_| {
+            errors::shape("the image is a numpy uint8 array of height × width × 3 (RGB)".to_owned())
+        })?
+        .readonly();
     let &[height, width, 3] = image.shape() else {
         return Err(errors::shape(format!(
             "the image has shape {:?}; it is height × width × 3 (RGB)",
