@@ -38,11 +38,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// a PNG file; an existing file is replaced only with `overwrite=True`.
 #[pyfunction]
 #[pyo3(signature = (path, image, overwrite = false))]
-fn write_png(
-    path: std::path::PathBuf,
-    image: &Bound<'_, PyAny>,
-    overwrite: bool,
-) -> PyResult<()> {
+fn write_png(path: std::path::PathBuf, image: &Bound<'_, PyAny>, overwrite: bool) -> PyResult<()> {
     use errors::IntoPy;
     use mjcontrol::files::Existing;
     use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
