@@ -52,8 +52,10 @@ class VectorEnv(_GymVectorEnv):
             (a MuJoCo error, a diverged or non-finite state, a NaN action)
             instead of reporting it in ``infos["error"]`` and resetting it.
         copy: return new arrays from ``step`` and ``reset`` (default). With
-            ``False`` the same arrays are returned every call, overwritten
-            by the next one: no allocation per step.
+            ``False`` the same observation, reward, termination and
+            truncation arrays are returned every call, overwritten by the
+            next one; a step then makes only the tuple and the ``infos``
+            dict it returns (and what ``reward_fn`` makes).
         render_mode: ``"rgb_array"`` to ``render()`` every environment.
         render_size: ``(width, height)`` of rendered images.
 
@@ -125,6 +127,10 @@ class VectorEnv(_GymVectorEnv):
         self._obs_for_reward = self._obs.view()
         self._obs_for_reward.flags.writeable = False
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._rewards = np.zeros(self.num_envs)
+        self._terminated = np.zeros(self.num_envs, dtype=bool)
+        self._truncated = np.zeros(self.num_envs, dtype=bool)
+        self._done = np.zeros(self.num_envs, dtype=bool)
         self._action_shape = (self.num_envs, core.action_dim)
 
     # --- what the batch is ---------------------------------------------------
@@ -180,11 +186,15 @@ class VectorEnv(_GymVectorEnv):
         actions = _common.as_actions(actions, self._action_shape)
         failed = self._core.step(actions, self._obs)
         self._steps += 1
-        rewards, terminated = _common.call_reward(self.reward_fn, self._obs_for_reward, self.num_envs)
-        if self.max_episode_steps is None:
-            truncated = np.zeros(self.num_envs, dtype=bool)
+        if self.reward_fn is None:
+            rewards, terminated = self._rewards, self._terminated  # zeros, kept
         else:
-            truncated = self._steps >= self.max_episode_steps
+            rewards, terminated = _common.call_reward(self.reward_fn, self._obs_for_reward, self.num_envs)
+        truncated = self._truncated
+        if self.max_episode_steps is None:
+            truncated[:] = False
+        else:
+            np.greater_equal(self._steps, self.max_episode_steps, out=truncated)
         infos: dict = {}
         if failed:
             if self.raise_on_error:
@@ -195,13 +205,13 @@ class VectorEnv(_GymVectorEnv):
                 errors[i], mask[i] = text, True
             rewards[mask], terminated[mask], truncated[mask] = 0.0, False, True
             infos["error"], infos["_error"] = errors, mask
-        done = terminated | truncated
+        done = np.logical_or(terminated, truncated, out=self._done)
         if done.any():
             ended = np.flatnonzero(done)
             final_obs = np.full(self.num_envs, None, dtype=object)
             for i in ended:
                 final_obs[i] = self._obs[i].copy()
-            infos["final_obs"], infos["_final_obs"] = final_obs, done
+            infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
             infos["final_info"], infos["_final_info"] = {}, done.copy()
             not_reset = self._core.reset_envs(ended.tolist(), self._obs)
             if not_reset:
@@ -209,7 +219,11 @@ class VectorEnv(_GymVectorEnv):
                     "cannot reset: " + "; ".join(f"environment {i}: {e}" for i, e in not_reset)
                 )
             self._steps[ended] = 0
-        return self._out(self._obs), rewards, terminated, truncated, infos
+        if self.copy:
+            return self._obs.copy(), rewards.copy(), terminated.copy(), truncated.copy(), infos
+        if rewards is not self._rewards:
+            self._rewards[:], self._terminated[:] = rewards, terminated
+        return self._obs, self._rewards, self._terminated, truncated, infos
 
     def render(self):
         """With ``render_mode="rgb_array"``: one image per environment

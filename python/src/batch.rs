@@ -181,14 +181,15 @@ impl PyBatch {
 
     /// One policy step of every live environment, row `i` of `actions`
     /// (`num_envs × action_dim`, float64, C-contiguous) to environment `i`;
-    /// the observations are written into `obs`. Returns the environments
-    /// that failed, `(index, error)`: they are skipped until reset.
+    /// the observations are written into `obs`. Returns None, or the
+    /// environments that failed, `(index, error)`: they are skipped until
+    /// reset (None rather than an empty list: a step makes no object).
     fn step(
         &self,
         py: Python<'_>,
         actions: PyReadonlyArray2<'_, f64>,
         mut obs: PyReadwriteArray2<'_, f64>,
-    ) -> PyResult<Failures> {
+    ) -> PyResult<Option<Failures>> {
         let want = [self.num_envs, self.action_dim];
         if actions.shape() != want {
             return Err(shape(format!(
@@ -208,7 +209,8 @@ impl PyBatch {
             let stepped = batch.step(actions);
             batch.fill_observations(obs).map(|()| stepped)
         });
-        failures(result.py_err()?)
+        let failed = failures(result.py_err()?)?;
+        Ok((!failed.is_empty()).then_some(failed))
     }
 
     /// Resets every environment (with `seed`: as a batch of that seed

@@ -204,11 +204,17 @@ def test_a_closed_env_raises():
     env.close()  # twice is fine
 
 
-def test_copy_false_reuses_the_output_array():
+def test_copy_false_reuses_the_output_arrays_and_copy_true_never_aliases():
     env = make(2, copy=False)
     a, _ = env.reset(seed=0)
-    b, *_ = env.step(np.zeros((2, 6)))
-    assert a is b
+    b, r1, te1, tr1, _ = env.step(np.zeros((2, 6)))
+    c, r2, te2, tr2, _ = env.step(np.ones((2, 6)))
+    assert a is b is c and r1 is r2 and te1 is te2 and tr1 is tr2
+    copying = make(2)
+    first, _ = copying.reset(seed=0)
+    kept = first.copy()
+    second, rewards, *_ = copying.step(np.ones((2, 6)))
+    assert first.tobytes() == kept.tobytes() and second is not first
 
 
 def test_contact_force_between_a_block_and_the_table_is_its_weight():
