@@ -21,6 +21,7 @@ mod golden_stack;
 mod joint_position_torque;
 mod joint_velocity;
 mod mobile_base;
+mod observation;
 mod osc;
 mod properties;
 mod readers_fuzz;
