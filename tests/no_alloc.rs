@@ -141,16 +141,38 @@ const BATCH_CHILD: &str = "MJCONTROL_NO_ALLOC_BATCH_CHILD";
 /// on `threads` threads (after one warm-up step).
 fn count_batch_steps(model: &str, config: &str, n: usize, threads: usize) -> u64 {
     use mjcontrol::batch::Batch;
+    use mjcontrol::observation::ObservationSpec;
     use mjcontrol::MjModel;
+    use std::sync::Arc;
     let model = MjModel::from_xml_path(format!("{ASSETS}/{model}")).unwrap();
     let config = ControllerConfig::from_path(format!("{ASSETS}/configs/{config}")).unwrap();
-    // With a hook on every environment, as an RL loop's observations.
+    // With a hook on every environment writing declared observations, as
+    // the Python VectorEnv's: every kind of term but sensors (which these
+    // models have none of).
+    let (site, body) = match model.site_id("flange") {
+        Ok(_) => ("flange", "link7"),
+        Err(_) => ("robot0_flange", "mobilebase0_base"),
+    };
+    let terms = [
+        "qpos".to_owned(),
+        "qvel".to_owned(),
+        "ctrl".to_owned(),
+        "joint_pos:".to_owned() + model.joint_name(0).unwrap().as_str(),
+        "joint_vel:".to_owned() + model.joint_name(0).unwrap().as_str(),
+        format!("site_pos:{site}"),
+        format!("site_quat:{site}"),
+        format!("body_pos:{body}"),
+        format!("body_quat:{body}"),
+        format!("contact_force:world:{body}"),
+    ];
+    let spec = Arc::new(ObservationSpec::new(&model, &terms).unwrap());
+    let hook_spec = Arc::clone(&spec);
     let mut batch = Batch::builder(model, config)
         .envs(n)
         .keyframe("home")
-        .after_step(2, |step| {
-            step.observation[0] = step.sim.qpos()[0];
-            step.observation[1] = step.sim.site_xpos(0)?.x;
+        .after_step(spec.dim(), move |step| {
+            hook_spec.fill(step.sim, step.observation)?;
+            step.reward = step.observation[0];
             step.truncated = step.control.policy_steps() > 1000;
             Ok(())
         })
@@ -161,7 +183,7 @@ fn count_batch_steps(model: &str, config: &str, n: usize, threads: usize) -> u64
     let dim = batch.action_dim();
     let mut actions = vec![0.1; n * dim];
     batch.step(&actions).unwrap();
-    let mut observations = vec![0.0; n * 2];
+    let mut observations = vec![0.0; n * spec.dim()];
     let before = ALL_THREADS.load(Ordering::SeqCst);
     for k in 0..100 {
         for (j, a) in actions.iter_mut().enumerate() {
