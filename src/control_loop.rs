@@ -5,7 +5,7 @@
 use std::any::Any;
 
 use crate::controllers::{clip, Controller, ControllerState, GoalUpdateMode};
-use crate::error::{check_values, Error, Result};
+use crate::error::{check_values, short_number, Error, Result};
 use crate::sim::{Integrator, MjSim, State};
 
 /// One body part of the robot: a named controller, where its slice of the
@@ -274,34 +274,38 @@ fn substeps_per_policy_step(control_freq: f64, timestep: f64) -> Result<usize> {
     let invalid = |reason: String| Err(Error::InvalidLoop { reason });
     if !(timestep.is_finite() && timestep > 0.0) {
         return invalid(format!(
-            "the model's timestep is {timestep}; set <option timestep=\"...\"> to a positive number of seconds"
+            "the model's timestep is {}; set <option timestep=\"...\"> to a positive number of seconds",
+            short_number(timestep)
         ));
     }
+    let hz = short_number(control_freq);
     if !(control_freq.is_finite() && control_freq > 0.0) {
         return invalid(format!(
-            "control frequency {control_freq} Hz is not a positive number"
+            "control frequency {hz} Hz is not a positive number"
         ));
     }
     let physics = 1.0 / timestep;
     let exact = (1.0 / control_freq) / timestep;
     let substeps = exact.floor();
-    let rate = |n: f64| physics / n;
+    let rate = |n: f64| short_number(physics / n);
     if substeps < 1.0 {
         return invalid(format!(
-            "{control_freq} Hz is faster than the physics ({physics} Hz); a policy step needs at least one physics step"
+            "{hz} Hz is faster than the physics ({} Hz); a policy step needs at least one physics step",
+            short_number(physics)
         ));
     }
     if substeps > MAX_SUBSTEPS as f64 {
         return invalid(format!(
-            "{control_freq} Hz makes {substeps:e} physics steps per policy step, more than {MAX_SUBSTEPS}; the slowest rate is {} Hz",
+            "{hz} Hz makes {substeps:e} physics steps per policy step, more than {MAX_SUBSTEPS}; the slowest rate is {} Hz",
             rate(MAX_SUBSTEPS as f64)
         ));
     }
     // Floored by robosuite; a whole number but for rounding is fine.
     if (exact - exact.round()).abs() > 1e-9 * exact {
         return invalid(format!(
-            "{control_freq} Hz is not a whole number of physics steps ({exact:.4} steps of {timestep} s); \
+            "{hz} Hz is not a whole number of physics steps ({exact:.4} steps of {} s); \
              the nearest rates that are: {} Hz ({substeps} steps) and {} Hz ({} steps)",
+            short_number(timestep),
             rate(substeps),
             rate(substeps + 1.0),
             substeps + 1.0,

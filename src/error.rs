@@ -449,14 +449,15 @@ pub(crate) fn check_values(what: &str, values: &[f64], expected: usize) -> Resul
     }
 }
 
-/// `v` for a message: as Rust writes it when that is short (`0.5`, `-90`,
-/// `NaN`), in exponent form otherwise (`1e300`, not a 301-digit number).
+/// `v` for a message: as Rust writes it (`0.5`, `-90`, `NaN`,
+/// `19.23076923076923`), but in exponent form when it is huge or tiny
+/// (`1e300`, not a 301-digit number; `1e-300`, not 300 zeros).
 pub(crate) fn short_number(v: f64) -> String {
-    let plain = v.to_string();
-    if plain.len() <= 12 {
-        plain
-    } else {
+    let magnitude = v.abs();
+    if v.is_finite() && v != 0.0 && !(1e-6..1e15).contains(&magnitude) {
         format!("{v:e}")
+    } else {
+        v.to_string()
     }
 }
 

@@ -149,6 +149,18 @@ fn rates_that_are_not_a_whole_number_of_substeps_are_errors_naming_valid_ones() 
     // Too slow to count (an earlier version overflowed): an error, at once.
     let msg = at(1e-9).unwrap_err().to_string();
     assert!(msg.contains("more than 1000000"), "{msg}");
+    // Huge and tiny rates print as numbers a reader can take in.
+    let msg = at(1e-300).unwrap_err().to_string();
+    assert!(
+        msg.starts_with("cannot build the control loop: 1e-300 Hz makes"),
+        "{msg}"
+    );
+    let msg = at(1e300).unwrap_err().to_string();
+    assert!(
+        msg.contains("1e300 Hz is faster than the physics (500 Hz)"),
+        "{msg}"
+    );
+    assert!(msg.len() < 150, "{msg}");
     for bad in [0.0, -20.0, f64::NAN, f64::INFINITY] {
         assert!(matches!(at(bad), Err(Error::InvalidLoop { .. })), "{bad}");
     }

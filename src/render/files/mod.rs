@@ -337,7 +337,7 @@ pub fn render_trace(
     if kind != OutputKind::Png {
         if let Some(t) = options.time {
             return Err(Error::Incompatible {
-                element: format!("time {t} (--time)"),
+                element: format!("time {} (--time)", short_number(t)),
                 reason: "a time picks the frame of a .png; a .gif or .mp4 shows the whole trace"
                     .into(),
             });
@@ -349,7 +349,7 @@ pub fn render_trace(
         (OutputKind::Png, Some(t)) => {
             if !(span.first..=span.last).contains(&t) {
                 return Err(Error::Incompatible {
-                    element: format!("time {t}"),
+                    element: format!("time {}", short_number(t)),
                     reason: format!(
                         "the trace {} covers times {} to {}",
                         trace.display(),
