@@ -32,7 +32,7 @@ use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::*;
 
 use crate::config::ControllerConfig;
-use crate::controllers::MobileBaseConfig;
+use crate::controllers::{MobileBaseConfig, MobileBaseJointVelocityController};
 use crate::error::{Error, Result};
 use crate::files::{create_partial, Existing};
 use crate::sim::{MjModel, MjSim};
@@ -173,6 +173,24 @@ struct Layout {
     title: String,
     y_label: &'static str,
     series: Vec<(String, usize)>,
+}
+
+/// The centre site of the config's base on `sim`'s model, as the built
+/// controller resolves it (robosuite's naming prefix included), if the
+/// config has a base.
+fn base_center_site(config: &ControllerConfig, sim: &MjSim) -> Result<Option<usize>> {
+    let Some(part) = config
+        .parts
+        .iter()
+        .find(|p| p.settings::<MobileBaseConfig>().is_some())
+    else {
+        return Ok(None);
+    };
+    let built = part.build(sim)?;
+    let controller: &dyn std::any::Any = built.as_ref();
+    Ok(controller
+        .downcast_ref::<MobileBaseJointVelocityController>()
+        .map(|base| base.center_site().0))
 }
 
 /// Streams trace rows into decimated series.
@@ -325,16 +343,9 @@ impl TracePlotter {
             }
         }
 
-        let base_site = config.and_then(|config| {
-            config.parts.iter().find_map(|p| {
-                p.settings::<MobileBaseConfig>()
-                    .map(MobileBaseConfig::center_site_name)
-            })
-        });
-        let base = match (base_site, sim) {
-            (Some(site), Some(sim)) => {
-                let site = sim.model().site_id(&site)?;
-                Some((sim, site, Buckets::default()))
+        let base = match (config, sim) {
+            (Some(config), Some(sim)) => {
+                base_center_site(config, &sim)?.map(|site| (sim, site, Buckets::default()))
             }
             _ => None,
         };

@@ -654,6 +654,50 @@ fn plot_reads_a_trace_without_commanded_columns() {
 }
 
 #[test]
+fn plot_finds_a_base_named_by_robosuites_naming() {
+    // The shipped config names no base site: the base is found by
+    // robosuite's naming, with its `mobilebase0_` prefix, as replay finds it.
+    let dir = scratch("plot-named-base");
+    let (model, config) = (
+        format!("{ASSETS}/mobile_manipulator_gripper.xml"),
+        format!("{ASSETS}/configs/mobile_manipulator_gripper.json"),
+    );
+    let actions = dir.join("actions.csv");
+    std::fs::write(&actions, "0.1,0,0,0,0,0,0.5,0.2,0,1\n".repeat(4)).unwrap();
+    let trace = dir.join("trace.csv");
+    let out = mjcontrol(&[
+        "replay",
+        "--model",
+        &model,
+        "--config",
+        &config,
+        "--actions",
+        s(&actions),
+        "--keyframe",
+        "home",
+        "--trace",
+        s(&trace),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let svg = dir.join("plot.svg");
+    let out = mjcontrol(&[
+        "plot",
+        "--trace",
+        s(&trace),
+        "--out",
+        s(&svg),
+        "--model",
+        &model,
+        "--config",
+        &config,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(std::fs::read_to_string(&svg)
+        .unwrap()
+        .contains("centre site"));
+}
+
+#[test]
 fn a_failed_write_to_stdout_is_an_error_not_a_panic() {
     let full = std::fs::OpenOptions::new()
         .write(true)
