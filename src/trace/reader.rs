@@ -174,6 +174,17 @@ impl<R: BufRead> TraceReader<R> {
         let count = |prefix: &str| columns.iter().filter(|c| c.starts_with(prefix)).count();
         let (nq, nv, nu) = (count("qpos_"), count("qvel_"), count("ctrl_"));
         let first_cmd = (3 + nq + nv + nu).min(columns.len());
+        // A renamed or misplaced column is named where it is, before the
+        // target columns are read.
+        let expected = trace_header(nq, nv, nu, &[] as &[&str]);
+        for (c, (want, got)) in expected.split(',').zip(&columns).enumerate() {
+            if want != *got {
+                let reason = format!(
+                    "{got:?} where a trace has {want:?} (policy_step,substep,time,qpos_0..,qvel_0..,ctrl_0..,cmd_..)"
+                );
+                return Err(bad_input(origin, 1, c + 1, reason));
+            }
+        }
         let mut cmd_columns: Vec<String> = Vec::new();
         for (c, column) in columns.iter().enumerate().skip(first_cmd) {
             let bad_dof = column
@@ -367,6 +378,32 @@ mod tests {
         );
         let err = TraceReader::from_reader("\n\n".as_bytes(), "t.csv").unwrap_err();
         assert!(err.to_string().contains("the file is empty"), "{err}");
+    }
+
+    #[test]
+    fn a_renamed_column_is_named_where_it_is() {
+        let header = "policy_step,substep,time,qpos_0,qpos_1,qvel_0,qvel_1,ctrl_0,ctrl_1";
+        for (renamed, column, want) in [
+            ("ctrl_0", "cntl_0", 8),
+            ("qvel_1", "qvel_x", 7),
+            ("qpos_0", "qpos_00", 4),
+            ("time", "t", 3),
+        ] {
+            let text = header.replace(renamed, column) + "\n";
+            let err = TraceReader::from_reader(text.as_bytes(), "t.csv").unwrap_err();
+            match &err {
+                Error::BadInput {
+                    column: at, reason, ..
+                } => {
+                    assert_eq!(*at, want, "{err}");
+                    assert!(
+                        reason.starts_with(&format!("{column:?} where a trace has {renamed:?}")),
+                        "{err}"
+                    );
+                }
+                other => panic!("{other:?}"),
+            }
+        }
     }
 
     #[test]
