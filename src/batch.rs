@@ -74,33 +74,31 @@
 //! # Threads
 //!
 //! The environments are split once, in index order, into as many
-//! contiguous shards as there are threads; the calling thread steps the last
-//! shard and `threads - 1` worker threads, started when the batch is built,
-//! step the others. A step hands each worker its shard (and a copy of its
-//! rows of actions) through a mutex and condition variable and takes it
-//! back; a waiting thread polls for 100 µs before it sleeps. After
-//! construction a step allocates nothing (a failure does: its error).
-//! rayon was measured and not used: as fast here, but entering its pool
-//! from outside allocates about once every 63 calls (a new block of its
-//! injector queue). A panic in a controller fails its environment with
-//! [`Error::Panicked`] (the environment needs a reset) and the others step
-//! on; a panic elsewhere on a worker is resumed on the calling thread once
-//! every shard is back.
+//! contiguous blocks as there are threads; the calling thread steps the
+//! last block and `threads - 1` worker threads of the crate's worker pool
+//! (the episode pool's), started when the batch is built, step the others.
+//! A step hands each worker its block (and a copy of its rows of actions)
+//! through a mutex and condition variable and takes it back; a waiting
+//! thread polls for 100 µs before it sleeps. After construction a step
+//! allocates nothing (a failure does: its error). rayon was measured and
+//! not used: as fast here, but entering its pool from outside allocates
+//! about once every 63 calls (a new block of its injector queue). A panic
+//! in a controller fails its environment with [`Error::Panicked`] (the
+//! environment needs a reset) and the others step on; a panic elsewhere
+//! on a worker is resumed on the calling thread once every block is back.
 #![forbid(unsafe_code)]
 
-use std::any::Any;
 use std::num::NonZeroUsize;
 use std::ops::Range;
-use std::panic::{self, AssertUnwindSafe};
-use std::sync::{Arc, Condvar, Mutex, MutexGuard, OnceLock, PoisonError};
-use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::sync::Arc;
 
 use crate::config::ControllerConfig;
 use crate::control_loop::{ControlLoop, LoopSnapshot};
 use crate::engine::catch_panic;
+use crate::engine::pool::Pool;
+use crate::engine::start::{Keep, Start, StartState};
 use crate::error::{ElementKind, Error};
-use crate::sim::{Keyframe, MjModel, MjSim, State};
+use crate::sim::{Keyframe, MjModel, MjSim};
 
 /// How an environment is set up after `mj_resetData` or the keyframe:
 /// `init(episode, sim)`. Shared by the threads that reset environments.
@@ -336,10 +334,10 @@ impl Env {
     /// The start state, the loop's reset, and the hook's first observation
     /// (the flags are left as they are).
     fn restart(&mut self, hooks: &Hooks) -> crate::Result<()> {
+        hooks.reset(hooks.env_episode(self.index, self.episode), &mut self.sim)?;
         hooks
             .start
-            .apply(hooks.env_episode(self.index, self.episode), &mut self.sim)?;
-        self.control.reset(&self.sim)?;
+            .reset_loop(&self.sim, &mut self.control, false)?;
         match &hooks.after_step {
             Some(hook) => self.run_hook(hook, hooks.seed, true),
             None => Ok(()),
@@ -350,7 +348,7 @@ impl Env {
 /// A contiguous run of environments stepped by one thread, with its copy
 /// of their actions and the errors of its last step.
 #[derive(Default)]
-struct Shard {
+struct Block {
     envs: Vec<Env>,
     actions: Vec<f64>,
     action_dim: usize,
@@ -361,6 +359,7 @@ struct Shard {
 /// by the threads.
 struct Hooks {
     start: Start,
+    init: Option<Init>,
     seed: u64,
     after_step: Option<AfterStep>,
     auto_reset: bool,
@@ -374,9 +373,19 @@ impl Hooks {
             seed: episode_seed(self.seed, index, episode),
         }
     }
+
+    /// Puts `sim` at the start state for `episode`: the reset (or the
+    /// restore of the first one's state), the warning log cleared, `init`,
+    /// then `mj_forward`.
+    fn reset(&self, episode: EnvEpisode, sim: &mut MjSim) -> crate::Result<()> {
+        self.start.reset(sim, |sim| match &self.init {
+            Some(init) => catch_panic("the init hook", || init(episode, sim)),
+            None => Ok(()),
+        })
+    }
 }
 
-impl Shard {
+impl Block {
     fn range(&self) -> Range<usize> {
         let first = self.envs.first().map_or(0, |e| e.index);
         first..first + self.envs.len()
@@ -421,9 +430,9 @@ impl Shard {
         }
     }
 
-    /// [`step`](Self::step) with the shard's own copy of the actions.
+    /// [`step`](Self::step) with the block's own copy of the actions.
     fn step_own(&mut self, hooks: &Hooks) {
-        Shard::step(
+        Block::step(
             &mut self.envs,
             &self.actions,
             self.action_dim,
@@ -445,134 +454,6 @@ fn check_rows(what: &str, n: usize, width: usize, len: usize) -> crate::Result<(
     })
 }
 
-/// Where a shard is between the calling thread and its worker.
-enum Slot {
-    Empty,
-    Job(Shard),
-    Done(Shard, Option<Box<dyn Any + Send>>),
-    Stop,
-}
-
-/// How long a thread waiting for a hand-over polls before it sleeps: a
-/// sleeping thread takes tens of microseconds to wake, and the scheduler
-/// may wake it on the busy core.
-const SPIN: Duration = Duration::from_micros(100);
-
-/// The hand-over between the calling thread and one worker thread.
-struct Mailbox {
-    slot: Mutex<Slot>,
-    changed: Condvar,
-}
-
-impl Mailbox {
-    fn lock(&self) -> MutexGuard<'_, Slot> {
-        // Nobody panics while holding it; a poisoned lock is still sound.
-        self.slot.lock().unwrap_or_else(PoisonError::into_inner)
-    }
-
-    fn put(&self, slot: Slot) {
-        *self.lock() = slot;
-        self.changed.notify_all();
-    }
-
-    /// Waits until `take` accepts the slot's content, and takes it:
-    /// polling for up to [`SPIN`], then asleep on the condition variable.
-    fn wait_for<T>(&self, mut take: impl FnMut(Slot) -> Result<T, Slot>) -> T {
-        let spin_until = Instant::now() + SPIN;
-        let mut slot = self.lock();
-        loop {
-            match take(std::mem::replace(&mut *slot, Slot::Empty)) {
-                Ok(taken) => return taken,
-                Err(other) => *slot = other,
-            }
-            if Instant::now() < spin_until {
-                drop(slot);
-                std::hint::spin_loop();
-                slot = self.lock();
-            } else {
-                slot = (self.changed.wait(slot)).unwrap_or_else(PoisonError::into_inner);
-            }
-        }
-    }
-}
-
-/// A worker thread: steps each shard it is handed until told to stop.
-struct Worker {
-    mailbox: Arc<Mailbox>,
-    thread: Option<JoinHandle<()>>,
-}
-
-impl Worker {
-    fn start(k: usize, hooks: Arc<Hooks>) -> std::io::Result<Worker> {
-        let mailbox = Arc::new(Mailbox {
-            slot: Mutex::new(Slot::Empty),
-            changed: Condvar::new(),
-        });
-        let theirs = Arc::clone(&mailbox);
-        let thread = std::thread::Builder::new()
-            .name(format!("mjcontrol-batch-{k}"))
-            .spawn(move || loop {
-                let job = theirs.wait_for(|slot| match slot {
-                    Slot::Job(shard) => Ok(Some(shard)),
-                    Slot::Stop => Ok(None),
-                    other => Err(other),
-                });
-                let Some(mut shard) = job else { return };
-                // A panicking controller: the shard goes back with the
-                // panic, which the calling thread resumes.
-                let panicked =
-                    panic::catch_unwind(AssertUnwindSafe(|| shard.step_own(&hooks))).err();
-                theirs.put(Slot::Done(shard, panicked));
-            })?;
-        Ok(Worker {
-            mailbox,
-            thread: Some(thread),
-        })
-    }
-}
-
-impl Drop for Worker {
-    fn drop(&mut self) {
-        self.mailbox.put(Slot::Stop);
-        if let Some(thread) = self.thread.take() {
-            let _ = thread.join();
-        }
-    }
-}
-
-/// How each environment starts, at construction and at every reset.
-struct Start {
-    keyframe: Option<usize>,
-    init: Option<Init>,
-    /// What the first reset made, restored by the later ones.
-    reset_state: OnceLock<State>,
-}
-
-impl Start {
-    /// `mj_resetData` or the keyframe, `init`, then `mj_forward`; the
-    /// warning log is cleared. After the first, the reset is the restore of
-    /// the first one's snapshot: the same state, bit for bit, without
-    /// clearing all of `mjData`'s buffer (see [`crate::episodes`]).
-    fn apply(&self, episode: EnvEpisode, sim: &mut MjSim) -> crate::Result<()> {
-        match (self.reset_state.get(), self.keyframe) {
-            (Some(state), _) => sim.restore_state(state)?,
-            (None, key) => {
-                match key {
-                    Some(key) => sim.reset_to_keyframe(key)?,
-                    None => sim.reset()?,
-                }
-                // Another thread may have set it meanwhile: the same state.
-                let _ = self.reset_state.set(sim.state());
-            }
-        }
-        sim.clear_warnings();
-        if let Some(init) = &self.init {
-            catch_panic("the init hook", || init(episode, sim))?;
-        }
-        sim.forward()
-    }
-}
-
 /// Where the builder gets each environment's loop.
 enum Loops<'a> {
     /// From a config, changed per environment by `vary_config`.
@@ -584,12 +465,6 @@ enum Loops<'a> {
     Factory(Factory<'a>),
 }
 
-/// A keyframe as the builder keeps it.
-enum Key {
-    Name(String),
-    Index(usize),
-}
-
 /// The settings of a [`Batch`]; see [`Batch::builder`].
 pub struct BatchBuilder<'a> {
     model: Arc<MjModel>,
@@ -598,7 +473,7 @@ pub struct BatchBuilder<'a> {
     vary_without_config: bool,
     envs: usize,
     control_freq: Option<f64>,
-    keyframe: Option<Key>,
+    start: StartState,
     init: Option<Init>,
     seed: u64,
     after_step: Option<(usize, AfterStep)>,
@@ -625,10 +500,18 @@ impl<'a> BatchBuilder<'a> {
     /// Every environment starts from this keyframe (`mj_resetDataKeyframe`)
     /// instead of the model's defaults (`mj_resetData`).
     pub fn keyframe<'k>(mut self, key: impl Into<Keyframe<'k>>) -> Self {
-        self.keyframe = Some(match key.into() {
-            Keyframe::Name(name) => Key::Name(name.to_owned()),
-            Keyframe::Index(i) => Key::Index(i),
-        });
+        self.start = StartState::keyframe(key);
+        self
+    }
+
+    /// Every environment starts from `start` (default: the model's
+    /// defaults): a keyframe, a saved [`State`](crate::sim::State), or a
+    /// [`LoopSnapshot`] (of a loop built as the batch's: its controllers
+    /// start in the snapshot's states). Its first reset is checked as
+    /// [`StartState::apply`] checks; every later one restores the state
+    /// that one made.
+    pub fn start(mut self, start: StartState) -> Self {
+        self.start = start;
         self
     }
 
@@ -725,20 +608,18 @@ impl<'a> BatchBuilder<'a> {
             Some(n) => n,
             None => std::thread::available_parallelism().map_or(1, NonZeroUsize::get),
         };
-        let keyframe = match &self.keyframe {
-            None => None,
-            Some(Key::Name(name)) => Some(self.model.keyframe_id(name)?),
-            Some(Key::Index(index)) if *index < self.model.nkey() => Some(*index),
-            Some(Key::Index(index)) => {
-                let index = *index;
+        match &self.start {
+            StartState::Keyframe(name) => drop(self.model.keyframe_id(name)?),
+            StartState::KeyframeIndex(index) if *index >= self.model.nkey() => {
                 return Err(Error::IndexOutOfRange {
                     kind: ElementKind::Keyframe,
-                    index,
+                    index: *index,
                     count: self.model.nkey(),
                 }
                 .into());
             }
-        };
+            _ => {}
+        }
         if self.vary_without_config {
             return Err(invalid(
                 "vary_config was given with a loop factory; change the loops in the factory",
@@ -757,11 +638,8 @@ impl<'a> BatchBuilder<'a> {
             None => (0, None),
         };
         let hooks = Hooks {
-            start: Start {
-                keyframe,
-                init: self.init.take(),
-                reset_state: OnceLock::new(),
-            },
+            start: Start::new(std::mem::take(&mut self.start), Keep::BeforeInit),
+            init: self.init.take(),
             seed: self.seed,
             after_step,
             auto_reset: self.auto_reset,
@@ -814,8 +692,8 @@ impl<'a> BatchBuilder<'a> {
         observation_dim: usize,
     ) -> crate::Result<Env> {
         let mut sim = MjSim::new(Arc::clone(&self.model))?;
-        hooks.start.apply(hooks.env_episode(index, 0), &mut sim)?;
-        let control = match &mut self.loops {
+        hooks.reset(hooks.env_episode(index, 0), &mut sim)?;
+        let mut control = match &mut self.loops {
             Loops::Config { config, vary } => {
                 let mut config = config.clone();
                 if let Some(vary) = vary {
@@ -829,6 +707,7 @@ impl<'a> BatchBuilder<'a> {
                 control
             }
         };
+        hooks.start.reset_loop(&sim, &mut control, true)?;
         let mut env = Env {
             index,
             episode: 0,
@@ -853,10 +732,10 @@ impl<'a> BatchBuilder<'a> {
 /// `Send` (it can move to another thread with its workers), not `Sync`.
 pub struct Batch {
     model: Arc<MjModel>,
-    /// In index order; the last is stepped by the calling thread, shard
-    /// `k` by `workers[k]`.
-    shards: Vec<Shard>,
-    workers: Vec<Worker>,
+    /// In index order; the last is stepped by the calling thread, block
+    /// `k` by the pool's thread `k`.
+    blocks: Vec<Block>,
+    pool: Pool<Block>,
     num_envs: usize,
     action_dim: usize,
     observation_dim: usize,
@@ -870,7 +749,7 @@ impl std::fmt::Debug for Batch {
         f.debug_struct("Batch")
             .field("num_envs", &self.num_envs)
             .field("action_dim", &self.action_dim)
-            .field("threads", &self.shards.len())
+            .field("threads", &self.blocks.len())
             .finish_non_exhaustive()
     }
 }
@@ -940,7 +819,7 @@ impl Batch {
             vary_without_config: false,
             envs: 1,
             control_freq: None,
-            keyframe: None,
+            start: StartState::ModelDefaults,
             init: None,
             seed: 0,
             after_step: None,
@@ -963,10 +842,10 @@ impl Batch {
         let threads = threads.min(num_envs);
         let (base, extra) = (num_envs / threads, num_envs % threads);
         let mut envs = envs.into_iter();
-        let shards: Vec<Shard> = (0..threads)
+        let blocks: Vec<Block> = (0..threads)
             .map(|k| {
                 let len = base + usize::from(k < extra);
-                Shard {
+                Block {
                     envs: envs.by_ref().take(len).collect(),
                     actions: vec![0.0; len * action_dim],
                     action_dim,
@@ -974,14 +853,17 @@ impl Batch {
                 }
             })
             .collect();
-        let workers = (0..threads - 1)
-            .map(|k| Worker::start(k, Arc::clone(&hooks)))
-            .collect::<std::io::Result<_>>()
-            .map_err(BatchError::Thread)?;
+        let theirs = Arc::clone(&hooks);
+        let pool = Pool::start(
+            threads - 1,
+            "mjcontrol-batch",
+            move |_, block: &mut Block| block.step_own(&theirs),
+        )
+        .map_err(|(_, error)| BatchError::Thread(error))?;
         Ok(Batch {
             model,
-            shards,
-            workers,
+            blocks,
+            pool,
             num_envs,
             action_dim,
             observation_dim,
@@ -1006,7 +888,7 @@ impl Batch {
     }
     /// The threads stepping the batch, the calling thread included.
     pub fn threads(&self) -> usize {
-        self.shards.len()
+        self.blocks.len()
     }
     /// The length of one environment's observation (the
     /// [`after_step`](BatchBuilder::after_step) hook's; 0 without one).
@@ -1025,18 +907,18 @@ impl Batch {
 
     /// Environment `i`, or `None` past the last.
     pub fn env(&self, i: usize) -> Option<&Env> {
-        let shard = self.shards.iter().find(|s| s.range().contains(&i))?;
-        shard.envs.get(i - shard.range().start)
+        let block = self.blocks.iter().find(|b| b.range().contains(&i))?;
+        block.envs.get(i - block.range().start)
     }
     /// Environment `i`, mutable.
     pub fn env_mut(&mut self, i: usize) -> Option<&mut Env> {
-        let shard = self.shards.iter_mut().find(|s| s.range().contains(&i))?;
-        let first = shard.range().start;
-        shard.envs.get_mut(i - first)
+        let block = self.blocks.iter_mut().find(|b| b.range().contains(&i))?;
+        let first = block.range().start;
+        block.envs.get_mut(i - first)
     }
     /// The environments, in index order.
     pub fn envs(&self) -> impl Iterator<Item = &Env> + '_ {
-        self.shards.iter().flat_map(|s| &s.envs)
+        self.blocks.iter().flat_map(|s| &s.envs)
     }
     /// The indexes of the environments that have failed and wait for a
     /// reset.
@@ -1065,41 +947,22 @@ impl Batch {
             }
             .into());
         }
-        let (away, home) = self.shards.split_at_mut(self.workers.len());
-        for (shard, worker) in away.iter_mut().zip(&self.workers) {
-            let range = shard.range();
-            (shard.actions).copy_from_slice(&actions[range.start * dim..range.end * dim]);
-            worker.mailbox.put(Slot::Job(std::mem::take(shard)));
+        let (away, home) = self.blocks.split_at_mut(self.pool.len());
+        for block in away.iter_mut() {
+            let range = block.range();
+            (block.actions).copy_from_slice(&actions[range.start * dim..range.end * dim]);
         }
-        let mut panicked = None;
-        for shard in home.iter_mut() {
-            let range = shard.range();
-            let result = panic::catch_unwind(AssertUnwindSafe(|| {
+        let hooks = &self.hooks;
+        self.pool.run(away, || {
+            for block in home.iter_mut() {
+                let range = block.range();
                 let actions = &actions[range.start * dim..range.end * dim];
-                Shard::step(
-                    &mut shard.envs,
-                    actions,
-                    dim,
-                    &self.hooks,
-                    &mut shard.failures,
-                );
-            }));
-            panicked = result.err();
-        }
-        for (shard, worker) in away.iter_mut().zip(&self.workers) {
-            let (back, payload) = worker.mailbox.wait_for(|slot| match slot {
-                Slot::Done(shard, payload) => Ok((shard, payload)),
-                other => Err(other),
-            });
-            *shard = back;
-            panicked = panicked.or(payload);
-        }
-        if let Some(payload) = panicked {
-            panic::resume_unwind(payload);
-        }
+                Block::step(&mut block.envs, actions, dim, hooks, &mut block.failures);
+            }
+        });
         let mut failures = Vec::new();
-        for shard in &mut self.shards {
-            failures.append(&mut shard.failures);
+        for block in &mut self.blocks {
+            failures.append(&mut block.failures);
         }
         match failures.is_empty() {
             true => Ok(()),
@@ -1118,15 +981,15 @@ impl Batch {
     /// fails ([`BatchError::Envs`]; the environment stays failed).
     pub fn reset_env(&mut self, i: usize) -> Result<(), BatchError> {
         let num_envs = self.num_envs;
-        let Some(shard) = self.shards.iter_mut().find(|s| s.range().contains(&i)) else {
+        let Some(block) = self.blocks.iter_mut().find(|b| b.range().contains(&i)) else {
             return Err(Error::NoSuchEnvironment {
                 index: i,
                 count: num_envs,
             }
             .into());
         };
-        let first = shard.range().start;
-        let env = &mut shard.envs[i - first];
+        let first = block.range().start;
+        let env = &mut block.envs[i - first];
         env.episode += 1;
         (env.terminated, env.truncated) = (false, false);
         match env.restart(&self.hooks) {

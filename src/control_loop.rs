@@ -553,14 +553,31 @@ impl ControlLoop {
     pub fn restore(&mut self, sim: &mut MjSim, snapshot: &LoopSnapshot) -> Result<()> {
         self.check_model(sim)?;
         sim.check_state(&snapshot.state)?;
+        self.restore_then(snapshot, || sim.restore_state(&snapshot.state))
+    }
+
+    /// The loop's part of a [`restore`](Self::restore): every part's
+    /// controller state, its last controls and the step count, not the
+    /// sim's state (a start state puts that back itself).
+    pub(crate) fn restore_controllers(&mut self, snapshot: &LoopSnapshot) -> Result<()> {
+        self.restore_then(snapshot, || Ok(()))
+    }
+
+    /// The loop's part of a snapshot, then `then` (the sim's), all or
+    /// nothing.
+    fn restore_then(
+        &mut self,
+        snapshot: &LoopSnapshot,
+        then: impl FnOnce() -> Result<()>,
+    ) -> Result<()> {
         self.check_snapshot_parts(snapshot)?;
         let backup: Vec<ControllerState> = self
             .parts
             .iter()
             .map(|p| p.controller.save_state())
             .collect();
-        let restored = self.restore_controllers(&snapshot.parts);
-        let restored = restored.and_then(|()| sim.restore_state(&snapshot.state));
+        let restored = self.restore_parts(&snapshot.parts);
+        let restored = restored.and_then(|()| then());
         if let Err(error) = restored {
             // Put back what was restored before the failure (a state the
             // controllers saved themselves).
@@ -622,7 +639,7 @@ impl ControlLoop {
     }
 
     /// Each part's controller state, in order; stops at the first error.
-    fn restore_controllers(&mut self, saved: &[PartSnapshot]) -> Result<()> {
+    fn restore_parts(&mut self, saved: &[PartSnapshot]) -> Result<()> {
         for (part, saved) in self.parts.iter_mut().zip(saved) {
             part.controller
                 .restore_state(&saved.controller)

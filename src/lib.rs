@@ -49,9 +49,12 @@
 //!   renderer (EGL, no display needed), and PNG and GIF files of a trace.
 //! - [`control_loop`]: [`ControlLoop`], robosuite's policy step: goals at the
 //!   policy rate, controls written into `data.ctrl` every physics substep.
-//! - [`episodes`]: one episode from a start state into a trace, and a
-//!   pool of threads running many, each keeping its sim between them
-//!   (what `mjcontrol rollout` runs), with a manifest of what each left.
+//! - [`episodes`]: one episode from a [`StartState`] into an output (a
+//!   trace), and a pool of threads running many, each keeping its sim
+//!   between them.
+//! - [`rollout`]: what `mjcontrol rollout` runs on that pool: traces named
+//!   after their actions files, shards, and a manifest of what each
+//!   episode left.
 //! - [`adapt`]: MJCF of newer MuJoCo (robosuite 1.5's robots) rewritten
 //!   for 2.2.2, each change said to be exact or approximate.
 //! - [`batch`]: a [`Batch`](batch::Batch) of controlled sims sharing one
@@ -85,6 +88,7 @@ pub mod plot;
 #[allow(unsafe_code)]
 pub mod render;
 pub mod replay;
+pub mod rollout;
 #[allow(unsafe_code)]
 pub mod sim;
 pub mod sink;
@@ -93,6 +97,7 @@ mod testing;
 pub mod trace;
 
 pub use control_loop::{ControlLoop, ControlLoopBuilder, LoopSnapshot};
+pub use engine::start::StartState;
 pub use error::{ElementKind, Error, Result};
 /// The nalgebra this crate's geometry (site poses, joint axes) is in.
 pub use nalgebra;

@@ -1,5 +1,6 @@
 //! What the runners share (replay, the episode pool and [`Batch`]): the
-//! panic policy.
+//! worker pool ([`pool`]), the start states and the reset by snapshot
+//! ([`start`]), and the panic policy.
 //!
 //! A panic in a controller, a sink or a hook of yours fails the run it
 //! happened in, as an [`Error::Panicked`], and nothing else: the other
@@ -16,6 +17,9 @@ use std::any::Any;
 use std::panic::{self, AssertUnwindSafe};
 
 use crate::error::{Error, Result};
+
+pub(crate) mod pool;
+pub(crate) mod start;
 
 /// Runs `f`, a panic in it becoming [`Error::Panicked`] naming `what`.
 pub(crate) fn catch_panic<T>(what: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {

@@ -14,7 +14,7 @@ use mjcontrol::controllers::JointVelocityConfig;
 use mjcontrol::sim::{MjModel, MjSim};
 use mjcontrol::Error;
 
-use crate::support::ASSETS;
+use crate::support::{self, Panicky, ASSETS};
 
 fn arm_model() -> Arc<MjModel> {
     Arc::new(MjModel::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap())
@@ -443,66 +443,9 @@ fn a_batch_is_send() {
     send::<Batch>();
 }
 
-/// `{"type": "PANICKY"}`: drives joint1 with no torque, or panics in its
-/// compute when `panic` is set.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-struct Panicky {
-    panic: bool,
-}
-
-struct PanickyController {
-    joints: mjcontrol::controllers::JointSet,
-    panic: bool,
-}
-
-impl mjcontrol::controllers::Controller for PanickyController {
-    fn actuators(&self) -> &[usize] {
-        self.joints.actuators()
-    }
-    fn control_dim(&self) -> usize {
-        0
-    }
-    fn set_goal(&mut self, _: &MjSim, _: &[f64]) -> mjcontrol::Result<()> {
-        Ok(())
-    }
-    fn compute(&mut self, _: &MjSim, ctrl: &mut [f64]) -> mjcontrol::Result<()> {
-        assert!(!self.panic, "told to panic");
-        ctrl.fill(0.0);
-        Ok(())
-    }
-    fn reset(&mut self, _: &MjSim) -> mjcontrol::Result<()> {
-        Ok(())
-    }
-}
-
-impl mjcontrol::config::ControllerSettings for Panicky {
-    const TYPES: &'static [&'static str] = &["PANICKY"];
-    const PARTS: &'static [&'static str] = &["right"];
-    fn build(
-        &self,
-        sim: &MjSim,
-        part: &mjcontrol::config::PartConfig,
-    ) -> mjcontrol::Result<Box<dyn mjcontrol::controllers::Controller>> {
-        Ok(Box::new(PanickyController {
-            joints: part.joint_set(sim)?,
-            panic: self.panic,
-        }))
-    }
-}
-
 #[test]
 fn a_panicking_controller_fails_its_environment_and_the_others_step_on() {
-    let part = mjcontrol::config::PartConfig::new(
-        "right",
-        "PANICKY",
-        Some(mjcontrol::config::Drives::Joints(vec!["joint1".into()])),
-        Panicky::default(),
-    )
-    .unwrap();
-    let config = ControllerConfig {
-        parts: vec![part],
-        composite: mjcontrol::config::Composite::Basic,
-    };
+    let config = support::joint1_config("PANICKY", Panicky::default());
     // Two threads: environments 0 and 1 on the worker, 2 and 3 here; 1
     // panics, so 0 before it and 2, 3 on the other thread must step.
     let mut batch = Batch::builder(arm_model(), config)

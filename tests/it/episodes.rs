@@ -8,14 +8,18 @@ use std::sync::Arc;
 
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::episodes::{
-    check_start_state, run_pool, sha256_file, EpisodeSetup, EpisodeStart, Job, ManifestEntry,
-    ManifestStatus, PoolError, PoolOptions, PoolProgress, StartState,
+    check_start_state, run_pool, EpisodeSetup, EpisodeStart, Job, PoolError, PoolOptions,
+    PoolProgress, PoolRun, StartState,
 };
 use mjcontrol::files::{partial_path, Existing};
 use mjcontrol::replay::{TraceOptions, TraceRunError};
+use mjcontrol::rollout::{
+    run_rollout, sha256_file, ManifestEntry, ManifestStatus, RolloutOptions, RolloutRun,
+};
+use mjcontrol::sink::TraceFile;
 use mjcontrol::{Error, MjModel, MjSim};
 
-use crate::support::ASSETS;
+use crate::support::{Picky, ASSETS};
 
 fn scratch(name: &str) -> PathBuf {
     support::scratch_dir("episodes", name)
@@ -73,13 +77,46 @@ fn left(job: &Job) -> Vec<u8> {
         .unwrap()
 }
 
-fn pool(setup: &EpisodeSetup, jobs: &[Job], threads: usize) -> mjcontrol::episodes::PoolRun {
+/// The pool of episodes, each into its trace file.
+fn pool(setup: &EpisodeSetup, jobs: &[Job], threads: usize) -> PoolRun {
     let options = PoolOptions {
         threads,
-        existing: Existing::ReplaceFile,
         ..PoolOptions::default()
     };
-    run_pool(setup, jobs, &options, |_| {}).unwrap()
+    let traces = |job: &Job| Ok(TraceFile::new(&job.trace, Existing::ReplaceFile));
+    run_pool(setup, jobs, &options, &traces, |_, ()| {}, |_| {}).unwrap()
+}
+
+/// The manifest's entries, in the order they were written.
+fn manifest_entries(path: &Path) -> Vec<ManifestEntry> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// A rollout of `threads` threads (and `stop`) with its manifest at
+/// `manifest`.
+fn rollout(
+    setup: &EpisodeSetup,
+    jobs: &[Job],
+    threads: usize,
+    existing: Existing,
+    manifest: Option<&Path>,
+    stop: Option<&(dyn Fn() -> bool + Sync)>,
+    progress: impl FnMut(&PoolProgress),
+) -> Result<RolloutRun, PoolError> {
+    let options = RolloutOptions {
+        pool: PoolOptions {
+            threads,
+            stop,
+            ..PoolOptions::default()
+        },
+        existing,
+        manifest: manifest.map(Path::to_owned),
+    };
+    run_rollout(setup, jobs, &options, progress)
 }
 
 #[test]
@@ -191,14 +228,18 @@ fn the_pool_counts_reports_fails_and_stops() {
     std::fs::write(&jobs[2].actions, "0,0,0,0,0,0\n").unwrap();
     let manifest = dir.join("manifest.jsonl");
     let mut seen = Vec::new();
-    let options = PoolOptions {
-        threads: 2,
-        manifest: Some(manifest.clone()),
-        ..PoolOptions::default()
-    };
-    let run = run_pool(&setup, &jobs, &options, |p| seen.push(*p)).unwrap();
+    let run = rollout(
+        &setup,
+        &jobs,
+        2,
+        Existing::Refuse,
+        Some(&manifest),
+        None,
+        |p| seen.push(*p),
+    )
+    .unwrap();
     let last = *seen.last().unwrap();
-    assert_eq!(last, run.progress);
+    assert_eq!(last, run.pool.progress);
     assert_eq!(
         (last.total, last.done, last.failed, last.stopped),
         (6, 5, 1, 0)
@@ -211,7 +252,7 @@ fn the_pool_counts_reports_fails_and_stops() {
     assert!(seen
         .windows(2)
         .all(|w| w[0].done <= w[1].done && w[0].failed <= w[1].failed));
-    let error = run.results[2].as_ref().unwrap().as_ref().unwrap_err();
+    let error = run.pool.results[2].as_ref().unwrap().as_ref().unwrap_err();
     assert!(
         matches!(error, TraceRunError::Trace(Error::BadInput { .. })),
         "{error}"
@@ -220,11 +261,7 @@ fn the_pool_counts_reports_fails_and_stops() {
     // The manifest: one whole line per episode.
     assert_eq!(run.manifest.unwrap().unwrap(), manifest);
     assert!(!partial_path(&manifest).exists());
-    let entries: Vec<ManifestEntry> = std::fs::read_to_string(&manifest)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let entries = manifest_entries(&manifest);
     assert_eq!(entries.len(), 6);
     for entry in &entries {
         let k: usize = entry.episode.strip_prefix("ep").unwrap().parse().unwrap();
@@ -256,29 +293,28 @@ fn the_pool_counts_reports_fails_and_stops() {
     // one running stopped after its 2nd, none other started.
     let asked = AtomicUsize::new(0);
     let stop = || asked.fetch_add(1, Ordering::SeqCst) >= 8;
-    let options = PoolOptions {
-        threads: 1,
-        existing: Existing::ReplaceFile,
-        stop: Some(&stop),
-        manifest: Some(manifest.clone()),
-        ..PoolOptions::default()
-    };
     let mut seen = PoolProgress::default();
-    let run = run_pool(&setup, &jobs, &options, |p| seen = *p).unwrap();
+    let run = rollout(
+        &setup,
+        &jobs,
+        1,
+        Existing::ReplaceFile,
+        Some(&manifest),
+        Some(&stop),
+        |p| seen = *p,
+    )
+    .unwrap();
     assert_eq!((seen.done, seen.failed, seen.stopped), (1, 0, 1));
-    assert!(run.results[2..].iter().all(Option::is_none));
+    let results = &run.pool.results;
+    assert!(results[2..].iter().all(Option::is_none));
     let Some(Err(TraceRunError::Interrupted {
         policy_steps, kept, ..
-    })) = &run.results[1]
+    })) = &results[1]
     else {
-        panic!("{:?}", run.results[1]);
+        panic!("{:?}", results[1]);
     };
     assert_eq!((*policy_steps, kept.rows), (2, 2 * 25));
-    let text = std::fs::read_to_string(&manifest).unwrap();
-    let entries: Vec<ManifestEntry> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let entries = manifest_entries(&manifest);
     assert_eq!(entries.len(), 2);
     let stopped = entries.iter().find(|e| e.episode == "ep1").unwrap();
     assert_eq!(stopped.status, ManifestStatus::Failed);
@@ -294,18 +330,25 @@ fn the_pool_counts_reports_fails_and_stops() {
         .starts_with("stopped after 2 policy steps"));
 
     // An existing manifest is not replaced under Existing::Refuse: nothing runs.
-    let options = PoolOptions {
-        threads: 1,
-        manifest: Some(manifest.clone()),
-        ..PoolOptions::default()
-    };
-    let error = run_pool(&setup, &jobs[..1], &options, |_| {}).unwrap_err();
+    let refused = rollout(
+        &setup,
+        &jobs[..1],
+        1,
+        Existing::Refuse,
+        Some(&manifest),
+        None,
+        |_| {},
+    );
+    let error = refused.unwrap_err();
     assert!(error.to_string().contains("manifest.jsonl"), "{error}");
+    let zero = rollout(&setup, &jobs, 0, Existing::Refuse, None, None, |_| {});
+    assert!(matches!(zero, Err(PoolError::Options(_))));
     let zero = PoolOptions {
         threads: 0,
         ..PoolOptions::default()
     };
-    assert!(run_pool(&setup, &jobs, &zero, |_| {}).is_err());
+    let traces = |job: &Job| Ok(TraceFile::new(&job.trace, Existing::Refuse));
+    assert!(run_pool(&setup, &jobs, &zero, &traces, |_, ()| {}, |_| {}).is_err());
 }
 
 /// Two actions files whose names differ only in bytes that are not UTF-8
@@ -330,19 +373,23 @@ fn a_manifest_refuses_names_that_are_not_utf8() {
         .collect();
     std::fs::create_dir_all(dir.join("out")).unwrap();
     let manifest = dir.join("out/manifest.jsonl");
-    let options = PoolOptions {
-        threads: 1,
-        manifest: Some(manifest.clone()),
-        ..PoolOptions::default()
-    };
-    let error = run_pool(&setup, &jobs, &options, |_| {}).unwrap_err();
+    let run = rollout(
+        &setup,
+        &jobs,
+        1,
+        Existing::Refuse,
+        Some(&manifest),
+        None,
+        |_| {},
+    );
+    let error = run.unwrap_err();
     assert!(matches!(&error, PoolError::NotUtf8 { path } if *path == jobs[0].actions));
     assert!(error.to_string().contains("not UTF-8"), "{error}");
     assert!(!manifest.exists() && !partial_path(&manifest).exists());
     assert!(!jobs[0].trace.exists() && !jobs[1].trace.exists());
     // Without a manifest the names are only paths: both run.
-    let run = run_pool(&setup, &jobs, &PoolOptions::default(), |_| {}).unwrap();
-    assert!(run.results.iter().all(|r| matches!(r, Some(Ok(_)))));
+    let run = rollout(&setup, &jobs, 1, Existing::Refuse, None, None, |_| {}).unwrap();
+    assert!(run.pool.results.iter().all(|r| matches!(r, Some(Ok(_)))));
     assert!(jobs[0].trace.is_file() && jobs[1].trace.is_file());
 }
 
@@ -371,7 +418,7 @@ fn a_start_state_with_an_infinite_ctrl_is_refused() {
     .unwrap();
     let mut sim = MjSim::new(Arc::new(model)).unwrap();
     let start = StartState::Keyframe("k".into());
-    let error = start.apply(&mut sim).unwrap_err();
+    let error = start.apply(&mut sim, None).unwrap_err();
     let Error::NonFiniteStart {
         field,
         index,
@@ -387,55 +434,38 @@ fn a_start_state_with_an_infinite_ctrl_is_refused() {
         "keyframe \"k\" sets ctrl[1] (actuator \"mb\", ctrlrange [-2, 2]) to inf, \
          not a finite number; give it a finite value"
     );
-    StartState::ModelDefaults.apply(&mut sim).unwrap();
+    StartState::ModelDefaults.apply(&mut sim, None).unwrap();
     check_start_state(&sim, &StartState::ModelDefaults).unwrap();
     let unknown = StartState::Keyframe("nope".into())
-        .apply(&mut sim)
+        .apply(&mut sim, None)
         .unwrap_err();
     assert!(unknown.to_string().contains("\"k\""), "{unknown}");
 }
 
-/// `{"type": "PICKY"}` on joint1: one action value, a zero torque; it
-/// panics in `set_goal` when the value is negative.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-struct Picky {}
-
-struct PickyController {
-    joints: mjcontrol::controllers::JointSet,
+/// arm7 from `home` at 20 Hz, its joint1 driven by [`Picky`].
+fn picky_setup() -> EpisodeSetup {
+    let model = MjModel::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap();
+    let config = support::joint1_config("PICKY", Picky::default());
+    let start = EpisodeStart {
+        state: StartState::Keyframe("home".into()),
+        control_freq: Some(20.0),
+        ..EpisodeStart::default()
+    };
+    EpisodeSetup::new(model, config, start).unwrap()
 }
 
-impl mjcontrol::controllers::Controller for PickyController {
-    fn actuators(&self) -> &[usize] {
-        self.joints.actuators()
-    }
-    fn control_dim(&self) -> usize {
-        1
-    }
-    fn set_goal(&mut self, _: &MjSim, action: &[f64]) -> mjcontrol::Result<()> {
-        assert!(action[0] >= 0.0, "a negative action");
-        Ok(())
-    }
-    fn compute(&mut self, _: &MjSim, ctrl: &mut [f64]) -> mjcontrol::Result<()> {
-        ctrl.fill(0.0);
-        Ok(())
-    }
-    fn reset(&mut self, _: &MjSim) -> mjcontrol::Result<()> {
-        Ok(())
-    }
-}
-
-impl mjcontrol::config::ControllerSettings for Picky {
-    const TYPES: &'static [&'static str] = &["PICKY"];
-    const PARTS: &'static [&'static str] = &["right"];
-    fn build(
-        &self,
-        sim: &MjSim,
-        part: &mjcontrol::config::PartConfig,
-    ) -> mjcontrol::Result<Box<dyn mjcontrol::controllers::Controller>> {
-        Ok(Box::new(PickyController {
-            joints: part.joint_set(sim)?,
-        }))
-    }
+/// One job per actions text, `dir/epK.csv`, its trace in `dir/out`.
+fn picky_jobs(dir: &Path, texts: &[&str]) -> Vec<Job> {
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    texts
+        .iter()
+        .enumerate()
+        .map(|(k, text)| {
+            let actions = dir.join(format!("ep{k}.csv"));
+            std::fs::write(&actions, text).unwrap();
+            Job::in_dir(&actions, &dir.join("out"))
+        })
+        .collect()
 }
 
 /// A controller that panics fails its own episode, its rows so far kept,
@@ -444,34 +474,11 @@ impl mjcontrol::config::ControllerSettings for Picky {
 #[test]
 fn a_panicking_controller_fails_its_episode_and_the_pool_runs_on() {
     let dir = scratch("panic");
-    let model = MjModel::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap();
-    let part = mjcontrol::config::PartConfig::new(
-        "right",
-        "PICKY",
-        Some(mjcontrol::config::Drives::Joints(vec!["joint1".into()])),
-        Picky::default(),
-    )
-    .unwrap();
-    let config = ControllerConfig {
-        parts: vec![part],
-        composite: mjcontrol::config::Composite::Basic,
-    };
-    let start = EpisodeStart {
-        state: StartState::Keyframe("home".into()),
-        control_freq: Some(20.0),
-        ..EpisodeStart::default()
-    };
-    let setup = EpisodeSetup::new(model, config, start).unwrap();
-    let jobs: Vec<Job> = ["0.1\n0.1\n0.1\n", "0.1\n0.1\n-1\n0.1\n", "0.2\n0.2\n"]
-        .iter()
-        .enumerate()
-        .map(|(k, text)| {
-            let actions = dir.join(format!("ep{k}.csv"));
-            std::fs::write(&actions, text).unwrap();
-            Job::in_dir(&actions, &dir.join("out"))
-        })
-        .collect();
-    std::fs::create_dir_all(dir.join("out")).unwrap();
+    let setup = picky_setup();
+    let jobs = picky_jobs(
+        &dir,
+        &["0.1\n0.1\n0.1\n", "0.1\n0.1\n-1\n0.1\n", "0.2\n0.2\n"],
+    );
     let run = pool(&setup, &jobs, 1);
     let failed = run.results[1].as_ref().unwrap().as_ref().unwrap_err();
     let TraceRunError::Replay {
@@ -490,4 +497,120 @@ fn a_panicking_controller_fails_its_episode_and_the_pool_runs_on() {
         let ok = run.results[k].as_ref().unwrap().as_ref().unwrap();
         assert_eq!(ok.summary.policy_steps, [3, 4, 2][k]);
     }
+}
+
+/// In a rollout on two threads, with a manifest: the episode whose
+/// controller panics fails (its line says so, its rows kept in its
+/// `.partial`), and every other episode finishes, its line in the
+/// manifest.
+#[test]
+fn a_panicking_controller_fails_only_its_episode_of_a_rollout() {
+    let dir = scratch("panic-rollout");
+    let setup = picky_setup();
+    let texts = [
+        "0.1\n0.1\n0.1\n",
+        "0.1\n-1\n0.1\n",
+        "0.2\n0.2\n",
+        "0.3\n0.3\n0.3\n0.3\n",
+        "-0.5\n",
+        "0.1\n",
+    ];
+    let jobs = picky_jobs(&dir, &texts);
+    let manifest = dir.join("out/manifest.jsonl");
+    let run = rollout(
+        &setup,
+        &jobs,
+        2,
+        Existing::Refuse,
+        Some(&manifest),
+        None,
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(run.pool.threads, 2);
+    let progress = run.pool.progress;
+    assert_eq!((progress.done, progress.failed), (4, 2));
+    for (k, result) in run.pool.results.iter().enumerate() {
+        let result = result.as_ref().unwrap();
+        match k {
+            1 | 4 => {
+                let error = result.as_ref().unwrap_err();
+                assert!(
+                    matches!(error.error().map(Error::root), Some(Error::Panicked { message, .. }) if message == "a negative action"),
+                    "{error:?}"
+                );
+            }
+            _ => assert!(result.is_ok(), "ep{k}: {result:?}"),
+        }
+    }
+    assert_eq!(run.manifest.unwrap().unwrap(), manifest);
+    let mut entries = manifest_entries(&manifest);
+    entries.sort_by(|a, b| a.episode.cmp(&b.episode));
+    assert_eq!(entries.len(), 6, "{entries:?}");
+    for (k, entry) in entries.iter().enumerate() {
+        assert_eq!(entry.episode, format!("ep{k}"));
+        let steps = texts[k].lines().count();
+        match k {
+            1 => {
+                assert_eq!(entry.status, ManifestStatus::Failed);
+                assert_eq!(entry.trace.as_deref(), Some("ep1.csv.partial"));
+                assert_eq!((entry.policy_steps, entry.substeps), (1, setup.substeps()));
+                assert!(
+                    entry.error.as_ref().unwrap().contains("a negative action"),
+                    "{entry:?}"
+                );
+            }
+            4 => {
+                assert_eq!(entry.status, ManifestStatus::Failed);
+                assert_eq!(entry.policy_steps, 0);
+            }
+            _ => {
+                assert_eq!(entry.status, ManifestStatus::Ok, "{entry:?}");
+                assert_eq!(entry.trace.as_deref(), Some(format!("ep{k}.csv").as_str()));
+                assert_eq!(entry.policy_steps, steps);
+                let sum = sha256_file(&jobs[k].trace).unwrap();
+                assert_eq!(entry.sha256.as_deref(), Some(sum.as_str()));
+            }
+        }
+    }
+}
+
+/// A saved state as the start: every episode starts at its time and
+/// positions, on a fresh sim or one that ran another episode before.
+#[test]
+fn episodes_start_from_a_saved_state() {
+    let dir = scratch("state-start");
+    let reference = tabletop();
+    let mut sim = reference.sim().unwrap();
+    let mut control = reference.prepare(&mut sim).unwrap();
+    for _ in 0..3 {
+        control.policy_step(&mut sim, &[0.3; 7]).unwrap();
+    }
+    let saved = sim.state();
+    let model = Arc::clone(reference.model());
+    let config = ControllerConfig::from_path(format!("{ASSETS}/configs/arm.json")).unwrap();
+    let start = EpisodeStart {
+        state: StartState::State(saved.clone()),
+        ..EpisodeStart::default()
+    };
+    let setup = EpisodeSetup::new(model, config, start).unwrap();
+    let jobs: Vec<Job> = (0..3)
+        .map(|k| {
+            let actions = dir.join(format!("ep{k}.csv"));
+            arm_actions(&actions, 4, k % 2);
+            Job::in_dir(&actions, &dir.join("out"))
+        })
+        .collect();
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    let run = pool(&setup, &jobs, 1);
+    assert_eq!(run.progress.done, 3);
+    // ep0 and ep2 run the same actions: one on the fresh sim, one after
+    // another episode.
+    assert!(left(&jobs[0]) == left(&jobs[2]));
+    let trace = mjcontrol::trace::Trace::read(&jobs[0].trace).unwrap();
+    assert_eq!(trace.rows.len(), 4 * setup.substeps());
+    let mut fresh = MjSim::new(Arc::clone(setup.model())).unwrap();
+    setup.prepare(&mut fresh).unwrap();
+    assert_eq!(fresh.time(), saved.time());
+    assert_eq!(fresh.qpos(), sim.qpos());
 }

@@ -9,7 +9,7 @@ use mjcontrol::controllers::{
     Controller, ControllerState, ImpedanceMode, Interpolation, JointVelocityConfig, OscConfig,
 };
 use mjcontrol::sim::MjSim;
-use mjcontrol::{ControlLoop, Error, LoopSnapshot, MjModel};
+use mjcontrol::{ControlLoop, Error, LoopSnapshot, MjModel, StartState};
 
 use crate::support::{scratch_dir, ASSETS, DATA};
 
@@ -519,4 +519,40 @@ fn batch_snapshots_and_restores_one_environment() {
         ))
     ));
     assert!(batch.snapshot_env(3).is_err());
+
+    // A batch that starts from the snapshot: every environment, at
+    // construction and after each reset, is the snapshot (its physics, its
+    // controllers, its step count) after `mj_forward` (as every start
+    // state), and steps as environment 1 does from there.
+    batch.restore_env(1, &snapshot).unwrap();
+    batch.env_mut(1).unwrap().sim_mut().forward().unwrap();
+    let mut forwarded = Vec::new();
+    for k in 8..8 + RERUN {
+        batch.step(&actions(k)).unwrap();
+        forwarded.push(ctrl_bits(&batch, 1));
+    }
+    let config =
+        ControllerConfig::from_path(format!("{DATA}/robosuite_default_pandaomron.json")).unwrap();
+    let mut from = Batch::builder(batch.model().clone(), config)
+        .envs(2)
+        .start(StartState::Snapshot(snapshot.clone()))
+        .threads(2)
+        .build()
+        .unwrap();
+    for round in 0..2 {
+        for i in 0..2 {
+            let got = from.snapshot_env(i).unwrap();
+            assert_eq!(got.state().qpos(), snapshot.state().qpos(), "env {i}");
+            assert_eq!(got.policy_steps(), 8);
+            assert!(got.parts().eq(snapshot.parts()), "env {i}, round {round}");
+        }
+        for (n, k) in (8..8 + RERUN).enumerate() {
+            let row1 = actions(k)[dim..2 * dim].to_vec();
+            from.step(&row1.repeat(2)).unwrap();
+            for i in 0..2 {
+                assert!(ctrl_bits(&from, i) == forwarded[n], "env {i} at step {k}");
+            }
+        }
+        from.reset().unwrap();
+    }
 }

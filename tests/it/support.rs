@@ -80,3 +80,112 @@ pub fn trace_header<S: AsRef<str>>(nq: usize, nv: usize, nu: usize, cmd_columns:
     columns.extend(cmd_columns.iter().map(|c| c.as_ref().to_owned()));
     columns.join(",")
 }
+
+/// A config of one part, "right", of controller type `type_name` with
+/// `settings`, driving arm7's joint1 (for the test controllers below).
+pub fn joint1_config(
+    type_name: &str,
+    settings: impl mjcontrol::config::ControllerSettings,
+) -> mjcontrol::config::ControllerConfig {
+    let part = mjcontrol::config::PartConfig::new(
+        "right",
+        type_name,
+        Some(mjcontrol::config::Drives::Joints(vec!["joint1".into()])),
+        settings,
+    )
+    .unwrap();
+    mjcontrol::config::ControllerConfig {
+        parts: vec![part],
+        composite: mjcontrol::config::Composite::Basic,
+    }
+}
+
+/// `{"type": "PICKY"}` on joint1: one action value, a zero torque; it
+/// panics in `set_goal` when the value is negative.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Picky {}
+
+struct PickyController {
+    joints: mjcontrol::controllers::JointSet,
+}
+
+impl mjcontrol::controllers::Controller for PickyController {
+    fn actuators(&self) -> &[usize] {
+        self.joints.actuators()
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn set_goal(&mut self, _: &MjSim, action: &[f64]) -> mjcontrol::Result<()> {
+        assert!(action[0] >= 0.0, "a negative action");
+        Ok(())
+    }
+    fn compute(&mut self, _: &MjSim, ctrl: &mut [f64]) -> mjcontrol::Result<()> {
+        ctrl.fill(0.0);
+        Ok(())
+    }
+    fn reset(&mut self, _: &MjSim) -> mjcontrol::Result<()> {
+        Ok(())
+    }
+}
+
+impl mjcontrol::config::ControllerSettings for Picky {
+    const TYPES: &'static [&'static str] = &["PICKY"];
+    const PARTS: &'static [&'static str] = &["right"];
+    fn build(
+        &self,
+        sim: &MjSim,
+        part: &mjcontrol::config::PartConfig,
+    ) -> mjcontrol::Result<Box<dyn mjcontrol::controllers::Controller>> {
+        Ok(Box::new(PickyController {
+            joints: part.joint_set(sim)?,
+        }))
+    }
+}
+
+/// `{"type": "PANICKY"}`: drives joint1 with no torque, or panics in its
+/// compute when `panic` is set.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Panicky {
+    pub panic: bool,
+}
+
+struct PanickyController {
+    joints: mjcontrol::controllers::JointSet,
+    panic: bool,
+}
+
+impl mjcontrol::controllers::Controller for PanickyController {
+    fn actuators(&self) -> &[usize] {
+        self.joints.actuators()
+    }
+    fn control_dim(&self) -> usize {
+        0
+    }
+    fn set_goal(&mut self, _: &MjSim, _: &[f64]) -> mjcontrol::Result<()> {
+        Ok(())
+    }
+    fn compute(&mut self, _: &MjSim, ctrl: &mut [f64]) -> mjcontrol::Result<()> {
+        assert!(!self.panic, "told to panic");
+        ctrl.fill(0.0);
+        Ok(())
+    }
+    fn reset(&mut self, _: &MjSim) -> mjcontrol::Result<()> {
+        Ok(())
+    }
+}
+
+impl mjcontrol::config::ControllerSettings for Panicky {
+    const TYPES: &'static [&'static str] = &["PANICKY"];
+    const PARTS: &'static [&'static str] = &["right"];
+    fn build(
+        &self,
+        sim: &MjSim,
+        part: &mjcontrol::config::PartConfig,
+    ) -> mjcontrol::Result<Box<dyn mjcontrol::controllers::Controller>> {
+        Ok(Box::new(PanickyController {
+            joints: part.joint_set(sim)?,
+            panic: self.panic,
+        }))
+    }
+}

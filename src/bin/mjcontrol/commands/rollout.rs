@@ -1,17 +1,16 @@
 //! `mjcontrol rollout`: many actions files, one episode each, on a pool
-//! of threads (the library's `episodes::run_pool`), and the report of
-//! what each became.
+//! of threads (the library's `rollout::run_rollout`, on
+//! `episodes::run_pool`), and the report of what each became.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use mjcontrol::episodes::{
-    manifest_path, run_pool, Job, PoolError, PoolOptions, RolloutJobs, Shard,
-};
+use mjcontrol::episodes::{Job, PoolError, PoolOptions};
 use mjcontrol::files::partial_path;
 use mjcontrol::replay::TraceRunError;
+use mjcontrol::rollout::{manifest_path, run_rollout, RolloutJobs, RolloutOptions, Shard};
 
 use super::say_skipped;
 use crate::args::{reword, ForceArgs, SetupArgs, StartArgs};
@@ -92,14 +91,16 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mut report = RolloutReport::new(jobs.len());
     let stop = || signals.caught().is_some();
-    let options = PoolOptions {
-        threads,
+    let options = RolloutOptions {
+        pool: PoolOptions {
+            threads,
+            stop: Some(&stop),
+            report_every: report.every,
+        },
         existing,
-        stop: Some(&stop),
         manifest: Some(manifest),
-        report_every: report.every,
     };
-    let run = match run_pool(&setup, &jobs, &options, |p| report.update(p)) {
+    let run = match run_rollout(&setup, &jobs, &options, |p| report.update(p)) {
         Ok(run) => run,
         Err(e @ PoolError::Thread { .. }) => {
             bail!("{e}: try fewer --threads, or raise the process or memory limit")
@@ -107,13 +108,13 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         Err(e) => return Err(e.into()),
     };
     report.finish();
-    let threads = run.threads;
+    let threads = run.pool.threads;
 
     // Report: the failures in episode order, then the stop or the total.
     let mut stderr = std::io::stderr().lock();
     let (mut failed, mut stopped, mut done, mut substeps) = (0, Vec::new(), 0, 0);
     let mut not_started = 0;
-    for (job, result) in jobs.iter().zip(run.results) {
+    for (job, result) in jobs.iter().zip(run.pool.results) {
         match result {
             None => not_started += 1,
             Some(Ok(run)) => {
