@@ -251,7 +251,7 @@ impl EpisodeSetup {
 
     /// One episode: `sim` prepared ([`prepare`](Self::prepare)), then
     /// `actions` run through the loop into `output` (as
-    /// [`run_into`](crate::replay::run_into): put in place, or kept as its
+    /// [`replay::run_into`](crate::replay::run_into): put in place, or kept as its
     /// `.partial`), `stop` asked before every policy step. A failed
     /// preparation is a [`TraceRunError::Trace`]: nothing ran and no file
     /// was made.

@@ -219,7 +219,7 @@ impl std::fmt::Display for Shard {
 
 /// The manifest of a rollout into `dir`: `dir/manifest.jsonl`, or for
 /// shard I of N `dir/manifest-I-of-N.jsonl`, so that shards may share
-/// `dir` (`mjcontrol rollout`'s [`PoolOptions::manifest`]).
+/// `dir` (`mjcontrol rollout`'s [`RolloutOptions::manifest`]).
 pub fn manifest_path(dir: &Path, shard: Option<Shard>) -> PathBuf {
     match shard {
         None => dir.join("manifest.jsonl"),

@@ -456,7 +456,7 @@ fn a_panicking_controller_fails_its_environment_and_the_others_step_on() {
         .threads(2)
         .build()
         .unwrap();
-    let err = batch.step(&[]).unwrap_err();
+    let err = batch.step(&[0.0; 4]).unwrap_err();
     let BatchError::Envs(failures) = &err else {
         panic!("{err:?}")
     };

@@ -13,13 +13,11 @@ use mjcontrol::episodes::{
 };
 use mjcontrol::files::{partial_path, Existing};
 use mjcontrol::replay::{TraceOptions, TraceRunError};
-use mjcontrol::rollout::{
-    run_rollout, sha256_file, ManifestEntry, ManifestStatus, RolloutOptions, RolloutRun,
-};
+use mjcontrol::rollout::{run_rollout, sha256_file, ManifestEntry, ManifestStatus, RolloutOptions};
 use mjcontrol::sink::TraceFile;
 use mjcontrol::{Error, MjModel, MjSim};
 
-use crate::support::{Picky, ASSETS};
+use crate::support::{Panicky, ASSETS};
 
 fn scratch(name: &str) -> PathBuf {
     support::scratch_dir("episodes", name)
@@ -96,27 +94,17 @@ fn manifest_entries(path: &Path) -> Vec<ManifestEntry> {
         .collect()
 }
 
-/// A rollout of `threads` threads (and `stop`) with its manifest at
-/// `manifest`.
-fn rollout(
-    setup: &EpisodeSetup,
-    jobs: &[Job],
-    threads: usize,
-    existing: Existing,
-    manifest: Option<&Path>,
-    stop: Option<&(dyn Fn() -> bool + Sync)>,
-    progress: impl FnMut(&PoolProgress),
-) -> Result<RolloutRun, PoolError> {
-    let options = RolloutOptions {
+/// A rollout's options: `threads`, the manifest at `manifest`, nothing
+/// replaced.
+fn options<'a>(threads: usize, manifest: Option<&Path>) -> RolloutOptions<'a> {
+    RolloutOptions {
         pool: PoolOptions {
             threads,
-            stop,
             ..PoolOptions::default()
         },
-        existing,
+        existing: Existing::Refuse,
         manifest: manifest.map(Path::to_owned),
-    };
-    run_rollout(setup, jobs, &options, progress)
+    }
 }
 
 #[test]
@@ -228,16 +216,8 @@ fn the_pool_counts_reports_fails_and_stops() {
     std::fs::write(&jobs[2].actions, "0,0,0,0,0,0\n").unwrap();
     let manifest = dir.join("manifest.jsonl");
     let mut seen = Vec::new();
-    let run = rollout(
-        &setup,
-        &jobs,
-        2,
-        Existing::Refuse,
-        Some(&manifest),
-        None,
-        |p| seen.push(*p),
-    )
-    .unwrap();
+    let two = options(2, Some(&manifest));
+    let run = run_rollout(&setup, &jobs, &two, |p| seen.push(*p)).unwrap();
     let last = *seen.last().unwrap();
     assert_eq!(last, run.pool.progress);
     assert_eq!(
@@ -294,16 +274,10 @@ fn the_pool_counts_reports_fails_and_stops() {
     let asked = AtomicUsize::new(0);
     let stop = || asked.fetch_add(1, Ordering::SeqCst) >= 8;
     let mut seen = PoolProgress::default();
-    let run = rollout(
-        &setup,
-        &jobs,
-        1,
-        Existing::ReplaceFile,
-        Some(&manifest),
-        Some(&stop),
-        |p| seen = *p,
-    )
-    .unwrap();
+    let mut stopping = options(1, Some(&manifest));
+    stopping.pool.stop = Some(&stop);
+    stopping.existing = Existing::ReplaceFile;
+    let run = run_rollout(&setup, &jobs, &stopping, |p| seen = *p).unwrap();
     assert_eq!((seen.done, seen.failed, seen.stopped), (1, 0, 1));
     let results = &run.pool.results;
     assert!(results[2..].iter().all(Option::is_none));
@@ -330,18 +304,10 @@ fn the_pool_counts_reports_fails_and_stops() {
         .starts_with("stopped after 2 policy steps"));
 
     // An existing manifest is not replaced under Existing::Refuse: nothing runs.
-    let refused = rollout(
-        &setup,
-        &jobs[..1],
-        1,
-        Existing::Refuse,
-        Some(&manifest),
-        None,
-        |_| {},
-    );
+    let refused = run_rollout(&setup, &jobs[..1], &options(1, Some(&manifest)), |_| {});
     let error = refused.unwrap_err();
     assert!(error.to_string().contains("manifest.jsonl"), "{error}");
-    let zero = rollout(&setup, &jobs, 0, Existing::Refuse, None, None, |_| {});
+    let zero = run_rollout(&setup, &jobs, &options(0, None), |_| {});
     assert!(matches!(zero, Err(PoolError::Options(_))));
     let zero = PoolOptions {
         threads: 0,
@@ -373,22 +339,14 @@ fn a_manifest_refuses_names_that_are_not_utf8() {
         .collect();
     std::fs::create_dir_all(dir.join("out")).unwrap();
     let manifest = dir.join("out/manifest.jsonl");
-    let run = rollout(
-        &setup,
-        &jobs,
-        1,
-        Existing::Refuse,
-        Some(&manifest),
-        None,
-        |_| {},
-    );
+    let run = run_rollout(&setup, &jobs, &options(1, Some(&manifest)), |_| {});
     let error = run.unwrap_err();
     assert!(matches!(&error, PoolError::NotUtf8 { path } if *path == jobs[0].actions));
     assert!(error.to_string().contains("not UTF-8"), "{error}");
     assert!(!manifest.exists() && !partial_path(&manifest).exists());
     assert!(!jobs[0].trace.exists() && !jobs[1].trace.exists());
     // Without a manifest the names are only paths: both run.
-    let run = rollout(&setup, &jobs, 1, Existing::Refuse, None, None, |_| {}).unwrap();
+    let run = run_rollout(&setup, &jobs, &options(1, None), |_| {}).unwrap();
     assert!(run.pool.results.iter().all(|r| matches!(r, Some(Ok(_)))));
     assert!(jobs[0].trace.is_file() && jobs[1].trace.is_file());
 }
@@ -442,10 +400,10 @@ fn a_start_state_with_an_infinite_ctrl_is_refused() {
     assert!(unknown.to_string().contains("\"k\""), "{unknown}");
 }
 
-/// arm7 from `home` at 20 Hz, its joint1 driven by [`Picky`].
-fn picky_setup() -> EpisodeSetup {
+/// arm7 from `home` at 20 Hz, its joint1 driven by [`Panicky`].
+fn panicky_setup() -> EpisodeSetup {
     let model = MjModel::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap();
-    let config = support::joint1_config("PICKY", Picky::default());
+    let config = support::joint1_config("PANICKY", Panicky::default());
     let start = EpisodeStart {
         state: StartState::Keyframe("home".into()),
         control_freq: Some(20.0),
@@ -455,7 +413,7 @@ fn picky_setup() -> EpisodeSetup {
 }
 
 /// One job per actions text, `dir/epK.csv`, its trace in `dir/out`.
-fn picky_jobs(dir: &Path, texts: &[&str]) -> Vec<Job> {
+fn panicky_jobs(dir: &Path, texts: &[&str]) -> Vec<Job> {
     std::fs::create_dir_all(dir.join("out")).unwrap();
     texts
         .iter()
@@ -474,8 +432,8 @@ fn picky_jobs(dir: &Path, texts: &[&str]) -> Vec<Job> {
 #[test]
 fn a_panicking_controller_fails_its_episode_and_the_pool_runs_on() {
     let dir = scratch("panic");
-    let setup = picky_setup();
-    let jobs = picky_jobs(
+    let setup = panicky_setup();
+    let jobs = panicky_jobs(
         &dir,
         &["0.1\n0.1\n0.1\n", "0.1\n0.1\n-1\n0.1\n", "0.2\n0.2\n"],
     );
@@ -506,7 +464,7 @@ fn a_panicking_controller_fails_its_episode_and_the_pool_runs_on() {
 #[test]
 fn a_panicking_controller_fails_only_its_episode_of_a_rollout() {
     let dir = scratch("panic-rollout");
-    let setup = picky_setup();
+    let setup = panicky_setup();
     let texts = [
         "0.1\n0.1\n0.1\n",
         "0.1\n-1\n0.1\n",
@@ -515,18 +473,9 @@ fn a_panicking_controller_fails_only_its_episode_of_a_rollout() {
         "-0.5\n",
         "0.1\n",
     ];
-    let jobs = picky_jobs(&dir, &texts);
+    let jobs = panicky_jobs(&dir, &texts);
     let manifest = dir.join("out/manifest.jsonl");
-    let run = rollout(
-        &setup,
-        &jobs,
-        2,
-        Existing::Refuse,
-        Some(&manifest),
-        None,
-        |_| {},
-    )
-    .unwrap();
+    let run = run_rollout(&setup, &jobs, &options(2, Some(&manifest)), |_| {}).unwrap();
     assert_eq!(run.pool.threads, 2);
     let progress = run.pool.progress;
     assert_eq!((progress.done, progress.failed), (4, 2));

@@ -82,7 +82,7 @@ pub fn trace_header<S: AsRef<str>>(nq: usize, nv: usize, nu: usize, cmd_columns:
 }
 
 /// A config of one part, "right", of controller type `type_name` with
-/// `settings`, driving arm7's joint1 (for the test controllers below).
+/// `settings`, driving arm7's joint1 (for [`Panicky`]).
 pub fn joint1_config(
     type_name: &str,
     settings: impl mjcontrol::config::ControllerSettings,
@@ -100,51 +100,9 @@ pub fn joint1_config(
     }
 }
 
-/// `{"type": "PICKY"}` on joint1: one action value, a zero torque; it
-/// panics in `set_goal` when the value is negative.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Picky {}
-
-struct PickyController {
-    joints: mjcontrol::controllers::JointSet,
-}
-
-impl mjcontrol::controllers::Controller for PickyController {
-    fn actuators(&self) -> &[usize] {
-        self.joints.actuators()
-    }
-    fn control_dim(&self) -> usize {
-        1
-    }
-    fn set_goal(&mut self, _: &MjSim, action: &[f64]) -> mjcontrol::Result<()> {
-        assert!(action[0] >= 0.0, "a negative action");
-        Ok(())
-    }
-    fn compute(&mut self, _: &MjSim, ctrl: &mut [f64]) -> mjcontrol::Result<()> {
-        ctrl.fill(0.0);
-        Ok(())
-    }
-    fn reset(&mut self, _: &MjSim) -> mjcontrol::Result<()> {
-        Ok(())
-    }
-}
-
-impl mjcontrol::config::ControllerSettings for Picky {
-    const TYPES: &'static [&'static str] = &["PICKY"];
-    const PARTS: &'static [&'static str] = &["right"];
-    fn build(
-        &self,
-        sim: &MjSim,
-        part: &mjcontrol::config::PartConfig,
-    ) -> mjcontrol::Result<Box<dyn mjcontrol::controllers::Controller>> {
-        Ok(Box::new(PickyController {
-            joints: part.joint_set(sim)?,
-        }))
-    }
-}
-
-/// `{"type": "PANICKY"}`: drives joint1 with no torque, or panics in its
-/// compute when `panic` is set.
+/// `{"type": "PANICKY", "panic": false}` on joint1: one action value, a
+/// zero torque; it panics in `set_goal` when the value is negative, and
+/// in `compute` when `panic` is set.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Panicky {
     pub panic: bool,
@@ -160,9 +118,10 @@ impl mjcontrol::controllers::Controller for PanickyController {
         self.joints.actuators()
     }
     fn control_dim(&self) -> usize {
-        0
+        1
     }
-    fn set_goal(&mut self, _: &MjSim, _: &[f64]) -> mjcontrol::Result<()> {
+    fn set_goal(&mut self, _: &MjSim, action: &[f64]) -> mjcontrol::Result<()> {
+        assert!(action[0] >= 0.0, "a negative action");
         Ok(())
     }
     fn compute(&mut self, _: &MjSim, ctrl: &mut [f64]) -> mjcontrol::Result<()> {

@@ -12,7 +12,7 @@
 //!
 //! `rollout` runs many actions files, each one episode exactly as `replay`
 //! runs it (the same library function, `mjcontrol::episodes`), on a pool
-//! of threads; a failed episode is one `error:` line naming its actions
+//! of threads (`mjcontrol::rollout`); a failed episode is one `error:` line naming its actions
 //! file, the others finish, and the exit status is 1. It writes
 //! `DIR/manifest.jsonl` (a shard `DIR/manifest-I-of-N.jsonl`): a line per
 //! episode (docs/scale-out.md).
