@@ -473,7 +473,7 @@ fn a_panicking_controller_fails_its_environment_and_the_others_step_on() {
         assert!((time - 0.05).abs() < 1e-12, "env {i} at {time}");
     }
     // The failed environment is skipped from now on; the others go on.
-    batch.step(&[]).unwrap();
+    batch.step(&[0.0; 4]).unwrap();
     assert!((batch.env(3).unwrap().sim().time() - 0.1).abs() < 1e-12);
 }
 
