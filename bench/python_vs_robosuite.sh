@@ -7,7 +7,7 @@
 # MuJoCo robosuite 1.5 is made for) and installs the package built from
 # this checkout into it; not run by CI.
 #
-#     bench/python_vs_robosuite.sh [ROUNDS]
+#     bench/python_vs_robosuite.sh [CHUNKS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=bench/.venv-mujoco3
@@ -20,5 +20,4 @@ rm -rf target/wheels
 PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin build --release --quiet -m python/Cargo.toml \
   -o target/wheels --auditwheel skip
 "$venv/bin/pip" install --quiet --force-reinstall --no-deps target/wheels/mjcontrol-*.whl
-cargo build --release --quiet --example batch_throughput
 "$venv/bin/python" bench/python_vs_robosuite.py "$@"

@@ -213,6 +213,36 @@ impl PyBatch {
         Ok((!failed.is_empty()).then_some(failed))
     }
 
+    /// For benchmarks: `n` steps as `step` runs them (the batch's step,
+    /// then the observations copied into `obs`), timed in Rust without
+    /// returning to Python between them; returns the seconds they took.
+    /// What `step` costs beyond this is the bindings' own.
+    fn time_steps(
+        &self,
+        py: Python<'_>,
+        actions: PyReadonlyArray2<'_, f64>,
+        mut obs: PyReadwriteArray2<'_, f64>,
+        n: usize,
+    ) -> PyResult<f64> {
+        let actions = actions
+            .as_slice()
+            .map_err(|_| shape("the actions are not C-contiguous".to_owned()))?;
+        let obs = self.check_obs(&mut obs)?;
+        let mut guard = self.lock()?;
+        let Some(batch) = guard.as_mut() else {
+            return Err(closed("the batch"));
+        };
+        let timed: Result<f64, String> = py.detach(|| {
+            let started = std::time::Instant::now();
+            for _ in 0..n {
+                batch.step(actions).map_err(|e| e.to_string())?;
+                batch.fill_observations(obs).map_err(|e| e.chain())?;
+            }
+            Ok(started.elapsed().as_secs_f64())
+        });
+        timed.map_err(crate::errors::MjcontrolError::new_err)
+    }
+
     /// Resets every environment (with `seed`: as a batch of that seed
     /// starts, whatever ran before) and writes their first observations.
     #[pyo3(signature = (obs, seed = None))]
