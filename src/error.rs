@@ -415,15 +415,22 @@ impl Error {
     /// The error and its causes on one line, `outer: inner: ...` (what the
     /// command line prints).
     pub fn chain(&self) -> String {
-        let mut text = self.to_string();
-        let mut cause = std::error::Error::source(self);
-        while let Some(e) = cause {
-            text.push_str(": ");
-            text.push_str(&e.to_string());
-            cause = e.source();
-        }
-        text
+        chain(self)
     }
+}
+
+/// Any error and its causes on one line, `outer: inner: ...` (what
+/// [`Error::chain`] gives for the crate's own; this for the others, e.g. a
+/// [`BatchError`](crate::batch::BatchError)).
+pub fn chain(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut cause = error.source();
+    while let Some(e) = cause {
+        text.push_str(": ");
+        text.push_str(&e.to_string());
+        cause = e.source();
+    }
+    text
 }
 
 /// The crate's result type.

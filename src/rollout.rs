@@ -467,7 +467,7 @@ fn manifest_entry(
     };
     let error = match result {
         Ok(_) => hash_error,
-        Err(e) => Some(chain(e)),
+        Err(e) => Some(crate::error::chain(e)),
     };
     ManifestEntry {
         episode: job
@@ -495,18 +495,6 @@ fn relative(path: &Path, dir: &Path) -> String {
         .unwrap_or(path)
         .to_string_lossy()
         .into_owned()
-}
-
-/// An error and its causes on one line, `outer: inner: ...`.
-fn chain(error: &dyn std::error::Error) -> String {
-    let mut text = error.to_string();
-    let mut cause = error.source();
-    while let Some(e) = cause {
-        text.push_str(": ");
-        text.push_str(&e.to_string());
-        cause = e.source();
-    }
-    text
 }
 
 #[cfg(test)]

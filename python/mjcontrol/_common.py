@@ -9,7 +9,7 @@ from typing import Any, Callable, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ._core import ControllerConfig, MjModel, ShapeError
+from ._core import BatchCore, ControllerConfig, MjModel, ShapeError
 
 #: ``reward_fn(obs) -> (rewards, terminated)``: ``obs`` is the whole batch's
 #: observations (``num_envs × obs_dim``, read-only), the results one entry
@@ -91,7 +91,61 @@ def call_reward(
     return rewards, terminated
 
 
-def check_observations(observations: Sequence[str]) -> list:
+def make_core(
+    model: Any,
+    config: Any,
+    num_envs: int,
+    *,
+    threads: Optional[int],
+    observations: Sequence[str],
+    keyframe: Any,
+    seed: Optional[int],
+    init_noise: float,
+    control_freq: Optional[float],
+    render_mode: Optional[str],
+    max_episode_steps: Optional[int],
+) -> BatchCore:
+    """The Rust batch under an Env or a VectorEnv, their options checked."""
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode is None or 'rgb_array', not {render_mode!r}")
+    if max_episode_steps is not None and max_episode_steps < 1:
+        raise ValueError(f"max_episode_steps is {max_episode_steps}; it is at least 1 (or None)")
     if isinstance(observations, str):
         raise TypeError('observations is a list of terms, e.g. ["qpos", "site_pos:NAME"]')
-    return list(observations)
+    return BatchCore(
+        as_model(model),
+        as_config(config),
+        num_envs,
+        threads=threads,
+        observations=list(observations),
+        keyframe=keyframe,
+        seed=as_seed(seed),
+        init_noise=init_noise,
+        control_freq=control_freq,
+    )
+
+
+class BatchViews:
+    """What Env and VectorEnv say about their batch (``self._core``)."""
+
+    _core: BatchCore
+
+    @property
+    def obs_names(self) -> list:
+        """A name per observation column (``site_pos:ee[2]``)."""
+        return self._core.obs_names
+
+    @property
+    def obs_slices(self) -> dict:
+        """Each observation term's columns: ``{term: slice}``."""
+        return {term: slice(start, stop) for term, start, stop in self._core.obs_terms}
+
+    @property
+    def action_names(self) -> list:
+        """What each action entry means, ``"<part>: <label>"``."""
+        return self._core.action_names
+
+    @property
+    def model(self) -> MjModel:
+        """The ``MjModel`` the environments run."""
+        return self._core.model

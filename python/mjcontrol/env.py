@@ -9,10 +9,10 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _common
-from ._core import BatchCore, ClosedError, Error
+from ._core import ClosedError, Error
 
 
-class Env(gymnasium.Env):
+class Env(_common.BatchViews, gymnasium.Env):
     """One model driven by the control loop of one robosuite config, as a
     ``gymnasium.Env``: ``VectorEnv``'s options (see there) for a single
     environment, stepped on the calling thread, without autoreset (call
@@ -41,20 +41,18 @@ class Env(gymnasium.Env):
         render_mode: Optional[str] = None,
         render_size: Tuple[int, int] = (480, 360),
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode is None or 'rgb_array', not {render_mode!r}")
-        if max_episode_steps is not None and max_episode_steps < 1:
-            raise ValueError(f"max_episode_steps is {max_episode_steps}; it is at least 1 (or None)")
-        self._core = BatchCore(
-            _common.as_model(model),
-            _common.as_config(config),
+        self._core = _common.make_core(
+            model,
+            config,
             1,
             threads=1,
-            observations=_common.check_observations(observations),
+            observations=observations,
             keyframe=keyframe,
-            seed=_common.as_seed(seed),
+            seed=seed,
             init_noise=init_noise,
             control_freq=control_freq,
+            render_mode=render_mode,
+            max_episode_steps=max_episode_steps,
         )
         core = self._core
         self.render_mode = render_mode
@@ -69,24 +67,6 @@ class Env(gymnasium.Env):
         self._obs_for_reward.flags.writeable = False
         self._steps = 0
         self._needs_reset = True
-
-    @property
-    def obs_names(self) -> list:
-        """A name per observation entry."""
-        return self._core.obs_names
-
-    @property
-    def obs_slices(self) -> dict:
-        """Each observation term's entries: ``{term: slice}``."""
-        return {term: slice(start, stop) for term, start, stop in self._core.obs_terms}
-
-    @property
-    def action_names(self) -> list:
-        return self._core.action_names
-
-    @property
-    def model(self):
-        return self._core.model
 
     def get_state(self):
         """The simulation ``State``."""

@@ -10,10 +10,10 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector import VectorEnv as _GymVectorEnv
 
 from . import _common
-from ._core import BatchCore, ClosedError, Error
+from ._core import ClosedError, Error
 
 
-class VectorEnv(_GymVectorEnv):
+class VectorEnv(_common.BatchViews, _GymVectorEnv):
     """``num_envs`` copies of one model, each driven by the control loop of
     one robosuite config, stepped in parallel on ``threads`` Rust threads
     with the GIL released.
@@ -87,20 +87,18 @@ class VectorEnv(_GymVectorEnv):
         render_mode: Optional[str] = None,
         render_size: Tuple[int, int] = (480, 360),
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode is None or 'rgb_array', not {render_mode!r}")
-        if max_episode_steps is not None and max_episode_steps < 1:
-            raise ValueError(f"max_episode_steps is {max_episode_steps}; it is at least 1 (or None)")
-        self._core = BatchCore(
-            _common.as_model(model),
-            _common.as_config(config),
+        self._core = _common.make_core(
+            model,
+            config,
             num_envs,
             threads=threads,
-            observations=_common.check_observations(observations),
+            observations=observations,
             keyframe=keyframe,
-            seed=_common.as_seed(seed),
+            seed=seed,
             init_noise=init_noise,
             control_freq=control_freq,
+            render_mode=render_mode,
+            max_episode_steps=max_episode_steps,
         )
         core = self._core
         self.num_envs = core.num_envs
@@ -136,28 +134,8 @@ class VectorEnv(_GymVectorEnv):
     # --- what the batch is ---------------------------------------------------
 
     @property
-    def obs_names(self) -> list:
-        """A name per observation column (``site_pos:ee[2]``)."""
-        return self._core.obs_names
-
-    @property
-    def obs_slices(self) -> dict:
-        """Each observation term's columns: ``{term: slice}``."""
-        return {term: slice(start, stop) for term, start, stop in self._core.obs_terms}
-
-    @property
-    def action_names(self) -> list:
-        """What each action entry means, ``"<part>: <label>"``."""
-        return self._core.action_names
-
-    @property
     def threads(self) -> int:
         return self._core.threads
-
-    @property
-    def model(self):
-        """The environments' ``MjModel``."""
-        return self._core.model
 
     def get_state(self, i: int):
         """Environment ``i``'s simulation ``State``."""

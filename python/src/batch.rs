@@ -48,6 +48,20 @@ impl PyBatch {
         }
     }
 
+    /// `actions` checked to be `num_envs × action_dim` and C-contiguous.
+    fn check_actions<'a>(&self, actions: &'a PyReadonlyArray2<'_, f64>) -> PyResult<&'a [f64]> {
+        let want = [self.num_envs, self.action_dim];
+        if actions.shape() != want {
+            return Err(shape(format!(
+                "the actions have shape {:?}, not (num_envs, action_dim) = {want:?}",
+                actions.shape()
+            )));
+        }
+        actions
+            .as_slice()
+            .map_err(|_| shape("the actions are not C-contiguous".to_owned()))
+    }
+
     /// `obs` checked to be the `num_envs × obs_dim` C-contiguous array the
     /// observations are written into.
     fn check_obs<'a>(&self, obs: &'a mut PyReadwriteArray2<'_, f64>) -> PyResult<&'a mut [f64]> {
@@ -190,16 +204,7 @@ impl PyBatch {
         actions: PyReadonlyArray2<'_, f64>,
         mut obs: PyReadwriteArray2<'_, f64>,
     ) -> PyResult<Option<Failures>> {
-        let want = [self.num_envs, self.action_dim];
-        if actions.shape() != want {
-            return Err(shape(format!(
-                "the actions have shape {:?}, not (num_envs, action_dim) = {want:?}",
-                actions.shape()
-            )));
-        }
-        let actions = actions
-            .as_slice()
-            .map_err(|_| shape("the actions are not C-contiguous".to_owned()))?;
+        let actions = self.check_actions(&actions)?;
         let obs = self.check_obs(&mut obs)?;
         let mut guard = self.lock()?;
         let Some(batch) = guard.as_mut() else {
@@ -224,9 +229,7 @@ impl PyBatch {
         mut obs: PyReadwriteArray2<'_, f64>,
         n: usize,
     ) -> PyResult<f64> {
-        let actions = actions
-            .as_slice()
-            .map_err(|_| shape("the actions are not C-contiguous".to_owned()))?;
+        let actions = self.check_actions(&actions)?;
         let obs = self.check_obs(&mut obs)?;
         let mut guard = self.lock()?;
         let Some(batch) = guard.as_mut() else {

@@ -124,20 +124,8 @@ impl<T> IntoPy<T> for mjcontrol::Result<T> {
 pub(crate) fn batch_to_py(error: &BatchError) -> PyErr {
     match error {
         BatchError::Batch(e) => to_py(e),
-        other => MjcontrolError::new_err(chain(other)),
+        other => MjcontrolError::new_err(mjcontrol::error::chain(other)),
     }
-}
-
-/// An error and its causes on one line.
-pub(crate) fn chain(error: &dyn std::error::Error) -> String {
-    let mut text = error.to_string();
-    let mut cause = error.source();
-    while let Some(e) = cause {
-        text.push_str(": ");
-        text.push_str(&e.to_string());
-        cause = e.source();
-    }
-    text
 }
 
 pub(crate) fn closed(what: &str) -> PyErr {
