@@ -49,14 +49,9 @@ def robosuite_seconds_per_step(env, steps):
     return (time.perf_counter() - started) / steps
 
 
-def main():
-    chunks = int(sys.argv[1]) if len(sys.argv) > 1 else 20
-    env = robosuite.make("Lift", robots="Panda", has_renderer=False, has_offscreen_renderer=False,
-                         use_camera_obs=False, control_freq=20, seed=0)
-    env.reset()
-    model, config = mjcontrol.robosuite.export(env, tempfile.mkdtemp(prefix="mjcontrol-lift-"))
-    robosuite_seconds_per_step(env, 10)
-    venv = mjcontrol.VectorEnv(model, config, ENVS, threads=THREADS, observations=OBSERVATIONS,
+def measure(env, model, config, threads, chunks):
+    """Batch, VectorEnv and robosuite, chunk by chunk, on `threads` threads."""
+    venv = mjcontrol.VectorEnv(model, config, ENVS, threads=threads, observations=OBSERVATIONS,
                                keyframe="home", seed=0)
     venv.reset(seed=0)
     actions = np.zeros((ENVS, venv.single_action_space.shape[0]))
@@ -72,20 +67,32 @@ def main():
             venv.step(actions)
         python.append((time.perf_counter() - started) / CHUNK)
         reference.append(robosuite_seconds_per_step(env, CHUNK))
+    venv.close()
     b, v = statistics.median(rust), statistics.median(python)
     overhead = statistics.median((p - r) / r for p, r in zip(python, rust))
     robosuite_rate = 1 / statistics.median(reference)
     speedup = statistics.median(ENVS * r / p for p, r in zip(python, reference))
-    print(f"scene: robosuite 1.5.2 Lift, Panda, default_panda.json; {ENVS} environments, {THREADS} "
-          f"threads, {len(OBSERVATIONS)} observation terms ({core.obs_dim} values); "
-          f"{chunks} chunks of {CHUNK} steps each way")
-    print(f"Rust Batch:         {b * 1e3:8.3f} ms a step, {ENVS / b:8.1f} policy steps/s")
-    print(f"Python VectorEnv:   {v * 1e3:8.3f} ms a step, {ENVS / v:8.1f} policy steps/s")
-    print(f"  the bindings' cost: {100 * overhead:+.2f} % of the Batch's time (median over chunk "
-          f"pairs; budget +5 %)")
-    print(f"robosuite env.step: {robosuite_rate:8.1f} policy steps/s "
-          f"(mujoco {__import__('mujoco').__version__}, one process)")
-    print(f"  VectorEnv / robosuite: {speedup:.1f}x (median over chunk pairs; budget 8x)")
+    print(f"{threads} thread(s), {chunks} rounds of {CHUNK} steps each:")
+    print(f"  Rust Batch:         {b * 1e3:8.3f} ms a step, {ENVS / b:8.1f} policy steps/s")
+    print(f"  Python VectorEnv:   {v * 1e3:8.3f} ms a step, {ENVS / v:8.1f} policy steps/s")
+    print(f"    the bindings' cost: {100 * overhead:+.2f} % of the Batch's time (median over "
+          "rounds; budget +5 %)")
+    print(f"  robosuite env.step: {robosuite_rate:8.1f} policy steps/s (one process)")
+    print(f"    VectorEnv / robosuite: {speedup:.1f}x (median over rounds; budget 8x on 2 threads)")
+
+
+def main():
+    chunks = int(sys.argv[1]) if len(sys.argv) > 1 else 20
+    env = robosuite.make("Lift", robots="Panda", has_renderer=False, has_offscreen_renderer=False,
+                         use_camera_obs=False, control_freq=20, seed=0)
+    env.reset()
+    model, config = mjcontrol.robosuite.export(env, tempfile.mkdtemp(prefix="mjcontrol-lift-"))
+    robosuite_seconds_per_step(env, 10)
+    print(f"scene: robosuite 1.5.2 Lift, Panda, default_panda.json (mujoco "
+          f"{__import__('mujoco').__version__} for robosuite); {ENVS} environments, "
+          f"{len(OBSERVATIONS)} observation terms")
+    for threads in (1, THREADS):
+        measure(env, model, config, threads, chunks)
 
 
 if __name__ == "__main__":

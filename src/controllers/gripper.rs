@@ -329,6 +329,15 @@ impl GripperKind {
             })
     }
 
+    /// Whether it is one of Robotiq's grippers (whose actuators are named
+    /// alike).
+    fn is_robotiq(self) -> bool {
+        matches!(
+            self,
+            GripperKind::Robotiq85Gripper | GripperKind::Robotiq140Gripper
+        )
+    }
+
     /// The gripper of robosuite's class name `name`. An unknown name is an
     /// error that lists robosuite's grippers.
     pub fn from_robosuite_name(name: &str) -> Result<GripperKind> {
@@ -680,9 +689,27 @@ impl ControllerSettings for GripConfig {
 
     fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
         let actuators = GripperActuators::from_names(sim, &part.actuator_names(sim)?)?;
-        let kind = match self.gripper_type {
-            Some(kind) => kind,
-            None => GripperKind::recognise(&actuators)?,
+        let kind = match (self.gripper_type, GripperKind::recognise(&actuators)) {
+            (Some(given), Ok(told))
+                if given != told && !(given.is_robotiq() && told.is_robotiq()) =>
+            {
+                return Err(Error::Config {
+                    field: "gripper_type".to_owned(),
+                    reason: format!(
+                        "{} contradicts the gripper's actuators {:?}, which are robosuite's {}; \
+                         give {} or leave gripper_type out",
+                        given.robosuite_name(),
+                        actuators.names(),
+                        told.robosuite_name(),
+                        told.robosuite_name()
+                    ),
+                });
+            }
+            // Robotiq's 85 and 140 share their actuator names: the range
+            // that tells them apart may be a model's own, so the config's
+            // word stands.
+            (Some(given), _) => given,
+            (None, told) => told?,
         };
         Ok(Box::new(SimpleGripController::with_actuators(
             sim,

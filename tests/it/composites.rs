@@ -250,6 +250,30 @@ fn a_gripper_found_by_naming_is_told_by_its_actuators() {
 }
 
 #[test]
+fn a_gripper_type_that_contradicts_the_actuators_is_refused() {
+    let sim = gripper_robot();
+    let text = std::fs::read_to_string(format!("{ASSETS}/configs/mobile_manipulator_gripper.json"))
+        .unwrap();
+    let with = |kind: &str| {
+        let config = text.replace(
+            r#""type": "GRIP""#,
+            &format!(r#""type": "GRIP", "gripper_type": "{kind}""#),
+        );
+        ControllerConfig::from_json_str(&config, "config.json")
+            .unwrap()
+            .build_loop(&sim, None)
+            .map(|_| ())
+    };
+    with("PandaGripper").unwrap();
+    let err = with("JacoThreeFingerGripper").unwrap_err().chain();
+    assert!(
+        err.contains("gripper_type: JacoThreeFingerGripper contradicts")
+            && err.contains("robosuite's PandaGripper"),
+        "{err}"
+    );
+}
+
+#[test]
 fn robosuites_basic_json_skips_every_part_the_robot_lacks() {
     // robosuite's fallback config names both arms, torso, head, base and
     // legs; this robot has one arm, a base and a gripper.
