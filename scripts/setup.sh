@@ -2,7 +2,9 @@
 # Installs the Debian packages the build needs: MuJoCo 2.2.2 (library and
 # headers), libclang for bindgen, a C compiler for the guard, and for
 # headless rendering EGL with Mesa's drivers (software llvmpipe when there
-# is no GPU; libEGL is opened at run time, so only `render` needs them).
+# is no GPU; libEGL is opened at run time, so only `render` needs them),
+# and HDF5 (libhdf5-dev 1.10 on Debian 12, found through pkg-config) for
+# the default feature `hdf5`: robosuite's demo files.
 # Then the Python package (python/, built by maturin) into the virtual
 # environment .venv at the repository's root, with what its tests use
 # (pytest, h5py, gymnasium): every run reinstalls it from the sources, so
@@ -17,7 +19,7 @@
 # so it is not installed unless asked.
 set -euo pipefail
 
-packages=(libmujoco-dev libclang-dev gcc libegl-dev libegl-mesa0 libgl1-mesa-dri)
+packages=(libmujoco-dev libclang-dev gcc libegl-dev libegl-mesa0 libgl1-mesa-dri libhdf5-dev pkg-config)
 case "${1:-}" in
   "") ;;
   --mp4) packages+=(ffmpeg) ;;

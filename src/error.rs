@@ -381,6 +381,40 @@ pub enum Error {
         /// What is wrong with it, with the valid range.
         reason: String,
     },
+
+    /// A robosuite demo file ([`crate::dataset`], robosuite's
+    /// `gather_demonstrations_as_hdf5` output) that cannot be read, or
+    /// that does not hold what robosuite writes: the file and what is
+    /// wrong (with HDF5's own message where HDF5 failed).
+    #[error("{}: {reason}", .path.display())]
+    DemoFile {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong, naming the group, dataset or attribute.
+        reason: String,
+    },
+
+    /// A demo file has no demo of that name.
+    #[error("{} has no demo named {name:?}; its demos are: {}", .path.display(), NameList(.available))]
+    UnknownDemo {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The name asked for.
+        name: String,
+        /// The demos it has (`demo_1`, `demo_2`, ...).
+        available: Vec<String>,
+    },
+
+    /// Something went wrong with one demo of a demo file (its model, its
+    /// states): the cause is the [`source`](std::error::Error::source).
+    #[error("demo {demo:?}")]
+    InDemo {
+        /// The demo's name, e.g. `demo_1`.
+        demo: String,
+        /// What went wrong there.
+        #[source]
+        source: Box<Error>,
+    },
 }
 
 impl Error {

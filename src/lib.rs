@@ -54,6 +54,8 @@
 //!   (what `mjcontrol rollout` runs), with a manifest of what each left.
 //! - [`adapt`]: MJCF of newer MuJoCo (robosuite 1.5's robots) rewritten
 //!   for 2.2.2, each change said to be exact or approximate.
+//! - `dataset` (feature `hdf5`, on by default): robosuite's demo files
+//!   (HDF5) read, and replayed with the drift from the recorded states.
 //! - [`batch`]: a [`Batch`](batch::Batch) of controlled sims sharing one
 //!   model, stepped in parallel, deterministically, without allocating.
 //! - [`observation`]: observation rows declared by name (`qpos`,
@@ -79,6 +81,8 @@ pub mod batch;
 pub mod config;
 pub mod control_loop;
 pub mod controllers;
+#[cfg(feature = "hdf5")]
+pub mod dataset;
 mod engine;
 pub mod episodes;
 pub mod error;

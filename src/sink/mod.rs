@@ -201,6 +201,20 @@ pub trait Output: Sink {
     fn abandon(self) -> PartialOutput;
 }
 
+/// An output and a sink fed beside it (a trace and a
+/// `dataset::DriftCheck`, say): the output's file.
+impl<O: Output, S: Sink> Output for (O, S) {
+    fn path(&self) -> &Path {
+        self.0.path()
+    }
+    fn finish(self) -> std::result::Result<PathBuf, (Error, PartialOutput)> {
+        self.0.finish()
+    }
+    fn abandon(self) -> PartialOutput {
+        self.0.abandon()
+    }
+}
+
 /// What an abandoned output left: its `.partial` file and the whole
 /// records in it (a trace's rows). Its `Display` says so in words, e.g.
 /// "the 75 rows so far are in t.csv.partial".

@@ -11,7 +11,7 @@ use mjcontrol::trace::Trace;
 
 use crate::support::{trace_header, ASSETS, DATA};
 
-fn mjcontrol(args: &[&str]) -> Output {
+pub(crate) fn mjcontrol(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
         .args(args)
         .output()
@@ -23,11 +23,11 @@ fn scratch(name: &str) -> PathBuf {
     support::scratch_dir("cli", name)
 }
 
-fn s(p: &Path) -> &str {
+pub(crate) fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-fn stderr(out: &Output) -> String {
+pub(crate) fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
@@ -728,7 +728,7 @@ fn replay_arm(actions: &Path, trace: &Path, extra: &[&str]) -> Output {
 }
 
 /// One `error:` line, exit status 1, saying all of `expected`.
-fn assert_one_error(out: &Output, expected: &[&str]) {
+pub(crate) fn assert_one_error(out: &Output, expected: &[&str]) {
     let err = stderr(out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.starts_with("error: "), "{err}");

@@ -13,6 +13,8 @@ mod composites;
 mod config;
 mod control_loop;
 mod custom_controller;
+#[cfg(feature = "hdf5")]
+mod dataset;
 mod episodes;
 mod golden_gripper;
 mod golden_joint;

@@ -5,7 +5,6 @@
 use std::io::Write;
 
 use anyhow::{Context, Result};
-use mjcontrol::episodes::EpisodeSetup;
 use mjcontrol::sim::mujoco_version;
 
 pub mod adapt;
@@ -20,9 +19,9 @@ pub mod rollout;
 const SKIPPED_BECAUSE: &str = "the config names no joints or actuators for it and robosuite's \
                                naming finds none in this model";
 
-/// One line per skipped part (`replay`, `rollout`).
-fn say_skipped(out: &mut impl Write, setup: &EpisodeSetup) -> Result<()> {
-    for part in setup.skipped_parts() {
+/// One line per skipped part (`replay`, `rollout`, `replay --demo`).
+fn say_skipped(out: &mut impl Write, skipped: &[String]) -> Result<()> {
+    for part in skipped {
         say!(out, "skipped part {part:?}: {SKIPPED_BECAUSE}");
     }
     Ok(())

@@ -83,7 +83,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         check_cli_output(output, existing, suspects.iter().copied())?;
     }
     let setup = args.setup.load(&args.start)?;
-    say_skipped(out, &setup)?;
+    say_skipped(out, setup.skipped_parts())?;
     std::fs::create_dir_all(&args.dir)
         .with_context(|| format!("cannot create the directory {}", args.dir.display()))?;
     let signals = Signals::catch()?;
