@@ -13,7 +13,9 @@ and textures (Lift with Panda alone), which a fresh clone does not have. It is t
 mesh-free `assets/mobile_manipulator_gripper.xml` (robosuite's naming: robot0_joint1..7,
 gripper0_right_*, mobilebase0_*) as robosuite's `MjSim` loads it, driven the way robosuite's
 `MujocoEnv.step` drives a robot with `lite_physics=True` (25 substeps of `step1`, `Robot.control`,
-`step2`), with robosuite's own BASIC composite controller (OSC_POSE arm, GRIP gripper, from
+`step2`), reset as robosuite's `Robot.reset` resets with `initialization_noise=None` (the arm at
+robosuite's Panda `init_qpos`, the gripper at its `init_qpos`; the controllers reset there), with
+robosuite's own BASIC composite controller (OSC_POSE arm, GRIP gripper, from
 robosuite's default_panda.json) in `FixedBaseRobot.control` order: the `StackRobot` of
 `robosuite_stack.py` (the whole-stack golden data), reused. `DataCollectionWrapper` gets a small
 env object with what it calls (sim, reset, step, reset_from_xml_string, `_check_success`, the
@@ -23,8 +25,17 @@ saved with `sim.model.get_xml()` (MuJoCo 3's `mj_saveLastXML`), recompiled from 
 start state set from the flattened state, so `model_file` is exactly the scene the states came
 from.
 
+Why no initialization noise: robosuite's controllers skip the `update()` of their first
+`set_goal` and `run_controller` after a reset (`Controller.new_update` is cleared by the update in
+their constructor), so the first substep of a demo recorded with noise (robosuite's default) is
+computed from the state of the deterministic reset (`init_qpos`), not from the first recorded
+state; `mjcontrol replay --demo` does not reproduce that (the README says so).
+
 robosuite_stack.py patches robosuite's `Controller.update` for mujoco 4.x on import; here, on
 mujoco 3.3.7, robosuite's own `update` is put back after the import.
+
+gather_demonstrations_as_hdf5 numbers the episodes in `os.listdir` order, so demo_1 may be either
+episode; in tests/data/robosuite_demo.hdf5 demo_1 is the 30-step one.
 
 Versions used for tests/data/robosuite_demo.hdf5: robosuite 1.5.2, mujoco (Python) 3.3.7,
 h5py 3.16.0 (HDF5 2.0.0), numpy 1.26.4, Python 3.11. Not run by CI.
@@ -46,6 +57,8 @@ import numpy as np
 import robosuite
 import robosuite.controllers.parts.controller as controller_module
 from robosuite.controllers.composite.composite_controller_factory import load_composite_controller_config
+from robosuite.models.grippers import PandaGripper
+from robosuite.models.robots import Panda
 from robosuite.utils.binding_utils import MjSim
 from robosuite.wrappers import DataCollectionWrapper
 
@@ -65,6 +78,8 @@ CONFIG = os.path.join(REPO, "tests", "data", "robosuite_default_panda.json")
 OUT = os.path.join(REPO, "tests", "data", "robosuite_demo.hdf5")
 SUBSTEPS = 25  # control_freq 20 on a 0.002 s timestep
 STEPS = (30, 24)  # policy steps of the two episodes
+# robosuite's Panda robot model's init_qpos (robosuite/models/robots/manipulators/panda_robot.py)
+PANDA_INIT_QPOS = Panda().init_qpos
 
 
 class ScriptedScene:
@@ -79,8 +94,17 @@ class ScriptedScene:
         self.robot = None
 
     def _reset_robot(self):
+        """Robot.reset with initialization_noise=None: the arm at robosuite's Panda init_qpos,
+        the gripper at its init_qpos, the rest (the base) at keyframe "home"; then the
+        controllers reset there."""
         m, d = self.sim.model._model, self.sim.data._data
         mujoco.mj_resetDataKeyframe(m, d, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home"))
+        init_qpos = np.array(PANDA_INIT_QPOS)
+        arm = stack.qpos_addr(m, [self.sim.model.joint_name2id(j) for j in stack.ARM_JOINTS])
+        d.qpos[arm] = init_qpos
+        grip = PandaGripper(idn="0_right")
+        fingers = stack.qpos_addr(m, [self.sim.model.joint_name2id(j) for j in grip.joints])
+        d.qpos[fingers] = grip.init_qpos
         mujoco.mj_forward(m, d)
         self.robot = stack.StackRobot(self.sim, CONFIG, "FixedBaseRobot")
         self.robot.reset()
@@ -90,6 +114,7 @@ class ScriptedScene:
         return {}
 
     def reset_from_xml_string(self, xml_text):
+        # MujocoEnv.reset_from_xml_string: a deterministic reset on the new model
         self._load(xml_text)
         self._reset_robot()
 

@@ -11,16 +11,15 @@ use crate::replay::{run_into, TraceRunError, TracedRun};
 use crate::sim::{MjModel, MjSim};
 use crate::sink::{Output, PolicyStepRecord, Sink};
 
-/// The default [`DemoReplayOptions::tolerance`]: 1e-4 (metres or radians
-/// of a joint position: a tenth of a millimetre or of a milliradian).
-/// Measured on the demo file of the tests (robosuite 1.5.2 on MuJoCo
-/// 3.3.7, a contact-free scene whose base joints have friction loss),
-/// MuJoCo 2.2.2's replay differs from the recorded states by up to about
-/// 1e-6 from the first steps on, without growing over 30 steps: another
-/// build's physics. A replay past 1e-4 is going somewhere else (another control
-/// rate, another controller, contacts resolved another way), or drifting
-/// as long replays through contacts do.
-pub const DEFAULT_TOLERANCE: f64 = 1e-4;
+/// The default [`DemoReplayOptions::tolerance`]: 1e-3 (metres or radians
+/// of a joint position: a millimetre or a milliradian). Measured on the
+/// demo file of the tests (robosuite 1.5.2 on MuJoCo 3.3.7, a
+/// contact-free scene with joint limits and friction loss), MuJoCo
+/// 2.2.2's replay differs from the recorded states by about 1e-6 in the
+/// first steps, growing to 1e-4 over 30 steps: another build's physics.
+/// A replay past 1e-3 is going somewhere else (another control rate,
+/// another controller), or drifting as long replays through contacts do.
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 
 /// How [`replay_demo`] runs a demo.
 #[derive(Clone, Copy)]
@@ -35,9 +34,40 @@ pub struct DemoReplayOptions<'a> {
     /// Accept steps in which MuJoCo dropped contacts or constraints
     /// ([`MjSim::set_allow_dropped_contacts`]).
     pub allow_dropped_contacts: bool,
+    /// Where the controllers are reset before the first recorded state is
+    /// set (see [`ControllerReset`]).
+    pub reset: ControllerReset<'a>,
     /// Asked before every policy step, as
     /// [`TraceOptions::stop`](crate::replay::TraceOptions::stop).
     pub stop: Option<&'a dyn Fn() -> bool>,
+}
+
+/// Where [`replay_demo`] builds the controllers, before it sets the first
+/// recorded state.
+///
+/// robosuite's playback (and `DataCollectionWrapper` when it recorded)
+/// resets the env from the model (`reset_from_xml_string`, a
+/// deterministic reset: the robot's arm at its `init_qpos`, the
+/// controllers reset there) and then sets the first recorded state, which
+/// is the state of a reset with initialization noise. What a controller
+/// keeps from its reset (the OSC's nullspace posture, `initial_joint`) is
+/// the `init_qpos`, not the first state.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum ControllerReset<'a> {
+    /// At the arm's joint positions robosuite resets the robot to
+    /// ([`robosuite_init_qpos`](super::robosuite_init_qpos) of
+    /// `env_info["robots"][0]`): set on the joints named `robot0_*`, in the
+    /// model's order, the rest of the first state kept. A robot the table
+    /// does not have, or a model whose `robot0_` joints do not match,
+    /// falls back to [`FirstState`](Self::FirstState), and
+    /// [`DemoRun::reset`] says so.
+    #[default]
+    RobotInitQpos,
+    /// These joint positions (the `robot0_` joints, as above).
+    Qpos(&'a [f64]),
+    /// At the first recorded state (right for a recording whose reset
+    /// state is its first state).
+    FirstState,
 }
 
 impl Default for DemoReplayOptions<'_> {
@@ -46,6 +76,7 @@ impl Default for DemoReplayOptions<'_> {
             tolerance: DEFAULT_TOLERANCE,
             control_freq: None,
             allow_dropped_contacts: false,
+            reset: ControllerReset::RobotInitQpos,
             stop: None,
         }
     }
@@ -57,6 +88,7 @@ impl std::fmt::Debug for DemoReplayOptions<'_> {
             .field("tolerance", &self.tolerance)
             .field("control_freq", &self.control_freq)
             .field("allow_dropped_contacts", &self.allow_dropped_contacts)
+            .field("reset", &self.reset)
             .field("stop", &self.stop.map(|_| "Fn() -> bool"))
             .finish()
     }
@@ -239,13 +271,18 @@ pub struct DemoRun {
     /// The config's parts the model does not have (skipped, as robosuite
     /// skips them).
     pub skipped_parts: Vec<String>,
+    /// Where the controllers were reset, in words: `at Panda's init_qpos
+    /// on robot0_joint1..robot0_joint7`, or why at the first state.
+    pub reset: String,
 }
 
 /// Replays `demo` as robosuite's `playback_demonstrations_from_hdf5.py
 /// --use-actions` does: its own `model_file` (adapted in memory,
 /// [`Demo::load_model`]), from its first recorded state (time, `qpos`,
 /// `qvel`), through the loop `config` builds (the file's
-/// [`controller_config`](super::DemoFile::controller_config)), one policy
+/// [`controller_config`](super::DemoFile::controller_config)) reset where
+/// robosuite resets it (`robot`'s init_qpos by default, the file's
+/// [`robots`](super::DemoFile::robots)`[0]`; see [`ControllerReset`]), one policy
 /// step per recorded action, every substep into `output` (a
 /// [`TraceFile`](crate::sink::TraceFile), say), measuring the [`Drift`]
 /// from the recorded states beside it.
@@ -262,6 +299,7 @@ pub struct DemoRun {
 #[allow(clippy::result_large_err)]
 pub fn replay_demo<O: Output>(
     demo: &Demo,
+    robot: Option<&str>,
     config: &ControllerConfig,
     output: O,
     options: DemoReplayOptions,
@@ -270,13 +308,21 @@ pub fn replay_demo<O: Output>(
         let model = demo.load_model()?;
         let mut sim = demo.sim_at(&model.model, 0)?;
         sim.set_allow_dropped_contacts(options.allow_dropped_contacts);
+        let (pose, reset) = reset_pose(&sim, robot, options.reset)?;
+        let start = sim.state();
+        for &(addr, value) in &pose {
+            sim.qpos_mut()[addr] = value;
+        }
+        sim.forward()?;
         let control = config.build_loop(&sim, options.control_freq)?;
+        sim.restore_state(&start)?;
+        sim.forward()?;
         let skipped = config.absent_parts(&sim).into_iter().map(str::to_owned);
         let skipped = skipped.collect();
         let check = DriftCheck::new(demo, sim.model(), options.tolerance)?;
-        Ok((model.changes, sim, control, skipped, check))
+        Ok((model.changes, sim, control, skipped, check, reset))
     };
-    let (changes, mut sim, mut control, skipped_parts, mut check) =
+    let (changes, mut sim, mut control, skipped_parts, mut check, reset) =
         setup().map_err(TraceRunError::Trace)?;
     let substeps = control.substeps();
     let run = run_into(
@@ -292,5 +338,58 @@ pub fn replay_demo<O: Output>(
         changes,
         substeps,
         skipped_parts,
+        reset,
     })
+}
+
+/// The `(qpos address, value)`s of the controllers' reset pose, and what
+/// it is in words.
+fn reset_pose(
+    sim: &MjSim,
+    robot: Option<&str>,
+    reset: ControllerReset,
+) -> Result<(Vec<(usize, f64)>, String)> {
+    let (qpos, what) = match (reset, robot) {
+        (ControllerReset::FirstState, _) => {
+            return Ok((Vec::new(), "at the first recorded state".to_owned()))
+        }
+        (ControllerReset::Qpos(qpos), _) => (qpos, "the given joint positions".to_owned()),
+        (ControllerReset::RobotInitQpos, Some(robot)) => match super::robosuite_init_qpos(robot) {
+            Some(qpos) => (qpos, format!("{robot}'s init_qpos")),
+            None => {
+                let why = format!(
+                    "at the first recorded state (robosuite's init_qpos of {robot:?} is not \
+                     known here; known: Panda, Sawyer, IIWA, Jaco, Kinova3, UR5e)"
+                );
+                return Ok((Vec::new(), why));
+            }
+        },
+        (ControllerReset::RobotInitQpos, None) => {
+            let why = "at the first recorded state (env_info names no robot)".to_owned();
+            return Ok((Vec::new(), why));
+        }
+    };
+    let model = sim.model();
+    let mut joints = Vec::new();
+    for id in 0..model.njnt() {
+        let name = model.joint_name(id)?;
+        if name.starts_with("robot0_") && model.joint_type(id)?.nv() == 1 {
+            joints.push((name, model.joint_qpos_addr(id)?));
+        }
+    }
+    if joints.len() != qpos.len() {
+        let why = format!(
+            "at the first recorded state ({what} has {} values; the model has {} robot0_ \
+             hinge or slide joints)",
+            qpos.len(),
+            joints.len()
+        );
+        return Ok((Vec::new(), why));
+    }
+    let said = match (joints.first(), joints.last()) {
+        (Some(first), Some(last)) => format!("at {what} on {}..{}", first.0, last.0),
+        _ => format!("at {what}"),
+    };
+    let pose = joints.iter().zip(qpos).map(|(j, &v)| (j.1, v)).collect();
+    Ok((pose, said))
 }

@@ -33,7 +33,9 @@
 //! let config = file.controller_config()?;
 //! let demo = file.demo("demo_1")?;
 //! let trace = TraceFile::new("demo_1.csv", Existing::Refuse);
-//! let run = replay_demo(&demo, &config, trace, DemoReplayOptions::default())
+//! let robot = file.robots()?.into_iter().next();
+//! let options = DemoReplayOptions::default();
+//! let run = replay_demo(&demo, robot.as_deref(), &config, trace, options)
 //!     .map_err(|e| e.to_string())?;
 //! println!("largest qpos drift {:.2e} at state {}", run.drift.max_qpos, run.drift.max_qpos_at.0);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -46,6 +48,7 @@ mod demo_replay;
 mod robosuite_demo;
 
 pub use demo_replay::{
-    replay_demo, DemoModel, DemoReplayOptions, DemoRun, Drift, DriftCheck, DEFAULT_TOLERANCE,
+    replay_demo, ControllerReset, DemoModel, DemoReplayOptions, DemoRun, Drift, DriftCheck,
+    DEFAULT_TOLERANCE,
 };
-pub use robosuite_demo::{Demo, DemoFile, FlatState};
+pub use robosuite_demo::{robosuite_init_qpos, Demo, DemoFile, FlatState};

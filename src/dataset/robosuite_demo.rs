@@ -455,6 +455,40 @@ impl Demo {
     }
 }
 
+/// robosuite 1.5.2's `init_qpos` of a single-arm robot by its name (as
+/// `env_info["robots"]` gives it): the arm's joint positions that
+/// `Robot.reset(deterministic=True)` puts the robot at, where its
+/// controllers are reset (the OSC's nullspace posture, `initial_joint`).
+/// robosuite's counterpart is the robot model class's `init_qpos`
+/// property (robosuite/models/robots/manipulators/*.py); `None` for the
+/// robots not listed (bimanual, mobile and legged ones among them).
+pub fn robosuite_init_qpos(robot: &str) -> Option<&'static [f64]> {
+    use std::f64::consts::PI;
+    const PANDA: [f64; 7] = [
+        0.0,
+        PI / 16.0,
+        0.0,
+        -PI / 2.0 - PI / 3.0,
+        0.0,
+        PI - 0.2,
+        PI / 4.0,
+    ];
+    const SAWYER: [f64; 7] = [0.0, -1.18, 0.0, 2.18, 0.0, 0.57, -1.57];
+    const IIWA: [f64; 7] = [0.0, 0.650, 0.0, -1.890, 0.0, 0.600, 0.0];
+    const JACO: [f64; 7] = [3.192, 3.680, -0.0, 1.170, 0.050, 3.760, 3.142];
+    const KINOVA3: [f64; 7] = [0.0, 0.650, 0.0, 1.890, 0.0, 0.600, -PI / 2.0];
+    const UR5E: [f64; 6] = [-0.470, -1.735, 2.480, -2.275, -1.590, -1.991];
+    match robot {
+        "Panda" => Some(&PANDA),
+        "Sawyer" => Some(&SAWYER),
+        "IIWA" => Some(&IIWA),
+        "Jaco" => Some(&JACO),
+        "Kinova3" => Some(&KINOVA3),
+        "UR5e" => Some(&UR5E),
+        _ => None,
+    }
+}
+
 /// A string attribute of `location` (`None` when it has none): h5py
 /// writes a `str` as a variable-length UTF-8 string, `bytes` as ASCII.
 fn read_string_attr(

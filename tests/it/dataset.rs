@@ -5,7 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
-use mjcontrol::dataset::{replay_demo, DemoFile, DemoReplayOptions, DriftCheck, DEFAULT_TOLERANCE};
+use mjcontrol::dataset::{
+    replay_demo, ControllerReset, DemoFile, DemoReplayOptions, DriftCheck, DEFAULT_TOLERANCE,
+};
 use mjcontrol::files::Existing;
 use mjcontrol::replay::Replay;
 use mjcontrol::sink::TraceFile;
@@ -23,11 +25,10 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// The largest qpos drift of each demo's replay on MuJoCo 2.2.2 from the
-/// states MuJoCo 3.3.7 recorded, as measured (demo_1: 1.63e-6 at state
-/// 24, demo_2: 9.40e-7 at state 21; about 1e-6 from the first steps on,
-/// not growing), with a margin: another build's physics, not zero, and
-/// small.
-const DRIFT: [(&str, f64, f64); 2] = [("demo_1", 1.2e-6, 2.5e-6), ("demo_2", 6e-7, 1.5e-6)];
+/// states MuJoCo 3.3.7 recorded, as measured (demo_1: 1.07e-4 at state
+/// 17, demo_2: 1.40e-5 at state 21; about 1e-6 in the first steps), with a
+/// margin: another build's physics, not zero, and small.
+const DRIFT: [(&str, f64, f64); 2] = [("demo_1", 5e-5, 2e-4), ("demo_2", 5e-6, 3e-5)];
 
 #[test]
 fn the_reader_sees_robosuites_layout() {
@@ -51,7 +52,11 @@ fn the_reader_sees_robosuites_layout() {
         let model = demo.load_model().unwrap();
         let state = demo.state(0, &model.model).unwrap();
         assert_eq!(state.time, 0.0);
-        assert_eq!(state.qpos[3..5], [0.0, -0.785398], "keyframe home");
+        assert_eq!(
+            state.qpos[3..5],
+            [0.0, std::f64::consts::PI / 16.0],
+            "Panda's init_qpos"
+        );
         assert!(state.act.is_empty());
         // States are a policy step (0.05 s) apart.
         let last = demo.state(steps - 1, &model.model).unwrap();
@@ -69,17 +74,24 @@ fn replaying_each_demo_stays_within_the_measured_drift() {
         let demo = file.demo(name).unwrap();
         let trace = dir.join(format!("{name}.csv"));
         let output = TraceFile::new(&trace, Existing::Refuse);
-        let run = replay_demo(&demo, &config, output, DemoReplayOptions::default()).unwrap();
+        let options = DemoReplayOptions::default();
+        let run = replay_demo(&demo, Some("Panda"), &config, output, options).unwrap();
+        assert_eq!(
+            run.reset,
+            "at Panda's init_qpos on robot0_joint1..robot0_joint7"
+        );
         assert_eq!(run.run.summary.policy_steps, demo.len());
         assert_eq!(run.substeps, 25, "robosuite's 20 Hz on a 0.002 s step");
         assert_eq!(run.skipped_parts, Vec::<String>::new());
         let d = &run.drift;
+        eprintln!("{name}: {d:?}");
         // Every recorded state but the first is compared (the state after
         // the last action is not recorded).
         assert_eq!(d.states(), demo.len());
         assert_eq!(d.qpos_by_state[0], 0.0, "the start is the recorded state");
         assert!(low < d.max_qpos && d.max_qpos < high, "{name}: {d:?}");
-        assert!(d.max_qvel < 1e-4, "{name}: {d:?}");
+        assert!(d.qpos_by_state[1] < 1e-5, "{name}: {d:?}");
+        assert!(d.max_qvel < 1e-2, "{name}: {d:?}");
         assert!(d.max_time < 1e-12, "{name}: {d:?}");
         assert_eq!(d.first_over, None);
         assert_eq!(d.tolerance, DEFAULT_TOLERANCE);
@@ -97,8 +109,19 @@ fn a_tolerance_below_the_drift_names_the_first_state_past_it() {
     let config = file.controller_config().unwrap();
     let demo = file.demo("demo_1").unwrap();
     let model = demo.load_model().unwrap();
+    // The controllers reset where robosuite reset them, then the first state.
+    let reset_at_init_qpos = |sim: &mut mjcontrol::MjSim| {
+        let start = sim.state();
+        let init = mjcontrol::dataset::robosuite_init_qpos("Panda").unwrap();
+        sim.qpos_mut()[3..10].copy_from_slice(init);
+        sim.forward().unwrap();
+        let control = config.build_loop(sim, None).unwrap();
+        sim.restore_state(&start).unwrap();
+        sim.forward().unwrap();
+        control
+    };
     let mut sim = demo.sim_at(&model.model, 0).unwrap();
-    let mut control = config.build_loop(&sim, None).unwrap();
+    let mut control = reset_at_init_qpos(&mut sim);
     let exact = {
         let mut check = DriftCheck::new(&demo, sim.model(), 0.0).unwrap();
         let mut replay = Replay::new(&sim, &mut control).unwrap();
@@ -111,7 +134,7 @@ fn a_tolerance_below_the_drift_names_the_first_state_past_it() {
     assert!(first.is_some_and(|s| s >= 1));
     // Actions that are not the recorded ones drift far past the default.
     let mut sim = demo.sim_at(&model.model, 0).unwrap();
-    let mut control = config.build_loop(&sim, None).unwrap();
+    let mut control = reset_at_init_qpos(&mut sim);
     let mut check = DriftCheck::new(&demo, sim.model(), DEFAULT_TOLERANCE).unwrap();
     // The recorded actions but for the arm's x from action 5 on.
     let other: Vec<Vec<f64>> = demo
@@ -133,6 +156,51 @@ fn a_tolerance_below_the_drift_names_the_first_state_past_it() {
     assert!(drift.max_qpos > 1e-3, "{drift:?}");
     // Action 5 changed: state 6 is the first it reaches.
     assert_eq!(drift.first_over, Some(6), "{drift:?}");
+}
+
+#[test]
+fn controllers_are_reset_where_robosuite_reset_them() {
+    // The file's demos start at Panda's init_qpos, where robosuite reset
+    // the controllers: resetting them at the first state is the same here.
+    let dir = scratch("reset");
+    let file = DemoFile::open(demo_file()).unwrap();
+    let config = file.controller_config().unwrap();
+    let demo = file.demo("demo_2").unwrap();
+    let run = |robot: Option<&str>, reset: ControllerReset, trace: &str| {
+        let options = DemoReplayOptions {
+            reset,
+            ..DemoReplayOptions::default()
+        };
+        let trace = TraceFile::new(dir.join(trace), Existing::Refuse);
+        replay_demo(&demo, robot, &config, trace, options).unwrap()
+    };
+    let robosuite = run(Some("Panda"), ControllerReset::RobotInitQpos, "a.csv");
+    let first = run(Some("Panda"), ControllerReset::FirstState, "b.csv");
+    assert_eq!(first.reset, "at the first recorded state");
+    assert_eq!(first.drift, robosuite.drift);
+    // Elsewhere the controllers start from another posture (the OSC's
+    // nullspace target) and the replay drifts.
+    let bent = [0.0, 0.5, 0.0, -2.0, 0.0, 2.5, 0.5];
+    let other = run(Some("Panda"), ControllerReset::Qpos(&bent), "c.csv");
+    assert_eq!(
+        other.reset,
+        "at the given joint positions on robot0_joint1..robot0_joint7"
+    );
+    assert!(
+        other.drift.max_qpos > 10.0 * robosuite.drift.max_qpos,
+        "{:?}",
+        other.drift
+    );
+    // A robot the table does not know, or none: the first state, said.
+    let unknown = run(Some("GR1"), ControllerReset::RobotInitQpos, "d.csv");
+    assert!(
+        unknown.reset.starts_with("at the first recorded state"),
+        "{}",
+        unknown.reset
+    );
+    assert!(unknown.reset.contains("\"GR1\""), "{}", unknown.reset);
+    let none = run(None, ControllerReset::RobotInitQpos, "e.csv");
+    assert!(none.reset.contains("names no robot"), "{}", none.reset);
 }
 
 #[test]
@@ -293,9 +361,7 @@ mod cli {
             lines[0].contains("replayed on MuJoCo 2.2.2") && lines[0].contains("drift"),
             "{text}"
         );
-        for (name, steps, low, high) in
-            [("demo_1", 30, 1.2e-6, 2.5e-6), ("demo_2", 24, 6e-7, 1.5e-6)]
-        {
+        for ((name, low, high), steps) in DRIFT.into_iter().zip([30, 24]) {
             let said = |what: &str| {
                 lines
                     .iter()
@@ -309,7 +375,11 @@ mod cli {
                 said(&format!("replayed {steps} policy steps of 25 substeps")),
                 "{text}"
             );
-            assert!(said("within 1e-4 throughout"), "{text}");
+            assert!(said("within 1e-3 throughout"), "{text}");
+            assert!(
+                said("controllers reset at Panda's init_qpos on robot0_joint1..robot0_joint7"),
+                "{text}"
+            );
             let drift = lines
                 .iter()
                 .find(|l| l.starts_with(&format!("{name}: drift over {steps} recorded states")))
@@ -340,12 +410,12 @@ mod cli {
             "--trace",
             s(&one),
             "--tolerance",
-            "1e-7",
+            "1e-5",
         ]);
         assert!(out.status.success(), "{}", stderr(&out));
         let text = String::from_utf8(out.stdout).unwrap();
         assert!(
-            text.contains("demo_2: drift over 24") && text.contains("past 1e-7 from state 2 on"),
+            text.contains("demo_2: drift over 24") && text.contains("past 1e-5 from state 17 on"),
             "{text}"
         );
         assert!(!text.contains("demo_1"), "{text}");

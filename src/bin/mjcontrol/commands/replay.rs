@@ -52,10 +52,15 @@ pub struct Args {
     episode: Vec<String>,
     /// The drift reported for each demo: the first recorded state whose
     /// qpos differs from the replay's by more than this (metres, radians;
-    /// another MuJoCo build's physics drifts by about 1e-6 on a
-    /// contact-free scene) [default: 1e-4].
+    /// another MuJoCo build's physics drifts by 1e-6 to 1e-4 over 30 steps
+    /// of a contact-free scene) [default: 1e-3].
     #[arg(long, requires = "demo")]
     tolerance: Option<f64>,
+    /// Reset the controllers at the demo's first recorded state, not
+    /// where robosuite resets them (the robot's init_qpos, as robosuite's
+    /// playback and its DataCollectionWrapper do).
+    #[arg(long, requires = "demo")]
+    reset_at_first_state: bool,
     /// Trace output (written as TRACE.partial until the run succeeds; a
     /// regular TRACE.partial left by an earlier run is replaced). With
     /// --demo and more than one demo: a directory, one DEMO.csv each.
@@ -113,7 +118,9 @@ fn run_demo(_: &mut impl Write, _: &Args, demo: &Path) -> Result<()> {
 /// `--demo`: each chosen demo replayed into its trace, its drift said.
 #[cfg(feature = "hdf5")]
 fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
-    use mjcontrol::dataset::{replay_demo, DemoFile, DemoReplayOptions, DEFAULT_TOLERANCE};
+    use mjcontrol::dataset::{
+        replay_demo, ControllerReset, DemoFile, DemoReplayOptions, DEFAULT_TOLERANCE,
+    };
     use mjcontrol::sink::TraceFile;
 
     use crate::output::check_out_dir;
@@ -139,6 +146,7 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
         check_cli_output(trace, existing, [demo_path])?;
     }
     let config = file.controller_config()?;
+    let robot = file.robots().ok().and_then(|r| r.into_iter().next());
     if names.len() > 1 {
         std::fs::create_dir_all(&args.trace)
             .with_context(|| format!("cannot create the directory {}", args.trace.display()))?;
@@ -162,10 +170,15 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
             tolerance,
             control_freq: args.start.control_freq,
             allow_dropped_contacts: args.start.allow_dropped_contacts,
+            reset: if args.reset_at_first_state {
+                ControllerReset::FirstState
+            } else {
+                ControllerReset::RobotInitQpos
+            },
             stop: Some(&stop),
         };
         let output = TraceFile::new(trace, existing);
-        let run = match replay_demo(&demo, &config, output, options) {
+        let run = match replay_demo(&demo, robot.as_deref(), &config, output, options) {
             Ok(run) => run,
             Err(e) => {
                 let e = signals.traced(Err(e)).map(drop);
@@ -185,6 +198,7 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
             );
         }
         say_skipped(out, &run.skipped_parts)?;
+        say!(out, "{name}: controllers reset {}", run.reset);
         let summary = &run.run.summary;
         say!(
             out,
