@@ -462,6 +462,8 @@ impl Demo {
 /// robosuite's counterpart is the robot model class's `init_qpos`
 /// property (robosuite/models/robots/manipulators/*.py); `None` for the
 /// robots not listed (bimanual, mobile and legged ones among them).
+// Jaco's 3.142 is robosuite's number as written, not pi.
+#[allow(clippy::approx_constant)]
 pub fn robosuite_init_qpos(robot: &str) -> Option<&'static [f64]> {
     use std::f64::consts::PI;
     const PANDA: [f64; 7] = [
