@@ -261,6 +261,12 @@ fn errors_name_the_file_and_what_is_wrong() {
     );
 }
 
+/// Why `demo_1` of the file at `path` cannot be read.
+fn demo_1_error(path: &Path) -> String {
+    let file = DemoFile::open(path).unwrap();
+    file.demo("demo_1").unwrap_err().to_string()
+}
+
 /// A copy of the demo file with one demo changed by `edit`.
 fn edited(dir: &Path, name: &str, edit: impl FnOnce(&hdf5::Group)) -> PathBuf {
     let path = dir.join(name);
@@ -282,11 +288,7 @@ fn wrong_shapes_are_refused_with_the_dataset_named() {
             .create("actions")
             .unwrap();
     });
-    let e = DemoFile::open(&path)
-        .unwrap()
-        .demo("demo_1")
-        .unwrap_err()
-        .to_string();
+    let e = demo_1_error(&path);
     assert!(
         e.contains("dataset data/demo_1/actions") && e.contains("2-D"),
         "{e}"
@@ -301,22 +303,14 @@ fn wrong_shapes_are_refused_with_the_dataset_named() {
             .unwrap();
         actions.write_raw(&vec![0.0f64; 7 * 29]).unwrap();
     });
-    let e = DemoFile::open(&path)
-        .unwrap()
-        .demo("demo_1")
-        .unwrap_err()
-        .to_string();
+    let e = demo_1_error(&path);
     assert!(
         e.contains("data/demo_1 has 30 states and 29 actions"),
         "{e}"
     );
     // No states.
     let path = edited(&dir, "no_states.hdf5", |g| g.unlink("states").unwrap());
-    let e = DemoFile::open(&path)
-        .unwrap()
-        .demo("demo_1")
-        .unwrap_err()
-        .to_string();
+    let e = demo_1_error(&path);
     assert!(
         e.contains("no dataset \"states\"") && e.contains("\"actions\""),
         "{e}"
@@ -401,17 +395,8 @@ mod cli {
         // One demo: the trace is that file; a tolerance below the drift is
         // reported, and is not an error.
         let one = dir.join("one.csv");
-        let out = mjcontrol(&[
-            "replay",
-            "--demo",
-            s(&file),
-            "--episode",
-            "demo_2",
-            "--trace",
-            s(&one),
-            "--tolerance",
-            "1e-5",
-        ]);
+        let demo_2 = ["replay", "--demo", s(&file), "--episode", "demo_2"];
+        let out = mjcontrol(&[&demo_2[..], &["--trace", s(&one), "--tolerance", "1e-5"]].concat());
         assert!(out.status.success(), "{}", stderr(&out));
         let text = String::from_utf8(out.stdout).unwrap();
         assert!(
@@ -421,15 +406,7 @@ mod cli {
         assert!(!text.contains("demo_1"), "{text}");
         assert_eq!(Trace::read(&one).unwrap().rows.len(), 24 * 25);
         // No clobbering without --force.
-        let out = mjcontrol(&[
-            "replay",
-            "--demo",
-            s(&file),
-            "--episode",
-            "demo_2",
-            "--trace",
-            s(&one),
-        ]);
+        let out = mjcontrol(&[&demo_2[..], &["--trace", s(&one)]].concat());
         assert_one_error(&out, &["exists", "--force"]);
     }
 
