@@ -32,6 +32,7 @@
 //!     pool: PoolOptions { threads: 2, ..PoolOptions::default() },
 //!     manifest: Some(manifest_path(&dir.join("traces"), None)),
 //!     existing: mjcontrol::files::Existing::ReplaceFile,
+//!     ..RolloutOptions::default()
 //! };
 //! let run = run_rollout(&setup, &jobs, &options, |_progress| {})?;
 //! assert_eq!(run.pool.progress.done, 3);
@@ -50,6 +51,15 @@
 //! leaves the `.partial` with whole lines, one per episode that ended.
 //! Each line (and its file's sha256) is made on the worker thread that ran
 //! the episode.
+//!
+//! # Resuming
+//!
+//! [`finished_episodes`] reads the manifest an earlier run of the same
+//! rollout left (or the `.partial` of a killed one) and keeps the episodes
+//! whose line is `ok` and whose trace is still the file it hashed; a
+//! rollout of the other jobs with those lines in
+//! [`RolloutOptions::keep`] writes the manifest a whole run would have
+//! (`mjcontrol rollout --resume`).
 #![forbid(unsafe_code)]
 
 use std::collections::HashMap;
@@ -238,6 +248,82 @@ pub struct RolloutOptions<'a> {
     /// Where to write the manifest (see the [module docs](self)), `None`
     /// for none. Its `trace` paths are relative to its directory.
     pub manifest: Option<PathBuf>,
+    /// Manifest lines of episodes an earlier run finished
+    /// ([`finished_episodes`]), written first into the new manifest.
+    pub keep: Vec<ManifestEntry>,
+}
+
+/// What an earlier run of a rollout finished ([`finished_episodes`]).
+#[derive(Debug, Default)]
+pub struct Finished {
+    /// The manifest (or `.partial`) read, if there was one.
+    pub from: Option<PathBuf>,
+    /// The lines of the episodes kept: `ok`, among the jobs, their trace
+    /// where the job puts it and with the sha256 the line gives.
+    pub kept: Vec<ManifestEntry>,
+    /// The lines not kept: failed episodes, traces since changed or gone,
+    /// jobs no longer asked for, and a last line a kill cut short.
+    pub dropped: usize,
+}
+
+impl Finished {
+    /// Whether `job` is one of the episodes kept.
+    pub fn has(&self, job: &Job) -> bool {
+        let actions = job.actions.display().to_string();
+        self.kept.iter().any(|entry| entry.actions == actions)
+    }
+}
+
+/// The episodes among `jobs` that an earlier run finished, from its
+/// manifest at `manifest` or, when a kill left none, its `.partial`: the
+/// `ok` lines whose trace is the job's and still has the sha256 the line
+/// gives (the trace is hashed again). A rollout's actions files are
+/// trusted to be unchanged since.
+///
+/// Errors: a manifest that cannot be read.
+pub fn finished_episodes(manifest: &Path, jobs: &[Job]) -> Result<Finished> {
+    let partial = crate::files::partial_path(manifest);
+    let from = [manifest.to_owned(), partial]
+        .into_iter()
+        .find(|p| p.is_file());
+    let Some(from) = from else {
+        return Ok(Finished::default());
+    };
+    let text = std::fs::read_to_string(&from).map_err(|source| Error::Io {
+        action: "read the manifest",
+        path: from.clone(),
+        source,
+    })?;
+    let dir = manifest.parent().unwrap_or(Path::new(""));
+    let mut finished = Finished {
+        from: Some(from),
+        ..Finished::default()
+    };
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let keep = serde_json::from_str::<ManifestEntry>(line)
+            .ok()
+            .filter(|entry| still_finished(entry, jobs, dir) && !finished.kept.contains(entry));
+        match keep {
+            Some(entry) => finished.kept.push(entry),
+            None => finished.dropped += 1,
+        }
+    }
+    Ok(finished)
+}
+
+/// Whether `entry` is an `ok` episode of one of `jobs` whose trace is the
+/// job's and still hashes as it says.
+fn still_finished(entry: &ManifestEntry, jobs: &[Job], dir: &Path) -> bool {
+    let (ManifestStatus::Ok, Some(trace), Some(sha256)) =
+        (entry.status, &entry.trace, &entry.sha256)
+    else {
+        return false;
+    };
+    jobs.iter().any(|job| {
+        job.actions.display().to_string() == entry.actions
+            && dir.join(trace) == job.trace
+            && sha256_file(&job.trace).is_ok_and(|sum| &sum == sha256)
+    })
 }
 
 /// What a rollout ran.
@@ -275,6 +361,11 @@ pub fn run_rollout(
         Some(path) => Some(Manifest::create(path, options.existing).map_err(PoolError::Manifest)?),
         None => None,
     };
+    if let Some(manifest) = manifest.as_mut() {
+        for entry in &options.keep {
+            manifest.append(entry);
+        }
+    }
     let manifest_dir = manifest.as_ref().map(|m| m.dir.clone());
     let traces = Traces {
         existing: options.existing,

@@ -1570,6 +1570,81 @@ fn sha256sum(path: &Path) -> String {
 }
 
 #[test]
+fn rollout_resume_keeps_finished_episodes_and_reruns_the_rest() {
+    let dir = scratch("rollout-resume");
+    let actions = dir.join("actions");
+    std::fs::create_dir(&actions).unwrap();
+    for (seed, name) in ["a", "b", "c", "d"].iter().enumerate() {
+        arm_actions(&actions.join(format!("{name}.csv")), 3, seed);
+    }
+    let (first, out_dir) = (dir.join("first"), dir.join("out"));
+    for target in [&first, &out_dir] {
+        let out = rollout_arm(&[
+            "--actions",
+            s(&actions),
+            "--out",
+            s(target),
+            "--threads",
+            "2",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    let sorted = |path: &Path| {
+        let mut lines: Vec<String> = std::fs::read_to_string(path)
+            .unwrap()
+            .lines()
+            .map(str::to_owned)
+            .collect();
+        lines.sort();
+        lines
+    };
+    let same_as_first = || {
+        for name in ["a", "b", "c", "d"] {
+            let file = format!("{name}.csv");
+            assert_eq!(
+                std::fs::read(out_dir.join(&file)).unwrap(),
+                std::fs::read(first.join(&file)).unwrap(),
+                "{file}"
+            );
+        }
+        assert_eq!(
+            sorted(&out_dir.join("manifest.jsonl")),
+            sorted(&first.join("manifest.jsonl"))
+        );
+    };
+    // b's trace changed since, c's is gone: they run again, a and d do not.
+    std::fs::write(out_dir.join("b.csv"), "changed\n").unwrap();
+    std::fs::remove_file(out_dir.join("c.csv")).unwrap();
+    let out = rollout_arm(&["--actions", s(&actions), "--out", s(&out_dir), "--resume"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        said.contains("resuming: 2 episodes kept from") && said.contains("2 episodes to run"),
+        "{said}"
+    );
+    same_as_first();
+    // A killed run leaves the manifest's .partial, its last line maybe cut.
+    let manifest = out_dir.join("manifest.jsonl");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    std::fs::remove_file(&manifest).unwrap();
+    std::fs::write(
+        out_dir.join("manifest.jsonl.partial"),
+        &text[..text.len() - 10],
+    )
+    .unwrap();
+    let out = rollout_arm(&["--actions", s(&actions), "--out", s(&out_dir), "--resume"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        said.contains("3 episodes kept from")
+            && said.contains("manifest.jsonl.partial (1 of its lines not), 1 episode to run"),
+        "{said}"
+    );
+    same_as_first();
+    assert!(!out_dir.join("manifest.jsonl.partial").exists());
+}
+
+#[test]
 fn rollout_writes_a_manifest_and_each_shard_its_own() {
     let dir = scratch("rollout-manifest");
     let actions = dir.join("actions");

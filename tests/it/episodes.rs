@@ -104,6 +104,7 @@ fn options<'a>(threads: usize, manifest: Option<&Path>) -> RolloutOptions<'a> {
         },
         existing: Existing::Refuse,
         manifest: manifest.map(Path::to_owned),
+        keep: Vec::new(),
     }
 }
 

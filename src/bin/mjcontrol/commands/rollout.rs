@@ -9,8 +9,11 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use mjcontrol::episodes::{Job, PoolError, PoolOptions};
 use mjcontrol::files::partial_path;
+use mjcontrol::files::Existing;
 use mjcontrol::replay::TraceRunError;
-use mjcontrol::rollout::{manifest_path, run_rollout, RolloutJobs, RolloutOptions, Shard};
+use mjcontrol::rollout::{
+    finished_episodes, manifest_path, run_rollout, Finished, RolloutJobs, RolloutOptions, Shard,
+};
 
 use super::say_skipped;
 use crate::args::{reword, ForceArgs, SetupArgs, StartArgs};
@@ -55,6 +58,12 @@ pub struct Args {
     shard: Option<String>,
     #[command(flatten)]
     force: ForceArgs,
+    /// Keep the episodes an earlier run of this rollout finished (its
+    /// manifest, or the .partial a killed run left, says ok and the
+    /// trace still has the sha256 it gives) and run the others,
+    /// replacing what they left; the manifest then lists them all.
+    #[arg(long)]
+    resume: bool,
     #[command(flatten)]
     start: StartArgs,
 }
@@ -72,17 +81,44 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         Some(shard) => shard.select(&all).cloned().collect(),
         None => all.clone(),
     };
-    let existing = args.force.existing();
+    let manifest = manifest_path(&args.dir, shard);
+    let finished = match args.resume {
+        true => finished_episodes(&manifest, &jobs)?,
+        false => Finished::default(),
+    };
+    let jobs: Vec<Job> = jobs.into_iter().filter(|job| !finished.has(job)).collect();
+    // Resuming replaces what the episodes it runs left, and the manifest.
+    let existing = match args.resume {
+        true => Existing::ReplaceFile,
+        false => args.force.existing(),
+    };
     let mut inputs: Vec<&Path> = vec![&args.setup.model, &args.setup.config];
     inputs.extend(all.iter().map(|job| job.actions.as_path()));
     let inputs = InputIds::new(&inputs);
-    let manifest = manifest_path(&args.dir, shard);
     for output in jobs.iter().map(|job| &job.trace).chain([&manifest]) {
         let suspects = inputs.suspects(output);
         check_cli_output(output, existing, suspects.iter().copied())?;
     }
     let setup = args.setup.load(&args.start)?;
     say_skipped(out, setup.skipped_parts())?;
+    if args.resume {
+        match &finished.from {
+            Some(from) => say!(
+                out,
+                "resuming: {} kept from {} ({} of its lines not), {} to run",
+                episodes(finished.kept.len()),
+                shown(from),
+                finished.dropped,
+                episodes(jobs.len())
+            ),
+            None => say!(
+                out,
+                "resuming: no manifest in {} to resume from; running all {}",
+                shown(&args.dir),
+                episodes(jobs.len())
+            ),
+        }
+    }
     std::fs::create_dir_all(&args.dir)
         .with_context(|| format!("cannot create the directory {}", args.dir.display()))?;
     let signals = Signals::catch()?;
@@ -99,6 +135,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         },
         existing,
         manifest: Some(manifest),
+        keep: finished.kept,
     };
     let run = match run_rollout(&setup, &jobs, &options, |p| report.update(p)) {
         Ok(run) => run,
