@@ -112,6 +112,11 @@ def make_core(
         raise ValueError(f"max_episode_steps is {max_episode_steps}; it is at least 1 (or None)")
     if isinstance(observations, str):
         raise TypeError('observations is a list of terms, e.g. ["qpos", "site_pos:NAME"]')
+    for name, value in (("num_envs", num_envs), ("threads", threads)):
+        if value is None and name == "threads":
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ShapeError(f"{name} is {value!r}; it is a whole number, at least 1")
     return BatchCore(
         as_model(model),
         as_config(config),

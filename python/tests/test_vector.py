@@ -185,8 +185,11 @@ def test_bad_input_raises():
         make(2, observations=["qpos", "qpos"])
     with pytest.raises(mjcontrol.NotFoundError, match='"home"'):
         make(2, keyframe="away")
-    with pytest.raises(mjcontrol.Error):
-        make(0)
+    for bad in (0, -3, 2.5, "4"):
+        with pytest.raises(mjcontrol.ShapeError, match="num_envs"):
+            make(bad)
+    with pytest.raises(mjcontrol.ShapeError, match="threads"):
+        make(2, threads=-1)
     with pytest.raises(TypeError):
         make(2, seed="seven")
     with pytest.raises(mjcontrol.ShapeError):
