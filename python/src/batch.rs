@@ -7,17 +7,17 @@
 //! is made per step but the list of failed environments, empty when none
 //! failed).
 
-use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Mutex, PoisonError};
 
-use mjcontrol::batch::{Batch, BatchError};
+use mjcontrol::batch::{Batch, BatchError, Env};
 use mjcontrol::observation::ObservationSpec;
 use mjcontrol::sim::JointType;
-use mjcontrol::MjModel;
+use mjcontrol::{Error, MjModel};
 use numpy::{PyArray1, PyArray3, PyReadonlyArray2, PyReadwriteArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use crate::control::PyConfig;
-use crate::errors::{batch_to_py, closed, shape, IntoPy, NotFoundError};
+use crate::errors::{batch_to_py, closed, shape, to_py, IntoPy, NotFoundError};
 use crate::sim::{read_only, PyModel, PyState, RendererCache};
 
 /// The environments that failed in a call: `(index, error text)`.
@@ -40,12 +40,23 @@ pub struct PyBatch {
 }
 
 impl PyBatch {
-    fn lock(&self) -> PyResult<MutexGuard<'_, Option<Batch>>> {
-        let guard = self.inner.lock().unwrap_or_else(PoisonError::into_inner);
-        match guard.is_some() {
-            true => Ok(guard),
-            false => Err(closed("the batch")),
+    /// `f` on the batch, or `ClosedError` once it is closed.
+    fn with_batch<T>(&self, f: impl FnOnce(&mut Batch) -> PyResult<T>) -> PyResult<T> {
+        let mut guard = self.inner.lock().unwrap_or_else(PoisonError::into_inner);
+        match guard.as_mut() {
+            Some(batch) => f(batch),
+            None => Err(closed("the batch")),
         }
+    }
+
+    /// Environment `i` of `batch`, or the crate's error naming the count.
+    fn env<'b>(&self, batch: &'b Batch, i: usize) -> PyResult<&'b Env> {
+        batch.env(i).ok_or_else(|| {
+            to_py(&Error::NoSuchEnvironment {
+                index: i,
+                count: self.num_envs,
+            })
+        })
     }
 
     /// `actions` checked to be `num_envs × action_dim` and C-contiguous.
@@ -206,16 +217,14 @@ impl PyBatch {
     ) -> PyResult<Option<Failures>> {
         let actions = self.check_actions(&actions)?;
         let obs = self.check_obs(&mut obs)?;
-        let mut guard = self.lock()?;
-        let Some(batch) = guard.as_mut() else {
-            return Err(closed("the batch"));
-        };
-        let result = py.detach(|| {
-            let stepped = batch.step(actions);
-            batch.fill_observations(obs).map(|()| stepped)
-        });
-        let failed = failures(result.py_err()?)?;
-        Ok((!failed.is_empty()).then_some(failed))
+        self.with_batch(|batch| {
+            let result = py.detach(|| {
+                let stepped = batch.step(actions);
+                batch.fill_observations(obs).map(|()| stepped)
+            });
+            let failed = failures(result.py_err()?)?;
+            Ok((!failed.is_empty()).then_some(failed))
+        })
     }
 
     /// For benchmarks: `n` steps as `step` runs them (the batch's step,
@@ -231,19 +240,17 @@ impl PyBatch {
     ) -> PyResult<f64> {
         let actions = self.check_actions(&actions)?;
         let obs = self.check_obs(&mut obs)?;
-        let mut guard = self.lock()?;
-        let Some(batch) = guard.as_mut() else {
-            return Err(closed("the batch"));
-        };
-        let timed: Result<f64, String> = py.detach(|| {
-            let started = std::time::Instant::now();
-            for _ in 0..n {
-                batch.step(actions).map_err(|e| e.to_string())?;
-                batch.fill_observations(obs).map_err(|e| e.chain())?;
-            }
-            Ok(started.elapsed().as_secs_f64())
-        });
-        timed.map_err(crate::errors::MjcontrolError::new_err)
+        self.with_batch(|batch| {
+            let timed: Result<f64, String> = py.detach(|| {
+                let started = std::time::Instant::now();
+                for _ in 0..n {
+                    batch.step(actions).map_err(|e| e.to_string())?;
+                    batch.fill_observations(obs).map_err(|e| e.chain())?;
+                }
+                Ok(started.elapsed().as_secs_f64())
+            });
+            timed.map_err(crate::errors::MjcontrolError::new_err)
+        })
     }
 
     /// Resets every environment (with `seed`: as a batch of that seed
@@ -256,18 +263,16 @@ impl PyBatch {
         seed: Option<u64>,
     ) -> PyResult<Failures> {
         let obs = self.check_obs(&mut obs)?;
-        let mut guard = self.lock()?;
-        let Some(batch) = guard.as_mut() else {
-            return Err(closed("the batch"));
-        };
-        let result = py.detach(|| {
-            let reset = match seed {
-                Some(seed) => batch.reset_with_seed(seed),
-                None => batch.reset(),
-            };
-            batch.fill_observations(obs).map(|()| reset)
-        });
-        failures(result.py_err()?)
+        self.with_batch(|batch| {
+            let result = py.detach(|| {
+                let reset = match seed {
+                    Some(seed) => batch.reset_with_seed(seed),
+                    None => batch.reset(),
+                };
+                batch.fill_observations(obs).map(|()| reset)
+            });
+            failures(result.py_err()?)
+        })
     }
 
     /// Resets the environments `indices` (each into its next episode) and
@@ -279,37 +284,30 @@ impl PyBatch {
         mut obs: PyReadwriteArray2<'_, f64>,
     ) -> PyResult<Failures> {
         let obs = self.check_obs(&mut obs)?;
-        let mut guard = self.lock()?;
-        let Some(batch) = guard.as_mut() else {
-            return Err(closed("the batch"));
-        };
-        let result = py.detach(|| {
-            let mut failed = Vec::new();
-            for &i in &indices {
-                if let Err(e) = batch.reset_env(i) {
-                    failed.push(e);
+        self.with_batch(|batch| {
+            let result = py.detach(|| {
+                let mut failed = Vec::new();
+                for &i in &indices {
+                    if let Err(e) = batch.reset_env(i) {
+                        failed.push(e);
+                    }
                 }
+                batch.fill_observations(obs).map(|()| failed)
+            });
+            let mut out = Vec::new();
+            for error in result.py_err()? {
+                out.extend(failures(Err(error))?);
             }
-            batch.fill_observations(obs).map(|()| failed)
-        });
-        let mut out = Vec::new();
-        for error in result.py_err()? {
-            out.extend(failures(Err(error))?);
-        }
-        Ok(out)
+            Ok(out)
+        })
     }
 
     /// Environment `i`'s simulation state.
     fn get_state(&self, i: usize) -> PyResult<PyState> {
-        let guard = self.lock()?;
-        let env = guard.as_ref().and_then(|b| b.env(i)).ok_or_else(|| {
-            NotFoundError::new_err(format!(
-                "no environment {i}: the batch has {}",
-                self.num_envs
-            ))
-        })?;
-        Ok(PyState {
-            inner: env.sim().state(),
+        self.with_batch(|batch| {
+            Ok(PyState {
+                inner: self.env(batch, i)?.sim().state(),
+            })
         })
     }
 
@@ -325,16 +323,12 @@ impl PyBatch {
         height: u32,
         camera: Option<String>,
     ) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        let guard = self.lock()?;
-        let env = guard.as_ref().and_then(|b| b.env(i)).ok_or_else(|| {
-            NotFoundError::new_err(format!(
-                "no environment {i}: the batch has {}",
-                self.num_envs
-            ))
-        })?;
-        let renderer = self.renderer.get(py, &self.model, width, height)?;
-        let mut renderer = renderer.bind(py).borrow_mut();
-        renderer.draw(py, env.sim(), camera)
+        self.with_batch(|batch| {
+            let sim = self.env(batch, i)?.sim();
+            let renderer = self.renderer.get(py, &self.model, width, height)?;
+            let mut renderer = renderer.bind(py).borrow_mut();
+            renderer.draw(py, sim, camera)
+        })
     }
 
     /// Stops the worker threads and frees the sims; later calls raise
