@@ -394,6 +394,17 @@ pub enum Error {
         reason: String,
     },
 
+    /// A robomimic dataset ([`crate::dataset::DatasetWriter`]) that cannot
+    /// be written: the file and what failed (with HDF5's own message
+    /// where HDF5 failed).
+    #[error("{}: {reason}", .path.display())]
+    Dataset {
+        /// The file (its `.partial` while it is written).
+        path: std::path::PathBuf,
+        /// What failed, naming the demo.
+        reason: String,
+    },
+
     /// A demo file has no demo of that name.
     #[error("{} has no demo named {name:?}; its demos are: {}", .path.display(), NameList(.available))]
     UnknownDemo {

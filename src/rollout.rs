@@ -237,6 +237,13 @@ pub fn manifest_path(dir: &Path, shard: Option<Shard>) -> PathBuf {
     }
 }
 
+/// The manifest of a rollout into the dataset `path`
+/// ([`run_rollout_to_dataset`]): beside it, its stem and
+/// `.manifest.jsonl` (`lift.hdf5`: `lift.manifest.jsonl`).
+pub fn dataset_manifest_path(path: &Path) -> PathBuf {
+    path.with_extension("manifest.jsonl")
+}
+
 /// How [`run_rollout`] runs: the pool's options, what a finished trace
 /// (and the manifest) may replace, and the manifest.
 #[derive(Debug, Default)]
@@ -350,10 +357,75 @@ pub fn run_rollout(
     options: &RolloutOptions,
     progress: impl FnMut(&PoolProgress),
 ) -> std::result::Result<RolloutRun, PoolError> {
+    let traces = Traces {
+        existing: options.existing,
+        manifest_dir: manifest_dir(options),
+        substeps: setup.substeps(),
+    };
+    let names = jobs.iter().flat_map(|job| [&job.actions, &job.trace]);
+    run_with(setup, jobs, names, options, &traces, progress)
+}
+
+/// Runs `jobs` as [`run_rollout`] does, each episode a demo of `dataset`
+/// instead of a trace: the episode of `jobs[k]` is recorded
+/// ([`DatasetWriter::demo_output`]) and added as `demo_names[k]` when it
+/// succeeds; a failed one is no demo. The manifest's lines name the
+/// dataset and the demo (and no trace). The dataset is neither finished
+/// nor abandoned here: [`DatasetWriter::finish`] it when every episode
+/// succeeded (`mjcontrol rollout --dataset` does), or keep its
+/// `.partial`.
+///
+/// Errors: those of [`run_rollout`], and `demo_names` not one per job
+/// ([`Error::Incompatible`], as a [`PoolError::Options`]).
+///
+/// [`DatasetWriter::demo_output`]: crate::dataset::DatasetWriter::demo_output
+/// [`DatasetWriter::finish`]: crate::dataset::DatasetWriter::finish
+#[cfg(feature = "hdf5")]
+pub fn run_rollout_to_dataset(
+    setup: &EpisodeSetup,
+    jobs: &[Job],
+    demo_names: &[String],
+    dataset: &crate::dataset::DatasetWriter,
+    options: &RolloutOptions,
+    progress: impl FnMut(&PoolProgress),
+) -> std::result::Result<RolloutRun, PoolError> {
+    if demo_names.len() != jobs.len() {
+        return Err(PoolError::Options(Error::Incompatible {
+            element: format!("the demo names ({})", demo_names.len()),
+            reason: format!("give one per episode ({})", jobs.len()),
+        }));
+    }
+    let demos = Demos {
+        dataset,
+        names: (jobs.iter().map(|job| job.actions.as_path()))
+            .zip(demo_names.iter().map(String::as_str))
+            .collect(),
+        manifest_dir: manifest_dir(options),
+        substeps: setup.substeps(),
+    };
+    let names = jobs.iter().map(|job| &job.actions);
+    run_with(setup, jobs, names, options, &demos, progress)
+}
+
+/// The manifest's directory, with a manifest.
+fn manifest_dir<'o>(options: &'o RolloutOptions) -> Option<&'o Path> {
+    let manifest = options.manifest.as_deref()?;
+    Some(manifest.parent().unwrap_or(Path::new("")))
+}
+
+/// A rollout into `outputs`, whose reports are its manifest lines; `names`
+/// the files the manifest will name.
+fn run_with<'p, E: EpisodeOutputs<Report = Option<ManifestEntry>>>(
+    setup: &EpisodeSetup,
+    jobs: &[Job],
+    mut names: impl Iterator<Item = &'p PathBuf>,
+    options: &RolloutOptions,
+    outputs: &E,
+    progress: impl FnMut(&PoolProgress),
+) -> std::result::Result<RolloutRun, PoolError> {
     options.pool.check()?;
     if options.manifest.is_some() {
-        let paths = jobs.iter().flat_map(|job| [&job.actions, &job.trace]);
-        if let Some(path) = paths.into_iter().find(|p| p.to_str().is_none()) {
+        if let Some(path) = names.find(|p| p.to_str().is_none()) {
             return Err(PoolError::NotUtf8 { path: path.clone() });
         }
     }
@@ -366,18 +438,12 @@ pub fn run_rollout(
             manifest.append(entry);
         }
     }
-    let manifest_dir = manifest.as_ref().map(|m| m.dir.clone());
-    let traces = Traces {
-        existing: options.existing,
-        manifest_dir: manifest_dir.as_deref(),
-        substeps: setup.substeps(),
-    };
     let ended = |_, entry: Option<ManifestEntry>| {
         if let (Some(manifest), Some(entry)) = (manifest.as_mut(), &entry) {
             manifest.append(entry);
         }
     };
-    let run = run_pool(setup, jobs, &options.pool, &traces, ended, progress);
+    let run = run_pool(setup, jobs, &options.pool, outputs, ended, progress);
     match run {
         Ok(pool) => Ok(RolloutRun {
             pool,
@@ -389,6 +455,44 @@ pub fn run_rollout(
             }
             Err(e)
         }
+    }
+}
+
+/// A dataset rollout's outputs: each job's demo, and its manifest line.
+#[cfg(feature = "hdf5")]
+struct Demos<'a> {
+    dataset: &'a crate::dataset::DatasetWriter,
+    /// Each job's demo, by its actions file.
+    names: HashMap<&'a Path, &'a str>,
+    manifest_dir: Option<&'a Path>,
+    substeps: usize,
+}
+
+#[cfg(feature = "hdf5")]
+impl<'a> EpisodeOutputs for Demos<'a> {
+    type Output = crate::dataset::DemoOutput<'a>;
+    type Report = Option<ManifestEntry>;
+
+    fn output(&self, job: &Job) -> Result<Self::Output> {
+        let name = self
+            .names
+            .get(job.actions.as_path())
+            .ok_or_else(|| Error::Incompatible {
+                element: format!("the episode of {}", job.actions.display()),
+                reason: "it is not one of the rollout's jobs, which name the demos".to_owned(),
+            })?;
+        Ok(self.dataset.demo_output(*name))
+    }
+
+    fn report(&self, job: &Job, result: &EpisodeResult) -> Option<ManifestEntry> {
+        let dir = self.manifest_dir?;
+        let ran = Ran::of(result, self.substeps);
+        let demo = self.names.get(job.actions.as_path()).map(|n| n.to_string());
+        Some(ManifestEntry {
+            dataset: Some(relative(self.dataset.path(), dir)),
+            demo: demo.filter(|_| result.is_ok()),
+            ..ran.entry(job, result, None)
+        })
     }
 }
 
@@ -430,6 +534,14 @@ pub struct ManifestEntry {
     /// The SHA-256 of that file, 64 lowercase hex digits (`null` with no
     /// file).
     pub sha256: Option<String>,
+    /// In a rollout into a dataset ([`run_rollout_to_dataset`]): the
+    /// dataset, relative to the manifest's directory (there is no trace).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dataset: Option<String>,
+    /// In a rollout into a dataset: the episode's demo in it (`demo_N`),
+    /// `null` for a failed episode, which is no demo.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demo: Option<String>,
     /// Policy steps that ran (and are in the trace).
     pub policy_steps: usize,
     /// Substeps in the trace: its rows after the header.
@@ -477,7 +589,6 @@ pub fn sha256_file(path: &Path) -> Result<String> {
 /// The manifest being written: its `.partial`, one line per episode.
 struct Manifest {
     path: PathBuf,
-    dir: PathBuf,
     file: File,
     partial: Partial,
     existing: Existing,
@@ -490,7 +601,6 @@ impl Manifest {
         let (file, partial) = create_partial(path, existing)?;
         Ok(Manifest {
             path: path.to_owned(),
-            dir: path.parent().map(Path::to_owned).unwrap_or_default(),
             file,
             partial,
             existing,
@@ -532,51 +642,86 @@ fn manifest_entry(
     dir: &Path,
     substeps_per_step: usize,
 ) -> ManifestEntry {
-    let (file, policy_steps, substeps) = match result {
-        Ok(run) => (
-            Some(run.path.clone()),
-            run.summary.policy_steps,
-            run.summary.substeps,
-        ),
-        Err(e) => {
-            let kept = e.kept().filter(|k| k.exists);
-            let rows = kept.map_or(0, |k| k.rows);
-            let steps = match e {
-                TraceRunError::Interrupted { policy_steps, .. } => *policy_steps,
-                TraceRunError::Replay { policy_step, .. } => *policy_step,
-                _ => rows / substeps_per_step.max(1),
-            };
-            (kept.map(|k| k.path.clone()), steps, rows)
-        }
-    };
-    let (trace, sha256, hash_error) = match &file {
+    let ran = Ran::of(result, substeps_per_step);
+    let (trace, sha256, hash_error) = match &ran.file {
         Some(path) => match sha256_file(path) {
             Ok(sum) => (Some(relative(path, dir)), Some(sum), None::<String>),
             Err(e) => (Some(relative(path, dir)), None, Some(e.chain())),
         },
         None => (None, None, None),
     };
-    let error = match result {
-        Ok(_) => hash_error,
-        Err(e) => Some(crate::error::chain(e)),
-    };
     ManifestEntry {
-        episode: job
-            .actions
-            .file_stem()
-            .unwrap_or(job.actions.as_os_str())
-            .to_string_lossy()
-            .into_owned(),
-        actions: job.actions.display().to_string(),
-        status: match (result, &error) {
-            (Ok(_), None) => ManifestStatus::Ok,
-            _ => ManifestStatus::Failed,
-        },
         trace,
         sha256,
-        policy_steps,
-        substeps,
-        error,
+        ..ran.entry(job, result, hash_error)
+    }
+}
+
+/// What an episode ran and left, for its manifest line.
+struct Ran {
+    /// The finished file, or the `.partial` a failed episode left.
+    file: Option<PathBuf>,
+    policy_steps: usize,
+    substeps: usize,
+}
+
+impl Ran {
+    fn of(result: &EpisodeResult, substeps_per_step: usize) -> Ran {
+        match result {
+            Ok(run) => Ran {
+                file: Some(run.path.clone()),
+                policy_steps: run.summary.policy_steps,
+                substeps: run.summary.substeps,
+            },
+            Err(e) => {
+                let kept = e.kept().filter(|k| k.exists);
+                let rows = kept.map_or(0, |k| k.rows);
+                let policy_steps = match e {
+                    TraceRunError::Interrupted { policy_steps, .. } => *policy_steps,
+                    TraceRunError::Replay { policy_step, .. } => *policy_step,
+                    _ => rows / substeps_per_step.max(1),
+                };
+                Ran {
+                    file: kept.map(|k| k.path.clone()),
+                    policy_steps,
+                    substeps: rows,
+                }
+            }
+        }
+    }
+
+    /// The line, with no file named (`output_error`: why a finished
+    /// episode's file could not be checked).
+    fn entry(
+        self,
+        job: &Job,
+        result: &EpisodeResult,
+        output_error: Option<String>,
+    ) -> ManifestEntry {
+        let error = match result {
+            Ok(_) => output_error,
+            Err(e) => Some(crate::error::chain(e)),
+        };
+        ManifestEntry {
+            episode: job
+                .actions
+                .file_stem()
+                .unwrap_or(job.actions.as_os_str())
+                .to_string_lossy()
+                .into_owned(),
+            actions: job.actions.display().to_string(),
+            status: match (result, &error) {
+                (Ok(_), None) => ManifestStatus::Ok,
+                _ => ManifestStatus::Failed,
+            },
+            trace: None,
+            sha256: None,
+            dataset: None,
+            demo: None,
+            policy_steps: self.policy_steps,
+            substeps: self.substeps,
+            error,
+        }
     }
 }
 

@@ -520,3 +520,40 @@ fn osc_policy_steps_do_not_allocate_with_any_setting() {
         assert_eq!(allocations() - before, 0);
     }
 }
+
+/// A dataset's recorder, fed a second demo no longer than its first,
+/// records every policy step into the buffers the first left (its
+/// observation rows, states, actions and rewards).
+#[cfg(feature = "hdf5")]
+#[test]
+fn recording_a_demo_again_does_not_allocate() {
+    use mjcontrol::dataset::DemoRecorder;
+    use mjcontrol::observation::ObservationSpec;
+    use mjcontrol::replay::Replay;
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/mobile_manipulator.xml")).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    let config =
+        ControllerConfig::from_path(format!("{ASSETS}/configs/mobile_manipulator.json")).unwrap();
+    let mut control = config.build_loop(&sim, None).unwrap();
+    let terms = [
+        "qpos",
+        "qvel",
+        "ctrl",
+        "site_pos:robot0_flange",
+        "body_quat:robot0_link7",
+    ];
+    let spec = ObservationSpec::new(sim.model(), &terms).unwrap();
+    let reward = |sim: &MjSim| sim.qpos()[0];
+    let mut recorder = DemoRecorder::new(&spec, Some(&reward));
+    let actions: Vec<[f64; 10]> = (0..100)
+        .map(|k| std::array::from_fn(|i| ((k + i) as f64 * 0.1).sin() * 0.5))
+        .collect();
+    let mut replay = Replay::new(&sim, &mut control).unwrap();
+    replay.run(&mut sim, &actions, &mut recorder).unwrap();
+    assert_eq!(recorder.len(), 100);
+    let before = allocations();
+    replay.run(&mut sim, &actions, &mut recorder).unwrap();
+    assert_eq!(allocations() - before, 0);
+    assert_eq!(recorder.len(), 100, "the second demo replaced the first");
+}

@@ -44,6 +44,8 @@
 
 // The demo replayed, and its drift.
 mod demo_replay;
+// The robomimic writer.
+mod robomimic;
 // The reader.
 mod robosuite_demo;
 
@@ -51,4 +53,5 @@ pub use demo_replay::{
     replay_demo, ControllerReset, DemoModel, DemoReplayOptions, DemoRun, Drift, DriftCheck,
     DEFAULT_TOLERANCE,
 };
+pub use robomimic::{env_args, DatasetContent, DatasetWriter, DemoOutput, DemoRecorder, Reward};
 pub use robosuite_demo::{robosuite_init_qpos, Demo, DemoFile, FlatState};

@@ -30,6 +30,8 @@ mod readers_fuzz;
 mod render;
 mod render_groups;
 mod rl_loop;
+#[cfg(all(feature = "hdf5", feature = "cli"))]
+mod robomimic;
 mod robosuite_golden;
 mod sim;
 mod sim_views;

@@ -12,7 +12,8 @@ use mjcontrol::files::partial_path;
 use mjcontrol::files::Existing;
 use mjcontrol::replay::TraceRunError;
 use mjcontrol::rollout::{
-    finished_episodes, manifest_path, run_rollout, Finished, RolloutJobs, RolloutOptions, Shard,
+    dataset_manifest_path, finished_episodes, manifest_path, run_rollout, Finished, RolloutJobs,
+    RolloutOptions, Shard,
 };
 
 use super::say_skipped;
@@ -45,8 +46,29 @@ pub struct Args {
     /// until its episode succeeds; and DIR/manifest.jsonl (with
     /// --shard I/N: DIR/manifest-I-of-N.jsonl), a JSON line per
     /// episode: its status, trace, sha256, policy steps, error.
-    #[arg(long = "out", value_name = "DIR")]
-    dir: PathBuf,
+    #[arg(
+        long = "out",
+        value_name = "DIR",
+        required_unless_present = "dataset",
+        conflicts_with = "dataset"
+    )]
+    dir: Option<PathBuf>,
+    /// Instead of traces, one robomimic dataset (HDF5): each episode
+    /// that succeeds is a demo, demo_K for the K-th actions file of the
+    /// sorted list (from 0), with its actions, states, obs/next_obs
+    /// (--obs), rewards (zeros: no reward is given here) and dones. Written
+    /// as FILE.partial until every episode succeeded; its manifest is
+    /// FILE's stem .manifest.jsonl beside it.
+    #[arg(long, value_name = "FILE.hdf5")]
+    dataset: Option<PathBuf>,
+    /// The dataset's observations, each an obs/KEY dataset: a term
+    /// (qpos, qvel, ctrl, joint_pos:NAME, joint_vel:NAME, site_pos:NAME,
+    /// site_quat:NAME, body_pos:NAME, body_quat:NAME, sensor:NAME,
+    /// contact_force:BODY_A:BODY_B), its key the term itself, or
+    /// KEY=TERM (robot0_eef_pos=site_pos:gripper0_grip_site)
+    /// [default: qpos qvel].
+    #[arg(long, num_args = 1.., value_name = "TERM", requires = "dataset")]
+    obs: Vec<String>,
     /// Worker threads [default: the machine's cores; never more than
     /// the episodes].
     #[arg(long, value_name = "N")]
@@ -75,13 +97,27 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     if args.threads == Some(0) {
         bail!("--threads 0: a rollout needs at least 1 worker thread");
     }
-    let all = list_jobs(&args.actions, &args.dir)?;
-    check_out_dir(&args.dir)?;
+    if args.resume && args.dataset.is_some() {
+        bail!(
+            "--resume works on traces, not yet on --dataset: run the rollout again \
+             (--force replaces what it left)"
+        );
+    }
+    // The traces' directory, or the dataset's (its manifest's).
+    let (dir, manifest) = match (&args.dir, &args.dataset) {
+        (Some(dir), _) => (dir.clone(), manifest_path(dir, shard)),
+        (None, Some(dataset)) => {
+            let dir = dataset.parent().unwrap_or(Path::new("")).to_owned();
+            (dir, dataset_manifest_path(dataset))
+        }
+        (None, None) => bail!("give --out DIR for traces, or --dataset FILE.hdf5"),
+    };
+    let all = list_jobs(&args.actions, &dir)?;
+    check_out_dir(&dir)?;
     let jobs: Vec<Job> = match shard {
         Some(shard) => shard.select(&all).cloned().collect(),
         None => all.clone(),
     };
-    let manifest = manifest_path(&args.dir, shard);
     let finished = match args.resume {
         true => finished_episodes(&manifest, &jobs)?,
         false => Finished::default(),
@@ -95,7 +131,11 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let mut inputs: Vec<&Path> = vec![&args.setup.model, &args.setup.config];
     inputs.extend(all.iter().map(|job| job.actions.as_path()));
     let inputs = InputIds::new(&inputs);
-    for output in jobs.iter().map(|job| &job.trace).chain([&manifest]) {
+    let outputs: Vec<&PathBuf> = match &args.dataset {
+        Some(dataset) => vec![dataset],
+        None => jobs.iter().map(|job| &job.trace).collect(),
+    };
+    for output in outputs.into_iter().chain([&manifest]) {
         let suspects = inputs.suspects(output);
         check_cli_output(output, existing, suspects.iter().copied())?;
     }
@@ -114,13 +154,19 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
             None => say!(
                 out,
                 "resuming: no manifest in {} to resume from; running all {}",
-                shown(&args.dir),
+                shown(&dir),
                 episodes(jobs.len())
             ),
         }
     }
-    std::fs::create_dir_all(&args.dir)
-        .with_context(|| format!("cannot create the directory {}", args.dir.display()))?;
+    if !dir.as_os_str().is_empty() {
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create the directory {}", dir.display()))?;
+    }
+    let dataset = match &args.dataset {
+        Some(path) => Some(dataset::create(path, args, &setup, existing)?),
+        None => None,
+    };
     let signals = Signals::catch()?;
     let threads = args
         .threads
@@ -137,7 +183,12 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         manifest: Some(manifest),
         keep: finished.kept,
     };
-    let run = match run_rollout(&setup, &jobs, &options, |p| report.update(p)) {
+    let progress = |p: &_| report.update(p);
+    let run = match &dataset {
+        Some(dataset) => dataset::run(dataset, &setup, &all, &jobs, &options, progress),
+        None => run_rollout(&setup, &jobs, &options, progress),
+    };
+    let run = match run {
         Ok(run) => run,
         Err(e @ PoolError::Thread { .. }) => {
             bail!("{e}: try fewer --threads, or raise the process or memory limit")
@@ -180,11 +231,23 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let shard = shard.map_or(String::new(), |shard| {
         format!(" (shard {shard} of {})", all.len())
     });
+    // The dataset is put in place when every episode is in it.
+    let all_done = failed == 0 && stopped.is_empty() && not_started == 0;
+    let dataset = dataset.map(|d| dataset::end(d, all_done));
+    let mut dataset_failed = false;
+    let dataset = dataset.map(|end| {
+        end.unwrap_or_else(|error| {
+            let _ = writeln!(stderr, "error: {error}");
+            dataset_failed = true;
+            "no dataset".to_owned()
+        })
+    });
     if let Some((signal, code)) = signals.caught() {
         let kept: Vec<String> = stopped.iter().flatten().map(|p| shown(p)).collect();
-        let kept = match (stopped.len(), kept.len()) {
-            (0, _) => "no episode was running".to_owned(),
-            (_, 0) => "the episodes that were running had written no rows".to_owned(),
+        let kept = match (&dataset, stopped.len(), kept.len()) {
+            (Some(dataset), ..) => dataset.clone(),
+            (None, 0, _) => "no episode was running".to_owned(),
+            (None, _, 0) => "the episodes that were running had written no rows".to_owned(),
             _ => format!(
                 "the rows so far of the episodes that were running are in {}",
                 kept.join(", ")
@@ -226,19 +289,168 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         }
         None => String::new(),
     };
+    let written = match dataset {
+        Some(dataset) => dataset,
+        None => format!("traces in {}", shown(&dir)),
+    };
     say!(
         out,
-        "rollout: {}{shard}, {failed} failed, {substeps} substeps in {:.2} s ({threads} thread{}); traces in {}{manifest}",
+        "rollout: {}{shard}, {failed} failed, {substeps} substeps in {:.2} s ({threads} thread{}); {written}{manifest}",
         episodes(jobs.len()),
         started.elapsed().as_secs_f64(),
         if threads == 1 { "" } else { "s" },
-        shown(&args.dir)
     );
-    if failed > 0 || manifest_failed {
+    if failed > 0 || manifest_failed || dataset_failed {
         out.flush().context("cannot write to standard output")?;
         return Err(Reported.into());
     }
     Ok(())
+}
+
+/// `--dataset`: the robomimic dataset the episodes go into.
+#[cfg(feature = "hdf5")]
+mod dataset {
+    use std::path::Path;
+
+    use anyhow::{Context, Result};
+    use mjcontrol::dataset::{env_args, DatasetContent, DatasetWriter};
+    use mjcontrol::episodes::{EpisodeSetup, Job, PoolError, PoolProgress};
+    use mjcontrol::files::Existing;
+    use mjcontrol::observation::ObservationSpec;
+    use mjcontrol::rollout::{run_rollout_to_dataset, RolloutOptions, RolloutRun};
+
+    use super::Args;
+    use crate::output::shown;
+
+    /// The writer, its `.partial` created: what `--obs` names, on the
+    /// model, with the run's `env_args`.
+    pub fn create(
+        path: &Path,
+        args: &Args,
+        setup: &EpisodeSetup,
+        existing: Existing,
+    ) -> Result<DatasetWriter> {
+        let given: Vec<&str> = match args.obs.is_empty() {
+            true => vec!["qpos", "qvel"],
+            false => args.obs.iter().map(String::as_str).collect(),
+        };
+        // KEY=TERM, or TERM as its own key.
+        let (keys, terms): (Vec<&str>, Vec<&str>) = (given.iter())
+            .map(|g| g.split_once('=').unwrap_or((g, g)))
+            .unzip();
+        let model = setup.model();
+        let observations = ObservationSpec::new(model, &terms).context("--obs")?;
+        let control_freq = 1.0 / (setup.substeps() as f64 * model.timestep());
+        let model_file = std::fs::read_to_string(&args.setup.model).with_context(|| {
+            format!("cannot read the model file {}", args.setup.model.display())
+        })?;
+        let content = DatasetContent {
+            env_args: env_args(
+                &args.setup.model,
+                setup.config().to_json(),
+                control_freq,
+                &observations,
+                &setup.start().state.describe(),
+                false,
+            ),
+            keys: Some(keys.into_iter().map(str::to_owned).collect()),
+            observations,
+            reward: None,
+            model_file,
+        };
+        Ok(DatasetWriter::create(
+            path,
+            existing,
+            model,
+            setup.action_dim(),
+            content,
+        )?)
+    }
+
+    /// The rollout into it: `jobs[k]`'s demo named by its place in `all`.
+    pub fn run(
+        dataset: &DatasetWriter,
+        setup: &EpisodeSetup,
+        all: &[Job],
+        jobs: &[Job],
+        options: &RolloutOptions,
+        progress: impl FnMut(&PoolProgress),
+    ) -> std::result::Result<RolloutRun, PoolError> {
+        // A shard's demos keep their numbers in the whole rollout, so that
+        // the shards' datasets can be merged.
+        let place: std::collections::HashMap<&Path, usize> = (all.iter().enumerate())
+            .map(|(k, job)| (job.actions.as_path(), k))
+            .collect();
+        let names: Vec<String> = (jobs.iter())
+            .map(|job| format!("demo_{}", place[job.actions.as_path()]))
+            .collect();
+        run_rollout_to_dataset(setup, jobs, &names, dataset, options, progress)
+    }
+
+    /// Puts the dataset in place if every episode is in it, else leaves
+    /// its `.partial`: what became of it, in words (an error when it
+    /// could not be put in place).
+    pub fn end(dataset: DatasetWriter, complete: bool) -> std::result::Result<String, String> {
+        let (demos, are) = match dataset.demos().len() {
+            0 => ("no demo".to_owned(), "is"),
+            1 => ("1 demo".to_owned(), "is"),
+            n => (format!("{n} demos"), "are"),
+        };
+        if complete {
+            let path = dataset.path().to_owned();
+            return match dataset.finish() {
+                Ok(path) => Ok(format!("dataset {} ({demos})", shown(&path))),
+                Err(e) => Err(format!(
+                    "the dataset could not be put at {}: {}",
+                    shown(&path),
+                    crate::output::one_line(&format!("{:#}", anyhow::Error::new(e)))
+                )),
+            };
+        }
+        let partial = dataset.abandon();
+        Ok(format!(
+            "{demos} {are} in {}, not put in place: not every episode is in it",
+            shown(&partial)
+        ))
+    }
+}
+
+#[cfg(not(feature = "hdf5"))]
+mod dataset {
+    use std::path::Path;
+
+    use anyhow::{bail, Result};
+    use mjcontrol::episodes::{EpisodeSetup, Job, PoolError, PoolProgress};
+    use mjcontrol::files::Existing;
+    use mjcontrol::rollout::{RolloutOptions, RolloutRun};
+
+    use super::Args;
+
+    /// Never made: no HDF5 in this build.
+    pub enum Never {}
+
+    pub fn create(path: &Path, _: &Args, _: &EpisodeSetup, _: Existing) -> Result<Never> {
+        bail!(
+            "cannot write {}: this mjcontrol was built without the `hdf5` feature \
+             (cargo build --features hdf5, with libhdf5-dev installed)",
+            path.display()
+        )
+    }
+
+    pub fn run(
+        dataset: &Never,
+        _: &EpisodeSetup,
+        _: &[Job],
+        _: &[Job],
+        _: &RolloutOptions,
+        _: impl FnMut(&PoolProgress),
+    ) -> std::result::Result<RolloutRun, PoolError> {
+        match *dataset {}
+    }
+
+    pub fn end(dataset: Never, _: bool) -> std::result::Result<String, String> {
+        match dataset {}
+    }
 }
 
 /// `1 episode`, `2 episodes`.
