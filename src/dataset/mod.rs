@@ -1,5 +1,5 @@
 //! Datasets of other tools, in HDF5 (feature `hdf5`): robosuite's demo
-//! files read and replayed.
+//! files read and replayed, robomimic's datasets written.
 //!
 //! robosuite's `collect_human_demonstrations.py` records episodes with its
 //! `DataCollectionWrapper` and gathers them with
@@ -38,6 +38,44 @@
 //! let run = replay_demo(&demo, robot.as_deref(), &config, trace, options)
 //!     .map_err(|e| e.to_string())?;
 //! println!("largest qpos drift {:.2e} at state {}", run.drift.max_qpos, run.drift.max_qpos_at.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! robomimic's datasets ([`DatasetWriter`], the layout in its docs) hold
+//! one demo per episode, each recorded by a [`DemoRecorder`] as it runs
+//! (a [`Sink`](crate::sink::Sink), or fed by hand from a `Batch`
+//! environment) with the observations of an
+//! [`ObservationSpec`](crate::observation::ObservationSpec):
+//!
+//! ```
+//! use mjcontrol::dataset::{env_args, DatasetContent, DatasetWriter};
+//! use mjcontrol::files::Existing;
+//! use mjcontrol::observation::ObservationSpec;
+//! use mjcontrol::replay::Replay;
+//! use mjcontrol::MjSim;
+//!
+//! let path = std::env::temp_dir().join(format!("mjcontrol-dataset-doc-{}.hdf5", std::process::id()));
+//! let mut sim = MjSim::from_xml_path(mjcontrol::asset("arm7.xml"))?;
+//! sim.reset_to_keyframe("home")?;
+//! sim.forward()?;
+//! let config = mjcontrol::config::ControllerConfig::from_path(mjcontrol::asset("configs/arm.json"))?;
+//! let mut control = config.build_loop(&sim, None)?;
+//! let observations = ObservationSpec::new(sim.model(), &["qpos", "site_pos:flange"])?;
+//! let content = DatasetContent {
+//!     env_args: env_args("arm7.xml".as_ref(), config.to_json(), 20.0, &observations, "home", false),
+//!     observations,
+//!     keys: Some(vec!["robot0_joint_pos".into(), "robot0_eef_pos".into()]),
+//!     reward: None,
+//!     model_file: std::fs::read_to_string(mjcontrol::asset("arm7.xml"))?,
+//! };
+//! let writer = DatasetWriter::create(&path, Existing::ReplaceFile, sim.model(), 7, content)?;
+//! let mut demo = writer.recorder();
+//! Replay::new(&sim, &mut control)?
+//!     .run(&mut sim, vec![[0.2; 7]; 10], &mut demo)
+//!     .map_err(|failure| failure.error)?;
+//! writer.write_demo("demo_0", &demo)?;
+//! assert_eq!(writer.finish()?, path);
+//! # std::fs::remove_file(&path)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![forbid(unsafe_code)]
