@@ -181,17 +181,28 @@ impl DatasetWriter {
         // HDF5 writes by path, with its own lock off: the `.partial`'s
         // lock (held by `partial`) already makes the file this run's.
         drop(handle);
-        let fail = |e: hdf5::Error| dataset_error(partial.path(), format!("HDF5: {e}"));
-        let file = hdf5::File::with_options()
-            .with_fapl(|fapl| fapl.file_locking(false))
-            .create(partial.path())
-            .map_err(fail)?;
-        let data = file.create_group(DATA).map_err(fail)?;
-        let env_args = serde_json::to_string_pretty(&content.env_args)
-            .map_err(|e| dataset_error(partial.path(), format!("env_args: {e}")))?;
-        write_string_attr(&data, "env_args", &env_args).map_err(fail)?;
-        write_int_attr(&data, "total", 0).map_err(fail)?;
-        file.flush().map_err(fail)?;
+        let started = || -> Result<hdf5::File> {
+            let fail = |e: hdf5::Error| dataset_error(partial.path(), format!("HDF5: {e}"));
+            let file = hdf5::File::with_options()
+                .with_fapl(|fapl| fapl.file_locking(false))
+                .create(partial.path())
+                .map_err(fail)?;
+            let data = file.create_group(DATA).map_err(fail)?;
+            let env_args = serde_json::to_string_pretty(&content.env_args)
+                .map_err(|e| dataset_error(partial.path(), format!("env_args: {e}")))?;
+            write_string_attr(&data, "env_args", &env_args).map_err(fail)?;
+            write_int_attr(&data, "total", 0).map_err(fail)?;
+            file.flush().map_err(fail)?;
+            Ok(file)
+        };
+        let file = match started() {
+            Ok(file) => file,
+            Err(e) => {
+                // Nothing worth keeping was written.
+                partial.remove();
+                return Err(e);
+            }
+        };
         Ok(DatasetWriter {
             path: path.to_owned(),
             existing,
