@@ -89,7 +89,7 @@ use crate::engine::start::{Keep, Start};
 use crate::error::{Error, Result};
 use crate::files::read_actions;
 use crate::replay::{run_into, TraceOptions, TraceRunError, TracedRun};
-use crate::sim::{MjModel, MjSim};
+use crate::sim::{Arena, ArenaSize, MjModel, MjSim};
 use crate::sink::{Output, TraceFile};
 
 pub use crate::engine::start::{check_start_state, StartState};
@@ -165,6 +165,62 @@ impl EpisodeSetup {
             .collect();
         setup.spare = Mutex::new(Some(sim));
         Ok(setup)
+    }
+
+    /// This setup with its sims' arena sized as `arena` says (see
+    /// [`sim::arena`](crate::sim::arena)): the model's own, a size, or
+    /// [`Arena::Fit`]: fitted ([`ArenaSize::fitted`]) to what `warm_up`
+    /// used, an episode of those actions run once on the model's own
+    /// arena with nothing written (use the first episode's). The setup is
+    /// then checked again on the new arena. The model is resized in place
+    /// when this setup holds it alone, copied otherwise.
+    ///
+    /// Errors: as [`new`](Self::new), and the warm-up's own (an episode
+    /// that fails on the model's own arena fails here).
+    pub fn with_arena<A: AsRef<[f64]>>(
+        self,
+        arena: Arena,
+        warm_up: impl IntoIterator<Item = A>,
+    ) -> Result<EpisodeSetup> {
+        let own = self.model.arena();
+        let size = match arena.size(own) {
+            Some(size) => size,
+            None => ArenaSize::fitted(self.warm_up(warm_up)?, own),
+        };
+        if size == own {
+            return Ok(self);
+        }
+        let EpisodeSetup {
+            model,
+            config,
+            start,
+            spare,
+            ..
+        } = self;
+        drop(spare);
+        let model = match Arc::try_unwrap(model) {
+            Ok(mut model) => {
+                model.set_arena(size)?;
+                model
+            }
+            Err(shared) => shared.with_arena(size)?,
+        };
+        EpisodeSetup::new(model, config, start)
+    }
+
+    /// Runs `actions` as an episode on a sim of this setup, writing
+    /// nothing, and says how much of the arena it used
+    /// ([`MjSim::arena_used`]).
+    pub fn warm_up<A: AsRef<[f64]>>(
+        &self,
+        actions: impl IntoIterator<Item = A>,
+    ) -> Result<ArenaSize> {
+        let mut sim = self.sim()?;
+        let mut control = self.prepare(&mut sim)?;
+        for action in actions {
+            control.policy_step(&mut sim, action.as_ref())?;
+        }
+        Ok(sim.arena_used())
     }
 
     /// The shared compiled model.

@@ -114,6 +114,15 @@ pub enum Error {
         time: f64,
     },
 
+    /// An arena size (`<size njmax nconmax nstack>`, see
+    /// [`sim::arena`](crate::sim::arena)) that MuJoCo cannot take, or an
+    /// `--arena` that does not parse.
+    #[error("invalid arena: {reason}")]
+    Arena {
+        /// What is wrong, and what is valid.
+        reason: String,
+    },
+
     /// A user's own code (a [`Controller`](crate::controllers::Controller)
     /// of yours, a batch hook) failed with its own error type, kept as the
     /// source: `Err(Error::user("my planner", e))`.

@@ -249,3 +249,40 @@ int mjcg_take_warnings(char* last, int last_len) {
   guard_nwarning = 0;
   return n;
 }
+
+typedef struct {
+  const char* filename;
+  mjModel* out;
+} load_model_call;
+
+static void do_load_model(void* p) {
+  load_model_call* c = p;
+  c->out = mj_loadModel(c->filename, NULL);
+}
+
+/* mj_loadModel returns NULL (after a warning) for a file it cannot open or
+ * read as a model of this MuJoCo; the guard catches what it raises through
+ * mju_error. */
+int mjcg_load_model(const char* filename, mjModel** out, char* err, int err_len) {
+  load_model_call c = {filename, NULL};
+  int failed = mjcg_guarded(do_load_model, &c, err, err_len);
+  *out = failed ? NULL : c.out;
+  return failed;
+}
+
+typedef struct {
+  const mjModel* m;
+  mjModel* out;
+} copy_model_call;
+
+static void do_copy_model(void* p) {
+  copy_model_call* c = p;
+  c->out = mj_copyModel(NULL, c->m);
+}
+
+int mjcg_copy_model(const mjModel* m, mjModel** out, char* err, int err_len) {
+  copy_model_call c = {m, NULL};
+  int failed = mjcg_guarded(do_copy_model, &c, err, err_len);
+  *out = failed ? NULL : c.out;
+  return failed;
+}

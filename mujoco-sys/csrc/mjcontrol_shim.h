@@ -58,6 +58,13 @@ int mjcg_load_xml(const char* filename, const mjVFS* vfs, char* error, int error
  * bytes (mj_sizeModel). */
 int mjcg_save_model(const mjModel* m, void* buffer, int buffer_sz, char* err, int err_len);
 
+/* mj_loadModel of the MJB file filename into *out (NULL when MuJoCo
+ * cannot read it, or on failure). */
+int mjcg_load_model(const char* filename, mjModel** out, char* err, int err_len);
+
+/* mj_copyModel of m into a new model *out (NULL on failure). */
+int mjcg_copy_model(const mjModel* m, mjModel** out, char* err, int err_len);
+
 /* mj_fullM of M into dst. */
 int mjcg_full_m(const mjModel* m, mjtNum* dst, const mjtNum* M, char* err, int err_len);
 

@@ -7,6 +7,7 @@
 //! never exits the process: the error comes back as [`Error::Mujoco`] and
 //! the simulation is marked poisoned until [`MjSim::reset`].
 
+pub mod arena;
 pub(crate) mod guard;
 mod model;
 mod warnings;
@@ -16,6 +17,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, UnitQuaternion};
 
+pub use arena::{Arena, ArenaSize};
 pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel, ModelDigest};
 /// The raw MuJoCo 2.2.2 bindings (`mujoco-sys`), for the pointers of
 /// [`MjSim::raw`].
@@ -203,6 +205,20 @@ impl MjSim {
             warnings: WarningLog::default(),
             allow_dropped_contacts: false,
         })
+    }
+
+    /// The most of its arena this sim has used since it was made
+    /// (`mjData.maxuse_efc`, `maxuse_con`, `maxuse_stack`): what
+    /// [`ArenaSize::fitted`] sizes an arena from.
+    pub fn arena_used(&self) -> ArenaSize {
+        // SAFETY: `data` is a valid mjData for the lifetime of `self`.
+        let d = unsafe { self.data.as_ref() };
+        let count = |n: std::ffi::c_int| usize::try_from(n).unwrap_or(0);
+        ArenaSize {
+            njmax: count(d.maxuse_efc),
+            nconmax: count(d.maxuse_con),
+            nstack: count(d.maxuse_stack),
+        }
     }
 
     /// The model, shareable with other sims.

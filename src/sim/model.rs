@@ -507,6 +507,67 @@ impl MjModel {
         }
     }
 
+    /// The arena every sim made from this model gets (`njmax`, `nconmax`,
+    /// `nstack`): the model's `<size>`, unless [`set_arena`](Self::set_arena)
+    /// changed it.
+    pub fn arena(&self) -> super::ArenaSize {
+        let m = self.raw();
+        super::ArenaSize {
+            njmax: count(m.njmax),
+            nconmax: count(m.nconmax),
+            nstack: count(m.nstack),
+        }
+    }
+
+    /// Sizes the arena of the sims made from now on (see
+    /// [`arena`](super::arena)): the compiled model's `njmax`, `nconmax`
+    /// and `nstack`, which `mj_makeData` reads. `&mut self`: no sim of this
+    /// model exists (each holds the model), so none is made with one size
+    /// and run with another. Nothing else changes: the physics is the
+    /// same, bit for bit, while nothing is dropped, and the model keeps
+    /// its [`digest`](Self::digest) (a snapshot restores across arenas)
+    /// and its [`id`](Self::id).
+    ///
+    /// Errors: [`Error::Arena`] for a size of 0 or beyond MuJoCo's `int`;
+    /// the model is then unchanged.
+    pub fn set_arena(&mut self, size: super::ArenaSize) -> Result<()> {
+        size.check()?;
+        // SAFETY: `&mut self` is the only reference to the model (no sim
+        // holds it, none is being made); these three sizes are read only
+        // by mj_makeData, and `check` made them positive `int`s.
+        let m = unsafe { self.ptr.as_mut() };
+        m.njmax = size.njmax as c_int;
+        m.nconmax = size.nconmax as c_int;
+        m.nstack = size.nstack as c_int;
+        Ok(())
+    }
+
+    /// A copy of this model (`mj_copyModel`) whose sims get the arena
+    /// `size` ([`set_arena`](Self::set_arena)), for a model that sims
+    /// already share. The copy has the same [`digest`](Self::digest) and
+    /// a new [`id`](Self::id): controllers built for this model refuse it.
+    pub fn with_arena(&self, size: super::ArenaSize) -> Result<MjModel> {
+        size.check()?;
+        let mut out: *mut sys::mjModel = ptr::null_mut();
+        guard::run("mj_copyModel", |err, len| {
+            // SAFETY: a valid model, only read; an out-pointer and the
+            // guard's buffer.
+            unsafe { guard::mjcg_copy_model(self.as_ptr(), &mut out, err, len) }
+        })?;
+        let ptr = NonNull::new(out).ok_or_else(|| Error::Mujoco {
+            call: "mj_copyModel",
+            message: "could not allocate the model".to_owned(),
+        })?;
+        let mut copy = MjModel {
+            ptr,
+            id: next_model_id(),
+            digest: self.digest,
+            load_warning: self.load_warning.clone(),
+        };
+        copy.set_arena(size)?;
+        Ok(copy)
+    }
+
     /// The warning MuJoCo's compiler reported while loading, if any.
     pub fn load_warning(&self) -> Option<&str> {
         self.load_warning.as_deref()

@@ -6,6 +6,7 @@
 mod support;
 
 mod adapt_fuzz;
+mod arena;
 mod batch;
 #[cfg(feature = "cli")]
 mod cli;

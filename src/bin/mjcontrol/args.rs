@@ -10,7 +10,7 @@ use clap::{Arg, Args};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::episodes::{EpisodeSetup, EpisodeStart, StartState};
 use mjcontrol::files::Existing;
-use mjcontrol::sim::MjModel;
+use mjcontrol::sim::{Arena, MjModel};
 
 use crate::output::check_input;
 
@@ -23,6 +23,35 @@ pub struct SetupArgs {
     /// Controller config (robosuite part or composite JSON).
     #[arg(long)]
     pub config: PathBuf,
+}
+
+/// `--arena`: how much room each sim gets for contacts and constraints.
+#[derive(Args)]
+pub struct ArenaArgs {
+    /// Room each sim gets for constraint rows, contacts and scratch
+    /// (MuJoCo 2.2's <size njmax nconmax nstack>, fixed when the sim is
+    /// made): `model`, the model file's own; `fit`, 4 times what the
+    /// first episode used when run once beforehand on the model's own,
+    /// at least njmax=200,nconmax=50,nstack=1048576 and at most the
+    /// model's; or sizes, e.g. njmax=500,nconmax=200 (those not named
+    /// stay the model's). Too small an arena is an error at the step
+    /// that needed more, never a silent change.
+    #[arg(long, default_value = "model", value_name = "ARENA")]
+    pub arena: Arena,
+}
+
+impl ArenaArgs {
+    /// Sizes `model`'s arena for a command with no episode to fit it
+    /// to: `fit` is refused.
+    pub fn apply_sized(&self, model: &mut MjModel) -> Result<()> {
+        match self.arena.size(model.arena()) {
+            Some(size) => Ok(model.set_arena(size)?),
+            None => anyhow::bail!(
+                "--arena fit needs an episode to fit the arena to (replay, rollout); \
+                 give sizes here, e.g. --arena njmax=500,nconmax=200"
+            ),
+        }
+    }
 }
 
 /// How the episodes of `replay` and `rollout` start and run.
@@ -40,6 +69,8 @@ pub struct StartArgs {
     /// errors); without it such a step stops the run.
     #[arg(long)]
     pub allow_dropped_contacts: bool,
+    #[command(flatten)]
+    pub arena: ArenaArgs,
 }
 
 impl SetupArgs {
@@ -52,9 +83,18 @@ impl SetupArgs {
     /// What every episode starts from, loaded and checked once: an error
     /// that every episode would meet (a bad model, config, keyframe, start
     /// state or rate) is found here, before any trace is created.
-    pub fn load(&self, start: &StartArgs) -> Result<EpisodeSetup> {
-        let model = MjModel::from_xml_path(&self.model)?;
+    ///
+    /// `warm_up`: the actions file `--arena fit` sizes the arena on (the
+    /// first episode's).
+    pub fn load(&self, start: &StartArgs, warm_up: &std::path::Path) -> Result<EpisodeSetup> {
+        let mut model = MjModel::from_xml_path(&self.model)?;
+        // A size is set before any data is made (`fit` needs one of the
+        // model's own, for its warm-up).
+        if let Some(size) = start.arena.arena.size(model.arena()) {
+            model.set_arena(size)?;
+        }
         let config = ControllerConfig::from_path(&self.config)?;
+        let arena = start.arena.arena;
         let start = EpisodeStart {
             state: start
                 .keyframe
@@ -63,7 +103,12 @@ impl SetupArgs {
             control_freq: start.control_freq,
             allow_dropped_contacts: start.allow_dropped_contacts,
         };
-        Ok(EpisodeSetup::new(model, config, start)?)
+        let setup = EpisodeSetup::new(model, config, start)?;
+        let warm_up = match arena {
+            Arena::Fit => mjcontrol::files::read_actions(warm_up, setup.action_dim())?,
+            _ => Vec::new(),
+        };
+        Ok(setup.with_arena(arena, &warm_up)?)
     }
 }
 

@@ -7,10 +7,11 @@ use crate::output::shown;
 use anyhow::{Context, Result};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::control_loop::MODE_LABEL;
-use mjcontrol::sim::{Integrator, MjSim};
+use mjcontrol::sim::{Integrator, MjModel, MjSim};
 use mjcontrol::{ControlLoop, ElementKind};
 
 use super::SKIPPED_BECAUSE;
+use crate::args::ArenaArgs;
 
 /// List a model's joints, actuators, sites and bodies: the names a
 /// config needs.
@@ -23,11 +24,15 @@ pub struct Args {
     /// actuators, the parts skipped, and what each action entry means.
     #[arg(long)]
     config: Option<PathBuf>,
+    #[command(flatten)]
+    arena: ArenaArgs,
 }
 
 pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let model = &args.model;
-    let mut sim = MjSim::from_xml_path(model)?;
+    let mut loaded = MjModel::from_xml_path(model)?;
+    args.arena.apply_sized(&mut loaded)?;
+    let mut sim = MjSim::new(std::sync::Arc::new(loaded))?;
     // A config that does not resolve fails before anything is printed.
     let resolved = match &args.config {
         Some(path) => {

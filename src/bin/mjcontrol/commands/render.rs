@@ -10,7 +10,7 @@ use mjcontrol::render::files::{render_trace, RenderOptions, RenderSummary};
 use mjcontrol::render::{Camera, Groups, Orbit, Visibility};
 use mjcontrol::sim::MjModel;
 
-use crate::args::ForceArgs;
+use crate::args::{ArenaArgs, ForceArgs};
 use crate::output::{check_cli_output, check_input, shown};
 use crate::progress::FrameBar;
 use crate::signals::Signals;
@@ -76,6 +76,8 @@ pub struct Args {
     time: Option<f64>,
     #[command(flatten)]
     force: ForceArgs,
+    #[command(flatten)]
+    arena: ArenaArgs,
 }
 
 impl Args {
@@ -148,7 +150,9 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     check_input(&args.model, "model file")?;
     check_input(trace, "trace")?;
     check_cli_output(file, options.existing, [args.model.as_path(), trace])?;
-    let model = Arc::new(MjModel::from_xml_path(&args.model)?);
+    let mut model = MjModel::from_xml_path(&args.model)?;
+    args.arena.apply_sized(&mut model)?;
+    let model = Arc::new(model);
     options.visibility = visibility(&model, groups);
     let signals = Signals::catch()?;
     let start = Instant::now();

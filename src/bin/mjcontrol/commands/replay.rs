@@ -84,7 +84,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let existing = args.force.existing();
     let inputs = [&setup.model, &setup.config, actions].map(PathBuf::as_path);
     check_cli_output(&args.trace, existing, inputs)?;
-    let episode = setup.load(&args.start)?;
+    let episode = setup.load(&args.start, actions)?;
     say_skipped(out, episode.skipped_parts())?;
     let actions = read_actions(actions, episode.action_dim())?;
     let mut sim = episode.sim()?;

@@ -99,7 +99,12 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         let suspects = inputs.suspects(output);
         check_cli_output(output, existing, suspects.iter().copied())?;
     }
-    let setup = args.setup.load(&args.start)?;
+    // `--arena fit` warms up on this shard's first episode (any, when
+    // every one of them is kept).
+    let Some(warm_up) = jobs.first().or(all.first()) else {
+        bail!("no actions file to run");
+    };
+    let setup = args.setup.load(&args.start, &warm_up.actions)?;
     say_skipped(out, setup.skipped_parts())?;
     if args.resume {
         match &finished.from {
