@@ -252,19 +252,21 @@ int mjcg_take_warnings(char* last, int last_len) {
 
 typedef struct {
   const char* filename;
+  const mjVFS* vfs;
   mjModel* out;
 } load_model_call;
 
 static void do_load_model(void* p) {
   load_model_call* c = p;
-  c->out = mj_loadModel(c->filename, NULL);
+  c->out = mj_loadModel(c->filename, c->vfs);
 }
 
 /* mj_loadModel returns NULL (after a warning) for a file it cannot open or
  * read as a model of this MuJoCo; the guard catches what it raises through
  * mju_error. */
-int mjcg_load_model(const char* filename, mjModel** out, char* err, int err_len) {
-  load_model_call c = {filename, NULL};
+int mjcg_load_model(const char* filename, const mjVFS* vfs, mjModel** out, char* err,
+                    int err_len) {
+  load_model_call c = {filename, vfs, NULL};
   int failed = mjcg_guarded(do_load_model, &c, err, err_len);
   *out = failed ? NULL : c.out;
   return failed;

@@ -58,9 +58,10 @@ int mjcg_load_xml(const char* filename, const mjVFS* vfs, char* error, int error
  * bytes (mj_sizeModel). */
 int mjcg_save_model(const mjModel* m, void* buffer, int buffer_sz, char* err, int err_len);
 
-/* mj_loadModel of the MJB file filename into *out (NULL when MuJoCo
- * cannot read it, or on failure). */
-int mjcg_load_model(const char* filename, mjModel** out, char* err, int err_len);
+/* mj_loadModel of the MJB file filename (in vfs, when not NULL) into *out
+ * (NULL when MuJoCo cannot read it, or on failure). */
+int mjcg_load_model(const char* filename, const mjVFS* vfs, mjModel** out, char* err,
+                    int err_len);
 
 /* mj_copyModel of m into a new model *out (NULL on failure). */
 int mjcg_copy_model(const mjModel* m, mjModel** out, char* err, int err_len);

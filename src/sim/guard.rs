@@ -15,9 +15,9 @@ pub(crate) const MSG_LEN: usize = sys::MJCG_MSG_LEN as usize;
 // The shim's functions, declared by the bindings generated from
 // `csrc/mjcontrol_shim.h` (mujoco-sys), so that Rust and C cannot disagree.
 pub(crate) use sys::{
-    mjcg_copy_model, mjcg_forward, mjcg_full_m, mjcg_kinematics, mjcg_load_xml, mjcg_make_data,
-    mjcg_open_loop, mjcg_reset_data, mjcg_reset_data_keyframe, mjcg_save_model, mjcg_step,
-    mjcg_step1, mjcg_step2, mjcg_step2_step1, mjcg_take_warnings,
+    mjcg_copy_model, mjcg_forward, mjcg_full_m, mjcg_kinematics, mjcg_load_model, mjcg_load_xml,
+    mjcg_make_data, mjcg_open_loop, mjcg_reset_data, mjcg_reset_data_keyframe, mjcg_save_model,
+    mjcg_step, mjcg_step1, mjcg_step2, mjcg_step2_step1, mjcg_take_warnings,
 };
 
 /// What a guarded call returns (`MJCG_OK`, `MJCG_ERROR`, `MJCG_WARNINGS`

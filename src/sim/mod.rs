@@ -8,6 +8,7 @@
 //! the simulation is marked poisoned until [`MjSim::reset`].
 
 pub mod arena;
+pub mod cache;
 pub(crate) mod guard;
 mod model;
 mod warnings;
@@ -18,6 +19,7 @@ use std::sync::Arc;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, UnitQuaternion};
 
 pub use arena::{Arena, ArenaSize};
+pub use cache::{CacheUse, ModelCache};
 pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel, ModelDigest};
 /// The raw MuJoCo 2.2.2 bindings (`mujoco-sys`), for the pointers of
 /// [`MjSim::raw`].

@@ -46,6 +46,12 @@ pub struct MjModel {
 pub struct ModelDigest([u8; 32]);
 
 impl ModelDigest {
+    /// The SHA-256 of `bytes`: a model's digest when they are its MJB.
+    pub(crate) fn sha256(bytes: &[u8]) -> ModelDigest {
+        use sha2::Digest as _;
+        ModelDigest(sha2::Sha256::digest(bytes).into())
+    }
+
     /// The 32 bytes of the SHA-256.
     pub fn as_bytes(&self) -> &[u8; 32] {
         &self.0
@@ -231,7 +237,12 @@ macro_rules! model_array {
 
 /// The SHA-256 of the model's MJB bytes (`mj_sizeModel`, `mj_saveModel`).
 fn digest_of(ptr: NonNull<sys::mjModel>) -> Result<ModelDigest> {
-    use sha2::Digest as _;
+    Ok(ModelDigest::sha256(&mjb_of(ptr)?))
+}
+
+/// The model as MuJoCo's binary model file (MJB) holds it (`mj_sizeModel`,
+/// `mj_saveModel`).
+fn mjb_of(ptr: NonNull<sys::mjModel>) -> Result<Vec<u8>> {
     let m = ptr.as_ptr().cast_const();
     // SAFETY: `m` is a valid compiled model; mj_sizeModel only reads its
     // sizes and raises no error.
@@ -247,7 +258,7 @@ fn digest_of(ptr: NonNull<sys::mjModel>) -> Result<ModelDigest> {
     guard::run("mj_saveModel", |err, err_len| unsafe {
         guard::mjcg_save_model(m, buffer, size, err, err_len)
     })?;
-    Ok(ModelDigest(sha2::Sha256::digest(&bytes).into()))
+    Ok(bytes)
 }
 
 fn next_model_id() -> u64 {
@@ -457,6 +468,40 @@ impl MjModel {
                 })
             }
         }
+    }
+
+    /// The model as MJB bytes (`mj_saveModel`), with the model's own
+    /// arena.
+    pub(crate) fn to_mjb(&self) -> Result<Vec<u8>> {
+        mjb_of(self.ptr)
+    }
+
+    /// Loads a model from MJB bytes (`mj_loadModel`, through a virtual
+    /// file system) whose SHA-256 is `digest` (the caller checked it):
+    /// the model `mjb` was saved from, without compiling anything.
+    pub(crate) fn from_mjb(mjb: &[u8], digest: ModelDigest, origin: &str) -> Result<MjModel> {
+        check_version()?;
+        let name = c"mjcontrol-model.mjb";
+        let vfs = Vfs::with_file(name, mjb)?;
+        let mut out: *mut sys::mjModel = ptr::null_mut();
+        let guarded = guard::run("mj_loadModel", |err, len| {
+            // SAFETY: a NUL-terminated name, an initialised VFS holding
+            // it, an out-pointer and the guard's buffer.
+            unsafe { guard::mjcg_load_model(name.as_ptr(), &*vfs.0, &mut out, err, len) }
+        });
+        let failed = |message: String| Error::Load {
+            origin: origin.to_owned(),
+            message,
+        };
+        guarded.map_err(|e| failed(e.to_string()))?;
+        let ptr = NonNull::new(out)
+            .ok_or_else(|| failed("MuJoCo could not read the binary model".to_owned()))?;
+        Ok(MjModel {
+            ptr,
+            id: next_model_id(),
+            digest,
+            load_warning: None,
+        })
     }
 
     pub(crate) fn raw(&self) -> &sys::mjModel {

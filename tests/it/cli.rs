@@ -13,9 +13,16 @@ use crate::support::{trace_header, ASSETS, DATA};
 
 pub(crate) fn mjcontrol(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mjcontrol"))
+        // The compiled-model cache of this test run, not the user's.
+        .env("MJCONTROL_MODEL_CACHE", cli_cache())
         .args(args)
         .output()
         .expect("the binary runs")
+}
+
+/// The model cache the command line tests use: one per test run.
+fn cli_cache() -> PathBuf {
+    std::env::temp_dir().join(format!("mjcontrol-cli-cache-{}", std::process::id()))
 }
 
 /// A fresh scratch directory for one test.

@@ -8,6 +8,7 @@ mod support;
 mod adapt_fuzz;
 mod arena;
 mod batch;
+mod cache;
 #[cfg(feature = "cli")]
 mod cli;
 mod composites;

@@ -10,7 +10,7 @@ use clap::{Arg, Args};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::episodes::{EpisodeSetup, EpisodeStart, StartState};
 use mjcontrol::files::Existing;
-use mjcontrol::sim::{Arena, MjModel};
+use mjcontrol::sim::{Arena, MjModel, ModelCache};
 
 use crate::output::check_input;
 
@@ -87,7 +87,7 @@ impl SetupArgs {
     /// `warm_up`: the actions file `--arena fit` sizes the arena on (the
     /// first episode's).
     pub fn load(&self, start: &StartArgs, warm_up: &std::path::Path) -> Result<EpisodeSetup> {
-        let mut model = MjModel::from_xml_path(&self.model)?;
+        let mut model = load_model(&self.model)?;
         // A size is set before any data is made (`fit` needs one of the
         // model's own, for its warm-up).
         if let Some(size) = start.arena.arena.size(model.arena()) {
@@ -143,4 +143,14 @@ pub fn reword(id: &'static str, help: &'static str) -> impl FnMut(Arg) -> Arg {
             arg
         }
     }
+}
+
+/// The model at `path`, through the compiled-model cache the environment
+/// names (`MJCONTROL_MODEL_CACHE`: a directory, or `off`; by default
+/// under `$XDG_CACHE_HOME`), compiled when there is none.
+pub fn load_model(path: &std::path::Path) -> Result<MjModel> {
+    Ok(match ModelCache::from_env() {
+        Some(cache) => MjModel::from_xml_path_cached(path, &cache)?,
+        None => MjModel::from_xml_path(path)?,
+    })
 }

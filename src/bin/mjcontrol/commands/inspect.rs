@@ -7,7 +7,7 @@ use crate::output::shown;
 use anyhow::{Context, Result};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::control_loop::MODE_LABEL;
-use mjcontrol::sim::{Integrator, MjModel, MjSim};
+use mjcontrol::sim::{Integrator, MjSim};
 use mjcontrol::{ControlLoop, ElementKind};
 
 use super::SKIPPED_BECAUSE;
@@ -30,7 +30,7 @@ pub struct Args {
 
 pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let model = &args.model;
-    let mut loaded = MjModel::from_xml_path(model)?;
+    let mut loaded = crate::args::load_model(model)?;
     args.arena.apply_sized(&mut loaded)?;
     let mut sim = MjSim::new(std::sync::Arc::new(loaded))?;
     // A config that does not resolve fails before anything is printed.

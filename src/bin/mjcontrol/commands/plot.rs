@@ -7,7 +7,6 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::plot::{render_svg_with, trace_file_panels_until, PlotContext};
-use mjcontrol::sim::MjModel;
 
 use crate::args::ForceArgs;
 use crate::output::shown;
@@ -51,7 +50,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let config = config.map(ControllerConfig::from_path).transpose()?;
     let context = match model {
         Some(model) => Some(PlotContext {
-            model: Arc::new(MjModel::from_xml_path(model)?),
+            model: Arc::new(crate::args::load_model(model)?),
             config: config.as_ref(),
         }),
         None => None,

@@ -150,7 +150,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     check_input(&args.model, "model file")?;
     check_input(trace, "trace")?;
     check_cli_output(file, options.existing, [args.model.as_path(), trace])?;
-    let mut model = MjModel::from_xml_path(&args.model)?;
+    let mut model = crate::args::load_model(&args.model)?;
     args.arena.apply_sized(&mut model)?;
     let model = Arc::new(model);
     options.visibility = visibility(&model, groups);

@@ -1,0 +1,270 @@
+//! The compiled-model cache: a model compiled once from its MJCF is saved
+//! as MuJoCo's binary model (MJB, `mj_saveModel`) and loaded from there
+//! (`mj_loadModel`) by later runs and other shards, skipping the XML
+//! compile (about 1 s of mesh work on robosuite's scenes).
+//!
+//! - **Keyed by content.** An entry's name is the SHA-256 of the MuJoCo
+//!   version (run time and headers), and of the path and bytes of every
+//!   file MuJoCo opens for the model: the model file, its includes, its
+//!   meshes, skins, height fields and textures (found as MuJoCo finds
+//!   them). Change any of them and the key changes: an entry is never
+//!   stale. A model the walker cannot list every file of (a missing
+//!   asset, XML it cannot read) is compiled and not cached; so is one the
+//!   compiler warned about (its warning would be lost).
+//! - **Checked.** An entry holds the MJB bytes, their SHA-256 and a magic
+//!   tag; one that does not check (truncated, corrupted) is compiled
+//!   again and replaced. The model loaded has the compiled model's
+//!   [`digest`](super::MjModel::digest) (the SHA-256 of its MJB), so
+//!   snapshots restore across the two.
+//! - **Safe with concurrent writers.** An entry is written to a temporary
+//!   file in the cache directory and renamed into place: readers see a
+//!   whole entry or none, and two writers of one key write the same
+//!   bytes.
+//! - **Bounded.** After each store the least recently used entries (by
+//!   modification time, touched on every hit) are removed until the
+//!   directory holds at most [`ModelCache::max_bytes`].
+//! - **Never in the way.** Whatever goes wrong with the cache (a
+//!   directory that cannot be made, a full disk) only means the model is
+//!   compiled, as without it: [`CacheUse`] says what happened.
+//!
+//! The command line uses it by default, at `$MJCONTROL_MODEL_CACHE`, else
+//! `$XDG_CACHE_HOME/mjcontrol/models`, else `~/.cache/mjcontrol/models`
+//! (`MJCONTROL_MODEL_CACHE=off` turns it off); the library only when
+//! asked ([`MjModel::from_xml_path_cached`](super::MjModel::from_xml_path_cached)).
+
+use std::ffi::OsString;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::SystemTime;
+
+use sha2::Digest as _;
+
+use super::model::{mujoco_version, MjModel, ModelDigest};
+use crate::error::Result;
+use crate::mjcf::Doc;
+
+/// The tag at the end of every entry (and the format's version).
+const MAGIC: &[u8; 8] = b"mjcmjb01";
+
+/// The environment variable naming the cache directory (`off` for none).
+pub const CACHE_ENV: &str = "MJCONTROL_MODEL_CACHE";
+
+/// The environment variable giving the cache's size limit in MiB.
+pub const CACHE_MAX_ENV: &str = "MJCONTROL_MODEL_CACHE_MAX_MB";
+
+/// The default size limit: 2 GiB (robosuite's PandaOmron Lift is a
+/// 109 MB entry).
+pub const DEFAULT_MAX_BYTES: u64 = 2 << 30;
+
+/// A directory of compiled models; see the [module docs](self).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ModelCache {
+    dir: PathBuf,
+    max_bytes: u64,
+}
+
+/// What the cache did for one load.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CacheUse {
+    /// Loaded from the entry, nothing compiled.
+    Hit(PathBuf),
+    /// Compiled, and stored as the entry.
+    Stored(PathBuf),
+    /// Compiled, not stored: why.
+    Compiled(String),
+}
+
+impl ModelCache {
+    /// A cache in `dir` (created when first stored to) holding at most
+    /// `max_bytes` of entries.
+    pub fn new(dir: impl Into<PathBuf>, max_bytes: u64) -> ModelCache {
+        ModelCache {
+            dir: dir.into(),
+            max_bytes,
+        }
+    }
+
+    /// The cache the environment names: [`CACHE_ENV`] (a directory, or
+    /// `off`), else `$XDG_CACHE_HOME/mjcontrol/models`, else
+    /// `$HOME/.cache/mjcontrol/models`; `None` when it is `off` or no
+    /// directory is known. Its limit: [`CACHE_MAX_ENV`] MiB, else
+    /// [`DEFAULT_MAX_BYTES`].
+    pub fn from_env() -> Option<ModelCache> {
+        let var = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+        let dir = match var(CACHE_ENV) {
+            Some(v) if v == "off" || v == "0" => return None,
+            Some(v) => PathBuf::from(v),
+            None => match (var("XDG_CACHE_HOME"), var("HOME")) {
+                (Some(xdg), _) => Path::new(&xdg).join("mjcontrol/models"),
+                (None, Some(home)) => Path::new(&home).join(".cache/mjcontrol/models"),
+                (None, None) => return None,
+            },
+        };
+        let max_bytes = var(CACHE_MAX_ENV)
+            .and_then(|v| v.to_str()?.trim().parse::<u64>().ok())
+            .map_or(DEFAULT_MAX_BYTES, |mb| mb.saturating_mul(1 << 20));
+        Some(ModelCache::new(dir, max_bytes))
+    }
+
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The most the entries may take, in bytes.
+    pub fn max_bytes(&self) -> u64 {
+        self.max_bytes
+    }
+
+    /// The model at `path`, from its entry when there is one that checks,
+    /// else compiled (`mj_loadXML`, as [`MjModel::from_xml_path`]) and
+    /// stored. Errors are those of compiling: the cache itself never
+    /// fails a load.
+    pub fn load(&self, path: &Path) -> Result<(MjModel, CacheUse)> {
+        let Some(key) = cache_key(path) else {
+            let model = MjModel::from_xml_path(path)?;
+            let why = "not every file the model opens could be listed and read".to_owned();
+            return Ok((model, CacheUse::Compiled(why)));
+        };
+        let entry = self.dir.join(format!("{key}.mjb"));
+        if let Some(model) = read_entry(&entry, path) {
+            // Touched, for the least-recently-used order of the limit.
+            if let Ok(file) = std::fs::File::options().append(true).open(&entry) {
+                let _ = file.set_modified(SystemTime::now());
+            }
+            return Ok((model, CacheUse::Hit(entry)));
+        }
+        let model = MjModel::from_xml_path(path)?;
+        if model.load_warning().is_some() {
+            let why = "the compiler warned (the warning is kept only when compiling)".to_owned();
+            return Ok((model, CacheUse::Compiled(why)));
+        }
+        // A file changed while it compiled: the model is of neither key.
+        if cache_key(path).as_deref() != Some(key.as_str()) {
+            let why = "a file of the model changed while it compiled".to_owned();
+            return Ok((model, CacheUse::Compiled(why)));
+        }
+        let used = match self.store(&entry, &model) {
+            Ok(()) => CacheUse::Stored(entry),
+            Err(e) => CacheUse::Compiled(format!("cannot store it in {}: {e}", self.dir.display())),
+        };
+        Ok((model, used))
+    }
+
+    /// Writes the entry of `model` (a temporary file renamed into place),
+    /// then trims the directory to the limit.
+    fn store(&self, entry: &Path, model: &MjModel) -> std::io::Result<()> {
+        let mjb = model.to_mjb().map_err(std::io::Error::other)?;
+        if mjb.len() as u64 + 40 > self.max_bytes {
+            return Err(std::io::Error::other(format!(
+                "the model's {} bytes exceed the cache's limit of {} bytes",
+                mjb.len(),
+                self.max_bytes
+            )));
+        }
+        std::fs::create_dir_all(&self.dir)?;
+        static NEXT: AtomicU64 = AtomicU64::new(0);
+        let mut name = OsString::from(".");
+        name.push(entry.file_name().unwrap_or_default());
+        name.push(format!(
+            ".{}.{}.tmp",
+            std::process::id(),
+            NEXT.fetch_add(1, Ordering::Relaxed)
+        ));
+        let temp = self.dir.join(name);
+        let written = (|| {
+            let mut file = std::fs::File::create_new(&temp)?;
+            file.write_all(&mjb)?;
+            file.write_all(model.digest().as_bytes())?;
+            file.write_all(MAGIC)?;
+            file.sync_all()?;
+            std::fs::rename(&temp, entry)
+        })();
+        if written.is_err() {
+            let _ = std::fs::remove_file(&temp);
+        }
+        written?;
+        self.trim(entry);
+        Ok(())
+    }
+
+    /// Removes the least recently used entries (not `keep`) until the
+    /// entries take at most the limit.
+    fn trim(&self, keep: &Path) {
+        let Ok(dir) = std::fs::read_dir(&self.dir) else {
+            return;
+        };
+        let mut entries: Vec<(SystemTime, u64, PathBuf)> = dir
+            .flatten()
+            .filter(|e| {
+                Path::new(&e.file_name())
+                    .extension()
+                    .is_some_and(|x| x == "mjb")
+            })
+            .filter_map(|e| {
+                let meta = e.metadata().ok()?;
+                Some((meta.modified().ok()?, meta.len(), e.path()))
+            })
+            .collect();
+        let mut total: u64 = entries.iter().map(|e| e.1).sum();
+        entries.sort();
+        for (_, len, path) in entries {
+            if total <= self.max_bytes {
+                break;
+            }
+            if path != keep && std::fs::remove_file(&path).is_ok() {
+                total -= len;
+            }
+        }
+    }
+}
+
+/// The model of the entry at `entry`, if it is there and checks.
+fn read_entry(entry: &Path, origin: &Path) -> Option<MjModel> {
+    let bytes = std::fs::read(entry).ok()?;
+    let body_len = bytes.len().checked_sub(40)?;
+    let (body, trailer) = bytes.split_at(body_len);
+    let (stored, magic) = trailer.split_at(32);
+    let digest = ModelDigest::sha256(body);
+    if magic != MAGIC || digest.as_bytes() != stored {
+        return None;
+    }
+    MjModel::from_mjb(body, digest, &origin.display().to_string()).ok()
+}
+
+/// The entry's name for the model at `path`: the SHA-256 (hexadecimal)
+/// of the MuJoCo version and of the path and bytes of every file MuJoCo
+/// opens for it; `None` when they cannot all be listed and read.
+pub(crate) fn cache_key(path: &Path) -> Option<String> {
+    let doc = Doc::read_file(path).ok()?;
+    let mut files = vec![path.to_path_buf()];
+    files.extend(doc.included.iter().map(|i| i.path.clone()));
+    files.extend(doc.asset_files().into_iter().map(|(_, _, path)| path));
+    let mut hash = sha2::Sha256::new();
+    hash.update(b"mjcontrol model cache\0");
+    hash.update(mujoco_version().to_le_bytes());
+    hash.update((mujoco_sys::mjVERSION_HEADER as i64).to_le_bytes());
+    hash.update((std::mem::size_of::<mujoco_sys::mjModel>() as u64).to_le_bytes());
+    for file in files {
+        // Regular files only (a FIFO would block), as the compile checks.
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut crate::files::open_regular(&file).ok()?, &mut bytes)
+            .ok()?;
+        let name = file.as_os_str().as_encoded_bytes();
+        hash.update((name.len() as u64).to_le_bytes());
+        hash.update(name);
+        hash.update((bytes.len() as u64).to_le_bytes());
+        hash.update(&bytes);
+    }
+    Some(hash.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}
+
+impl MjModel {
+    /// [`from_xml_path`](Self::from_xml_path) through `cache`: loaded
+    /// from the compiled model stored there when its key matches (see
+    /// [`cache`](super::cache)), else compiled and stored.
+    pub fn from_xml_path_cached(path: impl AsRef<Path>, cache: &ModelCache) -> Result<MjModel> {
+        Ok(cache.load(path.as_ref())?.0)
+    }
+}
