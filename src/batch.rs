@@ -682,9 +682,15 @@ impl<'a> BatchBuilder<'a> {
             ))
             .into());
         }
-        for index in 0..self.envs {
-            let env = self
-                .make_env(index, &hooks, observation_dim)
+        // The sims (mj_makeData) in parallel, each on a thread of its
+        // own; the loops then in index order (a factory is FnMut).
+        let model = Arc::clone(&self.model);
+        let sims = crate::engine::pool::make_in_parallel(self.envs, threads, |_| {
+            MjSim::new(Arc::clone(&model))
+        });
+        for (index, sim) in sims.into_iter().enumerate() {
+            let env = sim
+                .and_then(|sim| self.make_env(index, sim, &hooks, observation_dim))
                 .map_err(|error| BatchError::Envs(EnvFailures(vec![EnvError { index, error }])))?;
             if let Some(first) = envs.first().map(|e: &Env| e.control.action_dim()) {
                 let dim = env.control.action_dim();
@@ -707,10 +713,10 @@ impl<'a> BatchBuilder<'a> {
     fn make_env(
         &mut self,
         index: usize,
+        mut sim: MjSim,
         hooks: &Hooks,
         observation_dim: usize,
     ) -> crate::Result<Env> {
-        let mut sim = MjSim::new(Arc::clone(&self.model))?;
         hooks.reset(hooks.env_episode(index, 0), &mut sim)?;
         let mut control = match &mut self.loops {
             Loops::Config { config, vary } => {

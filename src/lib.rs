@@ -90,6 +90,7 @@ mod engine;
 pub mod episodes;
 pub mod error;
 pub mod files;
+pub mod gather;
 mod mjcf;
 pub mod observation;
 pub mod plot;

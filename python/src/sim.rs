@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use mjcontrol::error::ElementKind;
 use mjcontrol::render::{Camera, Renderer};
-use mjcontrol::sim::{Frame, State};
+use mjcontrol::sim::{Arena, ArenaSize, Frame, State};
 use mjcontrol::{MjModel, MjSim};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
@@ -47,12 +47,34 @@ fn kind_of(name: &str) -> PyResult<ElementKind> {
 
 #[pymethods]
 impl PyModel {
-    /// Loads and compiles an MJCF file (MuJoCo's `mj_loadXML`).
+    /// Loads and compiles an MJCF file (MuJoCo's `mj_loadXML`); `arena`
+    /// sizes every sim's room for contacts and constraints before any is
+    /// made: "model" (the file's `<size>`) or sizes such as
+    /// "njmax=500,nconmax=200" (see the README: robosuite's scenes ask
+    /// for 5000 each, about 291 MB per environment).
     #[staticmethod]
-    fn from_xml_path(path: PathBuf) -> PyResult<PyModel> {
+    #[pyo3(signature = (path, arena = "model"))]
+    fn from_xml_path(path: PathBuf, arena: &str) -> PyResult<PyModel> {
+        let arena: Arena = arena.parse().py_err()?;
+        let mut model = MjModel::from_xml_path(path).py_err()?;
+        let Some(size) = arena.size(model.arena()) else {
+            let reason = "\"fit\" needs a warm-up episode, which loading a model has not got: \
+                          give sizes, e.g. arena=\"njmax=500,nconmax=200\" (4 times what \
+                          MjSim.arena_used reports after a typical episode)"
+                .to_owned();
+            return Err(mjcontrol::Error::Arena { reason }).py_err();
+        };
+        model.set_arena(size).py_err()?;
         Ok(PyModel {
-            inner: Arc::new(MjModel::from_xml_path(path).py_err()?),
+            inner: Arc::new(model),
         })
+    }
+
+    /// The room each sim of this model gets: `{"njmax", "nconmax",
+    /// "nstack"}` (MuJoCo 2.2's `<size>`, or what `arena=` set).
+    #[getter]
+    fn arena(&self) -> std::collections::BTreeMap<&'static str, usize> {
+        arena_dict(self.inner.arena())
     }
 
     /// Compiles MJCF text (its includes resolved from the current directory).
@@ -327,6 +349,15 @@ impl PySim {
             .extract()
             .map_err(|_| NotFoundError::new_err("a keyframe is named by a str or an int index"))?;
         sim.reset_to_keyframe(name.as_str()).py_err()
+    }
+
+    /// The most of its arena this sim has used since it was made
+    /// (`mjData.maxuse_efc`, `maxuse_con`, `maxuse_stack`), as
+    /// `MjModel.arena`: what to size `MjModel.from_xml_path(arena=...)`
+    /// from.
+    #[getter]
+    fn arena_used(&self) -> std::collections::BTreeMap<&'static str, usize> {
+        arena_dict(self.lock().arena_used())
     }
 
     /// Simulated time in seconds (`data.time`).
@@ -704,4 +735,15 @@ impl PyRenderer {
     fn height(&self) -> u32 {
         self.size().1
     }
+}
+
+/// An arena size as a dict.
+fn arena_dict(size: ArenaSize) -> std::collections::BTreeMap<&'static str, usize> {
+    [
+        ("njmax", size.njmax),
+        ("nconmax", size.nconmax),
+        ("nstack", size.nstack),
+    ]
+    .into_iter()
+    .collect()
 }

@@ -165,3 +165,24 @@ def test_assets_resolve_inside_the_package():
     assert "/mjcontrol/assets/" in path
     with pytest.raises(mjcontrol.NotFoundError, match="arm7.xml"):
         mjcontrol.asset("nope.xml")
+
+
+def test_an_arena_sized_at_load_runs_the_same_physics():
+    own = mjcontrol.MjModel.from_xml_path(TABLETOP)
+    sized = mjcontrol.MjModel.from_xml_path(TABLETOP, arena="njmax=200,nconmax=50")
+    assert sized.arena["njmax"] == 200 and sized.arena["nconmax"] == 50
+    assert sized.arena["nstack"] == own.arena["nstack"]
+    assert sized.digest == own.digest
+    runs = []
+    for model in (own, sized):
+        sim = mjcontrol.MjSim(model)
+        sim.reset_to_keyframe("home")
+        sim.step(200)
+        runs.append(sim.qpos.copy())
+        used = sim.arena_used
+        assert 0 < used["nconmax"] <= 50 and 0 < used["njmax"] <= 200
+    assert runs[0].tobytes() == runs[1].tobytes()
+    with pytest.raises(mjcontrol.Error, match="give model, fit, or sizes"):
+        mjcontrol.MjModel.from_xml_path(TABLETOP, arena="big")
+    with pytest.raises(mjcontrol.Error, match="warm-up"):
+        mjcontrol.MjModel.from_xml_path(TABLETOP, arena="fit")

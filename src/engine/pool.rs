@@ -148,6 +148,53 @@ impl<W: Send> Pool<W> {
     }
 }
 
+/// `make(0..n)` on up to `threads` threads at once, each making a
+/// contiguous run of indexes (the calling thread the first), in index
+/// order: the sims of a batch, whose `mj_makeData` (the arena's pages
+/// touched by its reset) is most of a batch's start-up on a robosuite
+/// scene. A panic in `make` is resumed on the calling thread; a thread
+/// that cannot be started leaves its run to the calling thread.
+pub(crate) fn make_in_parallel<T: Send>(
+    n: usize,
+    threads: usize,
+    make: impl Fn(usize) -> T + Sync,
+) -> Vec<T> {
+    let threads = threads.clamp(1, n.max(1));
+    let (base, extra) = (n / threads, n % threads);
+    let runs: Vec<std::ops::Range<usize>> = (0..threads)
+        .scan(0, |start, k| {
+            let len = base + usize::from(k < extra);
+            let run = *start..*start + len;
+            *start += len;
+            Some(run)
+        })
+        .collect();
+    let make = &make;
+    std::thread::scope(|scope| {
+        let spawned: Vec<_> = runs[1..]
+            .iter()
+            .map(|run| {
+                let mine = run.clone();
+                let spawn = Builder::new()
+                    .name("mjcontrol-make".to_owned())
+                    .spawn_scoped(scope, move || mine.map(make).collect::<Vec<T>>());
+                (run.clone(), spawn)
+            })
+            .collect();
+        let mut made: Vec<T> = runs[0].clone().map(make).collect();
+        for (run, spawn) in spawned {
+            match spawn {
+                Ok(handle) => match handle.join() {
+                    Ok(part) => made.extend(part),
+                    Err(payload) => panic::resume_unwind(payload),
+                },
+                Err(_) => made.extend(run.map(make)),
+            }
+        }
+        made
+    })
+}
+
 /// Where a piece of work is between the calling thread and a worker.
 enum Slot<W> {
     Empty,

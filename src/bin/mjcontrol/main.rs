@@ -15,7 +15,7 @@
 //! of threads (`mjcontrol::rollout`); a failed episode is one `error:` line naming its actions
 //! file, the others finish, and the exit status is 1. It writes
 //! `DIR/manifest.jsonl` (a shard `DIR/manifest-I-of-N.jsonl`): a line per
-//! episode (docs/scale-out.md).
+//! episode (docs/scale-out.md); `gather` checks those of every shard.
 //!
 //! One module per subcommand in `commands/`, each parsing its arguments
 //! and calling the library; the argument groups several share in `args`;
@@ -44,7 +44,7 @@ mod output;
 mod progress;
 mod signals;
 
-use commands::{adapt, demo, inspect, plot, render, replay, rollout};
+use commands::{adapt, demo, gather, inspect, plot, render, replay, rollout};
 use signals::Interrupted;
 
 #[derive(Parser)]
@@ -65,6 +65,7 @@ enum Command {
     Demo(demo::Args),
     Replay(replay::Args),
     Rollout(rollout::Args),
+    Gather(gather::Args),
     Render(render::Args),
     Inspect(inspect::Args),
     Adapt(adapt::Args),
@@ -79,6 +80,7 @@ fn main() {
         Some(Command::Demo(args)) => demo::run(&mut out, args),
         Some(Command::Replay(args)) => replay::run(&mut out, args),
         Some(Command::Rollout(args)) => rollout::run(&mut out, args),
+        Some(Command::Gather(args)) => gather::run(&mut out, args),
         Some(Command::Render(args)) => render::run(&mut out, args),
         Some(Command::Inspect(args)) => inspect::run(&mut out, args),
         Some(Command::Adapt(args)) => adapt::run(&mut out, args),

@@ -9,6 +9,7 @@ use mjcontrol::sim::mujoco_version;
 
 pub mod adapt;
 pub mod demo;
+pub mod gather;
 pub mod inspect;
 pub mod plot;
 pub mod render;

@@ -265,7 +265,7 @@ fn parse_shard(text: &str) -> Result<Shard> {
 /// The jobs of the actions files that `--actions` names, a directory
 /// standing for its `*.csv` files: in sorted order, each checked to be a
 /// regular file, its trace in `dir`, no two traces the same file.
-fn list_jobs(given: &[PathBuf], dir: &Path) -> Result<Vec<Job>> {
+pub(super) fn list_jobs(given: &[PathBuf], dir: &Path) -> Result<Vec<Job>> {
     let mut files = Vec::new();
     for path in given {
         if !std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
