@@ -230,6 +230,8 @@ fn read_entry(entry: &Path, origin: &Path) -> Option<MjModel> {
     if magic != MAGIC || digest.as_bytes() != stored {
         return None;
     }
+    // Through a virtual file: MuJoCo refuses a file with bytes after the
+    // model's.
     MjModel::from_mjb(body, digest, &origin.display().to_string()).ok()
 }
 

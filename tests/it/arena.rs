@@ -48,6 +48,7 @@ fn actions(dir: &Path) -> Vec<Vec<f64>> {
 }
 
 /// The trace of one episode of `actions` on `setup`, as bytes.
+#[allow(clippy::result_large_err)]
 fn trace(
     setup: &EpisodeSetup,
     actions: &[Vec<f64>],
