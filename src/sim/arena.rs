@@ -238,12 +238,20 @@ mod tests {
             nconmax: 5000,
             nstack: 120_000_000,
         };
+        let quiet = ArenaSize {
+            njmax: 40,
+            nconmax: 10,
+            nstack: 1748,
+        };
+        assert_eq!(ArenaSize::fitted(quiet, own), FIT_FLOOR);
         let used = ArenaSize {
             njmax: 57,
             nconmax: 13,
             nstack: 1748,
         };
-        assert_eq!(ArenaSize::fitted(used, own), FIT_FLOOR);
+        let fitted = ArenaSize::fitted(used, own);
+        assert_eq!((fitted.njmax, fitted.nconmax), (228, 52));
+        assert_eq!(fitted.nstack, FIT_FLOOR.nstack);
         let busy = ArenaSize {
             njmax: 300,
             nconmax: 40,
