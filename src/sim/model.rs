@@ -46,6 +46,12 @@ pub struct MjModel {
 pub struct ModelDigest([u8; 32]);
 
 impl ModelDigest {
+    /// The SHA-256 of `bytes`: a model's digest when they are its MJB.
+    pub(crate) fn sha256(bytes: &[u8]) -> ModelDigest {
+        use sha2::Digest as _;
+        ModelDigest(sha2::Sha256::digest(bytes).into())
+    }
+
     /// The 32 bytes of the SHA-256.
     pub fn as_bytes(&self) -> &[u8; 32] {
         &self.0
@@ -231,7 +237,12 @@ macro_rules! model_array {
 
 /// The SHA-256 of the model's MJB bytes (`mj_sizeModel`, `mj_saveModel`).
 fn digest_of(ptr: NonNull<sys::mjModel>) -> Result<ModelDigest> {
-    use sha2::Digest as _;
+    Ok(ModelDigest::sha256(&mjb_of(ptr)?))
+}
+
+/// The model as MuJoCo's binary model file (MJB) holds it (`mj_sizeModel`,
+/// `mj_saveModel`).
+fn mjb_of(ptr: NonNull<sys::mjModel>) -> Result<Vec<u8>> {
     let m = ptr.as_ptr().cast_const();
     // SAFETY: `m` is a valid compiled model; mj_sizeModel only reads its
     // sizes and raises no error.
@@ -247,7 +258,7 @@ fn digest_of(ptr: NonNull<sys::mjModel>) -> Result<ModelDigest> {
     guard::run("mj_saveModel", |err, err_len| unsafe {
         guard::mjcg_save_model(m, buffer, size, err, err_len)
     })?;
-    Ok(ModelDigest(sha2::Sha256::digest(&bytes).into()))
+    Ok(bytes)
 }
 
 fn next_model_id() -> u64 {
@@ -459,6 +470,40 @@ impl MjModel {
         }
     }
 
+    /// The model as MJB bytes (`mj_saveModel`), with the model's own
+    /// arena.
+    pub(crate) fn to_mjb(&self) -> Result<Vec<u8>> {
+        mjb_of(self.ptr)
+    }
+
+    /// Loads a model from MJB bytes (`mj_loadModel`, through a virtual
+    /// file system) whose SHA-256 is `digest` (the caller checked it):
+    /// the model `mjb` was saved from, without compiling anything.
+    pub(crate) fn from_mjb(mjb: &[u8], digest: ModelDigest, origin: &str) -> Result<MjModel> {
+        check_version()?;
+        let name = c"mjcontrol-model.mjb";
+        let vfs = Vfs::with_file(name, mjb)?;
+        let mut out: *mut sys::mjModel = ptr::null_mut();
+        let guarded = guard::run("mj_loadModel", |err, len| {
+            // SAFETY: a NUL-terminated name, an initialised VFS holding
+            // it, an out-pointer and the guard's buffer.
+            unsafe { guard::mjcg_load_model(name.as_ptr(), &*vfs.0, &mut out, err, len) }
+        });
+        let failed = |message: String| Error::Load {
+            origin: origin.to_owned(),
+            message,
+        };
+        guarded.map_err(|e| failed(e.to_string()))?;
+        let ptr = NonNull::new(out)
+            .ok_or_else(|| failed("MuJoCo could not read the binary model".to_owned()))?;
+        Ok(MjModel {
+            ptr,
+            id: next_model_id(),
+            digest,
+            load_warning: None,
+        })
+    }
+
     pub(crate) fn raw(&self) -> &sys::mjModel {
         // SAFETY: `ptr` is a valid model for the lifetime of `self`.
         unsafe { self.ptr.as_ref() }
@@ -505,6 +550,67 @@ impl MjModel {
                 got: self.id,
             })
         }
+    }
+
+    /// The arena every sim made from this model gets (`njmax`, `nconmax`,
+    /// `nstack`): the model's `<size>`, unless [`set_arena`](Self::set_arena)
+    /// changed it.
+    pub fn arena(&self) -> super::ArenaSize {
+        let m = self.raw();
+        super::ArenaSize {
+            njmax: count(m.njmax),
+            nconmax: count(m.nconmax),
+            nstack: count(m.nstack),
+        }
+    }
+
+    /// Sizes the arena of the sims made from now on (see
+    /// [`arena`](super::arena)): the compiled model's `njmax`, `nconmax`
+    /// and `nstack`, which `mj_makeData` reads. `&mut self`: no sim of this
+    /// model exists (each holds the model), so none is made with one size
+    /// and run with another. Nothing else changes: the physics is the
+    /// same, bit for bit, while nothing is dropped, and the model keeps
+    /// its [`digest`](Self::digest) (a snapshot restores across arenas)
+    /// and its [`id`](Self::id).
+    ///
+    /// Errors: [`Error::Arena`] for a size of 0 or beyond MuJoCo's `int`;
+    /// the model is then unchanged.
+    pub fn set_arena(&mut self, size: super::ArenaSize) -> Result<()> {
+        size.check()?;
+        // SAFETY: `&mut self` is the only reference to the model (no sim
+        // holds it, none is being made); these three sizes are read only
+        // by mj_makeData, and `check` made them positive `int`s.
+        let m = unsafe { self.ptr.as_mut() };
+        m.njmax = size.njmax as c_int;
+        m.nconmax = size.nconmax as c_int;
+        m.nstack = size.nstack as c_int;
+        Ok(())
+    }
+
+    /// A copy of this model (`mj_copyModel`) whose sims get the arena
+    /// `size` ([`set_arena`](Self::set_arena)), for a model that sims
+    /// already share. The copy has the same [`digest`](Self::digest) and
+    /// a new [`id`](Self::id): controllers built for this model refuse it.
+    pub fn with_arena(&self, size: super::ArenaSize) -> Result<MjModel> {
+        size.check()?;
+        let mut out: *mut sys::mjModel = ptr::null_mut();
+        guard::run("mj_copyModel", |err, len| {
+            // SAFETY: a valid model, only read; an out-pointer and the
+            // guard's buffer.
+            unsafe { guard::mjcg_copy_model(self.as_ptr(), &mut out, err, len) }
+        })?;
+        let ptr = NonNull::new(out).ok_or_else(|| Error::Mujoco {
+            call: "mj_copyModel",
+            message: "could not allocate the model".to_owned(),
+        })?;
+        let mut copy = MjModel {
+            ptr,
+            id: next_model_id(),
+            digest: self.digest,
+            load_warning: self.load_warning.clone(),
+        };
+        copy.set_arena(size)?;
+        Ok(copy)
     }
 
     /// The warning MuJoCo's compiler reported while loading, if any.

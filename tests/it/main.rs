@@ -6,7 +6,9 @@
 mod support;
 
 mod adapt_fuzz;
+mod arena;
 mod batch;
+mod cache;
 #[cfg(feature = "cli")]
 mod cli;
 mod composites;
@@ -16,6 +18,7 @@ mod custom_controller;
 #[cfg(feature = "hdf5")]
 mod dataset;
 mod episodes;
+mod gather;
 mod golden_gripper;
 mod golden_joint;
 mod golden_osc;

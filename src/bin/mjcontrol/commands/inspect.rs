@@ -11,6 +11,7 @@ use mjcontrol::sim::{Integrator, MjSim};
 use mjcontrol::{ControlLoop, ElementKind};
 
 use super::SKIPPED_BECAUSE;
+use crate::args::ArenaArgs;
 
 /// List a model's joints, actuators, sites and bodies: the names a
 /// config needs.
@@ -23,11 +24,15 @@ pub struct Args {
     /// actuators, the parts skipped, and what each action entry means.
     #[arg(long)]
     config: Option<PathBuf>,
+    #[command(flatten)]
+    arena: ArenaArgs,
 }
 
 pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let model = &args.model;
-    let mut sim = MjSim::from_xml_path(model)?;
+    let mut loaded = crate::args::load_model(model)?;
+    args.arena.apply_sized(&mut loaded)?;
+    let mut sim = MjSim::new(std::sync::Arc::new(loaded))?;
     // A config that does not resolve fails before anything is printed.
     let resolved = match &args.config {
         Some(path) => {

@@ -139,7 +139,12 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         let suspects = inputs.suspects(output);
         check_cli_output(output, existing, suspects.iter().copied())?;
     }
-    let setup = args.setup.load(&args.start)?;
+    // `--arena fit` warms up on this shard's first episode (any, when
+    // every one of them is kept).
+    let Some(warm_up) = jobs.first().or(all.first()) else {
+        bail!("no actions file to run");
+    };
+    let setup = args.setup.load(&args.start, &warm_up.actions)?;
     say_skipped(out, setup.skipped_parts())?;
     if args.resume {
         match &finished.from {
@@ -472,7 +477,7 @@ fn parse_shard(text: &str) -> Result<Shard> {
 /// The jobs of the actions files that `--actions` names, a directory
 /// standing for its `*.csv` files: in sorted order, each checked to be a
 /// regular file, its trace in `dir`, no two traces the same file.
-fn list_jobs(given: &[PathBuf], dir: &Path) -> Result<Vec<Job>> {
+pub(super) fn list_jobs(given: &[PathBuf], dir: &Path) -> Result<Vec<Job>> {
     let mut files = Vec::new();
     for path in given {
         if !std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
