@@ -4,6 +4,7 @@
 
 use std::any::Any;
 
+use crate::config::BasicComposite;
 use crate::controllers::{clip, Controller, ControllerState, GoalUpdateMode};
 use crate::error::{check_values, short_number, Error, Result};
 use crate::sim::{Integrator, MjSim, State};
@@ -14,6 +15,11 @@ pub struct Part {
     name: String,
     controller: Box<dyn Controller>,
     offset: usize,
+    /// Where its action comes from: the composite's block of computed
+    /// goals (`Some(offset)` in it), or the policy's action (`None`).
+    driven: Option<usize>,
+    /// The action its `set_goal` got at the last policy step.
+    goal: Vec<f64>,
     /// One per controller output, in order.
     outputs: Vec<Output>,
     /// The controller's output of the current substep, clipped in place.
@@ -50,9 +56,24 @@ impl Part {
     pub fn controller_as_mut<T: Controller>(&mut self) -> Option<&mut T> {
         (self.controller.as_mut() as &mut dyn Any).downcast_mut()
     }
-    /// Where the part's action starts in the full action vector.
+    /// Where the part's action starts in the parts' action: the
+    /// concatenation of the parts' goals, robosuite's
+    /// `_action_split_indexes`. For BASIC and HYBRID_MOBILE_BASE that is
+    /// the full action vector; a composite that computes some parts' goals
+    /// (WHOLE_BODY_IK) puts those parts first and its own entries in their
+    /// place in the full action ([`ControlLoop::action_names`]).
     pub fn action_offset(&self) -> usize {
         self.offset
+    }
+    /// Whether the composite computes this part's action (the parts
+    /// WHOLE_BODY_IK actuates) instead of taking it from the policy's.
+    pub fn is_driven(&self) -> bool {
+        self.driven.is_some()
+    }
+    /// The action the part's `set_goal` got at the last policy step (zeros
+    /// before the first).
+    pub fn goal(&self) -> &[f64] {
+        &self.goal
     }
     /// The controls of the last substep, as written into `data.ctrl` (one
     /// per actuator of the controller).
@@ -145,7 +166,7 @@ pub struct Substep {
 pub struct ControlLoopBuilder {
     parts: Vec<(String, Box<dyn Controller>)>,
     control_freq: Option<f64>,
-    mode_entry: bool,
+    composite: Option<Box<dyn CompositeController>>,
 }
 
 impl ControlLoopBuilder {
@@ -168,8 +189,14 @@ impl ControlLoopBuilder {
     /// [`Desired`](GoalUpdateMode::Desired), anything else to
     /// [`Achieved`](GoalUpdateMode::Achieved)
     /// ([`Controller::set_goal_update_mode`]).
-    pub fn mode_entry(mut self) -> Self {
-        self.mode_entry = true;
+    pub fn mode_entry(self) -> Self {
+        self.composite(Box::new(crate::config::HybridMobileBaseComposite))
+    }
+
+    /// Runs the parts under `composite` (robosuite's composite controller:
+    /// how the parts' actions make the whole action); default BASIC.
+    pub fn composite(mut self, composite: Box<dyn CompositeController>) -> Self {
+        self.composite = Some(composite);
         self
     }
 
@@ -209,8 +236,18 @@ impl ControlLoopBuilder {
             None => common_policy_freq(&self.parts)?,
         };
         let substeps = substeps_per_policy_step(control_freq, sim.model().timestep())?;
+        let composite = self.composite.unwrap_or_else(|| Box::new(BasicComposite));
+        let driven_parts = composite.driven_parts();
+        if driven_parts > self.parts.len() {
+            return Err(invalid(format!(
+                "composite {} drives {driven_parts} parts, the loop has {}",
+                composite.type_name(),
+                self.parts.len()
+            )));
+        }
         let mut parts: Vec<Part> = Vec::with_capacity(self.parts.len());
         let mut offset = 0;
+        let (mut driven_dim, mut policy_dim) = (0, composite.lead_dim());
         for (name, controller) in self.parts {
             if parts.iter().any(|p| p.name == name) {
                 return Err(invalid(format!("part {name:?} is listed twice")));
@@ -241,22 +278,32 @@ impl ControlLoopBuilder {
                 });
             }
             let dim = controller.control_dim();
+            let driven = (parts.len() < driven_parts).then_some(driven_dim);
+            match driven {
+                Some(_) => driven_dim += dim,
+                None => policy_dim += dim,
+            }
             parts.push(Part {
                 ctrl: vec![0.0; outputs.len()],
+                goal: vec![0.0; dim],
                 name,
                 controller,
                 offset,
+                driven,
                 outputs,
             });
             offset += dim;
         }
+        let mode_entry = composite.has_mode_entry();
         Ok(ControlLoop {
             parts,
             model_id: sim.model().id(),
             control_freq,
             substeps,
-            action_dim: offset + usize::from(self.mode_entry),
-            mode_entry: self.mode_entry,
+            action_dim: policy_dim + usize::from(mode_entry),
+            lead_dim: composite.lead_dim(),
+            driven: vec![0.0; driven_dim],
+            composite,
             policy_steps: 0,
         })
     }
@@ -362,8 +409,12 @@ pub struct ControlLoop {
     control_freq: f64,
     substeps: usize,
     action_dim: usize,
-    /// The action ends with `HYBRID_MOBILE_BASE`'s mode entry.
-    mode_entry: bool,
+    /// How the parts' actions make the whole action.
+    composite: Box<dyn CompositeController>,
+    /// The composite's own entries at the start of the action.
+    lead_dim: usize,
+    /// The goals the composite computed for the parts it drives.
+    driven: Vec<f64>,
     policy_steps: usize,
 }
 
@@ -373,7 +424,70 @@ impl std::fmt::Debug for ControlLoop {
             .field("parts", &self.parts)
             .field("control_freq", &self.control_freq)
             .field("substeps", &self.substeps)
+            .field("composite", &self.composite.type_name())
             .finish()
+    }
+}
+
+/// robosuite's composite controller as the loop runs it: how the parts'
+/// actions make the whole action, and anything computed once per policy
+/// step before the parts' goals (robosuite's `CompositeController.set_goal`).
+/// The config's composite types build one each
+/// ([`CompositeSettings`](crate::config::CompositeSettings)); a composite of
+/// your own implements it and is given to
+/// [`ControlLoopBuilder::composite`].
+///
+/// The full action is: the composite's own [`lead_dim`](Self::lead_dim)
+/// entries; the actions of the parts it does not drive, in part order; the
+/// mode entry if [`has_mode_entry`](Self::has_mode_entry). The first
+/// [`driven_parts`](Self::driven_parts) parts take their actions from
+/// [`set_goals`](Self::set_goals) instead. BASIC is all defaults.
+pub trait CompositeController: Send + Any {
+    /// robosuite's composite type name, e.g. `"BASIC"`.
+    fn type_name(&self) -> &str;
+
+    /// How many of the loop's first parts take their actions from
+    /// [`set_goals`](Self::set_goals) (default 0).
+    fn driven_parts(&self) -> usize {
+        0
+    }
+
+    /// How many entries of its own the action starts with (default 0).
+    fn lead_dim(&self) -> usize {
+        0
+    }
+
+    /// Whether the action ends with HYBRID_MOBILE_BASE's mode entry: above
+    /// 0, every part's goal update mode is
+    /// [`Desired`](GoalUpdateMode::Desired), else
+    /// [`Achieved`](GoalUpdateMode::Achieved) (default: no such entry).
+    fn has_mode_entry(&self) -> bool {
+        false
+    }
+
+    /// Once per policy step, before the parts' goals: computes the driven
+    /// parts' actions (their control dims, concatenated in part order)
+    /// into `driven` from the composite's entries `lead`. Called only when
+    /// there are some. Must not allocate.
+    fn set_goals(&mut self, sim: &MjSim, lead: &[f64], driven: &mut [f64]) -> Result<()> {
+        let _ = (sim, lead, driven);
+        Ok(())
+    }
+
+    /// What lead entry `entry` means, `"<name>: <label>"`, for listings.
+    fn lead_label(&self, entry: usize) -> String {
+        format!("{}: entry {entry}", self.type_name())
+    }
+
+    /// The lead entries' bounds `(min, max)`, if any.
+    fn lead_limits(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
+
+    /// Clears anything the composite keeps (default: nothing).
+    fn reset(&mut self, sim: &MjSim) -> Result<()> {
+        let _ = sim;
+        Ok(())
     }
 }
 
@@ -417,16 +531,23 @@ impl ControlLoop {
     /// states none, `[-1, 1]` for the mode entry.
     pub fn action_bounds(&self) -> (Vec<f64>, Vec<f64>) {
         let (mut low, mut high) = (Vec::new(), Vec::new());
-        for part in &self.parts {
+        if let Some((lo, hi)) = self.composite.lead_limits() {
+            low.extend_from_slice(&lo[..self.lead_dim.min(lo.len())]);
+            high.extend_from_slice(&hi[..self.lead_dim.min(hi.len())]);
+        }
+        low.resize(self.lead_dim, f64::NEG_INFINITY);
+        high.resize(self.lead_dim, f64::INFINITY);
+        for part in self.parts.iter().filter(|p| !p.is_driven()) {
             let dim = part.controller.control_dim();
+            let end = low.len() + dim;
             if let Some((lo, hi)) = part.controller.control_limits() {
                 low.extend_from_slice(&lo[..dim.min(lo.len())]);
                 high.extend_from_slice(&hi[..dim.min(hi.len())]);
             }
-            low.resize(part.action_offset() + dim, f64::NEG_INFINITY);
-            high.resize(part.action_offset() + dim, f64::INFINITY);
+            low.resize(end, f64::NEG_INFINITY);
+            high.resize(end, f64::INFINITY);
         }
-        if self.mode_entry {
+        if self.has_mode_entry() {
             low.push(-1.0);
             high.push(1.0);
         }
@@ -438,7 +559,10 @@ impl ControlLoop {
     /// for the mode entry `"mode: ..."`.
     pub fn action_names(&self) -> Vec<String> {
         let mut names = Vec::with_capacity(self.action_dim);
-        for part in &self.parts {
+        for entry in 0..self.lead_dim {
+            names.push(self.composite.lead_label(entry));
+        }
+        for part in self.parts.iter().filter(|p| !p.is_driven()) {
             for entry in 0..part.controller.control_dim() {
                 names.push(format!(
                     "{}: {}",
@@ -447,7 +571,7 @@ impl ControlLoop {
                 ));
             }
         }
-        if self.mode_entry {
+        if self.has_mode_entry() {
             names.push(format!("mode: {MODE_LABEL}"));
         }
         names
@@ -456,7 +580,18 @@ impl ControlLoop {
     /// Whether the last action entry is the mode entry
     /// ([`mode_entry`](ControlLoopBuilder::mode_entry)).
     pub fn has_mode_entry(&self) -> bool {
-        self.mode_entry
+        self.composite.has_mode_entry()
+    }
+
+    /// The composite the parts run under (robosuite's composite
+    /// controller: BASIC, HYBRID_MOBILE_BASE, WHOLE_BODY_IK, yours).
+    pub fn composite(&self) -> &dyn CompositeController {
+        self.composite.as_ref()
+    }
+
+    /// The composite, as its concrete type, if it is a `T`.
+    pub fn composite_as<T: CompositeController>(&self) -> Option<&T> {
+        (self.composite.as_ref() as &dyn Any).downcast_ref()
     }
 
     /// The id of the model the loop was built for
@@ -480,6 +615,7 @@ impl ControlLoop {
     /// Resets every controller (goal and internal state) and the step count.
     pub fn reset(&mut self, sim: &MjSim) -> Result<()> {
         self.check_model(sim)?;
+        self.composite.reset(sim)?;
         for part in &mut self.parts {
             part.controller
                 .reset(sim)
@@ -684,10 +820,48 @@ impl ControlLoop {
         &mut self,
         sim: &mut MjSim,
         action: &[f64],
+        observe: impl FnMut(Substep, &MjSim, &[Part]) -> Result<()>,
+    ) -> Result<()> {
+        self.run_policy_step(sim, action, None, observe)
+    }
+
+    /// [`policy_step_observed`](Self::policy_step_observed), with `before`
+    /// called at the start of every substep, before its `mj_step1`: the
+    /// place to change what the controllers will read, e.g. to set a
+    /// recorded state and check the controllers against a recording from
+    /// the same states every substep. Its error stops the policy step
+    /// there. The physics is the same as without it (`mj_step2` and
+    /// `mj_step1` run as two calls instead of one).
+    pub fn policy_step_with(
+        &mut self,
+        sim: &mut MjSim,
+        action: &[f64],
+        mut before: impl FnMut(Substep, &mut MjSim) -> Result<()>,
+        mut observe: impl FnMut(Substep, &MjSim, &[Part]),
+    ) -> Result<()> {
+        self.run_policy_step(sim, action, Some(&mut before), |at, sim, parts| {
+            observe(at, sim, parts);
+            Ok(())
+        })
+    }
+
+    /// One policy step, with an optional hook before each substep.
+    fn run_policy_step(
+        &mut self,
+        sim: &mut MjSim,
+        action: &[f64],
+        mut before: Option<&mut dyn FnMut(Substep, &mut MjSim) -> Result<()>>,
         mut observe: impl FnMut(Substep, &MjSim, &[Part]) -> Result<()>,
     ) -> Result<()> {
         self.check_model(sim)?;
         check_values("action", action, self.action_dim)?;
+        if let Some(before) = before.as_mut() {
+            let at = Substep {
+                policy_step: self.policy_steps,
+                substep: 0,
+            };
+            before(at, sim)?;
+        }
         sim.step1()?;
         for substep in 0..self.substeps {
             if substep == 0 {
@@ -699,10 +873,20 @@ impl ControlLoop {
                 substep,
             };
             observe(at, sim, &self.parts)?;
-            if substep + 1 < self.substeps {
-                sim.step2_step1()?;
-            } else {
-                sim.step2()?;
+            match before.as_mut() {
+                Some(before) if substep + 1 < self.substeps => {
+                    sim.step2()?;
+                    before(
+                        Substep {
+                            substep: substep + 1,
+                            ..at
+                        },
+                        sim,
+                    )?;
+                    sim.step1()?;
+                }
+                _ if substep + 1 < self.substeps => sim.step2_step1()?,
+                _ => sim.step2()?,
             }
         }
         self.policy_steps += 1;
@@ -710,28 +894,41 @@ impl ControlLoop {
     }
 
     /// Each part's `set_goal` with its slice of `action` (of `action_dim`
-    /// finite values).
+    /// finite values), or with the goals the composite computed from its
+    /// own entries at the start of the action.
     fn set_goals(&mut self, sim: &MjSim, action: &[f64]) -> Result<()> {
-        let mode = match (self.mode_entry, action.last()) {
+        let mode = match (self.has_mode_entry(), action.last()) {
             (true, Some(&m)) if m > 0.0 => Some(GoalUpdateMode::Desired),
             (true, _) => Some(GoalUpdateMode::Achieved),
             (false, _) => None,
         };
+        let (lead, mut rest) = action.split_at(self.lead_dim.min(action.len()));
+        if !self.driven.is_empty() || self.lead_dim > 0 {
+            self.composite.set_goals(sim, lead, &mut self.driven)?;
+        }
         for part in &mut self.parts {
             if let Some(mode) = mode {
                 part.controller.set_goal_update_mode(mode);
             }
             let dim = part.controller.control_dim();
-            let slice =
-                action
-                    .get(part.offset..part.offset + dim)
-                    .ok_or_else(|| Error::WrongLength {
-                        what: "action (the controller's control_dim changed)".to_owned(),
-                        expected: part.offset + dim,
-                        got: action.len(),
-                    });
-            (slice.and_then(|slice| part.controller.set_goal(sim, slice)))
-                .map_err(|e| e.in_part(&part.name))?;
+            let changed = || Error::WrongLength {
+                what: "action (the controller's control_dim changed)".to_owned(),
+                expected: part.goal.len(),
+                got: dim,
+            };
+            let source = match part.driven {
+                Some(at) => self.driven.get(at..at + dim),
+                None => {
+                    let (slice, tail) = rest.split_at(dim.min(rest.len()));
+                    rest = tail;
+                    Some(slice)
+                }
+            };
+            match source {
+                Some(slice) if slice.len() == part.goal.len() => part.goal.copy_from_slice(slice),
+                _ => return Err(changed().in_part(&part.name)),
+            }
+            (part.controller.set_goal(sim, &part.goal)).map_err(|e| e.in_part(&part.name))?;
         }
         Ok(())
     }

@@ -38,10 +38,15 @@
 //! alike.
 #![forbid(unsafe_code)]
 
+mod composite;
 mod json;
 mod naming;
 mod registry;
 
+pub use composite::{
+    BasicComposite, BasicSettings, BuiltPart, Composite, CompositeSettings,
+    HybridMobileBaseComposite, HybridMobileBaseSettings, WholeBodyIkComposite, WholeBodyIkConfig,
+};
 pub use naming::ROBOSUITE_BASE_PREFIX;
 pub use registry::{ControllerSettings, Registry, ARM_PARTS, GRIPPER_PARTS, JOINT_PARTS};
 
@@ -88,42 +93,6 @@ const ROBOSUITE_IGNORED: &[&str] = &[
 /// (its robot models give them): an error on a part other than the base,
 /// where the rest of the base's settings are ignored.
 const BASE_ONLY_KEYS: &[&str] = &["naming_prefix", "center_site"];
-/// robosuite's top-level composite keys that this crate ignores.
-const COMPOSITE_IGNORED: &[&str] = &["composite_controller_specific_configs"];
-/// robosuite's composite types that are not supported, and why.
-const UNSUPPORTED_COMPOSITES: &[&str] = &["WHOLE_BODY_IK", "WHOLE_BODY_MINK_IK"];
-
-/// robosuite's composite controller types this crate runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Composite {
-    /// `BASIC`: the parts' actions one after another (robosuite's
-    /// `CompositeController`).
-    #[default]
-    Basic,
-    /// `HYBRID_MOBILE_BASE`: as `BASIC`, with one more entry at the end of
-    /// the action: above 0, the arms' operational space controllers update
-    /// their goals from the last goal (`"desired"`, the goal moves with
-    /// the base), else from the pose reached (`"achieved"`) (robosuite's
-    /// `HybridMobileBase`).
-    HybridMobileBase,
-}
-
-impl Composite {
-    /// robosuite's type name.
-    pub fn type_name(self) -> &'static str {
-        match self {
-            Composite::Basic => "BASIC",
-            Composite::HybridMobileBase => "HYBRID_MOBILE_BASE",
-        }
-    }
-
-    fn from_name(name: &str) -> Option<Composite> {
-        [Composite::Basic, Composite::HybridMobileBase]
-            .into_iter()
-            .find(|c| c.type_name() == name)
-    }
-}
-
 /// What a part drives: joints or actuators (the other is derived through the
 /// actuators' joint transmissions). robosuite takes these from the robot
 /// model.
@@ -304,6 +273,8 @@ struct CompositeFile {
     /// robosuite's composite controller type.
     #[serde(rename = "type")]
     ty: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    composite_controller_specific_configs: Option<Map<String, Value>>,
     body_parts: Map<String, Value>,
     body_part_ordering: Option<Vec<String>>,
 }
@@ -474,25 +445,24 @@ impl ControllerConfig {
             &at,
             object,
             fields_of::<CompositeFile>(),
-            |key| COMPOSITE_IGNORED.contains(&key),
+            |_| false,
             "a composite config",
         )?;
         let body = at.child("body_parts");
         body.object(&object["body_parts"])?;
+        let specific = at.child("composite_controller_specific_configs");
+        if let Some(value) = object.get("composite_controller_specific_configs") {
+            if !value.is_null() {
+                specific.object(value)?;
+            }
+        }
         let composite: CompositeFile = at.read(&root)?;
-        let kind = match composite.ty.as_deref() {
-            None => Composite::Basic,
-            Some(t) => Composite::from_name(t).ok_or_else(|| {
-                let why = if UNSUPPORTED_COMPOSITES.contains(&t) {
-                    "robosuite's inverse-kinematics composites are not implemented here"
-                } else {
-                    "it is not one of robosuite's composite types"
-                };
-                at.child("type").error(format!(
-                    "composite type {t:?} is not supported ({why}); use BASIC or HYBRID_MOBILE_BASE"
-                ))
-            })?,
-        };
+        let kind = registry.read_composite(
+            &at.child("type"),
+            &specific,
+            composite.ty.as_deref().unwrap_or("BASIC"),
+            composite.composite_controller_specific_configs.as_ref(),
+        )?;
         // robosuite's order: the body parts in file order, then their
         // grippers.
         let (mut parts, mut grippers) = (Vec::new(), Vec::new());
@@ -548,8 +518,10 @@ impl ControllerConfig {
 
     /// The config as a composite JSON document that reads back identically.
     pub fn to_json(&self) -> Value {
+        let specific = self.composite.to_json();
         let composite = CompositeFile {
             ty: Some(self.composite.type_name().to_owned()),
+            composite_controller_specific_configs: (!specific.is_empty()).then_some(specific),
             body_parts: self
                 .parts
                 .iter()
@@ -580,6 +552,13 @@ impl ControllerConfig {
     /// current one, as `FixedBaseRobot` and `LeggedRobot` do (unless the
     /// settings say otherwise).
     pub fn build(&self, sim: &MjSim) -> Result<Vec<(String, Box<dyn Controller>)>> {
+        Ok((self.build_parts(sim)?.into_iter())
+            .map(|p| (p.config.name, p.controller))
+            .collect())
+    }
+
+    /// [`build`](Self::build), each controller with its part's config.
+    fn build_parts(&self, sim: &MjSim) -> Result<Vec<BuiltPart>> {
         let present: Vec<&PartConfig> = self.parts.iter().filter(|p| p.is_in(sim)).collect();
         let parts = if present.is_empty() {
             self.parts.iter().collect()
@@ -595,7 +574,11 @@ impl ControllerConfig {
                     // robosuite's robot class decides, unless the settings do.
                     osc.refresh_origin_at_goal.get_or_insert(!wheeled);
                 }
-                Ok((part.name.clone(), part.build(sim)?))
+                let controller = part.build(sim)?;
+                Ok(BuiltPart {
+                    config: part,
+                    controller,
+                })
             })
             .collect()
     }
@@ -613,16 +596,19 @@ impl ControllerConfig {
 
     /// The factory and the control loop, at `control_freq` Hz or, when
     /// `None`, at the parts' common `policy_freq`.
+    ///
+    /// The composite ([`Composite::build`]) runs the parts in its order
+    /// (WHOLE_BODY_IK: the actuation parts first) and computes what it
+    /// computes each policy step.
     pub fn build_loop(&self, sim: &MjSim, control_freq: Option<f64>) -> Result<ControlLoop> {
-        let mut builder = ControlLoop::builder();
-        for (name, controller) in self.build(sim)? {
-            builder = builder.boxed_part(name, controller);
+        let mut parts = self.build_parts(sim)?;
+        let composite = self.composite.build(sim, &mut parts)?;
+        let mut builder = ControlLoop::builder().composite(composite);
+        for part in parts {
+            builder = builder.boxed_part(part.config.name, part.controller);
         }
         if let Some(hz) = control_freq {
             builder = builder.control_freq(hz);
-        }
-        if self.composite == Composite::HybridMobileBase {
-            builder = builder.mode_entry();
         }
         builder.build(sim)
     }

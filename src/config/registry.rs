@@ -15,6 +15,10 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use serde_json::{Map, Value};
 
+use super::composite::{
+    BasicSettings, Composite, CompositeEntry, CompositeSettings, HybridMobileBaseSettings,
+    WholeBodyIkConfig,
+};
 use super::json::{fields_of, json_object, At};
 use super::PartConfig;
 use crate::controllers::{
@@ -166,10 +170,18 @@ fn read_entry<S: ControllerSettings>(
     Ok(Box::new(settings.for_type(type_name)))
 }
 
-/// The controller types configs can name, and the parts each may drive.
+/// The controller types configs can name, and the parts each may drive;
+/// and the composite types.
 pub struct Registry {
     entries: Vec<Entry>,
+    composites: Vec<CompositeEntry>,
 }
+
+/// Why robosuite's mink-based composite is refused.
+const MINK_REFUSED: &str = "robosuite's mink-based whole-body IK (a QP over mink's tasks) is \
+     not supported; use \"WHOLE_BODY_IK\" (robosuite's damped least-squares IKSolver) with \
+     composite_controller_specific_configs ref_name, actuation_part_names, \
+     nullspace_joint_weights, as robosuite's default_gr1.json, or BASIC";
 
 impl Registry {
     /// robosuite's part controllers, as this crate implements them.
@@ -183,6 +195,15 @@ impl Registry {
         registry.add::<JointTorqueConfig>(true);
         registry.add::<OscConfig>(true);
         registry.add::<GripConfig>(true);
+        // One line per composite type.
+        registry.add_composite(CompositeEntry::of::<BasicSettings>());
+        registry.add_composite(CompositeEntry::of::<HybridMobileBaseSettings>());
+        registry.add_composite(CompositeEntry::of::<WholeBodyIkConfig>());
+        registry.add_composite(CompositeEntry {
+            name: "WHOLE_BODY_MINK_IK",
+            read: None,
+            refused: MINK_REFUSED,
+        });
         registry
     }
 
@@ -190,6 +211,59 @@ impl Registry {
     pub fn empty() -> Registry {
         Registry {
             entries: Vec::new(),
+            composites: Vec::new(),
+        }
+    }
+
+    /// Adds a composite type (robosuite's `register_composite_controller`).
+    /// Errors: [`Error::Config`] when its type name is registered already
+    /// (the registry is unchanged).
+    pub fn register_composite<S: CompositeSettings>(&mut self) -> Result<()> {
+        if self.composites.iter().any(|c| c.name == S::TYPE) {
+            return Err(Error::Config {
+                field: "type".to_owned(),
+                reason: format!("composite type {:?} is registered already", S::TYPE),
+            });
+        }
+        self.add_composite(CompositeEntry::of::<S>());
+        Ok(())
+    }
+
+    fn add_composite(&mut self, entry: CompositeEntry) {
+        self.composites.push(entry);
+    }
+
+    /// The composite types configs can name.
+    pub fn composite_types(&self) -> Vec<&'static str> {
+        (self.composites.iter())
+            .filter(|c| c.read.is_some())
+            .map(|c| c.name)
+            .collect()
+    }
+
+    /// Reads composite `ty`'s settings from its
+    /// `composite_controller_specific_configs` (at `specific`); an unknown
+    /// or refused type is an error at `at` that lists the types there are.
+    pub(crate) fn read_composite(
+        &self,
+        at: &At,
+        specific: &At,
+        ty: &str,
+        settings: Option<&Map<String, Value>>,
+    ) -> Result<Composite> {
+        let entry = self.composites.iter().find(|c| c.name == ty);
+        match entry.and_then(|e| e.read.map(|read| (e, read))) {
+            Some((_, read)) => read(specific, settings),
+            None => {
+                let types = self.composite_types().join(", ");
+                let why = match entry {
+                    Some(e) => e.refused.to_owned(),
+                    None => "it is not a registered composite type".to_owned(),
+                };
+                Err(at.error(format!(
+                    "composite type {ty:?} is not supported: {why}; the composite types are: {types}"
+                )))
+            }
         }
     }
 

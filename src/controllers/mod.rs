@@ -32,7 +32,9 @@
 //! Controllers never own the simulator: each call takes the [`MjSim`].
 #![forbid(unsafe_code)]
 
+mod end_effector;
 mod gripper;
+mod ik;
 mod interpolator;
 mod joint_position;
 mod joint_torque;
@@ -46,7 +48,9 @@ mod ring_buffer;
 mod saved;
 mod scaling;
 
+pub use end_effector::{point_in_frame, SiteState};
 pub use gripper::{GripConfig, GripperActuators, GripperFormat, GripperKind, SimpleGripController};
+pub use ik::{IkRotation, IkSettings, IkSolver};
 pub use interpolator::LinearInterpolator;
 pub use joint_position::{InputType, JointPositionConfig, JointPositionController};
 pub use joint_torque::{JointTorqueConfig, JointTorqueController};

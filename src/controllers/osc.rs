@@ -8,6 +8,7 @@ use nalgebra::{
     UnitQuaternion, Vector3, Vector6, SVD, U6,
 };
 
+use super::end_effector::{point_in_frame, SiteState};
 use super::orientation::{
     axis_angle_to_quat, orientation_error, quat_to_matrix, rotvec_to_matrix, EulerSlerpInterpolator,
 };
@@ -355,8 +356,10 @@ const NULLSPACE_KP: f64 = 10.0;
 pub struct OperationalSpaceController {
     joints: JointSet,
     config: OscConfig,
-    site: usize,
-    origin_site: Option<usize>,
+    /// The end effector (robosuite's `ref_name` site) and the base frame's
+    /// site, read each update.
+    eef: SiteState,
+    origin: Option<SiteState>,
     scaler: ActionScaler,
     /// The configured gains (what `reset` restores) and the current ones.
     kp0: [f64; 6],
@@ -383,10 +386,6 @@ pub struct OperationalSpaceController {
     initial_joint: Vec<f64>,
     state: OscState,
     // Buffers.
-    jacp: Vec<f64>,
-    jacr: Vec<f64>,
-    base_jacp: Vec<f64>,
-    base_jacr: Vec<f64>,
     mass_work: DMatrix<f64>,
     /// `Jᵀ`, `M⁻¹ Jᵀ` and `Jbar = M⁻¹ Jᵀ Λ`.
     jt: OMatrix<f64, Dyn, U6>,
@@ -419,8 +418,10 @@ impl OperationalSpaceController {
         config: OscConfig,
     ) -> Result<Self> {
         let n = super::check_joints(sim, &joints)?;
-        let site = sim.model().site_id(ref_site)?;
-        let origin_site = origin_site.map(|o| sim.model().site_id(o)).transpose()?;
+        let eef = SiteState::new(sim, sim.model().site_id(ref_site)?)?;
+        let origin = origin_site
+            .map(|o| SiteState::new(sim, sim.model().site_id(o)?))
+            .transpose()?;
         let scaler = ActionScaler::new(
             config.osc_type.goal_dim(),
             &config.input_min,
@@ -490,11 +491,10 @@ impl OperationalSpaceController {
                 [&damping_max[..], &kp_max[..], in_hi].concat(),
             ),
         };
-        let nv = sim.model().nv();
         let mut osc = OperationalSpaceController {
             joints,
-            site,
-            origin_site,
+            eef,
+            origin,
             scaler,
             kp0: kp,
             kd0: kd,
@@ -515,10 +515,6 @@ impl OperationalSpaceController {
             origin_ori: Matrix3::identity(),
             initial_joint: vec![0.0; n],
             state: OscState::zeros(n),
-            jacp: vec![0.0; 3 * nv],
-            jacr: vec![0.0; 3 * nv],
-            base_jacp: vec![0.0; 3 * nv],
-            base_jacr: vec![0.0; 3 * nv],
             mass_work: DMatrix::zeros(n, n),
             jt: OMatrix::<f64, Dyn, U6>::zeros(n),
             minv_jt: OMatrix::<f64, Dyn, U6>::zeros(n),
@@ -542,7 +538,6 @@ impl OperationalSpaceController {
     /// `mj_forward`. A NaN or infinite value is an error, and then the
     /// previous state is partly overwritten but no goal or gain changes.
     pub fn update(&mut self, sim: &MjSim) -> Result<()> {
-        let nv = sim.model().nv();
         let n = self.joints.len();
         let st = &mut self.state;
         // Reshaped through state_mut: back to the controller's shape (this
@@ -553,19 +548,18 @@ impl OperationalSpaceController {
         {
             *st = OscState::zeros(n);
         }
-        st.ref_pos = sim.site_xpos(self.site)?.coords;
-        st.ref_ori = *sim.site_xmat(self.site)?.matrix();
-        sim.site_jacobian(self.site, &mut self.jacp, &mut self.jacr)?;
-        let qvel = sim.qvel();
-        st.ref_pos_vel = jac_times(&self.jacp, qvel, nv);
-        st.ref_ori_vel = jac_times(&self.jacr, qvel, nv);
-        match self.origin_site {
+        self.eef.update(sim)?;
+        st.ref_pos = self.eef.pos;
+        st.ref_ori = self.eef.ori;
+        st.ref_pos_vel = self.eef.lin_vel;
+        st.ref_ori_vel = self.eef.ang_vel;
+        match &mut self.origin {
             Some(origin) => {
-                st.base_pos = sim.site_xpos(origin)?.coords;
-                st.base_ori = *sim.site_xmat(origin)?.matrix();
-                sim.site_jacobian(origin, &mut self.base_jacp, &mut self.base_jacr)?;
-                st.base_pos_vel = jac_times(&self.base_jacp, qvel, nv);
-                st.base_ori_vel = jac_times(&self.base_jacr, qvel, nv);
+                origin.update(sim)?;
+                st.base_pos = origin.pos;
+                st.base_ori = origin.ori;
+                st.base_pos_vel = origin.lin_vel;
+                st.base_ori_vel = origin.ang_vel;
             }
             None => {
                 st.base_pos = Vector3::zeros();
@@ -574,11 +568,10 @@ impl OperationalSpaceController {
                 st.base_ori_vel = Vector3::zeros();
             }
         }
+        self.eef
+            .jacobian_into(self.joints.dofs(), &mut st.jacobian, 0);
+        let qvel = sim.qvel();
         for (c, joint) in self.joints.iter().enumerate() {
-            for r in 0..3 {
-                st.jacobian[(r, c)] = self.jacp[r * nv + joint.dof];
-                st.jacobian[(r + 3, c)] = self.jacr[r * nv + joint.dof];
-            }
             st.joint_pos[c] = sim.qpos().get(joint.qpos).copied().unwrap_or(f64::NAN);
         }
         // Symmetric: row-major is column-major.
@@ -658,8 +651,7 @@ impl OperationalSpaceController {
 
     /// robosuite's `world_to_origin_frame`: a world point in the base frame.
     fn world_to_origin(&self, p: &Vector3<f64>) -> Vector3<f64> {
-        let rt = self.origin_ori.transpose();
-        rt * p + (-(rt * self.origin_pos))
+        point_in_frame(p, &self.origin_pos, &self.origin_ori)
     }
 
     /// robosuite's `goal_origin_to_eef_pose()[:3, :3]`: the end effector's
@@ -1190,19 +1182,6 @@ fn bounds(b: &Bounds, field: &str) -> Result<([f64; 6], [f64; 6])> {
         ));
     }
     Ok((lo, hi))
-}
-
-/// `jac (3 x nv, row-major) · qvel`.
-fn jac_times(jac: &[f64], qvel: &[f64], nv: usize) -> Vector3<f64> {
-    let mut out = Vector3::zeros();
-    for r in 0..3 {
-        let mut s = 0.0;
-        for k in 0..nv {
-            s += jac[r * nv + k] * qvel[k];
-        }
-        out[r] = s;
-    }
-    out
 }
 
 /// `out = a b`, a column at a time: nalgebra's `mul_to` hands products

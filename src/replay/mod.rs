@@ -126,14 +126,15 @@ pub struct SubstepRecord<'a> {
 impl<'a> SubstepRecord<'a> {
     /// The loop's parts, in action order, each with its goal and targets.
     pub fn parts(&self) -> impl ExactSizeIterator<Item = PartRecord<'a>> + 'a {
-        let (action, cmd, cmd_columns) = (self.action, self.cmd, self.cmd_columns);
+        let (cmd, cmd_columns) = (self.cmd, self.cmd_columns);
         self.parts
             .iter()
             .zip(self.layout)
             .map(move |(part, layout)| PartRecord {
                 part,
-                // In range: the loop checked the action's length.
-                goal: action.get(layout.action.clone()).unwrap_or_default(),
+                // What its set_goal got (its slice of the action, or what
+                // the composite computed for it).
+                goal: part.goal(),
                 cmd: &cmd[layout.cmd.clone()],
                 cmd_columns: &cmd_columns[layout.cmd.clone()],
             })
@@ -211,11 +212,9 @@ pub struct ReplayFailure {
     pub error: Error,
 }
 
-/// Where one part's pieces sit in the action and in the target buffers.
+/// Where one part's pieces sit in the target buffers.
 #[derive(Debug, Clone)]
 struct PartLayout {
-    /// The part's slice of the action.
-    action: Range<usize>,
     /// The part's entries in `cmd` / `cmd_columns`.
     cmd: Range<usize>,
     /// For each of those entries, its index in the controller's
@@ -291,8 +290,6 @@ impl<'c> Replay<'c> {
         let mut cmd_columns: Vec<TargetColumn> = Vec::new();
         for part in control.parts() {
             let controller = part.controller();
-            let dim = controller.control_dim();
-            let action = part.action_offset()..part.action_offset() + dim;
             let start = cmd_columns.len();
             let mut from = Vec::new();
             let targets = controller.targets();
@@ -325,7 +322,6 @@ impl<'c> Replay<'c> {
                 }
             }
             layout.push(PartLayout {
-                action,
                 cmd: start..cmd_columns.len(),
                 from,
                 kind,

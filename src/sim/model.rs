@@ -794,6 +794,25 @@ impl MjModel {
         Ok(Some((r[0], r[1])))
     }
 
+    /// The position range of joint `id` as the model stores it
+    /// (`jnt_range`), limited or not: `(0, 0)` for a joint whose MJCF gives
+    /// no range. robosuite's `IKSolver` clips its goals to it regardless.
+    pub fn joint_range_stored(&self, id: usize) -> Result<(f64, f64)> {
+        let id = self.check_index(ElementKind::Joint, id)?;
+        let r = &model_array!(self, jnt_range, njnt, 2)[2 * id..2 * id + 2];
+        Ok((r[0], r[1]))
+    }
+
+    /// Body `id`'s frame in its parent's as the model gives it
+    /// (`body_pos`, `body_quat` as `w, x, y, z`): what robosuite reads as
+    /// `model.body(name).pos` / `.quat`.
+    pub fn body_local_frame(&self, id: usize) -> Result<(Vector3<f64>, [f64; 4])> {
+        let id = self.check_index(ElementKind::Body, id)?;
+        let p = &model_array!(self, body_pos, nbody, 3)[3 * id..3 * id + 3];
+        let q = &model_array!(self, body_quat, nbody, 4)[4 * id..4 * id + 4];
+        Ok((Vector3::new(p[0], p[1], p[2]), [q[0], q[1], q[2], q[3]]))
+    }
+
     /// The control range of actuator `id`, or `None` when it is not
     /// ctrl-limited (robosuite reads `actuator_ctrlrange` regardless and gets
     /// `(0, 0)`).

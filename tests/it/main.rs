@@ -20,6 +20,7 @@ mod golden_gripper;
 mod golden_joint;
 mod golden_osc;
 mod golden_stack;
+mod golden_wbik;
 mod joint_position_torque;
 mod joint_velocity;
 mod mobile_base;

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use crate::output::shown;
 use anyhow::{Context, Result};
 use mjcontrol::config::ControllerConfig;
-use mjcontrol::control_loop::MODE_LABEL;
 use mjcontrol::sim::{Integrator, MjSim};
 use mjcontrol::{ControlLoop, ElementKind};
 
@@ -167,16 +166,27 @@ fn inspect_config(
     for name in config.absent_parts(sim) {
         say!(out, "  {name:<14} skipped: {SKIPPED_BECAUSE}");
     }
+    let driven: Vec<&str> = (control.parts().iter())
+        .filter(|p| p.is_driven())
+        .map(|p| p.name())
+        .collect();
+    if !driven.is_empty() {
+        say!(
+            out,
+            "  goals of {} computed by {} from the targets each policy step",
+            driven.join(", "),
+            control.composite().type_name()
+        );
+    }
     say!(out, "\naction");
     let (low, high) = control.action_bounds();
-    let parts = control.parts().iter().flat_map(|p| {
-        let dim = p.controller().control_dim();
-        (0..dim).map(move |i| (p.name(), p.controller().action_label(i)))
-    });
-    let mode = control
-        .has_mode_entry()
-        .then(|| ("mode", MODE_LABEL.to_owned()));
-    for (entry, (part, label)) in parts.chain(mode).enumerate() {
+    // "<part>: <label>", the composite's own entries first (WHOLE_BODY_IK's
+    // targets), the mode entry last (HYBRID_MOBILE_BASE's).
+    let names = control.action_names();
+    let entries = names
+        .iter()
+        .map(|name| name.split_once(": ").unwrap_or(("", name.as_str())));
+    for (entry, (part, label)) in entries.enumerate() {
         let range = match (low[entry], high[entry]) {
             (lo, hi) if lo.is_finite() || hi.is_finite() => format!("[{lo}, {hi}]"),
             _ => String::new(),
