@@ -491,6 +491,10 @@ pub trait CompositeController: Send + Any {
     }
 }
 
+/// A hook run before each substep's `mj_step1`
+/// ([`ControlLoop::policy_step_with`]).
+type BeforeSubstep<'a> = dyn FnMut(Substep, &mut MjSim) -> Result<()> + 'a;
+
 /// What the mode entry of a HYBRID_MOBILE_BASE loop means.
 pub const MODE_LABEL: &str = "> 0: arm goals follow the base (\"desired\"), else \"achieved\"";
 
@@ -850,7 +854,7 @@ impl ControlLoop {
         &mut self,
         sim: &mut MjSim,
         action: &[f64],
-        mut before: Option<&mut dyn FnMut(Substep, &mut MjSim) -> Result<()>>,
+        mut before: Option<&mut BeforeSubstep<'_>>,
         mut observe: impl FnMut(Substep, &MjSim, &[Part]) -> Result<()>,
     ) -> Result<()> {
         self.check_model(sim)?;

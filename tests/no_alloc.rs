@@ -405,6 +405,100 @@ fn robosuites_pandaomron_default_loop_does_not_allocate() {
     std::fs::remove_file(path).unwrap();
 }
 
+/// robosuite's shipped whole-body IK configs, unchanged, on our whole-body
+/// model: 100 policy steps (each an IK solve: Jacobians, the damped solve,
+/// the nullspace projection, the max_dq scalings; then the JOINT_POSITION,
+/// base and gripper parts), then the GR1 loop replayed into a trace.
+#[test]
+fn robosuites_whole_body_ik_loops_do_not_allocate() {
+    use mjcontrol::replay::Replay;
+    use mjcontrol::trace::TraceWriter;
+    for (file, dim) in [
+        ("robosuite_default_gr1.json", 14),
+        ("robosuite_default_tiago_whole_body_ik.json", 17),
+        ("robosuite_default_pandaomron_whole_body_ik.json", 19),
+    ] {
+        let config = ControllerConfig::from_path(format!(
+            "{}/tests/data/{file}",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let mut sim = MjSim::from_xml_path(format!("{ASSETS}/whole_body.xml")).unwrap();
+        sim.reset_to_keyframe("home").unwrap();
+        sim.forward().unwrap();
+        let mut control = config.build_loop(&sim, Some(20.0)).unwrap();
+        assert_eq!(control.action_dim(), dim, "{file}");
+        // Targets near the hands' start poses (in whichever frame: the IK
+        // solves either way), the other entries small.
+        let start: Vec<f64> = ["gripper0_right_grip_site", "gripper0_left_grip_site"]
+            .iter()
+            .flat_map(|s| {
+                let p = sim.site_xpos(sim.model().site_id(s).unwrap()).unwrap();
+                [p.x, p.y, p.z, 0.0, 0.0, 0.0]
+            })
+            .collect();
+        let action = |k: usize| -> Vec<f64> {
+            (0..dim)
+                .map(|i| match start.get(i) {
+                    Some(v) => v + 0.05 * ((k + i) as f64 * 0.3).sin(),
+                    None => 0.3 * ((k * 7 + i) as f64 * 0.1).sin(),
+                })
+                .collect()
+        };
+        let actions: Vec<Vec<f64>> = (0..101).map(action).collect();
+        {
+            use mjcontrol::config::WholeBodyIkComposite;
+            let mut solver = control
+                .composite_as::<WholeBodyIkComposite>()
+                .unwrap()
+                .solver()
+                .unwrap()
+                .clone();
+            let mut q = vec![0.0; solver.joint_count()];
+            let lead = &actions[0][..solver.control_dim()];
+            solver.solve(&sim, lead, &mut q).unwrap();
+            let before = allocations();
+            solver.solve(&sim, lead, &mut q).unwrap();
+            assert_eq!(
+                allocations() - before,
+                0,
+                "allocations in an IK solve of {file}"
+            );
+        }
+        control.policy_step(&mut sim, &actions[0]).unwrap();
+        let before = allocations();
+        for action in &actions[1..] {
+            control.policy_step(&mut sim, action).unwrap();
+        }
+        control.reset(&sim).unwrap();
+        assert_eq!(
+            allocations() - before,
+            0,
+            "allocations in 100 policy steps of {file}"
+        );
+        if file != "robosuite_default_gr1.json" {
+            continue;
+        }
+        let path =
+            std::env::temp_dir().join(format!("mjcontrol-alloc-wbik-{}.csv", std::process::id()));
+        sim.reset_to_keyframe("home").unwrap();
+        sim.forward().unwrap();
+        control.reset(&sim).unwrap();
+        let mut replay = Replay::new(&sim, &mut control).unwrap();
+        let mut trace = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
+        replay.run(&mut sim, &actions[..1], &mut trace).unwrap();
+        let before = allocations();
+        replay.run(&mut sim, &actions[1..], &mut trace).unwrap();
+        assert_eq!(
+            allocations() - before,
+            0,
+            "allocations replaying {file} into a trace"
+        );
+        trace.finish().unwrap();
+        std::fs::remove_file(path).unwrap();
+    }
+}
+
 /// The views a user's own loop reads and writes every step (tests/it/sim_views.rs
 /// checks their values): none allocates, nor does saving a snapshot into
 /// one made before or restoring it.

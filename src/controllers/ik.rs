@@ -194,7 +194,7 @@ impl IkSolver {
                 return Err(invalid(field, format!("{v} is not a finite number")));
             }
         }
-        if !(settings.integration_dt > 0.0) {
+        if settings.integration_dt <= 0.0 {
             return Err(invalid(
                 "ik_integration_dt",
                 format!("{} is not positive", settings.integration_dt),
@@ -314,8 +314,8 @@ impl IkSolver {
             let error = mul_quat(&quat, &neg_quat(&current));
             let w = quat_to_vel(&error, 1.0);
             let gain = K_ORI / self.dt;
-            for r in 0..3 {
-                self.twist[6 * i + 3 + r] = w[r] * gain;
+            for (r, w) in w.iter().enumerate() {
+                self.twist[6 * i + 3 + r] = w * gain;
             }
         }
         let qpos = sim.qpos();
@@ -426,7 +426,7 @@ fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
         for k in 0..j {
             d -= a[(j, k)] * a[(j, k)];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let d = d.sqrt();
@@ -461,10 +461,11 @@ fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
 /// and equals `Jᵀ (J Jᵀ)⁻¹`: the ratio of its smallest to largest diagonal
 /// entry, a cheap bound away from the degenerate case, above `1e-12`.
 fn well_conditioned(a: &DMatrix<f64>) -> bool {
-    let diag = a.diagonal();
-    let (lo, hi) = diag.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| {
-        (lo.min(v), hi.max(v))
-    });
+    let (lo, hi) = (0..a.nrows().min(a.ncols()))
+        .map(|k| a[(k, k)])
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
     hi > 0.0 && lo > 1e-12 * hi
 }
 

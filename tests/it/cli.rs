@@ -414,6 +414,28 @@ fn inspect_lists_the_names_a_config_needs() {
     assert!(text.contains("\nsensors\n  (none)\n"), "{text}");
 }
 
+#[test]
+fn inspect_shows_the_whole_body_iks_action_layout() {
+    let out = mjcontrol(&[
+        "inspect",
+        "--model",
+        &format!("{ASSETS}/whole_body.xml"),
+        "--config",
+        &format!("{DATA}/robosuite_default_gr1.json"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for line in [
+        "WHOLE_BODY_IK, 14 action entries, 20 Hz, 25 substeps a policy step",
+        "goals of torso, right, left, base computed by WHOLE_BODY_IK from the targets",
+        "  0    right          gripper0_right_grip_site target x (base frame)",
+        "  11   left           gripper0_left_grip_site target az (base frame)",
+        "  13   left_gripper   grip",
+    ] {
+        assert!(text.contains(line), "{line:?} missing from:\n{text}");
+    }
+}
+
 /// A model in MuJoCo 3's MJCF: a visual mesh with `inertia="shell"` in a
 /// body with an explicit inertial, a joint clamp `actuatorfrcrange` with
 /// its one motor, a position servo with `kv`.

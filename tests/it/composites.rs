@@ -288,3 +288,196 @@ fn robosuites_basic_json_skips_every_part_the_robot_lacks() {
     assert_eq!(names, ["right", "base", "right_gripper"]);
     assert_eq!(control.action_dim(), 6 + 3 + 1);
 }
+
+fn whole_body() -> MjSim {
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/whole_body.xml")).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    sim
+}
+
+#[test]
+fn robosuites_gr1_default_lays_out_the_ik_targets_then_the_grippers() {
+    use mjcontrol::config::WholeBodyIkConfig;
+    let sim = whole_body();
+    let config = robosuite_config("gr1");
+    assert_eq!(config.composite.type_name(), "WHOLE_BODY_IK");
+    let ik = config.composite.settings::<WholeBodyIkConfig>().unwrap();
+    assert_eq!(ik.ik_input_ref_frame, "base");
+    assert_eq!(ik.nullspace_joint_weights["robot0_torso_waist_roll"], 500.0);
+    // head and legs: not in this model, skipped as robosuite skips them.
+    assert_eq!(config.absent_parts(&sim), ["head", "legs"]);
+    let control = config.build_loop(&sim, None).unwrap();
+    // robosuite's _action_split_indexes: actuation parts first, in
+    // actuation_part_names order (torso, right, left, base), then the rest.
+    let names: Vec<&str> = control.parts().iter().map(|p| p.name()).collect();
+    assert_eq!(
+        names,
+        [
+            "torso",
+            "right",
+            "left",
+            "base",
+            "right_gripper",
+            "left_gripper"
+        ]
+    );
+    let driven: Vec<bool> = control.parts().iter().map(|p| p.is_driven()).collect();
+    assert_eq!(driven, [true, true, true, true, false, false]);
+    let offsets: Vec<usize> = control.parts().iter().map(|p| p.action_offset()).collect();
+    assert_eq!(offsets, [0, 2, 9, 16, 19, 20]);
+    // robosuite's _whole_body_controller_action_split_indexes: right (6),
+    // left (6), right_gripper, left_gripper.
+    assert_eq!(control.action_dim(), 14);
+    let labels = control.action_names();
+    assert!(
+        labels[0].starts_with("right: gripper0_right_grip_site target x"),
+        "{labels:?}"
+    );
+    assert!(
+        labels[11].starts_with("left: gripper0_left_grip_site target az"),
+        "{labels:?}"
+    );
+    assert!(labels[12].starts_with("right_gripper: "), "{labels:?}");
+    assert!(labels[13].starts_with("left_gripper: "), "{labels:?}");
+    let (low, high) = control.action_bounds();
+    assert!(
+        low[..12].iter().all(|v| v.is_infinite()) && high[..12].iter().all(|v| v.is_infinite())
+    );
+    assert_eq!((low[12], high[13]), (-1.0, 1.0));
+}
+
+#[test]
+fn the_ik_goals_are_the_driven_parts_actions() {
+    use mjcontrol::config::WholeBodyIkComposite;
+    let mut sim = whole_body();
+    let config = robosuite_config_file("default_tiago_whole_body_ik");
+    let mut control = config.build_loop(&sim, None).unwrap();
+    // Targets at the hands' current poses (world frame, zero rotation
+    // vectors), the base still, the grippers closing.
+    let mut action = Vec::new();
+    for site in ["gripper0_right_grip_site", "gripper0_left_grip_site"] {
+        let p = sim.site_xpos(sim.model().site_id(site).unwrap()).unwrap();
+        action.extend([p.x, p.y, p.z + 0.05, 0.0, 0.0, 0.0]);
+    }
+    action.extend([0.0, 0.0, 0.0, 1.0, 1.0]);
+    assert_eq!(control.action_dim(), action.len());
+    control.policy_step(&mut sim, &action).unwrap();
+    let ik = control.composite_as::<WholeBodyIkComposite>().unwrap();
+    let q_des = ik.solver().unwrap().q_des().to_vec();
+    assert_eq!(q_des.len(), 16);
+    let mut at = 0;
+    for part in control.parts().iter().filter(|p| p.is_driven()) {
+        let n = part.goal().len();
+        assert_eq!(part.goal(), &q_des[at..at + n], "{}", part.name());
+        at += n;
+    }
+    assert_eq!(at, 16);
+    let base = control.part("base").unwrap();
+    assert_eq!(base.goal(), &[0.0, 0.0, 0.0]);
+    // The hands rose towards their targets.
+    let p = sim
+        .site_xpos(sim.model().site_id("gripper0_right_grip_site").unwrap())
+        .unwrap();
+    assert!(p.z > action[2] - 0.05, "{p}");
+}
+
+#[test]
+fn skip_wbc_action_takes_the_parts_own_actions_actuation_parts_first() {
+    let sim = whole_body();
+    let text =
+        std::fs::read_to_string(format!("{DATA}/robosuite_default_tiago_whole_body_ik.json"))
+            .unwrap()
+            .replacen("\"ref_name\"", "\"skip_wbc_action\": true, \"ref_name\"", 1);
+    let config = ControllerConfig::from_json_str(&text, "skip.json").unwrap();
+    let control = config.build_loop(&sim, None).unwrap();
+    let names: Vec<&str> = control.parts().iter().map(|p| p.name()).collect();
+    assert_eq!(
+        names,
+        [
+            "torso",
+            "right",
+            "left",
+            "base",
+            "right_gripper",
+            "left_gripper"
+        ]
+    );
+    assert!(control.parts().iter().all(|p| !p.is_driven()));
+    // torso 2, arms 7 + 7, base 3, grippers 1 + 1.
+    assert_eq!(control.action_dim(), 21);
+}
+
+#[test]
+fn whole_body_ik_configs_round_trip_and_bad_ones_say_what_is_wrong() {
+    let config = robosuite_config("gr1");
+    let again =
+        ControllerConfig::from_json_str(&config.to_json().to_string(), "again.json").unwrap();
+    assert_eq!(again, config);
+    let error = |text: &str| match ControllerConfig::from_json_str(text, "test.json") {
+        Err(mjcontrol::Error::Config { field, reason }) => (field, reason),
+        other => panic!("{other:?}"),
+    };
+    let (field, reason) = error(
+        r#"{"type": "WHOLE_BODY_MINK_IK", "body_parts": {"right": {"type": "JOINT_POSITION"}}}"#,
+    );
+    assert_eq!(field, "test.json: type");
+    assert!(
+        reason.contains("mink") && reason.contains("use \"WHOLE_BODY_IK\""),
+        "{reason}"
+    );
+    let (_, reason) = error(r#"{"type": "WHOLE_BODY", "body_parts": {}}"#);
+    assert!(
+        reason.contains("BASIC, HYBRID_MOBILE_BASE, WHOLE_BODY_IK"),
+        "{reason}"
+    );
+    let ik = |specific: &str| {
+        format!(
+            r#"{{"type": "WHOLE_BODY_IK", "composite_controller_specific_configs": {specific},
+                "body_parts": {{"right": {{"type": "JOINT_POSITION", "input_type": "absolute"}}}}}}"#
+        )
+    };
+    let (field, reason) = error(&ik(
+        r#"{"ref_name": ["gripper0_right_grip_site"], "actuation_part_names": ["right"], "ik_input_type": "delta"}"#,
+    ));
+    assert_eq!(
+        field,
+        "test.json: composite_controller_specific_configs.ik_input_type"
+    );
+    assert!(reason.contains("absolute"), "{reason}");
+    let (field, _) = error(&ik(r#"{"actuation_part_names": ["right"]}"#));
+    assert_eq!(
+        field,
+        "test.json: composite_controller_specific_configs.ref_name"
+    );
+    let (field, reason) = error(&ik(
+        r#"{"ref_name": ["s"], "actuation_part_names": ["right"], "ik_max_dqq": 2}"#,
+    ));
+    assert_eq!(
+        field,
+        "test.json: composite_controller_specific_configs.ik_max_dqq"
+    );
+    assert!(reason.contains("did you mean \"ik_max_dq\""), "{reason}");
+    let message = ControllerConfig::from_json_str(
+        &ik(r#"{"ref_name": ["s"], "actuation_part_names": ["right"], "ik_input_rotation_repr": "mat"}"#),
+        "test.json",
+    )
+    .unwrap_err();
+    let source = std::error::Error::source(&message).map(|e| e.to_string());
+    let message = format!("{message}: {source:?}");
+    assert!(
+        message.contains("ik_input_rotation_repr") && message.contains("axis_angle"),
+        "{message}"
+    );
+    // On a model: an actuation part with more action entries than joints.
+    let sim = whole_body();
+    let text =
+        ik(r#"{"ref_name": ["gripper0_right_grip_site"], "actuation_part_names": ["right"]}"#)
+            .replace(
+                r#""input_type": "absolute""#,
+                r#""input_type": "delta", "impedance_mode": "variable_kp""#,
+            );
+    let config = ControllerConfig::from_json_str(&text, "test.json").unwrap();
+    let message = config.build_loop(&sim, Some(20.0)).unwrap_err().to_string();
+    assert!(message.contains("one goal per joint"), "{message}");
+}
