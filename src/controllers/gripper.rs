@@ -282,14 +282,65 @@ impl GripperKind {
     /// names (robosuite's gripper models name them): Panda's
     /// `gripper_finger_joint1/2`, Rethink's `gripper_r/l_finger_joint`,
     /// Jaco's `thumb`, `index`, `pinky`, xArm7's `fingers_actuator`, the BD
-    /// gripper's `arm_f1x`. Robotiq's 85 and 140 grippers
+    /// gripper's `arm_f1x`, Robotiq's three-finger `finger_1`, `finger_2`,
+    /// `middle_finger`, `finger_scissor`, the Fourier hands' eleven
+    /// `L_*_joint_drive` / `R_*_joint_drive`, the Inspire hands' twelve
+    /// `*_drive`. Robotiq's 85 and 140 grippers
     /// share `finger_1/2` and differ in the second finger's control range,
     /// which robosuite's 140 model makes negative (its `format_action`
     /// drives the two fingers in opposite directions, the 85's in the
-    /// same): that range tells them apart. For any other gripper the error
-    /// asks for `gripper_type`.
+    /// same): that range tells them apart. robosuite's two Inspire hands
+    /// have the same actuator names (and format actions alike): a hand
+    /// whose actuators' names contain `left` (robosuite's
+    /// `gripper0_left_` prefix) is the left one. The dexterous Robotiq and
+    /// Jaco grippers share their models with the plain ones and are
+    /// recognised as those; name them with `gripper_type`, as any other
+    /// gripper the error lists.
     pub fn recognise(actuators: &GripperActuators) -> Result<GripperKind> {
-        const SIGNATURES: [(GripperKind, &[&str]); 5] = [
+        const FOURIER: [&str; 11] = [
+            "pinky_intermediate_joint_drive",
+            "pinky_proximal_joint_drive",
+            "ring_intermediate_joint_drive",
+            "ring_proximal_joint_drive",
+            "middle_intermediate_joint_drive",
+            "middle_proximal_joint_drive",
+            "index_intermediate_joint_drive",
+            "index_proximal_joint_drive",
+            "thumb_distal_joint_drive",
+            "thumb_proximal_pitch_joint_drive",
+            "thumb_proximal_yaw_joint_drive",
+        ];
+        const INSPIRE: [&str; 12] = [
+            "pinky_distal_drive",
+            "pinky_proximal_drive",
+            "ring_distal_drive",
+            "ring_proximal_drive",
+            "middle_distal_drive",
+            "middle_proximal_drive",
+            "index_distal_drive",
+            "index_proximal_drive",
+            "thumb_distal_drive",
+            "thumb_middle_drive",
+            "thumb_proximal_2_drive",
+            "thumb_proximal_1_drive",
+        ];
+        let names = actuators.names();
+        let fourier = |side: &str| {
+            names.len() == FOURIER.len()
+                && (names.iter().zip(FOURIER)).all(|(n, e)| n.ends_with(&format!("{side}_{e}")))
+        };
+        if fourier("L") {
+            return Ok(GripperKind::FourierLeftHand);
+        }
+        if fourier("R") {
+            return Ok(GripperKind::FourierRightHand);
+        }
+        const SIGNATURES: [(GripperKind, &[&str]); 7] = [
+            (
+                GripperKind::RobotiqThreeFingerGripper,
+                &["finger_1", "finger_2", "middle_finger", "finger_scissor"],
+            ),
+            (GripperKind::InspireRightHand, &INSPIRE),
             (
                 GripperKind::PandaGripper,
                 &["gripper_finger_joint1", "gripper_finger_joint2"],
@@ -305,7 +356,6 @@ impl GripperKind {
             (GripperKind::XArm7Gripper, &["fingers_actuator"]),
             (GripperKind::BDGripper, &["arm_f1x"]),
         ];
-        let names = actuators.names();
         let matches = |ends: &[&str]| {
             names.len() == ends.len() && names.iter().zip(ends).all(|(n, e)| n.ends_with(e))
         };
@@ -317,7 +367,12 @@ impl GripperKind {
         SIGNATURES
             .iter()
             .find(|(_, ends)| matches(ends))
-            .map(|&(kind, _)| kind)
+            .map(|&(kind, _)| match kind {
+                GripperKind::InspireRightHand if names.iter().any(|n| n.contains("left")) => {
+                    GripperKind::InspireLeftHand
+                }
+                kind => kind,
+            })
             .or(robotiq)
             .ok_or_else(|| Error::Config {
                 field: "gripper_type".to_owned(),

@@ -481,3 +481,104 @@ fn whole_body_ik_configs_round_trip_and_bad_ones_say_what_is_wrong() {
     let message = config.build_loop(&sim, Some(20.0)).unwrap_err().to_string();
     assert!(message.contains("one goal per joint"), "{message}");
 }
+
+/// robosuite's hands and three-finger gripper by their actuators' names
+/// (robosuite's `fourier_*_hand.xml`, `inspire_*_hand.xml`,
+/// `robotiq_gripper_s.xml`), under the gripper's prefix.
+#[test]
+fn robosuites_hands_are_told_by_their_actuators() {
+    use mjcontrol::controllers::{GripperActuators, GripperKind};
+    let kind = |prefix: &str, names: &[String]| {
+        let mut bodies = String::new();
+        let mut actuators = String::new();
+        for (i, name) in names.iter().enumerate() {
+            bodies += &format!(
+                r#"<body pos="{i} 0 0"><joint name="j{i}" type="hinge"/><geom size="0.01" mass="0.1"/></body>"#
+            );
+            actuators += &format!(
+                r#"<position name="{prefix}{name}" joint="j{i}" kp="10" ctrllimited="true" ctrlrange="0 1.5"/>"#
+            );
+        }
+        let sim = MjSim::from_xml_str(&format!(
+            "<mujoco><worldbody>{bodies}</worldbody><actuator>{actuators}</actuator></mujoco>"
+        ))
+        .unwrap();
+        let full: Vec<String> = names.iter().map(|n| format!("{prefix}{n}")).collect();
+        GripperKind::recognise(&GripperActuators::from_names(&sim, &full).unwrap())
+    };
+    let fourier = |side: &str| -> Vec<String> {
+        [
+            "pinky_intermediate",
+            "pinky_proximal",
+            "ring_intermediate",
+            "ring_proximal",
+            "middle_intermediate",
+            "middle_proximal",
+            "index_intermediate",
+            "index_proximal",
+            "thumb_distal",
+            "thumb_proximal_pitch",
+            "thumb_proximal_yaw",
+        ]
+        .iter()
+        .map(|f| format!("{side}_{f}_joint_drive"))
+        .collect()
+    };
+    let inspire: Vec<String> = [
+        "pinky_distal",
+        "pinky_proximal",
+        "ring_distal",
+        "ring_proximal",
+        "middle_distal",
+        "middle_proximal",
+        "index_distal",
+        "index_proximal",
+        "thumb_distal",
+        "thumb_middle",
+        "thumb_proximal_2",
+        "thumb_proximal_1",
+    ]
+    .iter()
+    .map(|f| format!("{f}_drive"))
+    .collect();
+    let robotiq3: Vec<String> = ["finger_1", "finger_2", "middle_finger", "finger_scissor"]
+        .map(String::from)
+        .to_vec();
+    let cases = [
+        ("gripper0_left_", fourier("L"), GripperKind::FourierLeftHand),
+        (
+            "gripper0_right_",
+            fourier("R"),
+            GripperKind::FourierRightHand,
+        ),
+        (
+            "gripper0_left_",
+            inspire.clone(),
+            GripperKind::InspireLeftHand,
+        ),
+        (
+            "gripper0_right_",
+            inspire.clone(),
+            GripperKind::InspireRightHand,
+        ),
+        (
+            "gripper0_right_",
+            robotiq3,
+            GripperKind::RobotiqThreeFingerGripper,
+        ),
+    ];
+    for (prefix, names, expected) in cases {
+        assert_eq!(kind(prefix, &names).unwrap(), expected, "{prefix}{names:?}");
+        assert_eq!(
+            expected.dof(),
+            GripperKind::from_robosuite_name(expected.robosuite_name())
+                .unwrap()
+                .dof()
+        );
+    }
+    // A Fourier hand with one actuator missing is not one.
+    let err = kind("gripper0_right_", &fourier("R")[..10])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("gripper_type"), "{err}");
+}
