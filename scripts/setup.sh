@@ -17,17 +17,24 @@
 # disk, about a minute (measured on Debian 12), for one output format
 # that nothing else needs (GIF and PNG are written by the crate itself),
 # so it is not installed unless asked.
+#
+# `scripts/setup.sh --slurm` installs Debian's slurmctld, slurmd and munge
+# (38 packages, 8.5 MB to fetch, 41 MB on disk), which only
+# scripts/slurm-test.sh uses: a one-node Slurm cluster of its own. CI
+# asks for it.
 set -euo pipefail
 
 packages=(libmujoco-dev libclang-dev gcc libegl-dev libegl-mesa0 libgl1-mesa-dri libhdf5-dev pkg-config)
-case "${1:-}" in
-  "") ;;
-  --mp4) packages+=(ffmpeg) ;;
-  *)
-    echo "scripts/setup.sh: unknown option $1; the one option is --mp4 (also install ffmpeg, for render --out X.mp4)" >&2
-    exit 2
-    ;;
-esac
+for option in "$@"; do
+  case "$option" in
+    --mp4) packages+=(ffmpeg) ;;
+    --slurm) packages+=(slurmctld slurmd munge) ;;
+    *)
+      echo "scripts/setup.sh: unknown option $option; the options are --mp4 (also install ffmpeg, for render --out X.mp4) and --slurm (slurmctld, slurmd and munge, for scripts/slurm-test.sh)" >&2
+      exit 2
+      ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

@@ -6,7 +6,7 @@
 # daemon it started is stopped on the way out.
 #
 # Needs root (slurmd runs jobs as their user and manages cgroups-less processes as root here) and
-# the packages slurmctld, slurmd and munge (apt-get install slurmctld slurmd munge); where either
+# the packages slurmctld, slurmd and munge (scripts/setup.sh --slurm installs them); where either
 # is missing it says so and exits 0. It uses the release binary (cargo build --release).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -18,7 +18,7 @@ skip() {
 for daemon in munged slurmctld slurmd; do
   command -v "$daemon" >/dev/null 2>&1 ||
     [ -x "/usr/sbin/$daemon" ] ||
-    skip "$daemon is not installed (Debian: apt-get install slurmctld slurmd munge)"
+    skip "$daemon is not installed (scripts/setup.sh --slurm installs it)"
 done
 export PATH="/usr/sbin:$PATH"
 mjcontrol="$root/target/release/mjcontrol"
@@ -42,6 +42,8 @@ cleanup() {
   exit "$status"
 }
 trap cleanup EXIT
+# Killed (by a timeout, say), it still stops its daemons.
+trap 'exit 143' TERM INT
 started=$(date +%s)
 
 # munge: its own key, socket and state in $tmp.

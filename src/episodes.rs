@@ -87,8 +87,8 @@ use crate::engine::catch_panic;
 use crate::engine::pool::Pool;
 use crate::engine::start::{Keep, Start};
 use crate::error::{Error, Result};
-use crate::files::read_actions;
-use crate::replay::{run_into, TraceOptions, TraceRunError, TracedRun};
+use crate::files::ActionsFile;
+use crate::replay::{run_into, IntoActions, TraceOptions, TraceRunError, TracedRun};
 use crate::sim::{Arena, ArenaSize, MjModel, MjSim};
 use crate::sink::{Output, TraceFile};
 
@@ -294,10 +294,10 @@ impl EpisodeSetup {
     /// and stop.
     // A run fails once, at its end: the error's size costs nothing.
     #[allow(clippy::result_large_err)]
-    pub fn run<A: AsRef<[f64]>>(
+    pub fn run(
         &self,
         sim: &mut MjSim,
-        actions: impl IntoIterator<Item = A>,
+        actions: impl IntoActions,
         trace: &Path,
         options: TraceOptions,
     ) -> EpisodeResult {
@@ -313,10 +313,10 @@ impl EpisodeSetup {
     /// was made.
     // A run fails once, at its end: the error's size costs nothing.
     #[allow(clippy::result_large_err)]
-    pub fn run_into<A: AsRef<[f64]>, O: Output>(
+    pub fn run_into<O: Output>(
         &self,
         sim: &mut MjSim,
-        actions: impl IntoIterator<Item = A>,
+        actions: impl IntoActions,
         output: O,
         stop: Option<&dyn Fn() -> bool>,
     ) -> EpisodeResult {
@@ -339,7 +339,7 @@ pub type EpisodeResult = std::result::Result<TracedRun, TraceRunError>;
 /// [`rollout`]: crate::rollout
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Job {
-    /// The actions CSV (see [`read_actions`]).
+    /// The actions CSV (see [`read_actions`](crate::files::read_actions)).
     pub actions: PathBuf,
     /// The trace to write (as `TRACE.partial` until it succeeds).
     pub trace: PathBuf,
@@ -657,11 +657,12 @@ fn episode<E: EpisodeOutputs>(
     stop: &(dyn Fn() -> bool + Sync),
     counters: &Counters,
 ) -> EpisodeResult {
-    let actions = read_actions(&job.actions, setup.action_dim).map_err(TraceRunError::Trace)?;
+    let actions =
+        ActionsFile::open(&job.actions, setup.action_dim).map_err(TraceRunError::Trace)?;
     let substeps = setup.substeps as u64;
     counters
         .planned
-        .fetch_add(actions.len() as u64 * substeps, Ordering::Relaxed);
+        .fetch_add(actions.rows() as u64 * substeps, Ordering::Relaxed);
     counters.read.fetch_add(1, Ordering::Relaxed);
     let stop_or_count = || {
         if stop() {
@@ -671,5 +672,6 @@ fn episode<E: EpisodeOutputs>(
         false
     };
     let output = outputs.output(job).map_err(TraceRunError::Trace)?;
-    setup.run_into(sim, &actions, output, Some(&stop_or_count))
+    let actions = actions.stream().map_err(TraceRunError::Trace)?;
+    setup.run_into(sim, actions, output, Some(&stop_or_count))
 }

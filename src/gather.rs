@@ -203,6 +203,11 @@ fn check_entry(entry: &ManifestEntry, dir: &Path) -> std::result::Result<(), Str
         let error = entry.error.as_deref().unwrap_or("no error recorded");
         return Err(format!("failed: {error}"));
     }
+    if let Some(dataset) = &entry.dataset {
+        return Err(format!(
+            "a demo in the dataset {dataset}, not a trace: gather checks rollouts into traces (--out)"
+        ));
+    }
     let (Some(trace), Some(sha256)) = (&entry.trace, &entry.sha256) else {
         return Err("ok, but its line names no trace or sha256".to_owned());
     };

@@ -134,6 +134,47 @@ fn replay_into_a_trace_does_not_allocate() {
     std::fs::remove_file(path).unwrap();
 }
 
+/// The first `n` rows of some actions.
+struct First<'a, A>(&'a mut A, usize);
+
+impl<A: mjcontrol::replay::Actions> mjcontrol::replay::Actions for First<'_, A> {
+    fn next_action(&mut self) -> Option<mjcontrol::Result<&[f64]>> {
+        self.1 = self.1.checked_sub(1)?;
+        self.0.next_action()
+    }
+}
+
+#[test]
+fn replaying_actions_streamed_from_a_file_does_not_allocate() {
+    use mjcontrol::files::ActionsFile;
+    use mjcontrol::replay::Replay;
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/arm7_tabletop.xml")).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    let config = ControllerConfig::from_path(format!("{ASSETS}/configs/arm.json")).unwrap();
+    let mut control = config.build_loop(&sim, None).unwrap();
+    let path = std::env::temp_dir().join(format!("mjcontrol-stream-{}.csv", std::process::id()));
+    let mut text = String::from("j1,j2,j3,j4,j5,j6,j7\n");
+    for k in 0..100 {
+        let row: Vec<String> = (0..7)
+            .map(|i| format!("{:+.6}", ((k + i) as f64 * 0.1).sin() * 0.5))
+            .collect();
+        text += &(row.join(",") + "\n");
+    }
+    std::fs::write(&path, text).unwrap();
+    let mut stream = ActionsFile::open(&path, 7).unwrap().stream().unwrap();
+    let mut replay = Replay::new(&sim, &mut control).unwrap();
+    // The header and the first row fill the reader's buffers.
+    replay
+        .run_actions(&mut sim, &mut First(&mut stream, 1), ())
+        .unwrap();
+    let before = allocations();
+    let summary = replay.run_actions(&mut sim, &mut stream, ()).unwrap();
+    assert_eq!(allocations() - before, 0, "allocations in 99 streamed rows");
+    assert_eq!(summary.policy_steps, 99);
+    std::fs::remove_file(path).unwrap();
+}
+
 /// Set in the child process that runs the batch test alone.
 const BATCH_CHILD: &str = "MJCONTROL_NO_ALLOC_BATCH_CHILD";
 

@@ -17,18 +17,10 @@ import numpy as np
 import pytest
 
 import mjcontrol
-from conftest import ARM, ARM_JV
+from conftest import ARM, ARM_JV, REPO, mjcontrol_binary
 
-REPO = Path(__file__).resolve().parents[2]
 TERMS = ["qpos", "qvel", "robot0_eef_pos=site_pos:flange", "robot0_eef_quat=site_quat:flange"]
 STEPS = [9, 14, 11]
-
-
-def binary():
-    path = Path(os.environ.get("MJCONTROL_BIN", REPO / "target" / "release" / "mjcontrol"))
-    if not path.is_file():
-        pytest.fail(f"no mjcontrol binary at {path}: run `cargo build --release` first, or set MJCONTROL_BIN")
-    return str(path)
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +35,7 @@ def written(tmp_path_factory):
         np.savetxt(root / "actions" / f"ep{k}.csv", a, delimiter=",", fmt="%.3f")
         actions.append(a)
     out = subprocess.run(
-        [binary(), "rollout", "--model", ARM, "--config", ARM_JV, "--keyframe", "home",
+        [mjcontrol_binary(), "rollout", "--model", ARM, "--config", ARM_JV, "--keyframe", "home",
          "--actions", str(root / "actions"), "--dataset", str(root / "arm.hdf5"),
          "--threads", "2", "--obs", *TERMS],
         capture_output=True, text=True,

@@ -143,64 +143,236 @@ pub fn read_actions_from(
     origin: &str,
     width: usize,
 ) -> Result<Vec<Vec<f64>>> {
-    const ACTION: &str = "read the actions";
-    let mut lines = Lines::new(reader, origin.to_owned());
-    let mut rows = Vec::new();
-    let mut first = true;
-    let mut last_line = 1;
-    while let Some(line) = lines.next_line(ACTION)? {
-        last_line = line.no;
-        if line.text.trim().is_empty() {
-            continue;
+    let mut rows = ActionRows::new(reader, origin.to_owned(), width);
+    let mut read = Vec::new();
+    loop {
+        let mut row = Vec::with_capacity(width);
+        if !rows.next_row(&mut row)? {
+            break;
         }
-        let fields: Vec<&str> = line.text.split(',').map(str::trim).collect();
-        let bad = |column, reason| line.bad(column, reason);
-        if std::mem::take(&mut first) && is_header(&fields) {
-            if fields.len() != width {
+        read.push(row);
+    }
+    if read.is_empty() {
+        return Err(rows.no_rows());
+    }
+    Ok(read)
+}
+
+/// The rows of an actions CSV read one at a time, as [`read_actions`]
+/// describes; a row read into a buffer allocates nothing.
+struct ActionRows<R> {
+    lines: Lines<R>,
+    width: usize,
+    /// Whether no line that is not blank has been read (the header's
+    /// place).
+    first: bool,
+    /// The number of the last line read.
+    last_line: usize,
+}
+
+impl<R: BufRead> ActionRows<R> {
+    fn new(reader: R, origin: String, width: usize) -> Self {
+        ActionRows {
+            lines: Lines::new(reader, origin),
+            width,
+            first: true,
+            last_line: 1,
+        }
+    }
+
+    /// Reads the next row into `row` (cleared first): `false` at the end.
+    fn next_row(&mut self, row: &mut Vec<f64>) -> Result<bool> {
+        const ACTION: &str = "read the actions";
+        let width = self.width;
+        row.clear();
+        while let Some(line) = self.lines.next_line(ACTION)? {
+            self.last_line = line.no;
+            if line.text.trim().is_empty() {
+                continue;
+            }
+            let bad = |column, reason| line.bad(column, reason);
+            if std::mem::take(&mut self.first) {
+                let fields: Vec<&str> = line.text.split(',').map(str::trim).collect();
+                if is_header(&fields) {
+                    if fields.len() != width {
+                        return Err(bad(
+                            fields.len().min(width) + 1,
+                            format!(
+                                "the header names {} columns, expected {width} (the parts' \
+                                 action dims)",
+                                fields.len()
+                            ),
+                        ));
+                    }
+                    continue;
+                }
+            }
+            let count = line.text.split(',').count();
+            if count != width {
                 return Err(bad(
-                    fields.len().min(width) + 1,
+                    count.min(width) + 1,
                     format!(
-                        "the header names {} columns, expected {width} (the parts' action dims)",
-                        fields.len()
+                        "expected {width} values per row (the parts' action dims), got {count}"
                     ),
                 ));
             }
-            continue;
+            for (c, field) in line.text.split(',').map(str::trim).enumerate() {
+                row.push(action_value(field).map_err(|reason| bad(c + 1, reason))?);
+            }
+            if !line.ended {
+                // `...,0.` may be `...,0.25` cut short by a copy still being
+                // written: every CSV writer ends its last row with a newline.
+                return Err(bad(
+                    width,
+                    "the last row has no newline at its end, so the file may be cut short \
+                     (still being written?); end the row with a newline"
+                        .to_owned(),
+                ));
+            }
+            return Ok(true);
         }
-        if fields.len() != width {
-            return Err(bad(
-                fields.len().min(width) + 1,
-                format!(
-                    "expected {width} values per row (the parts' action dims), got {}",
-                    fields.len()
-                ),
-            ));
-        }
-        let mut row = Vec::with_capacity(width);
-        for (c, field) in fields.iter().enumerate() {
-            row.push(action_value(field).map_err(|reason| bad(c + 1, reason))?);
-        }
-        if !line.ended {
-            // `...,0.` may be `...,0.25` cut short by a copy still being
-            // written: every CSV writer ends its last row with a newline.
-            return Err(bad(
-                width,
-                "the last row has no newline at its end, so the file may be cut short \
-                 (still being written?); end the row with a newline"
-                    .to_owned(),
-            ));
-        }
-        rows.push(row);
+        Ok(false)
     }
-    if rows.is_empty() {
-        return Err(bad_input(
-            origin,
-            last_line,
+
+    /// The error of an input without rows.
+    fn no_rows(&self) -> Error {
+        bad_input(
+            &self.lines.origin,
+            self.last_line,
             1,
-            format!("no action rows: expected one row of {width} numbers per policy step"),
-        ));
+            format!(
+                "no action rows: expected one row of {} numbers per policy step",
+                self.width
+            ),
+        )
     }
-    Ok(rows)
+}
+
+/// An actions CSV checked whole, to be read again a row at a time as a
+/// replay runs ([`stream`](Self::stream)): memory for one row, however
+/// long the file (robosuite reads its actions into memory; a file of
+/// millions of rows need not be).
+#[derive(Debug, Clone)]
+pub struct ActionsFile {
+    path: PathBuf,
+    width: usize,
+    rows: usize,
+    /// The file as checked: its length and modification time.
+    seen: (u64, Option<std::time::SystemTime>),
+}
+
+impl ActionsFile {
+    /// Reads `path` through once, as [`read_actions`] does (with the same
+    /// errors), keeping only how many rows it has.
+    pub fn open(path: &Path, width: usize) -> Result<ActionsFile> {
+        let reader = open_input(path, "read the actions")?;
+        let seen = seen(path, reader.get_ref())?;
+        let mut rows = ActionRows::new(reader, path.display().to_string(), width);
+        let (mut row, mut count) = (Vec::with_capacity(width), 0);
+        while rows.next_row(&mut row)? {
+            count += 1;
+        }
+        if count == 0 {
+            return Err(rows.no_rows());
+        }
+        Ok(ActionsFile {
+            path: path.to_owned(),
+            width,
+            rows: count,
+            seen,
+        })
+    }
+
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Its rows: the policy steps a replay of it runs.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Opens it again to be read a row at a time. A file changed since
+    /// [`open`](Self::open) (another length or modification time, or
+    /// other rows) is an error, at the start or at the row where it shows.
+    pub fn stream(&self) -> Result<ActionStream> {
+        let reader = open_input(&self.path, "read the actions")?;
+        if seen(&self.path, reader.get_ref())? != self.seen {
+            return Err(self.changed(1));
+        }
+        Ok(ActionStream {
+            rows: ActionRows::new(reader, self.path.display().to_string(), self.width),
+            row: Vec::with_capacity(self.width),
+            file: self.clone(),
+            read: 0,
+        })
+    }
+
+    /// The error of a file changed since it was checked, shown at `line`.
+    fn changed(&self, line: usize) -> Error {
+        bad_input(
+            &self.path.display().to_string(),
+            line,
+            1,
+            format!(
+                "the file changed while it was replayed (it had {} rows when checked); \
+                 replay a copy that is not being written",
+                self.rows
+            ),
+        )
+    }
+}
+
+/// A file's length and modification time, as [`ActionsFile`] checks them.
+fn seen(path: &Path, file: &File) -> Result<(u64, Option<std::time::SystemTime>)> {
+    let meta = file.metadata().map_err(|source| Error::Io {
+        action: "read the actions",
+        path: path.to_owned(),
+        source,
+    })?;
+    Ok((meta.len(), meta.modified().ok()))
+}
+
+/// An [`ActionsFile`]'s rows read as a replay takes them
+/// ([`Actions`](crate::replay::Actions)): one row in memory at a time.
+#[derive(Debug)]
+pub struct ActionStream {
+    rows: ActionRows<BufReader<File>>,
+    row: Vec<f64>,
+    file: ActionsFile,
+    /// Rows handed out.
+    read: usize,
+}
+
+impl crate::replay::Actions for ActionStream {
+    fn next_action(&mut self) -> Option<Result<&[f64]>> {
+        match self.rows.next_row(&mut self.row) {
+            Ok(true) if self.read < self.file.rows => {
+                self.read += 1;
+                Some(Ok(&self.row))
+            }
+            Ok(false) if self.read == self.file.rows => None,
+            Ok(_) => Some(Err(self.file.changed(self.rows.last_line))),
+            Err(e) => Some(Err(e)),
+        }
+    }
+}
+
+impl crate::replay::IntoActions for ActionStream {
+    type Actions = ActionStream;
+    fn into_actions(self) -> ActionStream {
+        self
+    }
+}
+
+impl<R> std::fmt::Debug for ActionRows<R> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ActionRows")
+            .field("origin", &self.lines.origin)
+            .field("width", &self.width)
+            .finish_non_exhaustive()
+    }
 }
 
 /// One field of an action row as a finite number, or why not.

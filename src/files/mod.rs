@@ -38,7 +38,7 @@ mod lines;
 mod output;
 
 pub(crate) use lines::{bad_input, open_input, Line, Lines};
-pub use lines::{read_actions, read_actions_from};
+pub use lines::{read_actions, read_actions_from, ActionStream, ActionsFile};
 pub use output::{check_output, partial_path, Existing};
 pub(crate) use output::{create_partial, Partial};
 

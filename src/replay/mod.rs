@@ -52,7 +52,11 @@ use crate::sim::MjSim;
 use crate::sink::{EpisodeEnd, EpisodeStartRecord, OnSubstep, PolicyStepRecord, Sink};
 
 // A replay run into a trace file, kept or put in place as it ends.
+mod actions;
 mod traced;
+
+pub(crate) use actions::Stopping;
+pub use actions::{Actions, IntoActions, Rows};
 
 pub use traced::{run_into, run_traced, run_traced_with, TraceOptions, TraceRunError, TracedRun};
 
@@ -354,11 +358,26 @@ impl<'c> Replay<'c> {
     /// Stops at the first error, of the loop (a bad action row, a MuJoCo
     /// error, a divergence) or of the sink, returning where it stopped. A
     /// sink's error in a substep stops the physics there, before that
-    /// substep's `mj_step2`; the records before it were passed on.
-    pub fn run<A: AsRef<[f64]>>(
+    /// substep's `mj_step2`; the records before it were passed on. An
+    /// error of the actions (a row an [`ActionStream`] cannot read) stops
+    /// it at the policy step that would have taken the row.
+    ///
+    /// [`ActionStream`]: crate::files::ActionStream
+    pub fn run(
         &mut self,
         sim: &mut MjSim,
-        actions: impl IntoIterator<Item = A>,
+        actions: impl IntoActions,
+        sink: impl Sink,
+    ) -> Result<ReplaySummary, ReplayFailure> {
+        self.run_actions(sim, &mut actions.into_actions(), sink)
+    }
+
+    /// [`run`](Self::run) on `actions` as they are (whatever is left of
+    /// them).
+    pub fn run_actions(
+        &mut self,
+        sim: &mut MjSim,
+        actions: &mut impl Actions,
         mut sink: impl Sink,
     ) -> Result<ReplaySummary, ReplayFailure> {
         let mut summary = ReplaySummary {
@@ -401,10 +420,10 @@ impl<'c> Replay<'c> {
     }
 
     /// The policy steps of [`run`](Self::run).
-    fn run_steps<A: AsRef<[f64]>>(
+    fn run_steps(
         &mut self,
         sim: &mut MjSim,
-        actions: impl IntoIterator<Item = A>,
+        actions: &mut impl Actions,
         sink: &mut impl Sink,
         summary: &mut ReplaySummary,
     ) -> Result<(), ReplayFailure> {
@@ -414,14 +433,14 @@ impl<'c> Replay<'c> {
             cmd_columns,
             cmd,
         } = self;
-        for action in actions {
-            let action = action.as_ref();
+        while let Some(action) = actions.next_action() {
             let (policy_step, time) = (control.policy_steps(), sim.time());
             let fail = |error| ReplayFailure {
                 policy_step,
                 time,
                 error,
             };
+            let action = action.map_err(fail)?;
             control
                 .policy_step_or_stop(sim, action, |at, sim, parts| {
                     copy_targets(parts, layout, cmd)?;
@@ -461,10 +480,10 @@ impl<'c> Replay<'c> {
 /// per action row through `control`, calling `on_substep` on every physics
 /// substep. A `Replay::new` error is reported as a failure of the first
 /// policy step.
-pub fn replay<A: AsRef<[f64]>>(
+pub fn replay(
     sim: &mut MjSim,
     control: &mut ControlLoop,
-    actions: impl IntoIterator<Item = A>,
+    actions: impl IntoActions,
     on_substep: impl FnMut(&SubstepRecord) -> Result<()>,
 ) -> Result<ReplaySummary, ReplayFailure> {
     let (policy_step, time) = (control.policy_steps(), sim.time());

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{Replay, ReplayFailure, ReplaySummary};
+use super::{IntoActions, Replay, ReplayFailure, ReplaySummary, Stopping};
 use crate::control_loop::ControlLoop;
 use crate::engine::panic_message;
 use crate::error::Error;
@@ -117,10 +117,10 @@ impl std::fmt::Debug for TraceOptions<'_> {
 /// `trace_path.partial`. See [`run_traced_with`] for the options.
 // A run fails once, at its end: the error's size costs nothing.
 #[allow(clippy::result_large_err)]
-pub fn run_traced<A: AsRef<[f64]>>(
+pub fn run_traced(
     sim: &mut MjSim,
     control: &mut ControlLoop,
-    actions: impl IntoIterator<Item = A>,
+    actions: impl IntoActions,
     trace_path: &Path,
 ) -> std::result::Result<TracedRun, TraceRunError> {
     let options = TraceOptions {
@@ -138,10 +138,10 @@ pub fn run_traced<A: AsRef<[f64]>>(
 /// [`check_output`]: crate::files::check_output
 // A run fails once, at its end: the error's size costs nothing.
 #[allow(clippy::result_large_err)]
-pub fn run_traced_with<A: AsRef<[f64]>>(
+pub fn run_traced_with(
     sim: &mut MjSim,
     control: &mut ControlLoop,
-    actions: impl IntoIterator<Item = A>,
+    actions: impl IntoActions,
     trace_path: &Path,
     options: TraceOptions,
 ) -> std::result::Result<TracedRun, TraceRunError> {
@@ -157,24 +157,19 @@ pub fn run_traced_with<A: AsRef<[f64]>>(
 /// start leaves no file.
 // A run fails once, at its end: the error's size costs nothing.
 #[allow(clippy::result_large_err)]
-pub fn run_into<A: AsRef<[f64]>, O: Output>(
+pub fn run_into<O: Output>(
     sim: &mut MjSim,
     control: &mut ControlLoop,
-    actions: impl IntoIterator<Item = A>,
+    actions: impl IntoActions,
     mut output: O,
     stop: Option<&dyn Fn() -> bool>,
 ) -> std::result::Result<TracedRun, TraceRunError> {
     let mut replay = Replay::new(sim, control).map_err(TraceRunError::Trace)?;
-    let stopped = std::cell::Cell::new(false);
-    let actions = actions.into_iter().take_while(|_| {
-        let stop = stop.is_some_and(|stop| stop());
-        stopped.set(stop);
-        !stop
-    });
+    let mut actions = Stopping::new(actions.into_actions(), stop);
     let started = std::cell::Cell::new(false);
     // A panic (in a controller, say) fails this run, its rows kept.
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        replay.run(&mut *sim, actions, Started(&mut output, &started))
+        replay.run_actions(&mut *sim, &mut actions, Started(&mut output, &started))
     }))
     .unwrap_or_else(|payload| {
         Err(ReplayFailure {
@@ -192,7 +187,7 @@ pub fn run_into<A: AsRef<[f64]>, O: Output>(
             drop(output.abandon());
             Err(TraceRunError::Trace(failure.error))
         }
-        Ok(summary) if stopped.get() => Err(TraceRunError::Interrupted {
+        Ok(summary) if actions.stopped() => Err(TraceRunError::Interrupted {
             policy_steps: summary.policy_steps,
             time: summary.time,
             kept: output.abandon(),

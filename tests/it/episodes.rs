@@ -564,3 +564,42 @@ fn episodes_start_from_a_saved_state() {
     assert_eq!(fresh.time(), saved.time());
     assert_eq!(fresh.qpos(), sim.qpos());
 }
+
+/// A replay reads its actions file as it runs: rewritten shorter after it
+/// was checked, the replay stops with an error naming the file where the
+/// rows run out, having run the rows it had; changed before the stream is
+/// opened, the stream is refused.
+#[test]
+fn an_actions_file_changed_under_a_replay_stops_it_with_an_error() {
+    use mjcontrol::files::ActionsFile;
+    use mjcontrol::replay::Replay;
+    let dir = scratch("changed_actions");
+    let path = dir.join("ep.csv");
+    arm_actions(&path, 30, 0);
+    let file = ActionsFile::open(&path, 7).unwrap();
+    assert_eq!(file.rows(), 30);
+    let stream = file.stream().unwrap();
+    arm_actions(&path, 10, 0);
+    let mut sim = MjSim::from_xml_path(format!("{ASSETS}/arm7_tabletop.xml")).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    sim.forward().unwrap();
+    let config = ControllerConfig::from_path(format!("{ASSETS}/configs/arm.json")).unwrap();
+    let mut control = config.build_loop(&sim, None).unwrap();
+    let mut replay = Replay::new(&sim, &mut control).unwrap();
+    let failure = replay.run(&mut sim, stream, ()).unwrap_err();
+    assert_eq!(failure.policy_step, 10);
+    let message = failure.error.to_string();
+    assert!(message.contains("ep.csv"), "{message}");
+    assert!(
+        message.contains("changed while it was replayed"),
+        "{message}"
+    );
+    assert!(message.contains("30 rows"), "{message}");
+    // Changed again (longer) before a stream is opened: refused at once.
+    arm_actions(&path, 40, 0);
+    let message = file.stream().unwrap_err().to_string();
+    assert!(
+        message.contains("changed while it was replayed"),
+        "{message}"
+    );
+}

@@ -7,7 +7,8 @@ use std::io::Cursor;
 use std::sync::mpsc;
 use std::time::Duration;
 
-use mjcontrol::files::{read_actions, read_actions_from};
+use mjcontrol::files::{read_actions, read_actions_from, ActionsFile};
+use mjcontrol::replay::{Actions, IntoActions};
 use mjcontrol::trace::TraceReader;
 
 use crate::support::trace_header;
@@ -371,4 +372,48 @@ fn the_config_reader_takes_any_text_and_limits_size_and_depth() {
         err.chain()
     );
     std::fs::remove_file(&path).unwrap();
+}
+
+/// The rows an [`ActionsFile`] streams, all of them.
+fn streamed(file: &ActionsFile) -> Vec<Vec<f64>> {
+    let mut stream = file.stream().unwrap().into_actions();
+    let mut rows = Vec::new();
+    while let Some(row) = stream.next_action() {
+        rows.push(row.unwrap().to_vec());
+    }
+    rows
+}
+
+/// The streaming reader reads what the whole-file reader reads, and
+/// refuses what it refuses with the same error, on good and mutated files.
+#[test]
+fn actions_streamed_from_a_file_are_the_actions_read_whole() {
+    let dir = std::env::temp_dir().join(format!("mjcontrol-stream-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut rng = Rng(0x57EA_4ED0);
+    let mut refused = 0;
+    for i in 0..300 {
+        let width = 1 + rng.below(4);
+        let good = good_actions(&mut rng, width);
+        let bytes = if i % 2 == 0 {
+            good
+        } else {
+            mutate(&mut rng, &good)
+        };
+        let path = dir.join(format!("a{i}.csv"));
+        std::fs::write(&path, &bytes).unwrap();
+        match (read_actions(&path, width), ActionsFile::open(&path, width)) {
+            (Ok(rows), Ok(file)) => {
+                assert_eq!(file.rows(), rows.len(), "{bytes:?}");
+                assert_eq!(streamed(&file), rows, "{bytes:?}");
+            }
+            (Err(whole), Err(streaming)) => {
+                assert_eq!(whole.to_string(), streaming.to_string(), "{bytes:?}");
+                refused += 1;
+            }
+            (whole, streaming) => panic!("{bytes:?}: {whole:?} but {streaming:?}"),
+        }
+    }
+    assert!(refused > 10, "only {refused} of 300 refused");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -6,7 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use mjcontrol::files::read_actions;
+use mjcontrol::files::ActionsFile;
 use mjcontrol::replay::TraceOptions;
 
 use super::say_skipped;
@@ -86,7 +86,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     check_cli_output(&args.trace, existing, inputs)?;
     let episode = setup.load(&args.start, actions)?;
     say_skipped(out, episode.skipped_parts())?;
-    let actions = read_actions(actions, episode.action_dim())?;
+    let actions = ActionsFile::open(actions, episode.action_dim())?.stream()?;
     let mut sim = episode.sim()?;
     let signals = Signals::catch()?;
     let stop = || signals.caught().is_some();
@@ -94,7 +94,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         existing,
         stop: Some(&stop),
     };
-    let run = signals.traced(episode.run(&mut sim, &actions, &args.trace, options))?;
+    let run = signals.traced(episode.run(&mut sim, actions, &args.trace, options))?;
     say!(
         out,
         "replayed {} policy steps of {} substeps ({:.3} s of physics); trace: {}",
