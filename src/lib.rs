@@ -65,9 +65,13 @@
 //!   `site_pos:NAME`, `contact_force:A:B`, ...), as the Python
 //!   `VectorEnv` and datasets take them.
 //!
+//! - `cli` (feature `cli`, on by default): the `mjcontrol` command line as
+//!   a function, for a binary of your own with your controller types.
+//!
 //! Your own controller implements [`controllers::Controller`] (five
 //! methods) and joins robosuite's in the same loop; see the trait's docs
-//! and `examples/custom_controller.rs`.
+//! and `examples/custom_controller.rs`; `examples/my_mjcontrol.rs` puts it
+//! on the command line.
 //!
 //! The behaviour the controllers implement, with every deliberate
 //! difference from robosuite (each a named FIX), is specified in
@@ -81,6 +85,8 @@
 
 pub mod adapt;
 pub mod batch;
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod config;
 pub mod control_loop;
 pub mod controllers;

@@ -2822,3 +2822,74 @@ fn one_sigint_stops_a_render_whose_ffmpeg_hangs_and_leaves_it_not_running() {
     );
     assert!(!video.exists() && !partial_of(&video).exists());
 }
+
+/// A user's binary (`examples/my_mjcontrol.rs`, which `cargo test` builds
+/// beside this binary) is the command line with the user's controller
+/// type: its `replay` runs a config of type `JOINT_IMPEDANCE`, which the
+/// stock binary refuses, and the joints settle where that PD with gravity
+/// compensation puts them (home plus 0.2 rad per unit of action).
+#[test]
+fn a_users_binary_replays_their_controller_type() {
+    let exe = Path::new(env!("CARGO_BIN_EXE_mjcontrol"));
+    let users = exe.with_file_name("examples").join("my_mjcontrol");
+    assert!(users.is_file(), "{} not built", users.display());
+    let dir = scratch("users_binary");
+    let config = dir.join("impedance.json");
+    std::fs::write(
+        &config,
+        r#"{"type": "BASIC", "body_parts": {"right": {"type": "JOINT_IMPEDANCE",
+            "actuators": ["torq_j1", "torq_j2", "torq_j3", "torq_j4", "torq_j5", "torq_j6", "torq_j7"],
+            "kp": 200, "kd": 20, "action_scale": 0.2}}}"#,
+    )
+    .unwrap();
+    let action = [0.5, -0.5, 0.25, 0.5, -0.25, 0.5, 1.0];
+    let row: Vec<String> = action.iter().map(f64::to_string).collect();
+    let actions = dir.join("actions.csv");
+    std::fs::write(&actions, format!("{}\n", row.join(",")).repeat(60)).unwrap();
+    let trace = dir.join("trace.csv");
+    let model = format!("{ASSETS}/arm7.xml");
+    let args = [
+        "replay",
+        "--model",
+        &model,
+        "--config",
+        s(&config),
+        "--keyframe",
+        "home",
+        "--control-freq",
+        "20",
+        "--actions",
+        s(&actions),
+        "--trace",
+        s(&trace),
+    ];
+    let stock = mjcontrol(&args);
+    assert_eq!(stock.status.code(), Some(1));
+    let refused = stderr(&stock);
+    assert!(refused.contains("JOINT_IMPEDANCE"), "{refused}");
+    assert!(!trace.exists());
+
+    let out = Command::new(&users)
+        .env("MJCONTROL_MODEL_CACHE", cli_cache())
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(said.contains("replayed 60 policy steps"), "{said}");
+    let rows = Trace::read(&trace).unwrap().rows;
+    let mut sim = MjSim::from_xml_path(&model).unwrap();
+    sim.reset_to_keyframe("home").unwrap();
+    let home = sim.qpos().to_vec();
+    let last = rows.last().unwrap();
+    for ((q, q0), a) in last.qpos.iter().zip(home).zip(action) {
+        assert!((q - (q0 + 0.2 * a)).abs() < 2e-3, "{q} vs {}", q0 + 0.2 * a);
+    }
+    // The first substep, the arm at rest: joint 1's axis is vertical, so
+    // it carries no gravity and its torque is the stiffness term alone.
+    assert!(
+        (rows[0].ctrl[0] - 200.0 * 0.2 * 0.5).abs() < 1e-9,
+        "{:?}",
+        rows[0].ctrl
+    );
+}

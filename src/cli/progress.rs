@@ -4,7 +4,7 @@
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
-use mjcontrol::episodes::PoolProgress;
+use crate::episodes::PoolProgress;
 
 /// Plain progress lines (stderr not a terminal): one every this often.
 const PLAIN_EVERY: Duration = Duration::from_secs(2);

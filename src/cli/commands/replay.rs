@@ -5,15 +5,16 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::config::Registry;
+use crate::files::ActionsFile;
+use crate::replay::TraceOptions;
 use anyhow::{Context, Result};
-use mjcontrol::files::ActionsFile;
-use mjcontrol::replay::TraceOptions;
 
 use super::say_skipped;
-use crate::args::{reword, ForceArgs, SetupArgs, StartArgs};
-use crate::output::shown;
-use crate::output::{check_cli_output, check_input};
-use crate::signals::Signals;
+use crate::cli::args::{reword, ForceArgs, SetupArgs, StartArgs};
+use crate::cli::output::shown;
+use crate::cli::output::{check_cli_output, check_input};
+use crate::cli::signals::Signals;
 
 /// Replay an actions CSV through the configured controllers, writing a
 /// trace of every physics substep (state, controls, commanded velocities);
@@ -72,7 +73,7 @@ pub struct Args {
     start: StartArgs,
 }
 
-pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
+pub fn run(out: &mut impl Write, args: &Args, registry: &Registry) -> Result<()> {
     if let Some(demo) = &args.demo {
         return run_demo(out, args, demo);
     }
@@ -84,7 +85,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let existing = args.force.existing();
     let inputs = [&setup.model, &setup.config, actions].map(PathBuf::as_path);
     check_cli_output(&args.trace, existing, inputs)?;
-    let episode = setup.load(&args.start, actions)?;
+    let episode = setup.load(&args.start, actions, registry)?;
     say_skipped(out, episode.skipped_parts())?;
     let actions = ActionsFile::open(actions, episode.action_dim())?.stream()?;
     let mut sim = episode.sim()?;
@@ -118,12 +119,12 @@ fn run_demo(_: &mut impl Write, _: &Args, demo: &Path) -> Result<()> {
 /// `--demo`: each chosen demo replayed into its trace, its drift said.
 #[cfg(feature = "hdf5")]
 fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
-    use mjcontrol::dataset::{
+    use crate::dataset::{
         replay_demo, ControllerReset, DemoFile, DemoReplayOptions, DEFAULT_TOLERANCE,
     };
-    use mjcontrol::sink::TraceFile;
+    use crate::sink::TraceFile;
 
-    use crate::output::check_out_dir;
+    use crate::cli::output::check_out_dir;
 
     check_input(demo_path, "demo file")?;
     let tolerance = args.tolerance.unwrap_or(DEFAULT_TOLERANCE);
@@ -237,14 +238,14 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
 
 /// The demos `--episode` names (all the file's when none), each once.
 #[cfg(feature = "hdf5")]
-fn chosen_demos(file: &mjcontrol::dataset::DemoFile, given: &[String]) -> Result<Vec<String>> {
+fn chosen_demos(file: &crate::dataset::DemoFile, given: &[String]) -> Result<Vec<String>> {
     if given.is_empty() {
         return Ok(file.demo_names().to_vec());
     }
     let mut names: Vec<String> = Vec::with_capacity(given.len());
     for name in given {
         if !file.demo_names().contains(name) {
-            return Err(mjcontrol::Error::UnknownDemo {
+            return Err(crate::Error::UnknownDemo {
                 path: file.path().to_owned(),
                 name: name.clone(),
                 available: file.demo_names().to_vec(),

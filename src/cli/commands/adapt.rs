@@ -3,13 +3,13 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::sim::MjModel;
 use anyhow::{Context, Result};
-use mjcontrol::sim::MjModel;
 
 use super::mujoco_version_text;
-use crate::args::ForceArgs;
-use crate::output::check_cli_output;
-use crate::output::{one_line, shown};
+use crate::cli::args::ForceArgs;
+use crate::cli::output::check_cli_output;
+use crate::cli::output::{one_line, shown};
 
 /// Rewrite an MJCF model of newer MuJoCo (3.x: robosuite 1.5's robots)
 /// for MuJoCo 2.2.2, where 2.2.2 has an equivalent, and check that 2.2.2
@@ -35,8 +35,8 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let (input, output) = (args.input.as_path(), args.output.as_path());
     let existing = args.force.existing();
     check_cli_output(output, existing, [input])?;
-    crate::signals::catch_file_size_limit()?;
-    let adapted = mjcontrol::adapt::adapt_file(input)?;
+    crate::cli::signals::catch_file_size_limit()?;
+    let adapted = crate::adapt::adapt_file(input)?;
     check_cli_output(
         output,
         existing,

@@ -4,14 +4,14 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use crate::config::{ControllerConfig, Registry};
+use crate::plot::{render_svg_with, trace_file_panels_until, PlotContext};
 use anyhow::{Context, Result};
-use mjcontrol::config::ControllerConfig;
-use mjcontrol::plot::{render_svg_with, trace_file_panels_until, PlotContext};
 
-use crate::args::ForceArgs;
-use crate::output::shown;
-use crate::output::{check_cli_output, check_input};
-use crate::signals::Signals;
+use crate::cli::args::ForceArgs;
+use crate::cli::output::shown;
+use crate::cli::output::{check_cli_output, check_input};
+use crate::cli::signals::Signals;
 
 /// Plot a trace as SVG: measured and commanded joint velocities, the
 /// controls, the base's path. Draws only what the trace holds.
@@ -34,7 +34,7 @@ pub struct Args {
     config: Option<PathBuf>,
 }
 
-pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
+pub fn run(out: &mut impl Write, args: &Args, registry: &Registry) -> Result<()> {
     let (trace, svg) = (args.trace.as_path(), args.svg.as_path());
     let (model, config) = (args.model.as_deref(), args.config.as_deref());
     check_input(trace, "trace")?;
@@ -47,10 +47,12 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let existing = args.force.existing();
     let inputs = [Some(trace), model, config].into_iter().flatten();
     check_cli_output(svg, existing, inputs)?;
-    let config = config.map(ControllerConfig::from_path).transpose()?;
+    let config = config
+        .map(|path| ControllerConfig::from_path_with(path, registry))
+        .transpose()?;
     let context = match model {
         Some(model) => Some(PlotContext {
-            model: Arc::new(crate::args::load_model(model)?),
+            model: Arc::new(crate::cli::args::load_model(model)?),
             config: config.as_ref(),
         }),
         None => None,

@@ -3,14 +3,14 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::output::shown;
+use crate::cli::output::shown;
+use crate::config::{ControllerConfig, Registry};
+use crate::sim::{Integrator, MjSim};
+use crate::{ControlLoop, ElementKind};
 use anyhow::{Context, Result};
-use mjcontrol::config::ControllerConfig;
-use mjcontrol::sim::{Integrator, MjSim};
-use mjcontrol::{ControlLoop, ElementKind};
 
 use super::SKIPPED_BECAUSE;
-use crate::args::ArenaArgs;
+use crate::cli::args::ArenaArgs;
 
 /// List a model's joints, actuators, sites and bodies: the names a
 /// config needs.
@@ -27,16 +27,16 @@ pub struct Args {
     arena: ArenaArgs,
 }
 
-pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
+pub fn run(out: &mut impl Write, args: &Args, registry: &Registry) -> Result<()> {
     let model = &args.model;
-    let mut loaded = crate::args::load_model(model)?;
+    let mut loaded = crate::cli::args::load_model(model)?;
     args.arena.apply_sized(&mut loaded)?;
     let mut sim = MjSim::new(std::sync::Arc::new(loaded))?;
     // A config that does not resolve fails before anything is printed.
     let resolved = match &args.config {
         Some(path) => {
             sim.forward()?;
-            let config = ControllerConfig::from_path(path)?;
+            let config = ControllerConfig::from_path_with(path, registry)?;
             let control = config.build_loop(&sim, None)?;
             Some((path, config, control))
         }
@@ -159,7 +159,7 @@ fn inspect_config(
             .actuators()
             .iter()
             .map(|&a| sim.model().actuator_name(a).map(|n| n.to_string()))
-            .collect::<mjcontrol::Result<_>>()?;
+            .collect::<crate::Result<_>>()?;
         say!(
             out,
             "  {:<14} {:<22} {}",

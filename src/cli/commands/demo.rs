@@ -6,23 +6,23 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::config::ControllerConfig;
+use crate::controllers::yaw_of;
+use crate::files::{check_output, Existing};
+use crate::plot::{render_svg_with, trace_panels, PlotContext};
+use crate::render::files::RenderOptions;
+use crate::render::{Camera, Orbit};
+use crate::replay::{run_traced_with, TraceOptions};
+use crate::sim::{MjModel, MjSim};
+use crate::trace::Trace;
 use anyhow::{bail, Context, Result};
-use mjcontrol::config::ControllerConfig;
-use mjcontrol::controllers::yaw_of;
-use mjcontrol::files::{check_output, Existing};
-use mjcontrol::plot::{render_svg_with, trace_panels, PlotContext};
-use mjcontrol::render::files::RenderOptions;
-use mjcontrol::render::{Camera, Orbit};
-use mjcontrol::replay::{run_traced_with, TraceOptions};
-use mjcontrol::sim::{MjModel, MjSim};
-use mjcontrol::trace::Trace;
 
 use super::mujoco_version_text;
-use crate::output::shown;
-use crate::signals::Signals;
+use crate::cli::output::shown;
+use crate::cli::signals::Signals;
 
-const DEMO_MODEL: &str = include_str!("../../../../assets/mobile_manipulator.xml");
-const DEMO_CONFIG: &str = include_str!("../../../../assets/configs/mobile_manipulator.json");
+const DEMO_MODEL: &str = include_str!("../../../assets/mobile_manipulator.xml");
+const DEMO_CONFIG: &str = include_str!("../../../assets/configs/mobile_manipulator.json");
 const DEMO_SECONDS: f64 = 8.0;
 /// Where `mjcontrol` alone writes the demo's files.
 const DEFAULT_OUT_DIR: &str = ".";
@@ -172,7 +172,7 @@ fn demo_animation(
     let start = Instant::now();
     let result = super::render::render_with_bar(model, trace, gif, &options, signals);
     let result = match result {
-        Err(mjcontrol::Error::Stopped { what }) => {
+        Err(crate::Error::Stopped { what }) => {
             return signals.interrupted(|| format!("the trace and the plot are complete; {what}"));
         }
         other => other,
@@ -187,7 +187,7 @@ fn demo_animation(
             options.height,
             start.elapsed().as_secs_f64()
         ),
-        Err(e @ (mjcontrol::Error::RenderUnavailable { .. } | mjcontrol::Error::Mujoco { .. })) => {
+        Err(e @ (crate::Error::RenderUnavailable { .. } | crate::Error::Mujoco { .. })) => {
             say!(out, "no animation: {e}")
         }
         Err(e) => return Err(e.into()),

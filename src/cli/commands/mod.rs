@@ -4,8 +4,8 @@
 
 use std::io::Write;
 
+use crate::sim::mujoco_version;
 use anyhow::{Context, Result};
-use mjcontrol::sim::mujoco_version;
 
 pub mod adapt;
 pub mod demo;

@@ -4,8 +4,8 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
+use crate::replay::{TraceRunError, TracedRun};
 use anyhow::{Context, Result};
-use mjcontrol::replay::{TraceRunError, TracedRun};
 
 /// A run stopped by a signal: the message and the exit status (128 + the
 /// signal's number, as a shell reports it).
@@ -90,8 +90,8 @@ impl Signals {
 
     /// `result`, with a stop that [`at_boundary`](Self::at_boundary) asked
     /// for as the [`Interrupted`] error of the signal.
-    pub fn stopped<T>(&self, result: mjcontrol::Result<T>) -> Result<T> {
-        if let Err(mjcontrol::Error::Stopped { what }) = &result {
+    pub fn stopped<T>(&self, result: crate::Result<T>) -> Result<T> {
+        if let Err(crate::Error::Stopped { what }) = &result {
             self.interrupted(|| what.clone())?;
         }
         Ok(result?)

@@ -5,14 +5,14 @@
 
 use std::path::PathBuf;
 
+use crate::config::{ControllerConfig, Registry};
+use crate::episodes::{EpisodeSetup, EpisodeStart, StartState};
+use crate::files::Existing;
+use crate::sim::{Arena, MjModel, ModelCache};
 use anyhow::Result;
 use clap::{Arg, Args};
-use mjcontrol::config::ControllerConfig;
-use mjcontrol::episodes::{EpisodeSetup, EpisodeStart, StartState};
-use mjcontrol::files::Existing;
-use mjcontrol::sim::{Arena, MjModel, ModelCache};
 
-use crate::output::check_input;
+use crate::cli::output::check_input;
 
 /// The model and the controller config of `replay` and `rollout`.
 #[derive(Args)]
@@ -85,15 +85,21 @@ impl SetupArgs {
     /// state or rate) is found here, before any trace is created.
     ///
     /// `warm_up`: the actions file `--arena fit` sizes the arena on (the
-    /// first episode's).
-    pub fn load(&self, start: &StartArgs, warm_up: &std::path::Path) -> Result<EpisodeSetup> {
+    /// first episode's). `registry`: the controller types the config may
+    /// name.
+    pub fn load(
+        &self,
+        start: &StartArgs,
+        warm_up: &std::path::Path,
+        registry: &Registry,
+    ) -> Result<EpisodeSetup> {
         let mut model = load_model(&self.model)?;
         // A size is set before any data is made (`fit` needs one of the
         // model's own, for its warm-up).
         if let Some(size) = start.arena.arena.size(model.arena()) {
             model.set_arena(size)?;
         }
-        let config = ControllerConfig::from_path(&self.config)?;
+        let config = ControllerConfig::from_path_with(&self.config, registry)?;
         let arena = start.arena.arena;
         let start = EpisodeStart {
             state: start
@@ -105,7 +111,7 @@ impl SetupArgs {
         };
         let setup = EpisodeSetup::new(model, config, start)?;
         let warm_up = match arena {
-            Arena::Fit => mjcontrol::files::read_actions(warm_up, setup.action_dim())?,
+            Arena::Fit => crate::files::read_actions(warm_up, setup.action_dim())?,
             _ => Vec::new(),
         };
         Ok(setup.with_arena(arena, &warm_up)?)

@@ -5,15 +5,15 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::render::files::{render_trace, RenderOptions, RenderSummary};
+use crate::render::{Camera, Groups, Orbit, Visibility};
+use crate::sim::MjModel;
 use anyhow::{Context, Result};
-use mjcontrol::render::files::{render_trace, RenderOptions, RenderSummary};
-use mjcontrol::render::{Camera, Groups, Orbit, Visibility};
-use mjcontrol::sim::MjModel;
 
-use crate::args::{ArenaArgs, ForceArgs};
-use crate::output::{check_cli_output, check_input, shown};
-use crate::progress::FrameBar;
-use crate::signals::Signals;
+use crate::cli::args::{ArenaArgs, ForceArgs};
+use crate::cli::output::{check_cli_output, check_input, shown};
+use crate::cli::progress::FrameBar;
+use crate::cli::signals::Signals;
 
 /// Render a trace's states offscreen (no display needed): an animated
 /// GIF or an MP4 video of the whole run, or a PNG of one moment. No controller runs:
@@ -65,10 +65,10 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     distance: Option<f64>,
     /// Free camera: degrees about the vertical (0 looks along +x).
-    #[arg(long, default_value_t = mjcontrol::render::DEFAULT_AZIMUTH, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = crate::render::DEFAULT_AZIMUTH, allow_hyphen_values = true)]
     azimuth: f64,
     /// Free camera: degrees above (+) or below (-) the horizontal.
-    #[arg(long, default_value_t = mjcontrol::render::DEFAULT_ELEVATION, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = crate::render::DEFAULT_ELEVATION, allow_hyphen_values = true)]
     elevation: f64,
     /// PNG only: the moment shown, in trace time (the last row at or
     /// before it) [default: the trace's last row].
@@ -150,7 +150,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     check_input(&args.model, "model file")?;
     check_input(trace, "trace")?;
     check_cli_output(file, options.existing, [args.model.as_path(), trace])?;
-    let mut model = crate::args::load_model(&args.model)?;
+    let mut model = crate::cli::args::load_model(&args.model)?;
     args.arena.apply_sized(&mut model)?;
     let model = Arc::new(model);
     options.visibility = visibility(&model, groups);
@@ -184,7 +184,7 @@ pub fn render_with_bar(
     file: &Path,
     options: &RenderOptions,
     signals: &Signals,
-) -> mjcontrol::Result<RenderSummary> {
+) -> crate::Result<RenderSummary> {
     let bar = FrameBar::new();
     let result = render_trace(model, trace, file, options, |done, total| {
         bar.update(done, total);

@@ -1,5 +1,8 @@
-//! `mjcontrol`: robosuite's control stack on MuJoCo, from the
-//! command line. `mjcontrol` alone runs the demo.
+//! The `mjcontrol` command line, as a library function: the binary is
+//! [`main`], and a binary of your own that calls [`main_with`] is the same
+//! command line with your controller types ([`Registry::register`]) in
+//! the configs it reads (`examples/my_mjcontrol.rs`). Behind the `cli`
+//! feature (a default one).
 //!
 //! Errors are one line on stderr, `error: ` and the error with its causes,
 //! and exit status 1; a failed write to stdout (a closed pipe, a full disk)
@@ -27,6 +30,8 @@ use std::io::Write;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+
+use crate::config::Registry;
 
 /// `writeln!` to the output, a failed write being an error of the command.
 macro_rules! say {
@@ -72,19 +77,32 @@ enum Command {
     Plot(plot::Args),
 }
 
-fn main() {
+/// The `mjcontrol` binary: parses the process's arguments, runs the
+/// command with robosuite's controller types, and exits as the command
+/// line does (status 0, or 1 after one `error:` line on stderr, or 130 or
+/// 143 after a signal).
+pub fn main() {
+    main_with(Registry::robosuite())
+}
+
+/// [`main`] with the controller and composite types of `registry`: what
+/// `--config` files (and `inspect --config`) may name. Start from
+/// [`Registry::robosuite`] and [`register`](Registry::register) your
+/// own; `examples/my_mjcontrol.rs` is such a binary.
+pub fn main_with(registry: Registry) {
     let cli = Cli::parse();
     let mut out = std::io::stdout().lock();
+    let registry = &registry;
     let result = match &cli.command {
         None => demo::run(&mut out, &demo::Args::default()),
         Some(Command::Demo(args)) => demo::run(&mut out, args),
-        Some(Command::Replay(args)) => replay::run(&mut out, args),
-        Some(Command::Rollout(args)) => rollout::run(&mut out, args),
+        Some(Command::Replay(args)) => replay::run(&mut out, args, registry),
+        Some(Command::Rollout(args)) => rollout::run(&mut out, args, registry),
         Some(Command::Gather(args)) => gather::run(&mut out, args),
         Some(Command::Render(args)) => render::run(&mut out, args),
-        Some(Command::Inspect(args)) => inspect::run(&mut out, args),
+        Some(Command::Inspect(args)) => inspect::run(&mut out, args, registry),
         Some(Command::Adapt(args)) => adapt::run(&mut out, args),
-        Some(Command::Plot(args)) => plot::run(&mut out, args),
+        Some(Command::Plot(args)) => plot::run(&mut out, args, registry),
     };
     let result = result.and_then(|()| out.flush().context("cannot write to standard output"));
     if let Err(e) = result {

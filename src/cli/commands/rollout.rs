@@ -6,22 +6,23 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
-use mjcontrol::episodes::{Job, PoolError, PoolOptions};
-use mjcontrol::files::partial_path;
-use mjcontrol::files::Existing;
-use mjcontrol::replay::TraceRunError;
-use mjcontrol::rollout::{
+use crate::config::Registry;
+use crate::episodes::{Job, PoolError, PoolOptions};
+use crate::files::partial_path;
+use crate::files::Existing;
+use crate::replay::TraceRunError;
+use crate::rollout::{
     dataset_manifest_path, finished_episodes, manifest_path, run_rollout, Finished, RolloutJobs,
     RolloutOptions, Shard,
 };
+use anyhow::{bail, Context, Result};
 
 use super::say_skipped;
-use crate::args::{reword, ForceArgs, SetupArgs, StartArgs};
-use crate::output::{check_cli_output, check_input, check_out_dir, one_line, shown, InputIds};
-use crate::progress::RolloutReport;
-use crate::signals::{Interrupted, Signals};
-use crate::Reported;
+use crate::cli::args::{reword, ForceArgs, SetupArgs, StartArgs};
+use crate::cli::output::{check_cli_output, check_input, check_out_dir, one_line, shown, InputIds};
+use crate::cli::progress::RolloutReport;
+use crate::cli::signals::{Interrupted, Signals};
+use crate::cli::Reported;
 
 /// Replay many actions CSVs, one episode each, on a pool of threads:
 /// each trace is what `replay` writes for that file alone.
@@ -90,7 +91,7 @@ pub struct Args {
     start: StartArgs,
 }
 
-pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
+pub fn run(out: &mut impl Write, args: &Args, registry: &Registry) -> Result<()> {
     let started = Instant::now();
     args.setup.check_inputs()?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
@@ -144,7 +145,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     let Some(warm_up) = jobs.first().or(all.first()) else {
         bail!("no actions file to run");
     };
-    let setup = args.setup.load(&args.start, &warm_up.actions)?;
+    let setup = args.setup.load(&args.start, &warm_up.actions, registry)?;
     say_skipped(out, setup.skipped_parts())?;
     if args.resume {
         match &finished.from {
@@ -317,15 +318,15 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
 mod dataset {
     use std::path::Path;
 
+    use crate::dataset::{env_args, DatasetContent, DatasetWriter};
+    use crate::episodes::{EpisodeSetup, Job, PoolError, PoolProgress};
+    use crate::files::Existing;
+    use crate::observation::ObservationSpec;
+    use crate::rollout::{run_rollout_to_dataset, RolloutOptions, RolloutRun};
     use anyhow::{Context, Result};
-    use mjcontrol::dataset::{env_args, DatasetContent, DatasetWriter};
-    use mjcontrol::episodes::{EpisodeSetup, Job, PoolError, PoolProgress};
-    use mjcontrol::files::Existing;
-    use mjcontrol::observation::ObservationSpec;
-    use mjcontrol::rollout::{run_rollout_to_dataset, RolloutOptions, RolloutRun};
 
     use super::Args;
-    use crate::output::shown;
+    use crate::cli::output::shown;
 
     /// The writer, its `.partial` created: what `--obs` names, on the
     /// model, with the run's `env_args`.
@@ -408,7 +409,7 @@ mod dataset {
                 Err(e) => Err(format!(
                     "the dataset could not be put at {}: {}",
                     shown(&path),
-                    crate::output::one_line(&format!("{:#}", anyhow::Error::new(e)))
+                    crate::cli::output::one_line(&format!("{:#}", anyhow::Error::new(e)))
                 )),
             };
         }
@@ -424,10 +425,10 @@ mod dataset {
 mod dataset {
     use std::path::Path;
 
+    use crate::episodes::{EpisodeSetup, Job, PoolError, PoolProgress};
+    use crate::files::Existing;
+    use crate::rollout::{RolloutOptions, RolloutRun};
     use anyhow::{bail, Result};
-    use mjcontrol::episodes::{EpisodeSetup, Job, PoolError, PoolProgress};
-    use mjcontrol::files::Existing;
-    use mjcontrol::rollout::{RolloutOptions, RolloutRun};
 
     use super::Args;
 

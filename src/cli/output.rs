@@ -1,13 +1,13 @@
 //! The paths of a command: inputs must be regular files; an output is
 //! never an input (nor is its `.partial`), never a directory, link or
 //! special file, and an existing file only with `--force`
-//! ([`ForceArgs`](crate::args::ForceArgs)). And what the terminal is
+//! ([`ForceArgs`](crate::cli::args::ForceArgs)). And what the terminal is
 //! shown of them: control characters escaped.
 
 use std::path::Path;
 
+use crate::files::{check_output, partial_path, Existing};
 use anyhow::{bail, Result};
-use mjcontrol::files::{check_output, partial_path, Existing};
 
 /// `text` with every control character escaped (`\n`, `\u{1b}`), so that
 /// a file name cannot move the cursor, colour the terminal or forge a
@@ -63,7 +63,7 @@ pub fn check_cli_output<'a>(
     not_an_input(output, inputs.clone())?;
     not_an_input(&partial_path(output), inputs)?;
     match check_output(output, existing) {
-        Err(mjcontrol::Error::Io { path, source, .. })
+        Err(crate::Error::Io { path, source, .. })
             if source.kind() == std::io::ErrorKind::AlreadyExists =>
         {
             bail!(

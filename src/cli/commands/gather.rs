@@ -5,12 +5,12 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use crate::gather::gather;
 use anyhow::{Context, Result};
-use mjcontrol::gather::gather;
 
 use super::rollout::list_jobs;
-use crate::output::one_line;
-use crate::Reported;
+use crate::cli::output::one_line;
+use crate::cli::Reported;
 
 /// Check a rollout's manifests (every shard's, in one or more
 /// directories): every shard's manifest in place, every episode there
