@@ -15,6 +15,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use mjcontrol::config::ControllerConfig;
+use mjcontrol::controllers::Bounds;
 use mjcontrol::controllers::{
     Controller, ImpedanceMode, InputType, Interpolation, JointSet, OperationalSpaceController,
     OscConfig,
@@ -338,7 +339,10 @@ fn joint_position_and_torque_policy_steps_do_not_allocate() {
     // Every branch that runs per step: variable gains, limits, interpolation.
     let position = JointPositionConfig {
         impedance_mode: ImpedanceMode::Variable,
-        qpos_limits: Some(((-3.0).into(), 3.0.into())),
+        qpos_limits: Some(Bounds {
+            min: (-3.0).into(),
+            max: 3.0.into(),
+        }),
         interpolation: Some(Interpolation::Linear),
         ..JointPositionConfig::robosuite_default_json()
     };

@@ -48,7 +48,9 @@ pub use composite::{
     HybridMobileBaseComposite, HybridMobileBaseSettings, WholeBodyIkComposite, WholeBodyIkConfig,
 };
 pub use naming::ROBOSUITE_BASE_PREFIX;
-pub use registry::{ControllerSettings, Registry, ARM_PARTS, GRIPPER_PARTS, JOINT_PARTS};
+pub use registry::{
+    ControllerSettings, Registry, RobotClass, ARM_PARTS, GRIPPER_PARTS, JOINT_PARTS,
+};
 
 use std::path::Path;
 
@@ -59,7 +61,7 @@ use json::{check_keys, fields_of, json_object, read_document, At};
 use registry::AnySettings;
 
 use crate::control_loop::ControlLoop;
-use crate::controllers::{Controller, JointSet, OscConfig};
+use crate::controllers::{Controller, JointSet};
 use crate::error::{Error, Result};
 use crate::sim::MjSim;
 
@@ -565,15 +567,12 @@ impl ControllerConfig {
         } else {
             present
         };
-        let wheeled = !naming::part_actuators(sim, "base").is_empty();
+        let robot = RobotClass::of(sim);
         parts
             .into_iter()
             .map(|part| {
                 let mut part = part.clone();
-                if let Some(osc) = part.settings_mut::<OscConfig>() {
-                    // robosuite's robot class decides, unless the settings do.
-                    osc.refresh_origin_at_goal.get_or_insert(!wheeled);
-                }
+                part.settings.for_robot(&robot);
                 let controller = part.build(sim)?;
                 Ok(BuiltPart {
                     config: part,

@@ -105,14 +105,43 @@ pub trait ControllerSettings:
         self
     }
 
+    /// What robosuite's robot class (`robot`, of the model the part is
+    /// built for) decides about these settings, applied just before
+    /// [`build`](Self::build): robosuite's `WheeledRobot`, say, runs its
+    /// controllers differently from `FixedBaseRobot`. Default: nothing.
+    fn for_robot(&mut self, robot: &RobotClass) {
+        let _ = robot;
+    }
+
     /// Builds the controller of `part` (its name, type and wiring: see
     /// [`PartConfig::joint_set`]) for `sim`'s model. The part's name is
     /// added to an error by the caller.
     fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>>;
 }
 
+/// robosuite's robot class of a model, as far as it changes a part's
+/// settings ([`ControllerSettings::for_robot`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct RobotClass {
+    /// A `WheeledRobot`: the model has robosuite's mobile base
+    /// (`mobilebase<N>_` actuators). Otherwise a `FixedBaseRobot` or a
+    /// `LeggedRobot`.
+    pub wheeled: bool,
+}
+
+impl RobotClass {
+    /// The class of `sim`'s model, by robosuite's naming.
+    pub fn of(sim: &MjSim) -> RobotClass {
+        RobotClass {
+            wheeled: !super::naming::part_actuators(sim, "base").is_empty(),
+        }
+    }
+}
+
 /// Settings of any registered type, as a [`PartConfig`] holds them.
 pub(crate) trait AnySettings: Debug + Send + Sync {
+    fn for_robot(&mut self, robot: &RobotClass);
     fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>>;
     fn to_json(&self) -> Map<String, Value>;
     fn clone_box(&self) -> Box<dyn AnySettings>;
@@ -122,6 +151,9 @@ pub(crate) trait AnySettings: Debug + Send + Sync {
 }
 
 impl<S: ControllerSettings> AnySettings for S {
+    fn for_robot(&mut self, robot: &RobotClass) {
+        ControllerSettings::for_robot(self, robot)
+    }
     fn build(&self, sim: &MjSim, part: &PartConfig) -> Result<Box<dyn Controller>> {
         ControllerSettings::build(self, sim, part)
     }

@@ -6,7 +6,7 @@
 //! action before the controller sees it.
 
 use super::{
-    clip, ActionScaler, Controller, ControllerState, Interpolation, JointSet, ScalarOrList,
+    clip, ActionScaler, Bounds, Controller, ControllerState, Interpolation, JointSet, ScalarOrList,
 };
 use crate::config::{ControllerSettings, PartConfig, GRIPPER_PARTS};
 use crate::error::{check_values, ElementKind, Error, Result};
@@ -692,11 +692,8 @@ pub struct GripConfig {
     pub policy_freq: f64,
     /// `qpos_limits` `[min, max]` (default none): stored and checked, and,
     /// as in robosuite, used for nothing.
-    #[serde(
-        deserialize_with = "super::scaling::deserialize_opt_min_max",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub qpos_limits: Option<(ScalarOrList, ScalarOrList)>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub qpos_limits: Option<Bounds>,
     /// `use_action_scaling` (default true): scale the formatted action
     /// from the input to the output range, then map `[-1, 1]` onto each
     /// actuator's ctrlrange. Without it the formatted action is the
@@ -706,7 +703,7 @@ pub struct GripConfig {
     /// `interpolation` (default none). robosuite's gripper factory never
     /// builds an interpolator for `GRIP`, whatever the config says: here
     /// `"linear"` is an error (FIX) rather than silently ignored.
-    #[serde(deserialize_with = "deserialize_interpolation")]
+    #[serde(deserialize_with = "super::vocabulary::deserialize_interpolation")]
     pub interpolation: Option<Interpolation>,
     /// `ramp_ratio` (default 0.2): accepted because robosuite's configs
     /// carry it; it has no effect (no interpolator).
@@ -935,20 +932,7 @@ impl SimpleGripController {
         )?;
         let qpos_limits = match &config.qpos_limits {
             None => None,
-            Some((min, max)) => {
-                let lo = min.to_vec(n, "qpos_limits[0]")?;
-                let hi = max.to_vec(n, "qpos_limits[1]")?;
-                if let Some(i) = (0..n).find(|&i| lo[i] > hi[i]) {
-                    return Err(Error::Config {
-                        field: "qpos_limits".to_owned(),
-                        reason: format!(
-                            "minimum {} exceeds maximum {} for actuator {i}",
-                            lo[i], hi[i]
-                        ),
-                    });
-                }
-                Some((lo, hi))
-            }
+            Some(limits) => Some(limits.resolve(n, "qpos_limits", "actuator")?),
         };
         let dof = kind.dof();
         let (bias, weight) = (actuators.ctrl_ranges().iter())
@@ -1144,20 +1128,5 @@ impl Controller for SimpleGripController {
         self.goal.copy_from_slice(&self.velocities);
         self.has_goal = true;
         Ok(())
-    }
-}
-
-/// `interpolation`: `"linear"`, or `null` or `"null"` for none.
-fn deserialize_interpolation<'de, D: serde::Deserializer<'de>>(
-    deserializer: D,
-) -> Result<Option<Interpolation>, D::Error> {
-    let text: Option<String> = serde::Deserialize::deserialize(deserializer)?;
-    match text.as_deref() {
-        None | Some("null") => Ok(None),
-        Some("linear") => Ok(Some(Interpolation::Linear)),
-        Some(other) => Err(serde::de::Error::invalid_value(
-            serde::de::Unexpected::Str(other),
-            &"\"linear\", null or \"null\"",
-        )),
     }
 }

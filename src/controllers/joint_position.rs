@@ -3,26 +3,12 @@
 
 use super::ControllerState;
 use super::{
-    clip, ActionScaler, Controller, ImpedanceMode, Interpolation, JointSet, LinearInterpolator,
-    ScalarOrList, Targets,
+    clip, ActionScaler, Bounds, Controller, ImpedanceMode, InputType, Interpolation, JointSet,
+    LinearInterpolator, ScalarOrList, Targets,
 };
 use crate::config::{ControllerSettings, PartConfig};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
-
-/// What the position part of an action means: robosuite's `input_type`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum InputType {
-    /// `"delta"` (the default): a scaled offset from the joint positions
-    /// at the policy step's start.
-    #[default]
-    Delta,
-    /// `"absolute"`: the goal joint positions themselves, in radians (or
-    /// metres), unscaled and unclipped (faithfully); only with
-    /// [`ImpedanceMode::Fixed`].
-    Absolute,
-}
 
 /// Configuration of a [`JointPositionController`]: the keyword arguments of
 /// robosuite's `JointPositionController`, with its defaults.
@@ -55,20 +41,17 @@ pub struct JointPositionConfig {
     /// come from the action.
     pub impedance_mode: ImpedanceMode,
     /// `kp_limits` (default `[0, 300]`): the clip of action-given kp.
-    #[serde(deserialize_with = "super::scaling::deserialize_min_max")]
-    pub kp_limits: (ScalarOrList, ScalarOrList),
+    pub kp_limits: Bounds,
     /// `damping_ratio_limits` (default `[0, 100]`; the shipped json has
     /// `[0, 10]`): the clip of action-given damping ratios.
-    #[serde(deserialize_with = "super::scaling::deserialize_min_max")]
-    pub damping_ratio_limits: (ScalarOrList, ScalarOrList),
+    pub damping_ratio_limits: Bounds,
     /// `policy_freq` in Hz (default 20).
     pub policy_freq: f64,
     /// `qpos_limits` (default none): `[min, max]` the goal positions are
     /// clipped to (delta input only), each bound a number or one per joint.
-    #[serde(deserialize_with = "super::scaling::deserialize_opt_min_max")]
-    pub qpos_limits: Option<(ScalarOrList, ScalarOrList)>,
+    pub qpos_limits: Option<Bounds>,
     /// `interpolation` (default none).
-    #[serde(deserialize_with = "super::joint_velocity::deserialize_interpolation")]
+    #[serde(deserialize_with = "super::vocabulary::deserialize_interpolation")]
     pub interpolation: Option<Interpolation>,
     /// `ramp_ratio` of the interpolator (default 0.2).
     pub ramp_ratio: f64,
@@ -91,8 +74,8 @@ impl Default for JointPositionConfig {
             damping_ratio: 1.0.into(),
             kd: None,
             impedance_mode: ImpedanceMode::Fixed,
-            kp_limits: (0.0.into(), 300.0.into()),
-            damping_ratio_limits: (0.0.into(), 100.0.into()),
+            kp_limits: Bounds::new(0.0, 300.0),
+            damping_ratio_limits: Bounds::new(0.0, 100.0),
             policy_freq: 20.0,
             qpos_limits: None,
             interpolation: None,
@@ -108,7 +91,7 @@ impl JointPositionConfig {
     /// defaults, but `damping_ratio_limits = [0, 10]`.
     pub fn robosuite_default_json() -> Self {
         JointPositionConfig {
-            damping_ratio_limits: (0.0.into(), 10.0.into()),
+            damping_ratio_limits: Bounds::new(0.0, 10.0),
             ..Self::default()
         }
     }
@@ -241,13 +224,14 @@ impl JointPositionController {
                 reason: format!("kd = 2 sqrt(kp) damping_ratio is {bad}, beyond the range of f64"),
             });
         }
-        let kp_limits = min_max(n, &config.kp_limits, "kp_limits")?;
+        let kp_limits = config.kp_limits.resolve(n, "kp_limits", "joint")?;
         non_negative(kp_limits.0.clone(), "kp_limits[0]")?;
-        let damping_limits = min_max(n, &config.damping_ratio_limits, "damping_ratio_limits")?;
+        let damping_limits =
+            (config.damping_ratio_limits).resolve(n, "damping_ratio_limits", "joint")?;
         non_negative(damping_limits.0.clone(), "damping_ratio_limits[0]")?;
         let qpos_limits = match &config.qpos_limits {
             None => None,
-            Some(limits) => Some(min_max(n, limits, "qpos_limits")?),
+            Some(limits) => Some(limits.resolve(n, "qpos_limits", "joint")?),
         };
         // robosuite's control_limits: the gain blocks' limits, then the input's.
         let (input_min, input_max) = scaler.input_limits();
@@ -675,22 +659,4 @@ fn non_negative(values: Vec<f64>, field: &str) -> Result<Vec<f64>> {
         }),
         None => Ok(values),
     }
-}
-
-/// A `[min, max]` pair resolved for `n` joints; a minimum above its maximum
-/// is an error naming `field`.
-pub(crate) fn min_max(
-    n: usize,
-    (lo, hi): &(ScalarOrList, ScalarOrList),
-    field: &str,
-) -> Result<(Vec<f64>, Vec<f64>)> {
-    let lo = lo.to_vec(n, &format!("{field}[0]"))?;
-    let hi = hi.to_vec(n, &format!("{field}[1]"))?;
-    if let Some(i) = (0..n).find(|&i| lo[i] > hi[i]) {
-        return Err(Error::Config {
-            field: field.to_owned(),
-            reason: format!("minimum {} exceeds maximum {} for joint {i}", lo[i], hi[i]),
-        });
-    }
-    Ok((lo, hi))
 }

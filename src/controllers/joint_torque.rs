@@ -1,11 +1,10 @@
 //! robosuite's `JointTorqueController` (`docs/behaviour.md`, "Joint torque
 //! controller").
 
-use super::joint_position::min_max;
 use super::ControllerState;
 use super::{
-    clip, ActionScaler, Controller, Interpolation, JointSet, LinearInterpolator, ScalarOrList,
-    Targets,
+    clip, ActionScaler, Bounds, Controller, Interpolation, JointSet, LinearInterpolator,
+    ScalarOrList, Targets,
 };
 use crate::config::{ControllerSettings, PartConfig};
 use crate::error::{check_values, Result};
@@ -32,10 +31,9 @@ pub struct JointTorqueConfig {
     /// `torque_limits` (default none: the actuators' control ranges):
     /// `[min, max]` the scaled goal torque is clipped to, each bound a
     /// number or one per joint.
-    #[serde(deserialize_with = "super::scaling::deserialize_opt_min_max")]
-    pub torque_limits: Option<(ScalarOrList, ScalarOrList)>,
+    pub torque_limits: Option<Bounds>,
     /// `interpolation` (default none).
-    #[serde(deserialize_with = "super::joint_velocity::deserialize_interpolation")]
+    #[serde(deserialize_with = "super::vocabulary::deserialize_interpolation")]
     pub interpolation: Option<Interpolation>,
     /// `ramp_ratio` of the interpolator (default 0.2).
     pub ramp_ratio: f64,
@@ -136,7 +134,7 @@ impl JointTorqueController {
             &config.output_max,
         )?;
         let torque_limits = match &config.torque_limits {
-            Some(limits) => min_max(n, limits, "torque_limits")?,
+            Some(limits) => limits.resolve(n, "torque_limits", "joint")?,
             // robosuite's actuator_limits: the actuators' ctrlrange.
             None => joints.iter().map(|j| j.ctrl_range).unzip(),
         };

@@ -1,32 +1,15 @@
 //! robosuite's `JointVelocityController` (`docs/behaviour.md` section 2).
 
 use super::pid::{load_pid_states, save_pid_states};
+use super::vocabulary::deserialize_interpolation;
 use super::ControllerState;
 use super::{
-    clip, joint_label, ActionScaler, Controller, JointSet, LinearInterpolator, Pid, PidGains,
-    ScalarOrList, Targets,
+    clip, joint_label, ActionScaler, Bounds, Controller, Interpolation, JointSet,
+    LinearInterpolator, Pid, PidGains, ScalarOrList, Targets,
 };
 use crate::config::{ControllerSettings, PartConfig, JOINT_PARTS};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
-
-/// Bounds the scaled velocity goal is clipped to: robosuite's
-/// `velocity_limits = [min, max]`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct VelocityLimits {
-    /// Lower bound, one number or one per joint.
-    pub min: ScalarOrList,
-    /// Upper bound, one number or one per joint.
-    pub max: ScalarOrList,
-}
-
-/// Goal interpolation: robosuite's `interpolation` setting.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Interpolation {
-    /// robosuite's `"linear"`: a [`LinearInterpolator`].
-    Linear,
-}
 
 /// Configuration of a [`JointVelocityController`]: the keyword arguments of
 /// robosuite's `JointVelocityController`, with its defaults.
@@ -48,7 +31,7 @@ pub struct JointVelocityConfig {
     /// `policy_freq` in Hz (default 20).
     pub policy_freq: f64,
     /// `velocity_limits` (default none).
-    pub velocity_limits: Option<VelocityLimits>,
+    pub velocity_limits: Option<Bounds>,
     /// `interpolation` (default none).
     #[serde(deserialize_with = "deserialize_interpolation")]
     pub interpolation: Option<Interpolation>,
@@ -83,10 +66,7 @@ impl JointVelocityConfig {
             output_max: 0.5.into(),
             output_min: (-0.5).into(),
             kp: 3.0.into(),
-            velocity_limits: Some(VelocityLimits {
-                min: (-1.0).into(),
-                max: 1.0.into(),
-            }),
+            velocity_limits: Some(Bounds::new(-1.0, 1.0)),
             ..Self::default()
         }
     }
@@ -205,20 +185,7 @@ impl JointVelocityController {
         }
         let velocity_limits = match &config.velocity_limits {
             None => None,
-            Some(limits) => {
-                let lo = limits.min.to_vec(n, "velocity_limits[0]")?;
-                let hi = limits.max.to_vec(n, "velocity_limits[1]")?;
-                if let Some(i) = (0..n).find(|&i| lo[i] > hi[i]) {
-                    return Err(Error::Config {
-                        field: "velocity_limits".to_owned(),
-                        reason: format!(
-                            "minimum {} exceeds maximum {} for joint {i}",
-                            lo[i], hi[i]
-                        ),
-                    });
-                }
-                Some((lo, hi))
-            }
+            Some(limits) => Some(limits.resolve(n, "velocity_limits", "joint")?),
         };
         let interpolator = match config.interpolation {
             None => None,
@@ -481,51 +448,4 @@ impl Controller for JointVelocityController {
             None => Ok(()),
         }
     }
-}
-
-// serde: how config files (`crate::config`) spell these values.
-
-impl serde::Serialize for VelocityLimits {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        serde::Serialize::serialize(&(&self.min, &self.max), serializer)
-    }
-}
-
-/// Reads robosuite's `[min, max]`.
-impl<'de> serde::Deserialize<'de> for VelocityLimits {
-    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        let super::scaling::MinMax(min, max) = serde::Deserialize::deserialize(deserializer)?;
-        Ok(VelocityLimits { min, max })
-    }
-}
-
-/// robosuite's `interpolation`: `"linear"`, or `null` or `"null"` (robosuite
-/// writes both) for none.
-pub(crate) fn deserialize_interpolation<'de, D: serde::Deserializer<'de>>(
-    deserializer: D,
-) -> Result<Option<Interpolation>, D::Error> {
-    struct Visitor;
-    impl<'de> serde::de::Visitor<'de> for Visitor {
-        type Value = Option<Interpolation>;
-        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-            f.write_str("\"linear\", null or \"null\"")
-        }
-        fn visit_none<E>(self) -> Result<Self::Value, E> {
-            Ok(None)
-        }
-        fn visit_unit<E>(self) -> Result<Self::Value, E> {
-            Ok(None)
-        }
-        fn visit_some<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
-            d.deserialize_any(self)
-        }
-        fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
-            match v {
-                "linear" => Ok(Some(Interpolation::Linear)),
-                "null" => Ok(None),
-                other => Err(E::invalid_value(serde::de::Unexpected::Str(other), &self)),
-            }
-        }
-    }
-    deserializer.deserialize_option(Visitor)
 }

@@ -1,51 +1,16 @@
 //! robosuite's `MobileBaseJointVelocityController`, in its standard and
 //! Legacy frame conventions (`docs/behaviour.md` sections 4 and 5).
 
-use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
+use nalgebra::{Rotation2, Vector2, Vector3};
 
-use super::{clip, ActionScaler, Controller, ControllerState, JointSet, ScalarOrList, Targets};
+use super::orientation::yaw_of;
+use super::{
+    clip, ActionScaler, Bounds, Controller, ControllerState, ImpedanceMode, JointSet, ScalarOrList,
+    Targets,
+};
 use crate::config::{ControllerSettings, PartConfig, ROBOSUITE_BASE_PREFIX};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
-
-/// robosuite's `impedance_mode` of the mobile base controller: which gains
-/// are part of the action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ImpedanceMode {
-    /// `"fixed"`: the action is `[vel(n)]`.
-    Fixed,
-    /// `"variable"`: the action is `[damping_ratio(n), kp(n), vel(n)]`.
-    Variable,
-    /// `"variable_kp"`: the action is `[kp(n), vel(n)]`.
-    VariableKp,
-}
-
-impl ImpedanceMode {
-    /// How many action entries per joint: 1, 3 or 2.
-    pub fn blocks(self) -> usize {
-        match self {
-            ImpedanceMode::Fixed => 1,
-            ImpedanceMode::Variable => 3,
-            ImpedanceMode::VariableKp => 2,
-        }
-    }
-
-    /// What entry `entry` of an action laid out robosuite's way means:
-    /// `[damping ratios], [kp], goal` blocks of `n` entries each, the
-    /// goal's entries named by `goal`.
-    pub fn action_label(self, n: usize, entry: usize, goal: impl Fn(usize) -> String) -> String {
-        let n = n.max(1);
-        let (block, i) = (entry / n, entry % n);
-        match (self, block) {
-            (ImpedanceMode::Variable, 0) => format!("damping ratio of {}", goal(i)),
-            (ImpedanceMode::Variable, 1) | (ImpedanceMode::VariableKp, 0) => {
-                format!("kp of {}", goal(i))
-            }
-            _ => goal(i),
-        }
-    }
-}
 
 /// Configuration of the mobile base controller: the keyword arguments of
 /// robosuite's `MobileBaseJointVelocityController`, with its defaults, plus
@@ -68,17 +33,14 @@ pub struct MobileBaseConfig {
     /// `impedance_mode` (default fixed).
     pub impedance_mode: ImpedanceMode,
     /// `kp_limits` (default `[0, 300]`): the clip of action-given kp.
-    #[serde(deserialize_with = "super::scaling::deserialize_min_max")]
-    pub kp_limits: (ScalarOrList, ScalarOrList),
+    pub kp_limits: Bounds,
     /// `damping_ratio_limits` (default `[0, 100]`).
-    #[serde(deserialize_with = "super::scaling::deserialize_min_max")]
-    pub damping_ratio_limits: (ScalarOrList, ScalarOrList),
+    pub damping_ratio_limits: Bounds,
     /// `policy_freq` in Hz (default 20).
     pub policy_freq: f64,
     /// `qpos_limits` (default none): validated and kept; robosuite stores
     /// them and never applies them.
-    #[serde(deserialize_with = "super::scaling::deserialize_opt_min_max")]
-    pub qpos_limits: Option<(ScalarOrList, ScalarOrList)>,
+    pub qpos_limits: Option<Bounds>,
     /// robosuite's `naming_prefix` (default empty): the frame site is
     /// `"{naming_prefix}center"` unless [`center_site`](Self::center_site)
     /// names one.
@@ -102,8 +64,8 @@ impl Default for MobileBaseConfig {
             kp: 50.0.into(),
             damping_ratio: 1.0.into(),
             impedance_mode: ImpedanceMode::Fixed,
-            kp_limits: (0.0.into(), 300.0.into()),
-            damping_ratio_limits: (0.0.into(), 100.0.into()),
+            kp_limits: Bounds::new(0.0, 300.0),
+            damping_ratio_limits: Bounds::new(0.0, 100.0),
             policy_freq: 20.0,
             qpos_limits: None,
             naming_prefix: String::new(),
@@ -150,18 +112,6 @@ impl BaseFrame {
             BaseFrame::Standard => "JOINT_VELOCITY",
             BaseFrame::Legacy => "JOINT_VELOCITY_LEGACY",
         }
-    }
-}
-
-/// `yaw(R)` of a rotation (`docs/behaviour.md` section 4): robosuite's
-/// `mat2euler(R)[2]`, in f64 (robosuite computes it in f32).
-pub fn yaw_of(r: &Rotation3<f64>) -> f64 {
-    let m = r.matrix();
-    let cy = (m[(0, 0)] * m[(0, 0)] + m[(1, 0)] * m[(1, 0)]).sqrt();
-    if cy > 4.0 * f64::EPSILON {
-        m[(1, 0)].atan2(m[(0, 0)])
-    } else {
-        0.0
     }
 }
 
@@ -282,17 +232,7 @@ impl MobileBaseJointVelocityController {
             .zip(&damping)
             .map(|(k, d)| 2.0 * k.sqrt() * d)
             .collect();
-        let pair = |(lo, hi): &(ScalarOrList, ScalarOrList), field: &str| -> Result<_> {
-            let lo = lo.to_vec(n, &format!("{field}[0]"))?;
-            let hi = hi.to_vec(n, &format!("{field}[1]"))?;
-            if let Some(i) = (0..n).find(|&i| lo[i] > hi[i]) {
-                return Err(Error::Config {
-                    field: field.to_owned(),
-                    reason: format!("minimum {} exceeds maximum {} for joint {i}", lo[i], hi[i]),
-                });
-            }
-            Ok((lo, hi))
-        };
+        let pair = |limits: &Bounds, field: &str| limits.resolve(n, field, "joint");
         let kp_limits = pair(&config.kp_limits, "kp_limits")?;
         let damping_limits = pair(&config.damping_ratio_limits, "damping_ratio_limits")?;
         let qpos_limits = match &config.qpos_limits {

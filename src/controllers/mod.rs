@@ -47,27 +47,26 @@ mod pid;
 mod ring_buffer;
 mod saved;
 mod scaling;
+mod vocabulary;
 
 pub use end_effector::{point_in_frame, SiteState};
 pub use gripper::{GripConfig, GripperActuators, GripperFormat, GripperKind, SimpleGripController};
 pub use ik::{IkRotation, IkSettings, IkSolver};
 pub use interpolator::LinearInterpolator;
-pub use joint_position::{InputType, JointPositionConfig, JointPositionController};
+pub use joint_position::{JointPositionConfig, JointPositionController};
 pub use joint_torque::{JointTorqueConfig, JointTorqueController};
-pub use joint_velocity::{
-    Interpolation, JointVelocityConfig, JointVelocityController, VelocityLimits,
-};
+pub use joint_velocity::{JointVelocityConfig, JointVelocityController};
 pub use joints::{ControlledJoint, JointSet};
-pub use mobile_base::{
-    yaw_of, BaseFrame, ImpedanceMode, MobileBaseConfig, MobileBaseJointVelocityController,
-};
+pub use mobile_base::{BaseFrame, MobileBaseConfig, MobileBaseJointVelocityController};
+pub use orientation::yaw_of;
 pub use osc::{
-    Bounds, GoalUpdateMode, InputRefFrame, OperationalSpaceController, OscConfig, OscState, OscType,
+    GoalUpdateMode, InputRefFrame, OperationalSpaceController, OscConfig, OscState, OscType,
 };
 pub use pid::{Pid, PidGains, PidState, DERIVATIVE_WINDOW};
 pub use ring_buffer::RingBuffer;
 pub use saved::ControllerState;
 pub use scaling::{ActionScaler, ScalarOrList};
+pub use vocabulary::{Bounds, ImpedanceMode, InputType, Interpolation};
 
 use crate::error::Result;
 use crate::sim::MjSim;

@@ -18,7 +18,7 @@
 //! nalgebra's [`Matrix3`] (indexing `(row, column)` as numpy's `[row,
 //! column]`).
 
-use nalgebra::{Matrix3, Matrix4, SymmetricEigen, Vector3};
+use nalgebra::{Matrix3, Matrix4, Rotation3, SymmetricEigen, Vector3};
 
 /// robosuite's `transform_utils.EPS`: four times the `float64` epsilon.
 pub const EPS: f64 = f64::EPSILON * 4.0;
@@ -339,6 +339,18 @@ impl EulerSlerpInterpolator {
             start: three(&start)?,
             goal: three(&goal)?,
         })
+    }
+}
+
+/// `yaw(R)` of a rotation (`docs/behaviour.md` section 4): robosuite's
+/// `mat2euler(R)[2]`, in f64 (robosuite computes it in f32).
+pub fn yaw_of(r: &Rotation3<f64>) -> f64 {
+    let m = r.matrix();
+    let cy = (m[(0, 0)] * m[(0, 0)] + m[(1, 0)] * m[(1, 0)]).sqrt();
+    if cy > 4.0 * f64::EPSILON {
+        m[(1, 0)].atan2(m[(0, 0)])
+    } else {
+        0.0
     }
 }
 

@@ -12,11 +12,11 @@ use super::end_effector::{point_in_frame, SiteState};
 use super::orientation::{
     axis_angle_to_quat, orientation_error, quat_to_matrix, rotvec_to_matrix, EulerSlerpInterpolator,
 };
-use super::{clip, ControllerState, ScalarOrList, Targets};
+use super::{clip, Bounds, ControllerState, ScalarOrList, Targets};
 use super::{
     ActionScaler, Controller, ImpedanceMode, InputType, Interpolation, JointSet, LinearInterpolator,
 };
-use crate::config::{ControllerSettings, PartConfig, ARM_PARTS};
+use crate::config::{ControllerSettings, PartConfig, RobotClass, ARM_PARTS};
 use crate::error::{check_values, Error, Result};
 use crate::sim::MjSim;
 
@@ -82,27 +82,6 @@ pub enum GoalUpdateMode {
     Desired,
 }
 
-/// A `[min, max]` pair of bounds, each one number or one per dimension:
-/// robosuite's `kp_limits`, `damping_ratio_limits`, `position_limits`,
-/// `orientation_limits`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Bounds {
-    /// Lower bound(s).
-    pub min: ScalarOrList,
-    /// Upper bound(s).
-    pub max: ScalarOrList,
-}
-
-impl Bounds {
-    /// `[min, max]` with one number each.
-    pub fn new(min: f64, max: f64) -> Self {
-        Bounds {
-            min: min.into(),
-            max: max.into(),
-        }
-    }
-}
-
 /// Configuration of an [`OperationalSpaceController`]: the keyword
 /// arguments of robosuite's `OperationalSpaceController`, with the defaults
 /// of its constructor ([`robosuite_osc_pose_json`](Self::robosuite_osc_pose_json)
@@ -147,7 +126,7 @@ pub struct OscConfig {
     /// `interpolation` (default none): `"linear"` ramps the position goal
     /// (and for `OSC_POSE` the orientation error) over `ramp_ratio` of the
     /// policy step.
-    #[serde(deserialize_with = "deserialize_interpolation")]
+    #[serde(deserialize_with = "super::vocabulary::deserialize_interpolation")]
     pub interpolation: Option<Interpolation>,
     /// `ramp_ratio` of the interpolators (default 0.2).
     pub ramp_ratio: f64,
@@ -187,7 +166,7 @@ pub struct OscConfig {
     /// robosuite's `WheeledRobot.control` does (it does not). Default
     /// `None`: robosuite's choice by robot class, which
     /// [`ControllerConfig::build`](crate::config::ControllerConfig::build)
-    /// makes: `false` on a model with robosuite's mobile base
+    /// makes through [`ControllerSettings::for_robot`]: `false` on a model with robosuite's mobile base
     /// (`mobilebase<N>_` actuators: a `WheeledRobot`), else `true`.
     pub refresh_origin_at_goal: Option<bool>,
 }
@@ -967,6 +946,14 @@ impl ControllerSettings for OscConfig {
         self
     }
 
+    /// robosuite's `WheeledRobot` keeps the base frame of the last substep
+    /// at `set_goal`, its other robots take the current one: the default
+    /// of [`refresh_origin_at_goal`](OscConfig::refresh_origin_at_goal),
+    /// unless the settings give it.
+    fn for_robot(&mut self, robot: &RobotClass) {
+        self.refresh_origin_at_goal.get_or_insert(!robot.wheeled);
+    }
+
     /// The sites default to robosuite's: the gripper's grip site
     /// (`gripper0_<part>_grip_site`) and, for base-frame input, the arm's
     /// `robot0_<part>_center`.
@@ -1238,39 +1225,4 @@ fn well_conditioned_inverse<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SM
     };
     let inverse = m.cholesky()?.inverse();
     (norm1(m) * norm1(&inverse) < 1e12).then_some(inverse)
-}
-
-/// robosuite's `interpolation`: `"linear"`, or `null` or `"null"` for none.
-fn deserialize_interpolation<'de, D: serde::Deserializer<'de>>(
-    deserializer: D,
-) -> std::result::Result<Option<Interpolation>, D::Error> {
-    let value: Option<String> = serde::Deserialize::deserialize(deserializer)?;
-    match value.as_deref() {
-        None | Some("null") => Ok(None),
-        Some("linear") => Ok(Some(Interpolation::Linear)),
-        Some(other) => Err(serde::de::Error::invalid_value(
-            serde::de::Unexpected::Str(other),
-            &"\"linear\", null or \"null\"",
-        )),
-    }
-}
-
-// serde: `[min, max]`, as robosuite writes the limits.
-
-impl serde::Serialize for Bounds {
-    fn serialize<S: serde::Serializer>(
-        &self,
-        serializer: S,
-    ) -> std::result::Result<S::Ok, S::Error> {
-        serde::Serialize::serialize(&(&self.min, &self.max), serializer)
-    }
-}
-
-impl<'de> serde::Deserialize<'de> for Bounds {
-    fn deserialize<D: serde::Deserializer<'de>>(
-        deserializer: D,
-    ) -> std::result::Result<Self, D::Error> {
-        let super::scaling::MinMax(min, max) = serde::Deserialize::deserialize(deserializer)?;
-        Ok(Bounds { min, max })
-    }
 }

@@ -458,7 +458,7 @@ fn base_settings_are_read() {
     };
     assert_eq!(c.impedance_mode, ImpedanceMode::Variable);
     assert_eq!(c.center_site_name(), "mobilebase0_center");
-    assert_eq!(c.kp_limits.1, vec![50.0, 60.0, 70.0].into());
+    assert_eq!(c.kp_limits.max, vec![50.0, 60.0, 70.0].into());
 }
 
 #[test]

@@ -15,6 +15,7 @@
 //!   the outputs of its own `format_action` for a table of inputs.
 
 use crate::support::DATA;
+use mjcontrol::controllers::Bounds;
 use mjcontrol::controllers::{
     Controller, GripConfig, GripperFormat, GripperKind, JointVelocityConfig,
     JointVelocityController, ScalarOrList, SimpleGripController,
@@ -465,7 +466,10 @@ fn bad_configs_are_errors_that_name_the_field() {
         (
             "qpos_limits",
             GripConfig {
-                qpos_limits: Some((0.04.into(), 0.0.into())),
+                qpos_limits: Some(Bounds {
+                    min: 0.04.into(),
+                    max: 0.0.into(),
+                }),
                 ..GripConfig::default()
             },
         ),

@@ -22,6 +22,7 @@
 use std::collections::HashMap;
 
 use crate::support::{ARM7, ARM_JOINTS, DATA};
+use mjcontrol::controllers::Bounds;
 use mjcontrol::controllers::{
     Controller, ImpedanceMode, InputType, Interpolation, JointPositionConfig,
     JointPositionController, JointSet, JointTorqueConfig, JointTorqueController, ScalarOrList,
@@ -326,10 +327,10 @@ fn joint_position_qpos_limits_match_robosuite() {
     let lo: Vec<f64> = HOME.iter().map(|h| h - 0.03).collect();
     let hi: Vec<f64> = HOME.iter().map(|h| h + 0.03).collect();
     let config = JointPositionConfig {
-        qpos_limits: Some((
-            ScalarOrList::List(lo.clone()),
-            ScalarOrList::List(hi.clone()),
-        )),
+        qpos_limits: Some(Bounds {
+            min: ScalarOrList::List(lo.clone()),
+            max: ScalarOrList::List(hi.clone()),
+        }),
         ..shipped()
     };
     let arm = replay_position("qpos_limits", config);
@@ -395,10 +396,10 @@ fn joint_torque_limits_and_ranges_match_robosuite() {
         input_min: (-2.0).into(),
         output_max: ScalarOrList::List(vec![20.0, 20.0, 20.0, 20.0, 5.0, 5.0, 5.0]),
         output_min: ScalarOrList::List(vec![-20.0, -20.0, -20.0, -20.0, -5.0, -5.0, -5.0]),
-        torque_limits: Some((
-            ScalarOrList::List(vec![-10.0, -10.0, -10.0, -10.0, -3.0, -3.0, -3.0]),
-            ScalarOrList::List(vec![15.0, 15.0, 15.0, 15.0, 4.0, 4.0, 4.0]),
-        )),
+        torque_limits: Some(Bounds {
+            min: ScalarOrList::List(vec![-10.0, -10.0, -10.0, -10.0, -3.0, -3.0, -3.0]),
+            max: ScalarOrList::List(vec![15.0, 15.0, 15.0, 15.0, 4.0, 4.0, 4.0]),
+        }),
         ..JointTorqueConfig::robosuite_default_json()
     };
     let (_, at_limit) = replay_torque("limits", config);

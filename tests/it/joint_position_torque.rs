@@ -5,6 +5,7 @@
 #![allow(clippy::approx_constant)] // HOME is arm7's keyframe as written, not pi/4 or pi/2
 
 use crate::support::{arm_at_home, ARM_JOINTS};
+use mjcontrol::controllers::Bounds;
 use mjcontrol::controllers::{
     Controller, ImpedanceMode, InputType, Interpolation, JointPositionConfig,
     JointPositionController, JointSet, JointTorqueConfig, JointTorqueController, ScalarOrList,
@@ -265,7 +266,10 @@ fn joint_position_qpos_limits_clip_the_goal_and_scalar_bounds_work() {
     let sim = arm_at_home();
     // FIX (scalar qpos_limits): robosuite 1.5.2 raises on these.
     let config = JointPositionConfig {
-        qpos_limits: Some(((-0.5).into(), 0.5.into())),
+        qpos_limits: Some(Bounds {
+            min: (-0.5).into(),
+            max: 0.5.into(),
+        }),
         ..JointPositionConfig::robosuite_default_json()
     };
     let mut arm = position(&sim, config);
@@ -355,10 +359,10 @@ fn joint_torque_goal_is_clipped_to_the_torque_limits() {
     let config = JointTorqueConfig {
         output_max: 50.0.into(),
         output_min: (-50.0).into(),
-        torque_limits: Some((
-            (-5.0).into(),
-            ScalarOrList::List(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]),
-        )),
+        torque_limits: Some(Bounds {
+            min: (-5.0).into(),
+            max: ScalarOrList::List(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]),
+        }),
         ..JointTorqueConfig::default()
     };
     let mut arm = torque(&sim, config);
@@ -492,35 +496,50 @@ fn bad_joint_position_configs_name_the_field() {
         ),
         (
             JointPositionConfig {
-                kp_limits: (300.0.into(), 0.0.into()),
+                kp_limits: Bounds {
+                    min: 300.0.into(),
+                    max: 0.0.into(),
+                },
                 ..base()
             },
             "kp_limits",
         ),
         (
             JointPositionConfig {
-                kp_limits: ((-1.0).into(), 300.0.into()),
+                kp_limits: Bounds {
+                    min: (-1.0).into(),
+                    max: 300.0.into(),
+                },
                 ..base()
             },
             "kp_limits[0]",
         ),
         (
             JointPositionConfig {
-                damping_ratio_limits: (2.0.into(), 1.0.into()),
+                damping_ratio_limits: Bounds {
+                    min: 2.0.into(),
+                    max: 1.0.into(),
+                },
                 ..base()
             },
             "damping_ratio_limits",
         ),
         (
             JointPositionConfig {
-                qpos_limits: Some((1.0.into(), (-1.0).into())),
+                qpos_limits: Some(Bounds {
+                    min: 1.0.into(),
+                    max: (-1.0).into(),
+                }),
                 ..base()
             },
             "qpos_limits",
         ),
         (
             JointPositionConfig {
-                qpos_limits: Some((list(&[0.0; 2]), 1.0.into())),
+                qpos_limits: Some(Bounds {
+                    min: list(&[0.0; 2]),
+                    max: 1.0.into(),
+                }),
                 ..base()
             },
             "qpos_limits[0]",
@@ -588,14 +607,20 @@ fn bad_joint_torque_configs_name_the_field() {
     let cases: Vec<(JointTorqueConfig, &str)> = vec![
         (
             JointTorqueConfig {
-                torque_limits: Some((5.0.into(), 1.0.into())),
+                torque_limits: Some(Bounds {
+                    min: 5.0.into(),
+                    max: 1.0.into(),
+                }),
                 ..base()
             },
             "torque_limits",
         ),
         (
             JointTorqueConfig {
-                torque_limits: Some((1.0.into(), ScalarOrList::List(vec![2.0; 3]))),
+                torque_limits: Some(Bounds {
+                    min: 1.0.into(),
+                    max: ScalarOrList::List(vec![2.0; 3]),
+                }),
                 ..base()
             },
             "torque_limits[1]",
@@ -714,7 +739,10 @@ fn non_finite_state_is_an_error_naming_the_joint() {
 fn set_goal_with_qpos_overrides_the_delta() {
     let sim = arm_at_home();
     let config = JointPositionConfig {
-        qpos_limits: Some(((-1.0).into(), 1.0.into())),
+        qpos_limits: Some(Bounds {
+            min: (-1.0).into(),
+            max: 1.0.into(),
+        }),
         ..JointPositionConfig::robosuite_default_json()
     };
     let mut arm = position(&sim, config);

@@ -3,8 +3,8 @@
 
 use crate::support::{arm_at_home, substep, ARM7, ARM_JOINTS};
 use mjcontrol::controllers::{
-    Controller, Interpolation, JointSet, JointVelocityConfig, JointVelocityController,
-    LinearInterpolator, PidGains, ScalarOrList, VelocityLimits,
+    Bounds, Controller, Interpolation, JointSet, JointVelocityConfig, JointVelocityController,
+    LinearInterpolator, PidGains, ScalarOrList,
 };
 use mjcontrol::sim::MjSim;
 use mjcontrol::{ControlLoop, Error};
@@ -381,7 +381,7 @@ fn goal_is_input_clipped_scaled_and_velocity_limited() {
         input_min: 0.0.into(),
         output_max: 3.0.into(),
         output_min: (-1.0).into(),
-        velocity_limits: Some(VelocityLimits {
+        velocity_limits: Some(Bounds {
             min: (-0.8).into(),
             max: ScalarOrList::List(vec![2.5, 2.5, 2.5, 2.5, 0.5, 0.5, 0.5]),
         }),
@@ -596,7 +596,7 @@ fn invalid_configs_are_errors_naming_the_field() {
         })),
         "policy_freq"
     );
-    let limits = Some(VelocityLimits {
+    let limits = Some(Bounds {
         min: 1.0.into(),
         max: (-1.0).into(),
     });

@@ -3,6 +3,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
+use mjcontrol::controllers::Bounds;
 use mjcontrol::controllers::{
     yaw_of, BaseFrame, Controller, ImpedanceMode, JointSet, JointVelocityConfig,
     JointVelocityController, MobileBaseConfig, MobileBaseJointVelocityController,
@@ -378,7 +379,10 @@ fn construction_errors_are_clear() {
     MobileBaseJointVelocityController::new(&sim, &BASE_JOINTS[..2], legacy_config()).unwrap();
 
     let config = MobileBaseConfig {
-        kp_limits: (10.0.into(), 1.0.into()),
+        kp_limits: Bounds {
+            min: 10.0.into(),
+            max: 1.0.into(),
+        },
         ..MobileBaseConfig::default()
     };
     let err = MobileBaseJointVelocityController::new(&sim, &BASE_JOINTS, config).unwrap_err();

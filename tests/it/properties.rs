@@ -5,8 +5,8 @@
 //! leaves the sim and the controllers exactly as they were.
 
 use mjcontrol::controllers::{
-    ImpedanceMode, Interpolation, JointVelocityConfig, JointVelocityController, MobileBaseConfig,
-    MobileBaseJointVelocityController, ScalarOrList, VelocityLimits,
+    Bounds, ImpedanceMode, Interpolation, JointVelocityConfig, JointVelocityController,
+    MobileBaseConfig, MobileBaseJointVelocityController, ScalarOrList,
 };
 use mjcontrol::{ControlLoop, MjSim};
 use proptest::prelude::*;
@@ -76,7 +76,7 @@ fn arm_config() -> impl Strategy<Value = JointVelocityConfig> {
             kp,
             output_min: output_min.into(),
             output_max: output_max.into(),
-            velocity_limits: limits.then(|| VelocityLimits {
+            velocity_limits: limits.then(|| Bounds {
                 min: (-0.7).into(),
                 max: 0.9.into(),
             }),

@@ -6,8 +6,7 @@
 
 use crate::support::{ARM7, ARM_JOINTS, DATA};
 use mjcontrol::controllers::{
-    Controller, Interpolation, JointVelocityConfig, JointVelocityController, ScalarOrList,
-    VelocityLimits,
+    Bounds, Controller, Interpolation, JointVelocityConfig, JointVelocityController, ScalarOrList,
 };
 use mjcontrol::sim::MjSim;
 
@@ -138,7 +137,7 @@ fn list_kp_matches_robosuite() {
         kp: ScalarOrList::List(vec![50.0; 7]),
         output_max: 1.0.into(),
         output_min: (-1.0).into(),
-        velocity_limits: None::<VelocityLimits>,
+        velocity_limits: None::<Bounds>,
         ..shipped()
     };
     replay("list_kp", config);
