@@ -549,10 +549,11 @@ impl ControllerConfig {
     /// On a model with robosuite's mobile base (`mobilebase<N>_`
     /// actuators), which robosuite runs as a `WheeledRobot`, an operational
     /// space controller keeps the base frame of the last substep at
-    /// `set_goal` ([`OscConfig::refresh_origin_at_goal`] `false`), as
-    /// robosuite's `WheeledRobot.control` does; elsewhere it takes the
-    /// current one, as `FixedBaseRobot` and `LeggedRobot` do (unless the
-    /// settings say otherwise).
+    /// `set_goal` (`OscConfig::refresh_origin_at_goal` `false`, set by its
+    /// [`ControllerSettings::for_robot`]), as robosuite's
+    /// `WheeledRobot.control` does; elsewhere it takes the current one, as
+    /// `FixedBaseRobot` and `LeggedRobot` do (unless the settings say
+    /// otherwise).
     pub fn build(&self, sim: &MjSim) -> Result<Vec<(String, Box<dyn Controller>)>> {
         Ok((self.build_parts(sim)?.into_iter())
             .map(|p| (p.config.name, p.controller))
