@@ -11,8 +11,12 @@ robosuite's replay is what its playback_demonstrations_from_hdf5.py
 --use-actions runs for each demo (env.reset, reset_from_xml_string with the
 demo's model_file, the first state set, then env.step per action), timed from
 the first demo's reset (robosuite.make excluded). mjcontrol's is the whole
-command (start, the model adapted and compiled per demo, traces written).
-Both run on one core; ROUNDS alternating runs, medians.
+command (start, the model adapted and compiled per demo, traces written), on
+the file's arena (robosuite's njmax = nconmax = 5000) and with --arena fit
+(the first demo on it, the others on the arena fitted to what it used). The
+compiled-model cache does not help here: each demo's model_file differs (the
+cube's size is randomized). Both run on one core; ROUNDS alternating runs,
+medians.
 
 Run by bench/demo_replay_vs_robosuite.sh; not run by CI.
 """
@@ -99,9 +103,10 @@ def children_cpu():
     return usage.ru_utime + usage.ru_stime
 
 
-def mjcontrol_replay(path, traces):
+def mjcontrol_replay(path, traces, arena="model"):
     start, cpu = time.perf_counter(), children_cpu()
-    out = subprocess.run(["taskset", "-c", "0", BIN, "replay", "--demo", path, "--trace", traces, "--force"],
+    out = subprocess.run(["taskset", "-c", "0", BIN, "replay", "--demo", path, "--trace", traces, "--force",
+                          "--arena", arena],
                          capture_output=True, text=True, check=True)
     return time.perf_counter() - start, children_cpu() - cpu, out.stdout
 
@@ -113,19 +118,23 @@ def main():
         record(path)
         env, _ = make_env()
         os.sched_setaffinity(0, {0})
-        ours, theirs = [], []
+        ours, fitted, theirs = [], [], []
         for _ in range(ROUNDS):
             *t, steps = robosuite_replay(env, path)
             theirs.append(t)
             *t, said = mjcontrol_replay(path, os.path.join(work, "traces"))
             ours.append(t)
+            *t, _ = mjcontrol_replay(path, os.path.join(work, "fitted"), "fit")
+            fitted.append(t)
         drift = [line for line in said.splitlines() if "drift" in line]
-        (o, oc), (r, rc) = ([statistics.median(x) for x in zip(*runs)] for runs in (ours, theirs))
+        (o, oc), (f, fc), (r, rc) = ([statistics.median(x) for x in zip(*runs)] for runs in (ours, fitted, theirs))
         print(f"robosuite {robosuite.__version__} Lift/Panda, {DEMOS} demos x {STEPS} policy steps "
               f"({steps} in all), one core, median of {ROUNDS}:")
         print(f"  robosuite's replay (env.step loop): {r:.2f} s wall, {rc:.2f} s CPU")
         print(f"  mjcontrol replay --demo (whole command, traces written): {o:.2f} s wall, {oc:.2f} s CPU")
         print(f"  {r / o:.1f}x faster wall, {rc / oc:.1f}x CPU (budget 5x)")
+        print(f"  mjcontrol replay --demo --arena fit: {f:.2f} s wall, {fc:.2f} s CPU: "
+              f"{r / f:.1f}x faster wall, {rc / fc:.1f}x CPU")
         print("\n".join("  " + line for line in drift))
     finally:
         shutil.rmtree(work, ignore_errors=True)

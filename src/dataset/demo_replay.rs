@@ -8,7 +8,7 @@ use crate::adapt::{adapt_str, Change};
 use crate::config::ControllerConfig;
 use crate::error::{Error, Result};
 use crate::replay::{run_into, TraceRunError, TracedRun};
-use crate::sim::{MjModel, MjSim};
+use crate::sim::{Arena, ArenaSize, MjModel, MjSim};
 use crate::sink::{Output, PolicyStepRecord, Sink};
 
 /// The default [`DemoReplayOptions::tolerance`]: 1e-3 (metres or radians
@@ -40,6 +40,14 @@ pub struct DemoReplayOptions<'a> {
     /// Asked before every policy step, as
     /// [`TraceOptions::stop`](crate::replay::TraceOptions::stop).
     pub stop: Option<&'a dyn Fn() -> bool>,
+    /// The sim's arena ([`Demo::load_model`]): the model file's own
+    /// (robosuite's scenes ask for `njmax = nconmax = 5000`, a 291 MB
+    /// buffer MuJoCo 2.2.2 fills twice while compiling each demo's
+    /// model), or sizes. [`Arena::Fit`] needs a demo replayed first on
+    /// the model's own: give the others `Arena::Size` of
+    /// [`ArenaSize::fitted`]`(run.arena_used, run.arena)` of that
+    /// [`DemoRun`].
+    pub arena: Arena,
 }
 
 /// Where [`replay_demo`] builds the controllers, before it sets the first
@@ -78,6 +86,7 @@ impl Default for DemoReplayOptions<'_> {
             allow_dropped_contacts: false,
             reset: ControllerReset::RobotInitQpos,
             stop: None,
+            arena: Arena::Model,
         }
     }
 }
@@ -90,6 +99,7 @@ impl std::fmt::Debug for DemoReplayOptions<'_> {
             .field("allow_dropped_contacts", &self.allow_dropped_contacts)
             .field("reset", &self.reset)
             .field("stop", &self.stop.map(|_| "Fn() -> bool"))
+            .field("arena", &self.arena)
             .finish()
     }
 }
@@ -110,15 +120,23 @@ impl Demo {
     /// does not read; [`DemoModel::changes`] says what changed). Its file
     /// references (meshes, textures) are the recording machine's paths.
     ///
+    /// `arena`: the model's own ([`Arena::Model`]), or sizes, written
+    /// into the text before it compiles (a last `<size>`, which overrides
+    /// the file's), so that the compiler's own data is that small too;
+    /// sizes not given stay the file's (where the file gives no `nstack`,
+    /// MuJoCo sizes the stack from the others, as it does the file's).
+    ///
     /// Errors ([`Error::InDemo`]): what the adapter cannot rewrite, what
-    /// MuJoCo refuses (a mesh not at its recorded path).
-    pub fn load_model(&self) -> Result<DemoModel> {
+    /// MuJoCo refuses (a mesh not at its recorded path), [`Arena::Fit`]
+    /// (it needs a warm-up: see [`DemoReplayOptions::arena`]).
+    pub fn load_model(&self, arena: Arena) -> Result<DemoModel> {
         let in_demo = |e: Error| Error::InDemo {
             demo: self.name().to_owned(),
             source: Box::new(e),
         };
         let adapted = adapt_str(self.model_file()).map_err(in_demo)?;
-        let model = MjModel::from_xml_str(&adapted.xml).map_err(in_demo)?;
+        let xml = with_arena(&adapted.xml, arena).map_err(in_demo)?;
+        let model = MjModel::from_xml_str(&xml).map_err(in_demo)?;
         Ok(DemoModel {
             model: Arc::new(model),
             changes: adapted.changes,
@@ -274,6 +292,12 @@ pub struct DemoRun {
     /// Where the controllers were reset, in words: `at Panda's init_qpos
     /// on robot0_joint1..robot0_joint7`, or why at the first state.
     pub reset: String,
+    /// The arena the replay had ([`DemoReplayOptions::arena`]; with
+    /// [`Arena::Model`], the model file's own).
+    pub arena: ArenaSize,
+    /// The most of the arena the replay used ([`MjSim::arena_used`]),
+    /// what [`ArenaSize::fitted`] fits the next demos' arena to.
+    pub arena_used: ArenaSize,
 }
 
 /// Replays `demo` as robosuite's `playback_demonstrations_from_hdf5.py
@@ -305,7 +329,7 @@ pub fn replay_demo<O: Output>(
     options: DemoReplayOptions,
 ) -> std::result::Result<DemoRun, TraceRunError> {
     let setup = || -> Result<_> {
-        let model = demo.load_model()?;
+        let model = demo.load_model(options.arena)?;
         let mut sim = demo.sim_at(&model.model, 0)?;
         sim.set_allow_dropped_contacts(options.allow_dropped_contacts);
         let (pose, reset) = reset_pose(&sim, robot, options.reset)?;
@@ -339,7 +363,46 @@ pub fn replay_demo<O: Output>(
         substeps,
         skipped_parts,
         reset,
+        arena: sim.model().arena(),
+        arena_used: sim.arena_used(),
     })
+}
+
+/// `xml` with the sizes `arena` gives in a last `<size>` element (MuJoCo
+/// reads every `<size>`, the later overriding the earlier), before its
+/// compiler makes data of the file's sizes; unchanged for
+/// [`Arena::Model`]. Demos (robosuite's `mj_saveLastXML` output) end with
+/// `</mujoco>`.
+fn with_arena(xml: &str, arena: Arena) -> Result<std::borrow::Cow<'_, str>> {
+    let (njmax, nconmax, nstack) = match arena {
+        Arena::Model => return Ok(xml.into()),
+        Arena::Size {
+            njmax,
+            nconmax,
+            nstack,
+        } => (njmax, nconmax, nstack),
+        Arena::Fit => {
+            return Err(Error::Arena {
+                reason: "fit needs a demo replayed first with the model's own arena: give the \
+                         others the sizes ArenaSize::fitted gives from its DemoRun"
+                    .to_owned(),
+            })
+        }
+    };
+    let Some(end) = xml.rfind("</mujoco>") else {
+        return Err(Error::Arena {
+            reason: "the model_file does not end with </mujoco>, so the sizes cannot be added"
+                .to_owned(),
+        });
+    };
+    let mut size = String::from("<size");
+    for (name, value) in [("njmax", njmax), ("nconmax", nconmax), ("nstack", nstack)] {
+        if let Some(value) = value {
+            size += &format!(" {name}=\"{value}\"");
+        }
+    }
+    size += "/>\n";
+    Ok(format!("{}{size}{}", &xml[..end], &xml[end..]).into())
 }
 
 /// The `(qpos address, value)`s of the controllers' reset pose, and what

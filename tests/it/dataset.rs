@@ -49,7 +49,7 @@ fn the_reader_sees_robosuites_layout() {
         assert_eq!(demo.state_width(), 1 + 12 + 12, "time, qpos, qvel");
         assert_eq!(demo.actions().count(), steps);
         assert!(demo.model_file().starts_with("<mujoco"));
-        let model = demo.load_model().unwrap();
+        let model = demo.load_model(mjcontrol::sim::Arena::Model).unwrap();
         let state = demo.state(0, &model.model).unwrap();
         assert_eq!(state.time, 0.0);
         assert_eq!(
@@ -108,7 +108,7 @@ fn a_tolerance_below_the_drift_names_the_first_state_past_it() {
     let file = DemoFile::open(demo_file()).unwrap();
     let config = file.controller_config().unwrap();
     let demo = file.demo("demo_1").unwrap();
-    let model = demo.load_model().unwrap();
+    let model = demo.load_model(mjcontrol::sim::Arena::Model).unwrap();
     // The controllers reset where robosuite reset them, then the first state.
     let reset_at_init_qpos = |sim: &mut mjcontrol::MjSim| {
         let start = sim.state();
@@ -332,6 +332,57 @@ fn wrong_shapes_are_refused_with_the_dataset_named() {
     );
 }
 
+/// A demo replayed on a small arena (written into its model_file before
+/// it compiles) gives the bytes of the replay on the file's own (500
+/// rows and contacts), and says what it had and used.
+#[test]
+fn a_demo_on_a_smaller_arena_replays_byte_for_byte() {
+    use mjcontrol::sim::{Arena, ArenaSize};
+    let dir = scratch("arena");
+    let file = DemoFile::open(demo_file()).unwrap();
+    let config = file.controller_config().unwrap();
+    let demo = file.demo("demo_1").unwrap();
+    let run = |arena, trace: &str| {
+        let options = DemoReplayOptions {
+            arena,
+            ..DemoReplayOptions::default()
+        };
+        let output = TraceFile::new(dir.join(trace), Existing::Refuse);
+        replay_demo(&demo, Some("Panda"), &config, output, options).unwrap()
+    };
+    let own = run(Arena::Model, "own.csv");
+    let small = Arena::Size {
+        njmax: Some(64),
+        nconmax: Some(16),
+        nstack: None,
+    };
+    let sized = run(small, "small.csv");
+    eprintln!(
+        "own {} used {} sized {}",
+        own.arena, own.arena_used, sized.arena
+    );
+    assert_eq!(own.arena.njmax, 500, "the file's <size>");
+    assert_eq!((sized.arena.njmax, sized.arena.nconmax), (64, 16));
+    assert!(sized.arena.nstack < own.arena.nstack, "{}", sized.arena);
+    assert_eq!(sized.arena_used, own.arena_used);
+    assert!(own.arena_used.njmax <= 64 && own.arena_used.nstack > 0);
+    let bytes = |name: &str| std::fs::read(dir.join(name)).unwrap();
+    assert_eq!(bytes("own.csv"), bytes("small.csv"));
+    assert_eq!(sized.drift, own.drift);
+    // Fitted to what the first used, as the command line's `fit` does.
+    let fitted = ArenaSize::fitted(own.arena_used, own.arena);
+    assert!(fitted.njmax < own.arena.njmax);
+    // Fit itself needs that first replay.
+    let options = DemoReplayOptions {
+        arena: Arena::Fit,
+        ..DemoReplayOptions::default()
+    };
+    let output = TraceFile::new(dir.join("fit.csv"), Existing::Refuse);
+    let error = replay_demo(&demo, Some("Panda"), &config, output, options).unwrap_err();
+    let chain = mjcontrol::error::chain(&error);
+    assert!(chain.contains("fit needs a demo replayed first"), "{chain}");
+}
+
 /// `mjcontrol replay --demo`.
 #[cfg(feature = "cli")]
 mod cli {
@@ -408,6 +459,28 @@ mod cli {
         // No clobbering without --force.
         let out = mjcontrol(&[&demo_2[..], &["--trace", s(&one)]].concat());
         assert_one_error(&out, &["exists", "--force"]);
+        // `--arena fit`: the first demo on the file's arena, the next on
+        // one fitted to it, the traces the same bytes.
+        let fitted = dir.join("fitted");
+        let out = mjcontrol(&[
+            "replay",
+            "--demo",
+            s(&file),
+            "--trace",
+            s(&fitted),
+            "--arena",
+            "fit",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(
+            text.contains("demo_1: arena for the next demos fitted to what it used"),
+            "{text}"
+        );
+        for name in ["demo_1.csv", "demo_2.csv"] {
+            let read = |dir: &Path| std::fs::read(dir.join(name)).unwrap();
+            assert_eq!(read(&fitted), read(&traces), "{name}");
+        }
     }
 
     #[test]

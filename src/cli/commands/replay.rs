@@ -122,6 +122,7 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
     use crate::dataset::{
         replay_demo, ControllerReset, DemoFile, DemoReplayOptions, DEFAULT_TOLERANCE,
     };
+    use crate::sim::{Arena, ArenaSize};
     use crate::sink::TraceFile;
 
     use crate::cli::output::check_out_dir;
@@ -165,9 +166,16 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
     );
     let signals = Signals::catch()?;
     let stop = || signals.caught().is_some();
+    // `fit`: the first demo on the model's own arena, the others on the
+    // arena fitted to what it used.
+    let mut arena = match args.start.arena.arena {
+        Arena::Fit => Arena::Model,
+        given => given,
+    };
     for (name, trace) in names.iter().zip(&traces) {
         let demo = file.demo(name)?;
         let options = DemoReplayOptions {
+            arena,
             tolerance,
             control_freq: args.start.control_freq,
             allow_dropped_contacts: args.start.allow_dropped_contacts,
@@ -200,6 +208,19 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
         }
         say_skipped(out, &run.skipped_parts)?;
         say!(out, "{name}: controllers reset {}", run.reset);
+        if args.start.arena.arena == Arena::Fit && arena == Arena::Model {
+            let fitted = ArenaSize::fitted(run.arena_used, run.arena);
+            arena = Arena::Size {
+                njmax: Some(fitted.njmax),
+                nconmax: Some(fitted.nconmax),
+                nstack: Some(fitted.nstack),
+            };
+            say!(
+                out,
+                "{name}: arena for the next demos fitted to what it used ({}): {fitted}",
+                run.arena_used
+            );
+        }
         let summary = &run.run.summary;
         say!(
             out,
