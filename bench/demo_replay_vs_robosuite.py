@@ -13,10 +13,11 @@ demo's model_file, the first state set, then env.step per action), timed from
 the first demo's reset (robosuite.make excluded). mjcontrol's is the whole
 command (start, the model adapted and compiled per demo, traces written), on
 the file's arena (robosuite's njmax = nconmax = 5000) and with --arena fit
-(the first demo on it, the others on the arena fitted to what it used). The
-compiled-model cache does not help here: each demo's model_file differs (the
-cube's size is randomized). Both run on one core; ROUNDS alternating runs,
-medians.
+(the first demo on it, the others on the arena fitted to what it used), all
+three with the compiled-model cache off (each demo's model_file differs, the
+cube's size randomized, so a first replay compiles every one), and again
+with a warm cache (a second replay of the file: every model_file loaded
+from its entry). Both run on one core; ROUNDS alternating runs, medians.
 
 Run by bench/demo_replay_vs_robosuite.sh; not run by CI.
 """
@@ -103,11 +104,12 @@ def children_cpu():
     return usage.ru_utime + usage.ru_stime
 
 
-def mjcontrol_replay(path, traces, arena="model"):
+def mjcontrol_replay(path, traces, arena="model", cache="off"):
     start, cpu = time.perf_counter(), children_cpu()
     out = subprocess.run(["taskset", "-c", "0", BIN, "replay", "--demo", path, "--trace", traces, "--force",
                           "--arena", arena],
-                         capture_output=True, text=True, check=True)
+                         capture_output=True, text=True, check=True,
+                         env=dict(os.environ, MJCONTROL_MODEL_CACHE=cache))
     return time.perf_counter() - start, children_cpu() - cpu, out.stdout
 
 
@@ -118,7 +120,9 @@ def main():
         record(path)
         env, _ = make_env()
         os.sched_setaffinity(0, {0})
-        ours, fitted, theirs = [], [], []
+        cache = os.path.join(work, "cache")
+        mjcontrol_replay(path, os.path.join(work, "warm"), "fit", cache)
+        ours, fitted, warm, theirs = [], [], [], []
         for _ in range(ROUNDS):
             *t, steps = robosuite_replay(env, path)
             theirs.append(t)
@@ -126,8 +130,11 @@ def main():
             ours.append(t)
             *t, _ = mjcontrol_replay(path, os.path.join(work, "fitted"), "fit")
             fitted.append(t)
+            *t, _ = mjcontrol_replay(path, os.path.join(work, "warm"), "fit", cache)
+            warm.append(t)
         drift = [line for line in said.splitlines() if "drift" in line]
-        (o, oc), (f, fc), (r, rc) = ([statistics.median(x) for x in zip(*runs)] for runs in (ours, fitted, theirs))
+        (o, oc), (f, fc), (w, wc), (r, rc) = (
+            [statistics.median(x) for x in zip(*runs)] for runs in (ours, fitted, warm, theirs))
         print(f"robosuite {robosuite.__version__} Lift/Panda, {DEMOS} demos x {STEPS} policy steps "
               f"({steps} in all), one core, median of {ROUNDS}:")
         print(f"  robosuite's replay (env.step loop): {r:.2f} s wall, {rc:.2f} s CPU")
@@ -135,6 +142,8 @@ def main():
         print(f"  {r / o:.1f}x faster wall, {rc / oc:.1f}x CPU (budget 5x)")
         print(f"  mjcontrol replay --demo --arena fit: {f:.2f} s wall, {fc:.2f} s CPU: "
               f"{r / f:.1f}x faster wall, {rc / fc:.1f}x CPU")
+        print(f"  the same, the models from the cache (a second replay of the file): {w:.2f} s wall, "
+              f"{wc:.2f} s CPU: {r / w:.1f}x faster wall, {rc / wc:.1f}x CPU")
         print("\n".join("  " + line for line in drift))
     finally:
         shutil.rmtree(work, ignore_errors=True)

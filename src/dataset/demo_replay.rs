@@ -8,7 +8,7 @@ use crate::adapt::{adapt_str, Change};
 use crate::config::ControllerConfig;
 use crate::error::{Error, Result};
 use crate::replay::{run_into, TraceRunError, TracedRun};
-use crate::sim::{Arena, ArenaSize, MjModel, MjSim};
+use crate::sim::{Arena, ArenaSize, MjModel, MjSim, ModelCache};
 use crate::sink::{Output, PolicyStepRecord, Sink};
 
 /// The default [`DemoReplayOptions::tolerance`]: 1e-3 (metres or radians
@@ -48,6 +48,10 @@ pub struct DemoReplayOptions<'a> {
     /// [`ArenaSize::fitted`]`(run.arena_used, run.arena)` of that
     /// [`DemoRun`].
     pub arena: Arena,
+    /// The compiled-model cache the demos' models are loaded through
+    /// ([`ModelCache::load_str`]: each `model_file` compiled once, however
+    /// often replayed), or none.
+    pub cache: Option<&'a ModelCache>,
 }
 
 /// Where [`replay_demo`] builds the controllers, before it sets the first
@@ -87,6 +91,7 @@ impl Default for DemoReplayOptions<'_> {
             reset: ControllerReset::RobotInitQpos,
             stop: None,
             arena: Arena::Model,
+            cache: None,
         }
     }
 }
@@ -100,6 +105,7 @@ impl std::fmt::Debug for DemoReplayOptions<'_> {
             .field("reset", &self.reset)
             .field("stop", &self.stop.map(|_| "Fn() -> bool"))
             .field("arena", &self.arena)
+            .field("cache", &self.cache)
             .finish()
     }
 }
@@ -125,18 +131,23 @@ impl Demo {
     /// the file's), so that the compiler's own data is that small too;
     /// sizes not given stay the file's (where the file gives no `nstack`,
     /// MuJoCo sizes the stack from the others, as it does the file's).
+    /// Through `cache` when given ([`ModelCache::load_str`]).
     ///
     /// Errors ([`Error::InDemo`]): what the adapter cannot rewrite, what
     /// MuJoCo refuses (a mesh not at its recorded path), [`Arena::Fit`]
     /// (it needs a warm-up: see [`DemoReplayOptions::arena`]).
-    pub fn load_model(&self, arena: Arena) -> Result<DemoModel> {
+    pub fn load_model(&self, arena: Arena, cache: Option<&ModelCache>) -> Result<DemoModel> {
         let in_demo = |e: Error| Error::InDemo {
             demo: self.name().to_owned(),
             source: Box::new(e),
         };
         let adapted = adapt_str(self.model_file()).map_err(in_demo)?;
         let xml = with_arena(&adapted.xml, arena).map_err(in_demo)?;
-        let model = MjModel::from_xml_str(&xml).map_err(in_demo)?;
+        let model = match cache {
+            Some(cache) => cache.load_str(&xml).map(|(model, _)| model),
+            None => MjModel::from_xml_str(&xml),
+        }
+        .map_err(in_demo)?;
         Ok(DemoModel {
             model: Arc::new(model),
             changes: adapted.changes,
@@ -329,7 +340,7 @@ pub fn replay_demo<O: Output>(
     options: DemoReplayOptions,
 ) -> std::result::Result<DemoRun, TraceRunError> {
     let setup = || -> Result<_> {
-        let model = demo.load_model(options.arena)?;
+        let model = demo.load_model(options.arena, options.cache)?;
         let mut sim = demo.sim_at(&model.model, 0)?;
         sim.set_allow_dropped_contacts(options.allow_dropped_contacts);
         let (pose, reset) = reset_pose(&sim, robot, options.reset)?;

@@ -122,26 +122,50 @@ impl ModelCache {
     /// stored. Errors are those of compiling: the cache itself never
     /// fails a load.
     pub fn load(&self, path: &Path) -> Result<(MjModel, CacheUse)> {
-        let Some(key) = cache_key(path) else {
-            let model = MjModel::from_xml_path(path)?;
+        let key = || cache_key(Source::Path(path));
+        self.load_with(
+            key,
+            || MjModel::from_xml_path(path),
+            &path.display().to_string(),
+        )
+    }
+
+    /// [`load`](Self::load) of MJCF text ([`MjModel::from_xml_str`]): the
+    /// key is of the text and every file it opens (robosuite's demo
+    /// `model_file`s, say, each compiled once however often replayed).
+    pub fn load_str(&self, xml: &str) -> Result<(MjModel, CacheUse)> {
+        let key = || cache_key(Source::Text(xml));
+        self.load_with(key, || MjModel::from_xml_str(xml), "<string>")
+    }
+
+    /// The model `key` names, from its entry, else from `compile` and
+    /// stored; `origin` names it in errors.
+    fn load_with(
+        &self,
+        key: impl Fn() -> Option<String>,
+        compile: impl FnOnce() -> Result<MjModel>,
+        origin: &str,
+    ) -> Result<(MjModel, CacheUse)> {
+        let Some(first_key) = key() else {
+            let model = compile()?;
             let why = "not every file the model opens could be listed and read".to_owned();
             return Ok((model, CacheUse::Compiled(why)));
         };
-        let entry = self.dir.join(format!("{key}.mjb"));
-        if let Some(model) = read_entry(&entry, path) {
+        let entry = self.dir.join(format!("{first_key}.mjb"));
+        if let Some(model) = read_entry(&entry, origin) {
             // Touched, for the least-recently-used order of the limit.
             if let Ok(file) = std::fs::File::options().append(true).open(&entry) {
                 let _ = file.set_modified(SystemTime::now());
             }
             return Ok((model, CacheUse::Hit(entry)));
         }
-        let model = MjModel::from_xml_path(path)?;
+        let model = compile()?;
         if model.load_warning().is_some() {
             let why = "the compiler warned (the warning is kept only when compiling)".to_owned();
             return Ok((model, CacheUse::Compiled(why)));
         }
         // A file changed while it compiled: the model is of neither key.
-        if cache_key(path).as_deref() != Some(key.as_str()) {
+        if key().as_deref() != Some(first_key.as_str()) {
             let why = "a file of the model changed while it compiled".to_owned();
             return Ok((model, CacheUse::Compiled(why)));
         }
@@ -221,7 +245,7 @@ impl ModelCache {
 }
 
 /// The model of the entry at `entry`, if it is there and checks.
-fn read_entry(entry: &Path, origin: &Path) -> Option<MjModel> {
+fn read_entry(entry: &Path, origin: &str) -> Option<MjModel> {
     let bytes = std::fs::read(entry).ok()?;
     let body_len = bytes.len().checked_sub(40)?;
     let (body, trailer) = bytes.split_at(body_len);
@@ -232,15 +256,25 @@ fn read_entry(entry: &Path, origin: &Path) -> Option<MjModel> {
     }
     // Through a virtual file: MuJoCo refuses a file with bytes after the
     // model's.
-    MjModel::from_mjb(body, digest, &origin.display().to_string()).ok()
+    MjModel::from_mjb(body, digest, origin).ok()
 }
 
-/// The entry's name for the model at `path`: the SHA-256 (hexadecimal)
-/// of the MuJoCo version and of the path and bytes of every file MuJoCo
-/// opens for it; `None` when they cannot all be listed and read.
-pub(crate) fn cache_key(path: &Path) -> Option<String> {
-    let doc = Doc::read_file(path).ok()?;
-    let mut files = vec![path.to_path_buf()];
+/// What a model is compiled from: a file, or MJCF text.
+#[derive(Clone, Copy)]
+pub(crate) enum Source<'a> {
+    Path(&'a Path),
+    Text(&'a str),
+}
+
+/// The entry's name for the model of `source`: the SHA-256 (hexadecimal)
+/// of the MuJoCo version, of the text (given as text), and of the path
+/// and bytes of every file MuJoCo opens for it; `None` when they cannot
+/// all be listed and read.
+pub(crate) fn cache_key(source: Source) -> Option<String> {
+    let (doc, mut files) = match source {
+        Source::Path(path) => (Doc::read_file(path).ok()?, vec![path.to_path_buf()]),
+        Source::Text(xml) => (Doc::read_str(xml).ok()?, Vec::new()),
+    };
     files.extend(doc.included.iter().map(|i| i.path.clone()));
     files.extend(doc.asset_files().into_iter().map(|(_, _, path)| path));
     let mut hash = sha2::Sha256::new();
@@ -248,6 +282,11 @@ pub(crate) fn cache_key(path: &Path) -> Option<String> {
     hash.update(mujoco_version().to_le_bytes());
     hash.update((mujoco_sys::mjVERSION_HEADER as i64).to_le_bytes());
     hash.update((std::mem::size_of::<mujoco_sys::mjModel>() as u64).to_le_bytes());
+    if let Source::Text(xml) = source {
+        hash.update(b"text\0");
+        hash.update((xml.len() as u64).to_le_bytes());
+        hash.update(xml.as_bytes());
+    }
     for file in files {
         // Regular files only (a FIFO would block), as the compile checks.
         let mut bytes = Vec::new();

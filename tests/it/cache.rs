@@ -232,3 +232,44 @@ fn the_limit_removes_the_least_recently_used_entries() {
         other => panic!("{other:?}"),
     }
 }
+
+/// MJCF text (a demo's `model_file`) is cached by its bytes and those of
+/// the files it opens: the hit runs the compiled model's bytes; other
+/// text, or a changed mesh under the same text, is another entry.
+#[test]
+fn model_text_is_cached_by_its_bytes_and_its_files() {
+    let dir = scratch("text");
+    let cache = ModelCache::new(dir.join("cache"), 1 << 30);
+    let scene = mesh_scene(&dir, 0.03);
+    // The text names its mesh by absolute path, as robosuite's saved
+    // model_files do.
+    let mesh = dir.join("block.obj");
+    let xml = std::fs::read_to_string(&scene).unwrap().replace(
+        "file=\"block.obj\"",
+        &format!("file=\"{}\"", mesh.display()),
+    );
+    let compiled = MjModel::from_xml_str(&xml).unwrap();
+    let (_, used) = cache.load_str(&xml).unwrap();
+    assert!(matches!(used, CacheUse::Stored(_)), "{used:?}");
+    let (hit, used) = cache.load_str(&xml).unwrap();
+    assert!(matches!(used, CacheUse::Hit(_)), "{used:?}");
+    assert_eq!(hit.digest(), compiled.digest());
+    assert_eq!(dropped(hit), dropped(compiled));
+    // Other text: another entry.
+    let other = xml.replace("mass=\"0.3\"", "mass=\"0.4\"");
+    let (heavier, used) = cache.load_str(&other).unwrap();
+    assert!(matches!(used, CacheUse::Stored(_)), "{used:?}");
+    assert_eq!(
+        heavier.digest(),
+        MjModel::from_xml_str(&other).unwrap().digest()
+    );
+    // The same text, its mesh changed: another entry, never the stale one.
+    std::fs::write(&mesh, cube_obj(0.05)).unwrap();
+    let (big, used) = cache.load_str(&xml).unwrap();
+    assert!(
+        matches!(used, CacheUse::Stored(_)),
+        "a changed mesh hit: {used:?}"
+    );
+    assert_eq!(big.digest(), MjModel::from_xml_str(&xml).unwrap().digest());
+    assert_eq!(entries(cache.dir()).len(), 3);
+}

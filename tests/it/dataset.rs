@@ -49,7 +49,7 @@ fn the_reader_sees_robosuites_layout() {
         assert_eq!(demo.state_width(), 1 + 12 + 12, "time, qpos, qvel");
         assert_eq!(demo.actions().count(), steps);
         assert!(demo.model_file().starts_with("<mujoco"));
-        let model = demo.load_model(mjcontrol::sim::Arena::Model).unwrap();
+        let model = demo.load_model(mjcontrol::sim::Arena::Model, None).unwrap();
         let state = demo.state(0, &model.model).unwrap();
         assert_eq!(state.time, 0.0);
         assert_eq!(
@@ -108,7 +108,7 @@ fn a_tolerance_below_the_drift_names_the_first_state_past_it() {
     let file = DemoFile::open(demo_file()).unwrap();
     let config = file.controller_config().unwrap();
     let demo = file.demo("demo_1").unwrap();
-    let model = demo.load_model(mjcontrol::sim::Arena::Model).unwrap();
+    let model = demo.load_model(mjcontrol::sim::Arena::Model, None).unwrap();
     // The controllers reset where robosuite reset them, then the first state.
     let reset_at_init_qpos = |sim: &mut mjcontrol::MjSim| {
         let start = sim.state();

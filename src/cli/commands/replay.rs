@@ -122,7 +122,7 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
     use crate::dataset::{
         replay_demo, ControllerReset, DemoFile, DemoReplayOptions, DEFAULT_TOLERANCE,
     };
-    use crate::sim::{Arena, ArenaSize};
+    use crate::sim::{Arena, ArenaSize, ModelCache};
     use crate::sink::TraceFile;
 
     use crate::cli::output::check_out_dir;
@@ -168,6 +168,7 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
     let stop = || signals.caught().is_some();
     // `fit`: the first demo on the model's own arena, the others on the
     // arena fitted to what it used.
+    let cache = ModelCache::from_env();
     let mut arena = match args.start.arena.arena {
         Arena::Fit => Arena::Model,
         given => given,
@@ -176,6 +177,7 @@ fn run_demo(out: &mut impl Write, args: &Args, demo_path: &Path) -> Result<()> {
         let demo = file.demo(name)?;
         let options = DemoReplayOptions {
             arena,
+            cache: cache.as_ref(),
             tolerance,
             control_freq: args.start.control_freq,
             allow_dropped_contacts: args.start.allow_dropped_contacts,
