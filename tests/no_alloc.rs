@@ -550,7 +550,7 @@ fn robosuites_whole_body_ik_loops_do_not_allocate() {
 #[test]
 fn per_step_sim_views_do_not_allocate() {
     use mjcontrol::nalgebra::{Point3, UnitQuaternion};
-    use mjcontrol::sim::Frame;
+    use mjcontrol::sim::VelocityFrame;
     let mut sim = MjSim::from_xml_str(
         r#"<mujoco><worldbody><geom type="plane" size="2 2 0.1"/>
           <body name="box" pos="0 0 0.1"><freejoint/>
@@ -581,8 +581,8 @@ fn per_step_sim_views_do_not_allocate() {
         sim.qfrc_applied_mut()[0] = 0.1;
         sim.step().unwrap();
         sim.refresh_kinematics().unwrap();
-        sum += sim.body_velocity(body, Frame::World).unwrap()[5];
-        sum += sim.site_velocity(site, Frame::Local).unwrap()[3];
+        sum += sim.body_velocity(body, VelocityFrame::World).unwrap()[5];
+        sum += sim.site_velocity(site, VelocityFrame::Local).unwrap()[3];
         sum += sim.body_pose(body).unwrap().translation.z + sim.body_xipos(body).unwrap().z;
         sim.body_com_jacobian(body, &mut jacp, &mut jacr).unwrap();
         sum += sim.sensor_data(sensor).unwrap()[2] + sim.qacc()[2];

@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use mjcontrol::error::ElementKind;
 use mjcontrol::render::{Camera, Renderer};
-use mjcontrol::sim::{Arena, ArenaSize, Frame, State};
+use mjcontrol::sim::{Arena, ArenaSize, State, VelocityFrame};
 use mjcontrol::{MjModel, MjSim};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
@@ -220,10 +220,10 @@ pub(crate) fn f64_values(values: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<
 type Jacobians<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// A velocity frame by its Python name.
-fn frame_of(name: &str) -> PyResult<Frame> {
+fn frame_of(name: &str) -> PyResult<VelocityFrame> {
     match name {
-        "world" => Ok(Frame::World),
-        "local" => Ok(Frame::Local),
+        "world" => Ok(VelocityFrame::World),
+        "local" => Ok(VelocityFrame::Local),
         other => Err(NotFoundError::new_err(format!(
             "no velocity frame {other:?}; the frames are: \"world\", \"local\""
         ))),

@@ -25,7 +25,7 @@ pub use model::{mujoco_version, Integrator, JointIndexes, JointType, MjModel, Mo
 /// [`MjSim::raw`].
 pub use mujoco_sys as sys;
 pub use state::State;
-pub use views::{Contact, Frame};
+pub use views::{Contact, VelocityFrame};
 pub use warnings::{Warning, WarningKind};
 
 use crate::error::{check_values, ElementKind, Error, Result};

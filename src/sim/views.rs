@@ -17,7 +17,7 @@ use crate::error::{check_values, ElementKind, Error, Result};
 /// `flg_local`). Either way it is the velocity of the object's own point
 /// (a body's frame origin, a site's position).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Frame {
+pub enum VelocityFrame {
     /// World axes (`flg_local = 0`).
     World,
     /// The object's own axes (`flg_local = 1`): the world velocity rotated
@@ -163,7 +163,7 @@ impl MjSim {
     /// axes). It is computed from `cvel`: fresh as of the last
     /// `mj_forward`/`mj_step1` or [`refresh_kinematics`](Self::refresh_kinematics),
     /// of the `qvel` that was then.
-    pub fn body_velocity(&self, id: usize, frame: Frame) -> Result<[f64; 6]> {
+    pub fn body_velocity(&self, id: usize, frame: VelocityFrame) -> Result<[f64; 6]> {
         self.check_usable()?;
         let id = self.model().check_index(ElementKind::Body, id)?;
         Ok(self.object_velocity(sys::mjOBJ_XBODY, id, frame))
@@ -173,15 +173,15 @@ impl MjSim {
     /// `[angular; linear]` at the site's position, in world or site axes;
     /// the point [`site_jacobian`](Self::site_jacobian) describes. Fresh as
     /// [`body_velocity`](Self::body_velocity) is.
-    pub fn site_velocity(&self, id: usize, frame: Frame) -> Result<[f64; 6]> {
+    pub fn site_velocity(&self, id: usize, frame: VelocityFrame) -> Result<[f64; 6]> {
         self.check_usable()?;
         let id = self.model().check_index(ElementKind::Site, id)?;
         Ok(self.object_velocity(sys::mjOBJ_SITE, id, frame))
     }
 
-    fn object_velocity(&self, kind: sys::mjtObj_, id: usize, frame: Frame) -> [f64; 6] {
+    fn object_velocity(&self, kind: sys::mjtObj_, id: usize, frame: VelocityFrame) -> [f64; 6] {
         let mut out = [0.0; 6];
-        let local = c_int::from(frame == Frame::Local);
+        let local = c_int::from(frame == VelocityFrame::Local);
         // SAFETY: model and data are valid and of one model; `kind` is
         // mjOBJ_XBODY or mjOBJ_SITE and `id` an index of that kind in range
         // (checked by the callers); `out` holds 6 values. With a valid

@@ -4,7 +4,7 @@
 //! every error path.
 
 use mjcontrol::nalgebra::{Point3, UnitQuaternion, Vector3};
-use mjcontrol::sim::{sys, Frame, MjSim, State};
+use mjcontrol::sim::{sys, MjSim, State, VelocityFrame};
 use mjcontrol::{ElementKind, Error};
 
 const G: f64 = 9.81;
@@ -90,11 +90,11 @@ fn a_falling_body_has_velocity_g_t_one_step_behind_until_refreshed() {
     );
 
     // After a step the views are of its start: one timestep behind.
-    let (_, lin) = split(sim.body_velocity(ball, Frame::World).unwrap());
+    let (_, lin) = split(sim.body_velocity(ball, VelocityFrame::World).unwrap());
     let dt = sim.model().timestep();
     assert!((lin.z + G * (t - dt)).abs() < 1e-9, "{lin}");
     sim.refresh_kinematics().unwrap();
-    let (ang, lin) = split(sim.body_velocity(ball, Frame::World).unwrap());
+    let (ang, lin) = split(sim.body_velocity(ball, VelocityFrame::World).unwrap());
     assert!(close(&lin, &Vector3::new(0.0, 0.0, -G * t), 1e-9), "{lin}");
     assert_eq!(ang, Vector3::zeros());
 }
@@ -129,20 +129,20 @@ fn jacobians_times_qvel_are_mujocos_object_velocities() {
         let s = sim.model().site_id(site).unwrap();
 
         sim.body_jacobian(b, &mut jacp, &mut jacr).unwrap();
-        let (ang, lin) = split(sim.body_velocity(b, Frame::World).unwrap());
+        let (ang, lin) = split(sim.body_velocity(b, VelocityFrame::World).unwrap());
         assert!(close(&mat_vec(&jacr, sim.qvel()), &ang, 1e-12), "{body}");
         assert!(close(&mat_vec(&jacp, sim.qvel()), &lin, 1e-12), "{body}");
         assert!(ang.norm() > 0.5, "{body} turns: {ang}");
 
         // In body axes: the world velocity rotated by R^T.
         let r = sim.body_xmat(b).unwrap();
-        let (ang_local, lin_local) = split(sim.body_velocity(b, Frame::Local).unwrap());
+        let (ang_local, lin_local) = split(sim.body_velocity(b, VelocityFrame::Local).unwrap());
         assert!(close(&ang_local, &(r.inverse() * ang), 1e-12), "{body}");
         assert!(close(&lin_local, &(r.inverse() * lin), 1e-12), "{body}");
 
         // A site on the body moves with v + w x r.
         sim.site_jacobian(s, &mut jacp, &mut jacr).unwrap();
-        let (site_ang, site_lin) = split(sim.site_velocity(s, Frame::World).unwrap());
+        let (site_ang, site_lin) = split(sim.site_velocity(s, VelocityFrame::World).unwrap());
         assert!(
             close(&mat_vec(&jacp, sim.qvel()), &site_lin, 1e-12),
             "{site}"
@@ -157,7 +157,7 @@ fn jacobians_times_qvel_are_mujocos_object_velocities() {
             "{site}"
         );
         let rs = sim.site_xmat(s).unwrap();
-        let (_, site_lin_local) = split(sim.site_velocity(s, Frame::Local).unwrap());
+        let (_, site_lin_local) = split(sim.site_velocity(s, VelocityFrame::Local).unwrap());
         assert!(close(&site_lin_local, &(rs.inverse() * site_lin), 1e-12));
 
         // The COM Jacobian: the velocity of the point at xipos, as MuJoCo
@@ -341,14 +341,14 @@ fn refresh_kinematics_gives_forwards_poses_and_velocities_bit_for_bit() {
             out.extend(bits(sim.body_xpos(b).unwrap().coords.as_slice()));
             out.extend(bits(sim.body_xquat(b).unwrap().coords.as_slice()));
             out.extend(bits(sim.body_xipos(b).unwrap().coords.as_slice()));
-            out.extend(bits(&sim.body_velocity(b, Frame::Local).unwrap()));
+            out.extend(bits(&sim.body_velocity(b, VelocityFrame::Local).unwrap()));
             sim.body_com_jacobian(b, &mut jacp, &mut jacr).unwrap();
             out.extend(bits(&jacp));
             out.extend(bits(&jacr));
         }
         for s in 0..sim.model().nsite() {
             out.extend(bits(sim.site_xpos(s).unwrap().coords.as_slice()));
-            out.extend(bits(&sim.site_velocity(s, Frame::World).unwrap()));
+            out.extend(bits(&sim.site_velocity(s, VelocityFrame::World).unwrap()));
         }
         out
     };
@@ -527,7 +527,7 @@ fn bad_names_indexes_buffers_and_values_are_errors_that_change_nothing() {
     ));
     let nbody = sim.model().nbody();
     for result in [
-        sim.body_velocity(nbody, Frame::World),
+        sim.body_velocity(nbody, VelocityFrame::World),
         sim.xfrc_applied(nbody),
     ] {
         assert!(matches!(
@@ -539,7 +539,7 @@ fn bad_names_indexes_buffers_and_values_are_errors_that_change_nothing() {
         ));
     }
     assert!(matches!(
-        sim.site_velocity(9, Frame::Local),
+        sim.site_velocity(9, VelocityFrame::Local),
         Err(Error::IndexOutOfRange {
             kind: ElementKind::Site,
             index: 9,
