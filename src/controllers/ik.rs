@@ -23,6 +23,8 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
+use super::linalg::{cholesky_solve, pseudo_inverse, well_conditioned};
+
 use super::end_effector::SiteState;
 use super::orientation::{axis_angle_to_quat, matrix_to_quat, quat_to_matrix};
 use crate::error::{Error, Result};
@@ -416,67 +418,6 @@ fn transpose_times(a: &DMatrix<f64>, v: &DVector<f64>, out: &mut DVector<f64>) {
     }
 }
 
-/// Solves `a x = b` for symmetric positive definite `a` in place (`a`
-/// becomes its Cholesky factor, `b` the solution); `false` when `a` is
-/// not positive definite (then both are garbage).
-fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
-    let m = a.nrows();
-    for j in 0..m {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return false;
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in j + 1..m {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / d;
-        }
-    }
-    for i in 0..m {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= a[(i, k)] * b[k];
-        }
-        b[i] = s / a[(i, i)];
-    }
-    for i in (0..m).rev() {
-        let mut s = b[i];
-        for k in i + 1..m {
-            s -= a[(k, i)] * b[k];
-        }
-        b[i] = s / a[(i, i)];
-    }
-    true
-}
-
-/// Whether symmetric `a` is far enough from singular that numpy's
-/// `pinv(J)` (cutoff `1e-15` of the largest singular value) drops nothing
-/// and equals `Jᵀ (J Jᵀ)⁻¹`: the ratio of its smallest to largest diagonal
-/// entry, a cheap bound away from the degenerate case, above `1e-12`.
-fn well_conditioned(a: &DMatrix<f64>) -> bool {
-    let (lo, hi) = (0..a.nrows().min(a.ncols()))
-        .map(|k| a[(k, k)])
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    hi > 0.0 && lo > 1e-12 * hi
-}
-
-/// numpy's `pinv` (SVD, singular values at or below `1e-15 s_max`
-/// dropped). Allocates: for the rank-deficient fallback only.
-fn pseudo_inverse(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let svd = a.clone().svd(true, true);
-    let cutoff = 1e-15 * svd.singular_values.max();
-    svd.pseudo_inverse(cutoff).ok()
-}
-
 /// MuJoCo's `mju_mat2Quat` (`w, x, y, z`), normalised as `mju_normalize4`.
 fn mat_to_quat(r: &Matrix3<f64>) -> [f64; 4] {
     let m = |i: usize, j: usize| r[(i, j)];
@@ -584,17 +525,5 @@ mod tests {
             let q = mat_to_quat(&r);
             assert_eq!(q[k], 1.0, "{q:?}");
         }
-    }
-
-    #[test]
-    fn the_cholesky_solve_solves() {
-        let mut a = DMatrix::from_row_slice(3, 3, &[4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0]);
-        let a0 = a.clone();
-        let x = DVector::from_row_slice(&[1.0, -2.0, 0.5]);
-        let mut b = &a0 * &x;
-        assert!(cholesky_solve(&mut a, &mut b));
-        assert!((b - x).norm() < 1e-14);
-        let mut singular = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
-        assert!(!cholesky_solve(&mut singular, &mut DVector::zeros(2)));
     }
 }

@@ -40,6 +40,7 @@ mod joint_position;
 mod joint_torque;
 mod joint_velocity;
 mod joints;
+mod linalg;
 mod mobile_base;
 pub mod orientation;
 mod osc;

@@ -1,14 +1,13 @@
 //! robosuite's `OperationalSpaceController` (`OSC_POSE`, `OSC_POSITION`;
 //! `docs/behaviour.md`, section "Operational space controller").
 
-use nalgebra::constraint::{DimEq, ShapeConstraint};
-use nalgebra::storage::{Storage, StorageMut};
 use nalgebra::{
-    Cholesky, DMatrix, DVector, Dim, Dyn, Matrix, Matrix3, Matrix6, OMatrix, Rotation3, SMatrix,
-    UnitQuaternion, Vector3, Vector6, SVD, U6,
+    Cholesky, DMatrix, DVector, Dyn, Matrix3, Matrix6, OMatrix, Rotation3, UnitQuaternion, Vector3,
+    Vector6, U6,
 };
 
 use super::end_effector::{point_in_frame, SiteState};
+use super::linalg::{mul_to, pinv3, pinv6};
 use super::orientation::{
     axis_angle_to_quat, orientation_error, quat_to_matrix, rotvec_to_matrix, EulerSlerpInterpolator,
 };
@@ -1156,73 +1155,9 @@ fn six(values: &ScalarOrList, field: &str) -> Result<[f64; 6]> {
     Ok([v[0], v[1], v[2], v[3], v[4], v[5]])
 }
 
+/// A `[min, max]` of six dimensions.
 fn bounds(b: &Bounds, field: &str) -> Result<([f64; 6], [f64; 6])> {
-    let lo = six(&b.min, &format!("{field}[0]"))?;
-    let hi = six(&b.max, &format!("{field}[1]"))?;
-    if let Some(i) = (0..6).find(|&i| lo[i] > hi[i]) {
-        return Err(config_error(
-            field,
-            format!(
-                "minimum {} exceeds maximum {} for dimension {i}",
-                lo[i], hi[i]
-            ),
-        ));
-    }
-    Ok((lo, hi))
-}
-
-/// `out = a b`, a column at a time: nalgebra's `mul_to` hands products
-/// whose three sizes all pass 5 to matrixmultiply, which allocates its
-/// packing buffers on every call; a matrix-vector product never does.
-fn mul_to<R1: Dim, C1: Dim, R2: Dim, C2: Dim, SA, SB, SC>(
-    a: &Matrix<f64, R1, C1, SA>,
-    b: &Matrix<f64, R2, C2, SB>,
-    out: &mut Matrix<f64, R1, C2, SC>,
-) where
-    SA: Storage<f64, R1, C1>,
-    SB: Storage<f64, R2, C2>,
-    SC: StorageMut<f64, R1, C2>,
-    ShapeConstraint: DimEq<C1, R2>,
-{
-    for (column, mut out_column) in b.column_iter().zip(out.column_iter_mut()) {
-        a.mul_to(&column, &mut out_column);
-    }
-}
-
-/// numpy's `pinv` of a task-space inertia's inverse `J M⁻¹ Jᵀ` (6x6),
-/// which is symmetric positive semi-definite: [`well_conditioned_inverse`]
-/// where numpy's cutoff drops no singular value, else numpy's route (SVD,
-/// singular values at or below `1e-15` times the largest dropped).
-fn pinv6(m: &Matrix6<f64>) -> Matrix6<f64> {
-    well_conditioned_inverse(m).unwrap_or_else(|| {
-        let svd = SVD::new(*m, true, true);
-        let cutoff = 1e-15 * svd.singular_values.max();
-        svd.pseudo_inverse(cutoff)
-            .unwrap_or_else(|_| Matrix6::zeros())
-    })
-}
-
-/// [`pinv6`] for the position and orientation blocks (3x3).
-fn pinv3(m: &Matrix3<f64>) -> Matrix3<f64> {
-    well_conditioned_inverse(m).unwrap_or_else(|| {
-        let svd = SVD::new(*m, true, true);
-        let cutoff = 1e-15 * svd.singular_values.max();
-        svd.pseudo_inverse(cutoff)
-            .unwrap_or_else(|_| Matrix3::zeros())
-    })
-}
-
-/// The inverse of a symmetric matrix by Cholesky, if it is positive
-/// definite with a 1-norm condition number under `1e12`. Its 2-norm
-/// condition number is then under `N · 1e12`, so numpy's `pinv` drops no
-/// singular value and the pseudo-inverse is this inverse (the two agree
-/// to rounding: `docs/behaviour.md`, "Operational space controller").
-fn well_conditioned_inverse<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
-    let norm1 = |a: &SMatrix<f64, N, N>| {
-        (a.column_iter())
-            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max)
-    };
-    let inverse = m.cholesky()?.inverse();
-    (norm1(m) * norm1(&inverse) < 1e12).then_some(inverse)
+    let (lo, hi) = b.resolve(6, field, "dimension")?;
+    let six = |v: Vec<f64>| [v[0], v[1], v[2], v[3], v[4], v[5]];
+    Ok((six(lo), six(hi)))
 }
