@@ -2423,7 +2423,10 @@ mod tests {
             assert_eq!(adapted.changes.len(), 2 * n + 1);
             started.elapsed().as_secs_f64()
         };
-        let (small, large) = (timed(1000), timed(4000));
+        // The fastest of three runs each: another process on the machine
+        // only ever slows a run down.
+        let fastest = |n: usize| (0..3).map(|_| timed(n)).fold(f64::INFINITY, f64::min);
+        let (small, large) = (fastest(1000), fastest(4000));
         assert!(large < 3.0, "4,000 bodies took {large} s");
         // Four times the model, at most about four times the time (and
         // some slack for a busy machine).
