@@ -130,7 +130,8 @@ def patch_robosuite_for_mujoco4():
       computation on int joint types (same return values).
     - Controller.update() calls mujoco.mj_fullM(model, dst, data.qM); mujoco 4.x has no MjData.qM
       and takes mj_fullM(m, d, dst): robosuite's MjData wrapper gets a `qM` that is the raw MjData,
-      and mj_fullM accepts the old argument order (one isinstance test a call).
+      and mj_fullM accepts the old argument order (one isinstance test a call). Only where MjData
+      has no qM: on mujoco 3.x robosuite's call is right as it stands.
     """
     from robosuite.utils import binding_utils as bu
 
@@ -143,6 +144,8 @@ def patch_robosuite_for_mujoco4():
 
     bu.MjModel.get_joint_qpos_addr = lambda self, name: addr(self, name, "jnt_qposadr", 7, 4)
     bu.MjModel.get_joint_qvel_addr = lambda self, name: addr(self, name, "jnt_dofadr", 6, 3)
+    if hasattr(mujoco.MjData, "qM"):
+        return  # mujoco 3.x (MJCONTROL_BENCH_VENV=bench/.venv-mujoco3): robosuite's own call works
     bu.MjData.qM = property(lambda self: self._data)
     full_m = mujoco.mj_fullM
 

@@ -1,11 +1,18 @@
 #!/usr/bin/env python3
 """robosuite's default controller configs, unchanged, on robosuite's own robots through mjcontrol.
 
-For each robot: robosuite 1.5.2 builds its Lift scene (seeded) and resets it; its MJCF
+For each (robot, config) pair: robosuite 1.5.2 builds its Lift scene (seeded) with that config
+(read by robosuite's own load_composite_controller_config) and resets it; its MJCF
 (`env.model.get_xml()`, meshes from the installed robosuite, plus a keyframe of the reset state) is
-written to a temporary directory; `mjcontrol inspect --config` resolves the default config robosuite
-itself loads for the robot (robots/default_<robot>.json, or default/composite/basic.json) on it, and
-`mjcontrol replay` runs 20 policy steps from that keyframe. robosuite runs the same actions through
+written to a temporary directory; `mjcontrol inspect --config` resolves the config on it (the
+default config robosuite itself loads for the robot: robots/default_<robot>.json, or
+default/composite/basic.json; or one of robosuite's whole-body configs, WHOLE_BODY_IK), and
+`mjcontrol replay` runs 20 policy steps from that keyframe. A scene MuJoCo 2.2.2 refuses (GR1's
+`actuatorfrcrange`, Tiago's massless moving body) goes through `mjcontrol adapt` first, and its
+summary line is printed. The actions: for a WHOLE_BODY_IK config, each reference site's target is
+its start pose moved 3 cm along world x for 10 policy steps and 3 cm back for the next 10 (written
+in the config's input frame by robosuite's own IKSolver.transform_pose), every other entry 0; for
+the others, the first entry +0.3 then -0.3, every other entry 0. robosuite runs the same actions through
 its own loop (mj_step1, Robot.control, mj_step2), and the two runs' data.ctrl are compared substep by
 substep: on the first substep (the same state on both sides: what differs is the controllers'
 arithmetic and the two MuJoCo builds' mass matrices and bias forces: the scene pins every body's
@@ -30,31 +37,61 @@ import tempfile
 import mujoco
 import numpy as np
 import robosuite
+import robosuite.utils.transform_utils as T
+from robosuite.controllers.composite.composite_controller import WholeBodyIK
+from robosuite.controllers.composite.composite_controller_factory import load_composite_controller_config
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from compare_robosuite import KEYFRAME, patch_robosuite_for_mujoco4, write_scene  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.join(REPO, "target", "release", "mjcontrol")
-ROBOTS = ["Panda", "PandaOmron", "Tiago", "IIWA", "Jaco", "Kinova3", "UR5e", "XArm7"]
+# (robot, config file): None is the default robosuite itself loads for the robot.
+RUNS = [("Panda", None), ("PandaOmron", None), ("Tiago", None), ("IIWA", None), ("Jaco", None),
+        ("Kinova3", None), ("UR5e", None), ("XArm7", None),
+        ("GR1", "default_gr1.json"), ("PandaOmron", "default_pandaomron_whole_body_ik.json"),
+        ("Tiago", "default_tiago_whole_body_ik.json")]
 
 
 # mujoco 4.x: robosuite 1.5.2's joint address helpers and mj_fullM call, fixed in memory.
 patch_robosuite_for_mujoco4()
 
 
-def make(robot):
-    """robosuite's Lift with the robot, seeded and reset: the same start every time."""
-    env = robosuite.make("Lift", robots=robot, has_renderer=False,
+def make(robot, config):
+    """robosuite's Lift with the robot and the config (a path), seeded and reset: the same start
+    every time."""
+    controller = load_composite_controller_config(controller=config, robot=robot)
+    env = robosuite.make("Lift", robots=robot, controller_configs=controller, has_renderer=False,
                          has_offscreen_renderer=False, use_camera_obs=False, seed=0)
     env.reset()
     return env
 
 
-def default_config(robot):
+def config_path(robot, name):
     base = os.path.join(os.path.dirname(robosuite.__file__), "controllers", "config")
+    if name is not None:
+        return os.path.join(base, "robots", name)
     own = os.path.join(base, "robots", f"default_{robot.lower()}.json")
     return own if os.path.exists(own) else os.path.join(base, "default", "composite", "basic.json")
+
+
+def policy_actions(env, dim, steps=20):
+    """The run's actions (see the module's docstring)."""
+    composite = env.robots[0].composite_controller
+    if not isinstance(composite, WholeBodyIK):
+        return [[0.3 if k < steps // 2 else -0.3] + [0.0] * (dim - 1) for k in range(steps)]
+    solver = composite.joint_action_policy
+    data = env.sim.data._data
+    rows = []
+    for k in range(steps):
+        row = []
+        for site in solver.site_ids:
+            pose = T.make_pose(data.site_xpos[site] + [0.03 if k < steps // 2 else 0.0, 0, 0],
+                               data.site_xmat[site].reshape(3, 3))
+            pose = solver.transform_pose(pose, src_frame="world", dst_frame=solver.input_ref_frame)
+            row += list(pose[:3, 3]) + list(T.quat2axisangle(T.mat2quat(pose[:3, :3])))
+        rows.append([float(x) for x in row] + [0.0] * (dim - len(row)))
+    return rows
 
 
 def robosuite_ctrl(env, actions):
@@ -114,31 +151,42 @@ def run(*args):
 
 def main():
     tmp = tempfile.mkdtemp(prefix="mjcontrol-robots-")
-    print(f"{'robot':<11} {'robosuite':>9} {'ours':>5}  result")
-    for robot in ROBOTS:
-        env = make(robot)
-        model = os.path.join(tmp, f"{robot}.xml")
+    print(f"{'robot':<11} {'config':<38} {'robosuite':>9} {'ours':>5}  result")
+    for robot, name in RUNS:
+        config = config_path(robot, name)
+        label = f"{robot:<11} {os.path.basename(config):<38}"
+        stem = f"{robot}-{os.path.splitext(os.path.basename(config))[0]}"
+        env = make(robot, config)
+        model = os.path.join(tmp, f"{stem}.xml")
         write_scene(env, model, pin_inertias=True)
-        config = default_config(robot)
+        note = ""
         code, out, err = run("inspect", "--model", model, "--config", config)
         if code != 0:
-            print(f"{robot:<11} {env.action_dim:>9} {'-':>5}  {err}")
+            # MuJoCo 2.2.2 refuses the scene: through mjcontrol adapt, once.
+            adapted = os.path.join(tmp, f"{stem}.adapted.xml")
+            code, out, err = run("adapt", model, adapted)
+            if code != 0:
+                print(f"{label} {env.action_dim:>9} {'-':>5}  adapt: {err}")
+                continue
+            wrote = next(line for line in out.splitlines() if line.startswith("wrote "))
+            note = "adapt: " + wrote[wrote.index("(") + 1:wrote.rindex(")")] + "; "
+            model = adapted
+            code, out, err = run("inspect", "--model", model, "--config", config)
+        if code != 0:
+            print(f"{label} {env.action_dim:>9} {'-':>5}  {note}{err}")
             continue
         dim = int(re.search(r"(\d+) action entries", out).group(1))
         skipped = re.findall(r"^  (\S+)\s+skipped", out, re.M)
-        actions = os.path.join(tmp, f"{robot}.csv")
-        rows = []
-        for k in range(20):
-            row = [0.0] * dim
-            row[0] = 0.3 if k < 10 else -0.3
-            rows.append(row)
+        actions = os.path.join(tmp, f"{stem}.csv")
+        rows = policy_actions(env, dim)
         with open(actions, "w") as f:
             f.writelines(",".join(map(repr, row)) + "\n" for row in rows)
-        trace = os.path.join(tmp, f"{robot}.trace.csv")
+        trace = os.path.join(tmp, f"{stem}.trace.csv")
         code, out, err = run("replay", "--model", model, "--config", config, "--actions", actions,
                              "--trace", trace, "--keyframe", KEYFRAME)
         said = out.strip().splitlines()[-1] if code == 0 else err
-        note = f"skipped {', '.join(skipped)}; " if skipped else ""
+        if skipped:
+            note += f"skipped {', '.join(skipped)}; "
         if code == 0 and dim == env.action_dim:
             # The trace's rows: each substep's state as the controllers read it (after mj_step1)
             # and the ctrl they wrote, as robosuite's rows.
@@ -146,9 +194,9 @@ def main():
             ctrl = block(ours, "ctrl", env.sim.model.nu)
             free = robosuite_ctrl(env, rows)
             # A second env of the same seed: the same start, its controllers reset there.
-            twin = make(robot)
+            twin = make(robot, config)
             assert np.array_equal(twin.sim.data.qpos, block(ours, "qpos", twin.sim.model.nq)[0])
-            stale = robosuite_ctrl_on_our_states(make(robot), rows, ours, substeps=1)
+            stale = robosuite_ctrl_on_our_states(make(robot, config), rows, ours, substeps=1)
             # robosuite's controllers leave reset with new_update false: their first substep reads
             # the state their reset saw, not the current one (docs/behaviour.md). Marked for a
             # fresh read, as on every later substep:
@@ -160,7 +208,7 @@ def main():
             said += (f"; ctrl gap to robosuite's Robot.control on the same states "
                      f"{gap(ctrl, synced):.1e} (first substep as robosuite runs it, on its reset's "
                      f"state: {gap(ctrl[:1], stale):.1e}), free runs {gap(ctrl[:n], free[:n]):.1e}")
-        print(f"{robot:<11} {env.action_dim:>9} {dim:>5}  {note}{said}")
+        print(f"{label} {env.action_dim:>9} {dim:>5}  {note}{said}")
         env.close()
 
 
