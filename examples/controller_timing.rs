@@ -33,6 +33,14 @@
 //!   `set_goal_ns_per_policy_step`: all the parts' `set_goal`s;
 //! - `allocations_per_policy_step`: heap allocations (a counting global
 //!   allocator) during the policy steps of both ways, per policy step.
+//!
+//! A composite that computes its parts' goals (WHOLE_BODY_IK) cannot be
+//! run part by part through the public API (the composite's `set_goals` is
+//! the loop's own), so for one `controller_ns_per_substep` is
+//! `ControlLoop::policy_step` whole less the bare physics of the very same
+//! substeps (`mj_step1`, the controls the loop wrote, `mj_step2`, replayed
+//! from the same start and checked to end in the same state), per policy
+//! step; no `part_` lines.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
@@ -322,6 +330,96 @@ impl ByParts<'_> {
     }
 }
 
+/// A loop whose composite computes goals: the loop whole, and the physics
+/// of the same substeps alone (see the module's docs).
+fn composite_loop(
+    args: &Args,
+    mut sim: MjSim,
+    mut control: ControlLoop,
+    actions: &[Vec<f64>],
+) -> Result<()> {
+    let keyframe = args.keyframe.as_deref();
+    let substeps = control.substeps();
+    let timer = timer_overhead();
+    let (mut controller_ns, mut physics_ns, mut loop_ns, mut replay_ns) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut allocations = 0;
+    let nu = sim.ctrl_mut().len();
+    let mut ctrls = vec![0.0; actions.len() * substeps * nu];
+    for _ in 0..PASSES {
+        // The loop, whole, timed; then once more untimed recording the controls.
+        restart(&mut sim, &mut control, keyframe)?;
+        let mut loop_pass = Vec::new();
+        for action in actions {
+            let before = ALLOCATIONS.load(Ordering::Relaxed);
+            let t = Instant::now();
+            control.policy_step(&mut sim, action)?;
+            let ns = t.elapsed().as_nanos() as f64 - timer;
+            allocations += ALLOCATIONS.load(Ordering::Relaxed) - before;
+            loop_pass.push(ns / substeps as f64);
+        }
+        let end = sim.qpos().to_vec();
+        restart(&mut sim, &mut control, keyframe)?;
+        for (k, action) in actions.iter().enumerate() {
+            control.policy_step_with(
+                &mut sim,
+                action,
+                |_, _| Ok(()),
+                |at, sim, _| {
+                    let row = (k * substeps + at.substep) * nu;
+                    ctrls[row..row + nu].copy_from_slice(sim.ctrl());
+                },
+            )?;
+        }
+        // The same substeps' physics alone.
+        restart(&mut sim, &mut control, keyframe)?;
+        let mut physics_pass = Vec::new();
+        for k in 0..actions.len() {
+            let mut physics = 0.0;
+            for s in 0..substeps {
+                let t = Instant::now();
+                sim.step1()?;
+                physics += t.elapsed().as_nanos() as f64 - timer;
+                let row = (k * substeps + s) * nu;
+                sim.ctrl_mut().copy_from_slice(&ctrls[row..row + nu]);
+                let t = Instant::now();
+                sim.step2()?;
+                physics += t.elapsed().as_nanos() as f64 - timer;
+            }
+            physics_pass.push(physics / substeps as f64);
+        }
+        if sim.qpos() != end.as_slice() {
+            bail!("the physics replayed alone ended in another state than the loop's");
+        }
+        controller_ns.extend(loop_pass.iter().zip(&physics_pass).map(|(l, p)| l - p));
+        loop_ns.extend(loop_pass);
+        physics_ns.extend(physics_pass);
+        restart(&mut sim, &mut control, keyframe)?;
+        let t = Instant::now();
+        mjcontrol::replay::run_traced(&mut sim, &mut control, actions, &args.trace)?;
+        replay_ns.push(t.elapsed().as_nanos() as f64 / (actions.len() * substeps) as f64);
+    }
+    println!(
+        "{}: {} parts ({}; composite {}, the loop whole less the same substeps' physics), {} policy steps x {substeps} substeps, {PASSES} passes",
+        args.model.display(),
+        control.parts().len(),
+        control.parts().iter().map(|p| p.name()).collect::<Vec<_>>().join(", "),
+        control.composite().type_name(),
+        actions.len()
+    );
+    println!("controller_ns_per_substep {:.1}", median(controller_ns));
+    println!("physics_ns_per_substep {:.1}", median(physics_ns));
+    println!("loop_ns_per_substep {:.1}", median(loop_ns));
+    println!("replay_ns_per_substep {:.1}", median(replay_ns));
+    if args.temporary_trace {
+        std::fs::remove_file(&args.trace)?;
+    }
+    let steps = (PASSES * actions.len()) as f64;
+    println!("allocations_per_policy_step {}", allocations as f64 / steps);
+    println!("timer_overhead_ns {timer:.1}");
+    Ok(())
+}
+
 fn config_loop(args: &Args) -> Result<()> {
     let mut sim = MjSim::from_xml_path(&args.model)?;
     let keyframe = args.keyframe.as_deref();
@@ -333,6 +431,9 @@ fn config_loop(args: &Args) -> Result<()> {
     let config = ControllerConfig::from_path(&args.config)?;
     let mut control = config.build_loop(&sim, None)?;
     let actions = mjcontrol::files::read_actions(&args.actions, control.action_dim())?;
+    if control.composite().driven_parts() > 0 || control.composite().lead_dim() > 0 {
+        return composite_loop(args, sim, control, &actions);
+    }
     let mut outs = Vec::new();
     for part in control.parts() {
         let actuators = part.controller().actuators().to_vec();
