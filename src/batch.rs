@@ -98,7 +98,7 @@ use crate::control_loop::{ControlLoop, LoopSnapshot};
 use crate::engine::catch_panic;
 use crate::engine::pool::Pool;
 use crate::engine::start::{Keep, Start, StartState};
-use crate::error::{ElementKind, Error};
+use crate::error::{ElementKind, Error, Runner};
 use crate::sim::{Keyframe, MjModel, MjSim};
 
 /// How an environment is set up after `mj_resetData` or the keyframe:
@@ -615,8 +615,8 @@ impl<'a> BatchBuilder<'a> {
     /// or whose action length differs from environment 0's
     /// ([`BatchError::Envs`], the first such environment).
     pub fn build(mut self) -> Result<Batch, BatchError> {
-        let invalid = |reason: &str| Error::Incompatible {
-            element: "the batch".to_owned(),
+        let invalid = |reason: &str| Error::RunOptions {
+            runner: Runner::Batch,
             reason: reason.to_owned(),
         };
         if self.envs == 0 {
@@ -1186,8 +1186,8 @@ impl Batch {
             .envs()
             .position(|env| env.sim.model().check_id(m.id()).is_err())
         {
-            return Err(Error::Incompatible {
-                element: format!("environment {i}'s sim"),
+            return Err(Error::Inconsistent {
+                what: format!("environment {i}'s sim"),
                 reason: "it is of another model than the batch's (replaced through \
                          env_mut().sim_mut()); its state does not fit the buffers"
                     .to_owned(),

@@ -220,8 +220,8 @@ impl ControlLoopBuilder {
     pub fn build(self, sim: &MjSim) -> Result<ControlLoop> {
         let invalid = |reason: String| Error::InvalidLoop { reason };
         if sim.model().integrator() == Integrator::Rk4 {
-            return Err(Error::Incompatible {
-                element: "the model's integrator (RK4)".to_owned(),
+            return Err(Error::UnsupportedModel {
+                what: "the model's integrator (RK4)".to_owned(),
                 reason:
                     "the control loop steps with mj_step1/mj_step2, which do not implement RK4; \
                          use integrator=\"Euler\" or \"implicit\""

@@ -86,7 +86,7 @@ use crate::control_loop::ControlLoop;
 use crate::engine::catch_panic;
 use crate::engine::pool::Pool;
 use crate::engine::start::{Keep, Start};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Runner};
 use crate::files::ActionsFile;
 use crate::replay::{run_into, IntoActions, TraceOptions, TraceRunError, TracedRun};
 use crate::sim::{Arena, ArenaSize, MjModel, MjSim};
@@ -415,8 +415,8 @@ impl PoolOptions<'_> {
     /// Fails unless the options can work (at least 1 thread).
     pub(crate) fn check(&self) -> std::result::Result<(), PoolError> {
         if self.threads == 0 {
-            return Err(PoolError::Options(Error::Incompatible {
-                element: "the episode pool".to_owned(),
+            return Err(PoolError::Options(Error::RunOptions {
+                runner: Runner::EpisodePool,
                 reason: "0 threads cannot run it; ask for at least one".to_owned(),
             }));
         }

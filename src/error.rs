@@ -100,8 +100,7 @@ pub enum Error {
     /// [`MjSim::set_allow_dropped_contacts`](crate::MjSim::set_allow_dropped_contacts).
     #[error(
         "MuJoCo dropped physics in the step from time {time}: {warning} \
-         (or accept dropped contacts: MjSim::set_allow_dropped_contacts, \
-         --allow-dropped-contacts on the command line)"
+         (or accept dropped contacts: MjSim::set_allow_dropped_contacts)"
     )]
     DroppedPhysics {
         /// What MuJoCo dropped and the attribute to raise, e.g. `contact
@@ -247,12 +246,157 @@ pub enum Error {
         source: serde_json::Error,
     },
 
-    /// An element of the model cannot be used the way it was asked to.
-    #[error("{element}: {reason}")]
-    Incompatible {
-        /// The element, e.g. `joint "joint1"`.
-        element: String,
-        /// Why it cannot be used.
+    /// An element of the model that a controller (or the sim) cannot use
+    /// the way it was asked to: in robosuite, the joints and actuators of a
+    /// part controller's config (`joint_indexes`, `actuator_range`) or of
+    /// a gripper, and `sim.data.set_mocap_pos` on a body. A joint no
+    /// actuator drives or several do, a joint that is not a hinge or a
+    /// slide, an actuator whose transmission is not a joint (or tendon, for
+    /// a gripper), an actuator without a control range (robosuite reads
+    /// ctrlrange (0, 0) and controls with kp = 0), one element listed
+    /// twice, a body that is not a mocap body. Fix the model or name other
+    /// elements in the config.
+    #[error("{} {}: {reason}", .kind, ElementLabel(*.id, .name))]
+    UnusableElement {
+        /// What the element is: a joint, an actuator or a body.
+        kind: ElementKind,
+        /// Its index in the model.
+        id: usize,
+        /// Its name (empty for an unnamed one: the message shows the index).
+        name: String,
+        /// Why it cannot be used, and what would do.
+        reason: String,
+    },
+
+    /// The model as a whole cannot be controlled: an RK4 integrator (the
+    /// control loop steps with `mj_step1`/`mj_step2`, which do not
+    /// implement it; robosuite's models use Euler or implicit), or a mass
+    /// matrix of the controlled joints that is not positive definite (the
+    /// operational space controller cannot solve it, where robosuite's
+    /// `np.linalg.inv` would raise or return garbage). Fix the model.
+    #[error("{what}: {reason}")]
+    UnsupportedModel {
+        /// What of the model, e.g. `the model's integrator (RK4)`.
+        what: String,
+        /// Why it cannot be used, and what would do.
+        reason: String,
+    },
+
+    /// An index of something that is not a named element of the model
+    /// (those are [`Error::IndexOutOfRange`]) beyond how many there are: a
+    /// dof ([`MjSim::mass_matrix_block`](crate::MjSim::mass_matrix_block)),
+    /// a contact of the last collision detection (robosuite reads
+    /// `sim.data.contact[i]` unchecked), a state of a demo.
+    #[error("{}", .what.message(*.index, *.count))]
+    IndexBeyond {
+        /// What was indexed.
+        what: Indexed,
+        /// The index asked for.
+        index: usize,
+        /// How many there are.
+        count: usize,
+    },
+
+    /// A trace (the CSV of a replay, [`crate::trace`]) whose content cannot
+    /// be used for what it was asked: rendered, plotted or written. Use
+    /// another trace, or the model it was recorded on.
+    #[error("{}", .problem.message(.path))]
+    BadTrace {
+        /// The trace file.
+        path: String,
+        /// What is wrong with it (boxed: it would make every `Error` large).
+        problem: Box<TraceProblem>,
+    },
+
+    /// A rendering option ([`crate::render`]) the renderer cannot take: a
+    /// frame rate outside what the format plays, an animation of too many
+    /// frames, a time outside the trace or given for an animation, a geom
+    /// or site group beyond MuJoCo's six. Change that option.
+    #[error("{option}: {reason}")]
+    RenderOption {
+        /// The option and its value.
+        option: RenderOption,
+        /// Why it cannot be taken, and what can.
+        reason: String,
+    },
+
+    /// An output file that cannot be written in the format its name asks
+    /// for: not `.gif`, `.mp4` or `.png`, or an `.mp4` with no ffmpeg to
+    /// encode it. Name another output, or install ffmpeg.
+    #[error("output {}: {reason}", .path.display())]
+    OutputFormat {
+        /// The output file.
+        path: std::path::PathBuf,
+        /// What is wrong, and what would do.
+        reason: String,
+    },
+
+    /// Options that cannot run a [`Batch`](crate::batch::Batch) or an
+    /// episode pool ([`crate::episodes`]): no environments, no threads, a
+    /// setting given with a loop factory that would ignore it (robosuite
+    /// has no such runners: its vector environments are Python's).
+    #[error("{runner}: {reason}")]
+    RunOptions {
+        /// What cannot run.
+        runner: Runner,
+        /// What is wrong, and what would do.
+        reason: String,
+    },
+
+    /// A list of names that must have one entry for each of something but
+    /// has another number: the demo names of a rollout into a dataset
+    /// (one per episode), the observation keys of a robomimic dataset
+    /// (one per observation term).
+    #[error("{}", .what.message(*.given, *.expected))]
+    NameCount {
+        /// What the names are.
+        what: Names,
+        /// How many were given.
+        given: usize,
+        /// How many there must be.
+        expected: usize,
+    },
+
+    /// An observation key of a robomimic dataset
+    /// ([`crate::dataset::DatasetWriter`]) that cannot name an HDF5 dataset
+    /// (empty, `.`, or holding `/`), or is given twice.
+    #[error("the observation key {key:?}: {reason}")]
+    ObservationKey {
+        /// The key.
+        key: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+
+    /// The states of a robosuite demo do not fit the model: their width is
+    /// neither robosuite 1.5's `sim.get_state().flatten()` (`1 + nq + nv`)
+    /// nor mujoco-py's (`1 + nq + nv + na`). The model is not the demo's.
+    #[error(
+        "its states ({width} values a row): the model has nq {nq}, nv {nv}, na {na}: robosuite's \
+         sim.get_state().flatten() is 1 + nq + nv = {} values (time, qpos, qvel)",
+        1 + .nq + .nv
+    )]
+    StateWidth {
+        /// The demo's values a state row.
+        width: usize,
+        /// The model's `nq`.
+        nq: usize,
+        /// The model's `nv`.
+        nv: usize,
+        /// The model's `na`.
+        na: usize,
+    },
+
+    /// Code of the caller's broke what a run already set up relies on: a
+    /// sim of another model put into a batch's environment through
+    /// `env_mut().sim_mut()`, a controller whose targets changed kind
+    /// during a replay, an episode the rollout has no job for. Nothing in
+    /// robosuite corresponds: fix the code that did it.
+    #[error("{what}: {reason}")]
+    Inconsistent {
+        /// What is inconsistent, e.g. `environment 2's sim`.
+        what: String,
+        /// How, and what it should be.
         reason: String,
     },
 
@@ -589,5 +733,208 @@ impl fmt::Display for NameList<'_> {
             write!(f, "{name:?}")?;
         }
         Ok(())
+    }
+}
+
+/// An element for a message: `"name"`, or its index when it has no name.
+struct ElementLabel<'a>(usize, &'a str);
+
+impl fmt::Display for ElementLabel<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.1.is_empty() {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:?}", self.1)
+        }
+    }
+}
+
+/// What an [`Error::IndexBeyond`] indexed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Indexed {
+    /// A degree of freedom of the model (`nv` of them).
+    Dof,
+    /// A contact the last collision detection found (`ncon`).
+    Contact,
+    /// A state of a robosuite demo (its rows of `states`).
+    DemoState,
+}
+
+impl Indexed {
+    fn message(self, index: usize, count: usize) -> String {
+        let last = count.saturating_sub(1);
+        match self {
+            Indexed::Dof => format!("dof {index}: the model has {count} dofs (0 to {last})"),
+            Indexed::Contact => format!(
+                "contact {index}: the last collision detection found {count} contacts (ncon)"
+            ),
+            Indexed::DemoState => format!("state {index}: the demo has {count} (0 to {last})"),
+        }
+    }
+}
+
+/// What is wrong with the trace of an [`Error::BadTrace`].
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum TraceProblem {
+    /// A record given to the trace writer does not have the shape of the
+    /// trace's header: another sim's or another controller's.
+    RecordShape {
+        /// The header's (nq, nv, nu).
+        header: (usize, usize, usize),
+        /// The header's target columns.
+        header_columns: Vec<String>,
+        /// The record's (nq, nv, nu).
+        record: (usize, usize, usize),
+        /// The record's target columns.
+        record_columns: Vec<String>,
+    },
+    /// A target column names a dof the trace's model does not have.
+    TargetDof {
+        /// The dof.
+        dof: usize,
+        /// The trace's `nv`.
+        nv: usize,
+    },
+    /// The time goes back: more than one run's rows (rendering).
+    TimeGoesBack {
+        /// The 1-based row where it does.
+        row: usize,
+        /// The row's time.
+        time: f64,
+        /// The time of the row before.
+        after: f64,
+    },
+    /// No rows to render.
+    NoRows,
+    /// A row's qpos has an entry beyond MuJoCo's bound on a state
+    /// (`mjMAXVAL`), which nothing drawn would show (rendering).
+    QposBeyondBound {
+        /// The row's time.
+        time: f64,
+        /// The qpos entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+        /// The bound.
+        bound: f64,
+    },
+}
+
+impl TraceProblem {
+    fn message(&self, path: &str) -> String {
+        match self {
+            TraceProblem::RecordShape {
+                header,
+                header_columns,
+                record,
+                record_columns,
+            } => format!(
+                "the trace {path}: its header has nq, nv, nu = {header:?} and target columns \
+                 {header_columns:?}, but the record has {record:?} and {record_columns:?}"
+            ),
+            TraceProblem::TargetDof { dof, nv } => {
+                format!("the trace {path}: it has a target of dof {dof}, but nv = {nv}")
+            }
+            TraceProblem::TimeGoesBack { row, time, after } => format!(
+                "trace {path}: its time goes back at row {row} ({time} after {after}); render \
+                 one run's trace"
+            ),
+            TraceProblem::NoRows => format!("trace {path}: it has no rows to render"),
+            TraceProblem::QposBeyondBound {
+                time,
+                index,
+                value,
+                bound,
+            } => format!(
+                "{path}: the qpos of the row at time {time}: entry {index} is {}, beyond \
+                 MuJoCo's bound on a state ({bound:e}; mj_step resets a state beyond it as a bad \
+                 qpos), so nothing drawn would be in view",
+                short_number(*value)
+            ),
+        }
+    }
+}
+
+/// The option of an [`Error::RenderOption`], with its value.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum RenderOption {
+    /// The frame rate of an animation.
+    FrameRate(f64),
+    /// The frame rate of an animation of this trace, too high for its
+    /// span.
+    Animation {
+        /// The trace.
+        trace: std::path::PathBuf,
+        /// The frame rate.
+        fps: f64,
+    },
+    /// The time of the frame of a `.png`, outside the trace.
+    Time(f64),
+    /// A time given for an animation, which shows the whole trace.
+    AnimationTime(f64),
+    /// A geom or site group, as given.
+    Group(String),
+}
+
+impl fmt::Display for RenderOption {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RenderOption::FrameRate(fps) => write!(f, "frame rate {fps}"),
+            RenderOption::Animation { trace, fps } => write!(
+                f,
+                "an animation of {} at {fps} frames a second",
+                trace.display()
+            ),
+            RenderOption::Time(t) | RenderOption::AnimationTime(t) => {
+                write!(f, "time {}", short_number(*t))
+            }
+            RenderOption::Group(given) => write!(f, "group {given:?}"),
+        }
+    }
+}
+
+/// What an [`Error::RunOptions`] cannot run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Runner {
+    /// A [`Batch`](crate::batch::Batch).
+    Batch,
+    /// An episode pool ([`crate::episodes`]).
+    EpisodePool,
+}
+
+impl fmt::Display for Runner {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Runner::Batch => "the batch",
+            Runner::EpisodePool => "the episode pool",
+        })
+    }
+}
+
+/// The names of an [`Error::NameCount`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Names {
+    /// The demo names of a rollout into a dataset: one per episode.
+    DemoNames,
+    /// The observation keys of a robomimic dataset: one per observation
+    /// term.
+    ObservationKeys,
+}
+
+impl Names {
+    fn message(self, given: usize, expected: usize) -> String {
+        match self {
+            Names::DemoNames => {
+                format!("the demo names ({given}): give one per episode ({expected})")
+            }
+            Names::ObservationKeys => format!(
+                "the observation keys ({given} given): give one per observation term ({expected})"
+            ),
+        }
     }
 }

@@ -33,7 +33,7 @@ use plotters::prelude::*;
 
 use crate::config::ControllerConfig;
 use crate::controllers::{MobileBaseConfig, MobileBaseJointVelocityController};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, TraceProblem};
 use crate::files::{create_partial, Existing};
 use crate::sim::{MjModel, MjSim};
 use crate::trace::{Trace, TraceReader, TraceRow};
@@ -232,9 +232,9 @@ impl TracePlotter {
             .chain(joint_dofs)
             .find(|&d| d >= nv)
         {
-            return Err(Error::Incompatible {
-                element: format!("the trace {origin}"),
-                reason: format!("it has a target of dof {dof}, but nv = {nv}"),
+            return Err(Error::BadTrace {
+                path: origin.to_string(),
+                problem: Box::new(TraceProblem::TargetDof { dof, nv }),
             });
         }
         let sim = match &context {

@@ -376,7 +376,7 @@ pub fn run_rollout(
 /// `.partial`.
 ///
 /// Errors: those of [`run_rollout`], and `demo_names` not one per job
-/// ([`Error::Incompatible`], as a [`PoolError::Options`]).
+/// ([`Error::NameCount`], as a [`PoolError::Options`]).
 ///
 /// [`DatasetWriter::demo_output`]: crate::dataset::DatasetWriter::demo_output
 /// [`DatasetWriter::finish`]: crate::dataset::DatasetWriter::finish
@@ -390,9 +390,10 @@ pub fn run_rollout_to_dataset(
     progress: impl FnMut(&PoolProgress),
 ) -> std::result::Result<RolloutRun, PoolError> {
     if demo_names.len() != jobs.len() {
-        return Err(PoolError::Options(Error::Incompatible {
-            element: format!("the demo names ({})", demo_names.len()),
-            reason: format!("give one per episode ({})", jobs.len()),
+        return Err(PoolError::Options(Error::NameCount {
+            what: crate::error::Names::DemoNames,
+            given: demo_names.len(),
+            expected: jobs.len(),
         }));
     }
     let demos = Demos {
@@ -477,8 +478,8 @@ impl<'a> EpisodeOutputs for Demos<'a> {
         let name = self
             .names
             .get(job.actions.as_path())
-            .ok_or_else(|| Error::Incompatible {
-                element: format!("the episode of {}", job.actions.display()),
+            .ok_or_else(|| Error::Inconsistent {
+                what: format!("the episode of {}", job.actions.display()),
                 reason: "it is not one of the rollout's jobs, which name the demos".to_owned(),
             })?;
         Ok(self.dataset.demo_output(*name))

@@ -24,7 +24,8 @@ create_exception!(
     mjcontrol,
     ConfigError,
     MjcontrolError,
-    "A controller config (robosuite's JSON) or an observation spec is invalid."
+    "A controller config (robosuite's JSON), an observation spec or an option is \
+     invalid, or names elements of the model it cannot use."
 );
 create_exception!(
     mjcontrol,
@@ -82,16 +83,24 @@ pub(crate) fn to_py(error: &Error) -> PyErr {
         Error::Config { .. }
         | Error::Json { .. }
         | Error::InvalidLoop { .. }
-        | Error::Incompatible { .. } => ConfigError::new_err(message),
+        | Error::UnusableElement { .. }
+        | Error::UnsupportedModel { .. }
+        | Error::RenderOption { .. }
+        | Error::OutputFormat { .. }
+        | Error::RunOptions { .. }
+        | Error::ObservationKey { .. } => ConfigError::new_err(message),
         Error::NotFound { .. }
         | Error::IndexOutOfRange { .. }
+        | Error::IndexBeyond { .. }
         | Error::UnknownPart { .. }
         | Error::NoSuchEnvironment { .. }
         | Error::Camera { .. } => NotFoundError::new_err(message),
         Error::WrongLength { .. }
         | Error::NonFinite { .. }
         | Error::FrameSize { .. }
-        | Error::TraceShape { .. } => ShapeError::new_err(message),
+        | Error::TraceShape { .. }
+        | Error::NameCount { .. }
+        | Error::StateWidth { .. } => ShapeError::new_err(message),
         Error::ModelMismatch { .. } | Error::SnapshotModel { .. } | Error::Snapshot { .. } => {
             ModelMismatchError::new_err(message)
         }

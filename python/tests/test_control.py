@@ -45,6 +45,16 @@ def test_config_from_json_and_errors(arm):
         mjcontrol.ControllerConfig.from_path("/no/such/config.json")
 
 
+def test_elements_a_config_cannot_drive_are_config_errors(arm):
+    # Error::UnusableElement: the element and why, as a ConfigError.
+    twice = json.dumps({"type": "JOINT_VELOCITY", "joints": ["joint2", "joint2"]})
+    with pytest.raises(mjcontrol.ConfigError, match='joint "joint2": listed twice'):
+        mjcontrol.ControllerConfig.from_json(twice).build_loop(arm)
+    not_a_gripper = json.dumps({"type": "GRIP", "actuators": ["torq_j6", "torq_j7"]})
+    with pytest.raises(mjcontrol.ConfigError, match="gripper_type"):
+        mjcontrol.ControllerConfig.from_json(not_a_gripper).build_loop(arm)
+
+
 def test_action_errors(arm):
     control = mjcontrol.ControllerConfig.from_path(ARM_OSC).build_loop(arm)
     assert control.action_low.tolist() == [-1.0] * 6

@@ -109,11 +109,7 @@ pub fn main_with(registry: Registry) {
         if e.downcast_ref::<Reported>().is_none() {
             // `{:#}`: the error and its causes, each once, on one line.
             // Control characters (of a file name, say) escaped.
-            let _ = writeln!(
-                std::io::stderr(),
-                "error: {}",
-                output::one_line(&format!("{e:#}"))
-            );
+            let _ = writeln!(std::io::stderr(), "error: {}", output::error_line(&e));
         }
         let code = e.downcast_ref::<Interrupted>().map_or(1, |i| i.code);
         std::process::exit(code);

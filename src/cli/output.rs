@@ -24,6 +24,65 @@ pub fn one_line(text: &str) -> String {
     shown
 }
 
+/// An error and its causes on one line, as the command line prints them
+/// (anyhow's `{:#}`, control characters escaped), with the command
+/// line's own way added where the library's message names only the
+/// library's: `--allow-dropped-contacts` next to
+/// `MjSim::set_allow_dropped_contacts`, `--arena` next to
+/// `MjModel::set_arena`, `--time` after a time given for an animation.
+pub fn error_line(error: &anyhow::Error) -> String {
+    one_line(&error_text(error))
+}
+
+/// [`error_line`] before its control characters are escaped.
+pub fn error_text(error: &anyhow::Error) -> String {
+    let causes: Vec<String> = error.chain().map(with_flags).collect();
+    causes.join(": ")
+}
+
+/// One error's message, with the command line's flags added.
+fn with_flags(error: &(dyn std::error::Error + 'static)) -> String {
+    use crate::error::RenderOption;
+    use crate::Error;
+    match crate_error(error) {
+        Some(Error::DroppedPhysics { warning, time, .. }) => format!(
+            "MuJoCo dropped physics in the step from time {time}: {} (or accept dropped \
+             contacts: MjSim::set_allow_dropped_contacts, --allow-dropped-contacts on the \
+             command line)",
+            arena_flag(warning)
+        ),
+        Some(Error::RenderOption {
+            option: option @ RenderOption::AnimationTime(_),
+            reason,
+        }) => format!("{option} (--time): {reason}"),
+        _ => error.to_string(),
+    }
+}
+
+/// The crate's error that `error` is or shows through `#[error(transparent)]`.
+fn crate_error<'a>(error: &'a (dyn std::error::Error + 'static)) -> Option<&'a crate::Error> {
+    use crate::episodes::PoolError;
+    use crate::replay::TraceRunError;
+    if let Some(e) = error.downcast_ref::<crate::Error>() {
+        return Some(e);
+    }
+    match error.downcast_ref::<TraceRunError>() {
+        Some(TraceRunError::Trace(e)) => return Some(e),
+        Some(_) => return None,
+        None => {}
+    }
+    match error.downcast_ref::<PoolError>() {
+        Some(PoolError::Options(e) | PoolError::Manifest(e)) => Some(e),
+        _ => None,
+    }
+}
+
+/// A warning of a full buffer ([`crate::sim::WarningKind`]) with `--arena`
+/// beside `MjModel::set_arena`.
+fn arena_flag(warning: &str) -> String {
+    warning.replace("(MjModel::set_arena)", "(--arena, MjModel::set_arena)")
+}
+
 /// A path as the terminal is shown it: [`Path::display`] with control
 /// characters escaped ([`one_line`]).
 pub fn shown(path: &Path) -> String {
@@ -179,6 +238,43 @@ fn file_id(path: &Path) -> Option<(u64, u64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_command_line_adds_its_flags_to_the_library_s_words() {
+        use crate::error::RenderOption;
+        let dropped = crate::Error::DroppedPhysics {
+            warning: "contact buffer full (3 contacts), contacts were dropped; raise nconmax in \
+                      the model's <size> or the arena (MjModel::set_arena)"
+                .to_owned(),
+            attribute: "nconmax",
+            time: 0.25,
+        };
+        let wrapped = anyhow::Error::new(dropped).context("replay failed at policy step 2");
+        assert_eq!(
+            error_line(&wrapped),
+            "replay failed at policy step 2: MuJoCo dropped physics in the step from time 0.25: \
+             contact buffer full (3 contacts), contacts were dropped; raise nconmax in the \
+             model's <size> or the arena (--arena, MjModel::set_arena) (or accept dropped \
+             contacts: MjSim::set_allow_dropped_contacts, --allow-dropped-contacts on the \
+             command line)"
+        );
+        let timed = crate::Error::RenderOption {
+            option: RenderOption::AnimationTime(1.5),
+            reason: "a time picks the frame of a .png".to_owned(),
+        };
+        assert_eq!(
+            error_line(&anyhow::Error::new(timed)),
+            "time 1.5 (--time): a time picks the frame of a .png"
+        );
+        let png_time = crate::Error::RenderOption {
+            option: RenderOption::Time(9.0),
+            reason: "the trace t.csv covers times 0 to 1".to_owned(),
+        };
+        assert_eq!(
+            error_line(&anyhow::Error::new(png_time)),
+            "time 9: the trace t.csv covers times 0 to 1"
+        );
+    }
 
     #[test]
     fn control_characters_are_escaped_and_the_rest_kept() {

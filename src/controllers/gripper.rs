@@ -50,10 +50,11 @@ impl GripperActuators {
         for name in names {
             let name = name.as_ref();
             let id = sim.model().actuator_id(name)?;
-            let element = || format!("actuator {name:?}");
             if found.ids.contains(&id) {
-                return Err(Error::Incompatible {
-                    element: element(),
+                return Err(Error::UnusableElement {
+                    kind: ElementKind::Actuator,
+                    id,
+                    name: name.to_owned(),
                     reason: "listed twice".to_owned(),
                 });
             }
@@ -66,8 +67,10 @@ impl GripperActuators {
                         Moves::Dof(sim.model().joint_dof_addr(joint)?)
                     }
                     other => {
-                        return Err(Error::Incompatible {
-                            element: element(),
+                        return Err(Error::UnusableElement {
+                            kind: ElementKind::Actuator,
+                            id,
+                            name: name.to_owned(),
                             reason: format!(
                                 "it drives a {} joint; a gripper's actuators drive hinge or \
                                  slide joints or tendons",
@@ -78,8 +81,10 @@ impl GripperActuators {
                 },
                 (None, Some(tendon)) => Moves::Tendon(tendon),
                 (None, None) => {
-                    return Err(Error::Incompatible {
-                        element: element(),
+                    return Err(Error::UnusableElement {
+                        kind: ElementKind::Actuator,
+                        id,
+                        name: name.to_owned(),
                         reason: "its transmission is neither a joint nor a tendon".to_owned(),
                     })
                 }
@@ -89,8 +94,10 @@ impl GripperActuators {
                 sim.model()
                     .actuator_ctrlrange(id)?
                     .ok_or_else(|| {
-                        Error::Incompatible {
-                    element: element(),
+                        Error::UnusableElement {
+                    kind: ElementKind::Actuator,
+                    id,
+                    name: name.to_owned(),
                     reason:
                         "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the \
                          model"

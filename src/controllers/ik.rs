@@ -25,7 +25,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::end_effector::SiteState;
 use super::orientation::{axis_angle_to_quat, matrix_to_quat, quat_to_matrix};
-use crate::error::{Error, Result};
+use crate::error::{ElementKind, Error, Result};
 use crate::sim::{JointType, MjSim};
 
 /// robosuite's `solve(.., Kpos=0.95, Kori=0.95)` defaults, which
@@ -150,8 +150,10 @@ impl IkSolver {
         for name in &settings.joints {
             let id = model.joint_id(name)?;
             if !matches!(model.joint_type(id)?, JointType::Hinge | JointType::Slide) {
-                return Err(Error::Incompatible {
-                    element: format!("joint {name:?}"),
+                return Err(Error::UnusableElement {
+                    kind: ElementKind::Joint,
+                    id,
+                    name: name.to_string(),
                     reason: "the whole-body IK moves hinge and slide joints only".to_owned(),
                 });
             }

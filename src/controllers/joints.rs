@@ -58,8 +58,10 @@ impl JointSet {
             let actuator = match sim.model().actuators_of_joint(joint)?.as_slice() {
                 [one] => *one,
                 [] => {
-                    return Err(Error::Incompatible {
-                        element: format!("joint {name:?}"),
+                    return Err(Error::UnusableElement {
+                        kind: ElementKind::Joint,
+                        id: joint,
+                        name: name.to_owned(),
                         reason: format!(
                             "no actuator drives it; the model's actuators are: {}",
                             sim.model().names(ElementKind::Actuator).join(", ")
@@ -71,8 +73,10 @@ impl JointSet {
                         .iter()
                         .map(|&a| sim.model().actuator_name(a).unwrap_or_default())
                         .collect();
-                    return Err(Error::Incompatible {
-                        element: format!("joint {name:?}"),
+                    return Err(Error::UnusableElement {
+                        kind: ElementKind::Joint,
+                        id: joint,
+                        name: name.to_owned(),
                         reason: format!(
                             "driven by several actuators ({}); name the actuators instead",
                             names.join(", ")
@@ -94,8 +98,10 @@ impl JointSet {
             let joint =
                 sim.model()
                     .actuator_joint(actuator)?
-                    .ok_or_else(|| Error::Incompatible {
-                        element: format!("actuator {:?}", name.as_ref()),
+                    .ok_or_else(|| Error::UnusableElement {
+                        kind: ElementKind::Actuator,
+                        id: actuator,
+                        name: name.as_ref().to_owned(),
                         reason: "its transmission is not a joint".to_owned(),
                     })?;
             pairs.push((joint, actuator));
@@ -108,15 +114,19 @@ impl JointSet {
         for &(id, actuator) in pairs {
             let name = sim.model().joint_name(id)?;
             if joints.iter().any(|j| j.id == id) {
-                return Err(Error::Incompatible {
-                    element: format!("joint {name:?}"),
+                return Err(Error::UnusableElement {
+                    kind: ElementKind::Joint,
+                    id,
+                    name,
                     reason: "listed twice".to_owned(),
                 });
             }
             let ty = sim.model().joint_type(id)?;
             if !matches!(ty, JointType::Hinge | JointType::Slide) {
-                return Err(Error::Incompatible {
-                    element: format!("joint {name:?}"),
+                return Err(Error::UnusableElement {
+                    kind: ElementKind::Joint,
+                    id,
+                    name,
                     reason: format!(
                         "it is a {} joint; joint velocity control needs 1-DoF joints (hinge or slide)",
                         ty.as_str()
@@ -125,8 +135,10 @@ impl JointSet {
             }
             // FIX (actuator without ctrlrange): robosuite reads ctrlrange
             // regardless and gets (0, 0), hence kp = 0.
-            let ctrl_range = sim.model().actuator_ctrlrange(actuator)?.ok_or_else(|| Error::Incompatible {
-                element: format!("actuator {:?}", sim.model().actuator_name(actuator).unwrap_or_default()),
+            let ctrl_range = sim.model().actuator_ctrlrange(actuator)?.ok_or_else(|| Error::UnusableElement {
+                kind: ElementKind::Actuator,
+                id: actuator,
+                name: sim.model().actuator_name(actuator).unwrap_or_default(),
                 reason: "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the model"
                     .to_owned(),
             })?;

@@ -897,8 +897,8 @@ impl OperationalSpaceController {
             }
             None => {
                 self.mass_work = DMatrix::zeros(n, n);
-                Err(Error::Incompatible {
-                    element: "mass matrix of the controlled joints".to_owned(),
+                Err(Error::UnsupportedModel {
+                    what: "mass matrix of the controlled joints".to_owned(),
                     reason: "it is not positive definite (massless or unconstrained links?)"
                         .to_owned(),
                 })

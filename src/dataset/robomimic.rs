@@ -10,7 +10,7 @@ use std::sync::{Mutex, MutexGuard, PoisonError};
 use hdf5::types::VarLenUnicode;
 use serde_json::{json, Value};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Names, Result};
 use crate::files::{create_partial, Existing, Partial};
 use crate::observation::ObservationSpec;
 use crate::sim::{MjModel, MjSim};
@@ -166,7 +166,7 @@ impl DatasetWriter {
     ///
     /// Errors: an output that may not be written there, or another run
     /// writing it ([`Error::Io`]); keys that are not one per term, repeat,
-    /// or hold `/` ([`Error::Incompatible`]); HDF5 failing
+    /// or hold `/` ([`Error::NameCount`], [`Error::ObservationKey`]); HDF5 failing
     /// ([`Error::Dataset`]).
     pub fn create(
         path: impl AsRef<Path>,
@@ -622,9 +622,10 @@ fn obs_keys(content: &DatasetContent) -> Result<Vec<(String, Range<usize>)>> {
     let terms = content.observations.terms();
     let keys: Vec<String> = match &content.keys {
         Some(keys) if keys.len() != terms.len() => {
-            return Err(Error::Incompatible {
-                element: format!("the observation keys ({} given)", keys.len()),
-                reason: format!("give one per observation term ({})", terms.len()),
+            return Err(Error::NameCount {
+                what: Names::ObservationKeys,
+                given: keys.len(),
+                expected: terms.len(),
             })
         }
         Some(keys) => keys.clone(),
@@ -639,8 +640,8 @@ fn obs_keys(content: &DatasetContent) -> Result<Vec<(String, Range<usize>)>> {
             None
         };
         if let Some(reason) = bad {
-            return Err(Error::Incompatible {
-                element: format!("the observation key {key:?}"),
+            return Err(Error::ObservationKey {
+                key: key.clone(),
                 reason: reason.to_owned(),
             });
         }

@@ -6,7 +6,7 @@ use hdf5::types::{TypeDescriptor, VarLenAscii, VarLenUnicode};
 use serde_json::Value;
 
 use crate::config::ControllerConfig;
-use crate::error::{Error, Result};
+use crate::error::{Error, Indexed, Result};
 use crate::sim::MjModel;
 
 /// The group that holds the demos and the file's attributes.
@@ -429,21 +429,15 @@ impl Demo {
         if width != 1 + nq + nv && !with_act {
             return Err(Error::InDemo {
                 demo: self.name.clone(),
-                source: Box::new(Error::Incompatible {
-                    element: format!("its states ({width} values a row)"),
-                    reason: format!(
-                        "the model has nq {nq}, nv {nv}, na {na}: robosuite's \
-                         sim.get_state().flatten() is 1 + nq + nv = {} values (time, qpos, qvel)",
-                        1 + nq + nv
-                    ),
-                }),
+                source: Box::new(Error::StateWidth { width, nq, nv, na }),
             });
         }
         let row = self.state_row(step).ok_or_else(|| Error::InDemo {
             demo: self.name.clone(),
-            source: Box::new(Error::Incompatible {
-                element: format!("state {step}"),
-                reason: format!("the demo has {} (0 to {})", self.len(), self.len() - 1),
+            source: Box::new(Error::IndexBeyond {
+                what: Indexed::DemoState,
+                index: step,
+                count: self.len(),
             }),
         })?;
         Ok(FlatState {

@@ -34,7 +34,7 @@ use std::sync::Arc;
 
 use mujoco_sys as sys;
 
-use crate::error::{short_number, Error, Result};
+use crate::error::{short_number, Error, RenderOption, Result};
 use crate::sim::{guard, MjModel, MjSim};
 use egl::GlContext;
 
@@ -141,7 +141,7 @@ impl Groups {
 
     /// The set of `groups`.
     ///
-    /// Errors: [`Error::Incompatible`] for a group over 5, naming the
+    /// Errors: [`Error::RenderOption`] for a group over 5, naming the
     /// groups there are.
     pub fn of(groups: &[u32]) -> Result<Groups> {
         let mut set = Groups::NONE;
@@ -172,8 +172,8 @@ impl Groups {
 }
 
 fn bad_group(given: &str) -> Error {
-    Error::Incompatible {
-        element: format!("group {given:?}"),
+    Error::RenderOption {
+        option: RenderOption::Group(given.to_owned()),
         reason: format!(
             "MuJoCo's geom and site groups are 0 to {}: give a comma-separated list of them \
              (e.g. 1,2), all or none",

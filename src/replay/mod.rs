@@ -505,8 +505,8 @@ fn copy_targets(parts: &[Part], layout: &[PartLayout], cmd: &mut [f64]) -> Resul
         let values = targets.as_ref().map_or(&[][..], Targets::values);
         let kind = targets.as_ref().and_then(joint_kind);
         if kind != layout.kind {
-            let error = Error::Incompatible {
-                element: format!("the {} controller's targets", part.controller().name()),
+            let error = Error::Inconsistent {
+                what: format!("the {} controller's targets", part.controller().name()),
                 reason: "they changed kind during the replay".to_owned(),
             };
             return Err(error.in_part(part.name()));

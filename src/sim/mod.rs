@@ -28,7 +28,7 @@ pub use state::State;
 pub use views::{Contact, Frame};
 pub use warnings::{Warning, WarningKind};
 
-use crate::error::{check_values, ElementKind, Error, Result};
+use crate::error::{check_values, ElementKind, Error, Indexed, Result};
 use warnings::WarningLog;
 
 /// A keyframe, by name or by index.
@@ -512,9 +512,10 @@ impl MjSim {
         }
         let nv = self.model.nv();
         if let Some(&dof) = dofs.iter().find(|&&d| d >= nv) {
-            return Err(Error::Incompatible {
-                element: format!("dof {dof}"),
-                reason: format!("the model has {nv} dofs (0 to {})", nv.saturating_sub(1)),
+            return Err(Error::IndexBeyond {
+                what: Indexed::Dof,
+                index: dof,
+                count: nv,
             });
         }
         let q_m = data_array!(self, qM, nm);

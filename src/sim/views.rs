@@ -11,7 +11,7 @@ use mujoco_sys as sys;
 use nalgebra::{Isometry3, Matrix3, Point3, Quaternion, UnitQuaternion, Vector3};
 
 use super::MjSim;
-use crate::error::{check_values, ElementKind, Error, Result};
+use crate::error::{check_values, ElementKind, Error, Indexed, Result};
 
 /// The orientation a 6D velocity is expressed in (`mj_objectVelocity`'s
 /// `flg_local`). Either way it is the velocity of the object's own point
@@ -298,8 +298,10 @@ impl MjSim {
             .filter(|&b| matches!(self.model.body_mocap(b), Ok(Some(_))))
             .map(label)
             .collect();
-        Err(Error::Incompatible {
-            element: format!("body {}", label(id)),
+        Err(Error::UnusableElement {
+            kind: ElementKind::Body,
+            id,
+            name: self.model.name(ElementKind::Body, id).unwrap_or_default(),
             reason: format!(
                 "not a mocap body (<body mocap=\"true\">); the model's mocap bodies are: {}",
                 if mocap.is_empty() {
@@ -438,12 +440,10 @@ impl MjSim {
                 index,
                 raw,
             }),
-            None => Err(Error::Incompatible {
-                element: format!("contact {index}"),
-                reason: format!(
-                    "the last collision detection found {} contacts (ncon)",
-                    all.len()
-                ),
+            None => Err(Error::IndexBeyond {
+                what: Indexed::Contact,
+                index,
+                count: all.len(),
             }),
         }
     }

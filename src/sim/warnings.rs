@@ -73,8 +73,8 @@ impl WarningKind {
     fn describe(self, info: i32) -> String {
         match self {
             WarningKind::Inertia => format!("(near) singular inertia matrix at dof {info}"),
-            WarningKind::ContactFull => format!("contact buffer full ({info} contacts), contacts were dropped; raise nconmax in the model's <size> or the arena (--arena, MjModel::set_arena)"),
-            WarningKind::ConstraintFull => format!("constraint buffer full ({info} rows), constraints were dropped; raise njmax in the model's <size> or the arena (--arena, MjModel::set_arena)"),
+            WarningKind::ContactFull => format!("contact buffer full ({info} contacts), contacts were dropped; raise nconmax in the model's <size> or the arena (MjModel::set_arena)"),
+            WarningKind::ConstraintFull => format!("constraint buffer full ({info} rows), constraints were dropped; raise njmax in the model's <size> or the arena (MjModel::set_arena)"),
             WarningKind::VisualGeomFull => format!("visual geom buffer full ({info})"),
             WarningKind::BadQpos => format!("NaN, Inf or huge value in qpos at dof {info}; MuJoCo reset the state"),
             WarningKind::BadQvel => format!("NaN, Inf or huge value in qvel at dof {info}; MuJoCo reset the state"),

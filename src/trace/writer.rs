@@ -5,7 +5,7 @@ use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use super::trace_header;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, TraceProblem};
 use crate::files::{create_partial, Existing, Partial};
 use crate::replay::{SubstepRecord, TargetColumn};
 use crate::sim::MjSim;
@@ -137,15 +137,15 @@ impl TraceWriter {
 
     #[cold]
     fn mismatch(&self, r: &SubstepRecord) -> Error {
-        Error::Incompatible {
-            element: format!("the trace {}", self.partial.path().display()),
-            reason: format!(
-                "its header has nq, nv, nu = {:?} and target columns {:?}, but the record has {:?} and {:?}",
-                self.shape,
-                self.cmd_columns,
-                (r.qpos.len(), r.qvel.len(), r.ctrl.len()),
-                r.cmd_columns
-            ),
+        let names = |columns: &[TargetColumn]| columns.iter().map(|c| c.name.clone()).collect();
+        Error::BadTrace {
+            path: self.partial.path().display().to_string(),
+            problem: Box::new(TraceProblem::RecordShape {
+                header: self.shape,
+                header_columns: names(&self.cmd_columns),
+                record: (r.qpos.len(), r.qvel.len(), r.ctrl.len()),
+                record_columns: names(r.cmd_columns),
+            }),
         }
     }
 

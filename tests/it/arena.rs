@@ -117,7 +117,8 @@ fn an_arena_too_small_for_the_contacts_is_an_error_naming_what_to_raise() {
     let error = trace(&setup, &actions, &dir.join("small.csv")).unwrap_err();
     let text = format!("{:#}", anyhow::Error::new(error));
     assert!(text.contains("raise nconmax"), "{text}");
-    assert!(text.contains("--arena"), "{text}");
+    assert!(text.contains("MjModel::set_arena"), "{text}");
+    assert!(!text.contains("--"), "the library names no flag: {text}");
 
     let small = ArenaSize {
         njmax: used.njmax - 1,

@@ -18,6 +18,7 @@ mod custom_controller;
 #[cfg(feature = "hdf5")]
 mod dataset;
 mod episodes;
+mod errors;
 mod gather;
 mod golden_gripper;
 mod golden_joint;

@@ -17,6 +17,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use mjcontrol::config::ControllerConfig;
+use mjcontrol::error::RenderOption;
 use mjcontrol::files::{partial_path, Existing};
 use mjcontrol::nalgebra::{Point3, Vector3};
 use mjcontrol::render::files::{render_trace, GifWriter, Mp4Writer, RenderOptions};
@@ -842,7 +843,11 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
     let mm_trace = dir.join("mm.csv");
     let incompatible = |out: &Path, options: &RenderOptions, words: &[&str]| {
         let err = render_trace(&model, &mm_trace, out, options, no_progress).unwrap_err();
-        assert!(matches!(err, Error::Incompatible { .. }), "{err:?}");
+        let (is_option, is_output) = (
+            matches!(err, Error::RenderOption { .. }),
+            matches!(&err, Error::OutputFormat { path, .. } if path == out),
+        );
+        assert!(is_option || is_output, "{err:?}");
         let text = err.to_string();
         for w in words {
             assert!(text.contains(w), "{text:?} lacks {w:?}");
@@ -851,6 +856,8 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
     };
     for name in ["a.jpg", "a", "a.gif.tmp", "a.pn"] {
         incompatible(&dir.join(name), &small, &[".gif", ".mp4", ".png"]);
+        let err = render_trace(&model, &mm_trace, &dir.join(name), &small, no_progress);
+        assert!(matches!(err, Err(Error::OutputFormat { .. })), "{err:?}");
     }
     for fps in [0.0, 100.0, f64::NAN, -10.0] {
         let options = RenderOptions {
@@ -862,6 +869,12 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
             &options,
             &[&format!("frame rate {fps}"), "1 to 50"],
         );
+        let err = render_trace(&model, &mm_trace, &dir.join("a.gif"), &options, no_progress);
+        assert!(
+            matches!(err, Err(Error::RenderOption { option: RenderOption::FrameRate(f), .. })
+                if f.to_bits() == fps.to_bits()),
+            "{err:?}"
+        );
     }
     // A time picks a PNG's frame; a GIF given one says so, not ignores it.
     let timed = RenderOptions {
@@ -872,6 +885,16 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
         &dir.join("a.gif"),
         &timed,
         &["a time picks the frame of a .png"],
+    );
+    let err = render_trace(&model, &mm_trace, &dir.join("a.gif"), &timed, no_progress);
+    assert!(
+        matches!(err, Err(Error::RenderOption { option: RenderOption::AnimationTime(t), .. }) if t == first),
+        "{err:?}"
+    );
+    let text = err.map(|_| ()).unwrap_err().to_string();
+    assert!(
+        !text.contains("--time"),
+        "the library names no flag: {text}"
     );
     for time in [first - 0.001, last + 0.001, f64::NAN] {
         let options = RenderOptions {
@@ -1408,7 +1431,10 @@ fn mp4s_are_written_by_ffmpeg_and_fail_clearly_without_it() -> anyhow::Result<()
         let rendered =
             render_trace(&model, &trace, &out, &with(&program, &options), no_progress).unwrap_err();
         for err in [err, rendered] {
-            assert!(matches!(err, Error::Incompatible { .. }), "{err:?}");
+            assert!(
+                matches!(&err, Error::OutputFormat { path, .. } if *path == out),
+                "{err:?}"
+            );
             let text = err.to_string();
             for words in [
                 &out.display().to_string(),

@@ -19,7 +19,9 @@ use anyhow::{bail, Context, Result};
 
 use super::say_skipped;
 use crate::cli::args::{reword, ForceArgs, SetupArgs, StartArgs};
-use crate::cli::output::{check_cli_output, check_input, check_out_dir, one_line, shown, InputIds};
+use crate::cli::output::{
+    check_cli_output, check_input, check_out_dir, error_line, error_text, one_line, shown, InputIds,
+};
 use crate::cli::progress::RolloutReport;
 use crate::cli::signals::{Interrupted, Signals};
 use crate::cli::Reported;
@@ -224,7 +226,7 @@ pub fn run(out: &mut impl Write, args: &Args, registry: &Registry) -> Result<()>
                 failed += 1;
                 substeps += e.kept().map_or(0, |kept| kept.rows);
                 // An error of the actions reader names the file already.
-                let cause = format!("{:#}", anyhow::Error::new(e));
+                let cause = error_text(&anyhow::Error::new(e));
                 let file = job.actions.display().to_string();
                 let line = match cause.strip_prefix(&file) {
                     Some(rest) if rest.starts_with(':') => cause,
@@ -286,11 +288,7 @@ pub fn run(out: &mut impl Write, args: &Args, registry: &Registry) -> Result<()>
         Some(Ok(path)) => format!(", manifest {}", shown(&path)),
         Some(Err(e)) => {
             manifest_failed = true;
-            let _ = writeln!(
-                stderr,
-                "error: {}",
-                one_line(&format!("{:#}", anyhow::Error::new(e)))
-            );
+            let _ = writeln!(stderr, "error: {}", error_line(&anyhow::Error::new(e)));
             ", no manifest".to_owned()
         }
         None => String::new(),
@@ -409,7 +407,7 @@ mod dataset {
                 Err(e) => Err(format!(
                     "the dataset could not be put at {}: {}",
                     shown(&path),
-                    crate::cli::output::one_line(&format!("{:#}", anyhow::Error::new(e)))
+                    crate::cli::output::error_line(&anyhow::Error::new(e))
                 )),
             };
         }

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::{Camera, Frame, Renderer, Visibility};
-use crate::error::{short_number, Error, Result};
+use crate::error::{short_number, Error, RenderOption, Result, TraceProblem};
 use crate::files::{create_partial, Existing, Partial};
 use crate::sim::{MjModel, MjSim};
 use crate::trace::{TraceReader, TraceRow};
@@ -84,8 +84,8 @@ fn check_rate(fps: f64, rates: &std::ops::RangeInclusive<f64>, what: &str) -> Re
     if rates.contains(&fps) {
         Ok(())
     } else {
-        Err(Error::Incompatible {
-            element: format!("frame rate {fps}"),
+        Err(Error::RenderOption {
+            option: RenderOption::FrameRate(fps),
             reason: format!(
                 "{what} plays {} to {} frames a second",
                 rates.start(),
@@ -173,8 +173,8 @@ impl OutputKind {
             Some("gif") => Ok(OutputKind::Gif),
             Some("mp4") => Ok(OutputKind::Mp4),
             Some("png") => Ok(OutputKind::Png),
-            _ => Err(Error::Incompatible {
-                element: format!("output {}", path.display()),
+            _ => Err(Error::OutputFormat {
+                path: path.to_owned(),
                 reason: "the output must end in .gif (an animation), .mp4 (a video, \
                          through ffmpeg) or .png (one frame)"
                     .into(),
@@ -226,12 +226,13 @@ fn trace_span(model: &MjModel, trace: &Path) -> Result<TraceSpan> {
                 })
             }
             Some(s) if row.time < s.last => {
-                return Err(Error::Incompatible {
-                    element: format!("trace {}", trace.display()),
-                    reason: format!(
-                        "its time goes back at row {n} ({} after {}); render one run's trace",
-                        row.time, s.last
-                    ),
+                return Err(Error::BadTrace {
+                    path: trace.display().to_string(),
+                    problem: Box::new(TraceProblem::TimeGoesBack {
+                        row: n,
+                        time: row.time,
+                        after: s.last,
+                    }),
                 })
             }
             Some(s) => s.last = row.time,
@@ -241,9 +242,9 @@ fn trace_span(model: &MjModel, trace: &Path) -> Result<TraceSpan> {
 }
 
 fn no_rows(trace: &Path) -> Error {
-    Error::Incompatible {
-        element: format!("trace {}", trace.display()),
-        reason: "it has no rows to render".into(),
+    Error::BadTrace {
+        path: trace.display().to_string(),
+        problem: Box::new(TraceProblem::NoRows),
     }
 }
 
@@ -268,11 +269,11 @@ fn open_for(model: &MjModel, trace: &Path) -> Result<TraceReader> {
 fn animation_frame_count(trace: &Path, span: TraceSpan, fps: f64) -> Result<usize> {
     let frames = ((span.last - span.first) * fps + FRAME_SLACK).floor() + 1.0;
     if frames > MAX_ANIMATION_FRAMES as f64 {
-        return Err(Error::Incompatible {
-            element: format!(
-                "an animation of {} at {fps} frames a second",
-                trace.display()
-            ),
+        return Err(Error::RenderOption {
+            option: RenderOption::Animation {
+                trace: trace.to_owned(),
+                fps,
+            },
             reason: format!(
                 "the trace spans {} s, which would be {} frames; an animation (.gif or .mp4) \
                  here has at most {MAX_ANIMATION_FRAMES}: lower the frame rate or render a shorter \
@@ -311,12 +312,14 @@ const FRAME_SLACK: f64 = 1e-6;
 ///
 /// Errors: those of [`Renderer::new`] and [`Renderer::render`], the
 /// trace reader's, [`Error::TraceShape`] for a trace of another model,
-/// [`Error::Incompatible`] for an output that is not `.gif`, `.mp4` or
-/// `.png`, a row's `qpos` entry beyond 1e10 (MuJoCo's bound on a state:
-/// nothing drawn would be in view), a frame rate outside [`GIF_FPS`] (or [`MP4_FPS`]), a time
-/// outside the trace or a time given for an animation, no ffmpeg for an
-/// MP4, and [`Error::Io`] for the output (with ffmpeg's message when it
-/// fails). Nothing is left at `out` on error.
+/// [`Error::OutputFormat`] for an output that is not `.gif`, `.mp4` or
+/// `.png` and for no ffmpeg for an MP4, [`Error::BadTrace`] for a trace
+/// with no rows, whose time goes back or with a row's `qpos` entry beyond
+/// 1e10 (MuJoCo's bound on a state: nothing drawn would be in view),
+/// [`Error::RenderOption`] for a frame rate outside [`GIF_FPS`] (or
+/// [`MP4_FPS`]), too many frames, a time outside the trace or a time given
+/// for an animation, and [`Error::Io`] for the output (with ffmpeg's
+/// message when it fails). Nothing is left at `out` on error.
 pub fn render_trace(
     model: &Arc<MjModel>,
     trace: &Path,
@@ -336,8 +339,8 @@ pub fn render_trace(
     }
     if kind != OutputKind::Png {
         if let Some(t) = options.time {
-            return Err(Error::Incompatible {
-                element: format!("time {} (--time)", short_number(t)),
+            return Err(Error::RenderOption {
+                option: RenderOption::AnimationTime(t),
                 reason: "a time picks the frame of a .png; a .gif or .mp4 shows the whole trace"
                     .into(),
             });
@@ -348,8 +351,8 @@ pub fn render_trace(
     let frame_time = match (kind, options.time) {
         (OutputKind::Png, Some(t)) => {
             if !(span.first..=span.last).contains(&t) {
-                return Err(Error::Incompatible {
-                    element: format!("time {}", short_number(t)),
+                return Err(Error::RenderOption {
+                    option: RenderOption::Time(t),
                     reason: format!(
                         "the trace {} covers times {} to {}",
                         trace.display(),
@@ -390,18 +393,14 @@ pub fn render_trace(
             .enumerate()
             .find(|(_, v)| v.abs() > MAX_STATE_VALUE)
         {
-            return Err(Error::Incompatible {
-                element: format!(
-                    "{}: the qpos of the row at time {}",
-                    trace.display(),
-                    row.time
-                ),
-                reason: format!(
-                    "entry {index} is {}, beyond MuJoCo's bound on a state \
-                     ({MAX_STATE_VALUE:e}; mj_step resets a state beyond it as a bad qpos), so \
-                     nothing drawn would be in view",
-                    short_number(value)
-                ),
+            return Err(Error::BadTrace {
+                path: trace.display().to_string(),
+                problem: Box::new(TraceProblem::QposBeyondBound {
+                    time: row.time,
+                    index,
+                    value,
+                    bound: MAX_STATE_VALUE,
+                }),
             });
         }
         sim.qpos_mut().copy_from_slice(&row.qpos);

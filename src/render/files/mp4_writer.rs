@@ -58,8 +58,9 @@ impl Mp4Writer {
     /// second (within [`MP4_FPS`]), encoded by the program `ffmpeg` (a
     /// name looked up on `PATH`, or a path with a `/`).
     ///
-    /// Errors: [`Error::Incompatible`] when the program is not found
-    /// (before any file is created) or `fps` is outside [`MP4_FPS`],
+    /// Errors: [`Error::OutputFormat`] when the program is not found
+    /// (before any file is created), [`Error::RenderOption`] when `fps`
+    /// is outside [`MP4_FPS`],
     /// [`Error::FrameSize`] for a side of 0 or over [`MAX_SIDE`](crate::render::MAX_SIDE), and
     /// [`Error::Io`] for the output or a program that cannot be started.
     pub fn create(
@@ -444,8 +445,8 @@ pub(super) fn find_ffmpeg(out: &Path, program: &Path) -> Result<PathBuf> {
                 .find(|p| runnable(p))
         })
     };
-    found.ok_or_else(|| Error::Incompatible {
-        element: format!("output {}", out.display()),
+    found.ok_or_else(|| Error::OutputFormat {
+        path: out.to_owned(),
         reason: format!(
             "an .mp4 is encoded by ffmpeg, and {} {}: install ffmpeg (Debian: \
              apt-get install ffmpeg), or write a .gif (an animation) or a .png (one frame)",
