@@ -39,11 +39,11 @@ pub enum Error {
     },
 
     /// MuJoCo 2.2.2 refused a model for an attribute of newer MuJoCo that
-    /// `mjcontrol adapt` ([`crate::adapt`]) rewrites; MuJoCo's own error is
-    /// the [`source`](std::error::Error::source).
+    /// [`crate::adapt`] rewrites (on the command line, `mjcontrol adapt`);
+    /// MuJoCo's own error is the [`source`](std::error::Error::source).
     #[error(
         "{origin} uses <{} {}>, which MuJoCo {} introduced and MuJoCo 2.2.2 does not read; \
-         `mjcontrol adapt IN.xml OUT.xml` rewrites it for 2.2.2",
+         mjcontrol::adapt::adapt_file rewrites it for 2.2.2",
         .construct.element, .construct.attribute, .construct.since
     )]
     NewerMjcf {
@@ -115,7 +115,7 @@ pub enum Error {
 
     /// An arena size (`<size njmax nconmax nstack>`, see
     /// [`sim::arena`](crate::sim::arena)) that MuJoCo cannot take, or an
-    /// `--arena` that does not parse.
+    /// arena's text (`model`, `fit`, `njmax=N,...`) that does not parse.
     #[error("invalid arena: {reason}")]
     Arena {
         /// What is wrong, and what is valid.

@@ -129,7 +129,7 @@ pub fn gather(dirs: &[PathBuf], expected: Option<&[Job]>) -> Result<Gathered> {
                     problems.push(match partials.get(&(n, i)) {
                         Some(p) => format!(
                             "{name}: missing, only {} (the shard was killed or is still running; \
-                             rerun it with --resume)",
+                             resume it: rollout::finished_episodes)",
                             p.display()
                         ),
                         None => format!("{name}: missing (shard {i} has not run)"),
@@ -205,7 +205,7 @@ fn check_entry(entry: &ManifestEntry, dir: &Path) -> std::result::Result<(), Str
     }
     if let Some(dataset) = &entry.dataset {
         return Err(format!(
-            "a demo in the dataset {dataset}, not a trace: gather checks rollouts into traces (--out)"
+            "a demo in the dataset {dataset}, not a trace: gather checks rollouts into traces (rollout::run_rollout)"
         ));
     }
     let (Some(trace), Some(sha256)) = (&entry.trace, &entry.sha256) else {

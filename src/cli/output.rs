@@ -29,7 +29,8 @@ pub fn one_line(text: &str) -> String {
 /// line's own way added where the library's message names only the
 /// library's: `--allow-dropped-contacts` next to
 /// `MjSim::set_allow_dropped_contacts`, `--arena` next to
-/// `MjModel::set_arena`, `--time` after a time given for an animation.
+/// `MjModel::set_arena`, `--time` after a time given for an animation,
+/// `mjcontrol adapt` for `mjcontrol::adapt::adapt_file`.
 pub fn error_line(error: &anyhow::Error) -> String {
     one_line(&error_text(error))
 }
@@ -55,6 +56,13 @@ fn with_flags(error: &(dyn std::error::Error + 'static)) -> String {
             option: option @ RenderOption::AnimationTime(_),
             reason,
         }) => format!("{option} (--time): {reason}"),
+        Some(Error::NewerMjcf {
+            origin, construct, ..
+        }) => format!(
+            "{origin} uses <{} {}>, which MuJoCo {} introduced and MuJoCo 2.2.2 does not read; \
+             `mjcontrol adapt IN.xml OUT.xml` rewrites it for 2.2.2",
+            construct.element, construct.attribute, construct.since
+        ),
         _ => error.to_string(),
     }
 }

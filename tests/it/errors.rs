@@ -209,6 +209,28 @@ fn an_rk4_model_and_a_batch_of_nothing_are_refused_with_what_to_change() {
 }
 
 #[test]
+fn a_model_of_newer_mujoco_names_the_library_s_adapter() {
+    let xml = r#"<mujoco><asset>
+        <mesh name="m" inertia="shell" vertex="0 0 0  0.1 0 0  0 0.1 0  0 0 0.1"/>
+      </asset><worldbody><geom type="mesh" mesh="m"/></worldbody></mujoco>"#;
+    let err = MjModel::from_xml_str(xml).unwrap_err();
+    match &err {
+        Error::NewerMjcf { construct, .. } => {
+            assert_eq!(
+                (construct.element, construct.attribute),
+                ("mesh", "inertia")
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    let text = err.to_string();
+    assert!(
+        text.ends_with("mjcontrol::adapt::adapt_file rewrites it for 2.2.2"),
+        "{text}"
+    );
+}
+
+#[test]
 fn the_library_names_no_command_line_flag() {
     let err = Error::DroppedPhysics {
         warning: "contact buffer full (1 contacts), contacts were dropped".to_owned(),

@@ -50,7 +50,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     }
     let mut stderr = std::io::stderr().lock();
     for problem in &gathered.problems {
-        let _ = writeln!(stderr, "error: {}", one_line(problem));
+        let _ = writeln!(stderr, "error: {}", one_line(&with_flags(problem)));
     }
     say!(
         out,
@@ -65,4 +65,41 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
     );
     out.flush().context("cannot write to standard output")?;
     Err(Reported.into())
+}
+
+/// A problem of [`gather`](crate::gather::gather), which names the
+/// library's ways, with the command line's flags instead.
+fn with_flags(problem: &str) -> String {
+    problem
+        .replace(
+            "; resume it: rollout::finished_episodes)",
+            "; rerun it with --resume)",
+        )
+        .replace(
+            "gather checks rollouts into traces (rollout::run_rollout)",
+            "gather checks rollouts into traces (--out)",
+        )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_command_line_names_its_flags_in_gather_s_problems() {
+        assert_eq!(
+            super::with_flags(
+                "manifest-2-of-3.jsonl: missing, only d/manifest-2-of-3.jsonl.partial (the shard \
+                 was killed or is still running; resume it: rollout::finished_episodes)"
+            ),
+            "manifest-2-of-3.jsonl: missing, only d/manifest-2-of-3.jsonl.partial (the shard was \
+             killed or is still running; rerun it with --resume)"
+        );
+        assert_eq!(
+            super::with_flags(
+                "ep_1: a demo in the dataset d.hdf5, not a trace: gather checks rollouts into \
+                 traces (rollout::run_rollout) (d/manifest.jsonl line 1)"
+            ),
+            "ep_1: a demo in the dataset d.hdf5, not a trace: gather checks rollouts into traces \
+             (--out) (d/manifest.jsonl line 1)"
+        );
+    }
 }
