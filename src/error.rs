@@ -3,6 +3,8 @@
 
 use std::fmt;
 
+use crate::sim::JointType;
+
 /// Everything that can go wrong in `mjcontrol`.
 ///
 /// Where robosuite would crash (an `AttributeError`, a division by zero) or
@@ -256,7 +258,7 @@ pub enum Error {
     /// ctrlrange (0, 0) and controls with kp = 0), one element listed
     /// twice, a body that is not a mocap body. Fix the model or name other
     /// elements in the config.
-    #[error("{} {}: {reason}", .kind, ElementLabel(*.id, .name))]
+    #[error("{} {}: {why}", .kind, ElementLabel(*.id, .name))]
     UnusableElement {
         /// What the element is: a joint, an actuator or a body.
         kind: ElementKind,
@@ -264,8 +266,8 @@ pub enum Error {
         id: usize,
         /// Its name (empty for an unnamed one: the message shows the index).
         name: String,
-        /// Why it cannot be used, and what would do.
-        reason: String,
+        /// Why it cannot be used (the message says what would do).
+        why: Unusable,
     },
 
     /// The model as a whole cannot be controlled: an RK4 integrator (the
@@ -935,6 +937,108 @@ impl Names {
             Names::ObservationKeys => format!(
                 "the observation keys ({given} given): give one per observation term ({expected})"
             ),
+        }
+    }
+}
+
+/// Why an element cannot be used ([`Error::UnusableElement`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Unusable {
+    /// No actuator drives the joint (robosuite's joint controllers would
+    /// write the ctrl of whatever actuator sits at the joint's index).
+    NoActuator {
+        /// The names of the model's actuators.
+        actuators: Vec<String>,
+    },
+    /// Several actuators drive the joint: name the actuators instead.
+    SeveralActuators {
+        /// Their names.
+        actuators: Vec<String>,
+    },
+    /// A joint controller's actuator whose transmission is not a joint.
+    NotAJointTransmission,
+    /// A gripper's actuator whose transmission is neither a joint nor a
+    /// tendon.
+    NeitherJointNorTendon,
+    /// A joint controller's joint that is not 1-DoF (hinge or slide).
+    NotOneDof {
+        /// Its type.
+        found: JointType,
+    },
+    /// A gripper's actuator that drives a joint that is not a hinge or a
+    /// slide.
+    GripperJoint {
+        /// The joint's type.
+        found: JointType,
+    },
+    /// A joint of the whole-body IK that is not a hinge or a slide.
+    IkJoint {
+        /// Its type.
+        found: JointType,
+    },
+    /// An actuator without a control range (robosuite reads ctrlrange
+    /// regardless, gets (0, 0), and so controls with kp = 0).
+    NoControlRange,
+    /// The element is listed twice.
+    ListedTwice,
+    /// A body that is not a mocap body (`<body mocap="true">`).
+    NotMocap {
+        /// The model's mocap bodies: index and name (empty if unnamed).
+        mocap_bodies: Vec<(usize, String)>,
+    },
+}
+
+impl fmt::Display for Unusable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Unusable::NoActuator { actuators } => write!(
+                f,
+                "no actuator drives it; the model's actuators are: {}",
+                actuators.join(", ")
+            ),
+            Unusable::SeveralActuators { actuators } => write!(
+                f,
+                "driven by several actuators ({}); name the actuators instead",
+                actuators.join(", ")
+            ),
+            Unusable::NotAJointTransmission => f.write_str("its transmission is not a joint"),
+            Unusable::NeitherJointNorTendon => {
+                f.write_str("its transmission is neither a joint nor a tendon")
+            }
+            Unusable::NotOneDof { found } => write!(
+                f,
+                "it is a {} joint; joint velocity control needs 1-DoF joints (hinge or slide)",
+                found.as_str()
+            ),
+            Unusable::GripperJoint { found } => write!(
+                f,
+                "it drives a {} joint; a gripper's actuators drive hinge or slide joints or \
+                 tendons",
+                found.as_str()
+            ),
+            Unusable::IkJoint { .. } => {
+                f.write_str("the whole-body IK moves hinge and slide joints only")
+            }
+            Unusable::NoControlRange => f.write_str(
+                "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the model",
+            ),
+            Unusable::ListedTwice => f.write_str("listed twice"),
+            Unusable::NotMocap { mocap_bodies } => {
+                f.write_str(
+                    "not a mocap body (<body mocap=\"true\">); the model's mocap bodies are: ",
+                )?;
+                if mocap_bodies.is_empty() {
+                    return f.write_str("(none)");
+                }
+                for (i, (id, name)) in mocap_bodies.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(", ")?;
+                    }
+                    write!(f, "{}", ElementLabel(*id, name))?;
+                }
+                Ok(())
+            }
         }
     }
 }

@@ -9,7 +9,7 @@ use super::{
     clip, ActionScaler, Controller, ControllerState, Interpolation, JointSet, ScalarOrList,
 };
 use crate::config::{ControllerSettings, PartConfig, GRIPPER_PARTS};
-use crate::error::{check_values, ElementKind, Error, Result};
+use crate::error::{check_values, ElementKind, Error, Result, Unusable};
 use crate::sim::JointType;
 use crate::sim::MjSim;
 
@@ -55,7 +55,7 @@ impl GripperActuators {
                     kind: ElementKind::Actuator,
                     id,
                     name: name.to_owned(),
-                    reason: "listed twice".to_owned(),
+                    why: Unusable::ListedTwice,
                 });
             }
             let moves = match (
@@ -71,11 +71,7 @@ impl GripperActuators {
                             kind: ElementKind::Actuator,
                             id,
                             name: name.to_owned(),
-                            reason: format!(
-                                "it drives a {} joint; a gripper's actuators drive hinge or \
-                                 slide joints or tendons",
-                                other.as_str()
-                            ),
+                            why: Unusable::GripperJoint { found: other },
                         })
                     }
                 },
@@ -85,7 +81,7 @@ impl GripperActuators {
                         kind: ElementKind::Actuator,
                         id,
                         name: name.to_owned(),
-                        reason: "its transmission is neither a joint nor a tendon".to_owned(),
+                        why: Unusable::NeitherJointNorTendon,
                     })
                 }
             };
@@ -93,16 +89,11 @@ impl GripperActuators {
             let ctrl_range =
                 sim.model()
                     .actuator_ctrlrange(id)?
-                    .ok_or_else(|| {
-                        Error::UnusableElement {
-                    kind: ElementKind::Actuator,
-                    id,
-                    name: name.to_owned(),
-                    reason:
-                        "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the \
-                         model"
-                            .to_owned(),
-                }
+                    .ok_or_else(|| Error::UnusableElement {
+                        kind: ElementKind::Actuator,
+                        id,
+                        name: name.to_owned(),
+                        why: Unusable::NoControlRange,
                     })?;
             found.ids.push(id);
             found.names.push(name.to_owned());

@@ -25,7 +25,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::end_effector::SiteState;
 use super::orientation::{axis_angle_to_quat, matrix_to_quat, quat_to_matrix};
-use crate::error::{ElementKind, Error, Result};
+use crate::error::{ElementKind, Error, Result, Unusable};
 use crate::sim::{JointType, MjSim};
 
 /// robosuite's `solve(.., Kpos=0.95, Kori=0.95)` defaults, which
@@ -149,12 +149,13 @@ impl IkSolver {
         let mut torso = Vec::new();
         for name in &settings.joints {
             let id = model.joint_id(name)?;
-            if !matches!(model.joint_type(id)?, JointType::Hinge | JointType::Slide) {
+            let found = model.joint_type(id)?;
+            if !matches!(found, JointType::Hinge | JointType::Slide) {
                 return Err(Error::UnusableElement {
                     kind: ElementKind::Joint,
                     id,
                     name: name.to_string(),
-                    reason: "the whole-body IK moves hinge and slide joints only".to_owned(),
+                    why: Unusable::IkJoint { found },
                 });
             }
             joints.push(IkJoint {

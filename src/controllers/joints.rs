@@ -1,7 +1,7 @@
 //! Which joints a controller drives, resolved against a model: robosuite's
 //! `joint_indexes` plus the actuators' `actuator_range`.
 
-use crate::error::{ElementKind, Error, Result};
+use crate::error::{ElementKind, Error, Result, Unusable};
 use crate::sim::{JointType, MjSim};
 
 /// One controlled joint and the actuator that drives it.
@@ -62,10 +62,9 @@ impl JointSet {
                         kind: ElementKind::Joint,
                         id: joint,
                         name: name.to_owned(),
-                        reason: format!(
-                            "no actuator drives it; the model's actuators are: {}",
-                            sim.model().names(ElementKind::Actuator).join(", ")
-                        ),
+                        why: Unusable::NoActuator {
+                            actuators: sim.model().names(ElementKind::Actuator),
+                        },
                     })
                 }
                 several => {
@@ -77,10 +76,7 @@ impl JointSet {
                         kind: ElementKind::Joint,
                         id: joint,
                         name: name.to_owned(),
-                        reason: format!(
-                            "driven by several actuators ({}); name the actuators instead",
-                            names.join(", ")
-                        ),
+                        why: Unusable::SeveralActuators { actuators: names },
                     });
                 }
             };
@@ -102,7 +98,7 @@ impl JointSet {
                         kind: ElementKind::Actuator,
                         id: actuator,
                         name: name.as_ref().to_owned(),
-                        reason: "its transmission is not a joint".to_owned(),
+                        why: Unusable::NotAJointTransmission,
                     })?;
             pairs.push((joint, actuator));
         }
@@ -118,7 +114,7 @@ impl JointSet {
                     kind: ElementKind::Joint,
                     id,
                     name,
-                    reason: "listed twice".to_owned(),
+                    why: Unusable::ListedTwice,
                 });
             }
             let ty = sim.model().joint_type(id)?;
@@ -127,20 +123,18 @@ impl JointSet {
                     kind: ElementKind::Joint,
                     id,
                     name,
-                    reason: format!(
-                        "it is a {} joint; joint velocity control needs 1-DoF joints (hinge or slide)",
-                        ty.as_str()
-                    ),
+                    why: Unusable::NotOneDof { found: ty },
                 });
             }
             // FIX (actuator without ctrlrange): robosuite reads ctrlrange
             // regardless and gets (0, 0), hence kp = 0.
-            let ctrl_range = sim.model().actuator_ctrlrange(actuator)?.ok_or_else(|| Error::UnusableElement {
-                kind: ElementKind::Actuator,
-                id: actuator,
-                name: sim.model().actuator_name(actuator).unwrap_or_default(),
-                reason: "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the model"
-                    .to_owned(),
+            let ctrl_range = sim.model().actuator_ctrlrange(actuator)?.ok_or_else(|| {
+                Error::UnusableElement {
+                    kind: ElementKind::Actuator,
+                    id: actuator,
+                    name: sim.model().actuator_name(actuator).unwrap_or_default(),
+                    why: Unusable::NoControlRange,
+                }
             })?;
             joints.push(ControlledJoint {
                 name,

@@ -11,7 +11,7 @@ use mujoco_sys as sys;
 use nalgebra::{Isometry3, Matrix3, Point3, Quaternion, UnitQuaternion, Vector3};
 
 use super::MjSim;
-use crate::error::{check_values, ElementKind, Error, Indexed, Result};
+use crate::error::{check_values, ElementKind, Error, Indexed, Result, Unusable};
 
 /// The orientation a 6D velocity is expressed in (`mj_objectVelocity`'s
 /// `flg_local`). Either way it is the velocity of the object's own point
@@ -290,26 +290,16 @@ impl MjSim {
         if let Some(i) = self.model.body_mocap(id)? {
             return Ok(i);
         }
-        let label = |b: usize| match self.model.name(ElementKind::Body, b) {
-            Ok(name) if !name.is_empty() => format!("{name:?}"),
-            _ => format!("{b}"),
-        };
-        let mocap: Vec<String> = (0..self.model.nbody())
+        let name = |b: usize| self.model.name(ElementKind::Body, b).unwrap_or_default();
+        let mocap_bodies = (0..self.model.nbody())
             .filter(|&b| matches!(self.model.body_mocap(b), Ok(Some(_))))
-            .map(label)
+            .map(|b| (b, name(b)))
             .collect();
         Err(Error::UnusableElement {
             kind: ElementKind::Body,
             id,
-            name: self.model.name(ElementKind::Body, id).unwrap_or_default(),
-            reason: format!(
-                "not a mocap body (<body mocap=\"true\">); the model's mocap bodies are: {}",
-                if mocap.is_empty() {
-                    "(none)".to_owned()
-                } else {
-                    mocap.join(", ")
-                }
-            ),
+            name: name(id),
+            why: Unusable::NotMocap { mocap_bodies },
         })
     }
 

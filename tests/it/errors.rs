@@ -5,8 +5,9 @@ use std::sync::Arc;
 
 use mjcontrol::batch::{Batch, BatchError};
 use mjcontrol::config::ControllerConfig;
-use mjcontrol::error::{Indexed, Runner};
+use mjcontrol::error::{Indexed, Runner, Unusable};
 use mjcontrol::nalgebra::Point3;
+use mjcontrol::sim::JointType;
 use mjcontrol::{ElementKind, Error, MjModel, MjSim};
 
 use crate::support::{ARM7, ASSETS};
@@ -41,22 +42,20 @@ fn a_joint_velocity_config_on_a_joint_no_actuator_drives_names_the_joint() {
             kind: ElementKind::Joint,
             id,
             name,
-            reason,
+            why: Unusable::NoActuator { actuators },
         } => {
             assert_eq!((*id, name.as_str()), (joint7, "joint7"));
-            assert!(reason.starts_with("no actuator drives it"), "{reason}");
-            assert!(
-                reason.contains("torq_j6") && !reason.contains("torq_j7"),
-                "{reason}"
-            );
+            let motors: Vec<String> = (1..=6).map(|j| format!("torq_j{j}")).collect();
+            assert_eq!(actuators, &motors);
         }
         other => panic!("{other:?}"),
     }
+    let chain = err.chain();
     assert!(
-        err.chain()
-            .contains("joint \"joint7\": no actuator drives it"),
-        "{}",
-        err.chain()
+        chain.contains(
+            "joint \"joint7\": no actuator drives it; the model's actuators are: torq_j1, "
+        ),
+        "{chain}"
     );
 }
 
@@ -68,32 +67,53 @@ fn a_joint_listed_twice_and_an_actuator_without_a_range_are_the_elements_at_faul
         r#"{"type": "JOINT_VELOCITY", "joints": ["joint2", "joint2"]}"#,
     );
     assert!(
-        matches!(err.root(), Error::UnusableElement { kind: ElementKind::Joint, name, reason, .. }
-            if name == "joint2" && reason == "listed twice"),
+        matches!(err.root(), Error::UnusableElement {
+            kind: ElementKind::Joint, name, why: Unusable::ListedTwice, ..
+        } if name == "joint2"),
         "{err:?}"
     );
 
+    // Joints 1 to 4's motors lose their range; only torq_j3 is asked for.
     let sim = arm_robot_with(|text| text.replace(r#" ctrlrange="-87 87""#, ""));
     let err = build_error(
         &sim,
         r#"{"type": "JOINT_VELOCITY", "actuators": ["torq_j3"]}"#,
     );
-    let torq_j1 = sim.model().actuator_id("torq_j1").unwrap();
-    // Joints 1 to 4's motors have lost their range; only torq_j3 is asked
-    // for.
-    match err.root() {
-        Error::UnusableElement {
-            kind: ElementKind::Actuator,
-            id,
-            name,
-            reason,
-        } => {
-            assert_eq!(name, "torq_j3");
-            assert_eq!(*id, torq_j1 + 2);
-            assert!(reason.contains("no control range"), "{reason}");
-        }
-        other => panic!("{other:?}"),
-    }
+    let torq_j3 = sim.model().actuator_id("torq_j3").unwrap();
+    assert!(
+        matches!(err.root(), Error::UnusableElement {
+            kind: ElementKind::Actuator, id, name, why: Unusable::NoControlRange
+        } if *id == torq_j3 && name == "torq_j3"),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn a_ball_joint_is_not_one_dof_for_a_joint_controller() {
+    // The arm's first joint made a ball joint.
+    let sim = arm_robot_with(|text| {
+        let joint = r#"<joint name="joint1" range="-2.8973 2.8973"/>"#;
+        assert!(text.contains(joint));
+        text.replace(joint, r#"<joint name="joint1" type="ball"/>"#)
+    });
+    let err = build_error(
+        &sim,
+        r#"{"type": "JOINT_VELOCITY", "actuators": ["torq_j1"]}"#,
+    );
+    assert!(
+        matches!(err.root(), Error::UnusableElement {
+            kind: ElementKind::Joint, name, why: Unusable::NotOneDof { found: JointType::Ball }, ..
+        } if name == "joint1"),
+        "{err:?}"
+    );
+    let chain = err.chain();
+    assert!(
+        chain.ends_with(
+            "joint \"joint1\": it is a ball joint; joint velocity control needs 1-DoF joints \
+             (hinge or slide)"
+        ),
+        "{chain}"
+    );
 }
 
 #[test]
@@ -117,8 +137,9 @@ fn a_gripper_config_on_the_arms_motors_is_a_config_error_not_a_gripper() {
     );
     let torq_j6 = sim.model().actuator_id("torq_j6").unwrap();
     assert!(
-        matches!(err.root(), Error::UnusableElement { kind: ElementKind::Actuator, id, name, .. }
-            if *id == torq_j6 && name == "torq_j6"),
+        matches!(err.root(), Error::UnusableElement {
+            kind: ElementKind::Actuator, id, name, why: Unusable::ListedTwice
+        } if *id == torq_j6 && name == "torq_j6"),
         "{err:?}"
     );
 }
@@ -133,13 +154,18 @@ fn a_block_of_the_tabletop_is_no_mocap_body() {
             kind: ElementKind::Body,
             id,
             name,
-            reason,
+            why: Unusable::NotMocap { mocap_bodies },
         } => {
             assert_eq!((*id, name.as_str()), (block, "block1"));
-            assert!(reason.contains("mocap bodies are: (none)"), "{reason}");
+            assert!(mocap_bodies.is_empty());
         }
         other => panic!("{other:?}"),
     }
+    assert!(
+        err.to_string()
+            .ends_with("the model's mocap bodies are: (none)"),
+        "{err}"
+    );
 }
 
 #[test]
