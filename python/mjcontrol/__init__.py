@@ -45,6 +45,7 @@ from ._core import (
     Renderer,
     ShapeError,
     State,
+    adapt_xml,
     observation_kinds,
     write_png,
 )
@@ -68,6 +69,7 @@ __all__ = [
     "ShapeError",
     "State",
     "VectorEnv",
+    "adapt_xml",
     "asset",
     "observation_kinds",
     "write_png",

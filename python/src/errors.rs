@@ -66,9 +66,13 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 }
 
 /// The exception for a crate error, its message the error's chain of
-/// causes.
+/// causes, naming the package's way where the crate's names a Rust one
+/// (the adapter of newer MJCF: `mjcontrol.adapt_xml`).
 pub(crate) fn to_py(error: &Error) -> PyErr {
-    let message = error.chain();
+    let message = error.chain().replace(
+        "mjcontrol::adapt::adapt_file rewrites it",
+        "mjcontrol.adapt_xml rewrites it",
+    );
     match innermost(error) {
         Error::Load { .. }
         | Error::VersionMismatch { .. }

@@ -186,3 +186,14 @@ def test_an_arena_sized_at_load_runs_the_same_physics():
         mjcontrol.MjModel.from_xml_path(TABLETOP, arena="big")
     with pytest.raises(mjcontrol.Error, match="warm-up"):
         mjcontrol.MjModel.from_xml_path(TABLETOP, arena="fit")
+
+
+def test_a_model_of_newer_mujoco_names_the_package_s_adapter():
+    xml = """<mujoco><asset>
+        <mesh name="m" inertia="shell" vertex="0 0 0  0.1 0 0  0 0.1 0  0 0 0.1"/>
+      </asset><worldbody><geom type="mesh" mesh="m"/></worldbody></mujoco>"""
+    with pytest.raises(mjcontrol.MujocoError, match=r"mjcontrol\.adapt_xml rewrites it"):
+        mjcontrol.MjModel.from_xml_string(xml)
+    adapted, changes = mjcontrol.adapt_xml(xml)
+    assert changes
+    mjcontrol.MjModel.from_xml_string(adapted)
