@@ -9,7 +9,7 @@ use super::{
     clip, ActionScaler, Bounds, Controller, ControllerState, Interpolation, JointSet, ScalarOrList,
 };
 use crate::config::{ControllerSettings, PartConfig, GRIPPER_PARTS};
-use crate::error::{check_values, ElementKind, Error, Result};
+use crate::error::{check_values, ElementKind, Error, Result, Unusable};
 use crate::sim::JointType;
 use crate::sim::MjSim;
 
@@ -50,11 +50,12 @@ impl GripperActuators {
         for name in names {
             let name = name.as_ref();
             let id = sim.model().actuator_id(name)?;
-            let element = || format!("actuator {name:?}");
             if found.ids.contains(&id) {
-                return Err(Error::Incompatible {
-                    element: element(),
-                    reason: "listed twice".to_owned(),
+                return Err(Error::UnusableElement {
+                    kind: ElementKind::Actuator,
+                    id,
+                    name: name.to_owned(),
+                    why: Unusable::ListedTwice,
                 });
             }
             let moves = match (
@@ -66,21 +67,21 @@ impl GripperActuators {
                         Moves::Dof(sim.model().joint_dof_addr(joint)?)
                     }
                     other => {
-                        return Err(Error::Incompatible {
-                            element: element(),
-                            reason: format!(
-                                "it drives a {} joint; a gripper's actuators drive hinge or \
-                                 slide joints or tendons",
-                                other.as_str()
-                            ),
+                        return Err(Error::UnusableElement {
+                            kind: ElementKind::Actuator,
+                            id,
+                            name: name.to_owned(),
+                            why: Unusable::GripperJoint { found: other },
                         })
                     }
                 },
                 (None, Some(tendon)) => Moves::Tendon(tendon),
                 (None, None) => {
-                    return Err(Error::Incompatible {
-                        element: element(),
-                        reason: "its transmission is neither a joint nor a tendon".to_owned(),
+                    return Err(Error::UnusableElement {
+                        kind: ElementKind::Actuator,
+                        id,
+                        name: name.to_owned(),
+                        why: Unusable::NeitherJointNorTendon,
                     })
                 }
             };
@@ -88,14 +89,11 @@ impl GripperActuators {
             let ctrl_range =
                 sim.model()
                     .actuator_ctrlrange(id)?
-                    .ok_or_else(|| {
-                        Error::Incompatible {
-                    element: element(),
-                    reason:
-                        "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the \
-                         model"
-                            .to_owned(),
-                }
+                    .ok_or_else(|| Error::UnusableElement {
+                        kind: ElementKind::Actuator,
+                        id,
+                        name: name.to_owned(),
+                        why: Unusable::NoControlRange,
                     })?;
             found.ids.push(id);
             found.names.push(name.to_owned());

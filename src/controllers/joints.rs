@@ -1,7 +1,7 @@
 //! Which joints a controller drives, resolved against a model: robosuite's
 //! `joint_indexes` plus the actuators' `actuator_range`.
 
-use crate::error::{ElementKind, Error, Result};
+use crate::error::{ElementKind, Error, Result, Unusable};
 use crate::sim::{JointType, MjSim};
 
 /// One controlled joint and the actuator that drives it.
@@ -58,12 +58,13 @@ impl JointSet {
             let actuator = match sim.model().actuators_of_joint(joint)?.as_slice() {
                 [one] => *one,
                 [] => {
-                    return Err(Error::Incompatible {
-                        element: format!("joint {name:?}"),
-                        reason: format!(
-                            "no actuator drives it; the model's actuators are: {}",
-                            sim.model().names(ElementKind::Actuator).join(", ")
-                        ),
+                    return Err(Error::UnusableElement {
+                        kind: ElementKind::Joint,
+                        id: joint,
+                        name: name.to_owned(),
+                        why: Unusable::NoActuator {
+                            actuators: sim.model().names(ElementKind::Actuator),
+                        },
                     })
                 }
                 several => {
@@ -71,12 +72,11 @@ impl JointSet {
                         .iter()
                         .map(|&a| sim.model().actuator_name(a).unwrap_or_default())
                         .collect();
-                    return Err(Error::Incompatible {
-                        element: format!("joint {name:?}"),
-                        reason: format!(
-                            "driven by several actuators ({}); name the actuators instead",
-                            names.join(", ")
-                        ),
+                    return Err(Error::UnusableElement {
+                        kind: ElementKind::Joint,
+                        id: joint,
+                        name: name.to_owned(),
+                        why: Unusable::SeveralActuators { actuators: names },
                     });
                 }
             };
@@ -94,9 +94,11 @@ impl JointSet {
             let joint =
                 sim.model()
                     .actuator_joint(actuator)?
-                    .ok_or_else(|| Error::Incompatible {
-                        element: format!("actuator {:?}", name.as_ref()),
-                        reason: "its transmission is not a joint".to_owned(),
+                    .ok_or_else(|| Error::UnusableElement {
+                        kind: ElementKind::Actuator,
+                        id: actuator,
+                        name: name.as_ref().to_owned(),
+                        why: Unusable::NotAJointTransmission,
                     })?;
             pairs.push((joint, actuator));
         }
@@ -108,27 +110,31 @@ impl JointSet {
         for &(id, actuator) in pairs {
             let name = sim.model().joint_name(id)?;
             if joints.iter().any(|j| j.id == id) {
-                return Err(Error::Incompatible {
-                    element: format!("joint {name:?}"),
-                    reason: "listed twice".to_owned(),
+                return Err(Error::UnusableElement {
+                    kind: ElementKind::Joint,
+                    id,
+                    name,
+                    why: Unusable::ListedTwice,
                 });
             }
             let ty = sim.model().joint_type(id)?;
             if !matches!(ty, JointType::Hinge | JointType::Slide) {
-                return Err(Error::Incompatible {
-                    element: format!("joint {name:?}"),
-                    reason: format!(
-                        "it is a {} joint; joint velocity control needs 1-DoF joints (hinge or slide)",
-                        ty.as_str()
-                    ),
+                return Err(Error::UnusableElement {
+                    kind: ElementKind::Joint,
+                    id,
+                    name,
+                    why: Unusable::NotOneDof { found: ty },
                 });
             }
             // FIX (actuator without ctrlrange): robosuite reads ctrlrange
             // regardless and gets (0, 0), hence kp = 0.
-            let ctrl_range = sim.model().actuator_ctrlrange(actuator)?.ok_or_else(|| Error::Incompatible {
-                element: format!("actuator {:?}", sim.model().actuator_name(actuator).unwrap_or_default()),
-                reason: "it has no control range; set ctrlrange (and ctrllimited=\"true\") in the model"
-                    .to_owned(),
+            let ctrl_range = sim.model().actuator_ctrlrange(actuator)?.ok_or_else(|| {
+                Error::UnusableElement {
+                    kind: ElementKind::Actuator,
+                    id: actuator,
+                    name: sim.model().actuator_name(actuator).unwrap_or_default(),
+                    why: Unusable::NoControlRange,
+                }
             })?;
             joints.push(ControlledJoint {
                 name,
