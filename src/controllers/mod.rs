@@ -34,6 +34,7 @@
 
 mod end_effector;
 mod gripper;
+mod gripper_format;
 mod ik;
 mod interpolator;
 mod joint_position;
@@ -51,7 +52,8 @@ mod scaling;
 mod vocabulary;
 
 pub use end_effector::{point_in_frame, SiteState};
-pub use gripper::{GripConfig, GripperActuators, GripperFormat, GripperKind, SimpleGripController};
+pub use gripper::{GripConfig, GripperActuators, SimpleGripController};
+pub use gripper_format::{GripperFormat, GripperKind};
 pub use ik::{IkRotation, IkSettings, IkSolver};
 pub use interpolator::LinearInterpolator;
 pub use joint_position::{JointPositionConfig, JointPositionController};
