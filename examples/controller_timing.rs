@@ -92,6 +92,12 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The trace replaces an earlier run's.
+const REPLACE: mjcontrol::replay::TraceOptions<'static> = mjcontrol::replay::TraceOptions {
+    existing: mjcontrol::files::Existing::ReplaceFile,
+    stop: None,
+};
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -396,7 +402,7 @@ fn composite_loop(
         physics_ns.extend(physics_pass);
         restart(&mut sim, &mut control, keyframe)?;
         let t = Instant::now();
-        mjcontrol::replay::run_traced(&mut sim, &mut control, actions, &args.trace)?;
+        mjcontrol::replay::run_traced(&mut sim, &mut control, actions, &args.trace, REPLACE)?;
         replay_ns.push(t.elapsed().as_nanos() as f64 / (actions.len() * substeps) as f64);
     }
     println!(
@@ -509,7 +515,7 @@ fn config_loop(args: &Args) -> Result<()> {
         // What `mjcontrol replay` runs once started: the loop, traced.
         restart(&mut sim, &mut control, keyframe)?;
         let t = Instant::now();
-        mjcontrol::replay::run_traced(&mut sim, &mut control, &actions, &args.trace)?;
+        mjcontrol::replay::run_traced(&mut sim, &mut control, &actions, &args.trace, REPLACE)?;
         replay_ns.push(t.elapsed().as_nanos() as f64 / (actions.len() * substeps) as f64);
     }
     println!(

@@ -677,21 +677,11 @@ const COLOURS: [RGBColor; 8] = [
 ];
 
 /// Draws `panels` in a two-column grid into an SVG file, written to
-/// `path.partial` and renamed; a regular file at `path` is replaced
-/// ([`Existing::ReplaceFile`]; see [`render_svg_with`]).
-pub fn render_svg(path: &Path, title: &str, panels: &[Panel]) -> Result<()> {
-    render_svg_with(path, title, panels, Existing::ReplaceFile)
-}
-
-/// [`render_svg`], with what may be replaced at `path`. A directory,
+/// `path.partial` and renamed; `existing` says what may be replaced at
+/// `path` ([`Existing::ReplaceFile`]: a regular file). A directory,
 /// symbolic link, FIFO or device there is never replaced nor written
 /// through.
-pub fn render_svg_with(
-    path: &Path,
-    title: &str,
-    panels: &[Panel],
-    existing: Existing,
-) -> Result<()> {
+pub fn render_svg(path: &Path, title: &str, panels: &[Panel], existing: Existing) -> Result<()> {
     crate::files::check_output(path, existing)?;
     let svg = draw_svg(title, panels).map_err(|source| Error::Io {
         action: "draw the plot",

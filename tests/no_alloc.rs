@@ -126,7 +126,13 @@ fn replay_into_a_trace_does_not_allocate() {
         .collect();
     let path = std::env::temp_dir().join(format!("mjcontrol-alloc-{}.csv", std::process::id()));
     let mut replay = Replay::new(&sim, &mut control).unwrap();
-    let mut trace = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
+    let mut trace = TraceWriter::create(
+        &path,
+        &sim,
+        replay.cmd_columns(),
+        mjcontrol::files::Existing::ReplaceFile,
+    )
+    .unwrap();
     replay.run(&mut sim, &actions[..1], &mut trace).unwrap();
     let before = allocations();
     replay.run(&mut sim, &actions[1..], &mut trace).unwrap();
@@ -437,7 +443,13 @@ fn robosuites_pandaomron_default_loop_does_not_allocate() {
     sim.forward().unwrap();
     control.reset(&sim).unwrap();
     let mut replay = Replay::new(&sim, &mut control).unwrap();
-    let mut trace = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
+    let mut trace = TraceWriter::create(
+        &path,
+        &sim,
+        replay.cmd_columns(),
+        mjcontrol::files::Existing::ReplaceFile,
+    )
+    .unwrap();
     replay.run(&mut sim, &actions[..1], &mut trace).unwrap();
     let before = allocations();
     replay.run(&mut sim, &actions[1..], &mut trace).unwrap();
@@ -530,7 +542,13 @@ fn robosuites_whole_body_ik_loops_do_not_allocate() {
         sim.forward().unwrap();
         control.reset(&sim).unwrap();
         let mut replay = Replay::new(&sim, &mut control).unwrap();
-        let mut trace = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
+        let mut trace = TraceWriter::create(
+            &path,
+            &sim,
+            replay.cmd_columns(),
+            mjcontrol::files::Existing::ReplaceFile,
+        )
+        .unwrap();
         replay.run(&mut sim, &actions[..1], &mut trace).unwrap();
         let before = allocations();
         replay.run(&mut sim, &actions[1..], &mut trace).unwrap();

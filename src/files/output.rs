@@ -298,7 +298,7 @@ mod tests {
         let path = dir.join("late.csv");
         let mut replay = Replay::new(&sim, &mut control).unwrap();
         let mut writer =
-            TraceWriter::create_with(&path, &sim, replay.cmd_columns(), Existing::Refuse).unwrap();
+            TraceWriter::create(&path, &sim, replay.cmd_columns(), Existing::Refuse).unwrap();
         replay.run(&mut sim, [[0.0; 7]], &mut writer).unwrap();
         std::fs::write(&path, "appeared\n").unwrap();
         let error = writer.finish().unwrap_err();

@@ -58,7 +58,7 @@ mod traced;
 pub(crate) use actions::Stopping;
 pub use actions::{Actions, IntoActions, Rows};
 
-pub use traced::{run_into, run_traced, run_traced_with, TraceOptions, TraceRunError, TracedRun};
+pub use traced::{run_into, run_traced, TraceOptions, TraceRunError, TracedRun};
 
 /// What a target column holds ([`Targets`]), as its trace column's name.
 #[derive(Debug, Clone, PartialEq, Eq)]

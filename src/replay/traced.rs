@@ -1,5 +1,5 @@
-//! A replay run into an [`Output`] (a trace file, by [`run_traced`] and
-//! [`run_traced_with`]; any output by [`run_into`]), which is put in place
+//! A replay run into an [`Output`] (a trace file, by [`run_traced`]; any
+//! output by [`run_into`]), which is put in place
 //! or kept as its `.partial` as the run ends.
 
 use std::path::{Path, PathBuf};
@@ -89,7 +89,8 @@ impl TraceRunError {
     }
 }
 
-/// How [`run_traced_with`] writes its trace and when it stops early.
+/// How [`run_traced`] writes its trace and when it stops early; the
+/// default replaces nothing ([`Existing::Refuse`]) and never stops early.
 #[derive(Clone, Copy, Default)]
 pub struct TraceOptions<'a> {
     /// What the finished trace may replace (see [`Existing`]).
@@ -112,33 +113,16 @@ impl std::fmt::Debug for TraceOptions<'_> {
 
 /// Replays one policy step per action row through `control`, tracing every
 /// substep into `trace_path` (see the module docs and [`Replay`]). On
-/// success the trace is renamed into place, replacing a regular file there
-/// ([`Existing::ReplaceFile`]); on failure the rows so far stay in
-/// `trace_path.partial`. See [`run_traced_with`] for the options.
-// A run fails once, at its end: the error's size costs nothing.
-#[allow(clippy::result_large_err)]
-pub fn run_traced(
-    sim: &mut MjSim,
-    control: &mut ControlLoop,
-    actions: impl IntoActions,
-    trace_path: &Path,
-) -> std::result::Result<TracedRun, TraceRunError> {
-    let options = TraceOptions {
-        existing: Existing::ReplaceFile,
-        stop: None,
-    };
-    run_traced_with(sim, control, actions, trace_path, options)
-}
-
-/// [`run_traced`] with what the trace may replace and a way to stop it
-/// early (see [`TraceOptions`]). Nothing is created before the loop is
-/// ready to run: an error of [`Replay::new`] or of [`check_output`] leaves
-/// no file.
+/// success the trace is renamed into place, replacing what `options`
+/// allows there (by default nothing: [`Existing::Refuse`]); on failure
+/// the rows so far stay in `trace_path.partial`; `options.stop` ends it
+/// early. Nothing is created before the loop is ready to run: an error of
+/// [`Replay::new`] or of [`check_output`] leaves no file.
 ///
 /// [`check_output`]: crate::files::check_output
 // A run fails once, at its end: the error's size costs nothing.
 #[allow(clippy::result_large_err)]
-pub fn run_traced_with(
+pub fn run_traced(
     sim: &mut MjSim,
     control: &mut ControlLoop,
     actions: impl IntoActions,
@@ -246,7 +230,7 @@ mod tests {
             stop: Some(&stop),
         };
         let actions = vec![[0.1; 7]; 100];
-        let error = run_traced_with(&mut sim, &mut control, &actions, &path, options).unwrap_err();
+        let error = run_traced(&mut sim, &mut control, &actions, &path, options).unwrap_err();
         let TraceRunError::Interrupted {
             policy_steps, kept, ..
         } = &error

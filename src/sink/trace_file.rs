@@ -49,8 +49,7 @@ impl Sink for TraceFile {
                 ),
             });
         }
-        let writer =
-            TraceWriter::create_with(&self.path, start.sim, start.cmd_columns, self.existing)?;
+        let writer = TraceWriter::create(&self.path, start.sim, start.cmd_columns, self.existing)?;
         self.writer = Some(writer);
         Ok(())
     }

@@ -81,7 +81,13 @@ mod tests {
         let mut control = config.build_loop(&sim, None).unwrap();
         let path = dir.join("t.csv");
         let mut replay = Replay::new(&sim, &mut control).unwrap();
-        let mut writer = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
+        let mut writer = TraceWriter::create(
+            &path,
+            &sim,
+            replay.cmd_columns(),
+            crate::files::Existing::ReplaceFile,
+        )
+        .unwrap();
         let mut recorded = Vec::new();
         let actions = [[0.3, -0.1, 0.0, 0.2, 0.0, 0.0, 0.1]; 2];
         replay

@@ -41,22 +41,16 @@ pub struct TraceWriter {
 impl TraceWriter {
     /// Starts a trace for `sim`'s model at `path` (written as
     /// `path.partial` until finished), with a target column for each of
-    /// `cmd_columns` ([`Replay::cmd_columns`]). A regular file at `path`
-    /// is replaced when the trace is finished
-    /// ([`Existing::ReplaceFile`]); see [`create_with`](Self::create_with).
-    ///
-    /// [`Replay::cmd_columns`]: crate::replay::Replay::cmd_columns
-    pub fn create(path: &Path, sim: &MjSim, cmd_columns: &[TargetColumn]) -> Result<Self> {
-        Self::create_with(path, sim, cmd_columns, Existing::ReplaceFile)
-    }
-
-    /// [`create`](Self::create), with what may be replaced at `path`.
+    /// `cmd_columns` ([`Replay::cmd_columns`]); `existing` says what may be
+    /// replaced at `path` when the trace is finished
+    /// ([`Existing::ReplaceFile`]: a regular file).
     ///
     /// Errors: what [`check_output`] refuses, and the `.partial` file's
     /// I/O errors.
     ///
+    /// [`Replay::cmd_columns`]: crate::replay::Replay::cmd_columns
     /// [`check_output`]: crate::files::check_output
-    pub fn create_with(
+    pub fn create(
         path: &Path,
         sim: &MjSim,
         cmd_columns: &[TargetColumn],
@@ -262,7 +256,8 @@ mod tests {
         let (sim, mut control) = arm();
         let path = dir.join("t.csv");
         let replay = Replay::new(&sim, &mut control).unwrap();
-        let writer = TraceWriter::create(&path, &sim, replay.cmd_columns()).unwrap();
+        let writer =
+            TraceWriter::create(&path, &sim, replay.cmd_columns(), Existing::ReplaceFile).unwrap();
         std::fs::remove_file(partial_path(&path)).unwrap();
         let kept = writer.abandon();
         assert!(!kept.exists && kept.rows == 0, "{kept:?}");

@@ -271,7 +271,14 @@ fn mobile_manipulator_trace(model: &Arc<MjModel>, path: &Path, steps: usize) -> 
     let config =
         ControllerConfig::from_path(format!("{ASSETS}/configs/mobile_manipulator.json")).unwrap();
     let mut control = config.build_loop(&sim, None).unwrap();
-    run_traced(&mut sim, &mut control, vec![ARM_SWING; steps], path).unwrap();
+    run_traced(
+        &mut sim,
+        &mut control,
+        vec![ARM_SWING; steps],
+        path,
+        Default::default(),
+    )
+    .unwrap();
     Trace::read(path).unwrap()
 }
 
@@ -805,7 +812,13 @@ fn render_trace_refuses_bad_inputs_and_leaves_no_file() -> anyhow::Result<()> {
     arm.reset_to_keyframe("home")?;
     let mut control = ControllerConfig::from_path(format!("{ASSETS}/configs/arm.json"))?
         .build_loop(&arm, None)?;
-    run_traced(&mut arm, &mut control, [[0.1; 7]], &arm_trace)?;
+    run_traced(
+        &mut arm,
+        &mut control,
+        [[0.1; 7]],
+        &arm_trace,
+        Default::default(),
+    )?;
 
     let small = RenderOptions {
         width: 32,

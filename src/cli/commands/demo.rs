@@ -9,10 +9,10 @@ use std::time::Instant;
 use crate::config::ControllerConfig;
 use crate::controllers::yaw_of;
 use crate::files::{check_output, Existing};
-use crate::plot::{render_svg_with, trace_panels, PlotContext};
+use crate::plot::{render_svg, trace_panels, PlotContext};
 use crate::render::files::RenderOptions;
 use crate::render::{Camera, Orbit};
-use crate::replay::{run_traced_with, TraceOptions};
+use crate::replay::{run_traced, TraceOptions};
 use crate::sim::{MjModel, MjSim};
 use crate::trace::Trace;
 use anyhow::{bail, Context, Result};
@@ -92,7 +92,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         existing: Existing::ReplaceFile,
         stop: Some(&stop),
     };
-    let run = signals.traced(run_traced_with(
+    let run = signals.traced(run_traced(
         &mut sim,
         &mut control,
         actions,
@@ -130,7 +130,7 @@ pub fn run(out: &mut impl Write, args: &Args) -> Result<()> {
         config: Some(&config),
     };
     let panels = trace_panels(&trace, Some(context))?;
-    render_svg_with(
+    render_svg(
         &svg_path,
         "mjcontrol demo: mobile manipulator",
         &panels,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use crate::config::{ControllerConfig, Registry};
-use crate::plot::{render_svg_with, trace_file_panels_until, PlotContext};
+use crate::plot::{render_svg, trace_file_panels_until, PlotContext};
 use anyhow::{Context, Result};
 
 use crate::cli::args::ForceArgs;
@@ -61,7 +61,7 @@ pub fn run(out: &mut impl Write, args: &Args, registry: &Registry) -> Result<()>
     let plot = signals.stopped(trace_file_panels_until(trace, context, || {
         signals.caught().is_some()
     }))?;
-    render_svg_with(
+    render_svg(
         svg,
         &format!("mjcontrol trace {}", trace.display()),
         &plot.panels,
