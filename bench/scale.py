@@ -16,7 +16,7 @@ process:
 Needs python with robosuite 1.5.2 (e.g. /work/rs3/bin/python) and the release build
 (`cargo build --release --bin mjcontrol --example scale_envs`). Prints markdown tables.
 
-    python bench/scale.py [--quick]
+    python bench/scale.py [--quick] [--only=startup,batch,rollout,many]
 """
 
 import json
@@ -71,6 +71,8 @@ def peak_of(args, env=None):
 
 def main():
     quick = "--quick" in sys.argv
+    only = [a.split("=", 1)[1].split(",") for a in sys.argv if a.startswith("--only=")]
+    wanted = (lambda part: part in only[0]) if only else (lambda part: True)
     import compare_robosuite as cr
     import mujoco
 
@@ -98,7 +100,7 @@ def main():
         nocache = dict(os.environ, MJCONTROL_MODEL_CACHE="off")
         common = ["--model", scene, "--config", config, "--keyframe", KEYFRAME]
 
-        # 3. Start-up (first, so that the cache is cold once).
+        # 3. Start-up (first, so that the cache is cold once; it also warms the cache).
         replay = [MJCONTROL, "replay", *common, "--actions", one, "--force"]
         print("## Start-up: `replay` of one policy step\n")
         print("| cache | arena | wall s | CPU s | peak MB |\n|---|---|---|---|---|")
@@ -114,11 +116,13 @@ def main():
 
         # 1. Batch of N environments.
         steps = 20 if quick else 100
-        print(f"## Batch of N environments ({steps} policy steps each, all cores)\n")
-        print("| N | arena | arena sizes | build s | RSS after build MB | RSS after steps MB | "
-              "peak MB | policy steps/s |\n|---|---|---|---|---|---|---|---|")
+        batch_sizes = (1, 2, 8, 32, 64) if wanted("batch") else ()
+        if batch_sizes:
+            print(f"## Batch of N environments ({steps} policy steps each, all cores)\n")
+            print("| N | arena | arena sizes | build s | RSS after build MB | RSS after steps MB | "
+                  "peak MB | policy steps/s |\n|---|---|---|---|---|---|---|---|")
         per_env_own = 300.0
-        for n in (1, 2, 8, 32, 64):
+        for n in batch_sizes:
             for arena in ("model", "fit"):
                 if arena == "model" and n * per_env_own > 0.5 * mem_available_mb():
                     print(f"| {n} | model | (skipped: about {n * per_env_own / 1024:.1f} GB, "
@@ -131,10 +135,11 @@ def main():
         print()
 
         # 2. 32 episodes on 1 and 2 threads.
-        print("## Rollout of 32 episodes of 100 policy steps (whole runs, warm cache)\n")
-        print("| arena | 1 thread s | 2 threads s | speed-up | CPU s, 1 / 2 threads | peak MB, 1 / 2 threads |\n"
-              "|---|---|---|---|---|---|")
-        for arena in ("model", "fit"):
+        if wanted("rollout"):
+            print("## Rollout of 32 episodes of 100 policy steps (whole runs, warm cache)\n")
+            print("| arena | 1 thread s | 2 threads s | speed-up | CPU s, 1 / 2 threads | peak MB, 1 / 2 threads |\n"
+                  "|---|---|---|---|---|---|")
+        for arena in ("model", "fit") if wanted("rollout") else ():
             walls, peaks, cpus = {}, {}, {}
             for threads in (1, 2):
                 out = os.path.join(tmp, f"out32-{arena}-{threads}")
@@ -146,7 +151,7 @@ def main():
         print()
 
         # 4. 1,000 episodes.
-        if not quick:
+        if not quick and wanted("many"):
             out = os.path.join(tmp, "out1000")
             args = [MJCONTROL, "rollout", *common, "--actions", many, "--out", out, "--threads", "2",
                     "--arena", "fit"]
