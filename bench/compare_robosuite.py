@@ -31,6 +31,15 @@
    environment on the venv's mujoco 4.x; patch_robosuite_for_mujoco4 makes the two minimal fixes,
    in memory.
 
+3. GR1, robosuite's whole-body IK stack (controllers/config/robots/default_gr1.json: WHOLE_BODY_IK
+   over JOINT_POSITION arms and torso, the hands' GRIP), with --gr1: robosuite's Lift with
+   robots="GR1" and that config, seeded, reset; its MJCF through `mjcontrol adapt` (MuJoCo 2.2.2
+   refuses GR1's `actuatorfrcrange`, the adapter rewrites it exactly); the IK's site targets moved
+   3 cm along world x and back (bench/robosuite_default_configs.py's actions). robosuite's
+   Robot.control timed in its own loop as in 2; mjcontrol's controllers by controller_timing, which
+   for a composite that computes its parts' goals takes the loop less the same substeps' bare
+   physics. REPEATS rounds, each both in turn.
+
 Run it through bench/compare_robosuite.sh, which makes the virtual environment.
 """
 
@@ -65,7 +74,7 @@ def example(*args):
         ["cargo", "run", "--release", "--quiet", "--example", "controller_timing", "--", *args],
         cwd=REPO, check=True, capture_output=True, text=True,
     ).stdout
-    return {m.group(1): float(m.group(2)) for m in re.finditer(r"^(\w+) ([0-9.]+)$", out, re.M)}
+    return {m.group(1): float(m.group(2)) for m in re.finditer(r"^(\w+) (-?[0-9.]+)$", out, re.M)}
 
 
 # 1. arm7 ----------------------------------------------------------------------------------------
@@ -369,13 +378,53 @@ def pandaomron(policy_steps, repeats):
           f"{np.max(np.abs(rs_end[arm] - mj_end[arm])):.3g} rad apart")
 
 
+def gr1(policy_steps, repeats):
+    """Section 3 of the module's docstring."""
+    import robosuite_default_configs as rdc
+
+    config = rdc.config_path("GR1", "default_gr1.json")
+    rs_control, mj_controller, mj_physics = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        raw, scene = os.path.join(tmp, "gr1.xml"), os.path.join(tmp, "gr1.adapted.xml")
+        actions_csv, trace = os.path.join(tmp, "actions.csv"), os.path.join(tmp, "trace.csv")
+        rows = None
+        for _ in range(repeats):
+            env = rdc.make("GR1", config)  # seeded: the same start every round
+            if rows is None:
+                write_scene(env, raw)
+                subprocess.run([MJCONTROL, "adapt", raw, scene, "--force"], check=True, capture_output=True)
+                rows = rdc.policy_actions(env, env.action_dim, steps=policy_steps)
+                write_actions(actions_csv, rows)
+            control, _, _, _ = time_robosuite_stack(env, rows)
+            rs_control.append(control)
+            ours = example("--model", scene, "--config", config, "--actions", actions_csv,
+                           "--keyframe", KEYFRAME, "--trace", trace)
+            mj_controller.append(ours["controller_ns_per_substep"])
+            mj_physics.append(ours["physics_ns_per_substep"])
+    med = lambda v: statistics.median(v)
+    print()
+    print(f"GR1 in robosuite's Lift scene, robosuite's default_gr1.json (WHOLE_BODY_IK), {policy_steps} policy "
+          f"steps x {SUBSTEPS} substeps; medians of {repeats} rounds (range); times per substep")
+    print(f"  robosuite Robot.control: {med(rs_control) / 1e3:.1f} us "
+          f"({min(rs_control) / 1e3:.1f}-{max(rs_control) / 1e3:.1f})")
+    print(f"  mjcontrol's controllers (loop less bare physics): {med(mj_controller) / 1e3:.2f} us "
+          f"({min(mj_controller) / 1e3:.2f}-{max(mj_controller) / 1e3:.2f}); MuJoCo 2.2.2's physics "
+          f"{med(mj_physics) / 1e3:.1f} us")
+    print(f"controller time, robosuite / mjcontrol: {med(rs_control) / med(mj_controller):.0f}x "
+          f"(budget: at least 50x)")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--policy-steps", type=int, default=800,
                         help="PandaOmron episode length (default 800: 40 s, 20,000 substeps)")
     parser.add_argument("--repeats", type=int, default=3, help="PandaOmron rounds (default 3)")
     parser.add_argument("--skip-arm7", action="store_true")
+    parser.add_argument("--gr1", action="store_true", help="only GR1's whole-body IK stack (section 3)")
     args = parser.parse_args()
+    if args.gr1:
+        gr1(min(args.policy_steps, 200), args.repeats)
+        return
     if not args.skip_arm7:
         arm7()
     pandaomron(args.policy_steps, args.repeats)

@@ -39,8 +39,8 @@
 //! the loop's own), so for one `controller_ns_per_substep` is
 //! `ControlLoop::policy_step` whole less the bare physics of the very same
 //! substeps (`mj_step1`, the controls the loop wrote, `mj_step2`, replayed
-//! from the same start and checked to end in the same state), per policy
-//! step; no `part_` lines.
+//! from the same start and checked to end in the same state): the median
+//! of the one less the median of the other; no `part_` lines.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
@@ -347,8 +347,7 @@ fn composite_loop(
     let keyframe = args.keyframe.as_deref();
     let substeps = control.substeps();
     let timer = timer_overhead();
-    let (mut controller_ns, mut physics_ns, mut loop_ns, mut replay_ns) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut physics_ns, mut loop_ns, mut replay_ns) = (Vec::new(), Vec::new(), Vec::new());
     let mut allocations = 0;
     let nu = sim.ctrl_mut().len();
     let mut ctrls = vec![0.0; actions.len() * substeps * nu];
@@ -397,7 +396,6 @@ fn composite_loop(
         if sim.qpos() != end.as_slice() {
             bail!("the physics replayed alone ended in another state than the loop's");
         }
-        controller_ns.extend(loop_pass.iter().zip(&physics_pass).map(|(l, p)| l - p));
         loop_ns.extend(loop_pass);
         physics_ns.extend(physics_pass);
         restart(&mut sim, &mut control, keyframe)?;
@@ -413,9 +411,16 @@ fn composite_loop(
         control.composite().type_name(),
         actions.len()
     );
-    println!("controller_ns_per_substep {:.1}", median(controller_ns));
-    println!("physics_ns_per_substep {:.1}", median(physics_ns));
-    println!("loop_ns_per_substep {:.1}", median(loop_ns));
+    // The difference of the two medians: a policy step's own difference
+    // pairs two noisy timings (a few us either way beside GR1's 200 us of
+    // physics), each median is steady.
+    let (loop_median, physics_median) = (median(loop_ns), median(physics_ns));
+    println!(
+        "controller_ns_per_substep {:.1}",
+        loop_median - physics_median
+    );
+    println!("physics_ns_per_substep {physics_median:.1}");
+    println!("loop_ns_per_substep {loop_median:.1}");
     println!("replay_ns_per_substep {:.1}", median(replay_ns));
     if args.temporary_trace {
         std::fs::remove_file(&args.trace)?;
