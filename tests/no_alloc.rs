@@ -113,8 +113,6 @@ fn policy_steps_do_not_allocate() {
 
 #[test]
 fn replay_into_a_trace_does_not_allocate() {
-    use mjcontrol::replay::Replay;
-    use mjcontrol::trace::TraceWriter;
     let mut sim = MjSim::from_xml_path(format!("{ASSETS}/mobile_manipulator.xml")).unwrap();
     sim.reset_to_keyframe("home").unwrap();
     sim.forward().unwrap();
@@ -124,21 +122,8 @@ fn replay_into_a_trace_does_not_allocate() {
     let actions: Vec<[f64; 10]> = (0..100)
         .map(|k| std::array::from_fn(|i| ((k + i) as f64 * 0.1).sin() * 0.5))
         .collect();
-    let path = std::env::temp_dir().join(format!("mjcontrol-alloc-{}.csv", std::process::id()));
-    let mut replay = Replay::new(&sim, &mut control).unwrap();
-    let mut trace = TraceWriter::create(
-        &path,
-        &sim,
-        replay.cmd_columns(),
-        mjcontrol::files::Existing::ReplaceFile,
-    )
-    .unwrap();
-    replay.run(&mut sim, &actions[..1], &mut trace).unwrap();
-    let before = allocations();
-    replay.run(&mut sim, &actions[1..], &mut trace).unwrap();
-    assert_eq!(allocations() - before, 0);
-    trace.finish().unwrap();
-    std::fs::remove_file(path).unwrap();
+    let counted = replay_allocations(&mut sim, &mut control, &actions, "mm");
+    assert_eq!(counted, 0);
 }
 
 /// The first `n` rows of some actions.
@@ -180,6 +165,35 @@ fn replaying_actions_streamed_from_a_file_does_not_allocate() {
     assert_eq!(allocations() - before, 0, "allocations in 99 streamed rows");
     assert_eq!(summary.policy_steps, 99);
     std::fs::remove_file(path).unwrap();
+}
+
+/// Allocations while `actions[1..]` are replayed into a trace through
+/// `control` (the first row, replayed before, fills the writer's buffers).
+fn replay_allocations<A: AsRef<[f64]>>(
+    sim: &mut MjSim,
+    control: &mut ControlLoop,
+    actions: &[A],
+    name: &str,
+) -> u64 {
+    use mjcontrol::replay::Replay;
+    use mjcontrol::trace::TraceWriter;
+    let path =
+        std::env::temp_dir().join(format!("mjcontrol-alloc-{name}-{}.csv", std::process::id()));
+    let mut replay = Replay::new(sim, control).unwrap();
+    let mut trace = TraceWriter::create(
+        &path,
+        sim,
+        replay.cmd_columns(),
+        mjcontrol::files::Existing::ReplaceFile,
+    )
+    .unwrap();
+    replay.run(sim, &actions[..1], &mut trace).unwrap();
+    let before = allocations();
+    replay.run(sim, &actions[1..], &mut trace).unwrap();
+    let counted = allocations() - before;
+    trace.finish().unwrap();
+    std::fs::remove_file(path).unwrap();
+    counted
 }
 
 /// Set in the child process that runs the batch test alone.
@@ -397,8 +411,6 @@ fn joint_position_and_torque_policy_steps_do_not_allocate() {
 /// "desired" goals), then the same loop replayed into a trace.
 #[test]
 fn robosuites_pandaomron_default_loop_does_not_allocate() {
-    use mjcontrol::replay::Replay;
-    use mjcontrol::trace::TraceWriter;
     let config = ControllerConfig::from_path(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/data/robosuite_default_pandaomron.json"
@@ -435,31 +447,14 @@ fn robosuites_pandaomron_default_loop_does_not_allocate() {
     );
 
     let actions: Vec<[f64; 11]> = (0..101).map(action).collect();
-    let path = std::env::temp_dir().join(format!(
-        "mjcontrol-alloc-pandaomron-{}.csv",
-        std::process::id()
-    ));
     sim.reset_to_keyframe("home").unwrap();
     sim.forward().unwrap();
     control.reset(&sim).unwrap();
-    let mut replay = Replay::new(&sim, &mut control).unwrap();
-    let mut trace = TraceWriter::create(
-        &path,
-        &sim,
-        replay.cmd_columns(),
-        mjcontrol::files::Existing::ReplaceFile,
-    )
-    .unwrap();
-    replay.run(&mut sim, &actions[..1], &mut trace).unwrap();
-    let before = allocations();
-    replay.run(&mut sim, &actions[1..], &mut trace).unwrap();
     assert_eq!(
-        allocations() - before,
+        replay_allocations(&mut sim, &mut control, &actions, "pandaomron"),
         0,
         "allocations replaying robosuite's default PandaOmron loop into a trace"
     );
-    trace.finish().unwrap();
-    std::fs::remove_file(path).unwrap();
 }
 
 /// robosuite's shipped whole-body IK configs, unchanged, on our whole-body
@@ -468,8 +463,6 @@ fn robosuites_pandaomron_default_loop_does_not_allocate() {
 /// base and gripper parts), then the GR1 loop replayed into a trace.
 #[test]
 fn robosuites_whole_body_ik_loops_do_not_allocate() {
-    use mjcontrol::replay::Replay;
-    use mjcontrol::trace::TraceWriter;
     for (file, dim) in [
         ("robosuite_default_gr1.json", 14),
         ("robosuite_default_tiago_whole_body_ik.json", 17),
@@ -536,29 +529,14 @@ fn robosuites_whole_body_ik_loops_do_not_allocate() {
         if file != "robosuite_default_gr1.json" {
             continue;
         }
-        let path =
-            std::env::temp_dir().join(format!("mjcontrol-alloc-wbik-{}.csv", std::process::id()));
         sim.reset_to_keyframe("home").unwrap();
         sim.forward().unwrap();
         control.reset(&sim).unwrap();
-        let mut replay = Replay::new(&sim, &mut control).unwrap();
-        let mut trace = TraceWriter::create(
-            &path,
-            &sim,
-            replay.cmd_columns(),
-            mjcontrol::files::Existing::ReplaceFile,
-        )
-        .unwrap();
-        replay.run(&mut sim, &actions[..1], &mut trace).unwrap();
-        let before = allocations();
-        replay.run(&mut sim, &actions[1..], &mut trace).unwrap();
         assert_eq!(
-            allocations() - before,
+            replay_allocations(&mut sim, &mut control, &actions, "wbik"),
             0,
             "allocations replaying {file} into a trace"
         );
-        trace.finish().unwrap();
-        std::fs::remove_file(path).unwrap();
     }
 }
 
