@@ -4,11 +4,13 @@
 //! compile (about 1 s of mesh work on robosuite's scenes).
 //!
 //! - **Keyed by content.** An entry's name is the SHA-256 of the MuJoCo
-//!   version (run time and headers), and of the path and bytes of every
-//!   file MuJoCo opens for the model: the model file, its includes, its
-//!   meshes, skins, height fields and textures (found as MuJoCo finds
+//!   version (run time and headers), and of the path and SHA-256 of
+//!   every file MuJoCo opens for the model: the model file, its includes,
+//!   its meshes, skins, height fields and textures (found as MuJoCo finds
 //!   them). Change any of them and the key changes: an entry is never
-//!   stale. A model the walker cannot list every file of (a missing
+//!   stale. A file's SHA-256 is remembered for the process while its
+//!   identity and times stay what they were (a demo file's models share
+//!   their meshes); see `file_digest` for why that cannot go stale. A model the walker cannot list every file of (a missing
 //!   asset, XML it cannot read) is compiled and not cached; so is one the
 //!   compiler warned about (its warning would be lost).
 //! - **Checked.** An entry holds the MJB bytes, their SHA-256 and a magic
@@ -40,7 +42,7 @@ use std::time::SystemTime;
 
 use sha2::Digest as _;
 
-use super::model::{mujoco_version, MjModel, ModelDigest};
+use super::model::{mujoco_version, MjModel, MjbBuffer, ModelDigest};
 use crate::error::Result;
 use crate::mjcf::Doc;
 
@@ -244,19 +246,29 @@ impl ModelCache {
     }
 }
 
-/// The model of the entry at `entry`, if it is there and checks.
+/// The model of the entry at `entry`, if it is there and checks. The
+/// MJB bytes are read straight into the buffer MuJoCo loads them from.
 fn read_entry(entry: &Path, origin: &str) -> Option<MjModel> {
-    let bytes = std::fs::read(entry).ok()?;
-    let body_len = bytes.len().checked_sub(40)?;
-    let (body, trailer) = bytes.split_at(body_len);
+    use std::io::Read as _;
+    let mut file = crate::files::open_regular(entry).ok()?;
+    let len = usize::try_from(file.metadata().ok()?.len()).ok()?;
+    let body_len = len.checked_sub(40)?;
+    let mut mjb = MjbBuffer::new(body_len, origin).ok()?;
+    file.read_exact(mjb.bytes_mut()).ok()?;
+    // Exactly 40 bytes more: a file that grew is not this entry.
+    let mut trailer = Vec::with_capacity(41);
+    file.take(41).read_to_end(&mut trailer).ok()?;
+    if trailer.len() != 40 {
+        return None;
+    }
     let (stored, magic) = trailer.split_at(32);
-    let digest = ModelDigest::sha256(body);
+    let digest = ModelDigest::sha256(mjb.bytes_mut());
     if magic != MAGIC || digest.as_bytes() != stored {
         return None;
     }
     // Through a virtual file: MuJoCo refuses a file with bytes after the
     // model's.
-    MjModel::from_mjb(body, digest, origin).ok()
+    MjModel::from_mjb(mjb, digest, origin).ok()
 }
 
 /// What a model is compiled from: a file, or MJCF text.
@@ -288,17 +300,102 @@ pub(crate) fn cache_key(source: Source) -> Option<String> {
         hash.update(xml.as_bytes());
     }
     for file in files {
-        // Regular files only (a FIFO would block), as the compile checks.
-        let mut bytes = Vec::new();
-        std::io::Read::read_to_end(&mut crate::files::open_regular(&file).ok()?, &mut bytes)
-            .ok()?;
         let name = file.as_os_str().as_encoded_bytes();
         hash.update((name.len() as u64).to_le_bytes());
         hash.update(name);
-        hash.update((bytes.len() as u64).to_le_bytes());
-        hash.update(&bytes);
+        hash.update(file_digest(&file)?);
     }
     Some(hash.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// The SHA-256 of the file at `path` (a regular file: a FIFO would
+/// block, as the compile checks), remembered for the process by the
+/// file's identity and times: a model's meshes and textures are hashed
+/// once however many models (a demo file's `model_file`s) use them.
+///
+/// A remembered digest is used only while the file's device, inode,
+/// length, modification and change times are what they were, and only
+/// for a file last changed at least [`SETTLED`] before it was read: a
+/// write changes the change time (which no program sets) to the time of
+/// the write, so a file written after it was read cannot look the same,
+/// even on a file system with coarse timestamps (git's "racy" rule).
+fn file_digest(path: &Path) -> Option<[u8; 32]> {
+    use std::collections::HashMap;
+    use std::io::Read as _;
+    use std::sync::{Mutex, PoisonError};
+    type Digests = HashMap<PathBuf, (Stamp, [u8; 32])>;
+    static DIGESTS: Mutex<Option<Digests>> = Mutex::new(None);
+
+    let mut file = crate::files::open_regular(path).ok()?;
+    let before = Stamp::of(&file.metadata().ok()?);
+    {
+        let memo = DIGESTS.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((stamp, digest)) = memo.as_ref().and_then(|m| m.get(path)) {
+            if *stamp == before {
+                return Some(*digest);
+            }
+        }
+    }
+    let read_at = SystemTime::now();
+    let mut hash = sha2::Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        match file.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => hash.update(&buf[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) => return None,
+        }
+    }
+    let digest: [u8; 32] = hash.finalize().into();
+    let after = Stamp::of(&file.metadata().ok()?);
+    if after == before && before.settled_at(read_at) {
+        let mut memo = DIGESTS.lock().unwrap_or_else(PoisonError::into_inner);
+        memo.get_or_insert_with(HashMap::new)
+            .insert(path.to_path_buf(), (before, digest));
+    }
+    Some(digest)
+}
+
+/// How long before it is read a file must have last changed for its
+/// digest to be remembered ([`file_digest`]): more than the coarsest
+/// timestamps (FAT's 2 s).
+const SETTLED: std::time::Duration = std::time::Duration::from_secs(3);
+
+/// What identifies a file's content without reading it, as long as it has
+/// settled ([`file_digest`]): its device, inode, length, and its
+/// modification and change times (seconds and nanoseconds since 1970).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Stamp {
+    dev: u64,
+    ino: u64,
+    len: u64,
+    modified: (i64, i64),
+    changed: (i64, i64),
+}
+
+impl Stamp {
+    fn of(meta: &std::fs::Metadata) -> Stamp {
+        use std::os::unix::fs::MetadataExt as _;
+        Stamp {
+            dev: meta.dev(),
+            ino: meta.ino(),
+            len: meta.len(),
+            modified: (meta.mtime(), meta.mtime_nsec()),
+            changed: (meta.ctime(), meta.ctime_nsec()),
+        }
+    }
+
+    /// Whether the file last changed at least [`SETTLED`] before `now`.
+    fn settled_at(&self, now: SystemTime) -> bool {
+        let Ok(now) = now.duration_since(SystemTime::UNIX_EPOCH) else {
+            return false;
+        };
+        let now = i64::try_from(now.as_secs()).unwrap_or(i64::MAX);
+        // Whole seconds, rounded against remembering: the change time's
+        // fraction counts as a whole second.
+        now.saturating_sub(self.changed.0).saturating_sub(1) >= SETTLED.as_secs() as i64
+    }
 }
 
 impl MjModel {

@@ -290,11 +290,20 @@ struct Vfs(Box<sys::mjVFS>);
 
 impl Vfs {
     fn with_file(name: &CStr, contents: &[u8]) -> Result<Vfs> {
-        let origin = || "<string>".to_owned();
-        let size = c_int::try_from(contents.len()).map_err(|_| Error::Load {
-            origin: origin(),
-            message: format!("the model text is too large ({} bytes)", contents.len()),
-        })?;
+        let mut vfs = Vfs::with_empty_file(name, contents.len(), "<string>")?;
+        vfs.contents_mut().copy_from_slice(contents);
+        Ok(vfs)
+    }
+
+    /// A VFS holding one file of `len` zero bytes named `name`, for the
+    /// caller to fill ([`contents_mut`](Self::contents_mut)).
+    fn with_empty_file(name: &CStr, len: usize, origin: &str) -> Result<Vfs> {
+        let failed = |message: String| Error::Load {
+            origin: origin.to_owned(),
+            message,
+        };
+        let size = c_int::try_from(len)
+            .map_err(|_| failed(format!("the model is too large ({len} bytes)")))?;
         let mut vfs = Box::<sys::mjVFS>::new_uninit();
         // SAFETY: mj_defaultVFS initialises every field of the struct it is
         // given; the allocation is valid and large enough.
@@ -308,24 +317,50 @@ impl Vfs {
         let index = unsafe { sys::mj_findFileVFS(&*vfs.0, name.as_ptr()) };
         let slot = usize::try_from(index).ok().filter(|_| status == 0);
         let Some(slot) = slot else {
-            return Err(Error::Load {
-                origin: origin(),
-                message: format!("could not create the in-memory file (status {status})"),
-            });
+            // A failed mj_makeEmptyFileVFS added no file: the VFS holds none.
+            return Err(failed(format!(
+                "could not create the in-memory file (status {status})"
+            )));
         };
-        if !contents.is_empty() {
-            // SAFETY: mj_makeEmptyFileVFS allocated `size` bytes at
-            // filedata[slot]; the source is `size` bytes long; they do not
-            // overlap.
-            unsafe {
-                ptr::copy_nonoverlapping(
-                    contents.as_ptr(),
-                    vfs.0.filedata[slot].cast::<u8>(),
-                    contents.len(),
-                );
-            }
+        if len > 0 {
+            // SAFETY: mj_makeEmptyFileVFS allocated `len` bytes (not
+            // initialised) at filedata[slot]; zeroing them makes them
+            // valid `u8`s for `contents_mut`.
+            unsafe { ptr::write_bytes(vfs.0.filedata[slot].cast::<u8>(), 0, len) };
         }
         Ok(vfs)
+    }
+
+    /// The bytes of the VFS's one file.
+    fn contents_mut(&mut self) -> &mut [u8] {
+        let len = usize::try_from(self.0.filesize[0]).unwrap_or(0);
+        if len == 0 {
+            return &mut [];
+        }
+        // SAFETY: the VFS holds one file (`with_empty_file`), of `len`
+        // bytes at filedata[0], initialised there; `&mut self` makes the
+        // borrow unique and the VFS outlives it.
+        unsafe { std::slice::from_raw_parts_mut(self.0.filedata[0].cast::<u8>(), len) }
+    }
+}
+
+/// A compiled model's MJB bytes held in the in-memory file MuJoCo's
+/// loader reads (`mj_loadModel` through a VFS), so that a file can be
+/// read straight into it, with no copy in between (the model cache's
+/// entries are tens of MB).
+pub(crate) struct MjbBuffer(Vfs);
+
+impl MjbBuffer {
+    const NAME: &'static CStr = c"mjcontrol-model.mjb";
+
+    /// `len` zero bytes to fill; `origin` names the model in errors.
+    pub(crate) fn new(len: usize, origin: &str) -> Result<MjbBuffer> {
+        Ok(MjbBuffer(Vfs::with_empty_file(Self::NAME, len, origin)?))
+    }
+
+    /// The bytes, to fill and to check.
+    pub(crate) fn bytes_mut(&mut self) -> &mut [u8] {
+        self.0.contents_mut()
     }
 }
 
@@ -478,11 +513,11 @@ impl MjModel {
 
     /// Loads a model from MJB bytes (`mj_loadModel`, through a virtual
     /// file system) whose SHA-256 is `digest` (the caller checked it):
-    /// the model `mjb` was saved from, without compiling anything.
-    pub(crate) fn from_mjb(mjb: &[u8], digest: ModelDigest, origin: &str) -> Result<MjModel> {
+    /// the model they were saved from, without compiling anything.
+    pub(crate) fn from_mjb(mjb: MjbBuffer, digest: ModelDigest, origin: &str) -> Result<MjModel> {
         check_version()?;
-        let name = c"mjcontrol-model.mjb";
-        let vfs = Vfs::with_file(name, mjb)?;
+        let name = MjbBuffer::NAME;
+        let vfs = mjb.0;
         let mut out: *mut sys::mjModel = ptr::null_mut();
         let guarded = guard::run("mj_loadModel", |err, len| {
             // SAFETY: a NUL-terminated name, an initialised VFS holding

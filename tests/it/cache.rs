@@ -1,6 +1,7 @@
 //! The compiled-model cache: a model loaded from its entry runs the same
 //! physics, byte for byte, as the compiled one; a changed mesh makes
-//! another entry; writers at once leave one whole entry; a damaged entry
+//! another entry, even one rewritten in place after its digest was
+//! remembered; writers at once leave one whole entry; a damaged entry
 //! is compiled again; the size limit holds.
 
 use std::path::{Path, PathBuf};
@@ -192,7 +193,13 @@ fn a_damaged_entry_is_compiled_again_and_replaced() {
     let whole = std::fs::read(&entry).unwrap();
     let mut flipped = whole.clone();
     flipped[whole.len() / 2] ^= 1;
-    for damaged in [&whole[..whole.len() - 1], &whole[..10], &flipped[..]] {
+    let grown = [&whole[..], b"x"].concat();
+    for damaged in [
+        &whole[..whole.len() - 1],
+        &whole[..10],
+        &flipped[..],
+        &grown[..],
+    ] {
         std::fs::write(&entry, damaged).unwrap();
         let (again, used) = cache.load(&scene).unwrap();
         assert!(matches!(used, CacheUse::Stored(_)), "{used:?}");
@@ -272,4 +279,45 @@ fn model_text_is_cached_by_its_bytes_and_its_files() {
     );
     assert_eq!(big.digest(), MjModel::from_xml_str(&xml).unwrap().digest());
     assert_eq!(entries(cache.dir()).len(), 3);
+}
+
+/// A mesh file's digest is remembered for the process once the file has
+/// settled (meshes shared by many models are hashed once), but a file
+/// rewritten in place afterwards, to the same length and with its
+/// modification time set back, is still another entry: the write moved
+/// its change time.
+#[test]
+fn a_settled_mesh_rewritten_in_place_is_another_entry() {
+    let dir = scratch("settled");
+    let cache = ModelCache::new(dir.join("cache"), 1 << 30);
+    let scene = mesh_scene(&dir, 0.03);
+    let mesh = dir.join("block.obj");
+    let written = std::fs::metadata(&mesh).unwrap().modified().unwrap();
+    // Older than the 3 s a file must have settled for, whole seconds
+    // rounded against it.
+    std::thread::sleep(std::time::Duration::from_millis(5200));
+    let (small, used) = cache.load(&scene).unwrap();
+    assert!(matches!(used, CacheUse::Stored(_)), "{used:?}");
+    let (_, used) = cache.load(&scene).unwrap();
+    assert!(matches!(used, CacheUse::Hit(_)), "{used:?}");
+    let bigger = cube_obj(0.04);
+    assert_eq!(bigger.len(), cube_obj(0.03).len());
+    let file = std::fs::OpenOptions::new().write(true).open(&mesh).unwrap();
+    std::io::Write::write_all(&mut &file, bigger.as_bytes()).unwrap();
+    file.set_modified(written).unwrap();
+    drop(file);
+    assert_eq!(
+        std::fs::metadata(&mesh).unwrap().modified().unwrap(),
+        written
+    );
+    let (big, used) = cache.load(&scene).unwrap();
+    assert!(
+        matches!(used, CacheUse::Stored(_)),
+        "a mesh rewritten in place hit its old entry: {used:?}"
+    );
+    assert_ne!(big.digest(), small.digest());
+    assert_eq!(
+        big.digest(),
+        MjModel::from_xml_path(&scene).unwrap().digest()
+    );
 }
