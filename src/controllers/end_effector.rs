@@ -16,7 +16,7 @@ use crate::sim::MjSim;
 /// `ref_pos_vel`, `ref_ori_vel` of one site. Buffers are allocated once,
 /// in [`new`](Self::new); [`update`](Self::update) does not allocate.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SiteState {
+pub(crate) struct SiteState {
     site: usize,
     nv: usize,
     /// Position in the world (`site_xpos`).
@@ -36,7 +36,7 @@ pub struct SiteState {
 impl SiteState {
     /// The state of site `site` of `sim`'s model (zero until the first
     /// [`update`](Self::update)).
-    pub fn new(sim: &MjSim, site: usize) -> Result<SiteState> {
+    pub(crate) fn new(sim: &MjSim, site: usize) -> Result<SiteState> {
         sim.model().name(crate::ElementKind::Site, site)?;
         let nv = sim.model().nv();
         Ok(SiteState {
@@ -51,14 +51,9 @@ impl SiteState {
         })
     }
 
-    /// The site's id.
-    pub fn site(&self) -> usize {
-        self.site
-    }
-
     /// Reads pose, Jacobians and velocity from `sim` (as left by
     /// `mj_step1` or `mj_forward`).
-    pub fn update(&mut self, sim: &MjSim) -> Result<()> {
+    pub(crate) fn update(&mut self, sim: &MjSim) -> Result<()> {
         self.pos = sim.site_xpos(self.site)?.coords;
         self.ori = *sim.site_xmat(self.site)?.matrix();
         sim.site_jacobian(self.site, &mut self.jacp, &mut self.jacr)?;
@@ -68,21 +63,11 @@ impl SiteState {
         Ok(())
     }
 
-    /// The translational Jacobian, `3 x nv` row-major.
-    pub fn jacp(&self) -> &[f64] {
-        &self.jacp
-    }
-
-    /// The rotational Jacobian, `3 x nv` row-major.
-    pub fn jacr(&self) -> &[f64] {
-        &self.jacr
-    }
-
     /// Writes `[jacp; jacr]` restricted to the columns `dofs` into rows
     /// `row .. row + 6` of `out` (one column of `out` per entry of `dofs`):
     /// robosuite's `J_full[:, qvel_index]`, or one site's block of the
     /// IK's stacked Jacobian. A dof beyond the model's is written as NaN.
-    pub fn jacobian_into<R: Dim, C: Dim, S: StorageMut<f64, R, C>>(
+    pub(crate) fn jacobian_into<R: Dim, C: Dim, S: StorageMut<f64, R, C>>(
         &self,
         dofs: &[usize],
         out: &mut Matrix<f64, R, C, S>,
@@ -96,24 +81,12 @@ impl SiteState {
             }
         }
     }
-
-    /// The site's position in the frame at `frame_pos` with orientation
-    /// `frame_ori` (world coordinates): [`point_in_frame`].
-    pub fn pos_in(&self, frame_pos: &Vector3<f64>, frame_ori: &Matrix3<f64>) -> Vector3<f64> {
-        point_in_frame(&self.pos, frame_pos, frame_ori)
-    }
-
-    /// The site's orientation in a frame of orientation `frame_ori`:
-    /// `frame_oriᵀ · ori`.
-    pub fn ori_in(&self, frame_ori: &Matrix3<f64>) -> Matrix3<f64> {
-        frame_ori.transpose() * self.ori
-    }
 }
 
 /// A world point in the frame at `frame_pos` with orientation `frame_ori`
 /// (robosuite's `world_to_origin_frame`: `Rᵀ p + (-(Rᵀ o))`, in that order
 /// of operations).
-pub fn point_in_frame(
+pub(crate) fn point_in_frame(
     p: &Vector3<f64>,
     frame_pos: &Vector3<f64>,
     frame_ori: &Matrix3<f64>,

@@ -6,7 +6,7 @@
 use super::gripper_format::check_action;
 use super::{
     ActionScaler, Bounds, Controller, ControllerState, GripperFormat, GripperKind, Interpolation,
-    JointSet, ScalarOrList,
+    ScalarOrList,
 };
 use crate::config::{ControllerSettings, PartConfig, GRIPPER_PARTS};
 use crate::error::{ElementKind, Error, Result, Unusable};
@@ -101,15 +101,6 @@ impl GripperActuators {
             found.moves.push(moves);
         }
         Ok(found)
-    }
-
-    /// The actuators of `joints`, in their order.
-    pub fn of_joints(sim: &MjSim, joints: &JointSet) -> Result<Self> {
-        joints.check_model(sim)?;
-        let names: Vec<String> = (joints.actuators().iter())
-            .map(|&a| sim.model().actuator_name(a))
-            .collect::<Result<_>>()?;
-        Self::from_names(sim, &names)
     }
 
     /// The actuator ids.
@@ -312,7 +303,7 @@ impl GripConfig {
 /// let mut grip = SimpleGripController::for_gripper(
 ///     &sim, "gripper0_right_", GripperKind::PandaGripper, GripConfig::default())?;
 /// grip.set_goal(&sim, &[1.0])?; // close, one step of 0.2
-/// assert_eq!(grip.formatted(), &[-0.2, 0.2]);
+/// assert_eq!(grip.format().formatted(), &[-0.2, 0.2]);
 /// // finger 1 in [0, 0.04], finger 2 in [-0.04, 0]: both 0.4 of the way closed
 /// assert_eq!(grip.run_controller(&sim)?, &[0.016, -0.016]);
 /// # Ok::<(), mjcontrol::Error>(())
@@ -494,11 +485,6 @@ impl SimpleGripController {
     /// The gripper's formatting and its state (`current_action`).
     pub fn format(&self) -> &GripperFormat {
         &self.format
-    }
-    /// The formatted action of the last [`set_goal`](Controller::set_goal),
-    /// one per actuator.
-    pub fn formatted(&self) -> &[f64] {
-        self.format.formatted()
     }
     /// The actuators, their control ranges and what they move.
     pub fn gripper_actuators(&self) -> &GripperActuators {

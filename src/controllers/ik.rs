@@ -61,7 +61,7 @@ impl IkRotation {
 /// What [`IkSolver::new`] needs besides the model (robosuite's `IKSolver`
 /// arguments as `WholeBodyIK` fills them).
 #[derive(Debug, Clone, PartialEq)]
-pub struct IkSettings {
+pub(crate) struct IkSettings {
     /// The reference sites (robosuite's `end_effector_sites`).
     pub sites: Vec<String>,
     /// The joints, in goal order (the actuation parts' joints).
@@ -129,7 +129,7 @@ impl IkSolver {
     /// another length than the joints, a non-finite or negative setting, a
     /// torso joint whose model id is beyond the goal vector (robosuite's
     /// `dq[torso_joint_ids]` would raise `IndexError`).
-    pub fn new(sim: &MjSim, settings: &IkSettings) -> Result<IkSolver> {
+    pub(crate) fn new(sim: &MjSim, settings: &IkSettings) -> Result<IkSolver> {
         let model = sim.model();
         let invalid = |field: &str, reason: String| Error::Config {
             field: field.to_owned(),
@@ -255,11 +255,6 @@ impl IkSolver {
     /// How many joints the goals are for.
     pub fn joint_count(&self) -> usize {
         self.joints.len()
-    }
-
-    /// How many reference sites.
-    pub fn site_count(&self) -> usize {
-        self.sites.len()
     }
 
     /// How orientations are given.

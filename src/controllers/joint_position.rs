@@ -464,12 +464,6 @@ impl JointPositionController {
     pub fn kd(&self) -> &[f64] {
         &self.kd
     }
-    /// The PD torque of the last substep, `(target - qpos) kp + (-qvel)
-    /// kd`, before the mass matrix and the bias (robosuite's
-    /// `desired_torque`).
-    pub fn desired_torque(&self) -> &[f64] {
-        &self.desired_torque
-    }
     /// The torques of the last substep (robosuite's `torques`), unclipped.
     pub fn torques(&self) -> &[f64] {
         &self.torques

@@ -191,7 +191,7 @@ impl JointSet {
     }
 
     /// Fails unless `sim` runs the model these joints were resolved against.
-    pub fn check_model(&self, sim: &MjSim) -> Result<()> {
+    pub(crate) fn check_model(&self, sim: &MjSim) -> Result<()> {
         sim.model().check_id(self.model_id)
     }
 

@@ -376,23 +376,6 @@ impl MobileBaseJointVelocityController {
     pub fn frame(&self) -> BaseFrame {
         self.frame
     }
-    /// Whether the Legacy convention found the forward joint sliding along
-    /// +y (always false for [`BaseFrame::Standard`]).
-    pub fn reversed(&self) -> bool {
-        self.reversed
-    }
-    /// Yaw of the initial base frame (rad).
-    pub fn initial_yaw(&self) -> f64 {
-        self.initial_yaw
-    }
-    /// Yaw of the base at the last `set_goal` (rad).
-    pub fn current_yaw(&self) -> f64 {
-        self.current_yaw
-    }
-    /// The rotation applied at the last `set_goal`: current minus initial yaw.
-    pub fn theta(&self) -> f64 {
-        self.current_yaw - self.initial_yaw
-    }
     /// The frame site's id and name.
     pub fn center_site(&self) -> (usize, &str) {
         (self.site, &self.site_name)
@@ -535,5 +518,36 @@ impl Controller for MobileBaseJointVelocityController {
         self.initial_yaw = yaw_now;
         self.current_yaw = yaw_now;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::ASSETS;
+
+    const BASE_JOINTS: [&str; 3] = [
+        "joint_mobile_forward",
+        "joint_mobile_side",
+        "joint_mobile_yaw",
+    ];
+
+    fn legacy(model: &str) -> MobileBaseJointVelocityController {
+        let mut sim = MjSim::from_xml_path(format!("{ASSETS}/{model}")).unwrap();
+        sim.forward().unwrap();
+        let config = MobileBaseConfig {
+            frame: BaseFrame::Legacy,
+            ..MobileBaseConfig::default()
+        };
+        MobileBaseJointVelocityController::new(&sim, &BASE_JOINTS, config).unwrap()
+    }
+
+    /// The Legacy convention finds the forward joint sliding along +y on
+    /// robosuite's legacy base, and not on the standard one (the goals
+    /// this changes: tests/it/mobile_base.rs).
+    #[test]
+    fn legacy_finds_a_reversed_base_by_its_forward_axis() {
+        assert!(legacy("mobile_base_legacy.xml").reversed);
+        assert!(!legacy("mobile_base.xml").reversed);
     }
 }

@@ -17,8 +17,9 @@
 //!   controller").
 //! - [`OperationalSpaceController`]: robosuite's `OperationalSpaceController`
 //!   (`OSC_POSE`, `OSC_POSITION`) for arms, with the orientation arithmetic
-//!   of robosuite's `transform_utils` it needs in [`orientation`]
-//!   (`docs/behaviour.md`, section "Operational space controller").
+//!   of robosuite's `transform_utils` it needs kept inside the crate
+//!   (`docs/behaviour.md`, section "Operational space controller"); of it
+//!   only [`yaw_of`] (robosuite's `mat2euler(R)[2]`) is public.
 //! - [`Pid`], [`RingBuffer`], [`ActionScaler`], [`LinearInterpolator`]:
 //!   the velocity PID of one joint, robosuite's `RingBuffer`,
 //!   `scale_action` and `LinearInterpolator`.
@@ -43,18 +44,20 @@ mod joint_velocity;
 mod joints;
 mod linalg;
 mod mobile_base;
-pub mod orientation;
+mod orientation;
 mod osc;
+#[cfg(test)]
+mod osc_golden;
 mod pid;
 mod ring_buffer;
 mod saved;
 mod scaling;
 mod vocabulary;
 
-pub use end_effector::{point_in_frame, SiteState};
 pub use gripper::{GripConfig, GripperActuators, SimpleGripController};
 pub use gripper_format::{GripperFormat, GripperKind};
-pub use ik::{IkRotation, IkSettings, IkSolver};
+pub(crate) use ik::IkSettings;
+pub use ik::{IkRotation, IkSolver};
 pub use interpolator::LinearInterpolator;
 pub use joint_position::{JointPositionConfig, JointPositionController};
 pub use joint_torque::{JointTorqueConfig, JointTorqueController};

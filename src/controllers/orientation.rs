@@ -21,12 +21,12 @@
 use nalgebra::{Matrix3, Matrix4, Rotation3, SymmetricEigen, Vector3};
 
 /// robosuite's `transform_utils.EPS`: four times the `float64` epsilon.
-pub const EPS: f64 = f64::EPSILON * 4.0;
+pub(crate) const EPS: f64 = f64::EPSILON * 4.0;
 
 /// robosuite's `axisangle2quat`: the quaternion `[x, y, z, w]` of the
 /// rotation by `|v|` about `v / |v|`; exactly `[0, 0, 0, 1]` for a zero
 /// vector.
-pub fn axis_angle_to_quat(v: &Vector3<f64>) -> [f64; 4] {
+pub(crate) fn axis_angle_to_quat(v: &Vector3<f64>) -> [f64; 4] {
     let angle = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     // Python's math.isclose(angle, 0.0) with its defaults is angle == 0.
     if angle == 0.0 {
@@ -53,7 +53,7 @@ fn sdot(a: &[f32], b: &[f32]) -> f32 {
 /// its outer product taken in single precision; the diagonal entries are
 /// `1 - a - b` in double precision, the others single-precision sums.
 /// A quaternion of squared norm below [`EPS`] gives the identity.
-pub fn quat_to_matrix(quat: &[f64; 4]) -> Matrix3<f64> {
+pub(crate) fn quat_to_matrix(quat: &[f64; 4]) -> Matrix3<f64> {
     // robosuite reorders to [w, x, y, z].
     let mut q = [
         quat[3] as f32,
@@ -92,7 +92,7 @@ pub fn quat_to_matrix(quat: &[f64; 4]) -> Matrix3<f64> {
 /// builds it. The eigenproblem is solved in double precision and the
 /// result rounded to `float32` (robosuite: LAPACK in single precision), so
 /// the two agree to a few `float32` units in the last place.
-pub fn matrix_to_quat(m: &Matrix3<f64>) -> [f32; 4] {
+pub(crate) fn matrix_to_quat(m: &Matrix3<f64>) -> [f32; 4] {
     let f = |r: usize, c: usize| m[(r, c)] as f32;
     let (m00, m01, m02) = (f(0, 0), f(0, 1), f(0, 2));
     let (m10, m11, m12) = (f(1, 0), f(1, 1), f(1, 2));
@@ -129,7 +129,7 @@ pub fn matrix_to_quat(m: &Matrix3<f64>) -> [f32; 4] {
 /// robosuite's `euler2mat`: the rotation matrix of extrinsic x-y-z Euler
 /// angles `[ax, ay, az]` (`R = Rz(az) Ry(ay) Rx(ax)`), in robosuite's order
 /// of operations.
-pub fn euler_to_matrix(euler: &[f64; 3]) -> Matrix3<f64> {
+pub(crate) fn euler_to_matrix(euler: &[f64; 3]) -> Matrix3<f64> {
     let (ai, aj, ak) = (-euler[2], -euler[1], -euler[0]);
     let (si, sj, sk) = (ai.sin(), aj.sin(), ak.sin());
     let (ci, cj, ck) = (ai.cos(), aj.cos(), ak.cos());
@@ -150,7 +150,7 @@ pub fn euler_to_matrix(euler: &[f64; 3]) -> Matrix3<f64> {
 
 /// robosuite's `mat2euler` (axes `"sxyz"`): the Euler angles of a rotation
 /// matrix, which robosuite reads in `float32` and returns in `float32`.
-pub fn matrix_to_euler(m: &Matrix3<f64>) -> [f32; 3] {
+pub(crate) fn matrix_to_euler(m: &Matrix3<f64>) -> [f32; 3] {
     let f = |r: usize, c: usize| m[(r, c)] as f32;
     let cy = f64::from(f(0, 0) * f(0, 0) + f(1, 0) * f(1, 0)).sqrt();
     let d = |r: usize, c: usize| f64::from(f(r, c));
@@ -174,7 +174,7 @@ fn unit_quat(q: &[f32; 4]) -> [f32; 4] {
 
 /// robosuite's `quat_slerp` (shortest path), in `float32` as robosuite
 /// computes it.
-pub fn quat_slerp(q0: &[f32; 4], q1: &[f32; 4], fraction: f64) -> [f32; 4] {
+pub(crate) fn quat_slerp(q0: &[f32; 4], q1: &[f32; 4], fraction: f64) -> [f32; 4] {
     let mut q0 = unit_quat(q0);
     let mut q1 = unit_quat(q1);
     if fraction == 0.0 {
@@ -206,7 +206,7 @@ pub fn quat_slerp(q0: &[f32; 4], q1: &[f32; 4], fraction: f64) -> [f32; 4] {
 /// robosuite's `control_utils.orientation_error(desired, current)`: the
 /// small-angle rotation error `0.5 Σ_i current_i × desired_i` over the
 /// matrices' columns.
-pub fn orientation_error(desired: &Matrix3<f64>, current: &Matrix3<f64>) -> Vector3<f64> {
+pub(crate) fn orientation_error(desired: &Matrix3<f64>, current: &Matrix3<f64>) -> Vector3<f64> {
     let cross = |a: usize| {
         let (c, d) = (current.column(a), desired.column(a));
         Vector3::new(
@@ -222,7 +222,7 @@ pub fn orientation_error(desired: &Matrix3<f64>, current: &Matrix3<f64>) -> Vect
 /// robosuite's OSC uses for absolute orientation goals: the rotation by
 /// `|v|` radians about `v`, through scipy's quaternion (with its Taylor
 /// series below 1e-3 rad).
-pub fn rotvec_to_matrix(v: &Vector3<f64>) -> Matrix3<f64> {
+pub(crate) fn rotvec_to_matrix(v: &Vector3<f64>) -> Matrix3<f64> {
     let angle = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     let scale = if angle <= 1e-3 {
         let angle2 = angle * angle;
@@ -258,7 +258,7 @@ pub fn rotvec_to_matrix(v: &Vector3<f64>) -> Matrix3<f64> {
 /// `total_steps` substeps (fraction `(step + 1) / total_steps`), and
 /// returns the result as `float32` Euler angles.
 #[derive(Debug, Clone, PartialEq)]
-pub struct EulerSlerpInterpolator {
+pub(crate) struct EulerSlerpInterpolator {
     total_steps: f64,
     step: f64,
     start: [f64; 3],
@@ -269,7 +269,7 @@ impl EulerSlerpInterpolator {
     /// An interpolator of `total_steps` substeps (already validated, as
     /// [`LinearInterpolator::total_steps`](super::LinearInterpolator::total_steps)
     /// gives it), at rest at zero.
-    pub fn new(total_steps: usize) -> Self {
+    pub(crate) fn new(total_steps: usize) -> Self {
         EulerSlerpInterpolator {
             total_steps: total_steps as f64,
             step: 0.0,
@@ -279,19 +279,14 @@ impl EulerSlerpInterpolator {
     }
 
     /// Starts a new ramp from the previous goal to `goal`.
-    pub fn set_goal(&mut self, goal: &[f64; 3]) {
+    pub(crate) fn set_goal(&mut self, goal: &[f64; 3]) {
         self.start = self.goal;
         self.goal = *goal;
         self.step = 0.0;
     }
 
-    /// The current ramp's end.
-    pub fn goal(&self) -> &[f64; 3] {
-        &self.goal
-    }
-
     /// The next interpolated value (robosuite's `get_interpolated_goal`).
-    pub fn next_value(&mut self) -> [f64; 3] {
+    pub(crate) fn next_value(&mut self) -> [f64; 3] {
         let x = matrix_to_quat(&euler_to_matrix(&self.start));
         let goal = matrix_to_quat(&euler_to_matrix(&self.goal));
         let q = quat_slerp(&x, &goal, (self.step + 1.0) / self.total_steps);
@@ -304,7 +299,7 @@ impl EulerSlerpInterpolator {
     }
 
     /// Back to rest at zero.
-    pub fn reset(&mut self) {
+    pub(crate) fn reset(&mut self) {
         *self = Self::new(self.total_steps as usize);
     }
 

@@ -41,7 +41,7 @@ impl OscType {
         }
     }
     /// The type of robosuite's name, if it is one of the two.
-    pub fn from_name(name: &str) -> Option<Self> {
+    pub(crate) fn from_name(name: &str) -> Option<Self> {
         match name {
             "OSC_POSE" => Some(OscType::Pose),
             "OSC_POSITION" => Some(OscType::Position),
@@ -49,7 +49,7 @@ impl OscType {
         }
     }
     /// Goal entries of the action: 6 or 3.
-    pub fn goal_dim(self) -> usize {
+    pub(crate) fn goal_dim(self) -> usize {
         match self {
             OscType::Pose => 6,
             OscType::Position => 3,
@@ -223,8 +223,10 @@ impl OscConfig {
 
 /// What the controller reads from the simulator each time it updates
 /// (robosuite's `Controller.update()` plus the base pose and velocity its
-/// composite controller reads), all in world coordinates. Public so that a
-/// recorded state can be fed in ([`OperationalSpaceController::state_mut`]).
+/// composite controller reads), all in world coordinates: robosuite's
+/// `ref_pos`, `ref_ori_mat`, `J_full`, `mass_matrix`, `joint_pos`,
+/// `joint_vel` and `torque_compensation` attributes, read through
+/// [`OperationalSpaceController::state`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct OscState {
     /// End-effector site position (`ref_pos`).
@@ -616,8 +618,10 @@ impl OperationalSpaceController {
     /// The state, writable: to run the controller on a recorded state with
     /// [`set_goal_from_state`](Self::set_goal_from_state) and
     /// [`run_from_state`](Self::run_from_state) instead of reading a sim.
-    /// Those check it: wrong shapes and non-finite values are errors.
-    pub fn state_mut(&mut self) -> &mut OscState {
+    /// Those check it: wrong shapes and non-finite values are errors. For
+    /// the unit tests (the recorded robosuite states of `osc_golden`).
+    #[cfg(test)]
+    pub(crate) fn state_mut(&mut self) -> &mut OscState {
         &mut self.state
     }
 
@@ -643,7 +647,7 @@ impl OperationalSpaceController {
     /// robosuite's `set_goal` on the current [`state`](Self::state) (no
     /// sim read); `action` as for [`Controller::set_goal`]. A wrong length
     /// or non-finite entry is an error that changes nothing.
-    pub fn set_goal_from_state(&mut self, action: &[f64]) -> Result<()> {
+    pub(crate) fn set_goal_from_state(&mut self, action: &[f64]) -> Result<()> {
         let goal_dim = self.config.osc_type.goal_dim();
         check_values(self.config.osc_type.name(), action, self.control_dim())?;
         self.check_state()?;
@@ -736,14 +740,17 @@ impl OperationalSpaceController {
     /// robosuite's `run_controller` on the current [`state`](Self::state)
     /// (no sim read; the base pose of the state becomes the origin first,
     /// as robosuite's composite controller's `update_state` does): the
-    /// joint torques, unclipped.
-    pub fn run_from_state(&mut self) -> Result<&[f64]> {
+    /// joint torques, unclipped. For the unit tests, as
+    /// [`state_mut`](Self::state_mut).
+    #[cfg(test)]
+    pub(crate) fn run_from_state(&mut self) -> Result<&[f64]> {
         self.check_state()?;
         self.run_controller()
     }
 
     #[allow(clippy::needless_range_loop)]
-    /// [`run_from_state`](Self::run_from_state) on a checked state.
+    /// robosuite's `run_controller` on the current, checked
+    /// [`state`](Self::state).
     fn run_controller(&mut self) -> Result<&[f64]> {
         self.update_origin();
         let frame = self.config.input_ref_frame;
@@ -1160,4 +1167,37 @@ fn bounds(b: &Bounds, field: &str) -> Result<([f64; 6], [f64; 6])> {
     let (lo, hi) = b.resolve(6, field, "dimension")?;
     let six = |v: Vec<f64>| [v[0], v[1], v[2], v[3], v[4], v[5]];
     Ok((six(lo), six(hi)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::ASSETS;
+
+    /// A state written by the caller is checked: wrong shapes and NaN are
+    /// errors, not panics.
+    #[test]
+    fn a_bad_given_state_is_an_error() {
+        let mut sim = MjSim::from_xml_path(format!("{ASSETS}/arm7.xml")).unwrap();
+        sim.reset_to_keyframe("home").unwrap();
+        sim.forward().unwrap();
+        let joints = [
+            "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
+        ];
+        let joints = JointSet::from_joint_names(&sim, &joints).unwrap();
+        let config = OscConfig::robosuite_osc_pose_json();
+        let mut arm =
+            OperationalSpaceController::new(&sim, joints, "flange", Some("right_center"), config)
+                .unwrap();
+        arm.state_mut().joint_vel.pop();
+        assert!(matches!(
+            arm.run_from_state(),
+            Err(Error::WrongLength { .. })
+        ));
+        assert!(arm.set_goal_from_state(&[0.0; 6]).is_err());
+        arm.update(&sim).unwrap();
+        arm.state_mut().joint_vel = vec![0.0; 7];
+        arm.state_mut().mass_matrix[(2, 3)] = f64::NAN;
+        assert!(matches!(arm.run_from_state(), Err(Error::NonFinite { .. })));
+    }
 }

@@ -76,7 +76,7 @@ pub enum ImpedanceMode {
 
 impl ImpedanceMode {
     /// How many action entries per joint: 1, 3 or 2.
-    pub fn blocks(self) -> usize {
+    pub(crate) fn blocks(self) -> usize {
         match self {
             ImpedanceMode::Fixed => 1,
             ImpedanceMode::Variable => 3,
@@ -87,7 +87,12 @@ impl ImpedanceMode {
     /// What entry `entry` of an action laid out robosuite's way means:
     /// `[damping ratios], [kp], goal` blocks of `n` entries each, the
     /// goal's entries named by `goal`.
-    pub fn action_label(self, n: usize, entry: usize, goal: impl Fn(usize) -> String) -> String {
+    pub(crate) fn action_label(
+        self,
+        n: usize,
+        entry: usize,
+        goal: impl Fn(usize) -> String,
+    ) -> String {
         let n = n.max(1);
         let (block, i) = (entry / n, entry % n);
         match (self, block) {

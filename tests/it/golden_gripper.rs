@@ -128,9 +128,9 @@ fn replay(scenario: &str, config: GripConfig, reset_goal_first: bool) -> f64 {
             goals += 1;
             for i in 0..2 {
                 assert!(
-                    same(grip.formatted()[i], row[formatted + i]),
+                    same(grip.format().formatted()[i], row[formatted + i]),
                     "{scenario} row {n}: formatted {:?} vs robosuite {:?}",
-                    grip.formatted(),
+                    grip.format().formatted(),
                     &row[formatted..formatted + 2]
                 );
             }
@@ -595,7 +595,7 @@ fn other_grippers_drive_the_same_fingers_their_own_way() {
     )
     .unwrap();
     grip.set_goal(&sim, &[1.0]).unwrap();
-    assert_eq!(grip.formatted(), &[0.2, 0.2]);
+    assert_eq!(grip.format().formatted(), &[0.2, 0.2]);
     let out = grip.run_controller(&sim).unwrap();
     assert_eq!(out, &[0.02 + 0.02 * 0.2, -0.02 + 0.02 * 0.2]);
 }

@@ -80,6 +80,12 @@ impl Table {
     }
 }
 
+/// The PD torque of the last substep before the mass matrix and the bias
+/// (robosuite's `desired_torque`), as the controller's saved state holds it.
+fn desired_torque(arm: &JointPositionController) -> Vec<f64> {
+    arm.save_state().get("desired_torque", N).unwrap().to_vec()
+}
+
 /// The recorded state into `sim`, processed.
 fn load_state(sim: &mut MjSim, table: &Table, row: usize) {
     sim.qpos_mut().copy_from_slice(&table.block(row, "qpos", N));
@@ -207,7 +213,7 @@ fn replay_position(scenario: &str, config: JointPositionConfig) -> JointPosition
         }
         let desired = table.block(row, "desired_torque", N);
         assert_eq!(
-            arm.desired_torque(),
+            &desired_torque(&arm)[..],
             &desired[..],
             "{what} row {row}: desired_torque"
         );

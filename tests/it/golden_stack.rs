@@ -23,7 +23,7 @@
 //! - the arm's torques, to the two MuJoCo builds' physics: MuJoCo 2.2.2's
 //!   compiler diagonalises the links' full inertias slightly differently
 //!   from the recorder's mujoco, so the mass matrix and bias forces differ
-//!   in the 8th digit (`tests/it/golden_osc.rs` measures it: from the same
+//!   in the 8th digit (`src/controllers/osc_golden.rs` measures it: from the same
 //!   recorded state, the OSC's arithmetic agrees to ~1e-13), which the
 //!   operational space inertia and 24 free substeps amplify.
 //!

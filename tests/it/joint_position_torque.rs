@@ -20,6 +20,12 @@ fn arm(sim: &MjSim) -> JointSet {
     JointSet::from_joint_names(sim, &ARM_JOINTS).unwrap()
 }
 
+/// The PD torque of the last substep before the mass matrix and the bias
+/// (robosuite's `desired_torque`), as the controller's saved state holds it.
+fn desired_torque(arm: &JointPositionController) -> Vec<f64> {
+    arm.save_state().get("desired_torque", N).unwrap().to_vec()
+}
+
 fn position(sim: &MjSim, config: JointPositionConfig) -> JointPositionController {
     JointPositionController::new(sim, arm(sim), config).unwrap()
 }
@@ -170,11 +176,11 @@ fn joint_position_torque_is_the_mass_matrix_times_the_pd_torque_plus_bias() {
     for i in 0..N {
         let kd = 2.0 * arm.kp()[i].sqrt();
         let desired = (arm.goal()[i] - sim.qpos()[i]) * arm.kp()[i] - sim.qvel()[i] * kd;
-        assert!((arm.desired_torque()[i] - desired).abs() < 1e-12);
+        assert!((desired_torque(&arm)[i] - desired).abs() < 1e-12);
     }
     for i in 0..N {
         let m_desired: f64 = (0..N)
-            .map(|j| mass[i * N + j] * arm.desired_torque()[j])
+            .map(|j| mass[i * N + j] * desired_torque(&arm)[j])
             .sum();
         let expected = m_desired + sim.qfrc_bias()[i];
         assert!(

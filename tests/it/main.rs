@@ -22,7 +22,6 @@ mod errors;
 mod gather;
 mod golden_gripper;
 mod golden_joint;
-mod golden_osc;
 mod golden_stack;
 mod golden_wbik;
 mod joint_position_torque;

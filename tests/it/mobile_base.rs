@@ -52,6 +52,17 @@ fn set_yaw(sim: &mut MjSim, theta: f64) {
     sim.forward().unwrap();
 }
 
+/// The base's `initial_yaw` or `current_yaw` (rad), as its saved state
+/// holds it.
+fn yaw(base: &MobileBaseJointVelocityController, which: &str) -> f64 {
+    base.save_state().get_scalar(which).unwrap()
+}
+
+/// The rotation of the last `set_goal`: current minus initial yaw.
+fn theta_of(base: &MobileBaseJointVelocityController) -> f64 {
+    yaw(base, "current_yaw") - yaw(base, "initial_yaw")
+}
+
 fn center_xy(sim: &MjSim) -> (f64, f64) {
     let p = sim
         .site_xpos(sim.model().site_id("center").unwrap())
@@ -116,8 +127,8 @@ fn rotation_into_the_initial_frame_matches_spec_for_several_angles() {
                 "theta {theta}: {goal:?} vs {expected:?}"
             );
         }
-        assert!((base.theta() - theta).abs() < 1e-12);
-        assert_eq!(base.initial_yaw(), 0.0);
+        assert!((theta_of(&base) - theta).abs() < 1e-12);
+        assert_eq!(yaw(&base, "initial_yaw"), 0.0);
     }
 }
 
@@ -126,7 +137,6 @@ fn legacy_reversed_reorders_then_rotates_backwards() {
     for theta in [0.0, 0.4, FRAC_PI_2, -2.0, 3.0] {
         let mut sim = load(LEGACY);
         let mut base = legacy(&sim);
-        assert!(base.reversed());
         set_yaw(&mut sim, theta);
         let v = [0.7, -0.3, 0.2];
         base.set_goal(&sim, &v).unwrap();
@@ -148,7 +158,6 @@ fn legacy_on_the_standard_model_is_the_standard_controller() {
     let mut sim = load(BASE);
     let mut a = standard(&sim);
     let mut b = legacy(&sim);
-    assert!(!b.reversed());
     for (k, theta) in [0.0, 0.7, -1.9].into_iter().enumerate() {
         set_yaw(&mut sim, theta);
         let action = [0.5 - 0.2 * k as f64, 0.3, -0.4];
@@ -276,14 +285,14 @@ fn set_goal_works_before_reset_goal_and_reset_goal_takes_the_current_frame() {
     sim.qvel_mut()[2] = -0.5;
     sim.forward().unwrap();
     base.reset_goal(&sim).unwrap();
-    assert!((base.initial_yaw() - 0.8).abs() < 1e-12);
+    assert!((yaw(&base, "initial_yaw") - 0.8).abs() < 1e-12);
     assert_eq!(
         base.goal().unwrap(),
         &[0.25, 0.0, -0.5],
         "the current joint velocities"
     );
     base.set_goal(&sim, &[0.5, 0.0, 0.0]).unwrap();
-    assert!(base.theta().abs() < 1e-12);
+    assert!(theta_of(&base).abs() < 1e-12);
     assert_eq!(base.goal().unwrap(), &[0.5, 0.0, 0.0]);
 }
 
@@ -330,7 +339,7 @@ fn bad_actions_are_errors_and_change_nothing() {
     assert_eq!(base.goal(), untouched.goal());
     assert_eq!(base.kp(), untouched.kp());
     assert_eq!(base.kd(), untouched.kd());
-    assert_eq!(base.current_yaw(), untouched.current_yaw());
+    assert_eq!(yaw(&base, "current_yaw"), yaw(&untouched, "current_yaw"));
 }
 
 #[test]

@@ -358,21 +358,3 @@ fn builds_from_a_config_file() {
         "{err:?}"
     );
 }
-
-/// A state written by the caller is checked: wrong shapes and NaN are
-/// errors, not panics.
-#[test]
-fn a_bad_given_state_is_an_error() {
-    let sim = arm_at_home();
-    let mut arm = osc(&sim, OscConfig::robosuite_osc_pose_json()).unwrap();
-    arm.state_mut().joint_vel.pop();
-    assert!(matches!(
-        arm.run_from_state(),
-        Err(Error::WrongLength { .. })
-    ));
-    assert!(arm.set_goal_from_state(&[0.0; 6]).is_err());
-    arm.update(&sim).unwrap();
-    arm.state_mut().joint_vel = vec![0.0; 7];
-    arm.state_mut().mass_matrix[(2, 3)] = f64::NAN;
-    assert!(matches!(arm.run_from_state(), Err(Error::NonFinite { .. })));
-}

@@ -1,4 +1,6 @@
-//! Cross-check against robosuite itself: the golden trajectories in
+//! Cross-check against robosuite itself (a unit test: it feeds recorded
+//! states in through the controller's crate-internal
+//! `state_mut`/`set_goal_from_state`/`run_from_state`): the golden trajectories in
 //! `tests/data/robosuite_osc_*.csv` were recorded from robosuite 1.5.2's own
 //! OperationalSpaceController on arm7 and on arm7_mounted (generator:
 //! scripts/golden/robosuite_osc.py). Each row is the state the controller
@@ -6,7 +8,7 @@
 //!
 //! Two replays per scenario:
 //! - **the recorded state** fed straight into the controller
-//!   ([`OperationalSpaceController::state_mut`]): same inputs, so any
+//!   (`OperationalSpaceController::state_mut`): same inputs, so any
 //!   difference is the controllers' arithmetic. robosuite inverts with
 //!   LAPACK (LU for `M⁻¹`, SVD for `pinv`) and multiplies with BLAS; we use
 //!   nalgebra (Cholesky, SVD) and plain loops, so the torques agree to
@@ -20,14 +22,20 @@
 
 use std::collections::HashMap;
 
-use mjcontrol::controllers::{
+use nalgebra::{Matrix3, Vector3};
+
+use super::{
     Controller, GoalUpdateMode, ImpedanceMode, InputRefFrame, InputType, Interpolation, JointSet,
     OperationalSpaceController, OscConfig,
 };
-use mjcontrol::sim::MjSim;
-use nalgebra::{Matrix3, Vector3};
+use crate::sim::MjSim;
 
-use crate::support::{ARM7, ARM_JOINTS, DATA};
+/// The recordings of robosuite itself.
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+const ARM7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/arm7.xml");
+const ARM_JOINTS: [&str; 7] = [
+    "joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7",
+];
 
 const MOUNTED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/arm7_mounted.xml");
 
