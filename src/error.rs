@@ -691,7 +691,7 @@ pub enum ElementKind {
 
 impl ElementKind {
     /// The kind's plural, for messages: `joints`, `bodies`.
-    pub fn plural(self) -> &'static str {
+    pub(crate) fn plural(self) -> &'static str {
         match self {
             ElementKind::Joint => "joints",
             ElementKind::Actuator => "actuators",

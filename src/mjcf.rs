@@ -75,7 +75,7 @@ pub(crate) struct Elem {
 }
 
 impl Elem {
-    pub fn attr(&self, name: &str) -> Option<&str> {
+    pub(crate) fn attr(&self, name: &str) -> Option<&str> {
         self.attrs
             .iter()
             .find(|(k, _)| k == name)
@@ -139,7 +139,7 @@ pub(crate) struct Doc {
 
 impl Doc {
     /// The model file at `path` and the files it includes.
-    pub fn read_file(path: &Path) -> Result<Doc, Refusal> {
+    pub(crate) fn read_file(path: &Path) -> Result<Doc, Refusal> {
         let bytes = read_bytes(path, "read the model file")?;
         let raw = path.as_os_str().as_encoded_bytes();
         let dir = match raw.iter().rposition(|&b| b == b'/') {
@@ -157,7 +157,7 @@ impl Doc {
 
     /// A model given as text; its includes and files resolve against the
     /// current directory.
-    pub fn read_str(text: &str) -> Result<Doc, Refusal> {
+    pub(crate) fn read_str(text: &str) -> Result<Doc, Refusal> {
         let mut doc = Doc::new("<string>".to_owned(), OsString::new());
         doc.read_main(text.as_bytes())?;
         Ok(doc)
@@ -204,7 +204,7 @@ impl Doc {
     }
 
     /// The elements under the top nodes, in document order.
-    pub fn order(&self) -> Vec<usize> {
+    pub(crate) fn order(&self) -> Vec<usize> {
         let mut order = Vec::new();
         let mut pending: Vec<std::slice::Iter<'_, Node>> = vec![self.top.iter()];
         while let Some(iter) = pending.last_mut() {
@@ -406,7 +406,7 @@ impl Doc {
     /// The files MuJoCo opens for the model's assets: each element, its
     /// attribute and the path MuJoCo builds (the directory from the last
     /// `<compiler>` that sets it).
-    pub fn asset_files(&self) -> Vec<(usize, &'static str, PathBuf)> {
+    pub(crate) fn asset_files(&self) -> Vec<(usize, &'static str, PathBuf)> {
         const TEXTURE: [&str; 7] = [
             "file",
             "fileright",

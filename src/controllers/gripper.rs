@@ -478,7 +478,8 @@ impl SimpleGripController {
         Ok(&self.output)
     }
 
-    /// The gripper.
+    /// The gripper (robosuite's robot argument `gripper_types`, or the
+    /// one its actuators' names tell).
     pub fn kind(&self) -> GripperKind {
         self.format.kind()
     }
@@ -486,7 +487,8 @@ impl SimpleGripController {
     pub fn format(&self) -> &GripperFormat {
         &self.format
     }
-    /// The actuators, their control ranges and what they move.
+    /// The actuators, their control ranges and what they move (robosuite's
+    /// `actuator_index` and `actuator_min`/`actuator_max`).
     pub fn gripper_actuators(&self) -> &GripperActuators {
         &self.actuators
     }
@@ -504,7 +506,8 @@ impl SimpleGripController {
     pub fn uses_action_scaling(&self) -> bool {
         self.use_action_scaling
     }
-    /// The action scaling.
+    /// The action scaling: robosuite's `input_min`, `input_max`,
+    /// `output_min` and `output_max`.
     pub fn scaler(&self) -> &ActionScaler {
         &self.scaler
     }

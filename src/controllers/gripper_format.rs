@@ -418,7 +418,7 @@ impl GripperFormat {
         }
     }
 
-    /// The gripper.
+    /// The gripper (robosuite's gripper model class).
     pub fn kind(&self) -> GripperKind {
         self.kind
     }

@@ -252,12 +252,13 @@ impl IkSolver {
         self.sites.len() * (3 + self.rotation.dim())
     }
 
-    /// How many joints the goals are for.
+    /// How many joints the goals are for (the length of robosuite's
+    /// `joint_names`, and of [`q_des`](Self::q_des)).
     pub fn joint_count(&self) -> usize {
         self.joints.len()
     }
 
-    /// How orientations are given.
+    /// How orientations are given (robosuite's `input_rotation_repr`).
     pub fn rotation(&self) -> IkRotation {
         self.rotation
     }

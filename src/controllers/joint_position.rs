@@ -443,7 +443,8 @@ impl JointPositionController {
         Ok(&self.torques)
     }
 
-    /// The controlled joints and their actuators.
+    /// The controlled joints and their actuators (robosuite's
+    /// `joint_index`, `qpos_index`, `qvel_index` and `actuator_index`).
     pub fn joints(&self) -> &JointSet {
         &self.joints
     }
@@ -468,35 +469,40 @@ impl JointPositionController {
     pub fn torques(&self) -> &[f64] {
         &self.torques
     }
-    /// The impedance mode.
+    /// The impedance mode (robosuite's `impedance_mode`).
     pub fn impedance_mode(&self) -> ImpedanceMode {
         self.mode
     }
-    /// The input type.
+    /// The input type (robosuite's `input_type`).
     pub fn input_type(&self) -> InputType {
         self.input_type
     }
-    /// The goal position limits, per joint, if configured.
+    /// The goal position limits, per joint, if configured (robosuite's
+    /// `position_limits`, from `qpos_limits`).
     pub fn qpos_limits(&self) -> Option<(&[f64], &[f64])> {
         self.qpos_limits.as_ref().map(|(lo, hi)| (&lo[..], &hi[..]))
     }
-    /// The limits of action-given kp, per joint.
+    /// The limits of action-given kp, per joint (robosuite's `kp_min`,
+    /// `kp_max`).
     pub fn kp_limits(&self) -> (&[f64], &[f64]) {
         (&self.kp_limits.0, &self.kp_limits.1)
     }
-    /// The limits of action-given damping ratios, per joint.
+    /// The limits of action-given damping ratios, per joint (robosuite's
+    /// `damping_ratio_min`, `damping_ratio_max`).
     pub fn damping_ratio_limits(&self) -> (&[f64], &[f64]) {
         (&self.damping_limits.0, &self.damping_limits.1)
     }
-    /// The goal interpolator, if configured.
+    /// The goal interpolator, if configured (robosuite's `interpolator`).
     pub fn interpolator(&self) -> Option<&LinearInterpolator> {
         self.interpolator.as_ref()
     }
-    /// The action scaling (of the position block, delta input).
+    /// The action scaling of the position block, delta input: robosuite's
+    /// `input_min`, `input_max`, `output_min` and `output_max`.
     pub fn scaler(&self) -> &ActionScaler {
         &self.scaler
     }
-    /// Whether the mass matrix and `qfrc_bias` are applied.
+    /// Whether the mass matrix and `qfrc_bias` are applied (robosuite's
+    /// `use_torque_compensation`).
     pub fn uses_torque_compensation(&self) -> bool {
         self.use_torque_compensation
     }

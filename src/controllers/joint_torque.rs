@@ -205,7 +205,8 @@ impl JointTorqueController {
         Ok(&self.torques)
     }
 
-    /// The controlled joints and their actuators.
+    /// The controlled joints and their actuators (robosuite's
+    /// `joint_index`, `qpos_index`, `qvel_index` and `actuator_index`).
     pub fn joints(&self) -> &JointSet {
         &self.joints
     }
@@ -223,19 +224,22 @@ impl JointTorqueController {
     pub fn torques(&self) -> &[f64] {
         &self.torques
     }
-    /// The bounds of the goal torque, per joint.
+    /// The bounds of the goal torque, per joint (robosuite's
+    /// `torque_limits`).
     pub fn torque_limits(&self) -> (&[f64], &[f64]) {
         (&self.torque_limits.0, &self.torque_limits.1)
     }
-    /// The goal interpolator, if configured.
+    /// The goal interpolator, if configured (robosuite's `interpolator`).
     pub fn interpolator(&self) -> Option<&LinearInterpolator> {
         self.interpolator.as_ref()
     }
-    /// The action scaling.
+    /// The action scaling: robosuite's `input_min`, `input_max`,
+    /// `output_min` and `output_max`.
     pub fn scaler(&self) -> &ActionScaler {
         &self.scaler
     }
-    /// Whether `qfrc_bias` is added to the torques.
+    /// Whether `qfrc_bias` is added to the torques (robosuite's
+    /// `use_torque_compensation`).
     pub fn uses_torque_compensation(&self) -> bool {
         self.use_torque_compensation
     }

@@ -284,7 +284,8 @@ impl JointVelocityController {
         Ok(&self.torques)
     }
 
-    /// The controlled joints and their actuators.
+    /// The controlled joints and their actuators (robosuite's
+    /// `joint_index`, `qpos_index`, `qvel_index` and `actuator_index`).
     pub fn joints(&self) -> &JointSet {
         &self.joints
     }
@@ -312,21 +313,24 @@ impl JointVelocityController {
     pub fn torques(&self) -> &[f64] {
         &self.torques
     }
-    /// The velocity limits, per joint, if configured.
+    /// The velocity limits, per joint, if configured (robosuite's
+    /// `velocity_limits`).
     pub fn velocity_limits(&self) -> Option<(&[f64], &[f64])> {
         self.velocity_limits
             .as_ref()
             .map(|(lo, hi)| (&lo[..], &hi[..]))
     }
-    /// The goal interpolator, if configured.
+    /// The goal interpolator, if configured (robosuite's `interpolator`).
     pub fn interpolator(&self) -> Option<&LinearInterpolator> {
         self.interpolator.as_ref()
     }
-    /// The action scaling.
+    /// The action scaling: robosuite's `input_min`, `input_max`,
+    /// `output_min` and `output_max`.
     pub fn scaler(&self) -> &ActionScaler {
         &self.scaler
     }
-    /// Whether `qfrc_bias` is added to the torques.
+    /// Whether `qfrc_bias` is added to the torques (robosuite's
+    /// `use_torque_compensation`).
     pub fn uses_torque_compensation(&self) -> bool {
         self.use_torque_compensation
     }

@@ -347,7 +347,8 @@ impl MobileBaseJointVelocityController {
         Ok(&self.ctrl)
     }
 
-    /// The controlled joints and their actuators.
+    /// The controlled joints and their actuators (robosuite's
+    /// `joint_index`, `qpos_index`, `qvel_index` and `actuator_index`).
     pub fn joints(&self) -> &JointSet {
         &self.joints
     }
@@ -368,23 +369,27 @@ impl MobileBaseJointVelocityController {
     pub fn kd(&self) -> &[f64] {
         &self.kd
     }
-    /// The impedance mode.
+    /// The impedance mode (robosuite's `impedance_mode`).
     pub fn impedance_mode(&self) -> ImpedanceMode {
         self.mode
     }
-    /// The frame convention it was built with.
+    /// The frame convention it was built with: robosuite's class,
+    /// `MobileBaseJointVelocityController` or its Legacy one.
     pub fn frame(&self) -> BaseFrame {
         self.frame
     }
-    /// The frame site's id and name.
+    /// The frame site's id and name (robosuite's `{naming_prefix}center`,
+    /// whose pose `get_base_pose` reads).
     pub fn center_site(&self) -> (usize, &str) {
         (self.site, &self.site_name)
     }
-    /// The (unused, faithfully) action scaling.
+    /// The (unused, faithfully) action scaling: robosuite's `input_min`,
+    /// `input_max`, `output_min` and `output_max`.
     pub fn scaler(&self) -> &ActionScaler {
         &self.scaler
     }
-    /// The (unused, faithfully) position limits.
+    /// The (unused, faithfully) position limits (robosuite's
+    /// `position_limits`).
     pub fn qpos_limits(&self) -> Option<(&[f64], &[f64])> {
         self.qpos_limits.as_ref().map(|(lo, hi)| (&lo[..], &hi[..]))
     }

@@ -610,7 +610,9 @@ impl OperationalSpaceController {
         Ok(())
     }
 
-    /// The state of the last [`update`](Self::update).
+    /// The state of the last [`update`](Self::update): robosuite's
+    /// `ref_pos`, `ref_ori_mat`, `J_full`, `mass_matrix`, `joint_pos`,
+    /// `joint_vel` and `torque_compensation` ([`OscState`]).
     pub fn state(&self) -> &OscState {
         &self.state
     }
@@ -891,7 +893,8 @@ impl OperationalSpaceController {
         }
     }
 
-    /// The goal update mode.
+    /// The goal update mode (robosuite's `_goal_update_mode`, set by
+    /// [`Controller::set_goal_update_mode`]).
     pub fn goal_update_mode(&self) -> GoalUpdateMode {
         self.goal_update_mode
     }
@@ -932,11 +935,14 @@ impl OperationalSpaceController {
     pub fn torques(&self) -> &[f64] {
         self.torques.as_slice()
     }
-    /// The configuration it was built with.
+    /// The configuration it was built with (robosuite's constructor
+    /// arguments: `input_min` .. `output_max`, `kp`, `impedance_mode`,
+    /// `input_type`, `input_ref_frame`, ...).
     pub fn config(&self) -> &OscConfig {
         &self.config
     }
-    /// The controlled joints and their actuators.
+    /// The controlled joints and their actuators (robosuite's
+    /// `joint_index`, `qpos_index`, `qvel_index` and `actuator_index`).
     pub fn joints(&self) -> &JointSet {
         &self.joints
     }

@@ -84,12 +84,13 @@ impl Pid {
         p + i + d
     }
 
-    /// The gains.
+    /// The gains (robosuite's `kp`, `ki`, `kd` entries of this joint).
     pub fn gains(&self) -> &PidGains {
         &self.gains
     }
 
-    /// The state.
+    /// The state (robosuite's `last_err`, `summed_err`, `derr_buf` entries
+    /// of this joint) and the terms of the last command.
     pub fn state(&self) -> &PidState {
         &self.state
     }
