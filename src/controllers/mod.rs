@@ -31,6 +31,16 @@
 //!   [`LoopSnapshot`](crate::LoopSnapshot)).
 //!
 //! Controllers never own the simulator: each call takes the [`MjSim`].
+//!
+//! What is public is what a robosuite user reads or sets on a controller
+//! (each getter names robosuite's attribute: `goal_qvel`, `torques`, `kp`,
+//! `input_min`, ...), the settings its configs hold, and the pieces above
+//! for your own controllers. The rest stays inside the crate: the
+//! end-effector state the OSC and the IK read, the orientation arithmetic,
+//! the IK's settings, intermediate values of a step (robosuite's local
+//! variables, such as `desired_torque` or the base's `theta`: what a
+//! controller remembers is in its [`ControllerState`]), and the OSC's run
+//! on a given state, which the golden unit tests use.
 #![forbid(unsafe_code)]
 
 mod end_effector;

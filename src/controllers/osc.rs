@@ -520,8 +520,8 @@ impl OperationalSpaceController {
     pub fn update(&mut self, sim: &MjSim) -> Result<()> {
         let n = self.joints.len();
         let st = &mut self.state;
-        // Reshaped through state_mut: back to the controller's shape (this
-        // allocates, but only then).
+        // Reshaped through state_mut (the unit tests): back to the
+        // controller's shape (this allocates, but only then).
         if st.jacobian.ncols() != n
             || st.mass_matrix.shape() != (n, n)
             || [st.joint_pos.len(), st.joint_vel.len(), st.bias.len()] != [n; 3]
@@ -561,8 +561,8 @@ impl OperationalSpaceController {
         self.check_state()
     }
 
-    /// The state has the controller's shape and finite values (it may have
-    /// been written through [`state_mut`](Self::state_mut)).
+    /// The state has the controller's shape and finite values (the unit
+    /// tests write it through `state_mut`).
     fn check_state(&self) -> Result<()> {
         let st = &self.state;
         let n = self.joints.len();
