@@ -347,7 +347,8 @@ impl MobileBaseJointVelocityController {
         Ok(&self.ctrl)
     }
 
-    /// The controlled joints and their actuators.
+    /// The controlled joints and their actuators (robosuite's
+    /// `joint_index`, `qpos_index`, `qvel_index` and `actuator_index`).
     pub fn joints(&self) -> &JointSet {
         &self.joints
     }
@@ -368,40 +369,27 @@ impl MobileBaseJointVelocityController {
     pub fn kd(&self) -> &[f64] {
         &self.kd
     }
-    /// The impedance mode.
+    /// The impedance mode (robosuite's `impedance_mode`).
     pub fn impedance_mode(&self) -> ImpedanceMode {
         self.mode
     }
-    /// The frame convention it was built with.
+    /// The frame convention it was built with: robosuite's class,
+    /// `MobileBaseJointVelocityController` or its Legacy one.
     pub fn frame(&self) -> BaseFrame {
         self.frame
     }
-    /// Whether the Legacy convention found the forward joint sliding along
-    /// +y (always false for [`BaseFrame::Standard`]).
-    pub fn reversed(&self) -> bool {
-        self.reversed
-    }
-    /// Yaw of the initial base frame (rad).
-    pub fn initial_yaw(&self) -> f64 {
-        self.initial_yaw
-    }
-    /// Yaw of the base at the last `set_goal` (rad).
-    pub fn current_yaw(&self) -> f64 {
-        self.current_yaw
-    }
-    /// The rotation applied at the last `set_goal`: current minus initial yaw.
-    pub fn theta(&self) -> f64 {
-        self.current_yaw - self.initial_yaw
-    }
-    /// The frame site's id and name.
+    /// The frame site's id and name (robosuite's `{naming_prefix}center`,
+    /// whose pose `get_base_pose` reads).
     pub fn center_site(&self) -> (usize, &str) {
         (self.site, &self.site_name)
     }
-    /// The (unused, faithfully) action scaling.
+    /// The (unused, faithfully) action scaling: robosuite's `input_min`,
+    /// `input_max`, `output_min` and `output_max`.
     pub fn scaler(&self) -> &ActionScaler {
         &self.scaler
     }
-    /// The (unused, faithfully) position limits.
+    /// The (unused, faithfully) position limits (robosuite's
+    /// `position_limits`).
     pub fn qpos_limits(&self) -> Option<(&[f64], &[f64])> {
         self.qpos_limits.as_ref().map(|(lo, hi)| (&lo[..], &hi[..]))
     }
@@ -535,5 +523,36 @@ impl Controller for MobileBaseJointVelocityController {
         self.initial_yaw = yaw_now;
         self.current_yaw = yaw_now;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::ASSETS;
+
+    const BASE_JOINTS: [&str; 3] = [
+        "joint_mobile_forward",
+        "joint_mobile_side",
+        "joint_mobile_yaw",
+    ];
+
+    fn legacy(model: &str) -> MobileBaseJointVelocityController {
+        let mut sim = MjSim::from_xml_path(format!("{ASSETS}/{model}")).unwrap();
+        sim.forward().unwrap();
+        let config = MobileBaseConfig {
+            frame: BaseFrame::Legacy,
+            ..MobileBaseConfig::default()
+        };
+        MobileBaseJointVelocityController::new(&sim, &BASE_JOINTS, config).unwrap()
+    }
+
+    /// The Legacy convention finds the forward joint sliding along +y on
+    /// robosuite's legacy base, and not on the standard one (the goals
+    /// this changes: tests/it/mobile_base.rs).
+    #[test]
+    fn legacy_finds_a_reversed_base_by_its_forward_axis() {
+        assert!(legacy("mobile_base_legacy.xml").reversed);
+        assert!(!legacy("mobile_base.xml").reversed);
     }
 }

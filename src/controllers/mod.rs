@@ -17,8 +17,9 @@
 //!   controller").
 //! - [`OperationalSpaceController`]: robosuite's `OperationalSpaceController`
 //!   (`OSC_POSE`, `OSC_POSITION`) for arms, with the orientation arithmetic
-//!   of robosuite's `transform_utils` it needs in [`orientation`]
-//!   (`docs/behaviour.md`, section "Operational space controller").
+//!   of robosuite's `transform_utils` it needs kept inside the crate
+//!   (`docs/behaviour.md`, section "Operational space controller"); of it
+//!   only [`yaw_of`] (robosuite's `mat2euler(R)[2]`) is public.
 //! - [`Pid`], [`RingBuffer`], [`ActionScaler`], [`LinearInterpolator`]:
 //!   the velocity PID of one joint, robosuite's `RingBuffer`,
 //!   `scale_action` and `LinearInterpolator`.
@@ -30,6 +31,16 @@
 //!   [`LoopSnapshot`](crate::LoopSnapshot)).
 //!
 //! Controllers never own the simulator: each call takes the [`MjSim`].
+//!
+//! What is public is what a robosuite user reads or sets on a controller
+//! (each getter names robosuite's attribute: `goal_qvel`, `torques`, `kp`,
+//! `input_min`, ...), the settings its configs hold, and the pieces above
+//! for your own controllers. The rest stays inside the crate: the
+//! end-effector state the OSC and the IK read, the orientation arithmetic,
+//! the IK's settings, intermediate values of a step (robosuite's local
+//! variables, such as `desired_torque` or the base's `theta`: what a
+//! controller remembers is in its [`ControllerState`]), and the OSC's run
+//! on a given state, which the golden unit tests use.
 #![forbid(unsafe_code)]
 
 mod end_effector;
@@ -43,18 +54,20 @@ mod joint_velocity;
 mod joints;
 mod linalg;
 mod mobile_base;
-pub mod orientation;
+mod orientation;
 mod osc;
+#[cfg(test)]
+mod osc_golden;
 mod pid;
 mod ring_buffer;
 mod saved;
 mod scaling;
 mod vocabulary;
 
-pub use end_effector::{point_in_frame, SiteState};
 pub use gripper::{GripConfig, GripperActuators, SimpleGripController};
 pub use gripper_format::{GripperFormat, GripperKind};
-pub use ik::{IkRotation, IkSettings, IkSolver};
+pub(crate) use ik::IkSettings;
+pub use ik::{IkRotation, IkSolver};
 pub use interpolator::LinearInterpolator;
 pub use joint_position::{JointPositionConfig, JointPositionController};
 pub use joint_torque::{JointTorqueConfig, JointTorqueController};
