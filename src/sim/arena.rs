@@ -202,6 +202,43 @@ impl std::str::FromStr for Arena {
     }
 }
 
+/// The arena sizes a model's `<size>` elements declare (every one read,
+/// a later one's attribute overriding an earlier one's, as MuJoCo reads
+/// them); `None` for one not given. `Err` for a value that is not a whole
+/// number (MuJoCo's to refuse).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) struct DeclaredArena {
+    pub njmax: Option<i64>,
+    pub nconmax: Option<i64>,
+    pub nstack: Option<i64>,
+}
+
+impl DeclaredArena {
+    pub(crate) fn of(doc: &crate::mjcf::Doc) -> std::result::Result<DeclaredArena, ()> {
+        let mut declared = DeclaredArena::default();
+        for elem in doc.elems.iter().filter(|e| e.name == "size") {
+            for (name, slot) in [
+                ("njmax", &mut declared.njmax),
+                ("nconmax", &mut declared.nconmax),
+                ("nstack", &mut declared.nstack),
+            ] {
+                if let Some(value) = elem.attr(name) {
+                    *slot = Some(value.trim().parse().map_err(|_| ())?);
+                }
+            }
+        }
+        Ok(declared)
+    }
+
+    /// The rows and contacts MuJoCo 2.2.2's compiler gives a model that
+    /// declares these: `njmax` 500 and `nconmax` 100 when not given (or
+    /// given as -1).
+    pub(crate) fn rows_and_contacts(&self) -> (i64, i64) {
+        let or = |v: Option<i64>, default| v.filter(|&v| v >= 0).unwrap_or(default);
+        (or(self.njmax, 500), or(self.nconmax, 100))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use mujoco_sys as sys;
 use nalgebra::Vector3;
 
+use super::arena::DeclaredArena;
 use super::guard;
 use crate::error::{ElementKind, Error, Result};
 use crate::mjcf::{Doc, Refusal, READ_INCLUDED};
@@ -438,11 +439,85 @@ impl MjModel {
     /// Compiles an MJCF model given as text, through MuJoCo's virtual file
     /// system. Relative file references resolve against the current
     /// directory.
+    ///
+    /// A model that declares a larger arena than [`FIT_FLOOR`] (robosuite's
+    /// scenes: `njmax = nconmax = 5000`) is compiled with that floor and
+    /// then given its own arena: MuJoCo 2.2.2's compiler makes data of
+    /// the model's arena and fills it twice (291 MB, a third of the
+    /// compile, on robosuite's Lift), and nothing else it compiles depends
+    /// on the arena, so the model is the one compiling the text as it is
+    /// gives, byte for byte (its MJB and [`digest`](Self::digest)). Where
+    /// the small compile fails or warns (its test step ran out of room),
+    /// the text is compiled as it is.
+    ///
+    /// [`FIT_FLOOR`]: super::arena::FIT_FLOOR
     pub fn from_xml_str(xml: &str) -> Result<MjModel> {
-        check_model_files(Doc::read_str(xml), "<string>")?;
+        let doc = Doc::read_str(xml);
+        let declared = doc
+            .as_ref()
+            .ok()
+            .and_then(|doc| DeclaredArena::of(doc).ok());
+        check_model_files(doc, "<string>")?;
+        if let Some(model) = declared.and_then(|d| Self::compile_at_floor(xml, d)) {
+            return Ok(model);
+        }
+        Self::compile_str(xml)
+    }
+
+    fn compile_str(xml: &str) -> Result<MjModel> {
         let name = c"mjcontrol-model.xml";
         let vfs = Vfs::with_file(name, xml.as_bytes())?;
         Self::load(name, Some(&vfs), "<string>".to_owned())
+    }
+
+    /// `xml` compiled with the arena at most [`FIT_FLOOR`](super::arena::FIT_FLOOR)
+    /// (a last `<size>`, which overrides the text's) and then given the
+    /// arena the text declares; `None` when that is not smaller, or the
+    /// small compile fails or warns (see [`from_xml_str`](Self::from_xml_str)).
+    fn compile_at_floor(xml: &str, declared: DeclaredArena) -> Option<MjModel> {
+        let floor = super::arena::FIT_FLOOR;
+        let (njmax, nconmax) = declared.rows_and_contacts();
+        let small = (
+            njmax.min(floor.njmax as i64),
+            nconmax.min(floor.nconmax as i64),
+        );
+        if small == (njmax, nconmax) {
+            return None;
+        }
+        let end = xml.rfind("</mujoco>")?;
+        let size = format!("<size njmax=\"{}\" nconmax=\"{}\"/>\n", small.0, small.1);
+        let text = format!("{}{size}{}", &xml[..end], &xml[end..]);
+        let mut model = Self::compile_str(&text).ok()?;
+        if model.load_warning.is_some() {
+            return None;
+        }
+        let m = model.raw();
+        // MuJoCo 2.2.2's stack when the text gives none: its compiler's
+        // "conservative heuristic" (mjCModel::Compile).
+        let nstack = match declared.nstack.filter(|&n| n > 0) {
+            Some(n) => n,
+            None => {
+                let rows = njmax + i64::from(m.neq) + i64::from(m.nv);
+                let sizes = [
+                    m.nq, m.nv, m.nu, m.na, m.nbody, m.njnt, m.ngeom, m.nsite, m.neq, m.ntendon,
+                    m.nwrap,
+                ];
+                let elements: i64 = sizes.iter().map(|&n| i64::from(n)).sum();
+                // Beyond MuJoCo's `int` (which set_arena refuses) the
+                // compiler's own arithmetic overflows: compile as it is.
+                let stack = rows.checked_mul(rows)?.checked_mul(5)?;
+                stack.checked_add(elements.checked_mul(20)?)?.max(1000)
+            }
+        };
+        let own = super::ArenaSize {
+            njmax: usize::try_from(njmax).ok()?,
+            nconmax: usize::try_from(nconmax).ok()?,
+            nstack: usize::try_from(nstack).ok()?,
+        };
+        model.set_arena(own).ok()?;
+        // Now the model of the text as it is: its digest too.
+        model.digest = digest_of(model.ptr).ok()?;
+        Some(model)
     }
 
     fn load(filename: &CStr, vfs: Option<&Vfs>, origin: String) -> Result<MjModel> {
@@ -1089,6 +1164,57 @@ fn obj_type(kind: ElementKind) -> c_int {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A text declaring a large arena compiles at the floor and gets its
+    /// own arena back: the model (MJB bytes, digest, arena) of the text
+    /// compiled as it is, whatever its `<size>`s say (robosuite's 5000s;
+    /// none, MuJoCo's defaults and stack heuristic; a stack given; a
+    /// later `<size>` overriding an earlier one).
+    #[test]
+    fn a_large_arena_compiles_at_the_floor_into_the_same_model() {
+        let scene = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mobile_manipulator_gripper.xml"),
+        )
+        .unwrap();
+        // The sizes as the first children of <mujoco>.
+        let root = scene.find("<mujoco").unwrap();
+        let open_end = scene[root..].find('>').unwrap() + root + 1;
+        let inside = |sizes: &str| format!("{}{sizes}{}", &scene[..open_end], &scene[open_end..]);
+        for (sizes, njmax) in [
+            ("<size njmax=\"5000\" nconmax=\"5000\"/>", 5000),
+            ("", 500),
+            (
+                "<size njmax=\"800\" nconmax=\"300\" nstack=\"3000000\"/>",
+                800,
+            ),
+            (
+                "<size njmax=\"100\" nconmax=\"5000\"/><size njmax=\"900\"/>",
+                900,
+            ),
+        ] {
+            let xml = inside(sizes);
+            let plain = MjModel::compile_str(&xml).unwrap();
+            let declared = DeclaredArena::of(&Doc::read_str(&xml).unwrap()).unwrap();
+            let light = MjModel::compile_at_floor(&xml, declared)
+                .unwrap_or_else(|| panic!("{sizes:?}: not compiled at the floor"));
+            assert_eq!(light.arena(), plain.arena(), "{sizes:?}");
+            assert_eq!(light.arena().njmax, njmax);
+            assert_eq!(
+                light.to_mjb().unwrap(),
+                plain.to_mjb().unwrap(),
+                "{sizes:?}"
+            );
+            assert_eq!(light.digest(), plain.digest(), "{sizes:?}");
+            assert_eq!(
+                MjModel::from_xml_str(&xml).unwrap().digest(),
+                plain.digest()
+            );
+        }
+        // At or below the floor: compiled as it is.
+        let small = inside("<size njmax=\"150\" nconmax=\"40\"/>");
+        let declared = DeclaredArena::of(&Doc::read_str(&small).unwrap()).unwrap();
+        assert!(MjModel::compile_at_floor(&small, declared).is_none());
+    }
 
     #[test]
     fn a_digest_reads_back_from_its_hex_and_refuses_other_text() {
