@@ -423,12 +423,24 @@ fn check_model_files(doc: std::result::Result<Doc, Refusal>, origin: &str) -> Re
 impl MjModel {
     /// Loads and compiles an MJCF file (`mj_loadXML`). Relative mesh and
     /// include paths resolve against the file's directory.
+    ///
+    /// A model that declares a larger arena than robosuite's scenes need
+    /// to compile is compiled at a small one first, as
+    /// [`from_xml_str`](Self::from_xml_str) says.
     pub fn from_xml_path(path: impl AsRef<Path>) -> Result<MjModel> {
         let path = path.as_ref();
         // MuJoCo says "file not found" for any file it cannot read, and
         // waits for ever on a FIFO, included ones too: find out first.
         let origin = path.display().to_string();
-        check_model_files(Doc::read_file(path), &origin)?;
+        let doc = Doc::read_file(path);
+        let declared = doc
+            .as_ref()
+            .ok()
+            .and_then(|doc| DeclaredArena::of(doc).ok());
+        check_model_files(doc, &origin)?;
+        if let Some(model) = declared.and_then(|d| Self::file_at_floor(path, d)) {
+            return Ok(model);
+        }
         let c_path = CString::new(path.as_os_str().as_bytes()).map_err(|_| Error::Load {
             origin: origin.clone(),
             message: "the path contains a NUL byte".to_owned(),
@@ -458,23 +470,50 @@ impl MjModel {
             .ok()
             .and_then(|doc| DeclaredArena::of(doc).ok());
         check_model_files(doc, "<string>")?;
-        if let Some(model) = declared.and_then(|d| Self::compile_at_floor(xml, d)) {
+        if let Some(model) = declared.and_then(|d| Self::compile_at_floor(xml, None, d)) {
             return Ok(model);
         }
-        Self::compile_str(xml)
+        Self::compile_str(xml, None)
     }
 
-    fn compile_str(xml: &str) -> Result<MjModel> {
-        let name = c"mjcontrol-model.xml";
-        let vfs = Vfs::with_file(name, xml.as_bytes())?;
-        Self::load(name, Some(&vfs), "<string>".to_owned())
+    /// `xml` compiled through a VFS; relative references resolve against
+    /// `dir` (the current directory when `None`).
+    fn compile_str(xml: &str, dir: Option<&Path>) -> Result<MjModel> {
+        let name = match dir {
+            // A name no include or asset has, in the file's directory
+            // (MuJoCo resolves against the model file's directory, and
+            // looks files up in the VFS by name first).
+            Some(dir) => {
+                let name = dir.join(".mjcontrol-model-at-floor.xml");
+                CString::new(name.as_os_str().as_bytes()).map_err(|_| Error::Load {
+                    origin: dir.display().to_string(),
+                    message: "the path contains a NUL byte".to_owned(),
+                })?
+            }
+            None => c"mjcontrol-model.xml".to_owned(),
+        };
+        let vfs = Vfs::with_file(&name, xml.as_bytes())?;
+        Self::load(&name, Some(&vfs), "<string>".to_owned())
     }
 
-    /// `xml` compiled with the arena at most [`FIT_FLOOR`](super::arena::FIT_FLOOR)
-    /// (a last `<size>`, which overrides the text's) and then given the
-    /// arena the text declares; `None` when that is not smaller, or the
-    /// small compile fails or warns (see [`from_xml_str`](Self::from_xml_str)).
-    fn compile_at_floor(xml: &str, declared: DeclaredArena) -> Option<MjModel> {
+    /// The model file at `path` compiled at the floor
+    /// ([`compile_at_floor`](Self::compile_at_floor) of its text, from its
+    /// directory); `None` for a file that is not UTF-8.
+    fn file_at_floor(path: &Path, declared: DeclaredArena) -> Option<MjModel> {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut crate::files::open_regular(path).ok()?, &mut text)
+            .ok()?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        Self::compile_at_floor(&text, Some(dir), declared)
+    }
+
+    /// `xml` (relative references against `dir`, as
+    /// [`compile_str`](Self::compile_str)) compiled with the arena at most
+    /// [`FIT_FLOOR`](super::arena::FIT_FLOOR) (a last `<size>`, which
+    /// overrides the text's) and then given the arena the text declares;
+    /// `None` when that is not smaller, or the small compile fails or
+    /// warns (see [`from_xml_str`](Self::from_xml_str)).
+    fn compile_at_floor(xml: &str, dir: Option<&Path>, declared: DeclaredArena) -> Option<MjModel> {
         let floor = super::arena::FIT_FLOOR;
         let (njmax, nconmax) = declared.rows_and_contacts();
         let small = (
@@ -487,7 +526,7 @@ impl MjModel {
         let end = xml.rfind("</mujoco>")?;
         let size = format!("<size njmax=\"{}\" nconmax=\"{}\"/>\n", small.0, small.1);
         let text = format!("{}{size}{}", &xml[..end], &xml[end..]);
-        let mut model = Self::compile_str(&text).ok()?;
+        let mut model = Self::compile_str(&text, dir).ok()?;
         if model.load_warning.is_some() {
             return None;
         }
@@ -1193,9 +1232,9 @@ mod tests {
             ),
         ] {
             let xml = inside(sizes);
-            let plain = MjModel::compile_str(&xml).unwrap();
+            let plain = MjModel::compile_str(&xml, None).unwrap();
             let declared = DeclaredArena::of(&Doc::read_str(&xml).unwrap()).unwrap();
-            let light = MjModel::compile_at_floor(&xml, declared)
+            let light = MjModel::compile_at_floor(&xml, None, declared)
                 .unwrap_or_else(|| panic!("{sizes:?}: not compiled at the floor"));
             assert_eq!(light.arena(), plain.arena(), "{sizes:?}");
             assert_eq!(light.arena().njmax, njmax);
@@ -1213,7 +1252,56 @@ mod tests {
         // At or below the floor: compiled as it is.
         let small = inside("<size njmax=\"150\" nconmax=\"40\"/>");
         let declared = DeclaredArena::of(&Doc::read_str(&small).unwrap()).unwrap();
-        assert!(MjModel::compile_at_floor(&small, declared).is_none());
+        assert!(MjModel::compile_at_floor(&small, None, declared).is_none());
+    }
+
+    /// A model file (with includes and meshes, relative to its directory)
+    /// declaring a large arena: the model of compiling the file itself.
+    #[test]
+    fn a_model_file_with_a_large_arena_compiles_at_the_floor_into_the_same_model() {
+        let dir = crate::testing::scratch("model-at-floor");
+        let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let scene = std::fs::read_to_string(assets.join("arm7_tabletop.xml")).unwrap();
+        let included: Vec<String> = Doc::read_file(&assets.join("arm7_tabletop.xml"))
+            .unwrap()
+            .included
+            .iter()
+            .map(|i| i.name.clone())
+            .collect();
+        assert!(!included.is_empty(), "the scene includes a file");
+        for name in &included {
+            std::fs::copy(assets.join(name), dir.join(name)).unwrap();
+        }
+        // And a mesh, read from the directory too.
+        let cube: String = (0..8)
+            .map(|i| {
+                let c = |bit: usize| if i >> bit & 1 == 1 { 0.03 } else { -0.03 };
+                format!("v {} {} {}\n", c(0), c(1), c(2))
+            })
+            .chain(["f 1 2 3\nf 5 6 7\nf 1 5 2\nf 3 7 4\n".to_owned()])
+            .collect();
+        std::fs::write(dir.join("block.obj"), cube).unwrap();
+        let end = scene.rfind("</mujoco>").unwrap();
+        let sized = format!(
+            "{}<size njmax=\"5000\" nconmax=\"5000\"/>\n\
+             <asset><mesh name=\"block\" file=\"block.obj\"/></asset>\n\
+             <worldbody><geom type=\"mesh\" mesh=\"block\" pos=\"0.5 0 1\"/></worldbody>\n{}",
+            &scene[..end],
+            &scene[end..]
+        );
+        let path = dir.join("scene.xml");
+        std::fs::write(&path, &sized).unwrap();
+        let light = MjModel::from_xml_path(&path).unwrap();
+        let c_path = CString::new(path.as_os_str().as_bytes()).unwrap();
+        let plain = MjModel::load(&c_path, None, String::new()).unwrap();
+        assert_eq!(light.arena(), plain.arena());
+        assert_eq!(light.arena().njmax, 5000);
+        assert_eq!(light.raw().nmesh, 1);
+        assert_eq!(light.to_mjb().unwrap(), plain.to_mjb().unwrap());
+        assert_eq!(light.digest(), plain.digest());
+        // It was compiled at the floor (the path the file takes).
+        let declared = DeclaredArena::of(&Doc::read_file(&path).unwrap()).unwrap();
+        assert!(MjModel::file_at_floor(&path, declared).is_some());
     }
 
     #[test]
