@@ -42,8 +42,7 @@ pub struct DemoReplayOptions<'a> {
     pub stop: Option<&'a dyn Fn() -> bool>,
     /// The sim's arena ([`Demo::load_model`]): the model file's own
     /// (robosuite's scenes ask for `njmax = nconmax = 5000`, a 291 MB
-    /// buffer MuJoCo 2.2.2 fills twice while compiling each demo's
-    /// model), or sizes. [`Arena::Fit`] needs a demo replayed first on
+    /// buffer each sim of MuJoCo 2.2.2 clears when it is made), or sizes. [`Arena::Fit`] needs a demo replayed first on
     /// the model's own: give the others `Arena::Size` of
     /// [`ArenaSize::fitted`]`(run.arena_used, run.arena)` of that
     /// [`DemoRun`].
