@@ -10,9 +10,10 @@
 //!   them). Change any of them and the key changes: an entry is never
 //!   stale. A file's SHA-256 is remembered for the process while its
 //!   identity and times stay what they were (a demo file's models share
-//!   their meshes); see `file_digest` for why that cannot go stale. A model the walker cannot list every file of (a missing
-//!   asset, XML it cannot read) is compiled and not cached; so is one the
-//!   compiler warned about (its warning would be lost).
+//!   their meshes); see `file_digest` for why that cannot go stale. A
+//!   model the walker cannot list every file of (a missing asset, XML it
+//!   cannot read) is compiled and not cached; so is one the compiler
+//!   warned about (its warning would be lost).
 //! - **Checked.** An entry holds the MJB bytes, their SHA-256 and a magic
 //!   tag; one that does not check (truncated, corrupted) is compiled
 //!   again and replaced. The model loaded has the compiled model's
