@@ -8,6 +8,7 @@ use crate::adapt::{adapt_str, Change};
 use crate::config::ControllerConfig;
 use crate::error::{Error, Result};
 use crate::replay::{run_into, TraceRunError, TracedRun};
+use crate::sim::arena::with_last_size;
 use crate::sim::{Arena, ArenaSize, MjModel, MjSim, ModelCache};
 use crate::sink::{Output, PolicyStepRecord, Sink};
 
@@ -399,20 +400,13 @@ fn with_arena(xml: &str, arena: Arena) -> Result<std::borrow::Cow<'_, str>> {
             })
         }
     };
-    let Some(end) = xml.rfind("</mujoco>") else {
-        return Err(Error::Arena {
+    match with_last_size(xml, njmax, nconmax, nstack) {
+        Some(sized) => Ok(sized.into()),
+        None => Err(Error::Arena {
             reason: "the model_file does not end with </mujoco>, so the sizes cannot be added"
                 .to_owned(),
-        });
-    };
-    let mut size = String::from("<size");
-    for (name, value) in [("njmax", njmax), ("nconmax", nconmax), ("nstack", nstack)] {
-        if let Some(value) = value {
-            size += &format!(" {name}=\"{value}\"");
-        }
+        }),
     }
-    size += "/>\n";
-    Ok(format!("{}{size}{}", &xml[..end], &xml[end..]).into())
 }
 
 /// The `(qpos address, value)`s of the controllers' reset pose, and what

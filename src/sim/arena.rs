@@ -202,6 +202,27 @@ impl std::str::FromStr for Arena {
     }
 }
 
+/// `xml` with a last `<size>` giving these sizes (`None`: not given),
+/// before the `</mujoco>` that ends it: MuJoCo reads every `<size>`, a
+/// later one's attribute overriding an earlier one's, so these win over
+/// the text's own. `None` when the text has no `</mujoco>`.
+pub(crate) fn with_last_size(
+    xml: &str,
+    njmax: Option<usize>,
+    nconmax: Option<usize>,
+    nstack: Option<usize>,
+) -> Option<String> {
+    let end = xml.rfind("</mujoco>")?;
+    let mut size = String::from("<size");
+    for (name, value) in [("njmax", njmax), ("nconmax", nconmax), ("nstack", nstack)] {
+        if let Some(value) = value {
+            size += &format!(" {name}=\"{value}\"");
+        }
+    }
+    size += "/>\n";
+    Some(format!("{}{size}{}", &xml[..end], &xml[end..]))
+}
+
 /// The arena sizes a model's `<size>` elements declare (every one read,
 /// a later one's attribute overriding an earlier one's, as MuJoCo reads
 /// them); `None` for one not given. `Err` for a value that is not a whole

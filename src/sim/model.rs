@@ -523,9 +523,9 @@ impl MjModel {
         if small == (njmax, nconmax) {
             return None;
         }
-        let end = xml.rfind("</mujoco>")?;
-        let size = format!("<size njmax=\"{}\" nconmax=\"{}\"/>\n", small.0, small.1);
-        let text = format!("{}{size}{}", &xml[..end], &xml[end..]);
+        // Both are from 0 to the floor's.
+        let (rows, contacts) = (small.0 as usize, small.1 as usize);
+        let text = super::arena::with_last_size(xml, Some(rows), Some(contacts), None)?;
         let mut model = Self::compile_str(&text, dir).ok()?;
         if model.load_warning.is_some() {
             return None;
