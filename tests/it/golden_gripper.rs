@@ -14,7 +14,7 @@
 //!   gripper class robosuite ships, its `dof`, `speed`, actuator count and
 //!   the outputs of its own `format_action` for a table of inputs.
 
-use crate::support::DATA;
+use crate::support::{GoldenTable, DATA};
 use mjcontrol::controllers::Bounds;
 use mjcontrol::controllers::{
     Controller, GripConfig, GripperFormat, GripperKind, JointVelocityConfig,
@@ -52,31 +52,6 @@ fn at_home() -> MjSim {
 }
 
 /// A CSV of numbers with a header, read by column name.
-struct Table {
-    header: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Table {
-    fn read(name: &str) -> Table {
-        let text = data(name);
-        let mut lines = text.lines();
-        let header = lines
-            .next()
-            .unwrap()
-            .split(',')
-            .map(str::to_owned)
-            .collect();
-        let rows = lines
-            .map(|l| l.split(',').map(|f| f.parse().unwrap()).collect())
-            .collect();
-        Table { header, rows }
-    }
-    fn col(&self, name: &str) -> usize {
-        self.header.iter().position(|h| h == name).unwrap()
-    }
-}
-
 /// Same bits, or both NaN.
 fn same(a: f64, b: f64) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
@@ -84,8 +59,8 @@ fn same(a: f64, b: f64) -> bool {
 
 /// Replays one recorded scenario; returns the largest ctrl difference.
 fn replay(scenario: &str, config: GripConfig, reset_goal_first: bool) -> f64 {
-    let table = Table::read(&format!("robosuite_grip_{scenario}.csv"));
-    let c = |name: &str| table.col(name);
+    let table = GoldenTable::read(&format!("robosuite_grip_{scenario}.csv"));
+    let c = |name: &str| table.column(name);
     let (set_goal, reset, action) = (c("set_goal"), c("reset"), c("action_0"));
     let [qpos, qvel, reset_qvel, formatted, goal, output, ctrl] = [
         "qpos_0",

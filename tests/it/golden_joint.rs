@@ -19,9 +19,7 @@
 #![allow(clippy::needless_range_loop)] // index-by-joint reads best in numeric checks
 #![allow(clippy::approx_constant)] // HOME is arm7's keyframe as written, not pi/4 or pi/2
 
-use std::collections::HashMap;
-
-use crate::support::{ARM7, ARM_JOINTS, DATA};
+use crate::support::{GoldenTable, ARM7, ARM_JOINTS};
 use mjcontrol::controllers::Bounds;
 use mjcontrol::controllers::{
     Controller, ImpedanceMode, InputType, Interpolation, JointPositionConfig,
@@ -40,46 +38,6 @@ const N: usize = 7;
 const HOME: [f64; N] = [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398];
 
 /// One recorded file: its columns by name, its rows.
-struct Table {
-    columns: HashMap<String, usize>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Table {
-    fn read(name: &str) -> Table {
-        let path = format!("{DATA}/robosuite_{name}.csv");
-        let text = std::fs::read_to_string(&path).unwrap();
-        let mut lines = text.lines();
-        let columns = (lines.next().unwrap().split(','))
-            .enumerate()
-            .map(|(i, c)| (c.to_owned(), i))
-            .collect();
-        let rows: Vec<Vec<f64>> = lines
-            .map(|line| line.split(',').map(|f| f.parse().unwrap()).collect())
-            .collect();
-        assert_eq!(rows.len(), 300, "{path}: 12 policy steps of 25 substeps");
-        Table { columns, rows }
-    }
-    fn has(&self, column: &str) -> bool {
-        self.columns.contains_key(column)
-    }
-    fn get(&self, row: usize, column: &str) -> f64 {
-        self.rows[row][self.columns[column]]
-    }
-    /// `prefix_0 .. prefix_{len-1}` of a row.
-    fn block(&self, row: usize, prefix: &str, len: usize) -> Vec<f64> {
-        (0..len)
-            .map(|i| self.get(row, &format!("{prefix}_{i}")))
-            .collect()
-    }
-    /// How many `action_j` columns: the controller's control_dim.
-    fn action_dim(&self) -> usize {
-        (0..)
-            .take_while(|j| self.has(&format!("action_{j}")))
-            .count()
-    }
-}
-
 /// The PD torque of the last substep before the mass matrix and the bias
 /// (robosuite's `desired_torque`), as the controller's saved state holds it.
 fn desired_torque(arm: &JointPositionController) -> Vec<f64> {
@@ -87,14 +45,14 @@ fn desired_torque(arm: &JointPositionController) -> Vec<f64> {
 }
 
 /// The recorded state into `sim`, processed.
-fn load_state(sim: &mut MjSim, table: &Table, row: usize) {
-    sim.qpos_mut().copy_from_slice(&table.block(row, "qpos", N));
-    sim.qvel_mut().copy_from_slice(&table.block(row, "qvel", N));
+fn load_state(sim: &mut MjSim, table: &GoldenTable, row: usize) {
+    sim.qpos_mut().copy_from_slice(table.block(row, "qpos", N));
+    sim.qvel_mut().copy_from_slice(table.block(row, "qvel", N));
     sim.forward().unwrap();
 }
 
 /// `|ours - recorded|` of each joint's bias force, checked small.
-fn bias_gap(sim: &MjSim, table: &Table, row: usize, what: &str) -> Vec<f64> {
+fn bias_gap(sim: &MjSim, table: &GoldenTable, row: usize, what: &str) -> Vec<f64> {
     let recorded = table.block(row, "qfrc_bias", N);
     let gap: Vec<f64> = (0..N)
         .map(|i| (sim.qfrc_bias()[i] - recorded[i]).abs())
@@ -153,11 +111,15 @@ impl Agreement {
 /// Replays a JOINT_POSITION recording; returns the controller as it ended.
 fn replay_position(scenario: &str, config: JointPositionConfig) -> JointPositionController {
     let what = format!("jp_{scenario}");
-    let table = Table::read(&what);
+    let table = table(&what);
     let mut sim = home_sim();
     let nv = sim.model().nv();
     let mut arm = JointPositionController::new(&sim, arm(&sim), config).unwrap();
-    assert_eq!(arm.control_dim(), table.action_dim(), "{what}: control_dim");
+    assert_eq!(
+        arm.control_dim(),
+        table.count("action"),
+        "{what}: control_dim"
+    );
     // As the recorder (and robosuite's Robot.reset) did.
     arm.reset_goal(&sim).unwrap();
     let variable = table.has("kp_0");
@@ -173,7 +135,7 @@ fn replay_position(scenario: &str, config: JointPositionConfig) -> JointPosition
         let mut mass_gap = [[0.0; N]; N];
         for r in 0..N {
             for c in 0..=r {
-                let recorded = table.get(row, &format!("mass_{r}_{c}"));
+                let recorded = table.value(row, &format!("mass_{r}_{c}"));
                 let gap = (mass[r * nv + c] - recorded).abs();
                 assert!(
                     gap <= MASS_TOLERANCE,
@@ -187,34 +149,26 @@ fn replay_position(scenario: &str, config: JointPositionConfig) -> JointPosition
         agreement.bias_gap = agreement
             .bias_gap
             .max(bias_gap.iter().cloned().fold(0.0, f64::max));
-        if table.get(row, "substep") == 0.0 {
-            let action = table.block(row, "action", table.action_dim());
-            arm.set_goal(&sim, &action).unwrap();
+        if table.value(row, "substep") == 0.0 {
+            let action = table.block(row, "action", table.count("action"));
+            arm.set_goal(&sim, action).unwrap();
         }
         let torque = arm.run_controller(&sim).unwrap().to_vec();
 
         // The controller's own arithmetic, on the same bits: exact.
         assert_eq!(
             arm.target(),
-            &table.block(row, "desired_qpos", N)[..],
+            table.block(row, "desired_qpos", N),
             "{what} row {row}: desired_qpos"
         );
         if variable {
-            assert_eq!(
-                arm.kp(),
-                &table.block(row, "kp", N)[..],
-                "{what} row {row}: kp"
-            );
-            assert_eq!(
-                arm.kd(),
-                &table.block(row, "kd", N)[..],
-                "{what} row {row}: kd"
-            );
+            assert_eq!(arm.kp(), table.block(row, "kp", N), "{what} row {row}: kp");
+            assert_eq!(arm.kd(), table.block(row, "kd", N), "{what} row {row}: kd");
         }
         let desired = table.block(row, "desired_torque", N);
         assert_eq!(
             &desired_torque(&arm)[..],
-            &desired[..],
+            desired,
             "{what} row {row}: desired_torque"
         );
 
@@ -247,10 +201,14 @@ fn replay_position(scenario: &str, config: JointPositionConfig) -> JointPosition
 /// and how many goal entries sat on a torque limit.
 fn replay_torque(scenario: &str, config: JointTorqueConfig) -> (JointTorqueController, usize) {
     let what = format!("jt_{scenario}");
-    let table = Table::read(&what);
+    let table = table(&what);
     let mut sim = home_sim();
     let mut arm = JointTorqueController::new(&sim, arm(&sim), config).unwrap();
-    assert_eq!(arm.control_dim(), table.action_dim(), "{what}: control_dim");
+    assert_eq!(
+        arm.control_dim(),
+        table.count("action"),
+        "{what}: control_dim"
+    );
     arm.reset_goal(&sim).unwrap();
     let mut agreement = Agreement::default();
     let mut at_limit = 0;
@@ -260,8 +218,8 @@ fn replay_torque(scenario: &str, config: JointTorqueConfig) -> (JointTorqueContr
         agreement.bias_gap = agreement
             .bias_gap
             .max(bias_gap.iter().cloned().fold(0.0, f64::max));
-        if table.get(row, "substep") == 0.0 {
-            arm.set_goal(&sim, &table.block(row, "action", N)).unwrap();
+        if table.value(row, "substep") == 0.0 {
+            arm.set_goal(&sim, table.block(row, "action", N)).unwrap();
             let (lo, hi) = arm.torque_limits();
             let goal = arm.goal().unwrap();
             at_limit += (0..N)
@@ -271,7 +229,7 @@ fn replay_torque(scenario: &str, config: JointTorqueConfig) -> (JointTorqueContr
         let torque = arm.run_controller(&sim).unwrap().to_vec();
         assert_eq!(
             arm.current_torque(),
-            &table.block(row, "current_torque", N)[..],
+            table.block(row, "current_torque", N),
             "{what} row {row}: current_torque"
         );
         let expected = table.block(row, "torque", N);
@@ -424,4 +382,15 @@ fn joint_torque_linear_interpolation_matches_robosuite() {
     };
     let (arm, _) = replay_torque("linear", config);
     assert_eq!(arm.interpolator().unwrap().total_steps(), 5);
+}
+
+/// robosuite's recording `name`: 12 policy steps of 25 substeps.
+fn table(name: &str) -> GoldenTable {
+    let table = GoldenTable::read(&format!("robosuite_{name}.csv"));
+    assert_eq!(
+        table.rows.len(),
+        300,
+        "{name}: 12 policy steps of 25 substeps"
+    );
+    table
 }

@@ -47,8 +47,7 @@
 //!   a model without a mobile base gets); `panda_wheeled` (the same config
 //!   in WheeledRobot order) agrees as built.
 
-use crate::support::DATA;
-use std::collections::HashMap;
+use crate::support::{GoldenTable, DATA};
 
 use mjcontrol::config::ControllerConfig;
 use mjcontrol::controllers::{
@@ -84,48 +83,6 @@ const ARM_TOLERANCE: f64 = 5e-6;
 /// Base ctrl: robosuite's yaw from `float32` matrix entries (`mat2euler`)
 /// against our f64, times velocities of at most 1. Measured: 1.6e-8.
 const BASE_TOLERANCE: f64 = 1e-7;
-
-struct Table {
-    columns: HashMap<String, usize>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Table {
-    fn load(scenario: &str) -> Table {
-        let path = format!("{DATA}/robosuite_stack_{scenario}.csv");
-        let text = std::fs::read_to_string(&path).unwrap();
-        let mut lines = text.lines();
-        let columns = lines
-            .next()
-            .unwrap()
-            .split(',')
-            .enumerate()
-            .map(|(i, name)| (name.to_owned(), i))
-            .collect();
-        let rows: Vec<Vec<f64>> = lines
-            .map(|line| line.split(',').map(|f| f.parse().unwrap()).collect())
-            .collect();
-        assert_eq!(rows.len(), POLICY_STEPS * SUBSTEPS, "{path}");
-        Table { columns, rows }
-    }
-    fn block(&self, r: usize, prefix: &str, n: usize) -> &[f64] {
-        let start = self.columns[&format!("{prefix}_0")];
-        assert_eq!(
-            self.columns.get(&format!("{prefix}_{}", n - 1)),
-            Some(&(start + n - 1)),
-            "{prefix}"
-        );
-        &self.rows[r][start..start + n]
-    }
-    fn value(&self, r: usize, column: &str) -> f64 {
-        self.rows[r][self.columns[column]]
-    }
-    fn count(&self, prefix: &str) -> usize {
-        (0..)
-            .take_while(|i| self.columns.contains_key(&format!("{prefix}_{i}")))
-            .count()
-    }
-}
 
 /// Actuator ids of the model by role (base 0-2, arm 3-9, gripper 10-11 in
 /// this model; looked up by name).
@@ -187,12 +144,17 @@ fn build_in_order(robot: &str, refresh_origin_at_goal: Option<bool>) -> (MjSim, 
 
 /// Runs our loop on the recorded actions; with `sync`, the recorded state
 /// of each policy step's first substep is set first.
-fn run(robot: &str, table: &Table, sync: bool) -> Vec<OurRow> {
+fn run(robot: &str, table: &GoldenTable, sync: bool) -> Vec<OurRow> {
     run_in_order(robot, table, sync, None)
 }
 
 /// [`run`] in a given robot class's order (see [`build_in_order`]).
-fn run_in_order(robot: &str, table: &Table, sync: bool, refresh: Option<bool>) -> Vec<OurRow> {
+fn run_in_order(
+    robot: &str,
+    table: &GoldenTable,
+    sync: bool,
+    refresh: Option<bool>,
+) -> Vec<OurRow> {
     let (mut sim, mut control) = build_in_order(robot, refresh);
     assert_eq!(control.substeps(), SUBSTEPS);
     let adim = table.count("action");
@@ -239,7 +201,7 @@ struct Gaps {
 
 impl Gaps {
     fn of(
-        table: &Table,
+        table: &GoldenTable,
         ours: &[OurRow],
         acts: &Actuators,
         rows: impl Iterator<Item = usize>,
@@ -277,7 +239,7 @@ fn synced_rows() -> impl Iterator<Item = usize> {
 
 /// The checks every scenario shares: the qpos we were given is the one
 /// recorded (sync), the arm's goal update mode and the gripper's ctrl.
-fn common_checks(name: &str, table: &Table, ours: &[OurRow], acts: &Actuators) {
+fn common_checks(name: &str, table: &GoldenTable, ours: &[OurRow], acts: &Actuators) {
     for (r, row) in ours.iter().enumerate() {
         let theirs = table.block(r, "ctrl", NU);
         for &i in &acts.gripper {
@@ -311,7 +273,7 @@ fn rotate(angle: f64, x: f64, y: f64) -> Vector2<f64> {
 #[test]
 fn basic_panda_default_in_wheeled_robot_order_matches_robosuite() {
     let name = "panda_wheeled";
-    let table = Table::load(name);
+    let table = table(name);
     let ours = run("panda", &table, true);
     let (sim, _) = build("panda");
     let acts = actuators(&sim);
@@ -341,7 +303,7 @@ fn basic_panda_default_in_wheeled_robot_order_matches_robosuite() {
 #[test]
 fn hybrid_pandaomron_default_matches_robosuite_with_the_base_rotation_turned_round() {
     let name = "pandaomron_plus_theta";
-    let table = Table::load(name);
+    let table = table(name);
     let ours = run("pandaomron", &table, true);
     let (sim, _) = build("pandaomron");
     let acts = actuators(&sim);
@@ -376,7 +338,7 @@ fn hybrid_pandaomron_default_matches_robosuite_with_the_base_rotation_turned_rou
 #[test]
 fn robosuites_own_base_rotation_is_the_other_way_round() {
     let name = "pandaomron";
-    let table = Table::load(name);
+    let table = table(name);
     let ours = run("pandaomron", &table, true);
     let (sim, _) = build("pandaomron");
     let acts = actuators(&sim);
@@ -427,8 +389,8 @@ fn robosuites_own_base_rotation_is_the_other_way_round() {
 #[test]
 fn basic_panda_default_in_fixed_base_robot_order_is_ours_when_the_base_frame_is_refreshed() {
     let name = "panda";
-    let table = Table::load(name);
-    let wheeled = Table::load("panda_wheeled");
+    let table = table(name);
+    let wheeled = self::table("panda_wheeled");
     let ours = run("panda", &table, true);
     let (sim, _) = build("panda");
     let acts = actuators(&sim);
@@ -470,4 +432,11 @@ fn basic_panda_default_in_fixed_base_robot_order_is_ours_when_the_base_frame_is_
     let g = Gaps::of(&table, &fixed_order, &acts, synced_rows());
     report(name, "FixedBaseRobot order, policy substeps", &g);
     assert!(g.arm_rel <= SYNCED_ARM_TOLERANCE, "{g:?}");
+}
+
+/// robosuite's recording of `scenario`, every substep.
+fn table(scenario: &str) -> GoldenTable {
+    let table = GoldenTable::read(&format!("robosuite_stack_{scenario}.csv"));
+    assert_eq!(table.rows.len(), POLICY_STEPS * SUBSTEPS, "{scenario}");
+    table
 }

@@ -16,9 +16,7 @@
 //! so the comparison is of the controllers from the same states, not of
 //! two MuJoCo builds' physics.
 
-use std::collections::HashMap;
-
-use crate::support::DATA;
+use crate::support::{GoldenTable, DATA};
 use mjcontrol::config::{Composite, ControllerConfig, WholeBodyIkComposite, WholeBodyIkConfig};
 use mjcontrol::controllers::IkRotation;
 use mjcontrol::sim::MjSim;
@@ -35,38 +33,6 @@ const CTRL_TOLERANCE: f64 = 1e-6;
 /// and targets (numpy's LU solve and SVD pseudo-inverse against a
 /// Cholesky; measured: 3.3e-15).
 const Q_DES_TOLERANCE: f64 = 1e-12;
-
-struct Table {
-    columns: HashMap<String, usize>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Table {
-    fn load(scenario: &str) -> Table {
-        let path = format!("{DATA}/robosuite_wbik_{scenario}.csv");
-        let text = std::fs::read_to_string(&path).unwrap();
-        let mut lines = text.lines();
-        let columns = (lines.next().unwrap().split(','))
-            .enumerate()
-            .map(|(i, name)| (name.to_owned(), i))
-            .collect();
-        let rows: Vec<Vec<f64>> = lines
-            .map(|line| line.split(',').map(|f| f.parse().unwrap()).collect())
-            .collect();
-        assert_eq!(rows.len(), POLICY_STEPS * SUBSTEPS, "{path}");
-        Table { columns, rows }
-    }
-    fn count(&self, prefix: &str) -> usize {
-        (0..)
-            .take_while(|i| self.columns.contains_key(&format!("{prefix}_{i}")))
-            .count()
-    }
-    fn block(&self, r: usize, prefix: &str) -> &[f64] {
-        let n = self.count(prefix);
-        let start = self.columns[&format!("{prefix}_0")];
-        &self.rows[r][start..start + n]
-    }
-}
 
 /// How the targets are given to our IK.
 #[derive(Clone, Copy, PartialEq)]
@@ -87,7 +53,7 @@ fn replay(scenario: &str, config: &str, targets: Targets, ctrl_tolerance: f64) -
     } else {
         Q_DES_TOLERANCE
     };
-    let table = Table::load(scenario);
+    let table = table(scenario);
     let mut sim = MjSim::from_xml_path(MODEL).unwrap();
     sim.reset_to_keyframe("home").unwrap();
     sim.forward().unwrap();
@@ -120,22 +86,17 @@ fn replay(scenario: &str, config: &str, targets: Targets, ctrl_tolerance: f64) -
     let (mut worst_ctrl, mut worst_q) = (0.0f64, 0.0f64);
     for k in 0..POLICY_STEPS {
         let first = k * SUBSTEPS;
-        let given = table.block(first, "action");
+        let given = table.all(first, "action");
         let action = match targets {
             Targets::AsGiven => given.to_vec(),
             Targets::World => {
-                let lead = table.block(first, "world_target");
+                let lead = table.all(first, "world_target");
                 [lead, &given[6 * sites..]].concat()
             }
         };
         let mut ctrls: Vec<Vec<f64>> = Vec::with_capacity(SUBSTEPS);
         // Every substep from robosuite's state of that substep.
-        let recorded = |s: usize| {
-            (
-                table.block(first + s, "qpos"),
-                table.block(first + s, "qvel"),
-            )
-        };
+        let recorded = |s: usize| (table.all(first + s, "qpos"), table.all(first + s, "qvel"));
         control
             .policy_step_with(
                 &mut sim,
@@ -150,7 +111,7 @@ fn replay(scenario: &str, config: &str, targets: Targets, ctrl_tolerance: f64) -
             )
             .unwrap();
         for (s, ctrl) in ctrls.iter().enumerate() {
-            let theirs = table.block(first + s, "ctrl");
+            let theirs = table.all(first + s, "ctrl");
             assert_eq!(ctrl.len(), N);
             for (i, (a, b)) in ctrl.iter().zip(theirs).enumerate() {
                 let d = (a - b).abs();
@@ -163,7 +124,7 @@ fn replay(scenario: &str, config: &str, targets: Targets, ctrl_tolerance: f64) -
         }
         let ik = control.composite_as::<WholeBodyIkComposite>().unwrap();
         let q_des = ik.solver().unwrap().q_des();
-        let theirs = table.block(first, "q_des");
+        let theirs = table.all(first, "q_des");
         assert_eq!(q_des.len(), theirs.len());
         for (j, (a, b)) in q_des.iter().zip(theirs).enumerate() {
             let d = (a - b).abs();
@@ -235,4 +196,11 @@ fn robosuites_pandaomron_whole_body_ik_agrees_to_robosuites_float32_frame_roundi
         Targets::AsGiven,
         FLOAT32_FRAME_TOLERANCE,
     );
+}
+
+/// robosuite's recording of `scenario`, every substep.
+fn table(scenario: &str) -> GoldenTable {
+    let table = GoldenTable::read(&format!("robosuite_wbik_{scenario}.csv"));
+    assert_eq!(table.rows.len(), POLICY_STEPS * SUBSTEPS, "{scenario}");
+    table
 }

@@ -148,3 +148,67 @@ impl mjcontrol::config::ControllerSettings for Panicky {
         }))
     }
 }
+
+/// A golden CSV in `tests/data` that a script under `scripts/golden`
+/// wrote from robosuite itself: a header of column names, then rows of
+/// numbers.
+pub struct GoldenTable {
+    columns: std::collections::HashMap<String, usize>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl GoldenTable {
+    /// `tests/data/{file}`, whole.
+    pub fn read(file: &str) -> GoldenTable {
+        let path = format!("{DATA}/{file}");
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        let mut lines = text.lines();
+        let columns = (lines.next().unwrap().split(','))
+            .enumerate()
+            .map(|(i, name)| (name.to_owned(), i))
+            .collect();
+        let rows = lines
+            .map(|line| line.split(',').map(|f| f.parse().unwrap()).collect())
+            .collect();
+        GoldenTable { columns, rows }
+    }
+
+    pub fn has(&self, column: &str) -> bool {
+        self.columns.contains_key(column)
+    }
+
+    /// The index of `column`.
+    pub fn column(&self, column: &str) -> usize {
+        *self
+            .columns
+            .get(column)
+            .unwrap_or_else(|| panic!("no column {column:?}"))
+    }
+
+    pub fn value(&self, row: usize, column: &str) -> f64 {
+        self.rows[row][self.column(column)]
+    }
+
+    /// How many `prefix_0`, `prefix_1`, ... columns there are.
+    pub fn count(&self, prefix: &str) -> usize {
+        (0..)
+            .take_while(|i| self.has(&format!("{prefix}_{i}")))
+            .count()
+    }
+
+    /// `prefix_0 .. prefix_{n-1}` of a row (side by side in the file).
+    pub fn block(&self, row: usize, prefix: &str, n: usize) -> &[f64] {
+        let start = self.column(&format!("{prefix}_0"));
+        assert_eq!(
+            self.columns.get(&format!("{prefix}_{}", n - 1)),
+            Some(&(start + n - 1)),
+            "{prefix}"
+        );
+        &self.rows[row][start..start + n]
+    }
+
+    /// Every `prefix_i` of a row.
+    pub fn all(&self, row: usize, prefix: &str) -> &[f64] {
+        self.block(row, prefix, self.count(prefix))
+    }
+}
